@@ -1,1 +1,15 @@
+//! kanegen-codegen: the symbolic engine, Kane's method, and the emitter.
+//!
+//! The modules read as the data flow: a surface expression ([`surface`]) and
+//! the symbolic engine ([`expr`], [`diff`]) feed reference frames and vectors
+//! ([`frame`]), from which Kane's method ([`kane`]) derives the equations of
+//! the top ([`top`]); [`tape`] lowers them with common-subexpression
+//! elimination, and the tape is evaluated directly or printed as Rust.
+
 pub mod expr;
+pub mod diff;
+pub mod surface;
+pub mod frame;
+pub mod kane;
+pub mod top;
+pub mod tape;

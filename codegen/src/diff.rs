@@ -1,0 +1,145 @@
+//! Symbolic differentiation on the DAG.
+//!
+//! Derivatives are memoised on `(node, symbol)` inside the [`Graph`], and
+//! computed bottom-up over the reachable nodes in id order, so a shared
+//! subexpression is differentiated once and nothing recurses deeply.
+//! A symbol's declared partials ([`Graph::set_partial`]) make abstract
+//! functions work: if `h` has `∂h/∂x = hx` and `hx` has `∂hx/∂x = hxx`, then
+//! `d/dx (h·hx) = hx² + h·hxx`.
+
+use crate::expr::{Func, Graph, Id, Node, SymId};
+
+impl Graph {
+    /// `∂e/∂s`.
+    pub fn diff(&mut self, e: Id, s: SymId) -> Id {
+        if let Some(&d) = self.diff_memo.get(&(e, s)) {
+            return d;
+        }
+        let order = self.reachable(&[e]);
+        for id in order {
+            if self.diff_memo.contains_key(&(id, s)) {
+                continue;
+            }
+            let d = self.diff_node(id, s);
+            self.diff_memo.insert((id, s), d);
+        }
+        self.diff_memo[&(e, s)]
+    }
+
+    fn d(&self, id: Id, s: SymId) -> Id {
+        self.diff_memo[&(id, s)]
+    }
+
+    fn diff_node(&mut self, id: Id, s: SymId) -> Id {
+        match self.node(id).clone() {
+            Node::Num(_) => self.num(0.0),
+            Node::Sym(t) => {
+                if t == s {
+                    self.num(1.0)
+                } else {
+                    match self.symbol_info(t).partials.iter().find(|(w, _)| *w == s) {
+                        Some(&(_, d)) => d,
+                        None => self.num(0.0),
+                    }
+                }
+            }
+            Node::Add(_, terms) => {
+                let t: Vec<(Id, f64)> = terms.iter().map(|(t, c)| (self.d(*t, s), c.get())).collect();
+                self.add_terms(0.0, &t)
+            }
+            Node::Mul(factors) => {
+                // d(Π bᵢ^eᵢ) = Σ eᵢ · bᵢ^(eᵢ-1) · Π_{j≠i} bⱼ^eⱼ · dbᵢ
+                let mut terms = Vec::with_capacity(factors.len());
+                for (i, (b, e)) in factors.iter().enumerate() {
+                    let db = self.d(*b, s);
+                    if self.is_num(db, 0.0) {
+                        continue;
+                    }
+                    let mut f: Vec<(Id, f64)> = factors
+                        .iter()
+                        .enumerate()
+                        .map(|(j, (bj, ej))| {
+                            (*bj, if i == j { ej.get() - 1.0 } else { ej.get() })
+                        })
+                        .collect();
+                    f.push((db, 1.0));
+                    let p = self.mul_factors(&f);
+                    terms.push((p, e.get()));
+                }
+                self.add_terms(0.0, &terms)
+            }
+            Node::Call(f, a) => {
+                let da = self.d(a, s);
+                if self.is_num(da, 0.0) {
+                    return da;
+                }
+                let outer = match f {
+                    Func::Sin => self.cos(a),
+                    Func::Cos => {
+                        let si = self.sin(a);
+                        self.neg(si)
+                    }
+                    Func::Tan => {
+                        let t = self.tan(a);
+                        let t2 = self.pow(t, 2.0);
+                        self.add_terms(1.0, &[(t2, 1.0)])
+                    }
+                    Func::Exp => id,
+                    Func::Ln => self.pow(a, -1.0),
+                    Func::Abs => self.div(a, id),
+                };
+                self.mul(outer, da)
+            }
+        }
+    }
+
+    /// Total time derivative `de/dt = Σ ∂e/∂sᵢ · ṡᵢ` given the rates of the
+    /// symbols that vary in time (coordinates and speeds).
+    pub fn time_derivative(&mut self, e: Id, rates: &[(SymId, Id)]) -> Id {
+        let mut terms = Vec::with_capacity(rates.len());
+        for &(s, rate) in rates {
+            let d = self.diff(e, s);
+            if !self.is_num(d, 0.0) {
+                let t = self.mul(d, rate);
+                terms.push((t, 1.0));
+            }
+        }
+        self.add_terms(0.0, &terms)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::expr::Graph;
+
+    #[test]
+    fn product_rule_and_chain() {
+        let mut g = Graph::new();
+        let xs = g.symbol("x");
+        let x = g.sym(xs);
+        let s = g.sin(x);
+        let e = g.mul(x, s);
+        let d = g.diff(e, xs);
+        let c = g.cos(x);
+        let xc = g.mul(x, c);
+        let want = g.add(s, xc);
+        assert_eq!(d, want);
+    }
+
+    #[test]
+    fn abstract_partials() {
+        let mut g = Graph::new();
+        let xs = g.symbol("x");
+        let h = g.symbol("h");
+        let hx = g.var("hx");
+        g.set_partial(h, xs, hx);
+        let he = g.sym(h);
+        let e = g.pow(he, 2.0);
+        let d = g.diff(e, xs);
+        let want = {
+            let p = g.mul(he, hx);
+            g.scale(2.0, p)
+        };
+        assert_eq!(d, want);
+    }
+}

@@ -1,0 +1,380 @@
+//! Reference frames, vectors and dyadics.
+//!
+//! A frame is either the root (the inertial, Newtonian frame) or defined from
+//! a parent by a simple rotation through an angle about one of the parent's
+//! basis vectors, with a given angular rate. Direction cosines are applied
+//! along the chain of simple rotations (never expanded into a composed
+//! matrix), and each frame's angular velocity in the root is the sum of the
+//! rates along its chain.
+//!
+//! A [`Vector`] is a sum of component triples, each on some frame's basis,
+//! so `u₃ c₁ + u₄ c'₂ + u₅ d₃` is stored as written; [`Frames::express`]
+//! brings it onto one basis when an operation needs it.
+
+use crate::expr::{Graph, Id, SymId};
+
+/// Index of a frame in [`Frames`].
+#[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Debug)]
+pub struct FrameId(pub usize);
+
+#[derive(Clone, Debug)]
+struct FrameData {
+    name: String,
+    /// `(parent, axis 0..3, cos θ, sin θ)`.
+    parent: Option<(FrameId, usize, Id, Id)>,
+    /// Chain of ancestors from the root down to this frame, inclusive.
+    chain: Vec<FrameId>,
+    /// Angular velocity in the root frame.
+    omega: Vector,
+}
+
+/// A vector: a sum of component triples on frame bases.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Vector {
+    /// `(frame, [x, y, z])` components; frames appear at most once.
+    pub terms: Vec<(FrameId, [Id; 3])>,
+}
+
+impl Vector {
+    /// The zero vector.
+    pub fn zero() -> Vector {
+        Vector::default()
+    }
+    /// A vector with components on one frame's basis.
+    pub fn new(f: FrameId, c: [Id; 3]) -> Vector {
+        Vector { terms: vec![(f, c)] }
+    }
+}
+
+/// A dyadic given by its 3×3 matrix on one frame's basis (e.g. a central
+/// inertia dyadic on the body's principal axes).
+#[derive(Clone, Debug)]
+pub struct Dyadic {
+    /// The basis.
+    pub frame: FrameId,
+    /// Row-major matrix.
+    pub m: [[Id; 3]; 3],
+}
+
+/// The tree of reference frames.
+#[derive(Clone, Debug)]
+pub struct Frames {
+    frames: Vec<FrameData>,
+}
+
+impl Frames {
+    /// A tree with just the root frame (id 0), at rest.
+    pub fn new(root: &str) -> Frames {
+        Frames {
+            frames: vec![FrameData {
+                name: root.to_string(),
+                parent: None,
+                chain: vec![FrameId(0)],
+                omega: Vector::zero(),
+            }],
+        }
+    }
+
+    /// The root frame.
+    pub fn root(&self) -> FrameId {
+        FrameId(0)
+    }
+
+    /// A frame's name.
+    pub fn name(&self, f: FrameId) -> &str {
+        &self.frames[f.0].name
+    }
+
+    /// Defines a frame from `parent` by a simple rotation through `angle`
+    /// about the parent's basis vector `axis` (1, 2 or 3), turning at `rate`.
+    ///
+    /// # Panics
+    /// If `axis` is not 1, 2 or 3 (a programming error, not user input).
+    pub fn rotate(
+        &mut self,
+        g: &mut Graph,
+        name: &str,
+        parent: FrameId,
+        axis: usize,
+        angle: Id,
+        rate: Id,
+    ) -> FrameId {
+        assert!((1..=3).contains(&axis), "rotation axis must be 1, 2 or 3");
+        let id = FrameId(self.frames.len());
+        let c = g.cos(angle);
+        let s = g.sin(angle);
+        let mut chain = self.frames[parent.0].chain.clone();
+        chain.push(id);
+        let zero = g.num(0.0);
+        let mut comps = [zero; 3];
+        comps[axis - 1] = rate;
+        let mut omega = self.frames[parent.0].omega.clone();
+        omega.terms.push((id, comps));
+        self.frames.push(FrameData {
+            name: name.to_string(),
+            parent: Some((parent, axis - 1, c, s)),
+            chain,
+            omega: Vector::zero(),
+        });
+        let omega = self.simplify(g, &omega);
+        self.frames[id.0].omega = omega;
+        id
+    }
+
+    /// Unit basis vector `k` (1, 2 or 3) of frame `f`.
+    pub fn unit(&self, g: &mut Graph, f: FrameId, k: usize) -> Vector {
+        let zero = g.num(0.0);
+        let one = g.num(1.0);
+        let mut c = [zero; 3];
+        c[k - 1] = one;
+        Vector::new(f, c)
+    }
+
+    /// Angular velocity of `f` in the root frame.
+    pub fn omega(&self, f: FrameId) -> &Vector {
+        &self.frames[f.0].omega
+    }
+
+    /// Components on the parent's basis of a triple given on `f`'s basis.
+    fn to_parent(&self, g: &mut Graph, f: FrameId, v: [Id; 3]) -> [Id; 3] {
+        let (_, axis, c, s) = self.frames[f.0].parent.expect("root has no parent");
+        let (i, j) = ((axis + 1) % 3, (axis + 2) % 3);
+        let mut out = v;
+        // child_i = c·parent_i + s·parent_j ; child_j = −s·parent_i + c·parent_j
+        let (ci, sj, si, cj) = (g.mul(c, v[i]), g.mul(s, v[j]), g.mul(s, v[i]), g.mul(c, v[j]));
+        out[i] = g.sub(ci, sj);
+        out[j] = g.add(si, cj);
+        out
+    }
+
+    /// Components on `f`'s basis of a triple given on its parent's basis.
+    fn from_parent(&self, g: &mut Graph, f: FrameId, v: [Id; 3]) -> [Id; 3] {
+        let (_, axis, c, s) = self.frames[f.0].parent.expect("root has no parent");
+        let (i, j) = ((axis + 1) % 3, (axis + 2) % 3);
+        let mut out = v;
+        let (ci, sj, si, cj) = (g.mul(c, v[i]), g.mul(s, v[j]), g.mul(s, v[i]), g.mul(c, v[j]));
+        out[i] = g.add(ci, sj);
+        out[j] = g.sub(cj, si);
+        out
+    }
+
+    /// Converts a component triple from `from`'s basis to `to`'s basis.
+    pub fn convert(&self, g: &mut Graph, from: FrameId, to: FrameId, v: [Id; 3]) -> [Id; 3] {
+        let a = &self.frames[from.0].chain;
+        let b = &self.frames[to.0].chain;
+        let common = a.iter().zip(b).take_while(|(x, y)| x == y).count();
+        let mut v = v;
+        for &f in a[common..].iter().rev() {
+            v = self.to_parent(g, f, v);
+        }
+        for &f in &b[common..] {
+            v = self.from_parent(g, f, v);
+        }
+        v
+    }
+
+    /// The vector on one frame's basis.
+    pub fn express(&self, g: &mut Graph, v: &Vector, f: FrameId) -> [Id; 3] {
+        let mut acc: [Vec<Id>; 3] = Default::default();
+        for (from, c) in &v.terms {
+            let c = self.convert(g, *from, f, *c);
+            for k in 0..3 {
+                acc[k].push(c[k]);
+            }
+        }
+        [g.sum(&acc[0]), g.sum(&acc[1]), g.sum(&acc[2])]
+    }
+
+    /// Merges terms on the same frame and drops zero triples.
+    pub fn simplify(&self, g: &mut Graph, v: &Vector) -> Vector {
+        let mut frames: Vec<FrameId> = v.terms.iter().map(|(f, _)| *f).collect();
+        frames.sort();
+        frames.dedup();
+        let mut out = Vector::zero();
+        for f in frames {
+            let mut acc: [Vec<Id>; 3] = Default::default();
+            for (ff, c) in &v.terms {
+                if *ff == f {
+                    for k in 0..3 {
+                        acc[k].push(c[k]);
+                    }
+                }
+            }
+            let c = [g.sum(&acc[0]), g.sum(&acc[1]), g.sum(&acc[2])];
+            if !c.iter().all(|&x| g.is_num(x, 0.0)) {
+                out.terms.push((f, c));
+            }
+        }
+        out
+    }
+
+    /// `a + b`.
+    pub fn add(&self, g: &mut Graph, a: &Vector, b: &Vector) -> Vector {
+        let mut v = a.clone();
+        v.terms.extend(b.terms.iter().cloned());
+        self.simplify(g, &v)
+    }
+
+    /// `a - b`.
+    pub fn sub(&self, g: &mut Graph, a: &Vector, b: &Vector) -> Vector {
+        let m1 = g.num(-1.0);
+        let nb = self.scale(g, b, m1);
+        self.add(g, a, &nb)
+    }
+
+    /// `k · a` for a scalar expression `k`.
+    pub fn scale(&self, g: &mut Graph, a: &Vector, k: Id) -> Vector {
+        let terms = a
+            .terms
+            .iter()
+            .map(|(f, c)| (*f, [g.mul(k, c[0]), g.mul(k, c[1]), g.mul(k, c[2])]))
+            .collect();
+        self.simplify(g, &Vector { terms })
+    }
+
+    /// `a · b`, computed on the basis of `f`.
+    pub fn dot_in(&self, g: &mut Graph, a: &Vector, b: &Vector, f: FrameId) -> Id {
+        let x = self.express(g, a, f);
+        let y = self.express(g, b, f);
+        let p: Vec<Id> = (0..3).map(|k| g.mul(x[k], y[k])).collect();
+        g.sum(&p)
+    }
+
+    /// `a · b`, on the basis of `b`'s first term (or the root).
+    pub fn dot(&self, g: &mut Graph, a: &Vector, b: &Vector) -> Id {
+        let f = b.terms.first().map_or(self.root(), |t| t.0);
+        self.dot_in(g, a, b, f)
+    }
+
+    /// `a × b`, computed and returned on the basis of `f`.
+    pub fn cross_in(&self, g: &mut Graph, a: &Vector, b: &Vector, f: FrameId) -> Vector {
+        let x = self.express(g, a, f);
+        let y = self.express(g, b, f);
+        let c = |g: &mut Graph, i: usize, j: usize| {
+            let p = g.mul(x[i], y[j]);
+            let q = g.mul(x[j], y[i]);
+            g.sub(p, q)
+        };
+        let comps = [c(g, 1, 2), c(g, 2, 0), c(g, 0, 1)];
+        self.simplify(g, &Vector::new(f, comps))
+    }
+
+    /// `a × b` on the basis of `a`'s first term (or the root).
+    pub fn cross(&self, g: &mut Graph, a: &Vector, b: &Vector) -> Vector {
+        let f = a.terms.first().map_or(self.root(), |t| t.0);
+        self.cross_in(g, a, b, f)
+    }
+
+    /// `D · v` for a dyadic `D`: a vector on `D`'s basis.
+    pub fn dyadic_dot(&self, g: &mut Graph, d: &Dyadic, v: &Vector) -> Vector {
+        let x = self.express(g, v, d.frame);
+        let row = |g: &mut Graph, i: usize| {
+            let p: Vec<Id> = (0..3).map(|k| g.mul(d.m[i][k], x[k])).collect();
+            g.sum(&p)
+        };
+        let comps = [row(g, 0), row(g, 1), row(g, 2)];
+        Vector::new(d.frame, comps)
+    }
+
+    /// Time derivative of `v` in frame `f`, given the rates of the symbols
+    /// that vary in time: each triple on frame `b` contributes
+    /// `d/dt(components) + ω^{b/f} × (triple)`.
+    pub fn dt(&self, g: &mut Graph, v: &Vector, f: FrameId, rates: &[(SymId, Id)]) -> Vector {
+        let mut out = Vector::zero();
+        for (b, c) in &v.terms {
+            let dc = [
+                g.time_derivative(c[0], rates),
+                g.time_derivative(c[1], rates),
+                g.time_derivative(c[2], rates),
+            ];
+            out.terms.push((*b, dc));
+            if *b != f {
+                let w = self.sub(g, self.omega(*b), self.omega(f));
+                let w = self.simplify(g, &w);
+                if !w.terms.is_empty() {
+                    let cx = self.cross_in(g, &w, &Vector::new(*b, *c), *b);
+                    out.terms.extend(cx.terms);
+                }
+            }
+        }
+        self.simplify(g, &out)
+    }
+
+    /// Partial derivative of every component with respect to `s` (a partial
+    /// velocity when `v` is a velocity and `s` a generalized speed).
+    pub fn partial(&self, g: &mut Graph, v: &Vector, s: SymId) -> Vector {
+        let terms = v
+            .terms
+            .iter()
+            .map(|(f, c)| (*f, [g.diff(c[0], s), g.diff(c[1], s), g.diff(c[2], s)]))
+            .collect();
+        self.simplify(g, &Vector { terms })
+    }
+
+    /// Substitutes symbols in every component.
+    pub fn substitute(&self, g: &mut Graph, v: &Vector, map: &[(SymId, Id)]) -> Vector {
+        let flat: Vec<Id> = v.terms.iter().flat_map(|(_, c)| c.iter().copied()).collect();
+        let new = g.substitute(&flat, map);
+        let terms = v
+            .terms
+            .iter()
+            .enumerate()
+            .map(|(i, (f, _))| (*f, [new[3 * i], new[3 * i + 1], new[3 * i + 2]]))
+            .collect();
+        self.simplify(g, &Vector { terms })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Numeric values of a vector's root-frame components.
+    fn root_values(fr: &Frames, g: &mut Graph, v: &Vector, env: &[f64]) -> Vec<f64> {
+        let c = fr.express(g, v, fr.root());
+        g.eval(&c, env)
+    }
+
+    #[test]
+    fn rotations_follow_the_right_hand_rule() {
+        let mut g = Graph::new();
+        let q = g.symbol("q");
+        let qe = g.sym(q);
+        let u = g.var("u");
+        let mut fr = Frames::new("C");
+        let a = fr.rotate(&mut g, "A", fr.root(), 1, qe, u);
+        // a2 = cos q c2 + sin q c3
+        let a2 = fr.unit(&mut g, a, 2);
+        let v = root_values(&fr, &mut g, &a2, &[0.3, 0.0]);
+        assert!((v[1] - 0.3f64.cos()).abs() < 1e-15 && (v[2] - 0.3f64.sin()).abs() < 1e-15);
+        let b = fr.rotate(&mut g, "B", a, 2, qe, u);
+        let b3 = fr.unit(&mut g, b, 3);
+        // b3 = sin q a1 + cos q a3
+        let v = fr.express(&mut g, &b3, a);
+        let v = g.eval(&v, &[0.3, 0.0]);
+        assert!((v[0] - 0.3f64.sin()).abs() < 1e-15 && (v[2] - 0.3f64.cos()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn derivative_of_a_body_fixed_unit_vector_is_omega_cross() {
+        let mut g = Graph::new();
+        let q = g.symbol("q");
+        let u = g.symbol("u");
+        let (qe, ue) = (g.sym(q), g.sym(u));
+        let mut fr = Frames::new("C");
+        let a = fr.rotate(&mut g, "A", fr.root(), 3, qe, ue);
+        let a1 = fr.unit(&mut g, a, 1);
+        // differentiate the root-frame components directly
+        let comps = fr.express(&mut g, &a1, fr.root());
+        let direct = Vector::new(fr.root(), comps);
+        let rates = [(q, ue)];
+        let d1 = fr.dt(&mut g, &direct, fr.root(), &rates);
+        let d2 = fr.dt(&mut g, &a1, fr.root(), &rates);
+        let x = root_values(&fr, &mut g, &d1, &[0.4, 1.7]);
+        let y = root_values(&fr, &mut g, &d2, &[0.4, 1.7]);
+        for k in 0..3 {
+            assert!((x[k] - y[k]).abs() < 1e-14);
+        }
+        assert!((y[1] - 1.7 * 0.4f64.cos()).abs() < 1e-14);
+    }
+}

@@ -1,0 +1,339 @@
+//! Kane's method for systems of rigid bodies and particles, with
+//! nonholonomic constraints linear in the speeds.
+//!
+//! Given generalized coordinates and speeds, the kinematic differential
+//! equations, constraints `A(q)·u = 0`, bodies (mass, velocity of the mass
+//! centre, angular velocity, central inertia dyadic) and loads (forces at
+//! points, torques on frames), [`derive`]:
+//! 1. solves the constraints symbolically for the dependent speeds;
+//! 2. substitutes them into every velocity, so that the nonholonomic partial
+//!    velocities are plain partial derivatives with respect to the
+//!    independent speeds;
+//! 3. forms the generalized active forces `Fr = Σ F·vᵣ + T·ωᵣ` and the
+//!    generalized inertia forces, whose `u̇`-coefficients are
+//!    `Mᵣₛ = Σ m vᵣ·vₛ + ωᵣ·I·ωₛ` (symmetric by construction) and whose
+//!    remainder comes from the accelerations with every `u̇` set to zero;
+//! 4. returns `M(q,u) u̇ = f(q,u)`.
+//!
+//! Nothing here knows about tops: see the rolling-disk test and
+//! [`crate::top`].
+
+use crate::expr::{Graph, Id, SymId};
+use crate::frame::{Dyadic, Frames, Vector};
+
+/// A rigid body, or a particle when `inertia` is `None`.
+#[derive(Clone, Debug)]
+pub struct Body {
+    /// Name, for messages.
+    pub name: String,
+    /// Mass.
+    pub mass: Id,
+    /// Velocity of the mass centre in the root frame.
+    pub velocity: Vector,
+    /// Angular velocity in the root frame (ignored for a particle).
+    pub angular_velocity: Vector,
+    /// Central inertia dyadic (None for a particle).
+    pub inertia: Option<Dyadic>,
+}
+
+/// An applied load.
+#[derive(Clone, Debug)]
+pub enum Load {
+    /// A force applied at a point moving with `velocity`.
+    Force {
+        /// Velocity of the point of application.
+        velocity: Vector,
+        /// The force.
+        force: Vector,
+    },
+    /// A torque (couple) applied to a body turning with `angular_velocity`.
+    Torque {
+        /// Angular velocity of the body.
+        angular_velocity: Vector,
+        /// The torque.
+        torque: Vector,
+    },
+}
+
+/// A mechanical system for Kane's method.
+#[derive(Clone, Debug, Default)]
+pub struct System {
+    /// Generalized coordinates.
+    pub coordinates: Vec<SymId>,
+    /// Independent generalized speeds.
+    pub speeds: Vec<SymId>,
+    /// Dependent generalized speeds (solved from the constraints).
+    pub dependent: Vec<SymId>,
+    /// Kinematic differential equations `q̇ = rate`, one per coordinate
+    /// (rates may use dependent speeds).
+    pub kinematics: Vec<(SymId, Id)>,
+    /// Nonholonomic constraints `c(q, u) = 0`, linear in the speeds; as many
+    /// as there are dependent speeds.
+    pub constraints: Vec<Id>,
+    /// Bodies and particles.
+    pub bodies: Vec<Body>,
+    /// Applied loads.
+    pub loads: Vec<Load>,
+}
+
+/// The equations of motion `M u̇ = f` for the independent speeds.
+#[derive(Clone, Debug)]
+pub struct Equations {
+    /// Independent speeds, in order.
+    pub speeds: Vec<SymId>,
+    /// Symbols standing for the speeds' time derivatives.
+    pub udots: Vec<SymId>,
+    /// Mass matrix (symmetric), row-major.
+    pub mass: Vec<Vec<Id>>,
+    /// Forcing vector.
+    pub forcing: Vec<Id>,
+    /// Dependent speeds in terms of coordinates and independent speeds.
+    pub dependent: Vec<(SymId, Id)>,
+    /// Kinematic equations with the dependent speeds substituted.
+    pub kinematics: Vec<(SymId, Id)>,
+    /// Nonholonomic partial velocities per body, per independent speed.
+    pub partial_velocities: Vec<Vec<Vector>>,
+    /// Remainder accelerations (all `u̇` = 0) of each body's mass centre.
+    pub remainder_accelerations: Vec<Vector>,
+    /// Velocities of each body's mass centre, dependent speeds substituted.
+    pub velocities: Vec<Vector>,
+    /// Angular velocities of each body, dependent speeds substituted.
+    pub angular_velocities: Vec<Vector>,
+}
+
+/// What can go wrong in [`derive`].
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum KaneError {
+    /// The constraint count differs from the dependent-speed count.
+    #[error("{constraints} constraints for {dependent} dependent speeds")]
+    ConstraintCount {
+        /// Number of constraints.
+        constraints: usize,
+        /// Number of dependent speeds.
+        dependent: usize,
+    },
+    /// A constraint is not linear in the speeds.
+    #[error("constraint {0} is not linear in the generalized speeds")]
+    Nonlinear(usize),
+    /// The constraints cannot be solved for the dependent speeds.
+    #[error("the constraints cannot be solved for the dependent speeds (singular)")]
+    Singular,
+    /// A coordinate has no kinematic equation.
+    #[error("coordinate `{0}` has no kinematic differential equation")]
+    MissingKinematics(String),
+}
+
+/// Solves `A x = b` symbolically by Gaussian elimination, pivoting on a
+/// nonzero constant where one exists (so `A = I` costs nothing).
+pub fn solve_linear(g: &mut Graph, a: &[Vec<Id>], b: &[Id]) -> Result<Vec<Id>, KaneError> {
+    let n = b.len();
+    let mut a: Vec<Vec<Id>> = a.to_vec();
+    let mut b: Vec<Id> = b.to_vec();
+    let mut perm: Vec<usize> = (0..n).collect();
+    for k in 0..n {
+        let nonzero = |g: &Graph, r: usize, a: &Vec<Vec<Id>>| !g.is_num(a[r][k], 0.0);
+        let pivot = (k..n)
+            .find(|&r| nonzero(g, r, &a) && g.as_num(a[r][k]).is_some())
+            .or_else(|| (k..n).find(|&r| nonzero(g, r, &a)))
+            .ok_or(KaneError::Singular)?;
+        a.swap(k, pivot);
+        b.swap(k, pivot);
+        perm.swap(k, pivot);
+        for r in k + 1..n {
+            if g.is_num(a[r][k], 0.0) {
+                continue;
+            }
+            let f = g.div(a[r][k], a[k][k]);
+            for c in k..n {
+                let t = g.mul(f, a[k][c]);
+                a[r][c] = g.sub(a[r][c], t);
+            }
+            let t = g.mul(f, b[k]);
+            b[r] = g.sub(b[r], t);
+        }
+    }
+    let mut x = vec![g.num(0.0); n];
+    for k in (0..n).rev() {
+        let mut s = b[k];
+        for c in k + 1..n {
+            let t = g.mul(a[k][c], x[c]);
+            s = g.sub(s, t);
+        }
+        x[k] = g.div(s, a[k][k]);
+    }
+    Ok(x)
+}
+
+/// Derives the equations of motion of `sys` by Kane's method.
+pub fn derive(g: &mut Graph, fr: &Frames, sys: &System) -> Result<Equations, KaneError> {
+    let all_speeds: Vec<SymId> = sys.speeds.iter().chain(&sys.dependent).copied().collect();
+    for &q in &sys.coordinates {
+        if !sys.kinematics.iter().any(|(k, _)| *k == q) {
+            return Err(KaneError::MissingKinematics(g.symbol_name(q).to_string()));
+        }
+    }
+    // 1. dependent speeds
+    if sys.constraints.len() != sys.dependent.len() {
+        return Err(KaneError::ConstraintCount {
+            constraints: sys.constraints.len(),
+            dependent: sys.dependent.len(),
+        });
+    }
+    let zero = g.num(0.0);
+    let zero_dep: Vec<(SymId, Id)> = sys.dependent.iter().map(|&s| (s, zero)).collect();
+    let mut a = Vec::new();
+    let mut b = Vec::new();
+    for (i, &c) in sys.constraints.iter().enumerate() {
+        for &s in &all_speeds {
+            let d = g.diff(c, s);
+            if g.free_symbols(&[d]).iter().any(|f| all_speeds.contains(f)) {
+                return Err(KaneError::Nonlinear(i));
+            }
+        }
+        a.push(sys.dependent.iter().map(|&s| g.diff(c, s)).collect::<Vec<_>>());
+        let rest = g.substitute(&[c], &zero_dep)[0];
+        b.push(g.neg(rest));
+    }
+    let dep_exprs = solve_linear(g, &a, &b)?;
+    let dep: Vec<(SymId, Id)> = sys.dependent.iter().copied().zip(dep_exprs).collect();
+
+    // 2. substitute into kinematics and velocities
+    let kin_rates: Vec<Id> = sys.kinematics.iter().map(|(_, r)| *r).collect();
+    let kin_rates = g.substitute(&kin_rates, &dep);
+    let kinematics: Vec<(SymId, Id)> =
+        sys.kinematics.iter().map(|(q, _)| *q).zip(kin_rates).collect();
+    let vels: Vec<Vector> = sys.bodies.iter().map(|bd| fr.substitute(g, &bd.velocity, &dep)).collect();
+    let omegas: Vec<Vector> = sys
+        .bodies
+        .iter()
+        .map(|bd| fr.substitute(g, &bd.angular_velocity, &dep))
+        .collect();
+
+    // partial velocities
+    let pv: Vec<Vec<Vector>> = vels
+        .iter()
+        .map(|v| sys.speeds.iter().map(|&s| fr.partial(g, v, s)).collect())
+        .collect();
+    let pw: Vec<Vec<Vector>> = omegas
+        .iter()
+        .map(|w| sys.speeds.iter().map(|&s| fr.partial(g, w, s)).collect())
+        .collect();
+
+    let n = sys.speeds.len();
+    let udots: Vec<SymId> = sys
+        .speeds
+        .iter()
+        .map(|&s| {
+            let name = format!("{}_dot", g.symbol_name(s));
+            g.symbol(&name)
+        })
+        .collect();
+
+    // 3. mass matrix from the partial velocities, remainder from accelerations with u̇ = 0
+    let root = fr.root();
+    let mut mass = vec![vec![zero; n]; n];
+    let mut forcing = vec![zero; n];
+    let mut rem_acc = Vec::new();
+    for (bi, bd) in sys.bodies.iter().enumerate() {
+        let inertia_w: Vec<Vector> = match &bd.inertia {
+            Some(d) => pw[bi].iter().map(|w| fr.dyadic_dot(g, d, w)).collect(),
+            None => Vec::new(),
+        };
+        for r in 0..n {
+            for s in r..n {
+                let mut t = fr.dot(g, &pv[bi][r], &pv[bi][s]);
+                t = g.mul(bd.mass, t);
+                if let Some(d) = &bd.inertia {
+                    let rot = fr.dot_in(g, &pw[bi][r], &inertia_w[s], d.frame);
+                    t = g.add(t, rot);
+                }
+                mass[r][s] = g.add(mass[r][s], t);
+            }
+        }
+        let a0 = fr.dt(g, &vels[bi], root, &kinematics);
+        for r in 0..n {
+            let t = fr.dot(g, &a0, &pv[bi][r]);
+            let t = g.mul(bd.mass, t);
+            forcing[r] = g.sub(forcing[r], t);
+        }
+        if let Some(d) = &bd.inertia {
+            let alpha0 = fr.dt(g, &omegas[bi], root, &kinematics);
+            let i_alpha = fr.dyadic_dot(g, d, &alpha0);
+            let i_w = fr.dyadic_dot(g, d, &omegas[bi]);
+            let gyro = fr.cross_in(g, &omegas[bi], &i_w, d.frame);
+            let tot = fr.add(g, &i_alpha, &gyro);
+            for r in 0..n {
+                let t = fr.dot_in(g, &tot, &pw[bi][r], d.frame);
+                forcing[r] = g.sub(forcing[r], t);
+            }
+        }
+        rem_acc.push(a0);
+    }
+    for r in 0..n {
+        for s in 0..r {
+            mass[r][s] = mass[s][r];
+        }
+    }
+    // generalized active forces
+    for load in &sys.loads {
+        let (vel, f) = match load {
+            Load::Force { velocity, force } => (velocity, force),
+            Load::Torque { angular_velocity, torque } => (angular_velocity, torque),
+        };
+        let v = fr.substitute(g, vel, &dep);
+        for (r, &s) in sys.speeds.iter().enumerate() {
+            let p = fr.partial(g, &v, s);
+            let t = fr.dot(g, f, &p);
+            forcing[r] = g.add(forcing[r], t);
+        }
+    }
+    Ok(Equations {
+        speeds: sys.speeds.clone(),
+        udots,
+        mass,
+        forcing,
+        dependent: dep,
+        kinematics,
+        partial_velocities: pv,
+        remainder_accelerations: rem_acc,
+        velocities: vels,
+        angular_velocities: omegas,
+    })
+}
+
+/// Kinetic energy `Σ ½ m v² + ½ ω·I·ω` of the bodies of `eq`.
+pub fn kinetic_energy(g: &mut Graph, fr: &Frames, sys: &System, eq: &Equations) -> Id {
+    let mut terms = Vec::new();
+    for (bi, bd) in sys.bodies.iter().enumerate() {
+        let v2 = fr.dot(g, &eq.velocities[bi], &eq.velocities[bi]);
+        let t = g.mul(bd.mass, v2);
+        terms.push((t, 0.5));
+        if let Some(d) = &bd.inertia {
+            let iw = fr.dyadic_dot(g, d, &eq.angular_velocities[bi]);
+            let r = fr.dot_in(g, &eq.angular_velocities[bi], &iw, d.frame);
+            terms.push((r, 0.5));
+        }
+    }
+    g.add_terms(0.0, &terms)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn linear_solve() {
+        let mut g = Graph::new();
+        let a = g.var("a");
+        let b = g.var("b");
+        let one = g.num(1.0);
+        let two = g.num(2.0);
+        let zero = g.num(0.0);
+        // [[0, a], [2, 1]] x = [b, 1]  => x1 = b/a, x0 = (1 - b/a)/2
+        let x = solve_linear(&mut g, &[vec![zero, a], vec![two, one]], &[b, one]).unwrap();
+        let v = g.eval(&x, &[3.0, 1.5]);
+        assert!((v[1] - 0.5).abs() < 1e-15 && (v[0] - 0.25).abs() < 1e-15);
+        let s = solve_linear(&mut g, &[vec![zero, zero], vec![two, one]], &[b, one]);
+        assert_eq!(s.unwrap_err(), KaneError::Singular);
+    }
+}

@@ -1,0 +1,417 @@
+//! The paper's top, eqs. (1)-(23), built with the generic [`crate::kane`] API.
+//!
+//! Frames C (fixed, c₃ up), C′, D, E by 1-2-3 rotations q₃, q₄, q₅; the tip
+//! sphere's centre R at (q₁, q₂, h(q₁, q₂)); the mass centre M at r₂ along
+//! e₃ = d₃; rolling of the tip of radius r₁ at P = R − r₁n; speeds u₃, u₄, u₅
+//! independent, u₁ = q̇₁ and u₂ = q̇₂ dependent; gravity −mg c₃ at M (the fixed
+//! vertical) and an applied torque τ d₃ on the top.
+//!
+//! The surface enters only through abstract symbols: `h` with ∂h/∂q₁ = `hx`,
+//! ∂h/∂q₂ = `hy`, and so on to second order (`hxx`, `hxy`, `hyy`), so the
+//! equations are derived once for any surface; [`TopModel::bind_surface`]
+//! replaces the symbols by the engine's derivatives of a concrete h(x, y).
+//! Third derivatives have symbols too, so that a test can prove they never
+//! appear. The parameters m, g, r₁, r₂, I₁, I₃ and τ stay symbols.
+
+use crate::expr::{Graph, Id, SymId};
+use crate::frame::{Dyadic, Frames, Vector};
+use crate::kane::{self, Body, Equations, KaneError, Load, System};
+use crate::tape::Tape;
+
+/// Names of the state components, in state order.
+pub const STATE_NAMES: [&str; 8] = ["q1", "q2", "q3", "q4", "q5", "u3", "u4", "u5"];
+/// Names of the parameters, in parameter order.
+pub const PARAM_NAMES: [&str; 6] = ["m", "g", "r1", "r2", "I1", "I3"];
+/// Names of the surface quantities, in order.
+pub const SURFACE_NAMES: [&str; 6] = ["h", "hx", "hy", "hxx", "hxy", "hyy"];
+
+/// The symbols of the top model.
+#[derive(Clone, Debug)]
+pub struct TopSymbols {
+    /// q1..q5.
+    pub q: [SymId; 5],
+    /// u1..u5 (u1, u2 dependent).
+    pub u: [SymId; 5],
+    /// m, g, r1, r2, I1, I3.
+    pub params: [SymId; 6],
+    /// Applied torque about the symmetry axis.
+    pub tau: SymId,
+    /// h, hx, hy, hxx, hxy, hyy.
+    pub surface: [SymId; 6],
+    /// hxxx, hxxy, hxyy, hyyy (must never appear in the equations).
+    pub third: [SymId; 4],
+}
+
+impl TopSymbols {
+    /// The state symbols in state order (q1..q5, u3, u4, u5).
+    pub fn state(&self) -> [SymId; 8] {
+        [
+            self.q[0], self.q[1], self.q[2], self.q[3], self.q[4], self.u[2], self.u[3], self.u[4],
+        ]
+    }
+}
+
+/// The derived top: graph, frames, symbols and Kane equations.
+#[derive(Clone, Debug)]
+pub struct TopModel {
+    /// The expression arena.
+    pub graph: Graph,
+    /// The frames C, C′, D, E.
+    pub frames: Frames,
+    /// Symbols.
+    pub sym: TopSymbols,
+    /// The system given to Kane's method.
+    pub system: System,
+    /// Kane's equations for u3, u4, u5.
+    pub eq: Equations,
+    /// Unit surface normal n on C's basis.
+    pub normal: [Id; 3],
+    /// Total energy (kinetic + gravitational potential, datum z = 0).
+    pub energy: Id,
+    /// Frame D.
+    pub d: crate::frame::FrameId,
+}
+
+/// The outputs that define the model's dynamics, as expressions in the state,
+/// parameters and τ (after a surface is bound) or the surface symbols.
+#[derive(Clone, Debug)]
+pub struct ModelOutputs {
+    /// u1, u2 (= q̇1, q̇2).
+    pub dependent: [Id; 2],
+    /// Mass matrix upper triangle: m00, m01, m02, m11, m12, m22.
+    pub mass_upper: [Id; 6],
+    /// Forcing vector.
+    pub forcing: [Id; 3],
+    /// h, hx, hy, hxx, hxy, hyy at (q1, q2).
+    pub surface: [Id; 6],
+    /// Remainder acceleration of M (all u̇ = 0), on C's basis.
+    pub accel0: [Id; 3],
+    /// Partial velocities of M for u3, u4, u5, on C's basis (row per speed).
+    pub partial_velocity: [[Id; 3]; 3],
+    /// Unit normal on C's basis.
+    pub normal: [Id; 3],
+    /// Total energy.
+    pub energy: Id,
+}
+
+impl ModelOutputs {
+    /// The dynamics outputs in emission order: dependent speeds, mass upper
+    /// triangle, forcing.
+    pub fn dynamics(&self) -> Vec<Id> {
+        let mut v = self.dependent.to_vec();
+        v.extend(self.mass_upper);
+        v.extend(self.forcing);
+        v
+    }
+    /// Contact-force outputs: accel0, partial velocities, normal.
+    pub fn contact(&self) -> Vec<Id> {
+        let mut v = self.accel0.to_vec();
+        for r in &self.partial_velocity {
+            v.extend(r);
+        }
+        v.extend(self.normal);
+        v
+    }
+}
+
+impl TopModel {
+    /// Builds the top and derives its equations.
+    pub fn derive() -> Result<TopModel, KaneError> {
+        let mut g = Graph::new();
+        let q: [SymId; 5] = std::array::from_fn(|i| g.symbol(&format!("q{}", i + 1)));
+        let u: [SymId; 5] = std::array::from_fn(|i| g.symbol(&format!("u{}", i + 1)));
+        let params: [SymId; 6] = std::array::from_fn(|i| g.symbol(PARAM_NAMES[i]));
+        let tau = g.symbol("tau");
+        let surface: [SymId; 6] = std::array::from_fn(|i| g.symbol(SURFACE_NAMES[i]));
+        let third: [SymId; 4] = std::array::from_fn(|i| g.symbol(["hxxx", "hxxy", "hxyy", "hyyy"][i]));
+        let [h, hx, hy, hxx, hxy, hyy] = surface;
+        let e = |g: &mut Graph, s: SymId| g.sym(s);
+        let partials = [
+            (h, [hx, hy]),
+            (hx, [hxx, hxy]),
+            (hy, [hxy, hyy]),
+            (hxx, [third[0], third[1]]),
+            (hxy, [third[1], third[2]]),
+            (hyy, [third[2], third[3]]),
+        ];
+        for (s, [dx, dy]) in partials {
+            let (ex, ey) = (e(&mut g, dx), e(&mut g, dy));
+            g.set_partial(s, q[0], ex);
+            g.set_partial(s, q[1], ey);
+        }
+        let qe: [Id; 5] = std::array::from_fn(|i| g.sym(q[i]));
+        let ue: [Id; 5] = std::array::from_fn(|i| g.sym(u[i]));
+        let [m, grav, r1, r2, i1, i3] = std::array::from_fn(|i| g.sym(params[i]));
+        let taue = g.sym(tau);
+        let (he, hxe, hye) = (g.sym(h), g.sym(hx), g.sym(hy));
+        let zero = g.num(0.0);
+        let one = g.num(1.0);
+
+        let mut fr = Frames::new("C");
+        let c = fr.root();
+        let cp = fr.rotate(&mut g, "C'", c, 1, qe[2], ue[2]);
+        let d = fr.rotate(&mut g, "D", cp, 2, qe[3], ue[3]);
+        let ef = fr.rotate(&mut g, "E", d, 3, qe[4], ue[4]);
+        let omega = fr.omega(ef).clone();
+        let kin: Vec<(SymId, Id)> = (0..5).map(|i| (q[i], ue[i])).collect();
+
+        // R on the surface h, its velocity by differentiation (eqs. 4-5)
+        let p_r = Vector::new(c, [qe[0], qe[1], he]);
+        let v_r = fr.dt(&mut g, &p_r, c, &kin);
+        // unit normal (eq. 3)
+        let hx2 = g.pow(hxe, 2.0);
+        let hy2 = g.pow(hye, 2.0);
+        let s2 = g.add_terms(1.0, &[(hx2, 1.0), (hy2, 1.0)]);
+        let inv_s = g.pow(s2, -0.5);
+        let n = [g.neg(hxe), g.neg(hye), one].map(|x| g.mul(x, inv_s));
+        let n_vec = Vector::new(c, n);
+        // rolling (eqs. 8-9): v_P = v_R + ω × (−r1 n) = 0 (two-point theorem)
+        let minus_r1 = g.neg(r1);
+        let r_rp = fr.scale(&mut g, &n_vec, minus_r1);
+        let w_x_rp = fr.cross_in(&mut g, &omega, &r_rp, c);
+        let v_p = fr.add(&mut g, &v_r, &w_x_rp);
+        let v_p_c = fr.express(&mut g, &v_p, c);
+        // mass centre (eq. 12)
+        let r_rm = Vector::new(d, [zero, zero, r2]);
+        let w_x_rm = fr.cross_in(&mut g, &omega, &r_rm, d);
+        let v_m = fr.add(&mut g, &v_r, &w_x_rm);
+        let inertia = Dyadic {
+            frame: d,
+            m: [[i1, zero, zero], [zero, i1, zero], [zero, zero, i3]],
+        };
+        let gravity = Vector::new(c, [zero, zero, g.mul(m, grav)].map(|x| g.neg(x)));
+        let torque = Vector::new(d, [zero, zero, taue]);
+        let system = System {
+            coordinates: q.to_vec(),
+            speeds: vec![u[2], u[3], u[4]],
+            dependent: vec![u[0], u[1]],
+            kinematics: kin,
+            constraints: vec![v_p_c[0], v_p_c[1]],
+            bodies: vec![Body {
+                name: "top".into(),
+                mass: m,
+                velocity: v_m.clone(),
+                angular_velocity: omega.clone(),
+                inertia: Some(inertia),
+            }],
+            loads: vec![
+                Load::Force {
+                    velocity: v_m,
+                    force: gravity,
+                },
+                Load::Torque {
+                    angular_velocity: omega,
+                    torque,
+                },
+            ],
+        };
+        let eq = kane::derive(&mut g, &fr, &system)?;
+        let ke = kane::kinetic_energy(&mut g, &fr, &system, &eq);
+        let d3 = fr.unit(&mut g, d, 3);
+        let z_m = {
+            let d3c = fr.express(&mut g, &d3, c);
+            let t = g.mul(r2, d3c[2]);
+            g.add(he, t)
+        };
+        let pe = g.product(&[m, grav, z_m]);
+        let energy = g.add(ke, pe);
+        Ok(TopModel {
+            graph: g,
+            frames: fr,
+            sym: TopSymbols {
+                q,
+                u,
+                params,
+                tau,
+                surface,
+                third,
+            },
+            system,
+            eq,
+            normal: n,
+            energy,
+            d,
+        })
+    }
+
+    /// The outputs with the surface left abstract (symbols h, hx, ...).
+    pub fn abstract_outputs(&mut self) -> ModelOutputs {
+        let g = &mut self.graph;
+        let fr = &self.frames;
+        let c = fr.root();
+        let a0 = fr.express(g, &self.eq.remainder_accelerations[0], c);
+        let pv: [[Id; 3]; 3] =
+            std::array::from_fn(|r| fr.express(g, &self.eq.partial_velocities[0][r], c));
+        let mm = &self.eq.mass;
+        ModelOutputs {
+            dependent: [self.eq.dependent[0].1, self.eq.dependent[1].1],
+            mass_upper: [mm[0][0], mm[0][1], mm[0][2], mm[1][1], mm[1][2], mm[2][2]],
+            forcing: [self.eq.forcing[0], self.eq.forcing[1], self.eq.forcing[2]],
+            surface: self.sym.surface.map(|s| g.sym(s)),
+            accel0: a0,
+            partial_velocity: pv,
+            normal: self.normal,
+            energy: self.energy,
+        }
+    }
+
+    /// The outputs for a concrete surface `h`, an expression in the symbols
+    /// `x` and `y` of this model's graph (see [`crate::surface`]): its
+    /// derivatives come from [`Graph::diff`] and replace the abstract symbols.
+    pub fn bind_surface(&mut self, h: Id) -> ModelOutputs {
+        let abs = self.abstract_outputs();
+        let g = &mut self.graph;
+        let xs = g.symbol("x");
+        let ys = g.symbol("y");
+        let hx = g.diff(h, xs);
+        let hy = g.diff(h, ys);
+        let hxx = g.diff(hx, xs);
+        let hxy = g.diff(hx, ys);
+        let hyy = g.diff(hy, ys);
+        let q1 = g.sym(self.sym.q[0]);
+        let q2 = g.sym(self.sym.q[1]);
+        let at_q = g.substitute(&[h, hx, hy, hxx, hxy, hyy], &[(xs, q1), (ys, q2)]);
+        let map: Vec<(SymId, Id)> = self.sym.surface.iter().copied().zip(at_q.iter().copied()).collect();
+        let mut flat = abs.dynamics();
+        flat.extend(abs.contact());
+        flat.push(abs.energy);
+        let b = g.substitute(&flat, &map);
+        ModelOutputs {
+            dependent: [b[0], b[1]],
+            mass_upper: std::array::from_fn(|i| b[2 + i]),
+            forcing: std::array::from_fn(|i| b[8 + i]),
+            surface: std::array::from_fn(|i| at_q[i]),
+            accel0: std::array::from_fn(|i| b[11 + i]),
+            partial_velocity: std::array::from_fn(|r| std::array::from_fn(|k| b[14 + 3 * r + k])),
+            normal: std::array::from_fn(|i| b[23 + i]),
+            energy: b[26],
+        }
+    }
+
+    /// Tape input symbols: state (8), parameters (6), τ.
+    pub fn inputs(&self) -> Vec<SymId> {
+        let mut v = self.sym.state().to_vec();
+        v.extend(self.sym.params);
+        v.push(self.sym.tau);
+        v
+    }
+
+    /// Tape input symbols with the surface abstract: state, parameters, τ,
+    /// then h, hx, hy, hxx, hxy, hyy.
+    pub fn abstract_inputs(&self) -> Vec<SymId> {
+        let mut v = self.inputs();
+        v.extend(self.sym.surface);
+        v
+    }
+}
+
+/// Solves `M x = f` for a symmetric positive definite 3×3 `M` given by its
+/// upper triangle (m00, m01, m02, m11, m12, m22), by Cholesky. Returns `None`
+/// when `M` is not positive definite (or not finite).
+pub fn solve_spd3(mu: &[f64; 6], f: &[f64; 3]) -> Option<[f64; 3]> {
+    let [a00, a01, a02, a11, a12, a22] = *mu;
+    let l00 = a00.sqrt();
+    let i00 = 1.0 / l00;
+    let l10 = a01 * i00;
+    let l20 = a02 * i00;
+    let d1 = a11 - l10 * l10;
+    let l11 = d1.sqrt();
+    let i11 = 1.0 / l11;
+    let l21 = (a12 - l20 * l10) * i11;
+    let d2 = a22 - l20 * l20 - l21 * l21;
+    let l22 = d2.sqrt();
+    let i22 = 1.0 / l22;
+    if !(a00 > 0.0 && d1 > 0.0 && d2 > 0.0 && i22.is_finite()) {
+        return None;
+    }
+    let y0 = f[0] * i00;
+    let y1 = (f[1] - l10 * y0) * i11;
+    let y2 = (f[2] - l20 * y0 - l21 * y1) * i22;
+    let x2 = y2 * i22;
+    let x1 = (y1 - l21 * x2) * i11;
+    let x0 = (y0 - l10 * x1 - l20 * x2) * i00;
+    Some([x0, x1, x2])
+}
+
+/// The top on a concrete surface, lowered to tapes: evaluates the generated
+/// equations for any surface typed at run time, without compiling.
+#[derive(Clone, Debug)]
+pub struct TopTape {
+    /// Dependent speeds (2), mass upper triangle (6), forcing (3).
+    pub dynamics: Tape,
+    /// h, hx, hy, hxx, hxy, hyy from (x, y).
+    pub surface: Tape,
+    /// Remainder acceleration (3), partial velocities (9), normal (3).
+    pub contact: Tape,
+    /// Total energy.
+    pub energy: Tape,
+}
+
+/// Why a surface could not be made into a model.
+#[derive(Debug, thiserror::Error)]
+pub enum ModelError {
+    /// The surface expression does not parse or uses something unsupported.
+    #[error("surface: {0}")]
+    Surface(String),
+    /// Kane's method failed.
+    #[error(transparent)]
+    Kane(#[from] KaneError),
+    /// Lowering failed.
+    #[error(transparent)]
+    Tape(#[from] crate::tape::TapeError),
+}
+
+impl TopTape {
+    /// Derives the top and binds the surface given as expression text (or a
+    /// built-in name: `bowl`, `flat`, `paraboloid`).
+    pub fn new(surface: &str) -> Result<TopTape, ModelError> {
+        let mut top = TopModel::derive()?;
+        let src = crate::surface::builtin(surface).unwrap_or(surface);
+        let h = crate::surface::parse_str(&mut top.graph, src)
+            .map_err(|e| ModelError::Surface(e.to_string()))?;
+        TopTape::from_model(&mut top, h)
+    }
+
+    /// Binds surface `h` (an expression in `x`, `y` of `top.graph`).
+    pub fn from_model(top: &mut TopModel, h: Id) -> Result<TopTape, ModelError> {
+        let out = top.bind_surface(h);
+        let inputs = top.inputs();
+        let g = &top.graph;
+        let xs = g.find_symbol("x").expect("x exists after bind_surface");
+        let ys = g.find_symbol("y").expect("y exists after bind_surface");
+        // the surface tape works on (x, y): rebuild h's derivatives there
+        let mut g2 = top.graph.clone();
+        let hx = g2.diff(h, xs);
+        let hy = g2.diff(h, ys);
+        let hxx = g2.diff(hx, xs);
+        let hxy = g2.diff(hx, ys);
+        let hyy = g2.diff(hy, ys);
+        Ok(TopTape {
+            dynamics: Tape::build(g, &inputs, &out.dynamics())?,
+            surface: Tape::build(&g2, &[xs, ys], &[h, hx, hy, hxx, hxy, hyy])?,
+            contact: Tape::build(g, &inputs, &out.contact())?,
+            energy: Tape::build(g, &inputs, &[out.energy])?,
+        })
+    }
+}
+
+/// Packs the tape inputs: state, parameters, τ.
+pub fn tape_inputs(x: &[f64; 8], params: &[f64; 6], tau: f64) -> [f64; 15] {
+    let mut v = [0.0; 15];
+    v[..8].copy_from_slice(x);
+    v[8..14].copy_from_slice(params);
+    v[14] = tau;
+    v
+}
+
+/// xdot from the dynamics outputs (u1, u2, mass upper triangle, forcing) and
+/// the state; `None` if the mass matrix is not positive definite.
+pub fn assemble_xdot(x: &[f64; 8], dynamics: &[f64; 11]) -> Option<[f64; 8]> {
+    let mu: [f64; 6] = std::array::from_fn(|i| dynamics[2 + i]);
+    let f = [dynamics[8], dynamics[9], dynamics[10]];
+    let ud = solve_spd3(&mu, &f)?;
+    Some([dynamics[0], dynamics[1], x[5], x[6], x[7], ud[0], ud[1], ud[2]])
+}
+
+/// Table 1 of the paper: m, g, r1, r2, I1, I3 (g, cm, s).
+pub const PAPER_PARAMS: [f64; 6] = [2.81, 981.0, 0.064, 0.71234, 0.583271, 0.856495];
