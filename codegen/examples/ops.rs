@@ -1,6 +1,23 @@
+use kanegen_codegen::top::*;
 fn main() {
-    let t0 = std::time::Instant::now();
-    let m = kanegen_codegen::top::TopTape::new(std::env::args().nth(1).as_deref().unwrap_or("bowl")).unwrap();
-    println!("derive+tape {:?}", t0.elapsed());
-    println!("dynamics ops {} surface ops {} contact {} energy {}", m.dynamics.op_count(), m.surface.op_count(), m.contact.op_count(), m.energy.op_count());
+    let m = TopTape::new("bowl").unwrap();
+    for x in [
+        [1.5, 0.0, 0.05, 0.0, 0.0, 0.0, 0.0, 314.0],
+        [0.5, 1.0, -0.01, 0.033, 0.2, 0.025, -0.011, 314.0],
+        [2.0, -0.7, 0.3, -0.2, 1.0, 1.5, -2.0, 150.0],
+    ] {
+        let d: [f64; 11] = m
+            .dynamics
+            .eval(&tape_inputs(&x, &PAPER_PARAMS, 0.0))
+            .try_into()
+            .unwrap();
+        let xd = assemble_xdot(&x, &d).unwrap();
+        println!(
+            "{}",
+            xd.iter()
+                .map(|v| format!("{v:.17e}"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        );
+    }
 }

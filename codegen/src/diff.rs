@@ -44,7 +44,10 @@ impl Graph {
                 }
             }
             Node::Add(_, terms) => {
-                let t: Vec<(Id, f64)> = terms.iter().map(|(t, c)| (self.d(*t, s), c.get())).collect();
+                let t: Vec<(Id, f64)> = terms
+                    .iter()
+                    .map(|(t, c)| (self.d(*t, s), c.get()))
+                    .collect();
                 self.add_terms(0.0, &t)
             }
             Node::Mul(factors) => {
@@ -58,9 +61,7 @@ impl Graph {
                     let mut f: Vec<(Id, f64)> = factors
                         .iter()
                         .enumerate()
-                        .map(|(j, (bj, ej))| {
-                            (*bj, if i == j { ej.get() - 1.0 } else { ej.get() })
-                        })
+                        .map(|(j, (bj, ej))| (*bj, if i == j { ej.get() - 1.0 } else { ej.get() }))
                         .collect();
                     f.push((db, 1.0));
                     let p = self.mul_factors(&f);

@@ -54,7 +54,11 @@ pub struct Num(u64);
 impl Num {
     /// Wraps a value.
     pub fn new(v: f64) -> Num {
-        Num(if v == 0.0 { 0.0f64.to_bits() } else { v.to_bits() })
+        Num(if v == 0.0 {
+            0.0f64.to_bits()
+        } else {
+            v.to_bits()
+        })
     }
     /// The value.
     pub fn get(self) -> f64 {

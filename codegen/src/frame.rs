@@ -42,7 +42,9 @@ impl Vector {
     }
     /// A vector with components on one frame's basis.
     pub fn new(f: FrameId, c: [Id; 3]) -> Vector {
-        Vector { terms: vec![(f, c)] }
+        Vector {
+            terms: vec![(f, c)],
+        }
     }
 }
 
@@ -141,7 +143,12 @@ impl Frames {
         let (i, j) = ((axis + 1) % 3, (axis + 2) % 3);
         let mut out = v;
         // child_i = c·parent_i + s·parent_j ; child_j = −s·parent_i + c·parent_j
-        let (ci, sj, si, cj) = (g.mul(c, v[i]), g.mul(s, v[j]), g.mul(s, v[i]), g.mul(c, v[j]));
+        let (ci, sj, si, cj) = (
+            g.mul(c, v[i]),
+            g.mul(s, v[j]),
+            g.mul(s, v[i]),
+            g.mul(c, v[j]),
+        );
         out[i] = g.sub(ci, sj);
         out[j] = g.add(si, cj);
         out
@@ -152,7 +159,12 @@ impl Frames {
         let (_, axis, c, s) = self.frames[f.0].parent.expect("root has no parent");
         let (i, j) = ((axis + 1) % 3, (axis + 2) % 3);
         let mut out = v;
-        let (ci, sj, si, cj) = (g.mul(c, v[i]), g.mul(s, v[j]), g.mul(s, v[i]), g.mul(c, v[j]));
+        let (ci, sj, si, cj) = (
+            g.mul(c, v[i]),
+            g.mul(s, v[j]),
+            g.mul(s, v[i]),
+            g.mul(c, v[j]),
+        );
         out[i] = g.add(ci, sj);
         out[j] = g.sub(cj, si);
         out
@@ -313,7 +325,11 @@ impl Frames {
 
     /// Substitutes symbols in every component.
     pub fn substitute(&self, g: &mut Graph, v: &Vector, map: &[(SymId, Id)]) -> Vector {
-        let flat: Vec<Id> = v.terms.iter().flat_map(|(_, c)| c.iter().copied()).collect();
+        let flat: Vec<Id> = v
+            .terms
+            .iter()
+            .flat_map(|(_, c)| c.iter().copied())
+            .collect();
         let new = g.substitute(&flat, map);
         let terms = v
             .terms

@@ -190,7 +190,12 @@ pub fn derive(g: &mut Graph, fr: &Frames, sys: &System) -> Result<Equations, Kan
                 return Err(KaneError::Nonlinear(i));
             }
         }
-        a.push(sys.dependent.iter().map(|&s| g.diff(c, s)).collect::<Vec<_>>());
+        a.push(
+            sys.dependent
+                .iter()
+                .map(|&s| g.diff(c, s))
+                .collect::<Vec<_>>(),
+        );
         let rest = g.substitute(&[c], &zero_dep)[0];
         b.push(g.neg(rest));
     }
@@ -200,9 +205,17 @@ pub fn derive(g: &mut Graph, fr: &Frames, sys: &System) -> Result<Equations, Kan
     // 2. substitute into kinematics and velocities
     let kin_rates: Vec<Id> = sys.kinematics.iter().map(|(_, r)| *r).collect();
     let kin_rates = g.substitute(&kin_rates, &dep);
-    let kinematics: Vec<(SymId, Id)> =
-        sys.kinematics.iter().map(|(q, _)| *q).zip(kin_rates).collect();
-    let vels: Vec<Vector> = sys.bodies.iter().map(|bd| fr.substitute(g, &bd.velocity, &dep)).collect();
+    let kinematics: Vec<(SymId, Id)> = sys
+        .kinematics
+        .iter()
+        .map(|(q, _)| *q)
+        .zip(kin_rates)
+        .collect();
+    let vels: Vec<Vector> = sys
+        .bodies
+        .iter()
+        .map(|bd| fr.substitute(g, &bd.velocity, &dep))
+        .collect();
     let omegas: Vec<Vector> = sys
         .bodies
         .iter()
@@ -278,7 +291,10 @@ pub fn derive(g: &mut Graph, fr: &Frames, sys: &System) -> Result<Equations, Kan
     for load in &sys.loads {
         let (vel, f) = match load {
             Load::Force { velocity, force } => (velocity, force),
-            Load::Torque { angular_velocity, torque } => (angular_velocity, torque),
+            Load::Torque {
+                angular_velocity,
+                torque,
+            } => (angular_velocity, torque),
         };
         let v = fr.substitute(g, vel, &dep);
         for (r, &s) in sys.speeds.iter().enumerate() {

@@ -6,10 +6,12 @@
 //! the top ([`top`]); [`tape`] lowers them with common-subexpression
 //! elimination, and the tape is evaluated directly or printed as Rust.
 
-pub mod expr;
 pub mod diff;
-pub mod surface;
+pub mod emit;
+pub mod expr;
 pub mod frame;
 pub mod kane;
-pub mod top;
+pub mod print;
+pub mod surface;
 pub mod tape;
+pub mod top;

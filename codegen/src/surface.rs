@@ -60,7 +60,10 @@ pub fn parse_expr(g: &mut Graph, e: &Expr) -> syn::Result<Id> {
         if c.inputs.len() != 2 {
             return Err(syn::Error::new(
                 c.inputs.span(),
-                format!("the surface closure takes two arguments |x, y|, found {}", c.inputs.len()),
+                format!(
+                    "the surface closure takes two arguments |x, y|, found {}",
+                    c.inputs.len()
+                ),
             ));
         }
         for (p, v) in c.inputs.iter().zip([x, y]) {
@@ -99,7 +102,10 @@ fn literal(l: &Lit) -> syn::Result<f64> {
         }
     };
     if !v.is_finite() {
-        return Err(syn::Error::new(l.span(), "this constant is not a finite f64"));
+        return Err(syn::Error::new(
+            l.span(),
+            "this constant is not a finite f64",
+        ));
     }
     Ok(v)
 }
@@ -127,7 +133,10 @@ fn lower(g: &mut Graph, e: &Expr, scope: &mut Scope) -> syn::Result<Id> {
         }
         Expr::Path(p) => {
             let ident = p.path.get_ident().ok_or_else(|| {
-                syn::Error::new(p.span(), format!("unsupported path: use x, y or a `let` name ({SUPPORTED})"))
+                syn::Error::new(
+                    p.span(),
+                    format!("unsupported path: use x, y or a `let` name ({SUPPORTED})"),
+                )
             })?;
             let name = ident.to_string();
             scope
@@ -150,7 +159,10 @@ fn lower(g: &mut Graph, e: &Expr, scope: &mut Scope) -> syn::Result<Id> {
                 let a = lower(g, &u.expr, scope)?;
                 Ok(g.neg(a))
             }
-            _ => Err(syn::Error::new(u.span(), format!("unsupported operator ({SUPPORTED})"))),
+            _ => Err(syn::Error::new(
+                u.span(),
+                format!("unsupported operator ({SUPPORTED})"),
+            )),
         },
         Expr::Binary(b) => {
             let l = lower(g, &b.left, scope)?;
@@ -227,13 +239,17 @@ fn lower(g: &mut Graph, e: &Expr, scope: &mut Scope) -> syn::Result<Id> {
             let depth = scope.names.len();
             let stmts = &b.block.stmts;
             let Some((last, init)) = stmts.split_last() else {
-                return Err(syn::Error::new(b.span(), "empty block: the block must end in an expression"));
+                return Err(syn::Error::new(
+                    b.span(),
+                    "empty block: the block must end in an expression",
+                ));
             };
             for s in init {
                 match s {
                     Stmt::Local(local) => {
                         let name = pat_name(&local.pat)?;
-                        if let Some((_, _, true)) = scope.names.iter().find(|(n, _, _)| *n == name) {
+                        if let Some((_, _, true)) = scope.names.iter().find(|(n, _, _)| *n == name)
+                        {
                             return Err(syn::Error::new(
                                 local.pat.span(),
                                 format!("`let {name}` would shadow the coordinate `{name}`"),
@@ -243,7 +259,10 @@ fn lower(g: &mut Graph, e: &Expr, scope: &mut Scope) -> syn::Result<Id> {
                             return Err(syn::Error::new(local.span(), "`let` needs a value"));
                         };
                         if let Some((else_tok, _)) = &init.diverge {
-                            return Err(syn::Error::new(else_tok.span(), "`let ... else` is not supported"));
+                            return Err(syn::Error::new(
+                                else_tok.span(),
+                                "`let ... else` is not supported",
+                            ));
                         }
                         let v = lower(g, &init.expr, scope)?;
                         scope.names.push((name, v, false));
@@ -268,7 +287,10 @@ fn lower(g: &mut Graph, e: &Expr, scope: &mut Scope) -> syn::Result<Id> {
             scope.names.truncate(depth);
             Ok(v)
         }
-        Expr::Closure(c) => Err(syn::Error::new(c.span(), "a closure is only allowed at the top level")),
+        Expr::Closure(c) => Err(syn::Error::new(
+            c.span(),
+            "a closure is only allowed at the top level",
+        )),
         Expr::Call(c) => Err(syn::Error::new(
             c.func.span(),
             format!("function calls are not supported: use methods such as x.sin() ({SUPPORTED})"),
@@ -298,9 +320,15 @@ mod tests {
         assert_eq!(eval("x * 2.0 - y / 4.0", 1.0, 2.0), 1.5);
         assert_eq!(eval("-(x.powi(3)) + y.sqrt()", 2.0, 9.0), -5.0);
         assert_eq!(eval("|a, b| { let r = a + b; r * r }", 1.0, 2.0), 9.0);
-        assert!((eval("x.sin().abs() + y.exp().ln() + x.powf(0.5)", 4.0, 0.3) - (4f64.sin().abs() + 0.3 + 2.0)).abs() < 1e-14);
+        assert!(
+            (eval("x.sin().abs() + y.exp().ln() + x.powf(0.5)", 4.0, 0.3)
+                - (4f64.sin().abs() + 0.3 + 2.0))
+                .abs()
+                < 1e-14
+        );
         let r = 1.25f64.hypot(0.5);
-        let want = 0.0508 - 0.137381 * r + 0.119742 * r * r - 0.038818 * r.powi(3) + 0.004544 * r.powi(4);
+        let want =
+            0.0508 - 0.137381 * r + 0.119742 * r * r - 0.038818 * r.powi(3) + 0.004544 * r.powi(4);
         assert!((eval(builtin("bowl").unwrap(), 1.25, 0.5) - want).abs() < 1e-15);
     }
 

@@ -182,7 +182,11 @@ impl Builder<'_> {
                 let b2 = self.emit(Op::Mul, b, b);
                 self.emit(Op::Mul, b2, b2)
             }
-            _ => self.emit(Op::Powi(n.clamp(i32::MIN as i64, i32::MAX as i64) as i32), b, 0),
+            _ => self.emit(
+                Op::Powi(n.clamp(i32::MIN as i64, i32::MAX as i64) as i32),
+                b,
+                0,
+            ),
         }
     }
 
@@ -323,7 +327,13 @@ impl Tape {
         }
         let outs: Vec<u32> = outputs.iter().map(|o| b.reg_of[o]).collect();
         let base = (b.n_inputs + b.consts.len()) as u32;
-        let fix = |r: u32| if r & INSTR_TAG != 0 { (r & !INSTR_TAG) + base } else { r };
+        let fix = |r: u32| {
+            if r & INSTR_TAG != 0 {
+                (r & !INSTR_TAG) + base
+            } else {
+                r
+            }
+        };
         let instrs = b
             .instrs
             .iter()

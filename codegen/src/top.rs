@@ -123,7 +123,8 @@ impl TopModel {
         let params: [SymId; 6] = std::array::from_fn(|i| g.symbol(PARAM_NAMES[i]));
         let tau = g.symbol("tau");
         let surface: [SymId; 6] = std::array::from_fn(|i| g.symbol(SURFACE_NAMES[i]));
-        let third: [SymId; 4] = std::array::from_fn(|i| g.symbol(["hxxx", "hxxy", "hxyy", "hyyy"][i]));
+        let third: [SymId; 4] =
+            std::array::from_fn(|i| g.symbol(["hxxx", "hxxy", "hxyy", "hyyy"][i]));
         let [h, hx, hy, hxx, hxy, hyy] = surface;
         let e = |g: &mut Graph, s: SymId| g.sym(s);
         let partials = [
@@ -271,7 +272,13 @@ impl TopModel {
         let q1 = g.sym(self.sym.q[0]);
         let q2 = g.sym(self.sym.q[1]);
         let at_q = g.substitute(&[h, hx, hy, hxx, hxy, hyy], &[(xs, q1), (ys, q2)]);
-        let map: Vec<(SymId, Id)> = self.sym.surface.iter().copied().zip(at_q.iter().copied()).collect();
+        let map: Vec<(SymId, Id)> = self
+            .sym
+            .surface
+            .iter()
+            .copied()
+            .zip(at_q.iter().copied())
+            .collect();
         let mut flat = abs.dynamics();
         flat.extend(abs.contact());
         flat.push(abs.energy);
@@ -410,7 +417,16 @@ pub fn assemble_xdot(x: &[f64; 8], dynamics: &[f64; 11]) -> Option<[f64; 8]> {
     let mu: [f64; 6] = std::array::from_fn(|i| dynamics[2 + i]);
     let f = [dynamics[8], dynamics[9], dynamics[10]];
     let ud = solve_spd3(&mu, &f)?;
-    Some([dynamics[0], dynamics[1], x[5], x[6], x[7], ud[0], ud[1], ud[2]])
+    Some([
+        dynamics[0],
+        dynamics[1],
+        x[5],
+        x[6],
+        x[7],
+        ud[0],
+        ud[1],
+        ud[2],
+    ])
 }
 
 /// Table 1 of the paper: m, g, r1, r2, I1, I3 (g, cm, s).

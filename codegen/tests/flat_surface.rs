@@ -23,12 +23,22 @@ fn paper_flat(p: &[f64; 6], x: &[f64; 8], ud: &[f64; 3]) -> [(f64, f64); 3] {
     let (d3, d4, d5) = (ud[0], ud[1], ud[2]);
     let (s3, c3, s4, c4) = (q3.sin(), q3.cos(), q4.sin(), q4.cos());
     // recurring groups of the printed equations
-    let a = u3 * u3 * c3 * c4 + u4 * u4 * c3 * c4 + c4 * d3 * s3 + c3 * d4 * s4 - 2.0 * u3 * u4 * s3 * s4;
+    let a = u3 * u3 * c3 * c4 + u4 * u4 * c3 * c4 + c4 * d3 * s3 + c3 * d4 * s4
+        - 2.0 * u3 * u4 * s3 * s4;
     let b = -(r1 * (u4 * u5 * c4 + d3 + d5 * s4))
-        + r2 * (-(c3 * c4 * d3) + u3 * u3 * c4 * s3 + u4 * u4 * c4 * s3 + 2.0 * u3 * u4 * c3 * s4 + d4 * s3 * s4);
+        + r2 * (-(c3 * c4 * d3)
+            + u3 * u3 * c4 * s3
+            + u4 * u4 * c4 * s3
+            + 2.0 * u3 * u4 * c3 * s4
+            + d4 * s3 * s4);
     let c = r2 * c4 * d4 - r2 * u4 * u4 * s4
         + r1 * (-(u3 * u5 * c3 * c4) + c3 * d4 - u3 * u4 * s3 - c4 * d5 * s3 + u4 * u5 * s3 * s4);
-    let sum = |t: &[f64]| (t.iter().sum::<f64>(), t.iter().map(|v| v.abs()).sum::<f64>());
+    let sum = |t: &[f64]| {
+        (
+            t.iter().sum::<f64>(),
+            t.iter().map(|v| v.abs()).sum::<f64>(),
+        )
+    };
     let e26 = sum(&[
         g * m * r2 * c4 * s3,
         -c4 * (i3 * u4 * u5 + i1 * c4 * d3 - 2.0 * i1 * u3 * u4 * s4 + i3 * u3 * u4 * s4),
@@ -73,7 +83,11 @@ fn flat_surface_matches_eqs_24_to_28() {
             rng.uniform(-20.0, 20.0),
             rng.uniform(-300.0, 300.0),
         ];
-        let dyn_out: [f64; 11] = model.dynamics.eval(&tape_inputs(&x, &p, 0.0)).try_into().unwrap();
+        let dyn_out: [f64; 11] = model
+            .dynamics
+            .eval(&tape_inputs(&x, &p, 0.0))
+            .try_into()
+            .unwrap();
         let xd = assemble_xdot(&x, &dyn_out).unwrap();
         // (24), (25)
         let (r1, q3, q4, u3, u4, u5) = (p[2], x[2], x[3], x[5], x[6], x[7]);
@@ -82,7 +96,10 @@ fn flat_surface_matches_eqs_24_to_28() {
         let scale = r1 * (u3.abs() + u4.abs() + u5.abs());
         worst[0] = worst[0].max((xd[0] - q1d).abs() / scale);
         worst[1] = worst[1].max((xd[1] - q2d).abs() / scale);
-        for (k, (v, s)) in paper_flat(&p, &x, &[xd[5], xd[6], xd[7]]).iter().enumerate() {
+        for (k, (v, s)) in paper_flat(&p, &x, &[xd[5], xd[6], xd[7]])
+            .iter()
+            .enumerate()
+        {
             worst[2 + k] = worst[2 + k].max(v.abs() / s);
         }
     }

@@ -79,10 +79,11 @@ pub struct EventHit<const N: usize> {
 /// An [`EventFn`] made from a closure, for the common case.
 ///
 /// ```
-/// use kanegen_runtime::events::{ClosureEvent, Direction};
+/// use kanegen_runtime::events::{ClosureEvent, Direction, EventFn};
 /// // stop when the first component falls through zero
-/// let ev = ClosureEvent::new("x0 = 0", Direction::Falling, true, |_t, x: &[f64; 2]| x[0]);
-/// # let _ = ev;
+/// let ev = ClosureEvent::new("x0 = 0", Direction::Falling, true, |_t: f64, x: &[f64; 2]| x[0]);
+/// assert_eq!(ev.value(0.0, &[0.5, 1.0]), 0.5);
+/// let _as_dyn: &dyn EventFn<2> = &ev;
 /// ```
 #[derive(Clone, Debug)]
 pub struct ClosureEvent<F> {
@@ -261,11 +262,17 @@ mod tests {
         use Direction::*;
         assert!(Rising.crosses(-1.0, 1.0));
         assert!(Rising.crosses(-1.0, 0.0));
-        assert!(!Rising.crosses(0.0, 1.0), "zero at the start must not re-trigger");
+        assert!(
+            !Rising.crosses(0.0, 1.0),
+            "zero at the start must not re-trigger"
+        );
         assert!(!Rising.crosses(1.0, -1.0));
         assert!(Falling.crosses(1.0, -1.0));
         assert!(Falling.crosses(1.0, 0.0));
-        assert!(!Falling.crosses(0.0, -1.0), "zero at the start must not re-trigger");
+        assert!(
+            !Falling.crosses(0.0, -1.0),
+            "zero at the start must not re-trigger"
+        );
         assert!(!Falling.crosses(-1.0, 1.0));
         assert!(Either.crosses(-1.0, 1.0) && Either.crosses(1.0, -1.0));
         assert!(!Either.crosses(0.0, 1.0) && !Either.crosses(0.0, -1.0));
@@ -335,7 +342,15 @@ mod tests {
     #[test]
     fn root_non_finite_reported() {
         // first secant lands on 0.5 (finite, pre side), the second on 0.75 (NaN)
-        let f = |x: f64| if x <= 0.5 { -1.0 } else if x < 1.0 { f64::NAN } else { 1.0 };
+        let f = |x: f64| {
+            if x <= 0.5 {
+                -1.0
+            } else if x < 1.0 {
+                f64::NAN
+            } else {
+                1.0
+            }
+        };
         let e = locate_root(f, 0.0, -1.0, 1.0, 1.0, 1e-12).unwrap_err();
         assert!(e.value.is_nan() && e.t > 0.5 && e.t < 1.0, "{e:?}");
         let g = |x: f64| if x > 0.0 { f64::INFINITY } else { -1.0 };

@@ -1,0 +1,306 @@
+//! Top models: the trait the generated code implements, the parameters, and
+//! a tape-backed model for surfaces given at run time.
+
+use std::cell::RefCell;
+
+use kanegen_codegen::top::{ModelError, TopTape, assemble_xdot, tape_inputs};
+
+/// The top's physical parameters (Table 1 of the paper by default; g, cm, s).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TopParams {
+    /// Mass m, g.
+    pub m: f64,
+    /// Gravitational acceleration g, cm/s².
+    pub g: f64,
+    /// Tip radius r1, cm.
+    pub r1: f64,
+    /// Distance r2 from the tip centre R to the mass centre M, cm.
+    pub r2: f64,
+    /// Transverse central moment of inertia I1, g cm².
+    pub i1: f64,
+    /// Axial moment of inertia I3, g cm².
+    pub i3: f64,
+}
+
+impl TopParams {
+    /// Table 1: m = 2.81 g, g = 981 cm/s², r1 = 0.064 cm, r2 = 0.71234 cm,
+    /// I1 = 0.583271 g cm², I3 = 0.856495 g cm².
+    pub fn paper() -> TopParams {
+        let [m, g, r1, r2, i1, i3] = kanegen_codegen::top::PAPER_PARAMS;
+        TopParams {
+            m,
+            g,
+            r1,
+            r2,
+            i1,
+            i3,
+        }
+    }
+    /// As the array `[m, g, r1, r2, I1, I3]` the generated code takes.
+    pub fn as_array(&self) -> [f64; 6] {
+        [self.m, self.g, self.r1, self.r2, self.i1, self.i3]
+    }
+}
+
+impl Default for TopParams {
+    fn default() -> Self {
+        TopParams::paper()
+    }
+}
+
+/// The surface and its derivatives at a point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurfacePoint {
+    /// h
+    pub h: f64,
+    /// ∂h/∂x
+    pub hx: f64,
+    /// ∂h/∂y
+    pub hy: f64,
+    /// ∂²h/∂x²
+    pub hxx: f64,
+    /// ∂²h/∂x∂y
+    pub hxy: f64,
+    /// ∂²h/∂y²
+    pub hyy: f64,
+}
+
+impl SurfacePoint {
+    /// From `[h, hx, hy, hxx, hxy, hyy]`.
+    pub fn from_array(a: [f64; 6]) -> SurfacePoint {
+        SurfacePoint {
+            h: a[0],
+            hx: a[1],
+            hy: a[2],
+            hxx: a[3],
+            hxy: a[4],
+            hyy: a[5],
+        }
+    }
+    /// True when h and every derivative are finite.
+    pub fn is_finite(&self) -> bool {
+        [self.h, self.hx, self.hy, self.hxx, self.hxy, self.hyy]
+            .iter()
+            .all(|v| v.is_finite())
+    }
+}
+
+/// Contact kinematics: what the contact force needs besides u̇.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactKinematics {
+    /// Acceleration of M with every u̇ = 0, on C's basis.
+    pub accel0: [f64; 3],
+    /// Partial velocities of M for u3, u4, u5, on C's basis.
+    pub partial_velocity: [[f64; 3]; 3],
+    /// Unit surface normal on C's basis.
+    pub normal: [f64; 3],
+}
+
+impl ContactKinematics {
+    /// From the 15 values of the generated `contact` function.
+    pub fn from_array(a: [f64; 15]) -> ContactKinematics {
+        ContactKinematics {
+            accel0: [a[0], a[1], a[2]],
+            partial_velocity: [[a[3], a[4], a[5]], [a[6], a[7], a[8]], [a[9], a[10], a[11]]],
+            normal: [a[12], a[13], a[14]],
+        }
+    }
+}
+
+/// A top on a surface with generated equations of motion. State order
+/// everywhere: x = (q1, q2, q3, q4, q5, u3, u4, u5).
+///
+/// Implemented by `#[derive(kanegen_derive::TopModel)]` with compiled code,
+/// and by [`TapeTop`] for surfaces given at run time.
+pub trait TopModel: Sync {
+    /// The surface's source text (or built-in name).
+    fn surface_source(&self) -> &str;
+    /// ẋ with applied torque `tau` about the symmetry axis (NaN if the mass
+    /// matrix is not positive definite).
+    fn xdot(&self, x: &[f64; 8], p: &TopParams, tau: f64) -> [f64; 8];
+    /// Mass matrix for (u̇3, u̇4, u̇5).
+    fn mass_matrix(&self, x: &[f64; 8], p: &TopParams) -> [[f64; 3]; 3];
+    /// Forcing vector.
+    fn forcing(&self, x: &[f64; 8], p: &TopParams, tau: f64) -> [f64; 3];
+    /// u1 = q̇1, u2 = q̇2.
+    fn dependent_speeds(&self, x: &[f64; 8], p: &TopParams) -> [f64; 2];
+    /// h and its derivatives at (x, y).
+    fn surface(&self, x: f64, y: f64) -> SurfacePoint;
+    /// Contact kinematics at a state.
+    fn contact(&self, x: &[f64; 8], p: &TopParams) -> ContactKinematics;
+    /// Total energy (kinetic + potential).
+    fn energy(&self, x: &[f64; 8], p: &TopParams) -> f64;
+}
+
+impl<T: TopModel + ?Sized> TopModel for &T {
+    fn surface_source(&self) -> &str {
+        (**self).surface_source()
+    }
+    fn xdot(&self, x: &[f64; 8], p: &TopParams, tau: f64) -> [f64; 8] {
+        (**self).xdot(x, p, tau)
+    }
+    fn mass_matrix(&self, x: &[f64; 8], p: &TopParams) -> [[f64; 3]; 3] {
+        (**self).mass_matrix(x, p)
+    }
+    fn forcing(&self, x: &[f64; 8], p: &TopParams, tau: f64) -> [f64; 3] {
+        (**self).forcing(x, p, tau)
+    }
+    fn dependent_speeds(&self, x: &[f64; 8], p: &TopParams) -> [f64; 2] {
+        (**self).dependent_speeds(x, p)
+    }
+    fn surface(&self, x: f64, y: f64) -> SurfacePoint {
+        (**self).surface(x, y)
+    }
+    fn contact(&self, x: &[f64; 8], p: &TopParams) -> ContactKinematics {
+        (**self).contact(x, p)
+    }
+    fn energy(&self, x: &[f64; 8], p: &TopParams) -> f64 {
+        (**self).energy(x, p)
+    }
+}
+
+/// A top whose equations are derived at run time and evaluated on tapes.
+#[derive(Debug)]
+pub struct TapeTop {
+    /// Unique per instance: keys the thread-local scratch.
+    uid: u64,
+    source: String,
+    tapes: TopTape,
+}
+
+thread_local! {
+    /// Scratch register files, reused across calls (one per tape kind), so
+    /// that evaluation does not allocate after the first call on a thread.
+    /// Keyed by (model uid, tape kind).
+    static SCRATCH: RefCell<Vec<((u64, usize), Vec<f64>)>> = const { RefCell::new(Vec::new()) };
+}
+
+impl TapeTop {
+    /// Derives the top on `surface` (expression text or built-in name).
+    pub fn new(surface: &str) -> Result<TapeTop, ModelError> {
+        static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+        Ok(TapeTop {
+            uid: NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
+            source: surface.to_string(),
+            tapes: TopTape::new(surface)?,
+        })
+    }
+
+    /// The tapes.
+    pub fn tapes(&self) -> &TopTape {
+        &self.tapes
+    }
+
+    fn run<const N: usize>(&self, which: usize, inputs: &[f64]) -> [f64; N] {
+        let tape = match which {
+            0 => &self.tapes.dynamics,
+            1 => &self.tapes.surface,
+            2 => &self.tapes.contact,
+            _ => &self.tapes.energy,
+        };
+        let mut out = [0.0; N];
+        let key = (self.uid, which);
+        SCRATCH.with(|s| {
+            let mut s = s.borrow_mut();
+            let k = match s.iter().position(|(a, _)| *a == key) {
+                Some(k) => k,
+                None => {
+                    s.push((key, tape.scratch()));
+                    s.len() - 1
+                }
+            };
+            tape.eval_with(inputs, &mut s[k].1, &mut out);
+        });
+        out
+    }
+
+    fn dynamics(&self, x: &[f64; 8], p: &TopParams, tau: f64) -> [f64; 11] {
+        self.run(0, &tape_inputs(x, &p.as_array(), tau))
+    }
+}
+
+impl TopModel for TapeTop {
+    fn surface_source(&self) -> &str {
+        &self.source
+    }
+    fn xdot(&self, x: &[f64; 8], p: &TopParams, tau: f64) -> [f64; 8] {
+        let d = self.dynamics(x, p, tau);
+        assemble_xdot(x, &d).unwrap_or([f64::NAN; 8])
+    }
+    fn mass_matrix(&self, x: &[f64; 8], p: &TopParams) -> [[f64; 3]; 3] {
+        let d = self.dynamics(x, p, 0.0);
+        [[d[2], d[3], d[4]], [d[3], d[5], d[6]], [d[4], d[6], d[7]]]
+    }
+    fn forcing(&self, x: &[f64; 8], p: &TopParams, tau: f64) -> [f64; 3] {
+        let d = self.dynamics(x, p, tau);
+        [d[8], d[9], d[10]]
+    }
+    fn dependent_speeds(&self, x: &[f64; 8], p: &TopParams) -> [f64; 2] {
+        let d = self.dynamics(x, p, 0.0);
+        [d[0], d[1]]
+    }
+    fn surface(&self, x: f64, y: f64) -> SurfacePoint {
+        SurfacePoint::from_array(self.run(1, &[x, y]))
+    }
+    fn contact(&self, x: &[f64; 8], p: &TopParams) -> ContactKinematics {
+        ContactKinematics::from_array(self.run(2, &tape_inputs(x, &p.as_array(), 0.0)))
+    }
+    fn energy(&self, x: &[f64; 8], p: &TopParams) -> f64 {
+        self.run::<1>(3, &tape_inputs(x, &p.as_array(), 0.0))[0]
+    }
+}
+
+/// Why ẋ could not be evaluated at a state.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum EvalError {
+    /// The state itself holds NaN or an infinity.
+    #[error("the state is not finite")]
+    NonFiniteState,
+    /// The surface or one of its derivatives is not finite where the top is.
+    #[error(
+        "the surface is not differentiable at (q1, q2) = ({x}, {y}): h or its derivatives are not finite there"
+    )]
+    Surface {
+        /// q1
+        x: f64,
+        /// q2
+        y: f64,
+    },
+    /// The mass matrix is not positive definite.
+    #[error("the mass matrix is not positive definite")]
+    MassMatrix,
+    /// Anything else non-finite in ẋ.
+    #[error("the state derivative is not finite")]
+    NonFiniteDerivative,
+}
+
+/// ẋ with a diagnosis when it is not finite: the state, the surface at
+/// (q1, q2), the mass matrix, in that order.
+pub fn checked_xdot<M: TopModel + ?Sized>(
+    model: &M,
+    x: &[f64; 8],
+    p: &TopParams,
+    tau: f64,
+) -> Result<[f64; 8], EvalError> {
+    let xd = model.xdot(x, p, tau);
+    if xd.iter().all(|v| v.is_finite()) {
+        return Ok(xd);
+    }
+    Err(diagnose(model, x, p))
+}
+
+/// The cause of a non-finite ẋ at `x`.
+pub fn diagnose<M: TopModel + ?Sized>(model: &M, x: &[f64; 8], p: &TopParams) -> EvalError {
+    if !x.iter().all(|v| v.is_finite()) {
+        return EvalError::NonFiniteState;
+    }
+    if !model.surface(x[0], x[1]).is_finite() {
+        return EvalError::Surface { x: x[0], y: x[1] };
+    }
+    let m = model.mass_matrix(x, p);
+    let upper = [m[0][0], m[0][1], m[0][2], m[1][1], m[1][2], m[2][2]];
+    if kanegen_codegen::top::solve_spd3(&upper, &[0.0; 3]).is_none() {
+        return EvalError::MassMatrix;
+    }
+    EvalError::NonFiniteDerivative
+}

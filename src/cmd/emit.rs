@@ -1,0 +1,35 @@
+//! `kanegen emit`: print the generated module for a surface.
+
+use super::CliError;
+
+/// Arguments of `kanegen emit`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Surface h(x, y): a Rust expression in x and y, or a built-in (bowl, flat, paraboloid).
+    #[arg(long, default_value = "bowl")]
+    pub surface: String,
+    /// Print one JSON object of timings and sizes instead of the code.
+    #[arg(long)]
+    pub stats: bool,
+}
+
+/// Runs the command.
+pub fn run(a: &Args) -> Result<(), CliError> {
+    let g =
+        kanegen_codegen::emit::generate(&a.surface).map_err(|e| CliError::arg("--surface", e))?;
+    if a.stats {
+        let s = &g.stats;
+        let j = serde_json::json!({
+            "derive_ms": s.derive_ms,
+            "cse_ms": s.cse_ms,
+            "emit_ms": s.emit_ms,
+            "ops": s.ops,
+            "temporaries": s.temporaries,
+        });
+        println!("{j}");
+    } else {
+        let src = kanegen_codegen::surface::builtin(&a.surface).unwrap_or(&a.surface);
+        print!("{}", kanegen_codegen::emit::pretty(&g.tokens, src));
+    }
+    Ok(())
+}

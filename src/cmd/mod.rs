@@ -1,0 +1,79 @@
+//! The subcommands. Each returns `Result<(), CliError>`; `main` prints the
+//! error as one line and exits with status 2.
+
+pub mod emit;
+pub mod xdot;
+
+use kanegen_runtime::{TapeTop, TopModel};
+
+/// A command-line error: printed as one line, exit status 2.
+#[derive(Debug)]
+pub struct CliError(pub String);
+
+impl std::fmt::Display for CliError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl CliError {
+    /// An error about one argument.
+    pub fn arg(name: &str, msg: impl std::fmt::Display) -> CliError {
+        CliError(format!("{name}: {msg}"))
+    }
+}
+
+/// A model for `--surface`: the compiled code for a built-in name (unless
+/// `force_tape`), otherwise derived now and run on the tape.
+pub enum Model {
+    /// Compiled built-in.
+    Compiled(&'static dyn TopModel),
+    /// Derived at run time.
+    Tape(Box<TapeTop>),
+}
+
+impl Model {
+    /// Resolves `--surface`.
+    pub fn new(surface: &str, force_tape: bool) -> Result<Model, CliError> {
+        if !force_tape && let Some(m) = crate::builtin::compiled(surface) {
+            return Ok(Model::Compiled(m));
+        }
+        let t = TapeTop::new(surface).map_err(|e| {
+            let hint = if surface
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_')
+            {
+                " (built-ins: bowl, flat, paraboloid)"
+            } else {
+                ""
+            };
+            CliError::arg("--surface", format!("{e}{hint}"))
+        })?;
+        Ok(Model::Tape(Box::new(t)))
+    }
+
+    /// The model as a trait object.
+    pub fn get(&self) -> &dyn TopModel {
+        match self {
+            Model::Compiled(m) => *m,
+            Model::Tape(t) => t.as_ref(),
+        }
+    }
+}
+
+/// Parses a list of numbers separated by commas and/or spaces.
+pub fn parse_numbers(s: &str) -> Result<Vec<f64>, String> {
+    s.split(|c: char| c == ',' || c.is_whitespace())
+        .filter(|t| !t.is_empty())
+        .map(|t| match t.parse::<f64>() {
+            Ok(v) if v.is_finite() => Ok(v),
+            Ok(_) => Err(format!("`{t}` is not a finite number")),
+            Err(_) => Err(format!("`{t}` is not a number")),
+        })
+        .collect()
+}
+
+/// Formats with 17 significant digits.
+pub fn fmt17(v: f64) -> String {
+    format!("{v:.16e}")
+}

@@ -1,0 +1,72 @@
+//! `kanegen xdot`: the state derivative for states read from standard input.
+
+use std::io::{BufRead, Write};
+
+use kanegen_runtime::{TopParams, checked_xdot};
+
+use super::{CliError, Model, fmt17, parse_numbers};
+
+/// Arguments of `kanegen xdot`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Surface h(x, y): a Rust expression in x and y, or a built-in (bowl, flat, paraboloid).
+    #[arg(long, default_value = "bowl")]
+    pub surface: String,
+    /// Applied torque about the symmetry axis, dyne cm.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub tau: f64,
+    /// Evaluate built-ins on the tape instead of the compiled code.
+    #[arg(long)]
+    pub tape: bool,
+}
+
+/// Reads states (8 numbers a line: q1 q2 q3 q4 q5 u3 u4 u5, spaces or commas)
+/// and prints ẋ for each with 17 significant digits. A bad line gets one
+/// error line on standard error and the next line is read; the exit status is
+/// 2 if any line failed.
+pub fn run(a: &Args) -> Result<(), CliError> {
+    if !a.tau.is_finite() {
+        return Err(CliError::arg("--tau", "expected a finite number"));
+    }
+    let model = Model::new(&a.surface, a.tape)?;
+    let m = model.get();
+    let p = TopParams::paper();
+    let stdin = std::io::stdin();
+    let stdout = std::io::stdout();
+    let mut out = std::io::BufWriter::new(stdout.lock());
+    let mut failed = 0usize;
+    for (n, line) in stdin.lock().lines().enumerate() {
+        let line = line.map_err(|e| CliError(format!("standard input: {e}")))?;
+        let t = line.trim();
+        if t.is_empty() || t.starts_with('#') {
+            continue;
+        }
+        let res = parse_numbers(t).and_then(|v| {
+            let x: [f64; 8] = v.try_into().map_err(|v: Vec<f64>| {
+                format!(
+                    "expected 8 numbers (q1 q2 q3 q4 q5 u3 u4 u5), found {}",
+                    v.len()
+                )
+            })?;
+            checked_xdot(m, &x, &p, a.tau).map_err(|e| e.to_string())
+        });
+        match res {
+            Ok(xd) => {
+                let s: Vec<String> = xd.iter().map(|v| fmt17(*v)).collect();
+                writeln!(out, "{}", s.join(" "))
+                    .map_err(|e| CliError(format!("standard output: {e}")))?;
+            }
+            Err(e) => {
+                failed += 1;
+                out.flush().ok();
+                eprintln!("kanegen: error: line {}: {e}", n + 1);
+            }
+        }
+    }
+    out.flush()
+        .map_err(|e| CliError(format!("standard output: {e}")))?;
+    if failed > 0 {
+        return Err(CliError(format!("{failed} line(s) could not be evaluated")));
+    }
+    Ok(())
+}

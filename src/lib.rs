@@ -1,0 +1,5 @@
+//! kanegen: the command-line program's library part (built-in models and
+//! the commands), so that tests and benchmarks can call it directly.
+
+pub mod builtin;
+pub mod cmd;
