@@ -18,6 +18,8 @@ enum Command {
     Xdot(cmd::xdot::Args),
     /// Print the generated Rust module for a surface.
     Emit(cmd::emit::Args),
+    /// Integrate the top and write its trajectory as CSV.
+    Simulate(cmd::simulate::Args),
 }
 
 fn main() {
@@ -25,6 +27,7 @@ fn main() {
     let r = match &cli.command {
         Command::Xdot(a) => cmd::xdot::run(a),
         Command::Emit(a) => cmd::emit::run(a),
+        Command::Simulate(a) => cmd::simulate::run(a),
     };
     if let Err(e) = r {
         eprintln!("kanegen: error: {e}");

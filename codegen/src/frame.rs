@@ -197,15 +197,37 @@ impl Frames {
         [g.sum(&acc[0]), g.sum(&acc[1]), g.sum(&acc[2])]
     }
 
-    /// Merges terms on the same frame and drops zero triples.
+    /// The shallowest ancestor of `f` (or `f` itself) whose basis holds the
+    /// triple `c` unchanged: a triple on a frame's rotation axis alone (such
+    /// as `u₅ e₃ = u₅ d₃`) is the same triple on the parent's basis.
+    fn lift(&self, g: &Graph, f: FrameId, c: &[Id; 3]) -> FrameId {
+        let mut f = f;
+        while let Some((p, axis, _, _)) = self.frames[f.0].parent {
+            if (0..3).all(|k| k == axis || g.is_num(c[k], 0.0)) {
+                f = p;
+            } else {
+                break;
+            }
+        }
+        f
+    }
+
+    /// Merges terms on the same frame and drops zero triples. A triple along
+    /// its frame's rotation axis moves to the parent's basis first (it has
+    /// the same components there), so that no frame appears needlessly.
     pub fn simplify(&self, g: &mut Graph, v: &Vector) -> Vector {
-        let mut frames: Vec<FrameId> = v.terms.iter().map(|(f, _)| *f).collect();
+        let lifted: Vec<(FrameId, [Id; 3])> = v
+            .terms
+            .iter()
+            .map(|(f, c)| (self.lift(g, *f, c), *c))
+            .collect();
+        let mut frames: Vec<FrameId> = lifted.iter().map(|(f, _)| *f).collect();
         frames.sort();
         frames.dedup();
         let mut out = Vector::zero();
         for f in frames {
             let mut acc: [Vec<Id>; 3] = Default::default();
-            for (ff, c) in &v.terms {
+            for (ff, c) in &lifted {
                 if *ff == f {
                     for k in 0..3 {
                         acc[k].push(c[k]);

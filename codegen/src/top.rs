@@ -173,9 +173,13 @@ impl TopModel {
         let v_p = fr.add(&mut g, &v_r, &w_x_rp);
         let v_p_c = fr.express(&mut g, &v_p, c);
         // mass centre (eq. 12)
+        // With the rolling constraint, v_R = ω × r1 n, so v_M = ω × ρ with
+        // ρ = r1 n + r2 d3 from the contact point P to M: the same function
+        // of the state as v_R + ω × r2 d3 once u1, u2 are eliminated.
         let r_rm = Vector::new(d, [zero, zero, r2]);
-        let w_x_rm = fr.cross_in(&mut g, &omega, &r_rm, d);
-        let v_m = fr.add(&mut g, &v_r, &w_x_rm);
+        let r_pr = fr.scale(&mut g, &n_vec, r1);
+        let rho = fr.add(&mut g, &r_pr, &r_rm);
+        let v_m = fr.cross_in(&mut g, &omega, &rho, c);
         let inertia = Dyadic {
             frame: d,
             m: [[i1, zero, zero], [zero, i1, zero], [zero, zero, i3]],

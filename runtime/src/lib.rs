@@ -1,6 +1,19 @@
+//! kanegen-runtime: what users run with the generated equations.
+//!
+//! The data flow: a [`models::TopModel`] (compiled by the derive macro, or
+//! [`models::TapeTop`] for a surface given at run time) is integrated by
+//! [`integrate`] (RK4, DOPRI5, DOP853 with dense output) with [`events`]
+//! located on the dense output; [`contact`] gives the contact force and the
+//! rolling check; [`eq40`] is the paper's hand-derived model; [`simulate`]
+//! drives a run (torque band, falls, loss of contact, slip) into rows.
+
+pub mod cases;
+pub mod contact;
+pub mod eq40;
 pub mod events;
 pub mod integrate;
 pub mod models;
+pub mod simulate;
 
 pub use models::{
     ContactKinematics, EvalError, SurfacePoint, TapeTop, TopModel, TopParams, checked_xdot,

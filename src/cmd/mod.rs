@@ -2,6 +2,7 @@
 //! error as one line and exits with status 2.
 
 pub mod emit;
+pub mod simulate;
 pub mod xdot;
 
 use kanegen_runtime::{TapeTop, TopModel};

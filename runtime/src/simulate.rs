@@ -1,0 +1,496 @@
+//! Simulations of the top: the model (full generated equations or eq. 40),
+//! the powered torque band, events, and the rows a user reads.
+//!
+//! The torque of the powered model, τ = T(r) − ν I₃ u₅ with T = T₀ inside the
+//! band r₃ < r < r₄, is discontinuous at the band's edges, so the band edges
+//! are terminal events of the integrator: each segment is integrated with the
+//! band state fixed, stopped exactly at the crossing, and restarted on the
+//! other side. Falling (the tilt acos(cos q₃ cos q₄) passing a limit) and loss
+//! of contact (Fn < 0) end the run; slipping (Ff/Fn > μs) is reported and ends
+//! the run only if asked.
+
+use crate::contact::{ContactForce, contact_force};
+use crate::eq40;
+use crate::events::{ClosureEvent, Direction, EventFn};
+use crate::integrate::{
+    Config, IntegrateError, Method, Output, Stats, Stop, Tolerances, integrate,
+};
+use crate::models::{TopModel, TopParams, diagnose};
+
+/// Which equations are integrated.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ModelKind {
+    /// The full nonlinear generated equations.
+    Full,
+    /// The paper's eqs. (40)-(45) (and 48) exactly as printed.
+    Eq40,
+}
+
+impl ModelKind {
+    /// The name used on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            ModelKind::Full => "full",
+            ModelKind::Eq40 => "eq40",
+        }
+    }
+}
+
+/// The powered model's torque and drag, eqs. (48)-(49) in the full model.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Powered {
+    /// Torque constant T₀ inside the band, dyne cm (paper: about 85).
+    pub torque: f64,
+    /// Inner band radius r₃, cm (0.6).
+    pub r3: f64,
+    /// Outer band radius r₄, cm (2.5).
+    pub r4: f64,
+    /// Aerodynamic drag coefficient ν, 1/s (0.09).
+    pub nu: f64,
+}
+
+impl Powered {
+    /// The paper's values: 85 dyne cm, 0.6 cm, 2.5 cm, 0.09 1/s.
+    pub fn paper() -> Powered {
+        Powered {
+            torque: 85.0,
+            r3: 0.6,
+            r4: 2.5,
+            nu: 0.09,
+        }
+    }
+}
+
+/// Settings of a simulation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SimConfig {
+    /// The equations.
+    pub model: ModelKind,
+    /// Physical parameters.
+    pub params: TopParams,
+    /// Torque band and drag; None: unpowered.
+    pub powered: Option<Powered>,
+    /// Integrator.
+    pub method: Method,
+    /// Relative tolerance (adaptive methods).
+    pub rtol: f64,
+    /// Absolute tolerance (adaptive methods).
+    pub atol: f64,
+    /// Output rows.
+    pub output: Output,
+    /// Fall limit on the tilt acos(cos q3 cos q4), degrees.
+    pub fall_limit_deg: f64,
+    /// Static friction coefficient for the slip check.
+    pub mu_s: f64,
+    /// End the run when the top would slip.
+    pub slip_terminal: bool,
+    /// Largest number of steps per segment.
+    pub max_steps: usize,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        SimConfig {
+            model: ModelKind::Full,
+            params: TopParams::paper(),
+            powered: None,
+            method: Method::Dop853,
+            rtol: 1e-10,
+            atol: 1e-10,
+            output: Output::Steps,
+            fall_limit_deg: 60.0,
+            mu_s: 0.3,
+            slip_terminal: false,
+            max_steps: 2_000_000,
+        }
+    }
+}
+
+/// What happened during a run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EventKind {
+    /// Entered the torque band.
+    BandEnter,
+    /// Left the torque band.
+    BandExit,
+    /// The tilt passed the fall limit (terminal).
+    Fell,
+    /// The normal force became negative (terminal).
+    LostContact,
+    /// Ff/Fn exceeded μs (terminal only if asked).
+    Slip,
+}
+
+impl EventKind {
+    /// Short name, as in the CSV comments.
+    pub fn name(self) -> &'static str {
+        match self {
+            EventKind::BandEnter => "band_enter",
+            EventKind::BandExit => "band_exit",
+            EventKind::Fell => "fell",
+            EventKind::LostContact => "lost_contact",
+            EventKind::Slip => "slip",
+        }
+    }
+}
+
+/// One located event.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Event {
+    /// Time, s.
+    pub t: f64,
+    /// Kind.
+    pub kind: EventKind,
+    /// Human-readable detail.
+    pub detail: String,
+}
+
+/// One output row.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Row {
+    /// Time, s.
+    pub t: f64,
+    /// State.
+    pub x: [f64; 8],
+    /// Normal force, dyne.
+    pub fn_: f64,
+    /// Friction force, dyne.
+    pub ff: f64,
+    /// Energy, erg.
+    pub energy: f64,
+}
+
+/// How a run ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum End {
+    /// Reached the final time.
+    Finished,
+    /// A terminal event.
+    Stopped(EventKind),
+}
+
+/// The result of a run.
+#[derive(Clone, Debug)]
+pub struct Trajectory {
+    /// Output rows.
+    pub rows: Vec<Row>,
+    /// Events in time order.
+    pub events: Vec<Event>,
+    /// How it ended.
+    pub end: End,
+    /// Final time reached.
+    pub t_end: f64,
+    /// Final state.
+    pub x_end: [f64; 8],
+    /// Work, summed over segments.
+    pub stats: Stats,
+    /// Number of integration segments (band restarts + 1).
+    pub segments: usize,
+}
+
+/// A run that could not be completed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimError {
+    /// Bad settings or initial state.
+    #[error("invalid simulation input: {0}")]
+    Invalid(String),
+    /// The integrator failed (with time, state and cause).
+    #[error("{0}")]
+    Integrate(#[from] IntegrateError),
+}
+
+/// r = √(q1² + q2²).
+pub fn radius(x: &[f64; 8]) -> f64 {
+    x[0].hypot(x[1])
+}
+
+/// The tilt of the symmetry axis from the vertical, acos(cos q3 cos q4), rad.
+pub fn tilt(x: &[f64; 8]) -> f64 {
+    (x[2].cos() * x[3].cos()).clamp(-1.0, 1.0).acos()
+}
+
+/// The right-hand side of one segment.
+struct Rhs<'a, M: TopModel + ?Sized> {
+    model: &'a M,
+    cfg: &'a SimConfig,
+    /// Torque constant in force during this segment (0 outside the band).
+    band_torque: f64,
+    /// The last contact force computed (the contact and slip events ask for
+    /// the same state one after the other).
+    cache: std::cell::Cell<Option<([f64; 8], Option<ContactForce>)>>,
+}
+
+impl<M: TopModel + ?Sized> Rhs<'_, M> {
+    fn eval(&self, x: &[f64; 8]) -> Result<[f64; 8], String> {
+        let p = &self.cfg.params;
+        let nu = self.cfg.powered.map_or(0.0, |w| w.nu);
+        let xd = match self.cfg.model {
+            ModelKind::Full => {
+                let tau = self.band_torque - nu * p.i3 * x[7];
+                self.model.xdot(x, p, tau)
+            }
+            ModelKind::Eq40 => {
+                let u5dot = self.band_torque / p.i3 - nu * x[7];
+                eq40::xdot_as_printed(self.model, x, p, u5dot)
+            }
+        };
+        if xd.iter().all(|v| v.is_finite()) {
+            Ok(xd)
+        } else {
+            Err(diagnose(self.model, x, p).to_string())
+        }
+    }
+
+    /// Contact force at `x` in the full model (for both model kinds: the
+    /// force the rolling constraint needs at that state).
+    fn contact(&self, x: &[f64; 8]) -> Option<ContactForce> {
+        if let Some((cx, c)) = self.cache.get()
+            && cx == *x
+        {
+            return c;
+        }
+        let c = self.contact_uncached(x);
+        self.cache.set(Some((*x, c)));
+        c
+    }
+
+    fn contact_uncached(&self, x: &[f64; 8]) -> Option<ContactForce> {
+        let p = &self.cfg.params;
+        let nu = self.cfg.powered.map_or(0.0, |w| w.nu);
+        let tau = self.band_torque - nu * p.i3 * x[7];
+        let xd = self.model.xdot(x, p, tau);
+        if !xd.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+        Some(contact_force(self.model, x, p, [xd[5], xd[6], xd[7]]))
+    }
+}
+
+/// Simulates from `x0` over `[0, duration]`.
+pub fn simulate<M: TopModel + ?Sized>(
+    model: &M,
+    x0: [f64; 8],
+    duration: f64,
+    cfg: &SimConfig,
+) -> Result<Trajectory, SimError> {
+    if !x0.iter().all(|v| v.is_finite()) {
+        return Err(SimError::Invalid("the initial state is not finite".into()));
+    }
+    if !(duration.is_finite() && duration > 0.0) {
+        return Err(SimError::Invalid(format!(
+            "the duration must be positive, got {duration}"
+        )));
+    }
+    if !(cfg.fall_limit_deg > 0.0 && cfg.fall_limit_deg <= 180.0) {
+        return Err(SimError::Invalid(
+            "the fall limit must be in (0, 180] degrees".into(),
+        ));
+    }
+    if let Some(pw) = cfg.powered
+        && !(pw.r3 >= 0.0
+            && pw.r4 > pw.r3
+            && pw.torque.is_finite()
+            && pw.nu.is_finite()
+            && pw.nu >= 0.0)
+    {
+        return Err(SimError::Invalid(
+            "the torque band needs 0 <= r3 < r4 and finite torque and nu >= 0".into(),
+        ));
+    }
+    let p = cfg.params;
+    let fall = cfg.fall_limit_deg.to_radians();
+    let mut icfg = Config::new(cfg.method, Tolerances::scalar(cfg.rtol, cfg.atol));
+    icfg.max_steps = cfg.max_steps;
+    let requested: Option<Vec<f64>> = match &cfg.output {
+        Output::Steps => None,
+        Output::At(ts) => Some(ts.clone()),
+        Output::Grid(dt) => {
+            if !(dt.is_finite() && *dt > 0.0) {
+                return Err(SimError::Invalid(format!(
+                    "the grid step must be positive, got {dt}"
+                )));
+            }
+            let n = (duration / dt - 1e-9).floor() as usize;
+            let mut v: Vec<f64> = (0..=n).map(|k| k as f64 * dt).collect();
+            v.push(duration);
+            Some(v)
+        }
+    };
+    if let Some(ts) = &requested
+        && let Some(bad) = ts.iter().find(|t| !(**t >= 0.0 && **t <= duration))
+    {
+        return Err(SimError::Invalid(format!(
+            "output time {bad} is outside the run [0, {duration}]"
+        )));
+    }
+    let mut rows: Vec<Row> = Vec::new();
+    let mut events: Vec<Event> = Vec::new();
+    let mut stats = Stats::default();
+    let mut t = 0.0;
+    let mut x = x0;
+    let mut segments = 0usize;
+    let mut end = End::Finished;
+    loop {
+        segments += 1;
+        let inside = cfg.powered.is_some_and(|pw| {
+            let r = radius(&x);
+            r > pw.r3 && r < pw.r4
+        });
+        let band_torque = match cfg.powered {
+            Some(pw) if inside => pw.torque,
+            _ => 0.0,
+        };
+        let rhs = Rhs {
+            model,
+            cfg,
+            band_torque,
+            cache: std::cell::Cell::new(None),
+        };
+        let mut sys = |_t: f64, x: &[f64; 8]| rhs.eval(x);
+        let fall_ev = ClosureEvent::new("fell", Direction::Rising, true, |_t, x: &[f64; 8]| {
+            tilt(x) - fall
+        });
+        let contact_ev = ClosureEvent::new(
+            "lost_contact",
+            Direction::Falling,
+            true,
+            |_t, x: &[f64; 8]| rhs.contact(x).map_or(f64::NAN, |c| c.normal),
+        );
+        let slip_ev = ClosureEvent::new(
+            "slip",
+            Direction::Rising,
+            cfg.slip_terminal,
+            |_t, x: &[f64; 8]| {
+                rhs.contact(x)
+                    .map_or(f64::NAN, |c| c.friction - cfg.mu_s * c.normal)
+            },
+        );
+        let (r3, r4) = cfg
+            .powered
+            .map_or((f64::NAN, f64::NAN), |pw| (pw.r3, pw.r4));
+        let r3_ev = ClosureEvent::new(
+            "band_r3",
+            Direction::Either,
+            true,
+            move |_t, x: &[f64; 8]| radius(x) - r3,
+        );
+        let r4_ev = ClosureEvent::new(
+            "band_r4",
+            Direction::Either,
+            true,
+            move |_t, x: &[f64; 8]| radius(x) - r4,
+        );
+        let mut evs: Vec<&dyn EventFn<8>> = vec![&fall_ev, &contact_ev, &slip_ev];
+        if cfg.powered.is_some() {
+            evs.push(&r3_ev);
+            evs.push(&r4_ev);
+        }
+        icfg.output = match &requested {
+            None => Output::Steps,
+            Some(ts) => Output::At(ts.iter().copied().filter(|&s| s >= t).collect()),
+        };
+        let first_segment = segments == 1;
+        let mut seg_rows: Vec<(f64, [f64; 8])> = Vec::new();
+        let mut skip_first = requested.is_none() && !first_segment;
+        let mut observer = |tt: f64, xx: &[f64; 8]| {
+            // a restarted segment's first row repeats the previous segment's last
+            if skip_first {
+                skip_first = false;
+                return;
+            }
+            seg_rows.push((tt, *xx));
+        };
+        let out = integrate(&mut sys, t, x, duration, &icfg, &evs, &mut observer)?;
+        stats.accepted += out.stats.accepted;
+        stats.rejected += out.stats.rejected;
+        stats.evaluations += out.stats.evaluations;
+        for (tt, xx) in seg_rows {
+            let c = rhs.contact(&xx);
+            rows.push(Row {
+                t: tt,
+                x: xx,
+                fn_: c.map_or(f64::NAN, |c| c.normal),
+                ff: c.map_or(f64::NAN, |c| c.friction),
+                energy: model.energy(&xx, &p),
+            });
+        }
+        for h in &out.events {
+            let kind = match h.name.as_str() {
+                "fell" => EventKind::Fell,
+                "lost_contact" => EventKind::LostContact,
+                "slip" => EventKind::Slip,
+                _ => {
+                    if radius(&h.x) > if h.name == "band_r3" { r3 } else { r4 } {
+                        if h.name == "band_r3" {
+                            EventKind::BandEnter
+                        } else {
+                            EventKind::BandExit
+                        }
+                    } else if h.name == "band_r3" {
+                        EventKind::BandExit
+                    } else {
+                        EventKind::BandEnter
+                    }
+                }
+            };
+            let detail = match kind {
+                EventKind::Fell => format!(
+                    "tilt {:.2} deg > {:.2} deg",
+                    tilt(&h.x).to_degrees(),
+                    cfg.fall_limit_deg
+                ),
+                EventKind::LostContact => "normal force fell below zero".to_string(),
+                EventKind::Slip => {
+                    let c = rhs.contact(&h.x);
+                    format!(
+                        "Ff/Fn = {:.4} > mu_s = {}",
+                        c.map_or(f64::NAN, |c| c.ratio()),
+                        cfg.mu_s
+                    )
+                }
+                EventKind::BandEnter | EventKind::BandExit => format!("r = {:.6} cm", radius(&h.x)),
+            };
+            events.push(Event {
+                t: h.t,
+                kind,
+                detail,
+            });
+        }
+        t = out.t;
+        x = out.x;
+        match out.stop {
+            Stop::Finished => break,
+            Stop::Event { index, .. } => {
+                let name = evs[index].name();
+                match name {
+                    "fell" => {
+                        end = End::Stopped(EventKind::Fell);
+                        break;
+                    }
+                    "lost_contact" => {
+                        end = End::Stopped(EventKind::LostContact);
+                        break;
+                    }
+                    "slip" => {
+                        end = End::Stopped(EventKind::Slip);
+                        break;
+                    }
+                    _ => {
+                        if t >= duration {
+                            break;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    Ok(Trajectory {
+        rows,
+        events,
+        end,
+        t_end: t,
+        x_end: x,
+        stats,
+        segments,
+    })
+}

@@ -1,0 +1,324 @@
+//! `kanegen simulate`: integrate the top and write its trajectory as CSV.
+
+use std::io::Write;
+
+use kanegen_runtime::cases;
+use kanegen_runtime::integrate::{Method, Output};
+use kanegen_runtime::simulate::{End, ModelKind, Powered, SimConfig, Trajectory, simulate};
+
+use super::{CliError, Model, fmt17, parse_numbers};
+
+/// Arguments of `kanegen simulate`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct Args {
+    /// Table 2 case 1..4 (initial state and duration).
+    #[arg(long, conflicts_with = "x0")]
+    pub case: Option<usize>,
+    /// Initial state q1,q2,q3,q4,q5,u3,u4,u5 (cm, rad, rad/s).
+    #[arg(long, allow_hyphen_values = true)]
+    pub x0: Option<String>,
+    /// Duration, s (default: the case's, required with --x0).
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Surface h(x, y): a Rust expression in x and y, or a built-in (bowl, flat, paraboloid).
+    #[arg(long, default_value = "bowl")]
+    pub surface: String,
+    /// Evaluate built-ins on the tape instead of the compiled code.
+    #[arg(long)]
+    pub tape: bool,
+    /// Powered model: torque in the band r3 < r < r4 and drag, eqs. (48)-(49).
+    #[arg(long)]
+    pub powered: bool,
+    /// Torque constant in the band, dyne cm.
+    #[arg(long, default_value_t = 85.0)]
+    pub torque: f64,
+    /// Inner radius of the torque band, cm.
+    #[arg(long, default_value_t = 0.6)]
+    pub r3: f64,
+    /// Outer radius of the torque band, cm.
+    #[arg(long, default_value_t = 2.5)]
+    pub r4: f64,
+    /// Aerodynamic drag coefficient nu, 1/s.
+    #[arg(long, default_value_t = 0.09)]
+    pub nu: f64,
+    /// Equations: full (generated) or eq40 (the paper's, as printed).
+    #[arg(long, default_value = "full")]
+    pub model: String,
+    /// Integrator: dop853, dopri5 or rk4.
+    #[arg(long, default_value = "dop853")]
+    pub integrator: String,
+    /// Relative tolerance (adaptive integrators).
+    #[arg(long, default_value_t = 1e-10)]
+    pub rtol: f64,
+    /// Absolute tolerance (adaptive integrators).
+    #[arg(long, default_value_t = 1e-10)]
+    pub atol: f64,
+    /// Step, s (rk4).
+    #[arg(long)]
+    pub step: Option<f64>,
+    /// Output only at these times (from the dense output), comma-separated.
+    #[arg(long)]
+    pub at: Option<String>,
+    /// Output on a fixed grid with this spacing, s.
+    #[arg(long, conflicts_with = "at")]
+    pub grid: Option<f64>,
+    /// Fall limit on the tilt acos(cos q3 cos q4), degrees.
+    #[arg(long, default_value_t = 60.0)]
+    pub fall_limit: f64,
+    /// Static friction coefficient for the slip check.
+    #[arg(long, default_value_t = 0.3)]
+    pub mu_s: f64,
+    /// End the run when the top would slip.
+    #[arg(long)]
+    pub stop_on_slip: bool,
+    /// Write the CSV here (default: standard output).
+    #[arg(long)]
+    pub out: Option<std::path::PathBuf>,
+}
+
+/// Resolved inputs of a run.
+pub struct Run {
+    /// Initial state.
+    pub x0: [f64; 8],
+    /// Duration.
+    pub duration: f64,
+    /// Settings.
+    pub cfg: SimConfig,
+}
+
+fn positive(name: &str, v: f64) -> Result<f64, CliError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(CliError::arg(
+            name,
+            format!("expected a positive number, got {v}"),
+        ))
+    }
+}
+
+/// Parses the method and tolerances shared by `simulate` and `paper`.
+pub fn method(
+    integrator: &str,
+    step: Option<f64>,
+    rtol: f64,
+    atol: f64,
+) -> Result<Method, CliError> {
+    positive("--rtol", rtol)?;
+    positive("--atol", atol)?;
+    match integrator {
+        "dop853" => Ok(Method::Dop853),
+        "dopri5" => Ok(Method::Dopri5),
+        "rk4" => {
+            let h =
+                step.ok_or_else(|| CliError::arg("--step", "rk4 needs a step, e.g. --step 1e-4"))?;
+            Ok(Method::Rk4 {
+                step: positive("--step", h)?,
+            })
+        }
+        other => Err(CliError::arg(
+            "--integrator",
+            format!("unknown integrator `{other}` (dop853, dopri5, rk4)"),
+        )),
+    }
+}
+
+impl Args {
+    /// Checks and resolves the arguments.
+    pub fn resolve(&self) -> Result<Run, CliError> {
+        let (x0, dur) = match (&self.case, &self.x0) {
+            (Some(n), _) => {
+                let c = cases::case(*n).ok_or_else(|| {
+                    CliError::arg("--case", format!("expected 1, 2, 3 or 4, got {n}"))
+                })?;
+                (c.x0, self.duration.unwrap_or(c.duration))
+            }
+            (None, Some(s)) => {
+                let v = parse_numbers(s).map_err(|e| CliError::arg("--x0", e))?;
+                let x: [f64; 8] = v.try_into().map_err(|v: Vec<f64>| {
+                    CliError::arg(
+                        "--x0",
+                        format!(
+                            "expected 8 numbers q1,q2,q3,q4,q5,u3,u4,u5, found {}",
+                            v.len()
+                        ),
+                    )
+                })?;
+                let d = self
+                    .duration
+                    .ok_or_else(|| CliError::arg("--duration", "required with --x0"))?;
+                (x, d)
+            }
+            (None, None) => {
+                return Err(CliError(
+                    "give --case 1..4 or --x0 q1,...,u5 --duration T".into(),
+                ));
+            }
+        };
+        let duration = positive("--duration", dur)?;
+        let model = match self.model.as_str() {
+            "full" => ModelKind::Full,
+            "eq40" => ModelKind::Eq40,
+            other => {
+                return Err(CliError::arg(
+                    "--model",
+                    format!("unknown model `{other}` (full, eq40)"),
+                ));
+            }
+        };
+        let method = method(&self.integrator, self.step, self.rtol, self.atol)?;
+        let output = match (&self.at, self.grid) {
+            (Some(s), _) => {
+                let ts = parse_numbers(s).map_err(|e| CliError::arg("--at", e))?;
+                if ts.is_empty() {
+                    return Err(CliError::arg("--at", "expected at least one time"));
+                }
+                if let Some(t) = ts.iter().find(|t| !(**t >= 0.0 && **t <= duration)) {
+                    return Err(CliError::arg(
+                        "--at",
+                        format!("time {t} is outside the run [0, {duration}]"),
+                    ));
+                }
+                if ts.windows(2).any(|w| w[1] < w[0]) {
+                    return Err(CliError::arg("--at", "times must be in increasing order"));
+                }
+                Output::At(ts)
+            }
+            (None, Some(dt)) => Output::Grid(positive("--grid", dt)?),
+            (None, None) => Output::Steps,
+        };
+        let fall = self.fall_limit;
+        if !(fall > 0.0 && fall <= 180.0) {
+            return Err(CliError::arg(
+                "--fall-limit",
+                format!("expected degrees in (0, 180], got {fall}"),
+            ));
+        }
+        let mu_s = positive("--mu-s", self.mu_s)?;
+        let powered = if self.powered {
+            if !(self.r3 >= 0.0 && self.r4 > self.r3 && self.r4.is_finite()) {
+                return Err(CliError::arg("--r3/--r4", "expected 0 <= r3 < r4"));
+            }
+            if !self.torque.is_finite() {
+                return Err(CliError::arg("--torque", "expected a finite number"));
+            }
+            if !(self.nu >= 0.0 && self.nu.is_finite()) {
+                return Err(CliError::arg("--nu", "expected a non-negative number"));
+            }
+            Some(Powered {
+                torque: self.torque,
+                r3: self.r3,
+                r4: self.r4,
+                nu: self.nu,
+            })
+        } else {
+            None
+        };
+        Ok(Run {
+            x0,
+            duration,
+            cfg: SimConfig {
+                model,
+                powered,
+                method,
+                rtol: self.rtol,
+                atol: self.atol,
+                output,
+                fall_limit_deg: fall,
+                mu_s,
+                slip_terminal: self.stop_on_slip,
+                ..SimConfig::default()
+            },
+        })
+    }
+}
+
+/// The CSV text of a trajectory: header, rows, then `# event` lines.
+pub fn csv(tr: &Trajectory) -> String {
+    let mut s = String::from("t,q1,q2,q3,q4,q5,u3,u4,u5,fn,ff,energy\n");
+    for r in &tr.rows {
+        let mut v = vec![fmt17(r.t)];
+        v.extend(r.x.iter().map(|x| fmt17(*x)));
+        for y in [r.fn_, r.ff, r.energy] {
+            v.push(if y.is_finite() {
+                fmt17(y)
+            } else {
+                String::new()
+            });
+        }
+        s.push_str(&v.join(","));
+        s.push('\n');
+    }
+    for e in &tr.events {
+        s.push_str(&format!(
+            "# event {},{},{}\n",
+            fmt17(e.t),
+            e.kind.name(),
+            e.detail
+        ));
+    }
+    s
+}
+
+/// Writes `text` to `path` through a temporary file in the same directory.
+pub fn write_atomic(path: &std::path::Path, text: &[u8], arg: &str) -> Result<(), CliError> {
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(std::path::Path::new("."));
+    let name = path
+        .file_name()
+        .ok_or_else(|| CliError::arg(arg, format!("`{}` is not a file path", path.display())))?;
+    let tmp = dir.join(format!(
+        ".{}.tmp{}",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
+    let res = std::fs::File::create(&tmp)
+        .and_then(|mut f| f.write_all(text).and_then(|_| f.sync_all()))
+        .and_then(|_| std::fs::rename(&tmp, path));
+    if let Err(e) = res {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(CliError::arg(
+            arg,
+            format!("cannot write `{}`: {e}", path.display()),
+        ));
+    }
+    Ok(())
+}
+
+/// Runs the command.
+pub fn run(a: &Args) -> Result<(), CliError> {
+    let r = a.resolve()?;
+    let model = Model::new(&a.surface, a.tape)?;
+    let t0 = std::time::Instant::now();
+    let tr = simulate(model.get(), r.x0, r.duration, &r.cfg)
+        .map_err(|e| CliError(format!("simulation stopped: {e}")))?;
+    let wall = t0.elapsed();
+    let text = csv(&tr);
+    match &a.out {
+        Some(p) => write_atomic(p, text.as_bytes(), "--out")?,
+        None => {
+            let mut o = std::io::stdout().lock();
+            o.write_all(text.as_bytes())
+                .map_err(|e| CliError(format!("standard output: {e}")))?;
+        }
+    }
+    let end = match tr.end {
+        End::Finished => "finished".to_string(),
+        End::Stopped(k) => format!("stopped: {}", k.name()),
+    };
+    eprintln!(
+        "kanegen simulate: {} model, {} at t = {:.6} s; {} events; {} steps ({} rejected), {} evaluations, {} segments; wall {:.3} s",
+        r.cfg.model.name(),
+        end,
+        tr.t_end,
+        tr.events.len(),
+        tr.stats.accepted,
+        tr.stats.rejected,
+        tr.stats.evaluations,
+        tr.segments,
+        wall.as_secs_f64()
+    );
+    Ok(())
+}
