@@ -1,0 +1,5 @@
+#[derive(kanegen_derive::TopModel)]
+#[top(surface = |x| x * x)]
+pub struct S;
+
+fn main() {}

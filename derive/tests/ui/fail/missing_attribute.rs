@@ -1,0 +1,4 @@
+#[derive(kanegen_derive::TopModel)]
+pub struct S;
+
+fn main() {}

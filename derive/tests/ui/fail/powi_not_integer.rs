@@ -1,0 +1,5 @@
+#[derive(kanegen_derive::TopModel)]
+#[top(surface = |x, y| x.powi(2.5) + y)]
+pub struct S;
+
+fn main() {}

@@ -1,0 +1,5 @@
+#[derive(kanegen_derive::TopModel)]
+#[top(surface = |x, y| x * z)]
+pub struct S;
+
+fn main() {}

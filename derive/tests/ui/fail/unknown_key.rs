@@ -1,0 +1,5 @@
+#[derive(kanegen_derive::TopModel)]
+#[top(shape = |x, y| x + y)]
+pub struct S;
+
+fn main() {}
