@@ -346,6 +346,9 @@ pub fn simulate<M: TopModel + ?Sized>(
             band_torque,
             cache: std::cell::Cell::new(None),
         };
+        // a model that cannot be evaluated at the start is reported as such,
+        // before any event function sees it
+        rhs.eval(&x).map_err(|cause| IntegrateError::Model { t, x: x.to_vec(), cause })?;
         let mut sys = |_t: f64, x: &[f64; 8]| rhs.eval(x);
         let fall_ev = ClosureEvent::new("fell", Direction::Rising, true, |_t, x: &[f64; 8]| {
             tilt(x) - fall

@@ -1,0 +1,125 @@
+//! Runs of the top itself: energy conservation, order of convergence of the
+//! integrators, and the powered cases that fall and that go on.
+
+use kanegen_runtime::cases::case;
+use kanegen_runtime::integrate::{Config, Method, Output, Tolerances, integrate};
+use kanegen_runtime::simulate::{End, EventKind, ModelKind, Powered, SimConfig, simulate};
+use kanegen_runtime::{TapeTop, TopModel, TopParams};
+
+fn bowl() -> TapeTop {
+    TapeTop::new("bowl").unwrap()
+}
+
+/// Integrates the unpowered top to `t_end` and returns the final state.
+fn run(m: &TapeTop, x0: [f64; 8], t_end: f64, method: Method, rtol: f64, h: Option<f64>) -> [f64; 8] {
+    let p = TopParams::paper();
+    let mut sys = |_t: f64, x: &[f64; 8]| -> Result<[f64; 8], String> { Ok(m.xdot(x, &p, 0.0)) };
+    let mut cfg = Config::new(method, Tolerances::scalar(rtol, rtol));
+    if let Some(h) = h {
+        // a fixed step for an adaptive method: accept everything, never grow
+        cfg.h0 = Some(h);
+        cfg.h_max = h;
+    }
+    cfg.max_steps = 10_000_000;
+    integrate(&mut sys, 0.0, x0, t_end, &cfg, &[], &mut |_, _| {}).unwrap().x
+}
+
+fn max_diff(a: &[f64; 8], b: &[f64; 8]) -> f64 {
+    (0..8).map(|k| (a[k] - b[k]).abs()).fold(0.0, f64::max)
+}
+
+#[test]
+fn unpowered_case3_conserves_energy_over_30_s() {
+    let m = bowl();
+    let c = case(3).unwrap();
+    let cfg = SimConfig {
+        rtol: 1e-12,
+        atol: 1e-12,
+        ..SimConfig::default()
+    };
+    let tr = simulate(&m, c.x0, 30.0, &cfg).unwrap();
+    assert_eq!(tr.end, End::Finished);
+    let e0 = tr.rows[0].energy;
+    let drift = tr.rows.iter().map(|r| ((r.energy - e0) / e0).abs()).fold(0.0, f64::max);
+    eprintln!("Case 3, 30 s, DOP853 rtol=atol=1e-12: max relative energy drift {drift:e} over {} rows", tr.rows.len());
+    assert!(drift < 1e-10, "energy drift {drift:e}");
+    // a wrong equation would not conserve energy: the eq. (40) model does not
+    let cfg40 = SimConfig {
+        model: ModelKind::Eq40,
+        ..cfg
+    };
+    let tr40 = simulate(&m, c.x0, 5.0, &cfg40).unwrap();
+    let d40 = tr40.rows.iter().map(|r| ((r.energy - e0) / e0).abs()).fold(0.0, f64::max);
+    assert!(d40 > 1e3 * drift, "eq. (40) drift {d40:e} should be far larger");
+}
+
+#[test]
+fn rk4_converges_at_order_4_on_the_top() {
+    let m = bowl();
+    let x0 = case(4).unwrap().x0;
+    let t_end = 0.2;
+    let reference = run(&m, x0, t_end, Method::Dop853, 1e-14, None);
+    let errs: Vec<f64> = [4e-4, 2e-4, 1e-4]
+        .iter()
+        .map(|&h| max_diff(&run(&m, x0, t_end, Method::Rk4 { step: h }, 1e-6, None), &reference))
+        .collect();
+    let orders: Vec<f64> = errs.windows(2).map(|w| (w[0] / w[1]).log2()).collect();
+    eprintln!("RK4 errors {errs:?}, observed orders {orders:?}");
+    for o in orders {
+        assert!((3.7..4.3).contains(&o), "observed order {o}");
+    }
+}
+
+#[test]
+fn dop853_converges_at_order_8_on_the_top() {
+    let m = bowl();
+    let x0 = case(4).unwrap().x0;
+    let t_end = 0.2;
+    let reference = run(&m, x0, t_end, Method::Dop853, 1e-15, Some(2.5e-4));
+    let errs: Vec<f64> = [4e-3, 2e-3]
+        .iter()
+        .map(|&h| max_diff(&run(&m, x0, t_end, Method::Dop853, 1e10, Some(h)), &reference))
+        .collect();
+    let order = (errs[0] / errs[1]).log2();
+    eprintln!("DOP853 fixed-step errors {errs:?}, observed order {order}");
+    assert!((7.0..9.0).contains(&order), "observed order {order}");
+}
+
+#[test]
+fn powered_case1_falls_in_an_extended_run_and_cases_3_and_4_go_on() {
+    let m = bowl();
+    let cfg = SimConfig {
+        powered: Some(Powered::paper()),
+        ..SimConfig::default()
+    };
+    let c1 = case(1).unwrap();
+    let tr = simulate(&m, c1.x0, 10.0, &cfg).unwrap();
+    assert_eq!(tr.end, End::Finished, "powered Case 1 stands for the paper's 10 s");
+    // it never reaches the band
+    assert!(!tr.events.iter().any(|e| e.kind == EventKind::BandEnter));
+    let tr = simulate(&m, c1.x0, 15.0, &cfg).unwrap();
+    assert_eq!(tr.end, End::Stopped(EventKind::Fell), "powered Case 1 falls before 15 s");
+    eprintln!("powered Case 1 falls at t = {} s with spin {} rad/s", tr.t_end, tr.x_end[7]);
+    for n in [3, 4] {
+        let c = case(n).unwrap();
+        let tr = simulate(&m, c.x0, 30.0, &cfg).unwrap();
+        assert_eq!(tr.end, End::Finished, "powered Case {n} must not fall");
+        assert!(tr.events.iter().any(|e| e.kind == EventKind::BandEnter), "Case {n} is powered in the band");
+    }
+}
+
+#[test]
+fn output_at_requested_times_and_no_nan_at_the_cone_point() {
+    let m = bowl();
+    let cfg = SimConfig {
+        output: Output::At(vec![0.5, 1.0, 2.0]),
+        ..SimConfig::default()
+    };
+    let tr = simulate(&m, case(3).unwrap().x0, 2.0, &cfg).unwrap();
+    let ts: Vec<f64> = tr.rows.iter().map(|r| r.t).collect();
+    assert_eq!(ts, vec![0.5, 1.0, 2.0]);
+    // r = 0 is the bowl's cone point: an error naming time, state and cause, no rows
+    let err = simulate(&m, [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 300.0], 1.0, &SimConfig::default()).unwrap_err();
+    let msg = err.to_string();
+    assert!(msg.contains("t = 0") && msg.contains("not differentiable"), "{msg}");
+}
