@@ -123,3 +123,48 @@ fn output_at_requested_times_and_no_nan_at_the_cone_point() {
     let msg = err.to_string();
     assert!(msg.contains("t = 0") && msg.contains("not differentiable"), "{msg}");
 }
+
+/// The contact force uses a_M = a0 + Σ vr u̇r from the generated equations;
+/// check it against a central finite difference of v_M = Σ vr ur along a
+/// trajectory, and Z at rest on the flat surface against m g.
+#[test]
+fn contact_force_matches_finite_differences_of_the_mass_centre_velocity() {
+    use kanegen_runtime::contact::contact_force;
+    let m = bowl();
+    let p = TopParams::paper();
+    let v_m = |x: &[f64; 8]| {
+        let k = m.contact(x, &p);
+        let mut v = [0.0; 3];
+        for (i, vi) in v.iter_mut().enumerate() {
+            *vi = (0..3).map(|r| k.partial_velocity[r][i] * x[5 + r]).sum();
+        }
+        v
+    };
+    let x0 = case(4).unwrap().x0;
+    for t in [0.1, 0.37, 0.8] {
+        let x = run(&m, x0, t, Method::Dop853, 1e-14, None);
+        let xd = m.xdot(&x, &p, 0.0);
+        let c = contact_force(&m, &x, &p, [xd[5], xd[6], xd[7]]);
+        // central differences at h and h/2, combined by Richardson extrapolation
+        let diff = |h: f64| {
+            let xp = run(&m, x, h, Method::Dop853, 1e-14, None);
+            let xm = run(&m, x0, t - h, Method::Dop853, 1e-14, None);
+            let (vp, vm) = (v_m(&xp), v_m(&xm));
+            [0, 1, 2].map(|i| (vp[i] - vm[i]) / (2.0 * h))
+        };
+        let (d1, d2) = (diff(4e-5), diff(2e-5));
+        for i in 0..3 {
+            let a_fd = (4.0 * d2[i] - d1[i]) / 3.0;
+            let a = (c.z[i] - if i == 2 { p.m * p.g } else { 0.0 }) / p.m;
+            let scale = a.abs().max(10.0);
+            assert!((a - a_fd).abs() / scale < 1e-6, "t = {t}, component {i}: {a} vs finite difference {a_fd}");
+        }
+        // Fn along n, Ff in the tangent plane: they recompose |Z|
+        let z2: f64 = c.z.iter().map(|v| v * v).sum();
+        assert!((c.normal.powi(2) + c.friction.powi(2) - z2).abs() < 1e-9 * z2);
+    }
+    let flat = TapeTop::new("flat").unwrap();
+    let x = [0.3, -0.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+    let c = contact_force(&flat, &x, &p, [0.0; 3]);
+    assert!((c.normal - p.m * p.g).abs() < 1e-9 && c.friction.abs() < 1e-9);
+}
