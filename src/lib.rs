@@ -3,3 +3,5 @@
 
 pub mod builtin;
 pub mod cmd;
+pub mod plot;
+pub mod workload;

@@ -45,7 +45,13 @@ fn compare(a: &dyn TopModel, b: &dyn TopModel, n: usize) -> f64 {
             worst = worst.max(rel(xa[k], xb[k], scale));
         }
         let (sa, sb) = (a.surface(x[0], x[1]), b.surface(x[0], x[1]));
-        for (u, v) in [(sa.h, sb.h), (sa.hx, sb.hx), (sa.hxx, sb.hxx), (sa.hxy, sb.hxy), (sa.hyy, sb.hyy)] {
+        for (u, v) in [
+            (sa.h, sb.h),
+            (sa.hx, sb.hx),
+            (sa.hxx, sb.hxx),
+            (sa.hxy, sb.hxy),
+            (sa.hyy, sb.hyy),
+        ] {
             worst = worst.max(rel(u, v, v.abs().max(1e-3)));
         }
         let (ea, eb) = (a.energy(&x, &p), b.energy(&x, &p));
@@ -61,7 +67,11 @@ fn compare(a: &dyn TopModel, b: &dyn TopModel, n: usize) -> f64 {
 
 #[test]
 fn compiled_builtins_agree_with_the_tape() {
-    for (name, compiled) in [("bowl", &Bowl as &dyn TopModel), ("flat", &Flat), ("paraboloid", &Paraboloid)] {
+    for (name, compiled) in [
+        ("bowl", &Bowl as &dyn TopModel),
+        ("flat", &Flat),
+        ("paraboloid", &Paraboloid),
+    ] {
         let tape = TapeTop::new(name).unwrap();
         let w = compare(compiled, &tape, 200);
         assert!(w < 1e-13, "{name}: compiled and tape differ by {w:e}");

@@ -74,38 +74,93 @@ impl Graph {
                 if self.is_num(da, 0.0) {
                     return da;
                 }
-                let outer = match f {
-                    Func::Sin => self.cos(a),
-                    Func::Cos => {
-                        let si = self.sin(a);
-                        self.neg(si)
-                    }
-                    Func::Tan => {
-                        let t = self.tan(a);
-                        let t2 = self.pow(t, 2.0);
-                        self.add_terms(1.0, &[(t2, 1.0)])
-                    }
-                    Func::Exp => id,
-                    Func::Ln => self.pow(a, -1.0),
-                    Func::Abs => self.div(a, id),
-                };
+                let outer = self.outer_derivative(f, a, id);
                 self.mul(outer, da)
             }
         }
     }
 
+    /// `f′(a)` for the node `id = f(a)`.
+    fn outer_derivative(&mut self, f: Func, a: Id, id: Id) -> Id {
+        match f {
+            Func::Sin => self.cos(a),
+            Func::Cos => {
+                let si = self.sin(a);
+                self.neg(si)
+            }
+            Func::Tan => {
+                let t = self.tan(a);
+                let t2 = self.pow(t, 2.0);
+                self.add_terms(1.0, &[(t2, 1.0)])
+            }
+            Func::Exp => id,
+            Func::Ln => self.pow(a, -1.0),
+            Func::Abs => self.div(a, id),
+        }
+    }
+
     /// Total time derivative `de/dt = Σ ∂e/∂sᵢ · ṡᵢ` given the rates of the
     /// symbols that vary in time (coordinates and speeds).
+    ///
+    /// Computed forward, node by node in id order: each shared subexpression
+    /// gets one derivative node (`ḣx = hxx·q̇1 + hxy·q̇2`, say) that its
+    /// parents use, instead of one partial derivative per symbol summed at
+    /// the top. The result is the same function.
     pub fn time_derivative(&mut self, e: Id, rates: &[(SymId, Id)]) -> Id {
-        let mut terms = Vec::with_capacity(rates.len());
-        for &(s, rate) in rates {
-            let d = self.diff(e, s);
-            if !self.is_num(d, 0.0) {
-                let t = self.mul(d, rate);
-                terms.push((t, 1.0));
-            }
+        let order = self.reachable(&[e]);
+        let mut d: std::collections::HashMap<Id, Id> =
+            std::collections::HashMap::with_capacity(order.len());
+        let zero = self.num(0.0);
+        for id in order {
+            let r = match self.node(id).clone() {
+                Node::Num(_) => zero,
+                Node::Sym(_) => {
+                    let mut terms = Vec::new();
+                    for &(s, rate) in rates {
+                        let p = self.diff(id, s);
+                        if !self.is_num(p, 0.0) {
+                            terms.push((self.mul(p, rate), 1.0));
+                        }
+                    }
+                    self.add_terms(0.0, &terms)
+                }
+                Node::Add(_, terms) => {
+                    let t: Vec<(Id, f64)> = terms.iter().map(|(t, c)| (d[t], c.get())).collect();
+                    self.add_terms(0.0, &t)
+                }
+                Node::Mul(factors) => {
+                    let mut terms = Vec::with_capacity(factors.len());
+                    for (i, (b, e)) in factors.iter().enumerate() {
+                        let db = d[b];
+                        if self.is_num(db, 0.0) {
+                            continue;
+                        }
+                        let mut f: Vec<(Id, f64)> = factors
+                            .iter()
+                            .enumerate()
+                            .map(|(j, (bj, ej))| {
+                                (*bj, if i == j { ej.get() - 1.0 } else { ej.get() })
+                            })
+                            .collect();
+                        f.push((db, 1.0));
+                        let p = self.mul_factors(&f);
+                        terms.push((p, e.get()));
+                    }
+                    self.add_terms(0.0, &terms)
+                }
+                Node::Call(f, a) => {
+                    let da = d[&a];
+                    if self.is_num(da, 0.0) {
+                        zero
+                    } else {
+                        let outer = self.outer_derivative(f, a, id);
+                        self.mul(outer, da)
+                    }
+                }
+            };
+            d.insert(id, r);
         }
-        self.add_terms(0.0, &terms)
+        d[&e]
     }
 }
 

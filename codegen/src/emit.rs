@@ -6,8 +6,9 @@
 //! only the parentheses the tape's evaluation order needs, sine and cosine of
 //! the same argument from one `sin_cos`, no loops, no allocation, no calls
 //! other than f64 methods. `xdot` solves `M u̇ = f` inline by an unrolled
-//! Cholesky factorisation (M is symmetric positive definite; a non-positive
-//! pivot gives NaN, which the runtime reports).
+//! LDLᵀ factorisation (M is symmetric positive definite; a non-positive
+//! pivot gives NaN through a square root of the smallest pivot, which the
+//! runtime reports).
 
 use std::path::{Path, PathBuf};
 
@@ -409,25 +410,25 @@ fn emit_tapes(t: &Tapes) -> (TokenStream, TokenStream) {
     let (f0, f1, f2) = (&xo[8], &xo[9], &xo[10]);
     let xdot_fn = quote! {
         /// The state derivative (q̇1, q̇2, q̇3, q̇4, q̇5, u̇3, u̇4, u̇5) in one pass,
-        /// solving M u̇ = f by Cholesky. NaN if M is not positive definite.
+        /// solving M u̇ = f by an LDLᵀ factorisation. NaN if M is not positive definite.
         #[inline]
         pub fn xdot(x: &[f64; 8], p: &[f64; 6], tau: f64) -> [f64; 8] {
             #(#xs)*
-            let l00 = (#a00).sqrt();
-            let i00 = 1.0 / l00;
-            let l10 = #a01 * i00;
-            let l20 = #a02 * i00;
-            let l11 = (#a11 - l10 * l10).sqrt();
-            let i11 = 1.0 / l11;
-            let l21 = (#a12 - l20 * l10) * i11;
-            let l22 = (#a22 - l20 * l20 - l21 * l21).sqrt();
-            let i22 = 1.0 / l22;
-            let y0 = #f0 * i00;
-            let y1 = (#f1 - l10 * y0) * i11;
-            let y2 = (#f2 - l20 * y0 - l21 * y1) * i22;
-            let w5 = y2 * i22;
-            let w4 = (y1 - l21 * w5) * i11;
-            let w3 = (y0 - l10 * w4 - l20 * w5) * i00;
+            let i0 = 1.0 / #a00;
+            let l10 = #a01 * i0;
+            let l20 = #a02 * i0;
+            let d1 = #a11 - l10 * #a01;
+            let i1 = 1.0 / d1;
+            let e21 = #a12 - l20 * #a01;
+            let l21 = e21 * i1;
+            let d2 = #a22 - l20 * #a02 - l21 * e21;
+            // NaN unless every pivot is positive, i.e. M is positive definite
+            let d2 = d2 + 0.0 * (#a00).min(d1).min(d2).sqrt();
+            let y1 = #f1 - l10 * #f0;
+            let y2 = #f2 - l20 * #f0 - l21 * y1;
+            let w5 = y2 / d2;
+            let w4 = y1 * i1 - l21 * w5;
+            let w3 = #f0 * i0 - l10 * w4 - l20 * w5;
             [#u1, #u2, x[5], x[6], x[7], w3, w4, w5]
         }
     };

@@ -210,6 +210,12 @@ impl Graph {
         self.diff_memo.clear();
     }
 
+    /// Interns a node that is already canonical (children remapped in an
+    /// order-preserving way from another graph). For the lowering's workspace.
+    pub(crate) fn intern_canonical(&mut self, n: Node) -> Id {
+        self.intern(n)
+    }
+
     fn intern(&mut self, n: Node) -> Id {
         if let Some(&id) = self.lookup.get(&n) {
             return id;

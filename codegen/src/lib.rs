@@ -11,6 +11,8 @@ pub mod emit;
 pub mod expr;
 pub mod frame;
 pub mod kane;
+pub mod linearize;
+pub mod paper;
 pub mod print;
 pub mod surface;
 pub mod tape;

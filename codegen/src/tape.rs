@@ -10,12 +10,12 @@
 //! a tape as Rust; [`Tape::eval`] interprets it, so equations derived at run
 //! time are evaluated without compiling anything.
 
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 
-use crate::expr::{Graph, Id, Node, SymId};
+use crate::expr::{Func, Graph, Id, Node, Num, SymId};
 
 /// An instruction's operation.
-#[derive(Clone, Copy, PartialEq, Debug)]
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
 pub enum Op {
     /// `a + b`
     Add,
@@ -106,23 +106,21 @@ pub struct Tape {
     pub outputs: Vec<u32>,
 }
 
-struct Builder<'g> {
-    g: &'g Graph,
-    n_inputs: usize,
-    consts: Vec<f64>,
-    const_lookup: HashMap<u64, u32>,
-    instrs: Vec<Instr>,
-    instr_lookup: HashMap<((u8, i32), u32, u32), u32>,
-    reg_of: HashMap<Id, u32>,
-    const_base: u32,
-}
-
 /// Registers of instructions are numbered after inputs and constants; while
 /// building we do not know how many constants there will be, so instruction
 /// registers are provisionally tagged with a high bit and renumbered at the end.
 const INSTR_TAG: u32 = 1 << 31;
 
-impl Builder<'_> {
+/// Appends hash-consed instructions and constants.
+struct Emitter {
+    const_base: u32,
+    consts: Vec<f64>,
+    const_lookup: HashMap<u64, u32>,
+    instrs: Vec<Instr>,
+    instr_lookup: HashMap<((u8, i32), u32, u32), u32>,
+}
+
+impl Emitter {
     fn konst(&mut self, v: f64) -> u32 {
         let bits = if v == 0.0 { 0 } else { v.to_bits() };
         if let Some(&r) = self.const_lookup.get(&bits) {
@@ -150,27 +148,8 @@ impl Builder<'_> {
         r
     }
 
-    /// `|e|`-th power of `b`, for the magnitude of an exponent.
-    fn power(&mut self, b: u32, e: f64) -> u32 {
-        let half = (e * 2.0).fract() == 0.0 && e.fract() != 0.0;
-        let int_part = e.trunc();
-        if e.fract() == 0.0 {
-            self.int_power(b, e as i64)
-        } else if half && e < 64.0 {
-            let s = self.emit(Op::Sqrt, b, 0);
-            if int_part == 0.0 {
-                s
-            } else {
-                let p = self.int_power(b, int_part as i64);
-                self.emit(Op::Mul, p, s)
-            }
-        } else {
-            let c = self.konst(e);
-            self.emit(Op::Powf, b, c)
-        }
-    }
-
-    fn int_power(&mut self, b: u32, n: i64) -> u32 {
+    /// `b^n` for `n ≥ 2`, reusing `b²` for `b³` and `b⁴`.
+    fn int_power(&mut self, b: u32, n: i32) -> u32 {
         match n {
             1 => b,
             2 => self.emit(Op::Mul, b, b),
@@ -182,151 +161,705 @@ impl Builder<'_> {
                 let b2 = self.emit(Op::Mul, b, b);
                 self.emit(Op::Mul, b2, b2)
             }
-            _ => self.emit(
-                Op::Powi(n.clamp(i32::MIN as i64, i32::MAX as i64) as i32),
-                b,
-                0,
-            ),
+            _ => self.emit(Op::Powi(n), b, 0),
         }
     }
+}
 
-    fn product(&mut self, regs: &[u32]) -> Option<u32> {
-        let mut it = regs.iter();
-        let first = *it.next()?;
-        Some(it.fold(first, |acc, &r| self.emit(Op::Mul, acc, r)))
+// ---------------------------------------------------------------------------
+// Stage 1: a private copy of the DAG, with sums factored (multivariate Horner).
+
+/// Copies the nodes reachable from `roots` into a fresh graph. Ids are
+/// remapped in increasing order, so every node stays canonical.
+fn workspace(g: &Graph, roots: &[Id]) -> (Graph, Vec<Id>) {
+    let order = g.reachable(roots);
+    let mut w = Graph::new();
+    let mut map: HashMap<Id, Id> = HashMap::with_capacity(order.len());
+    for &id in &order {
+        let n = match g.node(id) {
+            Node::Add(c0, t) => Node::Add(*c0, t.iter().map(|(c, k)| (map[c], *k)).collect()),
+            Node::Mul(f) => Node::Mul(f.iter().map(|(b, e)| (map[b], *e)).collect()),
+            Node::Call(f, a) => Node::Call(*f, map[a]),
+            n => n.clone(),
+        };
+        map.insert(id, w.intern_canonical(n));
     }
+    let roots = roots.iter().map(|r| map[r]).collect();
+    (w, roots)
+}
 
-    fn lower(&mut self, id: Id) -> Result<u32, TapeError> {
-        if let Some(&r) = self.reg_of.get(&id) {
-            return Ok(r);
+/// The factors of a sum's term: its own factors if it is a product.
+fn factors_of(w: &Graph, t: Id) -> Vec<(Id, f64)> {
+    match w.node(t) {
+        Node::Mul(f) => f.iter().map(|(b, e)| (*b, e.get())).collect(),
+        _ => vec![(t, 1.0)],
+    }
+}
+
+/// `c0 + Σ cᵢ·tᵢ` with common factors taken out greedily: the base shared by
+/// most terms (with exponents of one sign) is factored out at its smallest
+/// power, `x·a + x²·b + c → x·(a + x·b) + c`, and both parts are factored
+/// again. Every step replaces two or more terms by one, so this terminates.
+fn horner(w: &mut Graph, c0: f64, terms: &[(Id, f64)]) -> Id {
+    let s = w.add_terms(c0, terms);
+    let (c0, terms): (f64, Vec<(Id, f64)>) = match w.node(s) {
+        Node::Add(c0, t) if t.len() >= 2 => {
+            (c0.get(), t.iter().map(|(a, k)| (*a, k.get())).collect())
         }
-        let r = match self.g.node(id) {
-            Node::Num(n) => self.konst(n.get()),
-            Node::Sym(s) => {
-                return Err(TapeError::UnboundSymbol(self.g.symbol_name(*s).to_string()));
+        _ => return s,
+    };
+    if let Some(fewer) = pythagoras(w, &terms) {
+        return horner(w, c0, &fewer);
+    }
+    let lists: Vec<Vec<(Id, f64)>> = terms.iter().map(|(t, _)| factors_of(w, *t)).collect();
+    let mut count: BTreeMap<(Id, bool), (usize, f64)> = BTreeMap::new();
+    for list in &lists {
+        for &(b, e) in list {
+            let ent = count.entry((b, e < 0.0)).or_insert((0, f64::INFINITY));
+            ent.0 += 1;
+            ent.1 = ent.1.min(e.abs());
+        }
+    }
+    // most terms first; among equals, the smallest (base, sign)
+    let best = count
+        .iter()
+        .filter(|(_, (n, _))| *n >= 2)
+        .max_by(|a, b| a.1.0.cmp(&b.1.0).then(b.0.cmp(a.0)));
+    let Some((&(base, neg), &(_, mag))) = best else {
+        return s;
+    };
+    let e = if neg { -mag } else { mag };
+    let mut quot = Vec::new();
+    let mut rest = Vec::new();
+    for (&(t, k), list) in terms.iter().zip(lists) {
+        match list
+            .iter()
+            .position(|&(b, x)| b == base && (x < 0.0) == neg)
+        {
+            Some(p) => {
+                let mut f = list;
+                f[p].1 -= e;
+                quot.push((w.mul_factors(&f), k));
             }
+            None => rest.push((t, k)),
+        }
+    }
+    let q = horner(w, 0.0, &quot);
+    let p = w.mul_factors(&[(base, e), (q, 1.0)]);
+    rest.push((p, 1.0));
+    horner(w, c0, &rest)
+}
+
+/// `c·P·sin²a + c·P·cos²a → c·P` for one such pair of terms, if any.
+fn pythagoras(w: &mut Graph, terms: &[(Id, f64)]) -> Option<Vec<(Id, f64)>> {
+    for (i, &(t, c)) in terms.iter().enumerate() {
+        let f = factors_of(w, t);
+        for (k, &(b, e)) in f.iter().enumerate() {
+            let Node::Call(Func::Sin, a) = *w.node(b) else {
+                continue;
+            };
+            if e != 2.0 {
+                continue;
+            }
+            let cos = w.cos(a);
+            let mut other = f.clone();
+            other[k].0 = cos;
+            let partner = w.mul_factors(&other);
+            if let Some(j) = terms.iter().position(|&(u, d)| u == partner && d == c) {
+                let mut rest = f.clone();
+                rest.remove(k);
+                let p = w.mul_factors(&rest);
+                let mut out: Vec<(Id, f64)> = terms
+                    .iter()
+                    .enumerate()
+                    .filter(|&(x, _)| x != i && x != j)
+                    .map(|(_, &y)| y)
+                    .collect();
+                out.push((p, c));
+                return Some(out);
+            }
+        }
+    }
+    None
+}
+
+/// Rebuilds the workspace bottom-up with every sum factored.
+fn factor_sums(w: &mut Graph, roots: &[Id]) -> Vec<Id> {
+    let n0 = w.len();
+    let mut new: Vec<Id> = Vec::with_capacity(n0);
+    for i in 0..n0 {
+        let id = Id(i as u32);
+        let r = match w.node(id).clone() {
+            Node::Num(_) | Node::Sym(_) => id,
+            Node::Add(c0, t) => {
+                let terms: Vec<(Id, f64)> =
+                    t.iter().map(|(c, k)| (new[c.index()], k.get())).collect();
+                horner(w, c0.get(), &terms)
+            }
+            Node::Mul(f) => {
+                let f: Vec<(Id, f64)> = f.iter().map(|(b, e)| (new[b.index()], e.get())).collect();
+                w.mul_factors(&f)
+            }
+            Node::Call(f, a) => w.call(f, new[a.index()]),
+        };
+        new.push(r);
+    }
+    roots.iter().map(|r| new[r.index()]).collect()
+}
+
+// ---------------------------------------------------------------------------
+// Stage 2: n-ary values with signs, then shared pairs, then instructions.
+
+type VId = u32;
+
+/// Integer powers up to this are products of repeated operands.
+const SMALL_POWER: i32 = 4;
+
+/// A value of the lowering: products and sums are multisets of operands,
+/// each flagged (denominator / subtracted); numeric coefficients are either
+/// folded into the parent or appear as constant operands.
+#[derive(Clone, PartialEq, Eq, Hash, Debug)]
+enum V {
+    /// An input or constant register.
+    Leaf(u32),
+    /// A unary operation.
+    Un(Op, VId),
+    /// An integer power ≥ 2.
+    Pow(VId, i32),
+    /// A real power that is neither an integer nor a half-integer.
+    Powf(VId, Num),
+    /// `Π num / Π den`; entries sorted, flag = in the denominator.
+    Prod(Box<[(VId, bool)]>),
+    /// `Σ pos − Σ neg`; entries sorted, flag = subtracted.
+    Sum(Box<[(VId, bool)]>),
+}
+
+type Entry = (VId, bool);
+type PairKey = (Entry, Entry);
+
+struct Lower<'a> {
+    w: &'a Graph,
+    inputs: &'a [SymId],
+    em: Emitter,
+    vals: Vec<V>,
+    lookup: HashMap<V, VId>,
+    /// How each value is computed (products and sums after pair extraction).
+    plan: Vec<Option<Vec<Entry>>>,
+    regs: Vec<Option<u32>>,
+}
+
+fn func_op(f: Func) -> Op {
+    match f {
+        Func::Sin => Op::Sin,
+        Func::Cos => Op::Cos,
+        Func::Tan => Op::Tan,
+        Func::Exp => Op::Exp,
+        Func::Ln => Op::Ln,
+        Func::Abs => Op::Abs,
+    }
+}
+
+/// The pair of two entries as counted: a pair that is subtracted (or divided
+/// by) as a whole is the same pair as its positive form.
+fn pair_key(a: Entry, b: Entry) -> PairKey {
+    let (a, b) = if a <= b { (a, b) } else { (b, a) };
+    if a.1 && b.1 {
+        ((a.0, false), (b.0, false))
+    } else {
+        (a, b)
+    }
+}
+
+fn job_keys(plan: &[Entry]) -> Vec<PairKey> {
+    let mut k = Vec::with_capacity(plan.len() * (plan.len().saturating_sub(1)) / 2);
+    for i in 0..plan.len() {
+        for j in i + 1..plan.len() {
+            k.push(pair_key(plan[i], plan[j]));
+        }
+    }
+    k.sort_unstable();
+    k.dedup();
+    k
+}
+
+/// Removes one `a` and one `b` from `plan`, if both are there.
+fn remove_pair(plan: &[Entry], a: Entry, b: Entry) -> Option<Vec<Entry>> {
+    let mut p = plan.to_vec();
+    let i = p.iter().position(|&e| e == a)?;
+    p.remove(i);
+    let j = p.iter().position(|&e| e == b)?;
+    p.remove(j);
+    Some(p)
+}
+
+impl Lower<'_> {
+    fn intern(&mut self, v: V) -> VId {
+        if let Some(&id) = self.lookup.get(&v) {
+            return id;
+        }
+        let id = self.vals.len() as VId;
+        self.vals.push(v.clone());
+        self.plan.push(None);
+        self.regs.push(None);
+        self.lookup.insert(v, id);
+        id
+    }
+
+    fn leaf_const(&mut self, c: f64) -> VId {
+        let r = self.em.konst(c);
+        self.intern(V::Leaf(r))
+    }
+
+    /// A product of entries, flattening nested products.
+    fn prod(&mut self, entries: Vec<Entry>) -> VId {
+        let mut flat = Vec::with_capacity(entries.len() + 2);
+        for (v, d) in entries {
+            match &self.vals[v as usize] {
+                V::Prod(inner) => flat.extend(inner.iter().map(|&(x, dx)| (x, dx ^ d))),
+                _ => flat.push((v, d)),
+            }
+        }
+        flat.sort_unstable();
+        if flat.len() == 1 && !flat[0].1 {
+            return flat[0].0;
+        }
+        self.intern(V::Prod(flat.into_boxed_slice()))
+    }
+
+    /// A sum of entries as `(sign, value)`. A sum that only subtracts is
+    /// negated as a whole, and `b − a` is `−(a − b)` when `a − b` exists
+    /// already: the parent absorbs the sign (a sum subtracts, a product
+    /// changes its sign).
+    fn sum(&mut self, mut entries: Vec<Entry>) -> (f64, VId) {
+        entries.sort_unstable();
+        let swapped = |e: &[Entry]| -> Vec<Entry> { e.iter().map(|&(x, n)| (x, !n)).collect() };
+        if entries.iter().all(|e| e.1) {
+            entries = swapped(&entries);
+            if entries.len() == 1 {
+                return (-1.0, entries[0].0);
+            }
+            return (-1.0, self.intern(V::Sum(entries.into_boxed_slice())));
+        }
+        if entries.len() == 1 {
+            return (1.0, entries[0].0);
+        }
+        let other = V::Sum(swapped(&entries).into_boxed_slice());
+        if let Some(&o) = self.lookup.get(&other) {
+            return (-1.0, o);
+        }
+        (1.0, self.intern(V::Sum(entries.into_boxed_slice())))
+    }
+
+    /// `c · v` as a value. A negated sum with something to subtract is
+    /// that sum with its signs swapped, so only `−(a + b)` needs a minus.
+    fn materialize(&mut self, c: f64, v: VId) -> VId {
+        if c == 1.0 {
+            return v;
+        }
+        let mut c = c;
+        let mut v = v;
+        if c < 0.0
+            && let Some(nv) = self.negated(v)
+        {
+            v = nv;
+            c = -c;
+        }
+        let m = c.abs();
+        let p = if m == 1.0 {
+            v
+        } else {
+            let k = self.leaf_const(m);
+            self.prod(vec![(k, false), (v, false)])
+        };
+        if c < 0.0 {
+            self.intern(V::Sum(vec![(p, true)].into_boxed_slice()))
+        } else {
+            p
+        }
+    }
+
+    /// `−v` without a unary minus, if `v` is a sum that subtracts something
+    /// or a product with such a sum among its operands.
+    fn negated(&mut self, v: VId) -> Option<VId> {
+        let swap = |e: &[Entry]| -> Option<Vec<Entry>> {
+            e.iter()
+                .any(|x| x.1)
+                .then(|| e.iter().map(|&(x, n)| (x, !n)).collect())
+        };
+        match self.vals[v as usize].clone() {
+            V::Sum(e) => {
+                let s = swap(&e)?;
+                Some(self.intern(V::Sum(s.into_boxed_slice())))
+            }
+            V::Prod(e) => {
+                let once = |x: VId| e.iter().filter(|y| y.0 == x).count() == 1;
+                let (k, s) =
+                    e.iter()
+                        .enumerate()
+                        .find_map(|(k, &(x, _))| match &self.vals[x as usize] {
+                            V::Sum(inner) if once(x) => swap(inner).map(|s| (k, s)),
+                            _ => None,
+                        })?;
+                let mut e = e.to_vec();
+                e[k].0 = self.intern(V::Sum(s.into_boxed_slice()));
+                Some(self.prod(e))
+            }
+            _ => None,
+        }
+    }
+
+    /// The entries of `v^mag` (mag > 0): half-integer powers are a square
+    /// root times an integer power.
+    fn power_entries(&mut self, v: VId, mag: f64) -> Vec<VId> {
+        if mag.fract() == 0.0 && mag < 2f64.powi(31) {
+            self.int_power_entries(v, mag as i32)
+        } else if (2.0 * mag).fract() == 0.0 && mag < 2f64.powi(31) {
+            let mut e = self.int_power_entries(v, mag.trunc() as i32);
+            e.push(self.intern(V::Un(Op::Sqrt, v)));
+            e
+        } else {
+            vec![self.intern(V::Powf(v, Num::new(mag)))]
+        }
+    }
+
+    /// `v^k` as repeated operands for small `k` (so that the pair sharing
+    /// sees `v·v` like any other product), else one power.
+    fn int_power_entries(&mut self, v: VId, k: i32) -> Vec<VId> {
+        if k <= SMALL_POWER {
+            vec![v; k as usize]
+        } else {
+            vec![self.intern(V::Pow(v, k))]
+        }
+    }
+
+    /// Converts a workspace node, given its children's conversions.
+    fn convert(&mut self, id: Id, conv: &[Option<(f64, VId)>]) -> Result<(f64, VId), TapeError> {
+        let get = |x: &Id| conv[x.index()].expect("children converted first");
+        Ok(match self.w.node(id) {
+            Node::Num(n) => (1.0, self.leaf_const(n.get())),
+            Node::Sym(s) => match self.inputs.iter().position(|i| i == s) {
+                Some(k) => (1.0, self.intern(V::Leaf(k as u32))),
+                None => {
+                    return Err(TapeError::UnboundSymbol(String::new()));
+                }
+            },
             Node::Call(f, a) => {
-                let a = self.reg_of[a];
-                let op = match f {
-                    crate::expr::Func::Sin => Op::Sin,
-                    crate::expr::Func::Cos => Op::Cos,
-                    crate::expr::Func::Tan => Op::Tan,
-                    crate::expr::Func::Exp => Op::Exp,
-                    crate::expr::Func::Ln => Op::Ln,
-                    crate::expr::Func::Abs => Op::Abs,
-                };
-                self.emit(op, a, 0)
+                let (c, v) = get(a);
+                let op = func_op(*f);
+                let odd = matches!(f, Func::Sin | Func::Tan);
+                let even = matches!(f, Func::Cos);
+                if c == 1.0 || (c == -1.0 && (odd || even)) {
+                    let u = self.intern(V::Un(op, v));
+                    (if c == -1.0 && odd { -1.0 } else { 1.0 }, u)
+                } else if *f == Func::Abs {
+                    (c.abs(), self.intern(V::Un(op, v)))
+                } else {
+                    let m = self.materialize(c, v);
+                    (1.0, self.intern(V::Un(op, m)))
+                }
             }
-            Node::Mul(factors) => {
-                let mut num = Vec::new();
-                let mut den = Vec::new();
-                for (b, e) in factors.iter() {
-                    let br = self.reg_of[b];
+            Node::Mul(f) => {
+                let mut coef = 1.0;
+                let mut entries = Vec::with_capacity(f.len() + 1);
+                for (b, e) in f.iter() {
                     let e = e.get();
-                    if e > 0.0 {
-                        let p = self.power(br, e);
-                        num.push(p);
-                    } else {
-                        let p = self.power(br, -e);
-                        den.push(p);
+                    let (cb, mut vb) = get(b);
+                    if cb != 1.0 {
+                        if e.fract() == 0.0 || cb > 0.0 {
+                            coef *= crate::expr::powf(cb, e);
+                        } else {
+                            vb = self.materialize(cb, vb);
+                        }
+                    }
+                    for x in self.power_entries(vb, e.abs()) {
+                        entries.push((x, e < 0.0));
                     }
                 }
-                match (self.product(&num), self.product(&den)) {
-                    (Some(n), Some(d)) => self.emit(Op::Div, n, d),
+                (coef, self.prod(entries))
+            }
+            Node::Add(c0, t) => {
+                let mut items: Vec<(VId, f64)> = Vec::with_capacity(t.len());
+                for (a, k) in t.iter() {
+                    let (c, v) = get(a);
+                    let c = c * k.get();
+                    match &self.vals[v as usize] {
+                        V::Sum(inner) if c.abs() == 1.0 => {
+                            for &(x, n) in inner.iter() {
+                                items.push((x, if n { -c } else { c }));
+                            }
+                        }
+                        _ => items.push((v, c)),
+                    }
+                }
+                items.sort_by_key(|x| x.0);
+                let mut merged: Vec<(VId, f64)> = Vec::with_capacity(items.len());
+                for (v, c) in items {
+                    match merged.last_mut() {
+                        Some(last) if last.0 == v => last.1 += c,
+                        _ => merged.push((v, c)),
+                    }
+                }
+                merged.retain(|x| x.1 != 0.0);
+                let c0 = c0.get();
+                if merged.is_empty() {
+                    return Ok((1.0, self.leaf_const(c0)));
+                }
+                let m0 = merged[0].1.abs();
+                if c0 == 0.0 && merged.iter().all(|x| x.1.abs() == m0) {
+                    // content: m·(±a ± b ...)
+                    let (s, v) = self.sum(merged.iter().map(|&(v, c)| (v, c < 0.0)).collect());
+                    return Ok((s * m0, v));
+                }
+                // c·a + c·b → c·(a + b): group the terms by coefficient magnitude
+                let mut groups: BTreeMap<u64, Vec<Entry>> = BTreeMap::new();
+                for &(v, c) in &merged {
+                    groups
+                        .entry(c.abs().to_bits())
+                        .or_default()
+                        .push((v, c < 0.0));
+                }
+                let mut entries = Vec::with_capacity(merged.len() + 1);
+                for (bits, g) in groups {
+                    let m = f64::from_bits(bits);
+                    if m == 1.0 {
+                        entries.extend(g);
+                        continue;
+                    }
+                    let k = self.leaf_const(m);
+                    if g.len() >= 2 {
+                        let (s, inner) = self.sum(g);
+                        let p = self.prod(vec![(k, false), (inner, false)]);
+                        entries.push((p, s < 0.0));
+                    } else {
+                        let (v, n) = g[0];
+                        let p = self.prod(vec![(k, false), (v, false)]);
+                        entries.push((p, n));
+                    }
+                }
+                if c0 != 0.0 {
+                    let k = self.leaf_const(c0.abs());
+                    entries.push((k, c0 < 0.0));
+                }
+                self.sum(entries)
+            }
+        })
+    }
+
+    /// Values reachable from `roots`, in increasing id order.
+    fn reachable(&self, roots: &[VId]) -> Vec<VId> {
+        let mut seen = vec![false; self.vals.len()];
+        let mut stack = roots.to_vec();
+        let mut out = Vec::new();
+        while let Some(v) = stack.pop() {
+            if std::mem::replace(&mut seen[v as usize], true) {
+                continue;
+            }
+            out.push(v);
+            match &self.vals[v as usize] {
+                V::Leaf(_) => {}
+                V::Un(_, a) | V::Pow(a, _) | V::Powf(a, _) => stack.push(*a),
+                V::Prod(e) | V::Sum(e) => stack.extend(e.iter().map(|x| x.0)),
+            }
+        }
+        out.sort_unstable();
+        out
+    }
+
+    /// Greedy extraction of the operand pair shared by most products (or
+    /// sums), repeated while some pair is shared by two or more: the pair is
+    /// computed once and replaces its operands wherever they occur together.
+    fn share_pairs(&mut self, sums: bool, jobs: &[VId]) {
+        let mut counts: BTreeMap<PairKey, usize> = BTreeMap::new();
+        let mut occurs: HashMap<PairKey, Vec<usize>> = HashMap::new();
+        for (ji, &j) in jobs.iter().enumerate() {
+            for k in job_keys(self.plan[j as usize].as_deref().unwrap_or(&[])) {
+                *counts.entry(k).or_default() += 1;
+                occurs.entry(k).or_default().push(ji);
+            }
+        }
+        loop {
+            let best = counts
+                .iter()
+                .filter(|(_, n)| **n >= 2)
+                .max_by(|a, b| a.1.cmp(b.1).then(b.0.cmp(a.0)))
+                .map(|(k, _)| *k);
+            let Some(key) = best else { break };
+            let (a, b) = key;
+            let pv = if sums {
+                self.intern(V::Sum(vec![a, b].into_boxed_slice()))
+            } else {
+                self.intern(V::Prod(vec![a, b].into_boxed_slice()))
+            };
+            let mut list = occurs.remove(&key).unwrap_or_default();
+            list.sort_unstable();
+            list.dedup();
+            for ji in list {
+                let j = jobs[ji];
+                if j == pv {
+                    continue;
+                }
+                let old = self.plan[j as usize].clone().unwrap_or_default();
+                let (mut new, flipped) = match remove_pair(&old, a, b) {
+                    Some(p) => (p, false),
+                    None if !a.1 && !b.1 => match remove_pair(&old, (a.0, true), (b.0, true)) {
+                        Some(p) => (p, true),
+                        None => continue,
+                    },
+                    None => continue,
+                };
+                for k in job_keys(&old) {
+                    if let Some(n) = counts.get_mut(&k) {
+                        *n -= 1;
+                        if *n == 0 {
+                            counts.remove(&k);
+                        }
+                    }
+                }
+                new.push((pv, flipped));
+                new.sort_unstable();
+                for k in job_keys(&new) {
+                    *counts.entry(k).or_default() += 1;
+                    occurs.entry(k).or_default().push(ji);
+                }
+                self.plan[j as usize] = Some(new);
+            }
+            counts.remove(&key);
+        }
+    }
+
+    /// The register of a value, emitting its instructions (operands first).
+    fn reg(&mut self, v: VId) -> u32 {
+        if let Some(r) = self.regs[v as usize] {
+            return r;
+        }
+        let r = match self.vals[v as usize].clone() {
+            V::Leaf(r) => r,
+            V::Un(op, a) => {
+                let a = self.reg(a);
+                self.em.emit(op, a, 0)
+            }
+            V::Pow(a, k) => {
+                let a = self.reg(a);
+                self.em.int_power(a, k)
+            }
+            V::Powf(a, e) => {
+                let a = self.reg(a);
+                let c = self.em.konst(e.get());
+                self.em.emit(Op::Powf, a, c)
+            }
+            V::Prod(e) => {
+                let plan = self.plan[v as usize].clone().unwrap_or_else(|| e.to_vec());
+                let mut num: Option<u32> = None;
+                let mut den: Option<u32> = None;
+                for (x, d) in plan {
+                    let r = self.reg(x);
+                    let acc = if d { &mut den } else { &mut num };
+                    *acc = Some(match *acc {
+                        Some(p) => self.em.emit(Op::Mul, p, r),
+                        None => r,
+                    });
+                }
+                match (num, den) {
+                    (Some(n), Some(d)) => self.em.emit(Op::Div, n, d),
                     (Some(n), None) => n,
                     (None, Some(d)) => {
-                        let one = self.konst(1.0);
-                        self.emit(Op::Div, one, d)
+                        let one = self.em.konst(1.0);
+                        self.em.emit(Op::Div, one, d)
                     }
-                    (None, None) => self.konst(1.0),
+                    (None, None) => self.em.konst(1.0),
                 }
             }
-            Node::Add(c0, terms) => {
-                // Positive terms first, then subtract the negative ones, so
-                // that no unary minus is needed unless every term is negative.
-                let mut pos = Vec::new();
-                let mut neg = Vec::new();
-                for (t, c) in terms.iter() {
-                    let tr = self.reg_of[t];
-                    let c = c.get();
-                    let mag = c.abs();
-                    let v = if mag == 1.0 {
-                        tr
+            V::Sum(e) => {
+                let plan = self.plan[v as usize].clone().unwrap_or_else(|| e.to_vec());
+                let mut regs: Vec<(u32, bool)> =
+                    plan.iter().map(|&(x, n)| (self.reg(x), n)).collect();
+                // positive operands first, so that subtractions need no unary minus
+                regs.sort_by_key(|x| x.1);
+                let mut acc = regs[0].0;
+                let all_neg = regs[0].1;
+                for &(r, n) in &regs[1..] {
+                    acc = if n && !all_neg {
+                        self.em.emit(Op::Sub, acc, r)
                     } else {
-                        let k = self.konst(mag);
-                        self.emit(Op::Mul, k, tr)
+                        self.em.emit(Op::Add, acc, r)
                     };
-                    if c > 0.0 { pos.push(v) } else { neg.push(v) }
                 }
-                let c0 = c0.get();
-                let mut acc = match pos.first() {
-                    Some(&p) => {
-                        let mut acc = p;
-                        for &q in &pos[1..] {
-                            acc = self.emit(Op::Add, acc, q);
-                        }
-                        for &q in &neg {
-                            acc = self.emit(Op::Sub, acc, q);
-                        }
-                        acc
-                    }
-                    None if c0 != 0.0 => {
-                        let mut acc = self.konst(c0);
-                        for &q in &neg {
-                            acc = self.emit(Op::Sub, acc, q);
-                        }
-                        self.reg_of.insert(id, acc);
-                        return Ok(acc);
-                    }
-                    None => {
-                        let mut acc = neg[0];
-                        for &q in &neg[1..] {
-                            acc = self.emit(Op::Add, acc, q);
-                        }
-                        self.emit(Op::Neg, acc, 0)
-                    }
-                };
-                if c0 > 0.0 {
-                    let k = self.konst(c0);
-                    acc = self.emit(Op::Add, acc, k);
-                } else if c0 < 0.0 {
-                    let k = self.konst(-c0);
-                    acc = self.emit(Op::Sub, acc, k);
+                if all_neg {
+                    acc = self.em.emit(Op::Neg, acc, 0);
                 }
                 acc
             }
         };
-        self.reg_of.insert(id, r);
-        Ok(r)
+        self.regs[v as usize] = Some(r);
+        r
     }
 }
 
 impl Tape {
     /// Lowers `outputs` with the given input symbols (in register order).
+    ///
+    /// The lowering works on a private copy of the outputs' DAG: every sum
+    /// has its common factors taken out (multivariate Horner) and its terms
+    /// with equal coefficients grouped, `c·a + c·b → c·(a + b)`; then the
+    /// operand pairs shared by several products, and by several sums, are
+    /// computed once (greedy, most shared first); instructions are
+    /// hash-consed as they are emitted.
     pub fn build(g: &Graph, inputs: &[SymId], outputs: &[Id]) -> Result<Tape, TapeError> {
-        let mut b = Builder {
-            g,
-            n_inputs: inputs.len(),
-            consts: Vec::new(),
-            const_lookup: HashMap::new(),
-            instrs: Vec::new(),
-            instr_lookup: HashMap::new(),
-            reg_of: HashMap::new(),
-            const_base: inputs.len() as u32,
-        };
-        let order = g.reachable(outputs);
-        for &id in &order {
-            if let Node::Sym(s) = g.node(id)
-                && let Some(k) = inputs.iter().position(|i| i == s)
-            {
-                b.reg_of.insert(id, k as u32);
+        // report an unbound symbol by its name, as found in `g`
+        for s in g.free_symbols(outputs) {
+            if !inputs.contains(&s) {
+                return Err(TapeError::UnboundSymbol(g.symbol_name(s).to_string()));
             }
         }
-        for &id in &order {
-            b.lower(id)?;
+        let (mut w, roots) = workspace(g, outputs);
+        let roots = factor_sums(&mut w, &roots);
+        let mut lw = Lower {
+            w: &w,
+            inputs,
+            em: Emitter {
+                const_base: inputs.len() as u32,
+                consts: Vec::new(),
+                const_lookup: HashMap::new(),
+                instrs: Vec::new(),
+                instr_lookup: HashMap::new(),
+            },
+            vals: Vec::new(),
+            lookup: HashMap::new(),
+            plan: Vec::new(),
+            regs: Vec::new(),
+        };
+        let mut conv: Vec<Option<(f64, VId)>> = vec![None; w.len()];
+        for id in w.reachable(&roots) {
+            conv[id.index()] = Some(lw.convert(id, &conv)?);
         }
-        let outs: Vec<u32> = outputs.iter().map(|o| b.reg_of[o]).collect();
-        let base = (b.n_inputs + b.consts.len()) as u32;
+        let outs: Vec<VId> = roots
+            .iter()
+            .map(|r| {
+                let (c, v) = conv[r.index()].expect("converted");
+                lw.materialize(c, v)
+            })
+            .collect();
+        let live = lw.reachable(&outs);
+        let mut prods = Vec::new();
+        let mut sums = Vec::new();
+        for &v in &live {
+            match &lw.vals[v as usize] {
+                V::Prod(e) => {
+                    lw.plan[v as usize] = Some(e.to_vec());
+                    prods.push(v);
+                }
+                V::Sum(e) => {
+                    lw.plan[v as usize] = Some(e.to_vec());
+                    sums.push(v);
+                }
+                _ => {}
+            }
+        }
+        lw.share_pairs(false, &prods);
+        lw.share_pairs(true, &sums);
+        let out_regs: Vec<u32> = outs.iter().map(|&v| lw.reg(v)).collect();
+        let em = lw.em;
+        let base = (inputs.len() + em.consts.len()) as u32;
         let fix = |r: u32| {
             if r & INSTR_TAG != 0 {
                 (r & !INSTR_TAG) + base
@@ -334,7 +867,7 @@ impl Tape {
                 r
             }
         };
-        let instrs = b
+        let instrs = em
             .instrs
             .iter()
             .map(|i| Instr {
@@ -346,9 +879,9 @@ impl Tape {
         Ok(Tape {
             n_inputs: inputs.len(),
             inputs: inputs.to_vec(),
-            consts: b.consts,
+            consts: em.consts,
             instrs,
-            outputs: outs.into_iter().map(fix).collect(),
+            outputs: out_regs.into_iter().map(fix).collect(),
         })
     }
 

@@ -86,6 +86,8 @@ pub struct SimConfig {
     pub slip_terminal: bool,
     /// Largest number of steps per segment.
     pub max_steps: usize,
+    /// Compute the energy of each row (off saves time in sweeps).
+    pub energy: bool,
 }
 
 impl Default for SimConfig {
@@ -102,6 +104,7 @@ impl Default for SimConfig {
             mu_s: 0.3,
             slip_terminal: false,
             max_steps: 2_000_000,
+            energy: true,
         }
     }
 }
@@ -266,12 +269,28 @@ impl<M: TopModel + ?Sized> Rhs<'_, M> {
     }
 }
 
-/// Simulates from `x0` over `[0, duration]`.
+/// Simulates from `x0` over `[0, duration]`, collecting the rows.
 pub fn simulate<M: TopModel + ?Sized>(
     model: &M,
     x0: [f64; 8],
     duration: f64,
     cfg: &SimConfig,
+) -> Result<Trajectory, SimError> {
+    let mut rows = Vec::new();
+    let mut tr = simulate_into(model, x0, duration, cfg, &mut |r| rows.push(r))?;
+    tr.rows = rows;
+    Ok(tr)
+}
+
+/// Simulates from `x0` over `[0, duration]`, handing each row to `sink` as
+/// it is computed (nothing is stored: for sweeps). The returned trajectory
+/// has no rows.
+pub fn simulate_into<M: TopModel + ?Sized>(
+    model: &M,
+    x0: [f64; 8],
+    duration: f64,
+    cfg: &SimConfig,
+    sink: &mut dyn FnMut(Row),
 ) -> Result<Trajectory, SimError> {
     if !x0.iter().all(|v| v.is_finite()) {
         return Err(SimError::Invalid("the initial state is not finite".into()));
@@ -323,7 +342,6 @@ pub fn simulate<M: TopModel + ?Sized>(
             "output time {bad} is outside the run [0, {duration}]"
         )));
     }
-    let mut rows: Vec<Row> = Vec::new();
     let mut events: Vec<Event> = Vec::new();
     let mut stats = Stats::default();
     let mut t = 0.0;
@@ -348,7 +366,11 @@ pub fn simulate<M: TopModel + ?Sized>(
         };
         // a model that cannot be evaluated at the start is reported as such,
         // before any event function sees it
-        rhs.eval(&x).map_err(|cause| IntegrateError::Model { t, x: x.to_vec(), cause })?;
+        rhs.eval(&x).map_err(|cause| IntegrateError::Model {
+            t,
+            x: x.to_vec(),
+            cause,
+        })?;
         let mut sys = |_t: f64, x: &[f64; 8]| rhs.eval(x);
         let fall_ev = ClosureEvent::new("fell", Direction::Rising, true, |_t, x: &[f64; 8]| {
             tilt(x) - fall
@@ -393,7 +415,6 @@ pub fn simulate<M: TopModel + ?Sized>(
             Some(ts) => Output::At(ts.iter().copied().filter(|&s| s >= t).collect()),
         };
         let first_segment = segments == 1;
-        let mut seg_rows: Vec<(f64, [f64; 8])> = Vec::new();
         let mut skip_first = requested.is_none() && !first_segment;
         let mut observer = |tt: f64, xx: &[f64; 8]| {
             // a restarted segment's first row repeats the previous segment's last
@@ -401,22 +422,25 @@ pub fn simulate<M: TopModel + ?Sized>(
                 skip_first = false;
                 return;
             }
-            seg_rows.push((tt, *xx));
+            // the contact force is cached: the contact and slip events at this
+            // step end ask for the same state
+            let c = rhs.contact(xx);
+            sink(Row {
+                t: tt,
+                x: *xx,
+                fn_: c.map_or(f64::NAN, |c| c.normal),
+                ff: c.map_or(f64::NAN, |c| c.friction),
+                energy: if cfg.energy {
+                    model.energy(xx, &p)
+                } else {
+                    f64::NAN
+                },
+            });
         };
         let out = integrate(&mut sys, t, x, duration, &icfg, &evs, &mut observer)?;
         stats.accepted += out.stats.accepted;
         stats.rejected += out.stats.rejected;
         stats.evaluations += out.stats.evaluations;
-        for (tt, xx) in seg_rows {
-            let c = rhs.contact(&xx);
-            rows.push(Row {
-                t: tt,
-                x: xx,
-                fn_: c.map_or(f64::NAN, |c| c.normal),
-                ff: c.map_or(f64::NAN, |c| c.friction),
-                energy: model.energy(&xx, &p),
-            });
-        }
         for h in &out.events {
             let kind = match h.name.as_str() {
                 "fell" => EventKind::Fell,
@@ -488,7 +512,7 @@ pub fn simulate<M: TopModel + ?Sized>(
         }
     }
     Ok(Trajectory {
-        rows,
+        rows: Vec::new(),
         events,
         end,
         t_end: t,

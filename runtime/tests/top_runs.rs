@@ -11,7 +11,14 @@ fn bowl() -> TapeTop {
 }
 
 /// Integrates the unpowered top to `t_end` and returns the final state.
-fn run(m: &TapeTop, x0: [f64; 8], t_end: f64, method: Method, rtol: f64, h: Option<f64>) -> [f64; 8] {
+fn run(
+    m: &TapeTop,
+    x0: [f64; 8],
+    t_end: f64,
+    method: Method,
+    rtol: f64,
+    h: Option<f64>,
+) -> [f64; 8] {
     let p = TopParams::paper();
     let mut sys = |_t: f64, x: &[f64; 8]| -> Result<[f64; 8], String> { Ok(m.xdot(x, &p, 0.0)) };
     let mut cfg = Config::new(method, Tolerances::scalar(rtol, rtol));
@@ -21,7 +28,9 @@ fn run(m: &TapeTop, x0: [f64; 8], t_end: f64, method: Method, rtol: f64, h: Opti
         cfg.h_max = h;
     }
     cfg.max_steps = 10_000_000;
-    integrate(&mut sys, 0.0, x0, t_end, &cfg, &[], &mut |_, _| {}).unwrap().x
+    integrate(&mut sys, 0.0, x0, t_end, &cfg, &[], &mut |_, _| {})
+        .unwrap()
+        .x
 }
 
 fn max_diff(a: &[f64; 8], b: &[f64; 8]) -> f64 {
@@ -40,8 +49,15 @@ fn unpowered_case3_conserves_energy_over_30_s() {
     let tr = simulate(&m, c.x0, 30.0, &cfg).unwrap();
     assert_eq!(tr.end, End::Finished);
     let e0 = tr.rows[0].energy;
-    let drift = tr.rows.iter().map(|r| ((r.energy - e0) / e0).abs()).fold(0.0, f64::max);
-    eprintln!("Case 3, 30 s, DOP853 rtol=atol=1e-12: max relative energy drift {drift:e} over {} rows", tr.rows.len());
+    let drift = tr
+        .rows
+        .iter()
+        .map(|r| ((r.energy - e0) / e0).abs())
+        .fold(0.0, f64::max);
+    eprintln!(
+        "Case 3, 30 s, DOP853 rtol=atol=1e-12: max relative energy drift {drift:e} over {} rows",
+        tr.rows.len()
+    );
     assert!(drift < 1e-10, "energy drift {drift:e}");
     // a wrong equation would not conserve energy: the eq. (40) model does not
     let cfg40 = SimConfig {
@@ -49,8 +65,15 @@ fn unpowered_case3_conserves_energy_over_30_s() {
         ..cfg
     };
     let tr40 = simulate(&m, c.x0, 5.0, &cfg40).unwrap();
-    let d40 = tr40.rows.iter().map(|r| ((r.energy - e0) / e0).abs()).fold(0.0, f64::max);
-    assert!(d40 > 1e3 * drift, "eq. (40) drift {d40:e} should be far larger");
+    let d40 = tr40
+        .rows
+        .iter()
+        .map(|r| ((r.energy - e0) / e0).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        d40 > 1e3 * drift,
+        "eq. (40) drift {d40:e} should be far larger"
+    );
 }
 
 #[test]
@@ -61,7 +84,12 @@ fn rk4_converges_at_order_4_on_the_top() {
     let reference = run(&m, x0, t_end, Method::Dop853, 1e-14, None);
     let errs: Vec<f64> = [4e-4, 2e-4, 1e-4]
         .iter()
-        .map(|&h| max_diff(&run(&m, x0, t_end, Method::Rk4 { step: h }, 1e-6, None), &reference))
+        .map(|&h| {
+            max_diff(
+                &run(&m, x0, t_end, Method::Rk4 { step: h }, 1e-6, None),
+                &reference,
+            )
+        })
         .collect();
     let orders: Vec<f64> = errs.windows(2).map(|w| (w[0] / w[1]).log2()).collect();
     eprintln!("RK4 errors {errs:?}, observed orders {orders:?}");
@@ -78,7 +106,12 @@ fn dop853_converges_at_order_8_on_the_top() {
     let reference = run(&m, x0, t_end, Method::Dop853, 1e-15, Some(2.5e-4));
     let errs: Vec<f64> = [4e-3, 2e-3]
         .iter()
-        .map(|&h| max_diff(&run(&m, x0, t_end, Method::Dop853, 1e10, Some(h)), &reference))
+        .map(|&h| {
+            max_diff(
+                &run(&m, x0, t_end, Method::Dop853, 1e10, Some(h)),
+                &reference,
+            )
+        })
         .collect();
     let order = (errs[0] / errs[1]).log2();
     eprintln!("DOP853 fixed-step errors {errs:?}, observed order {order}");
@@ -94,17 +127,31 @@ fn powered_case1_falls_in_an_extended_run_and_cases_3_and_4_go_on() {
     };
     let c1 = case(1).unwrap();
     let tr = simulate(&m, c1.x0, 10.0, &cfg).unwrap();
-    assert_eq!(tr.end, End::Finished, "powered Case 1 stands for the paper's 10 s");
+    assert_eq!(
+        tr.end,
+        End::Finished,
+        "powered Case 1 stands for the paper's 10 s"
+    );
     // it never reaches the band
     assert!(!tr.events.iter().any(|e| e.kind == EventKind::BandEnter));
     let tr = simulate(&m, c1.x0, 15.0, &cfg).unwrap();
-    assert_eq!(tr.end, End::Stopped(EventKind::Fell), "powered Case 1 falls before 15 s");
-    eprintln!("powered Case 1 falls at t = {} s with spin {} rad/s", tr.t_end, tr.x_end[7]);
+    assert_eq!(
+        tr.end,
+        End::Stopped(EventKind::Fell),
+        "powered Case 1 falls before 15 s"
+    );
+    eprintln!(
+        "powered Case 1 falls at t = {} s with spin {} rad/s",
+        tr.t_end, tr.x_end[7]
+    );
     for n in [3, 4] {
         let c = case(n).unwrap();
         let tr = simulate(&m, c.x0, 30.0, &cfg).unwrap();
         assert_eq!(tr.end, End::Finished, "powered Case {n} must not fall");
-        assert!(tr.events.iter().any(|e| e.kind == EventKind::BandEnter), "Case {n} is powered in the band");
+        assert!(
+            tr.events.iter().any(|e| e.kind == EventKind::BandEnter),
+            "Case {n} is powered in the band"
+        );
     }
 }
 
@@ -119,9 +166,18 @@ fn output_at_requested_times_and_no_nan_at_the_cone_point() {
     let ts: Vec<f64> = tr.rows.iter().map(|r| r.t).collect();
     assert_eq!(ts, vec![0.5, 1.0, 2.0]);
     // r = 0 is the bowl's cone point: an error naming time, state and cause, no rows
-    let err = simulate(&m, [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 300.0], 1.0, &SimConfig::default()).unwrap_err();
+    let err = simulate(
+        &m,
+        [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 300.0],
+        1.0,
+        &SimConfig::default(),
+    )
+    .unwrap_err();
     let msg = err.to_string();
-    assert!(msg.contains("t = 0") && msg.contains("not differentiable"), "{msg}");
+    assert!(
+        msg.contains("t = 0") && msg.contains("not differentiable"),
+        "{msg}"
+    );
 }
 
 /// The contact force uses a_M = a0 + Σ vr u̇r from the generated equations;
@@ -157,7 +213,10 @@ fn contact_force_matches_finite_differences_of_the_mass_centre_velocity() {
             let a_fd = (4.0 * d2[i] - d1[i]) / 3.0;
             let a = (c.z[i] - if i == 2 { p.m * p.g } else { 0.0 }) / p.m;
             let scale = a.abs().max(10.0);
-            assert!((a - a_fd).abs() / scale < 1e-6, "t = {t}, component {i}: {a} vs finite difference {a_fd}");
+            assert!(
+                (a - a_fd).abs() / scale < 1e-6,
+                "t = {t}, component {i}: {a} vs finite difference {a_fd}"
+            );
         }
         // Fn along n, Ff in the tangent plane: they recompose |Z|
         let z2: f64 = c.z.iter().map(|v| v * v).sum();

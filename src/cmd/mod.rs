@@ -1,8 +1,13 @@
 //! The subcommands. Each returns `Result<(), CliError>`; `main` prints the
 //! error as one line and exits with status 2.
 
+pub mod bench;
 pub mod emit;
+pub mod eq40;
+pub mod paper;
 pub mod simulate;
+pub mod stability;
+pub mod sweep;
 pub mod xdot;
 
 use kanegen_runtime::{TapeTop, TopModel};

@@ -18,7 +18,7 @@ pub struct Args {
     #[arg(long, allow_hyphen_values = true)]
     pub x0: Option<String>,
     /// Duration, s (default: the case's, required with --x0).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub duration: Option<f64>,
     /// Surface h(x, y): a Rust expression in x and y, or a built-in (bowl, flat, paraboloid).
     #[arg(long, default_value = "bowl")]
@@ -30,16 +30,16 @@ pub struct Args {
     #[arg(long)]
     pub powered: bool,
     /// Torque constant in the band, dyne cm.
-    #[arg(long, default_value_t = 85.0)]
+    #[arg(long, default_value_t = 85.0, allow_hyphen_values = true)]
     pub torque: f64,
     /// Inner radius of the torque band, cm.
-    #[arg(long, default_value_t = 0.6)]
+    #[arg(long, default_value_t = 0.6, allow_hyphen_values = true)]
     pub r3: f64,
     /// Outer radius of the torque band, cm.
-    #[arg(long, default_value_t = 2.5)]
+    #[arg(long, default_value_t = 2.5, allow_hyphen_values = true)]
     pub r4: f64,
     /// Aerodynamic drag coefficient nu, 1/s.
-    #[arg(long, default_value_t = 0.09)]
+    #[arg(long, default_value_t = 0.09, allow_hyphen_values = true)]
     pub nu: f64,
     /// Equations: full (generated) or eq40 (the paper's, as printed).
     #[arg(long, default_value = "full")]
@@ -48,25 +48,25 @@ pub struct Args {
     #[arg(long, default_value = "dop853")]
     pub integrator: String,
     /// Relative tolerance (adaptive integrators).
-    #[arg(long, default_value_t = 1e-10)]
+    #[arg(long, default_value_t = 1e-10, allow_hyphen_values = true)]
     pub rtol: f64,
     /// Absolute tolerance (adaptive integrators).
-    #[arg(long, default_value_t = 1e-10)]
+    #[arg(long, default_value_t = 1e-10, allow_hyphen_values = true)]
     pub atol: f64,
     /// Step, s (rk4).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub step: Option<f64>,
     /// Output only at these times (from the dense output), comma-separated.
     #[arg(long)]
     pub at: Option<String>,
     /// Output on a fixed grid with this spacing, s.
-    #[arg(long, conflicts_with = "at")]
+    #[arg(long, conflicts_with = "at", allow_hyphen_values = true)]
     pub grid: Option<f64>,
     /// Fall limit on the tilt acos(cos q3 cos q4), degrees.
-    #[arg(long, default_value_t = 60.0)]
+    #[arg(long, default_value_t = 60.0, allow_hyphen_values = true)]
     pub fall_limit: f64,
     /// Static friction coefficient for the slip check.
-    #[arg(long, default_value_t = 0.3)]
+    #[arg(long, default_value_t = 0.3, allow_hyphen_values = true)]
     pub mu_s: f64,
     /// End the run when the top would slip.
     #[arg(long)]

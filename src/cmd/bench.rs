@@ -1,0 +1,81 @@
+//! `kanegen bench`: a quick in-process version of the criterion benchmarks
+//! (`cargo bench`), printing one JSON object. Timings are the best of a few
+//! repetitions; compare ratios measured in one run on a noisy machine.
+
+use std::time::Instant;
+
+use kanegen_runtime::{TapeTop, TopParams};
+
+use super::CliError;
+use crate::workload;
+
+/// Arguments of `kanegen bench`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Print one JSON object (the default form is the same object, pretty-printed).
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Best wall time of `reps` calls of `f`, seconds.
+fn best<T>(reps: usize, mut f: impl FnMut() -> T) -> f64 {
+    (0..reps)
+        .map(|_| {
+            let t = Instant::now();
+            std::hint::black_box(f());
+            t.elapsed().as_secs_f64()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Nanoseconds per state of a pass over `n` states, best of many passes.
+fn per_call(n: usize, f: impl FnMut() -> f64) -> f64 {
+    best(2000, f) * 1e9 / n as f64
+}
+
+/// Runs the command.
+pub fn run(a: &Args) -> Result<(), CliError> {
+    let g = kanegen_codegen::emit::generate("bowl").map_err(|e| CliError(e.to_string()))?;
+    // generation timings: best of 20
+    let mut s = g.stats.clone();
+    for _ in 0..20 {
+        if let Ok(g) = kanegen_codegen::emit::generate("bowl") {
+            s.derive_ms = s.derive_ms.min(g.stats.derive_ms);
+            s.cse_ms = s.cse_ms.min(g.stats.cse_ms);
+            s.emit_ms = s.emit_ms.min(g.stats.emit_ms);
+        }
+    }
+    let states = workload::states();
+    let p = TopParams::paper();
+    let tape = TapeTop::new("bowl").map_err(|e| CliError(e.to_string()))?;
+    let xdot_ns = per_call(states.len(), || workload::xdot_compiled(&states, &p));
+    let tape_ns = per_call(states.len(), || workload::xdot_tape(&tape, &states, &p));
+    let eq40_ns = per_call(states.len(), || workload::xdot_eq40(&states, &p));
+    let sim_ms = best(5, workload::simulate_case3) * 1e3;
+    let sweep1 = best(2, || workload::sweep_64(1));
+    let sweep2 = best(2, || workload::sweep_64(2));
+    let j = serde_json::json!({
+        "derive_ms": s.derive_ms,
+        "cse_ms": s.cse_ms,
+        "emit_ms": s.emit_ms,
+        "ops": s.ops,
+        "temporaries": s.temporaries,
+        "xdot_ns": xdot_ns,
+        "tape_ns": tape_ns,
+        "eq40_ns": eq40_ns,
+        "simulate_case3_ms": sim_ms,
+        "sweep_1thread_s": sweep1,
+        "sweep_2thread_s": sweep2,
+        "sweep_speedup": sweep1 / sweep2,
+        "threads_available": std::thread::available_parallelism().map_or(1, |n| n.get()),
+    });
+    if a.json {
+        println!("{j}");
+    } else {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&j).map_err(|e| CliError(e.to_string()))?
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,315 @@
+//! `kanegen stability`: the critical spin rates of the upright top on a flat
+//! surface, from the generated linearization.
+//!
+//! The 4×4 matrix of (q3, q4, u3, u4) comes from
+//! [`top_partial_linearization`] of the derived top (flat surface,
+//! hx = hy = 0), evaluated at Table 1 parameters; the onset of instability
+//! is where an eigenvalue (nalgebra, real Schur form) first has a positive
+//! real part as the spin ω decreases, found by bisection on ω. The paper's
+//! closed forms are printed alongside: eq. (33) for the fixed tip, and for
+//! the finite tip the same condition G2² = 4 K2 with (35)-(37).
+
+use kanegen_codegen::expr::{Graph, Id, SymId};
+use kanegen_codegen::linearize::{TopCase, top_partial_linearization};
+use kanegen_codegen::top::{PAPER_PARAMS, PARAM_NAMES, TopModel};
+use nalgebra::{Complex, Matrix4};
+
+use super::CliError;
+
+/// Arguments of `kanegen stability`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Print one JSON object {"fixed_tip_rad_s": ..., "finite_tip_rad_s": ...}.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The paper's critical spin for the fixed tip (after eq. 33), rad/s.
+pub const PAPER_FIXED_TIP: f64 = 146.67;
+/// The paper's critical spin for the finite tip (after eq. 39), rad/s.
+pub const PAPER_FINITE_TIP: f64 = 134.25;
+
+/// The generated 4×4 linear system of (q3, q4, u3, u4) for one tip, as
+/// expressions in ω and the parameters.
+#[derive(Clone, Debug)]
+pub struct FlatSystem {
+    graph: Graph,
+    /// Row-major entries: rows q3̇, q4̇, u3̇, u4̇; columns q3, q4, u3, u4.
+    entries: [Id; 16],
+    w: SymId,
+    params: [SymId; 6],
+}
+
+impl FlatSystem {
+    /// Linearizes the derived top for `case` (`Flat` or `FlatFixedTip`).
+    pub fn new(top: &TopModel, case: TopCase) -> Result<FlatSystem, CliError> {
+        let mut top = top.clone();
+        let lin = top_partial_linearization(&mut top, case)
+            .map_err(|e| CliError(format!("linearization: {e}")))?;
+        let rows = ["q3dot", "q4dot", "u3dot", "u4dot"];
+        let cols = ["q3", "q4", "u3", "u4"];
+        let mut entries = [top.graph.num(0.0); 16];
+        for (i, r) in rows.iter().enumerate() {
+            for (j, c) in cols.iter().enumerate() {
+                entries[4 * i + j] = lin
+                    .coefficient(r, c)
+                    .ok_or_else(|| CliError(format!("no coefficient ({r}, {c})")))?;
+            }
+        }
+        let params = PARAM_NAMES.map(|p| top.graph.symbol(p));
+        Ok(FlatSystem {
+            graph: top.graph,
+            entries,
+            w: lin.w,
+            params,
+        })
+    }
+
+    /// The matrix at spin `w` and parameters `p` (m, g, r1, r2, I1, I3).
+    pub fn matrix(&self, p: &[f64; 6], w: f64) -> Matrix4<f64> {
+        let mut env = vec![f64::NAN; self.graph.symbol_count()];
+        for (s, v) in self.params.iter().zip(p) {
+            env[s.0 as usize] = *v;
+        }
+        env[self.w.0 as usize] = w;
+        let v = self.graph.eval(&self.entries, &env);
+        Matrix4::from_row_slice(&v)
+    }
+
+    /// The matrix entry (row, column) as text.
+    pub fn entry_text(&self, row: usize, col: usize) -> String {
+        self.graph.to_text(self.entries[4 * row + col])
+    }
+}
+
+/// The eigenvalues of `a` from nalgebra's real Schur form.
+///
+/// Unshifted, the Francis iteration can stall for ever on this matrix: in
+/// the unstable range its four eigenvalues ±a ± ib all have the modulus
+/// √K. So the iteration count is bounded and the matrix is shifted by a
+/// few multiples σ of √(1 + ‖A‖) (eigenvalues of A + σI are λ + σ, which
+/// separates the moduli), until one converges. `None` if none does.
+pub fn eigenvalues(a: &Matrix4<f64>) -> Option<[Complex<f64>; 4]> {
+    let base = (1.0 + a.norm()).sqrt();
+    for c in [0.37, -0.61, 0.83, -1.3, 1.9, 0.0] {
+        let sigma = c * base;
+        let shifted = a + Matrix4::identity() * sigma;
+        if let Some(s) = shifted.try_schur(f64::EPSILON, 10_000) {
+            let ev = s.complex_eigenvalues();
+            return Some(std::array::from_fn(|i| ev[i] - sigma));
+        }
+    }
+    None
+}
+
+/// Largest real part of the eigenvalues, and the spectral radius (NaN if
+/// the eigenvalues cannot be computed).
+pub fn max_real_part(a: &Matrix4<f64>) -> (f64, f64) {
+    let Some(ev) = eigenvalues(a) else {
+        return (f64::NAN, f64::NAN);
+    };
+    let re = ev.iter().fold(f64::NEG_INFINITY, |m, z| m.max(z.re));
+    let rho = ev.iter().fold(0.0f64, |m, z| m.max(z.norm()));
+    (re, rho)
+}
+
+/// True when some eigenvalue has a positive real part (beyond the rounding
+/// of a nearly defective eigenvalue pair: 1e-6 of the spectral radius).
+pub fn unstable(a: &Matrix4<f64>) -> bool {
+    let (re, rho) = max_real_part(a);
+    !re.is_finite() || re > 1e-6 * (1.0 + rho)
+}
+
+/// The smallest spin for which `a(ω)` has no eigenvalue with positive real
+/// part, by bisection between ω = 1 (must be unstable) and ω = 10⁴ (must be
+/// stable), to 1e-10 rad/s.
+pub fn critical_spin(a: &dyn Fn(f64) -> Matrix4<f64>) -> Result<f64, CliError> {
+    let (mut lo, mut hi) = (1.0, 1.0e4);
+    let mut steps = 0usize;
+    if !unstable(&a(lo)) {
+        return Err(CliError(format!("the top is already stable at ω = {lo}")));
+    }
+    if unstable(&a(hi)) {
+        return Err(CliError(format!("the top is still unstable at ω = {hi}")));
+    }
+    while hi - lo > 1e-10 {
+        let mid = 0.5 * (lo + hi);
+        steps += 1;
+        let m = a(mid);
+        if eigenvalues(&m).is_none() {
+            return Err(CliError(format!(
+                "no eigenvalues at ω = {mid} (bisection step {steps})"
+            )));
+        }
+        if unstable(&m) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Ok(0.5 * (lo + hi))
+}
+
+/// The computed stability results.
+#[derive(Clone, Debug)]
+pub struct Stability {
+    /// Critical spin, fixed tip (r1 = 0), from the generated equations.
+    pub fixed_tip: f64,
+    /// Critical spin, finite tip (r1 of Table 1), from the generated equations.
+    pub finite_tip: f64,
+    /// Eq. (33): √(4 m g r2 (I1 + m r2²)) / I3.
+    pub fixed_tip_closed_form: f64,
+    /// Finite-tip analogue, G2² = 4 K2 with (35)-(37):
+    /// √(4 m g r2 Î1) / (I3 + m r1 (r1 + r2)).
+    pub finite_tip_closed_form: f64,
+    /// 2√K / (G/ω) from the generated K (u̇3 per q3) and G (u̇4 per u3), fixed tip.
+    pub fixed_tip_generated_closed_form: f64,
+    /// The same for the finite tip.
+    pub finite_tip_generated_closed_form: f64,
+    /// The generated u̇3 row (q3, q4, u3, u4 coefficients), fixed tip.
+    pub fixed_tip_u3dot_row: [String; 4],
+    /// The generated u̇3 row, finite tip.
+    pub finite_tip_u3dot_row: [String; 4],
+}
+
+/// Eq. (33) and its finite-tip analogue at parameters `p`.
+pub fn closed_forms(p: &[f64; 6]) -> (f64, f64) {
+    let [m, g, r1, r2, i1, i3] = *p;
+    let fixed = (4.0 * m * g * r2 * (i1 + m * r2 * r2)).sqrt() / i3;
+    let i1hat = i1 + m * (r1 + r2).powi(2);
+    let finite = (4.0 * m * g * r2 * i1hat).sqrt() / (i3 + m * r1 * (r1 + r2));
+    (fixed, finite)
+}
+
+/// Computes everything from a derived top.
+pub fn compute(top: &TopModel) -> Result<Stability, CliError> {
+    let p = PAPER_PARAMS;
+    let mut p0 = p;
+    p0[2] = 0.0;
+    let fixed = FlatSystem::new(top, TopCase::FlatFixedTip)?;
+    let finite = FlatSystem::new(top, TopCase::Flat)?;
+    let fixed_tip = critical_spin(&|w| fixed.matrix(&p0, w))?;
+    let finite_tip = critical_spin(&|w| finite.matrix(&p, w))?;
+    let (fixed_tip_closed_form, finite_tip_closed_form) = closed_forms(&p);
+    // G² = 4K with K = ∂u̇3/∂q3 and G = ∂u̇4/∂u3 (G ∝ ω): ω_c = 2√K/(G/ω)
+    let generated_cf = |s: &FlatSystem, p: &[f64; 6]| {
+        let a = s.matrix(p, 1.0);
+        2.0 * a[(2, 0)].sqrt() / a[(3, 2)]
+    };
+    let row = |s: &FlatSystem| std::array::from_fn(|j| s.entry_text(2, j));
+    Ok(Stability {
+        fixed_tip,
+        finite_tip,
+        fixed_tip_closed_form,
+        finite_tip_closed_form,
+        fixed_tip_generated_closed_form: generated_cf(&fixed, &p0),
+        finite_tip_generated_closed_form: generated_cf(&finite, &p),
+        fixed_tip_u3dot_row: row(&fixed),
+        finite_tip_u3dot_row: row(&finite),
+    })
+}
+
+/// rad/s to revolutions per minute.
+pub fn rpm(w: f64) -> f64 {
+    w * 60.0 / (2.0 * std::f64::consts::PI)
+}
+
+/// Runs the command.
+pub fn run(a: &Args) -> Result<(), CliError> {
+    let top = TopModel::derive().map_err(|e| CliError(format!("derivation: {e}")))?;
+    let s = compute(&top)?;
+    if a.json {
+        let j = serde_json::json!({
+            "fixed_tip_rad_s": s.fixed_tip,
+            "finite_tip_rad_s": s.finite_tip,
+        });
+        println!("{j}");
+        return Ok(());
+    }
+    let p = PAPER_PARAMS;
+    println!(
+        "Critical spin rates of the upright top on a flat surface (Table 1: m = {}, g = {}, r1 = {}, r2 = {}, I1 = {}, I3 = {}),",
+        p[0], p[1], p[2], p[3], p[4], p[5]
+    );
+    println!(
+        "from the eigenvalues of the generated 4x4 linearization of (q3, q4, u3, u4), bisection on w:"
+    );
+    println!();
+    let lines = [
+        (
+            "fixed tip (r1 = 0)",
+            s.fixed_tip,
+            PAPER_FIXED_TIP,
+            s.fixed_tip_closed_form,
+            s.fixed_tip_generated_closed_form,
+            "(33): sqrt(4*m*g*r2*(I1 + m*r2^2))/I3",
+            &s.fixed_tip_u3dot_row,
+        ),
+        (
+            "finite tip (r1 = 0.064)",
+            s.finite_tip,
+            PAPER_FINITE_TIP,
+            s.finite_tip_closed_form,
+            s.finite_tip_generated_closed_form,
+            "G2^2 = 4*K2 with (35)-(37): sqrt(4*m*g*r2*(I1 + m*(r1 + r2)^2))/(I3 + m*r1*(r1 + r2))",
+            &s.finite_tip_u3dot_row,
+        ),
+    ];
+    for (name, w, paper, cf, gcf, formula, row) in lines {
+        println!("  {name}:");
+        println!(
+            "    generated (eigenvalues):      {w:.6} rad/s ({:.1} RPM)",
+            rpm(w)
+        );
+        println!("    generated closed form 2*sqrt(K)/(G/w): {gcf:.6} rad/s");
+        println!("    paper closed form {formula}");
+        println!("                                  = {cf:.6} rad/s");
+        println!("    paper (printed):              {paper:.2} rad/s");
+        println!(
+            "    |generated - printed| = {:.4} rad/s: {}",
+            (w - paper).abs(),
+            if (w - paper).abs() <= 0.01 {
+                "agrees to 0.01"
+            } else {
+                "DIFFERS by more than 0.01"
+            }
+        );
+        println!(
+            "    generated u3dot row (q3, q4, u3, u4): {}",
+            row.join(", ")
+        );
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn eigenvalues_of_the_gyroscopic_matrix() {
+        // K = 4, G = 2: λ² − K = ±iGλ → λ = ±(√3 ± i)
+        let (k, g) = (4.0, 2.0);
+        let a = Matrix4::new(
+            0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, k, 0.0, 0.0, -g, 0.0, k, g, 0.0,
+        );
+        let ev = eigenvalues(&a).unwrap();
+        for z in ev {
+            assert!((z.re.abs() - 3f64.sqrt()).abs() < 1e-12 && (z.im.abs() - 1.0).abs() < 1e-12);
+        }
+        assert!(unstable(&a));
+        // G² ≥ 4K: marginal
+        let g = 4.5;
+        let b = Matrix4::new(
+            0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, k, 0.0, 0.0, -g, 0.0, k, g, 0.0,
+        );
+        assert!(!unstable(&b));
+        let wc = critical_spin(&|w| {
+            Matrix4::new(
+                0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, k, 0.0, 0.0, -w, 0.0, k, w, 0.0,
+            )
+        })
+        .unwrap();
+        assert!((wc - 4.0).abs() < 1e-8, "{wc}");
+    }
+}

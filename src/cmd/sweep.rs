@@ -1,0 +1,596 @@
+//! `kanegen sweep`: many simulations over a grid or a seeded random sample of
+//! initial conditions and parameters, in parallel, one CSV row per run.
+//!
+//! Runs are numbered in a fixed order (grid: the last `--param` varies
+//! fastest; random: sample k's values depend only on (seed, k, parameter)),
+//! computed in parallel with rayon, and written in index order, so the CSV is
+//! byte-identical whatever the thread count or the order in which runs
+//! finish. `--shard i/N` computes the i-th of N contiguous slices (i from 0):
+//! shard 0 writes the header, so the shards' CSVs concatenate into the whole.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use indicatif::{ProgressBar, ProgressStyle};
+use kanegen_runtime::TopModel;
+use kanegen_runtime::cases;
+use kanegen_runtime::simulate::{
+    End, EventKind, ModelKind, Powered, SimConfig, radius, simulate_into, tilt,
+};
+use rayon::prelude::*;
+
+use super::simulate::{method, write_atomic};
+use super::{CliError, Model, fmt17};
+
+/// The parameters a sweep can vary.
+pub const NAMES: [&str; 10] = [
+    "q1", "q2", "q3", "q4", "u3", "u4", "u5", "torque", "nu", "mu_s",
+];
+
+/// Arguments of `kanegen sweep`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct Args {
+    /// A swept parameter: `name=start:stop:count` (grid) or `name=lo..hi`
+    /// (uniform random, with --samples). Names: q1 q2 q3 q4 u3 u4 u5 torque nu mu_s.
+    #[arg(long = "param", required = true, allow_hyphen_values = true)]
+    pub params: Vec<String>,
+    /// Random samples per grid point (needed with `lo..hi` parameters).
+    #[arg(long)]
+    pub samples: Option<usize>,
+    /// Seed of the random sample.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Table 2 case giving the values that are not swept.
+    #[arg(long, default_value_t = 3)]
+    pub case: usize,
+    /// Powered model.
+    #[arg(long)]
+    pub powered: bool,
+    /// Duration of each run, s.
+    #[arg(long, default_value_t = 30.0, allow_hyphen_values = true)]
+    pub duration: f64,
+    /// Equations: full or eq40.
+    #[arg(long, default_value = "full")]
+    pub model: String,
+    /// Surface (expression or built-in).
+    #[arg(long, default_value = "bowl")]
+    pub surface: String,
+    /// Integrator: dop853, dopri5 or rk4.
+    #[arg(long, default_value = "dop853")]
+    pub integrator: String,
+    /// Relative tolerance.
+    #[arg(long, default_value_t = 1e-10, allow_hyphen_values = true)]
+    pub rtol: f64,
+    /// Absolute tolerance.
+    #[arg(long, default_value_t = 1e-10, allow_hyphen_values = true)]
+    pub atol: f64,
+    /// Step for rk4, s.
+    #[arg(long, allow_hyphen_values = true)]
+    pub step: Option<f64>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Run only the i-th of N contiguous slices, `i/N` with 0 <= i < N.
+    #[arg(long)]
+    pub shard: Option<String>,
+    /// Write the CSV here (default: standard output).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Plot a map of outcome and time to fall (needs exactly two grid parameters).
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+    /// Hide the progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// One swept parameter.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Axis {
+    /// `count` values from `start` to `stop` inclusive.
+    Grid {
+        /// Index into [`NAMES`].
+        which: usize,
+        /// First value.
+        start: f64,
+        /// Last value.
+        stop: f64,
+        /// Number of values.
+        count: usize,
+    },
+    /// Uniform in `[lo, hi)`.
+    Random {
+        /// Index into [`NAMES`].
+        which: usize,
+        /// Lower bound.
+        lo: f64,
+        /// Upper bound.
+        hi: f64,
+    },
+}
+
+impl Axis {
+    fn which(&self) -> usize {
+        match self {
+            Axis::Grid { which, .. } | Axis::Random { which, .. } => *which,
+        }
+    }
+}
+
+fn num(s: &str, spec: &str) -> Result<f64, CliError> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        _ => Err(CliError::arg(
+            "--param",
+            format!("`{s}` in `{spec}` is not a finite number"),
+        )),
+    }
+}
+
+/// Parses `name=start:stop:count` or `name=lo..hi`.
+pub fn parse_axis(spec: &str) -> Result<Axis, CliError> {
+    let (name, range) = spec.split_once('=').ok_or_else(|| {
+        CliError::arg(
+            "--param",
+            format!("`{spec}`: expected name=start:stop:count or name=lo..hi"),
+        )
+    })?;
+    let which = NAMES
+        .iter()
+        .position(|n| *n == name.trim())
+        .ok_or_else(|| {
+            CliError::arg(
+                "--param",
+                format!(
+                    "unknown parameter `{}` (one of: {})",
+                    name.trim(),
+                    NAMES.join(" ")
+                ),
+            )
+        })?;
+    if let Some((lo, hi)) = range.split_once("..") {
+        let (lo, hi) = (num(lo, spec)?, num(hi, spec)?);
+        if hi <= lo {
+            return Err(CliError::arg("--param", format!("`{spec}`: needs lo < hi")));
+        }
+        return Ok(Axis::Random { which, lo, hi });
+    }
+    let parts: Vec<&str> = range.split(':').collect();
+    if parts.len() != 3 {
+        return Err(CliError::arg(
+            "--param",
+            format!("`{spec}`: expected name=start:stop:count or name=lo..hi"),
+        ));
+    }
+    let (start, stop) = (num(parts[0], spec)?, num(parts[1], spec)?);
+    let count: usize = parts[2]
+        .trim()
+        .parse()
+        .ok()
+        .filter(|c| *c >= 1)
+        .ok_or_else(|| {
+            CliError::arg(
+                "--param",
+                format!("`{spec}`: the count must be a whole number >= 1"),
+            )
+        })?;
+    if count == 1 && start != stop {
+        return Err(CliError::arg(
+            "--param",
+            format!("`{spec}`: one value needs start = stop"),
+        ));
+    }
+    Ok(Axis::Grid {
+        which,
+        start,
+        stop,
+        count,
+    })
+}
+
+/// A deterministic uniform number in [0, 1) for (seed, run, parameter):
+/// splitmix64 of the combined key, so a run's values do not depend on which
+/// thread computes it or in what order.
+fn unit(seed: u64, run: u64, which: u64) -> f64 {
+    let mut z = seed
+        .wrapping_mul(0x9e37_79b9_7f4a_7c15)
+        .wrapping_add(run.wrapping_mul(0xbf58_476d_1ce4_e5b9))
+        .wrapping_add(which.wrapping_mul(0x94d0_49bb_1331_11eb))
+        .wrapping_add(0x632b_e59b_d9b4_e5d1);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^= z >> 31;
+    (z >> 11) as f64 / (1u64 << 53) as f64
+}
+
+/// The plan of a sweep: the axes and the number of runs.
+#[derive(Clone, Debug)]
+pub struct Plan {
+    /// The axes, in the order given.
+    pub axes: Vec<Axis>,
+    /// Random samples per grid point (1 without random axes).
+    pub samples: usize,
+    /// The seed.
+    pub seed: u64,
+}
+
+impl Plan {
+    /// Number of runs.
+    pub fn len(&self) -> usize {
+        self.grid_len() * self.samples
+    }
+    /// True when there is nothing to run.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    fn grid_len(&self) -> usize {
+        self.axes
+            .iter()
+            .map(|a| match a {
+                Axis::Grid { count, .. } => *count,
+                Axis::Random { .. } => 1,
+            })
+            .product()
+    }
+    /// The values of run `k`, one per axis.
+    pub fn values(&self, k: usize) -> Vec<f64> {
+        let mut g = k / self.samples;
+        let mut out = vec![0.0; self.axes.len()];
+        for (i, a) in self.axes.iter().enumerate().rev() {
+            out[i] = match a {
+                Axis::Grid {
+                    start, stop, count, ..
+                } => {
+                    let j = g % count;
+                    g /= count;
+                    if *count == 1 {
+                        *start
+                    } else {
+                        start + (stop - start) * j as f64 / (*count - 1) as f64
+                    }
+                }
+                Axis::Random { which, lo, hi } => {
+                    lo + (hi - lo) * unit(self.seed, k as u64, *which as u64)
+                }
+            };
+        }
+        out
+    }
+}
+
+/// The outcome of one run, one CSV row.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunResult {
+    /// The swept values.
+    pub values: Vec<f64>,
+    /// ran, fell, lost_contact or error.
+    pub outcome: &'static str,
+    /// Time of the first terminal event, s.
+    pub t_event: Option<f64>,
+    /// Accepted steps.
+    pub steps: usize,
+    /// Peak Ff/Fn.
+    pub peak_ratio: f64,
+    /// Smallest r, cm.
+    pub r_min: f64,
+    /// Largest r, cm.
+    pub r_max: f64,
+    /// Largest tilt, degrees.
+    pub max_tilt_deg: f64,
+    /// Final spin, rad/s.
+    pub final_spin: f64,
+    /// Why a run failed (empty otherwise).
+    pub detail: String,
+}
+
+/// Runs one point of the sweep.
+pub fn run_one(
+    model: &dyn TopModel,
+    plan: &Plan,
+    k: usize,
+    x_base: [f64; 8],
+    duration: f64,
+    base: &SimConfig,
+) -> RunResult {
+    let values = plan.values(k);
+    let mut x0 = x_base;
+    let mut cfg = base.clone();
+    for (a, v) in plan.axes.iter().zip(&values) {
+        match NAMES[a.which()] {
+            "q1" => x0[0] = *v,
+            "q2" => x0[1] = *v,
+            "q3" => x0[2] = *v,
+            "q4" => x0[3] = *v,
+            "u3" => x0[5] = *v,
+            "u4" => x0[6] = *v,
+            "u5" => x0[7] = *v,
+            "torque" => cfg.powered.iter_mut().for_each(|p| p.torque = *v),
+            "nu" => cfg.powered.iter_mut().for_each(|p| p.nu = *v),
+            _ => cfg.mu_s = *v,
+        }
+    }
+    let (mut peak, mut rmin, mut rmax, mut tmax) = (0.0f64, f64::INFINITY, 0.0f64, 0.0f64);
+    let mut sink = |r: kanegen_runtime::simulate::Row| {
+        if r.fn_ > 0.0 {
+            peak = peak.max(r.ff / r.fn_);
+        }
+        let rr = radius(&r.x);
+        rmin = rmin.min(rr);
+        rmax = rmax.max(rr);
+        tmax = tmax.max(tilt(&r.x));
+    };
+    let res = simulate_into(model, x0, duration, &cfg, &mut sink);
+    let mut out = RunResult {
+        values,
+        outcome: "ran",
+        t_event: None,
+        steps: 0,
+        peak_ratio: peak,
+        r_min: rmin,
+        r_max: rmax,
+        max_tilt_deg: tmax.to_degrees(),
+        final_spin: f64::NAN,
+        detail: String::new(),
+    };
+    match res {
+        Ok(tr) => {
+            out.steps = tr.stats.accepted;
+            out.final_spin = tr.x_end[7];
+            if let End::Stopped(kind) = tr.end {
+                out.outcome = match kind {
+                    EventKind::Fell => "fell",
+                    EventKind::LostContact => "lost_contact",
+                    _ => "slipped",
+                };
+                out.t_event = Some(tr.t_end);
+            }
+        }
+        Err(e) => {
+            out.outcome = "error";
+            out.detail = e.to_string();
+        }
+    }
+    out
+}
+
+fn csv_field(v: f64) -> String {
+    if v.is_finite() {
+        fmt17(v)
+    } else {
+        String::new()
+    }
+}
+
+/// The CSV header for these axes.
+pub fn header(plan: &Plan) -> String {
+    let mut h: Vec<&str> = plan.axes.iter().map(|a| NAMES[a.which()]).collect();
+    h.extend([
+        "outcome",
+        "t_event",
+        "steps",
+        "peak_ff_fn",
+        "r_min",
+        "r_max",
+        "max_tilt_deg",
+        "final_spin",
+        "detail",
+    ]);
+    h.join(",") + "\n"
+}
+
+/// One CSV row.
+pub fn row(r: &RunResult) -> String {
+    let mut f: Vec<String> = r.values.iter().map(|v| fmt17(*v)).collect();
+    f.push(r.outcome.to_string());
+    f.push(r.t_event.map_or(String::new(), fmt17));
+    f.push(r.steps.to_string());
+    for v in [r.peak_ratio, r.r_min, r.r_max, r.max_tilt_deg, r.final_spin] {
+        f.push(csv_field(v));
+    }
+    // the detail is free text: quote it, doubling quotes
+    f.push(if r.detail.is_empty() {
+        String::new()
+    } else {
+        format!("\"{}\"", r.detail.replace('"', "\"\""))
+    });
+    f.join(",") + "\n"
+}
+
+fn parse_shard(s: &str) -> Result<(usize, usize), CliError> {
+    let bad = || CliError::arg("--shard", format!("`{s}`: expected i/N with 0 <= i < N"));
+    let (i, n) = s.split_once('/').ok_or_else(bad)?;
+    let (i, n): (usize, usize) = (
+        i.trim().parse().map_err(|_| bad())?,
+        n.trim().parse().map_err(|_| bad())?,
+    );
+    if n == 0 || i >= n {
+        return Err(bad());
+    }
+    Ok((i, n))
+}
+
+/// Runs a sweep and returns the CSV text (and the results, for plotting).
+pub fn sweep(a: &Args) -> Result<(String, Plan, Vec<RunResult>), CliError> {
+    let axes = a
+        .params
+        .iter()
+        .map(|p| parse_axis(p))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut seen = [false; NAMES.len()];
+    for ax in &axes {
+        if std::mem::replace(&mut seen[ax.which()], true) {
+            return Err(CliError::arg(
+                "--param",
+                format!("`{}` is given twice", NAMES[ax.which()]),
+            ));
+        }
+    }
+    let random = axes.iter().any(|a| matches!(a, Axis::Random { .. }));
+    let samples = match (random, a.samples) {
+        (true, Some(n)) if n >= 1 => n,
+        (true, _) => {
+            return Err(CliError::arg(
+                "--samples",
+                "random parameters (lo..hi) need --samples N >= 1",
+            ));
+        }
+        (false, Some(_)) => {
+            return Err(CliError::arg(
+                "--samples",
+                "only with random parameters (name=lo..hi)",
+            ));
+        }
+        (false, None) => 1,
+    };
+    if !a.powered
+        && axes
+            .iter()
+            .any(|x| matches!(NAMES[x.which()], "torque" | "nu"))
+    {
+        return Err(CliError::arg(
+            "--param",
+            "torque and nu are parameters of the powered model: add --powered",
+        ));
+    }
+    let plan = Plan {
+        axes,
+        samples,
+        seed: a.seed,
+    };
+    let c = cases::case(a.case)
+        .ok_or_else(|| CliError::arg("--case", format!("expected 1, 2, 3 or 4, got {}", a.case)))?;
+    if !(a.duration.is_finite() && a.duration > 0.0) {
+        return Err(CliError::arg(
+            "--duration",
+            format!("expected a positive number, got {}", a.duration),
+        ));
+    }
+    let model_kind = match a.model.as_str() {
+        "full" => ModelKind::Full,
+        "eq40" => ModelKind::Eq40,
+        other => {
+            return Err(CliError::arg(
+                "--model",
+                format!("unknown model `{other}` (full, eq40)"),
+            ));
+        }
+    };
+    let method = method(&a.integrator, a.step, a.rtol, a.atol)?;
+    let threads = match a.threads {
+        Some(0) => return Err(CliError::arg("--threads", "expected at least 1")),
+        Some(n) => n,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    let (lo, hi) = match &a.shard {
+        Some(s) => {
+            let (i, n) = parse_shard(s)?;
+            (i * plan.len() / n, (i + 1) * plan.len() / n)
+        }
+        None => (0, plan.len()),
+    };
+    let model = Model::new(&a.surface, false)?;
+    let model = model.get();
+    let base = SimConfig {
+        model: model_kind,
+        powered: a.powered.then(Powered::paper),
+        method,
+        rtol: a.rtol,
+        atol: a.atol,
+        energy: false,
+        ..SimConfig::default()
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| CliError::arg("--threads", e))?;
+    let bar = if a.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new((hi - lo) as u64)
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} {pos}/{len} runs, {per_sec}, {eta} left")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let results: Vec<RunResult> = pool.install(|| {
+        (lo..hi)
+            .into_par_iter()
+            .map(|k| {
+                let r = run_one(model, &plan, k, c.x0, a.duration, &base);
+                bar.inc(1);
+                r
+            })
+            .collect()
+    });
+    bar.finish_and_clear();
+    let mut text = String::new();
+    if lo == 0 {
+        text.push_str(&header(&plan));
+    }
+    for r in &results {
+        let _ = write!(text, "{}", row(r));
+    }
+    Ok((text, plan, results))
+}
+
+/// Runs the command.
+pub fn run(a: &Args) -> Result<(), CliError> {
+    if let Some(p) = &a.plot {
+        // fail before the sweep, not after it
+        let grid = a.params.iter().filter(|s| !s.contains("..")).count();
+        if grid != 2 || a.params.len() != 2 {
+            return Err(CliError::arg(
+                "--plot",
+                "a map needs exactly two grid parameters (name=start:stop:count)",
+            ));
+        }
+        match p.extension().and_then(|e| e.to_str()) {
+            Some("png" | "svg") => {}
+            _ => {
+                return Err(CliError::arg(
+                    "--plot",
+                    format!("`{}`: expected a .png or .svg file", p.display()),
+                ));
+            }
+        }
+    }
+    let t0 = std::time::Instant::now();
+    let (text, plan, results) = sweep(a)?;
+    match &a.out {
+        Some(p) => write_atomic(p, text.as_bytes(), "--out")?,
+        None => print!("{text}"),
+    }
+    if let Some(p) = &a.plot {
+        let cats = ["ran", "fell", "lost_contact", "slipped", "error"];
+        let cells: Vec<crate::plot::MapCell> = results
+            .iter()
+            .map(|r| crate::plot::MapCell {
+                x: r.values[0],
+                y: r.values[1],
+                category: cats.iter().position(|c| *c == r.outcome).unwrap_or(4),
+                value: r.t_event,
+            })
+            .collect();
+        let names: Vec<&str> = plan.axes.iter().map(|x| NAMES[x.which()]).collect();
+        crate::plot::outcome_map(
+            p,
+            &format!("Sweep: outcome and time to fall ({} runs)", results.len()),
+            names[0],
+            names[1],
+            &cells,
+            &cats,
+            "time of the terminal event (s)",
+        )
+        .map_err(|e| CliError::arg("--plot", e))?;
+    }
+    let fell = results.iter().filter(|r| r.outcome == "fell").count();
+    let errors = results.iter().filter(|r| r.outcome == "error").count();
+    eprintln!(
+        "kanegen sweep: {} runs ({} fell, {} errors) in {:.2} s",
+        results.len(),
+        fell,
+        errors,
+        t0.elapsed().as_secs_f64()
+    );
+    Ok(())
+}

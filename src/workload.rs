@@ -1,0 +1,107 @@
+//! The benchmark workloads, shared by the criterion benches (`cargo bench`)
+//! and the quick in-process `kanegen bench`, so both time the same thing.
+
+use std::hint::black_box;
+
+use kanegen_runtime::cases::case;
+use kanegen_runtime::simulate::{Powered, SimConfig, simulate};
+use kanegen_runtime::{TapeTop, TopModel, TopParams, eq40};
+use rayon::prelude::*;
+
+use crate::builtin::Bowl;
+
+/// Derive the top's Kane equations and bind the bowl (no lowering).
+pub fn derive_bowl() -> usize {
+    let mut top = kanegen_codegen::top::TopModel::derive().expect("the top derives");
+    let h = kanegen_codegen::surface::parse_str(
+        &mut top.graph,
+        kanegen_codegen::surface::builtin("bowl").unwrap_or("0"),
+    )
+    .expect("the bowl parses");
+    let out = top.bind_surface(h);
+    top.graph.dag_size(&out.dynamics())
+}
+
+/// Derive, lower and emit the bowl's module.
+pub fn emit_bowl() -> usize {
+    kanegen_codegen::emit::generate("bowl").map_or(0, |g| g.stats.ops)
+}
+
+/// 64 states on the bowl, spread over the region the top visits.
+pub fn states() -> Vec<[f64; 8]> {
+    (0..64)
+        .map(|k| {
+            let a = k as f64 * 0.7;
+            let r = 0.3 + 2.5 * ((k * 37 % 64) as f64 / 64.0);
+            [
+                r * a.cos(),
+                r * a.sin(),
+                0.05 * (1.3 * a).sin(),
+                0.04 * (0.9 * a).cos(),
+                a,
+                0.5 * a.sin(),
+                -0.4 * a.cos(),
+                314.0 - k as f64,
+            ]
+        })
+        .collect()
+}
+
+/// One pass of compiled xdot over `states`.
+pub fn xdot_compiled(states: &[[f64; 8]], p: &TopParams) -> f64 {
+    states
+        .iter()
+        .map(|x| black_box(Bowl.xdot(black_box(x), p, 0.0))[5])
+        .sum()
+}
+
+/// One pass of tape xdot over `states`.
+pub fn xdot_tape(tape: &TapeTop, states: &[[f64; 8]], p: &TopParams) -> f64 {
+    states
+        .iter()
+        .map(|x| black_box(tape.xdot(black_box(x), p, 0.0))[5])
+        .sum()
+}
+
+/// One pass of the eq. (40) model over `states`.
+pub fn xdot_eq40(states: &[[f64; 8]], p: &TopParams) -> f64 {
+    states
+        .iter()
+        .map(|x| black_box(eq40::xdot_as_printed(&Bowl, black_box(x), p, 0.0))[5])
+        .sum()
+}
+
+/// 30 s of unpowered Case 3, DOP853 at rtol = atol = 1e-10, compiled bowl.
+pub fn simulate_case3() -> usize {
+    let c = case(3).expect("case 3");
+    let tr = simulate(&Bowl, c.x0, 30.0, &SimConfig::default()).expect("case 3 runs");
+    tr.stats.accepted
+}
+
+/// 64 powered runs of 10 s from perturbed Case 3 states on `threads` threads.
+pub fn sweep_64(threads: usize) -> usize {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("a thread pool");
+    let base = case(3).expect("case 3").x0;
+    let cfg = SimConfig {
+        powered: Some(Powered::paper()),
+        energy: false,
+        ..SimConfig::default()
+    };
+    pool.install(|| {
+        (0..64)
+            .into_par_iter()
+            .map(|k| {
+                let mut x = base;
+                x[0] = 0.8 + 2.0 * k as f64 / 63.0;
+                let mut steps = 0;
+                let _ = kanegen_runtime::simulate::simulate_into(&Bowl, x, 10.0, &cfg, &mut |_| {
+                    steps += 1
+                });
+                steps
+            })
+            .sum()
+    })
+}
