@@ -74,6 +74,9 @@ pub struct Args {
     /// Write the CSV here (default: standard output).
     #[arg(long)]
     pub out: Option<std::path::PathBuf>,
+    /// Also draw the trajectory of R (x = q1, y = q2) to this .svg or .png file.
+    #[arg(long)]
+    pub plot: Option<std::path::PathBuf>,
 }
 
 /// Resolved inputs of a run.
@@ -290,6 +293,14 @@ pub fn write_atomic(path: &std::path::Path, text: &[u8], arg: &str) -> Result<()
 /// Runs the command.
 pub fn run(a: &Args) -> Result<(), CliError> {
     let r = a.resolve()?;
+    if let Some(p) = &a.plot
+        && !matches!(p.extension().and_then(|e| e.to_str()), Some("png" | "svg"))
+    {
+        return Err(CliError::arg(
+            "--plot",
+            format!("`{}`: expected a .png or .svg file", p.display()),
+        ));
+    }
     let model = Model::new(&a.surface, a.tape)?;
     let t0 = std::time::Instant::now();
     let tr = simulate(model.get(), r.x0, r.duration, &r.cfg)
@@ -303,6 +314,28 @@ pub fn run(a: &Args) -> Result<(), CliError> {
             o.write_all(text.as_bytes())
                 .map_err(|e| CliError(format!("standard output: {e}")))?;
         }
+    }
+    if let Some(p) = &a.plot {
+        let pts: Vec<(f64, f64)> = tr.rows.iter().map(|r| (r.x[0], r.x[1])).collect();
+        let title = format!(
+            "{} model{}, surface {}, {:.1} s",
+            r.cfg.model.name(),
+            if r.cfg.powered.is_some() {
+                ", powered"
+            } else {
+                ""
+            },
+            a.surface.chars().take(40).collect::<String>(),
+            tr.t_end
+        );
+        let series = [crate::plot::Series {
+            label: "R",
+            points: &pts,
+            kind: crate::plot::SeriesKind::Line,
+        }];
+        let band = r.cfg.powered.map(|p| (p.r3, p.r4));
+        crate::plot::trajectory(p, &title, &series, band)
+            .map_err(|e| CliError::arg("--plot", e))?;
     }
     let end = match tr.end {
         End::Finished => "finished".to_string(),
