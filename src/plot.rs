@@ -200,10 +200,12 @@ impl std::error::Error for PlotError {
 }
 
 /// Planar trajectory of point R (x = q1, y = q2 in cm), like the paper's
-/// Figs. 5-12: equal scale on both axes (square plot area, same range,
-/// centred on the data, the origin and the band), the origin marked, the
-/// torque band `r3 < r < r4` (`band = Some((r3, r4))`, cm) shaded as an
-/// annulus, and a legend when there is more than one series or a band.
+/// Figs. 5-12: equal scale on both axes (square plot area, the same span
+/// on both axes, centred on the data and the band, 6 % margin), the origin
+/// marked when in view, the torque band `r3 < r < r4` (`band = Some((r3,
+/// r4))`, cm) shaded as an annulus, and a legend (in a row under the title,
+/// never over the data) when there is more than one series or a band.
+/// A `Line` series is drawn 1 px thin, `DashedLine` and `Points` thicker.
 /// 900x900 px for PNG.
 pub fn trajectory(
     path: &Path,

@@ -155,7 +155,7 @@ impl Frames {
     }
 
     /// Components on `f`'s basis of a triple given on its parent's basis.
-    fn from_parent(&self, g: &mut Graph, f: FrameId, v: [Id; 3]) -> [Id; 3] {
+    fn onto_child(&self, g: &mut Graph, f: FrameId, v: [Id; 3]) -> [Id; 3] {
         let (_, axis, c, s) = self.frames[f.0].parent.expect("root has no parent");
         let (i, j) = ((axis + 1) % 3, (axis + 2) % 3);
         let mut out = v;
@@ -180,7 +180,7 @@ impl Frames {
             v = self.to_parent(g, f, v);
         }
         for &f in &b[common..] {
-            v = self.from_parent(g, f, v);
+            v = self.onto_child(g, f, v);
         }
         v
     }

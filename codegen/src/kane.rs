@@ -144,9 +144,10 @@ pub fn solve_linear(g: &mut Graph, a: &[Vec<Id>], b: &[Id]) -> Result<Vec<Id>, K
                 continue;
             }
             let f = g.div(a[r][k], a[k][k]);
-            for c in k..n {
-                let t = g.mul(f, a[k][c]);
-                a[r][c] = g.sub(a[r][c], t);
+            let (top, bottom) = a.split_at_mut(r);
+            for (x, &p) in bottom[0][k..].iter_mut().zip(&top[k][k..]) {
+                let t = g.mul(f, p);
+                *x = g.sub(*x, t);
             }
             let t = g.mul(f, b[k]);
             b[r] = g.sub(b[r], t);
@@ -282,9 +283,10 @@ pub fn derive(g: &mut Graph, fr: &Frames, sys: &System) -> Result<Equations, Kan
         }
         rem_acc.push(a0);
     }
-    for r in 0..n {
-        for s in 0..r {
-            mass[r][s] = mass[s][r];
+    for r in 1..n {
+        let (top, bottom) = mass.split_at_mut(r);
+        for (s, row) in top.iter().enumerate() {
+            bottom[0][s] = row[r];
         }
     }
     // generalized active forces

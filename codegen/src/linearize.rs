@@ -295,14 +295,12 @@ fn factors_of(g: &Graph, t: Id) -> Vec<(Id, f64)> {
 /// sign of the first term).
 /// The value is unchanged; [`expand`] undoes it.
 pub fn tidy(g: &mut Graph, e: Id) -> Id {
-    let (konst, terms) = match g.node(e) {
-        Node::Add(c0, t) if t.len() >= 2 && c0.get() == 0.0 => (
-            c0.get(),
-            t.iter().map(|(t, c)| (*t, c.get())).collect::<Vec<_>>(),
-        ),
+    let terms: Vec<(Id, f64)> = match g.node(e) {
+        Node::Add(c0, t) if t.len() >= 2 && c0.get() == 0.0 => {
+            t.iter().map(|(t, c)| (*t, c.get())).collect()
+        }
         _ => return e,
     };
-    debug_assert_eq!(konst, 0.0);
     let per_term: Vec<Vec<(Id, f64)>> = terms.iter().map(|(t, _)| factors_of(g, *t)).collect();
     let mut common: Vec<(Id, f64)> = Vec::new();
     for &(b, e0) in &per_term[0] {
@@ -329,7 +327,7 @@ pub fn tidy(g: &mut Graph, e: Id) -> Id {
     // the overall factor: the first term's coefficient when every other
     // coefficient is an integer multiple of it, else its sign
     let lead = terms[0].1;
-    let sign = if terms.iter().all(|(_, c)| (c / lead).fract() == 0.0) {
+    let factor = if terms.iter().all(|(_, c)| (c / lead).fract() == 0.0) {
         lead
     } else {
         lead.signum()
@@ -340,14 +338,14 @@ pub fn tidy(g: &mut Graph, e: Id) -> Id {
         .map(|&(t, c)| {
             let mut f = inverse.clone();
             f.push((t, 1.0));
-            (g.mul_factors(&f), c / sign)
+            (g.mul_factors(&f), c / factor)
         })
         .collect();
     let sum = g.add_terms(0.0, &reduced);
     let mut f = common;
     f.push((sum, 1.0));
     let p = g.mul_factors(&f);
-    g.scale(sign, p)
+    g.scale(factor, p)
 }
 
 /// `a − b` in normal form: the constant 0 when `a` and `b` are the same

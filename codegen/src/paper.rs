@@ -166,13 +166,13 @@ impl PaperTable {
         rows: Vec<(&'static str, &'static str, Vec<Id>)>,
     ) -> PaperTable {
         let mut terms = Vec::new();
-        for (row, equation, vals) in &rows {
+        for &(row, equation, ref vals) in &rows {
             assert_eq!(vals.len(), columns.len(), "row {row}");
-            for (column, &expr) in columns.iter().zip(vals) {
+            for (&column, &expr) in columns.iter().zip(vals) {
                 terms.push(PaperTerm {
-                    row: *row,
-                    column: *column,
-                    equation: *equation,
+                    row,
+                    column,
+                    equation,
                     expr,
                 });
             }

@@ -3,12 +3,27 @@
 //! A [`Tape`] is the common lowered form of a set of outputs: a list of
 //! binary and unary f64 instructions over a register file that holds the
 //! inputs first, then the constants, then one register per instruction.
-//! Instructions are hash-consed as they are lowered, so a subexpression shared
-//! by several outputs (or produced twice by the lowering, such as `b·b` for
-//! both `b²` and `b³`) is computed once: this is the common-subexpression
-//! elimination for everything downstream. The emitter ([`crate::emit`]) prints
-//! a tape as Rust; [`Tape::eval`] interprets it, so equations derived at run
-//! time are evaluated without compiling anything.
+//! The DAG is canonical and never expanded, which is right for building and
+//! differentiating but not for evaluating; the lowering reshapes a private
+//! copy of the outputs' DAG in three steps, each keeping the value exactly
+//! (up to rounding):
+//! 1. sums are factored: the base shared by most terms comes out at its
+//!    smallest power, `x·a + x²·b + c → x·(a + x·b) + c` (a greedy
+//!    multivariate Horner scheme), and `P·sin²a + P·cos²a` is `P`;
+//! 2. each sum and product becomes a multiset of signed operands: terms with
+//!    equal coefficients share one multiplication, `c·a + c·b → c·(a + b)`,
+//!    signs move into the parent where they cost nothing (`b − a` is
+//!    `−(a − b)` once `a − b` exists), and small powers are repeated operands;
+//! 3. the operand pair shared by most products (then by most sums) is
+//!    computed once and replaces its operands wherever they occur together,
+//!    repeatedly, so `a·b·c` and `a·b·d` share `a·b` and `a·c·d` and `b·c·d`
+//!    share `c·d`.
+//!
+//! Instructions are hash-consed as they are emitted, so anything the steps
+//! above still produce twice is computed once: together this is the
+//! common-subexpression elimination for everything downstream. The emitter
+//! ([`crate::emit`]) prints a tape as Rust; [`Tape::eval`] interprets it, so
+//! equations derived at run time are evaluated without compiling anything.
 
 use std::collections::{BTreeMap, HashMap};
 
@@ -338,6 +353,9 @@ type Entry = (VId, bool);
 type PairKey = (Entry, Entry);
 
 struct Lower<'a> {
+    /// The caller's graph (for symbol names).
+    source: &'a Graph,
+    /// The factored private copy.
     w: &'a Graph,
     inputs: &'a [SymId],
     em: Emitter,
@@ -540,7 +558,8 @@ impl Lower<'_> {
             Node::Sym(s) => match self.inputs.iter().position(|i| i == s) {
                 Some(k) => (1.0, self.intern(V::Leaf(k as u32))),
                 None => {
-                    return Err(TapeError::UnboundSymbol(String::new()));
+                    let name = self.source.symbol_name(*s).to_string();
+                    return Err(TapeError::UnboundSymbol(name));
                 }
             },
             Node::Call(f, a) => {
@@ -796,24 +815,13 @@ impl Lower<'_> {
 }
 
 impl Tape {
-    /// Lowers `outputs` with the given input symbols (in register order).
-    ///
-    /// The lowering works on a private copy of the outputs' DAG: every sum
-    /// has its common factors taken out (multivariate Horner) and its terms
-    /// with equal coefficients grouped, `c·a + c·b → c·(a + b)`; then the
-    /// operand pairs shared by several products, and by several sums, are
-    /// computed once (greedy, most shared first); instructions are
-    /// hash-consed as they are emitted.
+    /// Lowers `outputs` with the given input symbols (in register order),
+    /// as the module documentation describes. `g` is not changed.
     pub fn build(g: &Graph, inputs: &[SymId], outputs: &[Id]) -> Result<Tape, TapeError> {
-        // report an unbound symbol by its name, as found in `g`
-        for s in g.free_symbols(outputs) {
-            if !inputs.contains(&s) {
-                return Err(TapeError::UnboundSymbol(g.symbol_name(s).to_string()));
-            }
-        }
         let (mut w, roots) = workspace(g, outputs);
         let roots = factor_sums(&mut w, &roots);
         let mut lw = Lower {
+            source: g,
             w: &w,
             inputs,
             em: Emitter {
@@ -976,5 +984,92 @@ mod tests {
             Tape::build(&g, &[], &[x]).unwrap_err(),
             TapeError::UnboundSymbol("x".into())
         );
+    }
+
+    /// Symbols a, b, c, d, x, y and a tape of `outs`, checked against
+    /// `Graph::eval` at one point; returns the operation count.
+    fn lowered(g: &Graph, outs: &[Id]) -> usize {
+        let inputs: Vec<SymId> = (0..g.symbol_count() as u32).map(SymId).collect();
+        let t = Tape::build(g, &inputs, outs).unwrap();
+        let env: Vec<f64> = (0..inputs.len()).map(|k| 0.3 + 0.7 * k as f64).collect();
+        let (got, want) = (t.eval(&env), g.eval(outs, &env));
+        for (a, b) in got.iter().zip(&want) {
+            assert!((a - b).abs() <= 1e-14 * b.abs().max(1.0), "{a} vs {b}");
+        }
+        t.op_count()
+    }
+
+    fn vars(g: &mut Graph) -> [Id; 6] {
+        ["a", "b", "c", "d", "x", "y"].map(|n| g.var(n))
+    }
+
+    #[test]
+    fn sums_are_factored() {
+        let mut g = Graph::new();
+        let [a, b, c, _, x, _] = vars(&mut g);
+        // x·a + 2·x·b + x² + c  →  x·(a + 2·b + x) + c: 5 operations, not 7
+        let xa = g.mul(x, a);
+        let xb = g.mul(x, b);
+        let xx = g.mul(x, x);
+        let s = g.add_terms(0.0, &[(xa, 1.0), (xb, 2.0), (xx, 1.0), (c, 1.0)]);
+        assert_eq!(lowered(&g, &[s]), 5);
+        // a common denominator: a/x + b/x → (a + b)/x
+        let ax = g.div(a, x);
+        let bx = g.div(b, x);
+        let q = g.add(ax, bx);
+        assert_eq!(lowered(&g, &[q]), 2);
+    }
+
+    #[test]
+    fn equal_coefficients_share_one_multiplication() {
+        let mut g = Graph::new();
+        let [a, b, c, ..] = vars(&mut g);
+        let s = g.add_terms(1.0, &[(a, 0.5), (b, -0.5), (c, 3.0)]);
+        // 0.5·(a − b) + 3·c + 1
+        assert_eq!(lowered(&g, &[s]), 5);
+    }
+
+    #[test]
+    fn sine_squared_plus_cosine_squared_is_one() {
+        let mut g = Graph::new();
+        let [a, b, _, _, x, _] = vars(&mut g);
+        let (s, c) = (g.sin(x), g.cos(x));
+        let (s2, c2) = (g.pow(s, 2.0), g.pow(c, 2.0));
+        let ab = g.mul(a, b);
+        let t1 = g.mul(ab, s2);
+        let t2 = g.mul(ab, c2);
+        let e = g.add_terms(0.0, &[(t1, 2.0), (t2, 2.0), (a, 1.0)]);
+        // 2·a·b + a
+        assert!(lowered(&g, &[e]) <= 3);
+    }
+
+    #[test]
+    fn pairs_are_shared_across_products_and_sums() {
+        let mut g = Graph::new();
+        let [a, b, c, d, x, y] = vars(&mut g);
+        // a·c·d and b·c·d share c·d; x + a + b and y + a + b share a + b
+        let p1 = g.product(&[a, c, d]);
+        let p2 = g.product(&[b, c, d]);
+        let s1 = g.sum(&[x, a, b]);
+        let s2 = g.sum(&[y, a, b]);
+        assert_eq!(lowered(&g, &[p1, p2, s1, s2]), 6);
+        // a − b and b − a are one subtraction and a sign
+        let d1 = g.sub(a, b);
+        let d2 = g.sub(b, a);
+        let xd1 = g.mul(x, d1);
+        let yd2 = g.mul(y, d2);
+        let e = g.add(xd1, yd2);
+        assert_eq!(lowered(&g, &[e]), 4);
+    }
+
+    #[test]
+    fn negated_outputs_swap_a_difference() {
+        let mut g = Graph::new();
+        let [a, b, _, _, x, _] = vars(&mut g);
+        let d = g.sub(a, b);
+        let p = g.mul(x, d);
+        let n = g.neg(p);
+        // −x·(a − b) is x·(b − a): no unary minus
+        assert_eq!(lowered(&g, &[n]), 2);
     }
 }

@@ -172,10 +172,10 @@ impl TopModel {
         let w_x_rp = fr.cross_in(&mut g, &omega, &r_rp, c);
         let v_p = fr.add(&mut g, &v_r, &w_x_rp);
         let v_p_c = fr.express(&mut g, &v_p, c);
-        // mass centre (eq. 12)
-        // With the rolling constraint, v_R = ω × r1 n, so v_M = ω × ρ with
-        // ρ = r1 n + r2 d3 from the contact point P to M: the same function
-        // of the state as v_R + ω × r2 d3 once u1, u2 are eliminated.
+        // mass centre (eq. 12): v_M = v_R + ω × r2 d3, and rolling makes
+        // v_R = ω × r1 n, so v_M = ω × ρ with ρ = r1 n + r2 d3 (from P to M),
+        // on C's basis: the same function of the state once u1, u2 are
+        // eliminated, and far smaller to differentiate than v_R's form
         let r_rm = Vector::new(d, [zero, zero, r2]);
         let r_pr = fr.scale(&mut g, &n_vec, r1);
         let rho = fr.add(&mut g, &r_pr, &r_rm);

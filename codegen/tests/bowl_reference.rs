@@ -2,6 +2,9 @@
 //! (KanesMethod on the same system, PAPER_PARAMS, τ = 0), and the size of the
 //! emitted `xdot`.
 
+// the SymPy values are kept digit for digit as printed (17 significant digits)
+#![allow(clippy::excessive_precision)]
+
 use kanegen_codegen::top::{PAPER_PARAMS, TopTape, assemble_xdot, tape_inputs};
 
 /// (state, xdot) pairs computed with SymPy.

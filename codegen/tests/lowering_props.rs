@@ -108,11 +108,12 @@ fn direct(t: &Tree, x: f64, y: f64) -> (f64, f64) {
         }
         Tree::Powi(a, n) => {
             let (v, s) = direct(a, x, y);
-            let p = v.powi(*n);
-            let n = f64::from(*n);
+            let k = *n;
+            let p = v.powi(k);
+            let nf = f64::from(k);
             (
                 p,
-                (n * v.powi(*n as i32 - 1)).abs() * s + p.abs() * (n.abs() + 1.0),
+                (nf * v.powi(k - 1)).abs() * s + p.abs() * (nf.abs() + 1.0),
             )
         }
     }
@@ -177,14 +178,18 @@ fn dag_scale(g: &Graph, roots: &[Id], env: &[f64]) -> Vec<f64> {
             Node::Num(n) => (n.get(), n.get().abs()),
             Node::Sym(s) => (env[s.0 as usize], env[s.0 as usize].abs()),
             Node::Add(c0, t) => {
-                let v = t.iter().fold(c0.get(), |acc, (t, c)| acc + c.get() * val[t].0);
+                let v = t
+                    .iter()
+                    .fold(c0.get(), |acc, (t, c)| acc + c.get() * val[t].0);
                 let s = t
                     .iter()
                     .fold(c0.get().abs(), |acc, (t, c)| acc + c.get().abs() * val[t].1);
                 (v, s)
             }
             Node::Mul(f) => {
-                let v = f.iter().fold(1.0, |acc, (b, e)| acc * powf(val[b].0, e.get()));
+                let v = f
+                    .iter()
+                    .fold(1.0, |acc, (b, e)| acc * powf(val[b].0, e.get()));
                 let mut s = v.abs();
                 for (i, (b, e)) in f.iter().enumerate() {
                     let e = e.get();
@@ -311,23 +316,27 @@ proptest! {
                 (at(hi[0], hi[1])[0] - at(lo[0], lo[1])[0]) / (2.0 * h)
             };
             let h = 1e-4 * p.abs().max(1.0);
-            let (q1, q2) = (quotient(h), quotient(h / 2.0));
-            // Richardson: q2 + (q2 − q1)/3 has error O(h⁴)
-            let fd = q2 + (q2 - q1) / 3.0;
-            if !(tame(f) && tame(d) && tame(q1) && tame(q2)) {
+            let (q1, q2, q3) = (quotient(h), quotient(h / 2.0), quotient(h / 4.0));
+            // the step must be short against the length over which f
+            // changes, or the quotients alias an oscillation
+            if !(tame(f) && tame(d) && tame(q1) && tame(q2) && tame(q3))
+                || d.abs() * h > 1e-2 * f.abs().max(1.0)
+            {
                 continue;
             }
-            // skip points where the quotients have not converged (a
-            // singularity or a very curved function nearby)
-            let spread = (q1 - q2).abs();
-            let mag = d.abs().max(fd.abs()).max(1e-3);
-            if spread > 1e-2 * mag {
+            // Richardson: q(h/2) + (q(h/2) − q(h))/3 has error O(h⁴); two
+            // such estimates that disagree mean a singularity or a very
+            // curved function nearby, where differences say nothing
+            let (r1, r2) = (q2 + (q2 - q1) / 3.0, q3 + (q3 - q2) / 3.0);
+            let spread = (r1 - r2).abs();
+            let mag = d.abs().max(r2.abs()).max(1e-3);
+            if spread > 1e-5 * mag {
                 continue;
             }
-            let rounding = 1e-15 * f.abs().max(1.0) / h * 10.0;
+            let rounding = 1e-14 * f.abs().max(1.0) / h;
             prop_assert!(
-                (d - fd).abs() <= 1e-6 * mag + spread + rounding,
-                "d/d{} = {d} but central differences give {fd} (spread {spread}) for {t:?}",
+                (d - r2).abs() <= 1e-6 * mag + 10.0 * spread + rounding,
+                "d/d{} = {d} but central differences give {r2} (spread {spread}) for {t:?}",
                 ["x", "y"][axis]
             );
         }

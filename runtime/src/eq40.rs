@@ -64,3 +64,77 @@ pub fn xdot_as_printed<M: TopModel + ?Sized>(
     let q2dot = -r1 * u3 - w * r1 * q4 + w * r1 * hx;
     [q1dot, q2dot, u3, u4, w, u3dot, u4dot, u5dot]
 }
+
+/// Eq. (40)-(42) with the generated coefficients: the same partially
+/// linearized structure (first order in q3, q4, u3, u4, hx, hy; nonlinear in
+/// the spin and the curvatures), with every coefficient taken from the
+/// engine's own partial linearization of the full equations instead of the
+/// printed one. Offered as `--model eq40-corrected`.
+#[derive(Debug)]
+pub struct Corrected {
+    uid: u64,
+    /// Inputs m, g, r1, r2, I1, I3, w, hxx, hxy, hyy; outputs per row of
+    /// [`kanegen_codegen::linearize::ROWS`]: the zeroth-order term, then the
+    /// coefficients of q3, q4, u3, u4, hx, hy.
+    tape: kanegen_codegen::tape::Tape,
+}
+
+impl Corrected {
+    /// Derives the top, linearizes it and lowers the coefficients.
+    pub fn new() -> Result<Corrected, String> {
+        use kanegen_codegen::linearize::{TopCase, top_partial_linearization};
+        let mut top = kanegen_codegen::top::TopModel::derive().map_err(|e| e.to_string())?;
+        let lin =
+            top_partial_linearization(&mut top, TopCase::Curved).map_err(|e| e.to_string())?;
+        let mut outs = Vec::new();
+        for r in &lin.rows {
+            outs.push(r.zeroth);
+            outs.extend(&r.first);
+        }
+        let mut inputs = top.sym.params.to_vec();
+        inputs.push(lin.w);
+        inputs.extend(&top.sym.surface[3..6]);
+        let tape = kanegen_codegen::tape::Tape::build(&top.graph, &inputs, &outs)
+            .map_err(|e| e.to_string())?;
+        Ok(Corrected {
+            uid: crate::models::next_tape_uid(),
+            tape,
+        })
+    }
+
+    /// The model, derived once per process.
+    pub fn shared() -> Result<&'static Corrected, String> {
+        static CELL: std::sync::OnceLock<Result<Corrected, String>> = std::sync::OnceLock::new();
+        CELL.get_or_init(Corrected::new)
+            .as_ref()
+            .map_err(Clone::clone)
+    }
+
+    /// ẋ with u̇5 = `u5dot` added to the generated u̇5 row (which is 0).
+    pub fn xdot<M: TopModel + ?Sized>(
+        &self,
+        model: &M,
+        x: &[f64; 8],
+        p: &TopParams,
+        u5dot: f64,
+    ) -> [f64; 8] {
+        let s = model.surface(x[0], x[1]);
+        let a = p.as_array();
+        let inputs = [
+            a[0], a[1], a[2], a[3], a[4], a[5], x[7], s.hxx, s.hxy, s.hyy,
+        ];
+        let c: [f64; 49] = crate::models::eval_tape(&self.tape, (self.uid, 0), &inputs);
+        let small = [x[2], x[3], x[5], x[6], s.hx, s.hy];
+        let row = |r: usize| c[7 * r] + (0..6).map(|j| c[7 * r + 1 + j] * small[j]).sum::<f64>();
+        [
+            row(0),
+            row(1),
+            row(2),
+            row(3),
+            x[7],
+            row(4),
+            row(5),
+            row(6) + u5dot,
+        ]
+    }
+}

@@ -175,12 +175,39 @@ thread_local! {
     static SCRATCH: RefCell<Vec<((u64, usize), Vec<f64>)>> = const { RefCell::new(Vec::new()) };
 }
 
+/// A fresh key for [`eval_tape`]'s thread-local scratch.
+pub fn next_tape_uid() -> u64 {
+    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
+}
+
+/// Evaluates `tape` with a scratch register file kept per thread under
+/// `key` (see [`next_tape_uid`]), so repeated calls do not allocate.
+pub fn eval_tape<const N: usize>(
+    tape: &kanegen_codegen::tape::Tape,
+    key: (u64, usize),
+    inputs: &[f64],
+) -> [f64; N] {
+    let mut out = [0.0; N];
+    SCRATCH.with(|s| {
+        let mut s = s.borrow_mut();
+        let k = match s.iter().position(|(a, _)| *a == key) {
+            Some(k) => k,
+            None => {
+                s.push((key, tape.scratch()));
+                s.len() - 1
+            }
+        };
+        tape.eval_with(inputs, &mut s[k].1, &mut out);
+    });
+    out
+}
+
 impl TapeTop {
     /// Derives the top on `surface` (expression text or built-in name).
     pub fn new(surface: &str) -> Result<TapeTop, ModelError> {
-        static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
         Ok(TapeTop {
-            uid: NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
+            uid: next_tape_uid(),
             source: surface.to_string(),
             tapes: TopTape::new(surface)?,
         })
@@ -198,20 +225,7 @@ impl TapeTop {
             2 => &self.tapes.contact,
             _ => &self.tapes.energy,
         };
-        let mut out = [0.0; N];
-        let key = (self.uid, which);
-        SCRATCH.with(|s| {
-            let mut s = s.borrow_mut();
-            let k = match s.iter().position(|(a, _)| *a == key) {
-                Some(k) => k,
-                None => {
-                    s.push((key, tape.scratch()));
-                    s.len() - 1
-                }
-            };
-            tape.eval_with(inputs, &mut s[k].1, &mut out);
-        });
-        out
+        eval_tape(tape, (self.uid, which), inputs)
     }
 
     fn dynamics(&self, x: &[f64; 8], p: &TopParams, tau: f64) -> [f64; 11] {

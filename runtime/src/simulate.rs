@@ -24,6 +24,8 @@ pub enum ModelKind {
     Full,
     /// The paper's eqs. (40)-(45) (and 48) exactly as printed.
     Eq40,
+    /// Eq. (40)'s structure with the generated coefficients.
+    Eq40Corrected,
 }
 
 impl ModelKind {
@@ -32,7 +34,15 @@ impl ModelKind {
         match self {
             ModelKind::Full => "full",
             ModelKind::Eq40 => "eq40",
+            ModelKind::Eq40Corrected => "eq40-corrected",
         }
+    }
+
+    /// Parses a command-line name.
+    pub fn parse(s: &str) -> Option<ModelKind> {
+        [ModelKind::Full, ModelKind::Eq40, ModelKind::Eq40Corrected]
+            .into_iter()
+            .find(|k| k.name() == s)
     }
 }
 
@@ -235,6 +245,10 @@ impl<M: TopModel + ?Sized> Rhs<'_, M> {
             ModelKind::Eq40 => {
                 let u5dot = self.band_torque / p.i3 - nu * x[7];
                 eq40::xdot_as_printed(self.model, x, p, u5dot)
+            }
+            ModelKind::Eq40Corrected => {
+                let u5dot = self.band_torque / p.i3 - nu * x[7];
+                eq40::Corrected::shared()?.xdot(self.model, x, p, u5dot)
             }
         };
         if xd.iter().all(|v| v.is_finite()) {

@@ -517,11 +517,73 @@ pub fn markdown(r: &Report) -> String {
     );
 
     let _ = writeln!(o, "## Trajectory deviations\n");
+    o.push_str(&trajectory_deviations());
+    o
+}
+
+/// The "Trajectory deviations" table: for each Table 2 case, unpowered and
+/// powered, the largest distance between R of the full generated equations
+/// and of eq. (40), as printed and with the generated coefficients
+/// (DOP853 at rtol = atol = 1e-10, compared on a 0.01 s grid).
+fn trajectory_deviations() -> String {
+    use kanegen_runtime::simulate::SimConfig;
+    let mut o = String::new();
     let _ = writeln!(
         o,
-        "The deviations between trajectories of the printed eqs. (40)-(45) and the full generated \
-         equations are computed by `kanegen paper`. This section is still to be filled in with \
-         its results."
+        "Largest distance |R_full − R_eq40| between the point R of the full generated equations and of \
+         eq. (40), integrated from the same Table 2 state over the paper's run length (DOP853, \
+         rtol = atol = 1e-10, compared on a 0.01 s grid; a run that falls is compared up to its fall). \
+         \"printed\" is eq. (40)-(45) as printed; \"generated coefficients\" is the same partially \
+         linearized form with the coefficients above (`kanegen simulate --model eq40-corrected`).\n"
+    );
+    let _ = writeln!(
+        o,
+        "| Case | power | printed: max deviation (cm) | printed: run | generated coefficients: max deviation (cm) | generated coefficients: run |"
+    );
+    let _ = writeln!(o, "|---|---|---|---|---|---|");
+    let model = crate::builtin::Bowl;
+    let base = SimConfig::default();
+    let (mut printed_fell, mut corrected_fell, mut runs) = (0, 0, 0);
+    let mut case3 = (f64::NAN, f64::NAN);
+    for powered in [false, true] {
+        for c in &kanegen_runtime::cases::CASES {
+            let d = super::paper::eq40_deviation(&model, c, powered, c.duration, &base);
+            runs += 1;
+            let fell = |r: &Result<(f64, String), String>| {
+                r.as_ref().map_or(true, |(_, o)| !o.starts_with("finished"))
+            };
+            printed_fell += usize::from(fell(&d.printed));
+            corrected_fell += usize::from(fell(&d.corrected));
+            if c.number == 3 && !powered {
+                case3 = (
+                    d.printed.as_ref().map_or(f64::NAN, |x| x.0),
+                    d.corrected.as_ref().map_or(f64::NAN, |x| x.0),
+                );
+            }
+            let cell = |r: &Result<(f64, String), String>| match r {
+                Ok((dev, out)) => (format!("{dev:.4}"), out.clone()),
+                Err(e) => ("–".to_string(), format!("error: {e}")),
+            };
+            let (pd, po) = cell(&d.printed);
+            let (cd, co) = cell(&d.corrected);
+            let _ = writeln!(
+                o,
+                "| {} | {} | {pd} | {po} | {cd} | {co} |",
+                c.number,
+                if powered { "powered" } else { "unpowered" }
+            );
+        }
+    }
+    let _ = writeln!(
+        o,
+        "\nOf these {runs} runs, eq. (40) as printed ends early (falls, or fails) in {printed_fell}, \
+         and with the generated coefficients in {corrected_fell} (the full model's own falls are in \
+         `kanegen paper`'s extended powered runs). For unpowered Case 3, which the paper \
+         integrated both ways and found to agree \"very well\", R of the printed model strays up to \
+         {:.4} cm from the full model, and with the generated coefficients {:.4} cm. That the corrected \
+         form reproduces the paper's finding and the printed one does not suggests that the paper's own \
+         simulations used the right signs and the two errors are in print only.",
+        case3.0, case3.1
     );
     o
 }

@@ -94,6 +94,10 @@ pub struct RunSummary {
     pub eq40_max_deviation_cm: Option<f64>,
     /// How the eq. (40) run ended.
     pub eq40_outcome: String,
+    /// Largest |R_full - R_eq40-corrected| (generated coefficients), cm.
+    pub eq40_corrected_max_deviation_cm: Option<f64>,
+    /// How the corrected eq. (40) run ended.
+    pub eq40_corrected_outcome: String,
     /// Accepted steps.
     pub steps: usize,
     /// Wall time of the full-model run, ms.
@@ -137,6 +141,7 @@ struct RunData {
     summary: RunSummary,
     full: Option<Trajectory>,
     eq40: Option<Trajectory>,
+    eq40_corrected: Option<Trajectory>,
 }
 
 fn summarize(
@@ -174,6 +179,8 @@ fn summarize(
         energy_drift: f64::NAN,
         eq40_max_deviation_cm: None,
         eq40_outcome: String::new(),
+        eq40_corrected_max_deviation_cm: None,
+        eq40_corrected_outcome: String::new(),
         steps: 0,
         wall_ms,
     };
@@ -262,33 +269,72 @@ fn one_run(
     let full = simulate(model, c.x0, duration, &cfg).map_err(|e| e.to_string());
     let wall_ms = t0.elapsed().as_secs_f64() * 1e3;
     let mut summary = summarize(c, powered, duration, &full, wall_ms);
-    // the eq. (40) model beside the full one, both on the same output grid
-    let grid = SimConfig {
-        output: Output::Grid(0.01),
-        ..cfg.clone()
+    let dev = eq40_deviation(model, c, powered, duration, &cfg);
+    summary.eq40_max_deviation_cm = dev.printed.as_ref().ok().map(|d| d.0);
+    summary.eq40_outcome = match &dev.printed {
+        Ok((_, o)) => o.clone(),
+        Err(e) => format!("error: {e}"),
     };
-    let full_grid = simulate(model, c.x0, duration, &grid);
-    let eq40 = simulate(
-        model,
-        c.x0,
-        duration,
-        &SimConfig {
-            model: ModelKind::Eq40,
-            ..grid.clone()
-        },
-    );
-    match (&full_grid, &eq40) {
-        (Ok(f), Ok(e)) => {
-            summary.eq40_max_deviation_cm = Some(max_deviation(f, e));
-            summary.eq40_outcome = format!("{} at t = {:.3} s", outcome(e), e.t_end);
-        }
-        (_, Err(e)) => summary.eq40_outcome = format!("error: {e}"),
-        (Err(e), _) => summary.eq40_outcome = format!("full-model grid run failed: {e}"),
-    }
+    summary.eq40_corrected_max_deviation_cm = dev.corrected.as_ref().ok().map(|d| d.0);
+    summary.eq40_corrected_outcome = match &dev.corrected {
+        Ok((_, o)) => o.clone(),
+        Err(e) => format!("error: {e}"),
+    };
     RunData {
         summary,
         full: full.ok(),
-        eq40: eq40.ok(),
+        eq40: dev.printed_run,
+        eq40_corrected: dev.corrected_run,
+    }
+}
+
+/// The eq. (40) models beside the full one on a 0.01 s grid: the largest
+/// |R_full − R_eq40| (cm) over the common span and how each run ended.
+pub struct Deviation {
+    /// Eq. (40) as printed: (largest deviation, outcome).
+    pub printed: Result<(f64, String), String>,
+    /// Eq. (40) with the generated coefficients.
+    pub corrected: Result<(f64, String), String>,
+    printed_run: Option<Trajectory>,
+    corrected_run: Option<Trajectory>,
+}
+
+/// Runs the full model and both eq. (40) variants from Case `c`.
+pub fn eq40_deviation(
+    model: &dyn TopModel,
+    c: &Case,
+    powered: bool,
+    duration: f64,
+    base: &SimConfig,
+) -> Deviation {
+    let grid = SimConfig {
+        output: Output::Grid(0.01),
+        powered: powered.then(Powered::paper),
+        ..base.clone()
+    };
+    let full = simulate(model, c.x0, duration, &grid).map_err(|e| e.to_string());
+    let other = |kind: ModelKind| {
+        simulate(
+            model,
+            c.x0,
+            duration,
+            &SimConfig {
+                model: kind,
+                ..grid.clone()
+            },
+        )
+    };
+    let (p, q) = (other(ModelKind::Eq40), other(ModelKind::Eq40Corrected));
+    let summary = |r: &Result<Trajectory, kanegen_runtime::simulate::SimError>| -> Result<(f64, String), String> {
+        let f = full.as_ref().map_err(|e| format!("full model: {e}"))?;
+        let e = r.as_ref().map_err(|e| e.to_string())?;
+        Ok((max_deviation(f, e), format!("{} at t = {:.3} s", outcome(e), e.t_end)))
+    };
+    Deviation {
+        printed: summary(&p),
+        corrected: summary(&q),
+        printed_run: p.ok(),
+        corrected_run: q.ok(),
     }
 }
 
@@ -328,6 +374,7 @@ fn figures(
         );
         let fp = points(full);
         let ep = rd.eq40.as_ref().map(points);
+        let cp = rd.eq40_corrected.as_ref().map(points);
         let mut series = vec![Series {
             label: "full generated equations",
             points: &fp,
@@ -621,7 +668,7 @@ fn report(r: &Results, eq40_summary: &str, method: Method, wall: f64) -> String 
     );
     let _ = writeln!(
         s,
-        "- The paper integrated its partially linearized eq. (40) for most figures; here the full equations are integrated and eq. (40) *as printed* is integrated beside them on the same 0.01 s grid (column \"eq. (40) deviation\"). It is overlaid on the Case 3 figures, as in the paper."
+        "- The paper integrated its partially linearized eq. (40) for most figures; here the full equations are integrated, and eq. (40) is integrated beside them on the same 0.01 s grid twice: *as printed*, and with the coefficients of the engine's own partial linearization (`--model eq40-corrected`; docs/eq40-comparison.md says where its coefficients differ from the print). Both are overlaid on the Case 3 figures, as the paper overlaid its two models."
     );
     let _ = writeln!(
         s,
@@ -701,7 +748,7 @@ fn report(r: &Results, eq40_summary: &str, method: Method, wall: f64) -> String 
         );
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {:.3} – {:.3} | {:.2} | {:.2} | {:.3} ({:.2}) | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {:.3} – {:.3} | {:.2} | {:.2} | {:.3} ({:.2}) | {} | {} | {} | {} | {} | {} |",
             x.case,
             if x.powered { "powered" } else { "unpowered" },
             x.outcome,
@@ -719,7 +766,9 @@ fn report(r: &Results, eq40_summary: &str, method: Method, wall: f64) -> String 
                 format!("{:.1e}", x.energy_drift)
             },
             fmt_opt(x.eq40_max_deviation_cm, 3),
-            x.eq40_outcome
+            x.eq40_outcome,
+            fmt_opt(x.eq40_corrected_max_deviation_cm, 3),
+            x.eq40_corrected_outcome
         );
     }
     let _ = writeln!(

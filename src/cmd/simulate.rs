@@ -41,7 +41,7 @@ pub struct Args {
     /// Aerodynamic drag coefficient nu, 1/s.
     #[arg(long, default_value_t = 0.09, allow_hyphen_values = true)]
     pub nu: f64,
-    /// Equations: full (generated) or eq40 (the paper's, as printed).
+    /// Equations: full (generated), eq40 (the paper's, as printed) or eq40-corrected (eq. 40 with the generated coefficients).
     #[arg(long, default_value = "full")]
     pub model: String,
     /// Integrator: dop853, dopri5 or rk4.
@@ -159,16 +159,15 @@ impl Args {
             }
         };
         let duration = positive("--duration", dur)?;
-        let model = match self.model.as_str() {
-            "full" => ModelKind::Full,
-            "eq40" => ModelKind::Eq40,
-            other => {
-                return Err(CliError::arg(
-                    "--model",
-                    format!("unknown model `{other}` (full, eq40)"),
-                ));
-            }
-        };
+        let model = ModelKind::parse(&self.model).ok_or_else(|| {
+            CliError::arg(
+                "--model",
+                format!(
+                    "unknown model `{}` (full, eq40, eq40-corrected)",
+                    self.model
+                ),
+            )
+        })?;
         let method = method(&self.integrator, self.step, self.rtol, self.atol)?;
         let output = match (&self.at, self.grid) {
             (Some(s), _) => {

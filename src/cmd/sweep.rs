@@ -49,7 +49,7 @@ pub struct Args {
     /// Duration of each run, s.
     #[arg(long, default_value_t = 30.0, allow_hyphen_values = true)]
     pub duration: f64,
-    /// Equations: full or eq40.
+    /// Equations: full, eq40 or eq40-corrected.
     #[arg(long, default_value = "full")]
     pub model: String,
     /// Surface (expression or built-in).
@@ -465,16 +465,12 @@ pub fn sweep(a: &Args) -> Result<(String, Plan, Vec<RunResult>), CliError> {
             format!("expected a positive number, got {}", a.duration),
         ));
     }
-    let model_kind = match a.model.as_str() {
-        "full" => ModelKind::Full,
-        "eq40" => ModelKind::Eq40,
-        other => {
-            return Err(CliError::arg(
-                "--model",
-                format!("unknown model `{other}` (full, eq40)"),
-            ));
-        }
-    };
+    let model_kind = ModelKind::parse(&a.model).ok_or_else(|| {
+        CliError::arg(
+            "--model",
+            format!("unknown model `{}` (full, eq40, eq40-corrected)", a.model),
+        )
+    })?;
     let method = method(&a.integrator, a.step, a.rtol, a.atol)?;
     let threads = match a.threads {
         Some(0) => return Err(CliError::arg("--threads", "expected at least 1")),
