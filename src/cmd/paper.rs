@@ -380,14 +380,29 @@ fn figures(
             points: &fp,
             kind: SeriesKind::Line,
         }];
-        if s.case == 3
-            && let Some(ep) = &ep
-        {
-            series.push(Series {
-                label: "eq. (40) as printed",
-                points: ep,
-                kind: SeriesKind::DashedLine,
-            });
+        // the printed eq. (40) can run away before it falls: show it while it
+        // stays near the region the full model visits, so the frame fits the data
+        let frame = 1.5 * fp.iter().map(|&(x, y)| x.hypot(y)).fold(0.0, f64::max);
+        let ep: Option<Vec<(f64, f64)>> = ep.map(|v| {
+            v.into_iter()
+                .take_while(|&(x, y)| x.hypot(y) <= frame)
+                .collect()
+        });
+        if s.case == 3 {
+            if let Some(ep) = &ep {
+                series.push(Series {
+                    label: "eq. (40) as printed (until it leaves the frame)",
+                    points: ep,
+                    kind: SeriesKind::DashedLine,
+                });
+            }
+            if let Some(cp) = &cp {
+                series.push(Series {
+                    label: "eq. (40) with generated coefficients",
+                    points: cp,
+                    kind: SeriesKind::Points,
+                });
+            }
         }
         let band = s.powered.then_some(band);
         save(
