@@ -168,11 +168,14 @@ pub struct TapeTop {
     tapes: TopTape,
 }
 
+/// A scratch register file and its key (model uid, tape kind).
+type ScratchEntry = ((u64, usize), Vec<f64>);
+
 thread_local! {
     /// Scratch register files, reused across calls (one per tape kind), so
     /// that evaluation does not allocate after the first call on a thread.
     /// Keyed by (model uid, tape kind).
-    static SCRATCH: RefCell<Vec<((u64, usize), Vec<f64>)>> = const { RefCell::new(Vec::new()) };
+    static SCRATCH: RefCell<Vec<ScratchEntry>> = const { RefCell::new(Vec::new()) };
 }
 
 /// A fresh key for [`eval_tape`]'s thread-local scratch.
