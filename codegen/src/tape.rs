@@ -298,6 +298,14 @@ fn pythagoras(w: &mut Graph, terms: &[(Id, f64)]) -> Option<Vec<(Id, f64)>> {
     None
 }
 
+/// `−s` if `s` is a sum whose first term is subtracted.
+fn oriented(w: &mut Graph, s: Id) -> Option<Id> {
+    match w.node(s) {
+        Node::Add(_, t) if t[0].1.get() < 0.0 => Some(w.neg(s)),
+        _ => None,
+    }
+}
+
 /// Rebuilds the workspace bottom-up with every sum factored.
 fn factor_sums(w: &mut Graph, roots: &[Id]) -> Vec<Id> {
     let n0 = w.len();
@@ -312,8 +320,22 @@ fn factor_sums(w: &mut Graph, roots: &[Id]) -> Vec<Id> {
                 horner(w, c0.get(), &terms)
             }
             Node::Mul(f) => {
-                let f: Vec<(Id, f64)> = f.iter().map(|(b, e)| (new[b.index()], e.get())).collect();
-                w.mul_factors(&f)
+                // orient sum factors (first term added), so that `x·(a − b)`
+                // and `y·(b − a)` have a factor in common
+                let mut odd = false;
+                let mut fs = Vec::with_capacity(f.len());
+                for (b, e) in f.iter() {
+                    let (b, e) = (new[b.index()], e.get());
+                    match oriented(w, b) {
+                        Some(nb) if e.fract() == 0.0 => {
+                            odd ^= e.rem_euclid(2.0) == 1.0;
+                            fs.push((nb, e));
+                        }
+                        _ => fs.push((b, e)),
+                    }
+                }
+                let m = w.mul_factors(&fs);
+                if odd { w.neg(m) } else { m }
             }
             Node::Call(f, a) => w.call(f, new[a.index()]),
         };
@@ -700,7 +722,7 @@ impl Lower<'_> {
             let best = counts
                 .iter()
                 .filter(|(_, n)| **n >= 2)
-                .max_by(|a, b| a.1.cmp(b.1).then(b.0.cmp(a.0)))
+                .max_by(|a, b| a.1.cmp(b.1).then(a.0.cmp(b.0)))
                 .map(|(k, _)| *k);
             let Some(key) = best else { break };
             let (a, b) = key;
@@ -1053,13 +1075,14 @@ mod tests {
         let s1 = g.sum(&[x, a, b]);
         let s2 = g.sum(&[y, a, b]);
         assert_eq!(lowered(&g, &[p1, p2, s1, s2]), 6);
-        // a − b and b − a are one subtraction and a sign
+        // a − b and b − a are one subtraction and a sign:
+        // x·(a − b) + y·(b − a) = (x − y)·(a − b)
         let d1 = g.sub(a, b);
         let d2 = g.sub(b, a);
         let xd1 = g.mul(x, d1);
         let yd2 = g.mul(y, d2);
         let e = g.add(xd1, yd2);
-        assert_eq!(lowered(&g, &[e]), 4);
+        assert_eq!(lowered(&g, &[e]), 3);
     }
 
     #[test]
