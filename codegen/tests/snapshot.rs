@@ -5,6 +5,9 @@
 #[test]
 fn bowl_module_snapshot() {
     let g = kanegen_codegen::emit::generate("bowl").expect("the bowl generates");
-    let text = kanegen_codegen::emit::pretty(&g.tokens, kanegen_codegen::surface::builtin("bowl").unwrap_or("bowl"));
+    let text = kanegen_codegen::emit::pretty(
+        &g.tokens,
+        kanegen_codegen::surface::builtin("bowl").unwrap_or("bowl"),
+    );
     insta::assert_snapshot!("bowl_module", text);
 }

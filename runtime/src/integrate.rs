@@ -633,22 +633,27 @@ fn first_non_finite<const N: usize>(x: &[f64; N]) -> Option<usize> {
 
 /// `x + h * sum_j a_j k_j`.
 fn combine<const N: usize>(x: &[f64; N], h: f64, row: Row, k: &[[f64; N]; MAX_STAGES]) -> [f64; N] {
-    let mut y = [0.0; N];
-    for (i, yi) in y.iter_mut().enumerate() {
-        let s: f64 = row.iter().map(|&(j, a)| a * k[j][i]).sum();
-        *yi = x[i] + h * s;
-    }
-    y
+    let s = row_sum(row, k);
+    std::array::from_fn(|i| x[i] + h * s[i])
 }
 
 /// `h * sum_j a_j k_j`.
 fn weighted<const N: usize>(h: f64, row: Row, k: &[[f64; N]; MAX_STAGES]) -> [f64; N] {
-    let mut y = [0.0; N];
-    for (i, yi) in y.iter_mut().enumerate() {
-        let s: f64 = row.iter().map(|&(j, a)| a * k[j][i]).sum();
-        *yi = h * s;
+    let s = row_sum(row, k);
+    std::array::from_fn(|i| h * s[i])
+}
+
+/// `sum_j a_j k_j`, stage by stage (so the loop over components
+/// vectorises); each component is summed in the row's order, as before.
+#[inline]
+fn row_sum<const N: usize>(row: Row, k: &[[f64; N]; MAX_STAGES]) -> [f64; N] {
+    let mut s = [0.0; N];
+    for &(j, a) in row {
+        for (si, kji) in s.iter_mut().zip(&k[j]) {
+            *si += a * kji;
+        }
     }
-    y
+    s
 }
 
 /// Evaluate the right-hand side, counting it, mapping a model error and
@@ -1313,7 +1318,20 @@ fn run<const N: usize, S: OdeSystem<N>>(
                 k[12]
             }
         };
-        let dense = if need_dense {
+        // The dense output costs extra stages (three for DOP853): build it
+        // only when this step needs it, for an event crossing to locate or a
+        // requested output time strictly inside the step.
+        let mut crossed = false;
+        for (i, ev) in events.iter().enumerate() {
+            let g1 = ev.value(t_new, &x_new);
+            if !g1.is_finite() {
+                return Err(event_not_finite(i, *ev, t_new, &x_new, g1));
+            }
+            g_new[i] = g1;
+            crossed |= ev.direction().crosses(g_prev[i], g1);
+        }
+        let inside = !steps_output && schedule.peek().is_some_and(|tau| tau < t_new);
+        let dense = if need_dense && (crossed || inside) {
             Some(build_dense(
                 scheme, sys, t, &x, h_step, &x_new, &mut k, &mut stats,
             )?)
@@ -1323,13 +1341,10 @@ fn run<const N: usize, S: OdeSystem<N>>(
 
         // ---- events ----
         let mut terminal: Option<(f64, usize, [f64; N])> = None;
-        if let Some(d) = dense.as_ref().filter(|_| !events.is_empty()) {
+        if let Some(d) = dense.as_ref().filter(|_| crossed) {
             crossings.clear();
             for (i, ev) in events.iter().enumerate() {
-                let g1 = ev.value(t_new, &x_new);
-                if !g1.is_finite() {
-                    return Err(event_not_finite(i, *ev, t_new, &x_new, g1));
-                }
+                let g1 = g_new[i];
                 if ev.direction().crosses(g_prev[i], g1) {
                     let root = locate_root(
                         |s| ev.value(s, &d.eval(s)),
@@ -1351,9 +1366,7 @@ fn run<const N: usize, S: OdeSystem<N>>(
                     }
                     crossings.push((te, i, xe));
                 }
-                g_new[i] = g1;
             }
-            std::mem::swap(&mut g_prev, &mut g_new);
             // in place, no allocation; ties broken by event index
             crossings.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
             for &(te, i, xe) in &crossings {
@@ -1369,6 +1382,7 @@ fn run<const N: usize, S: OdeSystem<N>>(
                 }
             }
         }
+        std::mem::swap(&mut g_prev, &mut g_new);
 
         if let Some((te, index, xe)) = terminal {
             emit_scheduled(
@@ -1611,15 +1625,15 @@ mod tests {
             2 + 11 * (s.accepted + s.rejected) + s.accepted,
             "{s:?}"
         );
-        // ... + 3 per accepted step with dense output
+        // ... + 3 per accepted step that needs its dense output: here one
+        // holding a grid point strictly inside (at most the 19 interior points
+        // of the 0.5 grid over (0, 10)), never the others
         let mut c = cfg(Method::Dop853, 1e-6);
         c.output = Output::Grid(0.5);
         let s = osc(&c, 10.0).stats;
-        assert_eq!(
-            s.evaluations,
-            2 + 11 * (s.accepted + s.rejected) + 4 * s.accepted,
-            "{s:?}"
-        );
+        let base = 2 + 11 * (s.accepted + s.rejected) + s.accepted;
+        let dense = s.evaluations - base;
+        assert!(dense % 3 == 0 && dense > 0 && dense <= 3 * 19, "{s:?}");
         // with h0 given, no hinit evaluation
         let mut c = cfg(Method::Dopri5, 1e-6);
         c.h0 = Some(0.01);
@@ -2396,9 +2410,12 @@ mod tests {
         .unwrap();
         eprintln!("van der Pol dop853: {:?}, final {:?}", out.stats, out.x);
         // Fortran: 1469 steps, 1348 accepted, 121 rejected, 21553 evaluations
-        // (2 at the start + 11 per step + 1 + 3 dense stages per accepted step)
+        // (2 at the start + 11 per step + 1 + 3 dense stages per accepted
+        // step). We book one start-up call fewer, and build the dense output
+        // only for the 19 steps that hold an output time strictly inside:
+        // the same steps, 3 x (1348 - 19) evaluations fewer.
         assert_eq!((out.stats.accepted, out.stats.rejected), (1348, 121));
-        assert_eq!(out.stats.evaluations, 21553 - 1);
+        assert_eq!(out.stats.evaluations, 21553 - 1 - 3 * (1348 - 19));
         let reference = [
             (1, [1.931611417501184E+00, -7.070951240604973E-01]),
             (8, [1.102733648413240E+00, -4.482889108091831E+00]),

@@ -231,6 +231,9 @@ struct Rhs<'a, M: TopModel + ?Sized> {
     /// The last contact force computed (the contact and slip events ask for
     /// the same state one after the other).
     cache: std::cell::Cell<Option<([f64; 8], Option<ContactForce>)>>,
+    /// The last full-model ẋ (the integrator's FSAL evaluation at a step end
+    /// is where the events then ask for the contact force).
+    last_xdot: std::cell::Cell<Option<([f64; 8], [f64; 8])>>,
 }
 
 impl<M: TopModel + ?Sized> Rhs<'_, M> {
@@ -240,7 +243,9 @@ impl<M: TopModel + ?Sized> Rhs<'_, M> {
         let xd = match self.cfg.model {
             ModelKind::Full => {
                 let tau = self.band_torque - nu * p.i3 * x[7];
-                self.model.xdot(x, p, tau)
+                let xd = self.model.xdot(x, p, tau);
+                self.last_xdot.set(Some((*x, xd)));
+                xd
             }
             ModelKind::Eq40 => {
                 let u5dot = self.band_torque / p.i3 - nu * x[7];
@@ -274,8 +279,13 @@ impl<M: TopModel + ?Sized> Rhs<'_, M> {
     fn contact_uncached(&self, x: &[f64; 8]) -> Option<ContactForce> {
         let p = &self.cfg.params;
         let nu = self.cfg.powered.map_or(0.0, |w| w.nu);
-        let tau = self.band_torque - nu * p.i3 * x[7];
-        let xd = self.model.xdot(x, p, tau);
+        let xd = match self.last_xdot.get() {
+            Some((lx, xd)) if lx == *x => xd,
+            _ => {
+                let tau = self.band_torque - nu * p.i3 * x[7];
+                self.model.xdot(x, p, tau)
+            }
+        };
         if !xd.iter().all(|v| v.is_finite()) {
             return None;
         }
@@ -377,6 +387,7 @@ pub fn simulate_into<M: TopModel + ?Sized>(
             cfg,
             band_torque,
             cache: std::cell::Cell::new(None),
+            last_xdot: std::cell::Cell::new(None),
         };
         // a model that cannot be evaluated at the start is reported as such,
         // before any event function sees it
