@@ -105,3 +105,21 @@ pub fn sweep_64(threads: usize) -> usize {
             .sum()
     })
 }
+
+/// The machine's own parallel ceiling: `threads` copies of a fixed
+/// floating-point loop with no shared data, each on its own thread. The
+/// ratio 2 × time(1 copy) / time(2 copies on 2 threads) is the best speedup
+/// any workload can get from the second core here.
+pub fn spin(threads: usize) -> f64 {
+    let work = || {
+        let mut s = 0.0f64;
+        for i in 0..20_000_000u64 {
+            s += (black_box(i) as f64 * 1e-9).sin();
+        }
+        s
+    };
+    std::thread::scope(|sc| {
+        let h: Vec<_> = (0..threads).map(|_| sc.spawn(work)).collect();
+        h.into_iter().map(|h| h.join().unwrap_or(0.0)).sum()
+    })
+}

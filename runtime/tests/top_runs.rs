@@ -1,3 +1,4 @@
+#![allow(clippy::excessive_precision)]
 //! Runs of the top itself: energy conservation, order of convergence of the
 //! integrators, and the powered cases that fall and that go on.
 
@@ -226,4 +227,27 @@ fn contact_force_matches_finite_differences_of_the_mass_centre_velocity() {
     let x = [0.3, -0.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
     let c = contact_force(&flat, &x, &p, [0.0; 3]);
     assert!((c.normal - p.m * p.g).abs() < 1e-9 && c.friction.abs() < 1e-9);
+}
+
+/// Case 3 after 30 s against an independent derivation and integrator:
+/// SymPy's KanesMethod, compiled C, scipy's DOP853 at rtol = atol = 1e-10
+/// (`bench/sympy/top_sympy.py bench`, final state printed there).
+#[test]
+fn case3_final_state_matches_sympy_and_scipy() {
+    let m = bowl();
+    let tr = simulate(&m, case(3).unwrap().x0, 30.0, &SimConfig::default()).unwrap();
+    let scipy = [
+        -1.2792568310031867,
+        -0.44414048144898843,
+        0.014408340227385318,
+        -0.054823807944135383,
+        9420.3128858365944,
+        0.61180210770517662,
+        0.30260692161776881,
+        314.06653509943612,
+    ];
+    for k in 0..8 {
+        let d = (tr.x_end[k] - scipy[k]).abs();
+        assert!(d < 1e-7 * scipy[k].abs().max(1.0), "component {k}: {} vs {}", tr.x_end[k], scipy[k]);
+    }
 }

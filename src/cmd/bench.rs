@@ -51,9 +51,10 @@ pub fn run(a: &Args) -> Result<(), CliError> {
     let xdot_ns = per_call(states.len(), || workload::xdot_compiled(&states, &p));
     let tape_ns = per_call(states.len(), || workload::xdot_tape(&tape, &states, &p));
     let eq40_ns = per_call(states.len(), || workload::xdot_eq40(&states, &p));
-    let sim_ms = best(5, workload::simulate_case3) * 1e3;
-    let sweep1 = best(2, || workload::sweep_64(1));
-    let sweep2 = best(2, || workload::sweep_64(2));
+    let sim_ms = best(15, workload::simulate_case3) * 1e3;
+    let sweep1 = best(3, || workload::sweep_64(1));
+    let sweep2 = best(3, || workload::sweep_64(2));
+    let ceiling = best(3, || workload::spin(1)) / best(3, || workload::spin(2)) * 2.0;
     let j = serde_json::json!({
         "derive_ms": s.derive_ms,
         "cse_ms": s.cse_ms,
@@ -67,6 +68,7 @@ pub fn run(a: &Args) -> Result<(), CliError> {
         "sweep_1thread_s": sweep1,
         "sweep_2thread_s": sweep2,
         "sweep_speedup": sweep1 / sweep2,
+        "parallel_ceiling": ceiling,
         "threads_available": std::thread::available_parallelism().map_or(1, |n| n.get()),
     });
     if a.json {
