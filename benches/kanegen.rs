@@ -44,5 +44,10 @@ fn simulate(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, derive, xdot, simulate);
+criterion_group! {
+    name = benches;
+    // no plots: criterion's plotters backend needs system fonts
+    config = Criterion::default().without_plots();
+    targets = derive, xdot, simulate
+}
 criterion_main!(benches);

@@ -248,6 +248,11 @@ fn case3_final_state_matches_sympy_and_scipy() {
     ];
     for k in 0..8 {
         let d = (tr.x_end[k] - scipy[k]).abs();
-        assert!(d < 1e-7 * scipy[k].abs().max(1.0), "component {k}: {} vs {}", tr.x_end[k], scipy[k]);
+        assert!(
+            d < 1e-7 * scipy[k].abs().max(1.0),
+            "component {k}: {} vs {}",
+            tr.x_end[k],
+            scipy[k]
+        );
     }
 }

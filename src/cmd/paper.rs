@@ -634,7 +634,10 @@ pub fn run(a: &Args) -> Result<(), CliError> {
             "  extended powered Case {}: {}{}",
             r.case,
             r.outcome,
-            r.fall_time.map_or(format!(", {} s without a fall", r.duration), |t| format!(" at t = {t:.2} s"))
+            r.fall_time
+                .map_or(format!(", {} s without a fall", r.duration), |t| format!(
+                    " at t = {t:.2} s"
+                ))
         );
     }
     for r in results
