@@ -293,6 +293,22 @@ impl Frames {
         self.simplify(g, &Vector::new(f, comps))
     }
 
+    /// The two-point theorem: the velocity of a point P fixed in a body
+    /// turning at `omega`, from the velocity `v_o` of another point O of the
+    /// body and the position `r_op` of P from O: `v_P = v_O + ω × r_OP`
+    /// (the cross product computed on the basis of `f`).
+    pub fn two_point(
+        &self,
+        g: &mut Graph,
+        v_o: &Vector,
+        omega: &Vector,
+        r_op: &Vector,
+        f: FrameId,
+    ) -> Vector {
+        let w_x_r = self.cross_in(g, omega, r_op, f);
+        self.add(g, v_o, &w_x_r)
+    }
+
     /// `a × b` on the basis of `a`'s first term (or the root).
     pub fn cross(&self, g: &mut Graph, a: &Vector, b: &Vector) -> Vector {
         let f = a.terms.first().map_or(self.root(), |t| t.0);

@@ -1633,7 +1633,10 @@ mod tests {
         let s = osc(&c, 10.0).stats;
         let base = 2 + 11 * (s.accepted + s.rejected) + s.accepted;
         let dense = s.evaluations - base;
-        assert!(dense % 3 == 0 && dense > 0 && dense <= 3 * 19, "{s:?}");
+        assert!(
+            dense.is_multiple_of(3) && dense > 0 && dense <= 3 * 19,
+            "{s:?}"
+        );
         // with h0 given, no hinit evaluation
         let mut c = cfg(Method::Dopri5, 1e-6);
         c.h0 = Some(0.01);

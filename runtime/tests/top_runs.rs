@@ -246,13 +246,11 @@ fn case3_final_state_matches_sympy_and_scipy() {
         0.30260692161776881,
         314.06653509943612,
     ];
-    for k in 0..8 {
-        let d = (tr.x_end[k] - scipy[k]).abs();
+    for (k, (ours, theirs)) in tr.x_end.iter().zip(scipy).enumerate() {
+        let d = (ours - theirs).abs();
         assert!(
-            d < 1e-7 * scipy[k].abs().max(1.0),
-            "component {k}: {} vs {}",
-            tr.x_end[k],
-            scipy[k]
+            d < 1e-7 * theirs.abs().max(1.0),
+            "component {k}: {ours} vs {theirs}"
         );
     }
 }
