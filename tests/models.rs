@@ -4,15 +4,13 @@
 use kanegen::builtin::{Bowl, Flat, Paraboloid};
 use kanegen_runtime::{TapeTop, TopModel, TopParams};
 
-struct Rng(u64);
-impl Rng {
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        let v = (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64;
-        lo + (hi - lo) * v
-    }
+use kanegen_codegen::sample::Rng;
+
+/// Random top states over the region of interest.
+trait States {
+    fn state(&mut self) -> [f64; 8];
+}
+impl States for Rng {
     fn state(&mut self) -> [f64; 8] {
         [
             self.uniform(-3.0, 3.0),

@@ -21,6 +21,7 @@
 
 use crate::expr::{Graph, Id};
 use crate::linearize::{TopLinearization, difference, tidy};
+use crate::sample::Rng;
 use crate::top::{PAPER_PARAMS, PARAM_NAMES};
 
 /// The printed coefficient definitions, as expressions.
@@ -309,18 +310,6 @@ pub struct Samples {
     /// One environment per sample, indexed by symbol id (NaN for symbols
     /// that have no value, so that a stray symbol cannot agree).
     pub envs: Vec<Vec<f64>>,
-}
-
-/// xorshift64*: deterministic uniform numbers.
-struct Rng(u64);
-impl Rng {
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        let v = (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64;
-        lo + (hi - lo) * v
-    }
 }
 
 impl Samples {

@@ -3,17 +3,7 @@
 
 use kanegen_codegen::top::{PAPER_PARAMS, TopTape, assemble_xdot, tape_inputs};
 
-/// xorshift64*: a deterministic stream of uniform numbers for the samples.
-struct Rng(u64);
-impl Rng {
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        let v = (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64;
-        lo + (hi - lo) * v
-    }
-}
+use kanegen_codegen::sample::Rng;
 
 /// Eqs. (26), (27), (28) as printed: each returns (value, scale), where scale
 /// is the sum of the magnitudes of the printed top-level terms.

@@ -7,13 +7,13 @@
 //! rolling check; [`eq40`] is the paper's hand-derived model; [`simulate`]
 //! drives a run (torque band, falls, loss of contact, slip) into rows.
 
-pub mod cases;
+pub mod models;
+pub mod integrate;
+pub mod events;
 pub mod contact;
 pub mod eq40;
-pub mod events;
-pub mod integrate;
-pub mod models;
 pub mod simulate;
+pub mod cases;
 
 pub use models::{
     ContactKinematics, EvalError, SurfacePoint, TapeTop, TopModel, TopParams, checked_xdot,

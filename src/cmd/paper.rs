@@ -15,7 +15,7 @@ use kanegen_runtime::simulate::{
 use kanegen_runtime::{TopModel, TopParams};
 use serde::Serialize;
 
-use super::simulate::{method, write_atomic};
+use super::simulate::{IntegratorArgs, write_atomic};
 use super::{CliError, Model};
 use crate::plot::{self, Series, SeriesKind};
 
@@ -25,18 +25,9 @@ pub struct Args {
     /// Output directory.
     #[arg(long, default_value = "paper-results")]
     pub out: PathBuf,
-    /// Integrator: dop853, dopri5 or rk4 (the paper used a fixed-step Runge-Kutta).
-    #[arg(long, default_value = "dop853")]
-    pub integrator: String,
-    /// Relative tolerance.
-    #[arg(long, default_value_t = 1e-10, allow_hyphen_values = true)]
-    pub rtol: f64,
-    /// Absolute tolerance.
-    #[arg(long, default_value_t = 1e-10, allow_hyphen_values = true)]
-    pub atol: f64,
-    /// Step for rk4, s.
-    #[arg(long, allow_hyphen_values = true)]
-    pub step: Option<f64>,
+    /// Integrator and tolerances.
+    #[command(flatten)]
+    pub integ: IntegratorArgs,
     /// Length of the extended powered runs, s.
     #[arg(long, default_value_t = 120.0, allow_hyphen_values = true)]
     pub extended: f64,
@@ -515,7 +506,7 @@ fn fmt_opt(v: Option<f64>, digits: usize) -> String {
 
 /// Runs the command.
 pub fn run(a: &Args) -> Result<(), CliError> {
-    let method = method(&a.integrator, a.step, a.rtol, a.atol)?;
+    let method = a.integ.method()?;
     if !(a.extended.is_finite() && a.extended > 0.0) {
         return Err(CliError::arg(
             "--extended",
@@ -531,8 +522,8 @@ pub fn run(a: &Args) -> Result<(), CliError> {
     let model = model.get();
     let base = SimConfig {
         method,
-        rtol: a.rtol,
-        atol: a.atol,
+        rtol: a.integ.rtol,
+        atol: a.integ.atol,
         mu_s: a.mu_s,
         ..SimConfig::default()
     };
@@ -590,9 +581,9 @@ pub fn run(a: &Args) -> Result<(), CliError> {
     bar.inc(1);
     let p = TopParams::paper();
     let results = Results {
-        integrator: a.integrator.clone(),
-        rtol: a.rtol,
-        atol: a.atol,
+        integrator: a.integ.integrator.clone(),
+        rtol: a.integ.rtol,
+        atol: a.integ.atol,
         params: p.as_array(),
         powered: [pw.torque, pw.r3, pw.r4, pw.nu],
         mu_s: a.mu_s,

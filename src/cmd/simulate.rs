@@ -44,18 +44,9 @@ pub struct Args {
     /// Equations: full (generated), eq40 (the paper's, as printed) or eq40-corrected (eq. 40 with the generated coefficients).
     #[arg(long, default_value = "full")]
     pub model: String,
-    /// Integrator: dop853, dopri5 or rk4.
-    #[arg(long, default_value = "dop853")]
-    pub integrator: String,
-    /// Relative tolerance (adaptive integrators).
-    #[arg(long, default_value_t = 1e-10, allow_hyphen_values = true)]
-    pub rtol: f64,
-    /// Absolute tolerance (adaptive integrators).
-    #[arg(long, default_value_t = 1e-10, allow_hyphen_values = true)]
-    pub atol: f64,
-    /// Step, s (rk4).
-    #[arg(long, allow_hyphen_values = true)]
-    pub step: Option<f64>,
+    /// Integrator and tolerances.
+    #[command(flatten)]
+    pub integ: IntegratorArgs,
     /// Output only at these times (from the dense output), comma-separated.
     #[arg(long)]
     pub at: Option<String>,
@@ -100,7 +91,31 @@ fn positive(name: &str, v: f64) -> Result<f64, CliError> {
     }
 }
 
-/// Parses the method and tolerances shared by `simulate` and `paper`.
+/// The integrator options shared by `simulate`, `sweep` and `paper`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct IntegratorArgs {
+    /// Integrator: dop853, dopri5 or rk4 (the paper used a fixed-step Runge-Kutta).
+    #[arg(long, default_value = "dop853")]
+    pub integrator: String,
+    /// Relative tolerance (adaptive integrators).
+    #[arg(long, default_value_t = 1e-10, allow_hyphen_values = true)]
+    pub rtol: f64,
+    /// Absolute tolerance (adaptive integrators).
+    #[arg(long, default_value_t = 1e-10, allow_hyphen_values = true)]
+    pub atol: f64,
+    /// Step, s (rk4).
+    #[arg(long, allow_hyphen_values = true)]
+    pub step: Option<f64>,
+}
+
+impl IntegratorArgs {
+    /// The method, with the tolerances checked.
+    pub fn method(&self) -> Result<Method, CliError> {
+        method(&self.integrator, self.step, self.rtol, self.atol)
+    }
+}
+
+/// Parses the method and checks the tolerances.
 pub fn method(
     integrator: &str,
     step: Option<f64>,
@@ -168,7 +183,7 @@ impl Args {
                 ),
             )
         })?;
-        let method = method(&self.integrator, self.step, self.rtol, self.atol)?;
+        let method = self.integ.method()?;
         let output = match (&self.at, self.grid) {
             (Some(s), _) => {
                 let ts = parse_numbers(s).map_err(|e| CliError::arg("--at", e))?;
@@ -223,8 +238,8 @@ impl Args {
                 model,
                 powered,
                 method,
-                rtol: self.rtol,
-                atol: self.atol,
+                rtol: self.integ.rtol,
+                atol: self.integ.atol,
                 output,
                 fall_limit_deg: fall,
                 mu_s,

@@ -19,7 +19,7 @@ use kanegen_runtime::simulate::{
 };
 use rayon::prelude::*;
 
-use super::simulate::{method, write_atomic};
+use super::simulate::{IntegratorArgs, write_atomic};
 use super::{CliError, Model, fmt17};
 
 /// The parameters a sweep can vary.
@@ -55,18 +55,9 @@ pub struct Args {
     /// Surface (expression or built-in).
     #[arg(long, default_value = "bowl")]
     pub surface: String,
-    /// Integrator: dop853, dopri5 or rk4.
-    #[arg(long, default_value = "dop853")]
-    pub integrator: String,
-    /// Relative tolerance.
-    #[arg(long, default_value_t = 1e-10, allow_hyphen_values = true)]
-    pub rtol: f64,
-    /// Absolute tolerance.
-    #[arg(long, default_value_t = 1e-10, allow_hyphen_values = true)]
-    pub atol: f64,
-    /// Step for rk4, s.
-    #[arg(long, allow_hyphen_values = true)]
-    pub step: Option<f64>,
+    /// Integrator and tolerances.
+    #[command(flatten)]
+    pub integ: IntegratorArgs,
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
@@ -471,7 +462,7 @@ pub fn sweep(a: &Args) -> Result<(String, Plan, Vec<RunResult>), CliError> {
             format!("unknown model `{}` (full, eq40, eq40-corrected)", a.model),
         )
     })?;
-    let method = method(&a.integrator, a.step, a.rtol, a.atol)?;
+    let method = a.integ.method()?;
     let threads = match a.threads {
         Some(0) => return Err(CliError::arg("--threads", "expected at least 1")),
         Some(n) => n,
@@ -490,8 +481,8 @@ pub fn sweep(a: &Args) -> Result<(String, Plan, Vec<RunResult>), CliError> {
         model: model_kind,
         powered: a.powered.then(Powered::paper),
         method,
-        rtol: a.rtol,
-        atol: a.atol,
+        rtol: a.integ.rtol,
+        atol: a.integ.atol,
         energy: false,
         ..SimConfig::default()
     };
