@@ -5,7 +5,7 @@ use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use kanegen::workload;
-use kanegen_runtime::{TapeTop, TopParams};
+use kanegen_runtime::{TapeTop, TopModel, TopParams};
 
 fn derive(c: &mut Criterion) {
     c.bench_function("derive_bowl", |b| {
@@ -30,6 +30,51 @@ fn xdot(c: &mut Criterion) {
     g.finish();
 }
 
+/// The 3x3 symmetric positive definite solve inside xdot: the unrolled LDLᵀ
+/// the emitter inlines, the unrolled Cholesky of the tape path, nalgebra's
+/// Cholesky on a stack `Matrix3`.
+fn solve3(c: &mut Criterion) {
+    use kanegen_codegen::top::{solve_ldlt3, solve_spd3};
+    use nalgebra::{Matrix3, Vector3};
+    let mats: Vec<([f64; 6], [f64; 3])> = workload::states()
+        .iter()
+        .map(|x| {
+            let m = kanegen::builtin::Bowl.mass_matrix(x, &TopParams::paper());
+            let f = kanegen::builtin::Bowl.forcing(x, &TopParams::paper(), 0.0);
+            ([m[0][0], m[0][1], m[0][2], m[1][1], m[1][2], m[2][2]], f)
+        })
+        .collect();
+    let mut g = c.benchmark_group("solve3");
+    g.throughput(criterion::Throughput::Elements(mats.len() as u64));
+    g.bench_function("ldlt_unrolled", |b| {
+        b.iter(|| {
+            mats.iter()
+                .map(|(m, f)| solve_ldlt3(black_box(m), black_box(f))[0])
+                .sum::<f64>()
+        })
+    });
+    g.bench_function("cholesky_unrolled", |b| {
+        b.iter(|| {
+            mats.iter()
+                .map(|(m, f)| solve_spd3(black_box(m), black_box(f)).map_or(0.0, |x| x[0]))
+                .sum::<f64>()
+        })
+    });
+    g.bench_function("nalgebra_cholesky", |b| {
+        b.iter(|| {
+            mats.iter()
+                .map(|(m, f)| {
+                    let m = black_box(m);
+                    let a = Matrix3::new(m[0], m[1], m[2], m[1], m[3], m[4], m[2], m[4], m[5]);
+                    a.cholesky()
+                        .map_or(0.0, |ch| ch.solve(&Vector3::from(*black_box(f)))[0])
+                })
+                .sum::<f64>()
+        })
+    });
+    g.finish();
+}
+
 fn simulate(c: &mut Criterion) {
     let mut g = c.benchmark_group("simulate");
     g.sample_size(20);
@@ -48,6 +93,6 @@ criterion_group! {
     name = benches;
     // no plots: criterion's plotters backend needs system fonts
     config = Criterion::default().without_plots();
-    targets = derive, xdot, simulate
+    targets = derive, xdot, solve3, simulate
 }
 criterion_main!(benches);

@@ -414,21 +414,21 @@ fn emit_tapes(t: &Tapes) -> (TokenStream, TokenStream) {
         #[inline]
         pub fn xdot(x: &[f64; 8], p: &[f64; 6], tau: f64) -> [f64; 8] {
             #(#xs)*
-            let i0 = 1.0 / #a00;
-            let l10 = #a01 * i0;
-            let l20 = #a02 * i0;
+            let inv_d0 = 1.0 / #a00;
+            let l10 = #a01 * inv_d0;
+            let l20 = #a02 * inv_d0;
             let d1 = #a11 - l10 * #a01;
-            let i1 = 1.0 / d1;
+            let inv_d1 = 1.0 / d1;
             let e21 = #a12 - l20 * #a01;
-            let l21 = e21 * i1;
+            let l21 = e21 * inv_d1;
             let d2 = #a22 - l20 * #a02 - l21 * e21;
             // NaN unless every pivot is positive, i.e. M is positive definite
             let d2 = d2 + 0.0 * (#a00).min(d1).min(d2).sqrt();
             let y1 = #f1 - l10 * #f0;
             let y2 = #f2 - l20 * #f0 - l21 * y1;
             let w5 = y2 / d2;
-            let w4 = y1 * i1 - l21 * w5;
-            let w3 = #f0 * i0 - l10 * w4 - l20 * w5;
+            let w4 = y1 * inv_d1 - l21 * w5;
+            let w3 = #f0 * inv_d0 - l10 * w4 - l20 * w5;
             [#u1, #u2, x[5], x[6], x[7], w3, w4, w5]
         }
     };

@@ -344,6 +344,28 @@ pub fn solve_spd3(mu: &[f64; 6], f: &[f64; 3]) -> Option<[f64; 3]> {
     Some([x0, x1, x2])
 }
 
+/// The LDLᵀ solve that [`crate::emit`] inlines into `xdot`, as a function (for
+/// tests and the `solve3` benchmark): `M x = f` for a symmetric `M` given by
+/// its upper triangle; NaN unless `M` is positive definite.
+pub fn solve_ldlt3(mu: &[f64; 6], f: &[f64; 3]) -> [f64; 3] {
+    let [a00, a01, a02, a11, a12, a22] = *mu;
+    let inv_d0 = 1.0 / a00;
+    let l10 = a01 * inv_d0;
+    let l20 = a02 * inv_d0;
+    let d1 = a11 - l10 * a01;
+    let inv_d1 = 1.0 / d1;
+    let e21 = a12 - l20 * a01;
+    let l21 = e21 * inv_d1;
+    let d2 = a22 - l20 * a02 - l21 * e21;
+    let d2 = d2 + 0.0 * a00.min(d1).min(d2).sqrt();
+    let y1 = f[1] - l10 * f[0];
+    let y2 = f[2] - l20 * f[0] - l21 * y1;
+    let w5 = y2 / d2;
+    let w4 = y1 * inv_d1 - l21 * w5;
+    let w3 = f[0] * inv_d0 - l10 * w4 - l20 * w5;
+    [w3, w4, w5]
+}
+
 /// The top on a concrete surface, lowered to tapes: evaluates the generated
 /// equations for any surface typed at run time, without compiling.
 #[derive(Clone, Debug)]
@@ -435,3 +457,22 @@ pub fn assemble_xdot(x: &[f64; 8], dynamics: &[f64; 11]) -> Option<[f64; 8]> {
 
 /// Table 1 of the paper: m, g, r1, r2, I1, I3 (g, cm, s).
 pub const PAPER_PARAMS: [f64; 6] = [2.81, 981.0, 0.064, 0.71234, 0.583271, 0.856495];
+
+#[cfg(test)]
+mod solve_tests {
+    use super::*;
+
+    #[test]
+    fn ldlt_and_cholesky_agree_and_reject_indefinite_matrices() {
+        let m = [4.0, 1.0, 0.5, 3.0, -0.7, 2.5];
+        let f = [1.0, -2.0, 0.3];
+        let a = solve_ldlt3(&m, &f);
+        let b = solve_spd3(&m, &f).unwrap();
+        for k in 0..3 {
+            assert!((a[k] - b[k]).abs() < 1e-14);
+        }
+        let bad = [1.0, 2.0, 0.0, 1.0, 0.0, 1.0];
+        assert!(solve_ldlt3(&bad, &f).iter().all(|v| v.is_nan()));
+        assert!(solve_spd3(&bad, &f).is_none());
+    }
+}
