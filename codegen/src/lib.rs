@@ -9,6 +9,18 @@
 //! evaluated directly or printed as Rust by [`emit`]. [`print`] writes
 //! expressions as text and LaTeX; [`sample`] is the deterministic random
 //! stream of the sampled checks.
+//!
+//! ```
+//! use kanegen_codegen::top::{PAPER_PARAMS, TopTape, assemble_xdot, tape_inputs};
+//! // derive the top by Kane's method on a surface typed at run time
+//! let model = TopTape::new("0.05 * (x * x + y * y)").unwrap();
+//! let x = [1.0, 0.0, 0.05, 0.0, 0.0, 0.0, 0.0, 314.0]; // q1..q5, u3, u4, u5
+//! let out: [f64; 11] = model.dynamics.eval(&tape_inputs(&x, &PAPER_PARAMS, 0.0)).try_into().unwrap();
+//! let xdot = assemble_xdot(&x, &out).unwrap();
+//! assert!(xdot.iter().all(|v| v.is_finite()));
+//! // tilted by q3 = 0.05 rad, the top accelerates about c1
+//! assert!(xdot[5].abs() > 0.0);
+//! ```
 
 pub mod expr;
 pub mod diff;
