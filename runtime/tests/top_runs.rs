@@ -254,3 +254,36 @@ fn case3_final_state_matches_sympy_and_scipy() {
         );
     }
 }
+
+/// The runtime's hand-coded eq. (40) as printed and the generated-coefficient
+/// form differ by exactly the two misprinted terms found by `kanegen eq40`:
+/// +2 r1 ω hx in q̇2 and +2 hxy K2' hy in u̇4. Everything else agrees.
+#[test]
+fn eq40_as_printed_differs_from_the_generated_form_by_the_two_misprints() {
+    use kanegen_runtime::eq40::{Coefficients, Corrected, xdot_as_printed};
+    let m = bowl();
+    let p = TopParams::paper();
+    let corrected = Corrected::shared().unwrap();
+    for x in [
+        [1.5, 0.0, 0.05, 0.0, 0.0, 0.0, 0.0, 314.0],
+        [0.5, 1.0, -0.01, 0.033, 0.2, 0.025, -0.011, 314.0],
+        [-2.0, 0.7, 0.02, -0.03, 1.0, 0.5, -0.4, -150.0],
+    ] {
+        let a = xdot_as_printed(&m, &x, &p, 0.0);
+        let b = corrected.xdot(&m, &x, &p, 0.0);
+        let s = m.surface(x[0], x[1]);
+        let c = Coefficients::new(&p, x[7]);
+        let mut want = [0.0; 8];
+        want[1] = 2.0 * p.r1 * x[7] * s.hx;
+        want[6] = 2.0 * s.hxy * c.k2p * s.hy;
+        for k in 0..8 {
+            let d = a[k] - b[k];
+            let scale = a[k].abs().max(b[k].abs()).max(1.0);
+            assert!(
+                (d - want[k]).abs() < 1e-10 * scale,
+                "row {k}: printed - generated = {d}, expected {}",
+                want[k]
+            );
+        }
+    }
+}
