@@ -337,3 +337,33 @@ fn simulate_writes_csv_with_events_and_no_nan() {
     assert!(rows[0].starts_with("5.0000000000000000e-1,"));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn a_failing_run_does_not_stop_the_sweep() {
+    // q1 = 0 puts the top on the bowl's cone point: that run fails, the next runs
+    let (code, out, err) = kanegen(
+        &[
+            "sweep",
+            "--param",
+            "q1=0:1:2",
+            "--duration",
+            "0.5",
+            "--quiet",
+        ],
+        "",
+    );
+    assert_eq!(code, 0, "{err}");
+    let rows: Vec<&str> = out.lines().skip(1).collect();
+    assert_eq!(rows.len(), 2);
+    assert!(
+        rows[0].contains(",error,") && rows[0].contains("not differentiable"),
+        "{}",
+        rows[0]
+    );
+    assert!(
+        rows[0].contains(",0,,,,,,\""),
+        "no numbers for a run without rows: {}",
+        rows[0]
+    );
+    assert!(rows[1].contains(",ran,"), "{}", rows[1]);
+}

@@ -79,6 +79,22 @@ pub fn parse_numbers(s: &str) -> Result<Vec<f64>, String> {
         .collect()
 }
 
+/// One CSV record, quoted where a field needs it (the csv crate), ending in
+/// a newline.
+pub fn csv_record<I, T>(fields: I) -> String
+where
+    I: IntoIterator<Item = T>,
+    T: AsRef<[u8]>,
+{
+    let mut w = csv::WriterBuilder::new()
+        .terminator(csv::Terminator::Any(b'\n'))
+        .from_writer(Vec::new());
+    // writing to a Vec cannot fail
+    let _ = w.write_record(fields);
+    let bytes = w.into_inner().unwrap_or_default();
+    String::from_utf8(bytes).unwrap_or_default()
+}
+
 /// Formats with 17 significant digits.
 pub fn fmt17(v: f64) -> String {
     format!("{v:.16e}")

@@ -6,7 +6,7 @@ use kanegen_runtime::cases;
 use kanegen_runtime::integrate::{Method, Output};
 use kanegen_runtime::simulate::{End, ModelKind, Powered, SimConfig, Trajectory, simulate};
 
-use super::{CliError, Model, fmt17, parse_numbers};
+use super::{CliError, Model, csv_record, fmt17, parse_numbers};
 
 /// Arguments of `kanegen simulate`.
 #[derive(clap::Args, Debug, Clone)]
@@ -263,8 +263,7 @@ pub fn csv(tr: &Trajectory) -> String {
                 String::new()
             });
         }
-        s.push_str(&v.join(","));
-        s.push('\n');
+        s.push_str(&csv_record(v));
     }
     for e in &tr.events {
         s.push_str(&format!(

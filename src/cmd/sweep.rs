@@ -20,7 +20,7 @@ use kanegen_runtime::simulate::{
 use rayon::prelude::*;
 
 use super::simulate::{IntegratorArgs, write_atomic};
-use super::{CliError, Model, fmt17};
+use super::{CliError, Model, csv_record, fmt17};
 
 /// The parameters a sweep can vary.
 pub const NAMES: [&str; 10] = [
@@ -300,7 +300,9 @@ pub fn run_one(
             _ => cfg.mu_s = *v,
         }
     }
-    let (mut peak, mut rmin, mut rmax, mut tmax) = (0.0f64, f64::INFINITY, 0.0f64, 0.0f64);
+    // NaN until a row is seen (f64::max and min ignore NaN): a run that
+    // fails before its first row leaves these fields empty
+    let (mut peak, mut rmin, mut rmax, mut tmax) = (f64::NAN, f64::NAN, f64::NAN, f64::NAN);
     let mut sink = |r: kanegen_runtime::simulate::Row| {
         if r.fn_ > 0.0 {
             peak = peak.max(r.ff / r.fn_);
@@ -366,7 +368,7 @@ pub fn header(plan: &Plan) -> String {
         "final_spin",
         "detail",
     ]);
-    h.join(",") + "\n"
+    csv_record(h)
 }
 
 /// One CSV row.
@@ -378,13 +380,8 @@ pub fn row(r: &RunResult) -> String {
     for v in [r.peak_ratio, r.r_min, r.r_max, r.max_tilt_deg, r.final_spin] {
         f.push(csv_field(v));
     }
-    // the detail is free text: quote it, doubling quotes
-    f.push(if r.detail.is_empty() {
-        String::new()
-    } else {
-        format!("\"{}\"", r.detail.replace('"', "\"\""))
-    });
-    f.join(",") + "\n"
+    f.push(r.detail.clone());
+    csv_record(f)
 }
 
 fn parse_shard(s: &str) -> Result<(usize, usize), CliError> {
