@@ -222,6 +222,12 @@ pub fn tilt(x: &[f64; 8]) -> f64 {
     (x[2].cos() * x[3].cos()).clamp(-1.0, 1.0).acos()
 }
 
+/// dr/dt of r = √(q1² + q2²), from the dependent speeds q̇1 = u1, q̇2 = u2.
+fn radial_rate<M: TopModel + ?Sized>(model: &M, x: &[f64; 8], p: &TopParams) -> f64 {
+    let [u1, u2] = model.dependent_speeds(x, p);
+    x[0] * u1 + x[1] * u2
+}
+
 /// The right-hand side of one segment.
 struct Rhs<'a, M: TopModel + ?Sized> {
     model: &'a M,
@@ -372,12 +378,16 @@ pub fn simulate_into<M: TopModel + ?Sized>(
     let mut x = x0;
     let mut segments = 0usize;
     let mut end = End::Finished;
+    // Inside the torque band or not. Set from r at the start, then only by
+    // the band events, from the direction of the crossing: at an event the
+    // state lies on the edge to rounding, so r there cannot tell the side.
+    let mut inside = cfg.powered.is_some_and(|pw| {
+        let r = radius(&x);
+        let rate = radial_rate(model, &x, &p);
+        (r > pw.r3 || (r == pw.r3 && rate > 0.0)) && (r < pw.r4 || (r == pw.r4 && rate < 0.0))
+    });
     loop {
         segments += 1;
-        let inside = cfg.powered.is_some_and(|pw| {
-            let r = radius(&x);
-            r > pw.r3 && r < pw.r4
-        });
         let band_torque = match cfg.powered {
             Some(pw) if inside => pw.torque,
             _ => 0.0,
@@ -472,16 +482,12 @@ pub fn simulate_into<M: TopModel + ?Sized>(
                 "lost_contact" => EventKind::LostContact,
                 "slip" => EventKind::Slip,
                 _ => {
-                    if radius(&h.x) > if h.name == "band_r3" { r3 } else { r4 } {
-                        if h.name == "band_r3" {
-                            EventKind::BandEnter
-                        } else {
-                            EventKind::BandExit
-                        }
-                    } else if h.name == "band_r3" {
-                        EventKind::BandExit
-                    } else {
+                    // outwards through r3 enters the band, outwards through r4 leaves it
+                    let outwards = radial_rate(model, &h.x, &p) > 0.0;
+                    if outwards == (h.name == "band_r3") {
                         EventKind::BandEnter
+                    } else {
+                        EventKind::BandExit
                     }
                 }
             };
@@ -528,6 +534,10 @@ pub fn simulate_into<M: TopModel + ?Sized>(
                         break;
                     }
                     _ => {
+                        // the last recorded event is this band crossing
+                        if let Some(e) = events.last() {
+                            inside = e.kind == EventKind::BandEnter;
+                        }
                         if t >= duration {
                             break;
                         }

@@ -287,3 +287,34 @@ fn eq40_as_printed_differs_from_the_generated_form_by_the_two_misprints() {
         }
     }
 }
+
+/// Band events alternate enter/exit, starting from the side the top starts
+/// on; their kind comes from the direction of the crossing (at the event the
+/// state is on the edge to rounding, so r there cannot tell the side).
+#[test]
+fn band_events_alternate_from_the_starting_side() {
+    let m = bowl();
+    let cfg = SimConfig {
+        powered: Some(Powered::paper()),
+        ..SimConfig::default()
+    };
+    for (n, starts_inside) in [(2, false), (3, true), (4, true)] {
+        let c = case(n).unwrap();
+        let tr = simulate(&m, c.x0, 30.0, &cfg).unwrap();
+        let kinds: Vec<EventKind> = tr
+            .events
+            .iter()
+            .map(|e| e.kind)
+            .filter(|k| matches!(k, EventKind::BandEnter | EventKind::BandExit))
+            .collect();
+        assert!(!kinds.is_empty(), "Case {n} crosses a band edge");
+        for (i, k) in kinds.iter().enumerate() {
+            let enter = (i % 2 == 0) != starts_inside;
+            assert_eq!(
+                *k == EventKind::BandEnter,
+                enter,
+                "Case {n}, band event {i}: {kinds:?}"
+            );
+        }
+    }
+}
