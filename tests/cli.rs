@@ -367,3 +367,57 @@ fn a_failing_run_does_not_stop_the_sweep() {
     );
     assert!(rows[1].contains(",ran,"), "{}", rows[1]);
 }
+
+/// `--out` onto something that is not a regular file (here a FIFO; the same
+/// path as `/dev/null`) writes into it instead of renaming a temporary file
+/// over it, which would replace the device or FIFO with a regular file.
+#[test]
+fn out_onto_a_fifo_writes_into_it_and_keeps_it() {
+    use std::io::Read;
+    use std::os::unix::fs::{FileTypeExt, OpenOptionsExt};
+    let dir = tmpdir("fifo");
+    let fifo = dir.join("pipe.csv");
+    let ok = Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .map(|s| s.success())
+        .unwrap_or(false);
+    if !ok {
+        eprintln!("mkfifo is not available: skipped");
+        return;
+    }
+    // the read end, opened without blocking (O_NONBLOCK), so that a broken
+    // kanegen that renames over the FIFO makes this test fail, not hang
+    const O_NONBLOCK: i32 = 0o4000;
+    let mut reader = std::fs::OpenOptions::new()
+        .read(true)
+        .custom_flags(O_NONBLOCK)
+        .open(&fifo)
+        .unwrap();
+    let (code, _, err) = kanegen(
+        &[
+            "simulate",
+            "--case",
+            "3",
+            "--duration",
+            "0.02",
+            "--at",
+            "0.01,0.02",
+            "--out",
+            &fifo.display().to_string(),
+        ],
+        "",
+    );
+    assert_eq!(code, 0, "{err}");
+    let mut text = String::new();
+    let _ = reader.read_to_string(&mut text);
+    assert!(
+        text.starts_with("t,q1,q2"),
+        "nothing arrived through the FIFO: {text:?}"
+    );
+    assert!(
+        std::fs::metadata(&fifo).unwrap().file_type().is_fifo(),
+        "the FIFO was replaced"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -276,8 +276,26 @@ pub fn csv(tr: &Trajectory) -> String {
     s
 }
 
-/// Writes `text` to `path` through a temporary file in the same directory.
+/// Writes `text` to `path` through a temporary file in the same directory,
+/// renamed onto `path` at the end, so nothing is half-written. A path that
+/// exists and is not a regular file (`/dev/null`, a FIFO, a terminal) is
+/// written directly: renaming onto it would replace the device itself.
 pub fn write_atomic(path: &std::path::Path, text: &[u8], arg: &str) -> Result<(), CliError> {
+    if let Ok(meta) = std::fs::metadata(path)
+        && !meta.is_file()
+    {
+        if meta.is_dir() {
+            return Err(CliError::arg(
+                arg,
+                format!("`{}` is a directory", path.display()),
+            ));
+        }
+        return std::fs::OpenOptions::new()
+            .write(true)
+            .open(path)
+            .and_then(|mut f| f.write_all(text))
+            .map_err(|e| CliError::arg(arg, format!("cannot write `{}`: {e}", path.display())));
+    }
     let dir = path
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
