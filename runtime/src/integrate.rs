@@ -295,8 +295,6 @@ struct Tableau {
     a: &'static [Row],
     /// Weights of the propagated solution.
     b: Row,
-    /// Number of stages needed for `x_new` (stage 0 included).
-    stages: usize,
 }
 
 static RK4: Tableau = Tableau {
@@ -308,7 +306,6 @@ static RK4: Tableau = Tableau {
         (2, 1.0 / 3.0),
         (3, 1.0 / 6.0),
     ],
-    stages: 4,
 };
 
 /// Dormand & Prince (1980), as in `dopri5.f` (`CDOPRI`).
@@ -334,7 +331,6 @@ static DOPRI5: Tableau = Tableau {
         ],
     ],
     b: DOPRI5_B,
-    stages: 6,
 };
 
 const DOPRI5_B: Row = &[
@@ -591,7 +587,6 @@ static DOP853: Tableau = Tableau {
     c: &dop853::C,
     a: &dop853::A,
     b: dop853::B,
-    stages: 12,
 };
 
 // ---------------------------------------------------------------------------
@@ -603,16 +598,6 @@ enum Scheme {
     Rk4,
     Dopri5,
     Dop853,
-}
-
-impl Scheme {
-    fn tableau(self) -> &'static Tableau {
-        match self {
-            Scheme::Rk4 => &RK4,
-            Scheme::Dopri5 => &DOPRI5,
-            Scheme::Dop853 => &DOP853,
-        }
-    }
 }
 
 /// Initial value problem data.
@@ -631,13 +616,23 @@ fn first_non_finite<const N: usize>(x: &[f64; N]) -> Option<usize> {
     x.iter().position(|v| !v.is_finite())
 }
 
+/// Whether every component is finite. Without early exit, so that it
+/// compiles to a few vector compares on the hot path; [`first_non_finite`]
+/// names the component once something is wrong.
+#[inline(always)]
+fn all_finite<const N: usize>(x: &[f64; N]) -> bool {
+    x.iter().fold(true, |ok, v| ok & v.is_finite())
+}
+
 /// `x + h * sum_j a_j k_j`.
+#[inline(always)]
 fn combine<const N: usize>(x: &[f64; N], h: f64, row: Row, k: &[[f64; N]; MAX_STAGES]) -> [f64; N] {
     let s = row_sum(row, k);
     std::array::from_fn(|i| x[i] + h * s[i])
 }
 
 /// `h * sum_j a_j k_j`.
+#[inline(always)]
 fn weighted<const N: usize>(h: f64, row: Row, k: &[[f64; N]; MAX_STAGES]) -> [f64; N] {
     let s = row_sum(row, k);
     std::array::from_fn(|i| h * s[i])
@@ -645,7 +640,9 @@ fn weighted<const N: usize>(h: f64, row: Row, k: &[[f64; N]; MAX_STAGES]) -> [f6
 
 /// `sum_j a_j k_j`, stage by stage (so the loop over components
 /// vectorises); each component is summed in the row's order, as before.
-#[inline]
+/// Inlined where the row is a constant, the loop unrolls with the
+/// coefficients as immediates.
+#[inline(always)]
 fn row_sum<const N: usize>(row: Row, k: &[[f64; N]; MAX_STAGES]) -> [f64; N] {
     let mut s = [0.0; N];
     for &(j, a) in row {
@@ -657,7 +654,8 @@ fn row_sum<const N: usize>(row: Row, k: &[[f64; N]; MAX_STAGES]) -> [f64; N] {
 }
 
 /// Evaluate the right-hand side, counting it, mapping a model error and
-/// rejecting non-finite derivatives.
+/// rejecting non-finite derivatives. The error paths are out of line.
+#[inline(always)]
 fn eval_rhs<const N: usize, S: OdeSystem<N>>(
     sys: &mut S,
     t: f64,
@@ -665,19 +663,32 @@ fn eval_rhs<const N: usize, S: OdeSystem<N>>(
     stats: &mut Stats,
 ) -> Result<[f64; N], IntegrateError> {
     stats.evaluations += 1;
-    let f = sys.rhs(t, x).map_err(|cause| IntegrateError::Model {
+    match sys.rhs(t, x) {
+        Ok(f) if all_finite(&f) => Ok(f),
+        Ok(f) => Err(rhs_not_finite(t, x, &f)),
+        Err(cause) => Err(model_error(t, x, cause)),
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn rhs_not_finite<const N: usize>(t: f64, x: &[f64; N], f: &[f64; N]) -> IntegrateError {
+    let i = first_non_finite(f).unwrap_or(0);
+    IntegrateError::NonFinite {
+        t,
+        x: x.to_vec(),
+        what: format!("right-hand side component {i} is {}", f[i]),
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn model_error<const N: usize>(t: f64, x: &[f64; N], cause: String) -> IntegrateError {
+    IntegrateError::Model {
         t,
         x: x.to_vec(),
         cause,
-    })?;
-    if let Some(i) = first_non_finite(&f) {
-        return Err(IntegrateError::NonFinite {
-            t,
-            x: x.to_vec(),
-            what: format!("right-hand side component {i} is {}", f[i]),
-        });
     }
-    Ok(f)
 }
 
 /// Outcome of one trial step.
@@ -690,6 +701,40 @@ enum Trial<const N: usize> {
         x: [f64; N],
         component: usize,
     },
+}
+
+#[cold]
+#[inline(never)]
+fn overflow<const N: usize>(t: f64, x: [f64; N]) -> Trial<N> {
+    Trial::Overflow {
+        t,
+        x,
+        component: first_non_finite(&x).unwrap_or(0),
+    }
+}
+
+/// Stage `i` of `tab`: `k[i] = f(t + c_i h, x + h sum_j a_ij k_j)`, or the
+/// overflowed stage state. Inlined at call sites where `tab` and `i` are
+/// constants, so each stage's combination is straight-line code.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn stage<const N: usize, S: OdeSystem<N>>(
+    tab: &'static Tableau,
+    i: usize,
+    sys: &mut S,
+    t: f64,
+    x: &[f64; N],
+    h: f64,
+    k: &mut [[f64; N]; MAX_STAGES],
+    stats: &mut Stats,
+) -> Result<Option<Trial<N>>, IntegrateError> {
+    let ts = t + tab.c[i] * h;
+    let y = combine(x, h, tab.a[i], k);
+    if !all_finite(&y) {
+        return Ok(Some(overflow(ts, y)));
+    }
+    k[i] = eval_rhs(sys, ts, &y, stats)?;
+    Ok(None)
 }
 
 /// One trial step of `scheme` from `(t, x)` with `f0 = f(t, x)`.
@@ -706,27 +751,37 @@ fn attempt<const N: usize, S: OdeSystem<N>>(
     k: &mut [[f64; N]; MAX_STAGES],
     stats: &mut Stats,
 ) -> Result<Trial<N>, IntegrateError> {
-    let tab = scheme.tableau();
     k[0] = *f0;
-    for i in 1..tab.stages {
-        let ts = t + tab.c[i] * h;
-        let y = combine(x, h, tab.a[i], k);
-        if let Some(component) = first_non_finite(&y) {
-            return Ok(Trial::Overflow {
-                t: ts,
-                x: y,
-                component,
-            });
-        }
-        k[i] = eval_rhs(sys, ts, &y, stats)?;
+    // The stages written out, one call per stage with constant indices
+    // (a loop over a runtime tableau kept the rows' loops rolled).
+    macro_rules! stages {
+        ($tab:expr; $($i:literal)*) => {
+            $(
+                if let Some(o) = stage($tab, $i, sys, t, x, h, k, stats)? {
+                    return Ok(o);
+                }
+            )*
+        };
     }
-    let x_new = combine(x, h, tab.b, k);
-    if let Some(component) = first_non_finite(&x_new) {
-        return Ok(Trial::Overflow {
-            t: t + h,
-            x: x_new,
-            component,
-        });
+    let tab = match scheme {
+        Scheme::Rk4 => {
+            stages!(&RK4; 1 2 3);
+            &RK4
+        }
+        Scheme::Dopri5 => {
+            stages!(&DOPRI5; 1 2 3 4 5);
+            &DOPRI5
+        }
+        Scheme::Dop853 => {
+            stages!(&DOP853; 1 2 3 4 5 6 7 8 9 10 11);
+            &DOP853
+        }
+    };
+    // sum_j b_j k_j, also the 8th-order increment in DOP853's error estimate
+    let bsum = row_sum(tab.b, k);
+    let x_new: [f64; N] = std::array::from_fn(|i| x[i] + h * bsum[i]);
+    if !all_finite(&x_new) {
+        return Ok(overflow(t + h, x_new));
     }
     let err = match scheme {
         Scheme::Rk4 => 0.0,
@@ -734,7 +789,7 @@ fn attempt<const N: usize, S: OdeSystem<N>>(
             k[6] = eval_rhs(sys, t + h, &x_new, stats)?;
             dopri5_error(x, &x_new, h, tol, k)
         }
-        Scheme::Dop853 => dop853_error(x, &x_new, h, tol, k),
+        Scheme::Dop853 => dop853_error(x, &x_new, &bsum, h, tol, k),
     };
     Ok(Trial::Done { x_new, err })
 }
@@ -765,9 +820,11 @@ fn dopri5_error<const N: usize>(
 /// DOP853 combined error estimate of `dop853.f`:
 /// `|h| * err5^2 / sqrt(N * (err5^2 + 0.01 * err3^2))` with `errP^2` the
 /// sums of squares of the scaled 5th- and 3rd-order estimates.
+#[inline(always)]
 fn dop853_error<const N: usize>(
     x: &[f64; N],
     x_new: &[f64; N],
+    bsum: &[f64; N],
     h: f64,
     tol: &Tolerances<N>,
     k: &[[f64; N]; MAX_STAGES],
@@ -775,7 +832,6 @@ fn dop853_error<const N: usize>(
     if N == 0 {
         return 0.0;
     }
-    let bsum = weighted(1.0, dop853::B, k);
     let bhh = weighted(1.0, dop853::BHH, k);
     let er = weighted(1.0, dop853::ER, k);
     let (mut err5, mut err3) = (0.0, 0.0);

@@ -243,6 +243,7 @@ struct Rhs<'a, M: TopModel + ?Sized> {
 }
 
 impl<M: TopModel + ?Sized> Rhs<'_, M> {
+    #[inline]
     fn eval(&self, x: &[f64; 8]) -> Result<[f64; 8], String> {
         let p = &self.cfg.params;
         let nu = self.cfg.powered.map_or(0.0, |w| w.nu);
@@ -262,11 +263,18 @@ impl<M: TopModel + ?Sized> Rhs<'_, M> {
                 eq40::Corrected::shared()?.xdot(self.model, x, p, u5dot)
             }
         };
-        if xd.iter().all(|v| v.is_finite()) {
+        // no early exit: a few vector compares on the hot path
+        if xd.iter().fold(true, |ok, v| ok & v.is_finite()) {
             Ok(xd)
         } else {
-            Err(diagnose(self.model, x, p).to_string())
+            Err(self.diagnosis(x))
         }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn diagnosis(&self, x: &[f64; 8]) -> String {
+        diagnose(self.model, x, &self.cfg.params).to_string()
     }
 
     /// Contact force at `x` in the full model (for both model kinds: the
@@ -347,7 +355,9 @@ pub fn simulate_into<M: TopModel + ?Sized>(
         ));
     }
     let p = cfg.params;
-    let fall = cfg.fall_limit_deg.to_radians();
+    // the fall event compares cos(tilt) = cos q3 cos q4 with cos(limit)
+    // (the same crossing as tilt = limit, without an acos per step)
+    let cos_fall = cfg.fall_limit_deg.to_radians().cos();
     let mut icfg = Config::new(cfg.method, Tolerances::scalar(cfg.rtol, cfg.atol));
     icfg.max_steps = cfg.max_steps;
     let requested: Option<Vec<f64>> = match &cfg.output {
@@ -408,7 +418,7 @@ pub fn simulate_into<M: TopModel + ?Sized>(
         })?;
         let mut sys = |_t: f64, x: &[f64; 8]| rhs.eval(x);
         let fall_ev = ClosureEvent::new("fell", Direction::Rising, true, |_t, x: &[f64; 8]| {
-            tilt(x) - fall
+            cos_fall - x[2].cos() * x[3].cos()
         });
         let contact_ev = ClosureEvent::new(
             "lost_contact",
