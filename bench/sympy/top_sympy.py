@@ -560,11 +560,15 @@ def mode_bench(args):
             cfn(xp, pp, 0.0, op)
             return obuf.copy()
 
-        t0 = time.perf_counter()
-        sol = solve_ivp(rhs, (0.0, 30.0), CASE3, method="DOP853", rtol=1e-10, atol=1e-10)
-        scipy_s = time.perf_counter() - t0
-        log("scipy DOP853 Case 3 30 s: %.3f s (nfev %d, status %d); final state %s"
-            % (scipy_s, sol.nfev, sol.status, fmt(sol.y[:, -1])))
+        # best of 3, as kanegen's side reports its best run
+        runs = []
+        for _ in range(3):
+            t0 = time.perf_counter()
+            sol = solve_ivp(rhs, (0.0, 30.0), CASE3, method="DOP853", rtol=1e-10, atol=1e-10)
+            runs.append(time.perf_counter() - t0)
+        scipy_s = min(runs)
+        log("scipy DOP853 Case 3 30 s: %.3f s best of 3 (%s; nfev %d, status %d); final state %s"
+            % (scipy_s, ", ".join("%.3f" % r for r in runs), sol.nfev, sol.status, fmt(sol.y[:, -1])))
 
     res = dict(derive_ms=md.derive_ms, reduce_ms=md.reduce_ms, cse_ms=cg["cse_ms"], cse_ops=cg["cse_ops"],
                emit_c_ms=cg["emit_c_ms"], gcc_ms=gcc_ms, c_xdot_ns=c_ns, scipy_case3_s=scipy_s,

@@ -884,10 +884,20 @@ impl Controller {
     /// (accepted, next step size).
     fn decide(&mut self, err: f64, h: f64, h_max: f64) -> (bool, f64) {
         let err = if err.is_nan() { f64::INFINITY } else { err };
-        let fac11 = err.powf(self.expo1);
+        // err^(1/8) as three square roots for DOP853: a pow per step showed
+        // in the profile (2% of a Case 3 run); the two agree to an ulp or so
+        let fac11 = if self.expo1 == 0.125 {
+            err.sqrt().sqrt().sqrt()
+        } else {
+            err.powf(self.expo1)
+        };
         if err <= 1.0 {
-            // Lund stabilisation
-            let fac = fac11 / self.facold.powf(self.beta);
+            // Lund stabilisation (none for DOP853, beta = 0)
+            let fac = if self.beta == 0.0 {
+                fac11
+            } else {
+                fac11 / self.facold.powf(self.beta)
+            };
             let fac = self.facc2.max(self.facc1.min(fac / self.safe));
             let mut h_new = h / fac;
             self.facold = err.max(1e-4);
