@@ -93,6 +93,8 @@ pub fn sweep_64(threads: usize) -> usize {
     pool.install(|| {
         (0..64)
             .into_par_iter()
+            // one task per run, as in `kanegen sweep`
+            .with_max_len(1)
             .map(|k| {
                 let mut x = base;
                 x[0] = 0.8 + 2.0 * k as f64 / 63.0;

@@ -499,6 +499,11 @@ pub fn sweep(a: &Args) -> Result<(String, Plan, Vec<RunResult>), CliError> {
     let results: Vec<RunResult> = pool.install(|| {
         (lo..hi)
             .into_par_iter()
+            // every run its own task: runs take from microseconds (an early
+            // fall) to many milliseconds, and rayon's default splitting runs
+            // blocks of them in sequence where a thief cannot reach them
+            // (one thread idled for 15% of sweep_64 at the end)
+            .with_max_len(1)
             .map(|k| {
                 let r = run_one(model, &plan, k, c.x0, a.duration, &base);
                 bar.inc(1);
