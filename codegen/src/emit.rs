@@ -4,8 +4,9 @@
 //! used more than once (named `t0, t1, ...` in topological order, so the
 //! output is byte-identical from run to run), single-use values inlined with
 //! only the parentheses the tape's evaluation order needs, sine and cosine of
-//! the same argument from one `sin_cos`, no loops, no allocation, no calls
-//! other than f64 methods. `xdot` solves `M u̇ = f` inline by an unrolled
+//! the same argument from one `sin_cos` (std's, or the function that
+//! [`EmitOptions`] names), no loops, no allocation, no other calls than
+//! f64 methods. `xdot` solves `M u̇ = f` inline by an unrolled
 //! LDLᵀ factorisation (M is symmetric positive definite; a non-positive
 //! pivot gives NaN through a square root of the smallest pivot, which the
 //! runtime reports).
@@ -58,7 +59,32 @@ struct Body {
     outputs: Vec<TokenStream>,
 }
 
-fn emit_body(tape: &Tape, input_names: &[Ident], binds: &[TokenStream]) -> Body {
+/// Choices in the emitted code that depend on where it is compiled.
+#[derive(Clone, Debug, Default)]
+pub struct EmitOptions {
+    /// The function that computes `(sin x, cos x)`: `None` for std's
+    /// `x.sin_cos()` (self-contained output), or the path of a
+    /// `fn(f64) -> (f64, f64)`, e.g. `::kanegen_runtime::math::sin_cos`
+    /// for the derive macro.
+    pub sin_cos: Option<TokenStream>,
+}
+
+impl EmitOptions {
+    /// What the derive macro emits: sine and cosine from
+    /// `::kanegen_runtime::math::sin_cos` (see that function for why).
+    pub fn runtime() -> EmitOptions {
+        EmitOptions {
+            sin_cos: Some(quote!(::kanegen_runtime::math::sin_cos)),
+        }
+    }
+}
+
+fn emit_body(
+    tape: &Tape,
+    input_names: &[Ident],
+    binds: &[TokenStream],
+    opts: &EmitOptions,
+) -> Body {
     let n_in = tape.n_inputs;
     let base = n_in + tape.consts.len();
     let n = tape.instrs.len();
@@ -114,7 +140,10 @@ fn emit_body(tape: &Tape, input_names: &[Ident], binds: &[TokenStream]) -> Body 
                 format_ident!("t{}", next_temp + 1),
             );
             next_temp += 2;
-            stmts.push(quote!(let (#s, #c) = #a.sin_cos();));
+            stmts.push(match &opts.sin_cos {
+                None => quote!(let (#s, #c) = #a.sin_cos();),
+                Some(f) => quote!(let (#s, #c) = #f(#a);),
+            });
             let (si, ci) = if ins.op == Op::Sin { (i, j) } else { (j, i) };
             code[base + si] = Some(Code::atom(quote!(#s)));
             code[base + ci] = Some(Code::atom(quote!(#c)));
@@ -255,8 +284,8 @@ fn top_inputs() -> (Vec<Ident>, Vec<TokenStream>) {
     (idents, binds)
 }
 
-fn body_for(tape: &Tape, names: &[Ident], binds: &[TokenStream]) -> Body {
-    emit_body(tape, names, binds)
+fn body_for(tape: &Tape, names: &[Ident], binds: &[TokenStream], opts: &EmitOptions) -> Body {
+    emit_body(tape, names, binds, opts)
 }
 
 /// Tapes for every emitted function of one top model.
@@ -304,10 +333,11 @@ pub fn generate(src: &str) -> Result<Generated, ModelError> {
 /// Derives and emits for a parsed surface expression (closure, block or
 /// expression). Errors carry the span of the offending tokens.
 pub fn generate_expr(e: &syn::Expr) -> Result<Generated, ModelError> {
-    let (tokens, stats) = generate_expr_spanned(e).map_err(|e| match e {
-        GenError::Syn(s) => ModelError::Surface(s.to_string()),
-        GenError::Model(m) => m,
-    })?;
+    let (tokens, stats) =
+        generate_expr_spanned(e, &EmitOptions::default()).map_err(|e| match e {
+            GenError::Syn(s) => ModelError::Surface(s.to_string()),
+            GenError::Model(m) => m,
+        })?;
     Ok(Generated { tokens, stats })
 }
 
@@ -320,8 +350,12 @@ pub enum GenError {
     Model(ModelError),
 }
 
-/// Like [`generate_expr`] but keeps syn errors with their spans (for the macro).
-pub fn generate_expr_spanned(e: &syn::Expr) -> Result<(TokenStream, Stats), GenError> {
+/// Like [`generate_expr`] but keeps syn errors with their spans, and emits
+/// with `opts` (for the macro: [`EmitOptions::runtime`]).
+pub fn generate_expr_spanned(
+    e: &syn::Expr,
+    opts: &EmitOptions,
+) -> Result<(TokenStream, Stats), GenError> {
     let t0 = std::time::Instant::now();
     let mut top = TopModel::derive().map_err(|k| GenError::Model(k.into()))?;
     let h = crate::surface::parse_expr(&mut top.graph, e).map_err(GenError::Syn)?;
@@ -346,7 +380,7 @@ pub fn generate_expr_spanned(e: &syn::Expr) -> Result<(TokenStream, Stats), GenE
     let cse_ms = t1.elapsed().as_secs_f64() * 1e3;
 
     let t2 = std::time::Instant::now();
-    let (tokens, xdot_tokens) = emit_tapes(&tapes);
+    let (tokens, xdot_tokens) = emit_tapes(&tapes, opts);
     let (ops, temporaries) = count_ops(&xdot_tokens);
     let emit_ms = t2.elapsed().as_secs_f64() * 1e3;
     Ok((
@@ -361,27 +395,27 @@ pub fn generate_expr_spanned(e: &syn::Expr) -> Result<(TokenStream, Stats), GenE
     ))
 }
 
-fn emit_tapes(t: &Tapes) -> (TokenStream, TokenStream) {
+fn emit_tapes(t: &Tapes, opts: &EmitOptions) -> (TokenStream, TokenStream) {
     let (names, binds) = top_inputs();
     // the surface function takes (x, y): q1 and q2 stand for them
     let mut sbinds = binds.clone();
     sbinds[0] = quote!(let q1 = x;);
     sbinds[1] = quote!(let q2 = y;);
-    let s = body_for(&t.surface, &names, &sbinds);
+    let s = body_for(&t.surface, &names, &sbinds, opts);
     let (ss, so) = (&s.stmts, &s.outputs);
     let surface = quote! {
         /// h, ∂h/∂x, ∂h/∂y, ∂²h/∂x², ∂²h/∂x∂y, ∂²h/∂y² at (x, y).
         #[inline]
         pub fn surface(x: f64, y: f64) -> [f64; 6] { #(#ss)* [#(#so),*] }
     };
-    let d = body_for(&t.dependent, &names, &binds);
+    let d = body_for(&t.dependent, &names, &binds, opts);
     let (ds, dout) = (&d.stmts, &d.outputs);
     let dependent = quote! {
         /// The dependent speeds u1 = q̇1 and u2 = q̇2 from the rolling constraints.
         #[inline]
         pub fn dependent_speeds(x: &[f64; 8], p: &[f64; 6]) -> [f64; 2] { #(#ds)* [#(#dout),*] }
     };
-    let m = body_for(&t.mass, &names, &binds);
+    let m = body_for(&t.mass, &names, &binds, opts);
     let ms = &m.stmts;
     let mo = &m.outputs;
     let (m00, m01, m02, m11, m12, m22) = (&mo[0], &mo[1], &mo[2], &mo[3], &mo[4], &mo[5]);
@@ -396,14 +430,14 @@ fn emit_tapes(t: &Tapes) -> (TokenStream, TokenStream) {
             [[#m00, m01, m02], [m01, #m11, m12], [m02, m12, #m22]]
         }
     };
-    let f = body_for(&t.forcing, &names, &binds);
+    let f = body_for(&t.forcing, &names, &binds, opts);
     let (fs, fo) = (&f.stmts, &f.outputs);
     let forcing = quote! {
         /// The forcing vector f of M u̇ = f.
         #[inline]
         pub fn forcing(x: &[f64; 8], p: &[f64; 6], tau: f64) -> [f64; 3] { #(#fs)* [#(#fo),*] }
     };
-    let x = body_for(&t.dynamics, &names, &binds);
+    let x = body_for(&t.dynamics, &names, &binds, opts);
     let (xs, xo) = (&x.stmts, &x.outputs);
     let (u1, u2) = (&xo[0], &xo[1]);
     let (a00, a01, a02, a11, a12, a22) = (&xo[2], &xo[3], &xo[4], &xo[5], &xo[6], &xo[7]);
@@ -432,7 +466,7 @@ fn emit_tapes(t: &Tapes) -> (TokenStream, TokenStream) {
             [#u1, #u2, x[5], x[6], x[7], w3, w4, w5]
         }
     };
-    let c = body_for(&t.contact, &names, &binds);
+    let c = body_for(&t.contact, &names, &binds, opts);
     let (cs, co) = (&c.stmts, &c.outputs);
     let contact = quote! {
         /// Contact kinematics on C's basis: the remainder acceleration of M
@@ -441,7 +475,7 @@ fn emit_tapes(t: &Tapes) -> (TokenStream, TokenStream) {
         #[inline]
         pub fn contact(x: &[f64; 8], p: &[f64; 6]) -> [f64; 15] { #(#cs)* [#(#co),*] }
     };
-    let e = body_for(&t.energy, &names, &binds);
+    let e = body_for(&t.energy, &names, &binds, opts);
     let (es, eo) = (&e.stmts, &e.outputs[0]);
     let energy = quote! {
         /// Total energy: kinetic plus gravitational potential (datum z = 0).

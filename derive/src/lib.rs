@@ -64,13 +64,16 @@ fn expand(input: &DeriveInput) -> syn::Result<TokenStream2> {
         ));
     }
     let surface = surface_attr(input)?;
-    let (items, _stats) =
-        kanegen_codegen::emit::generate_expr_spanned(&surface).map_err(|e| match e {
-            kanegen_codegen::emit::GenError::Syn(s) => s,
-            kanegen_codegen::emit::GenError::Model(m) => {
-                syn::Error::new_spanned(&surface, m.to_string())
-            }
-        })?;
+    let (items, _stats) = kanegen_codegen::emit::generate_expr_spanned(
+        &surface,
+        &kanegen_codegen::emit::EmitOptions::runtime(),
+    )
+    .map_err(|e| match e {
+        kanegen_codegen::emit::GenError::Syn(s) => s,
+        kanegen_codegen::emit::GenError::Model(m) => {
+            syn::Error::new_spanned(&surface, m.to_string())
+        }
+    })?;
     let name = &input.ident;
     let module = format_ident!("__kanegen_{}", name.to_string().to_lowercase());
     let src = surface.to_token_stream().to_string();

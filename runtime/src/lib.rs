@@ -14,6 +14,7 @@ pub mod contact;
 pub mod eq40;
 pub mod simulate;
 pub mod cases;
+pub mod math;
 
 pub use models::{
     ContactKinematics, EvalError, SurfacePoint, TapeTop, TopModel, TopParams, checked_xdot,
