@@ -607,6 +607,24 @@ mod tests {
     use super::*;
 
     #[test]
+    fn options_choose_where_sine_and_cosine_come_from() {
+        let e: syn::Expr = syn::parse_str(crate::surface::builtin("bowl").unwrap()).unwrap();
+        let std = generate_expr_spanned(&e, &EmitOptions::default())
+            .unwrap()
+            .0
+            .to_string();
+        let rt = generate_expr_spanned(&e, &EmitOptions::runtime())
+            .unwrap()
+            .0
+            .to_string();
+        assert!(std.contains(". sin_cos ()") && !std.contains("kanegen_runtime"));
+        assert!(rt.contains(":: kanegen_runtime :: math :: sin_cos (q3)"));
+        assert!(!rt.contains(". sin_cos ()"));
+        // the same code otherwise
+        assert_eq!(rt.matches("let ").count(), std.matches("let ").count());
+    }
+
+    #[test]
     fn emits_parseable_deterministic_code() {
         let a = generate("paraboloid").unwrap();
         let b = generate("paraboloid").unwrap();

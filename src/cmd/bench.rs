@@ -52,9 +52,17 @@ pub fn run(a: &Args) -> Result<(), CliError> {
     let tape_ns = per_call(states.len(), || workload::xdot_tape(&tape, &states, &p));
     let eq40_ns = per_call(states.len(), || workload::xdot_eq40(&states, &p));
     let sim_ms = best(15, workload::simulate_case3) * 1e3;
-    let sweep1 = best(3, || workload::sweep_64(1));
-    let sweep2 = best(3, || workload::sweep_64(2));
-    let ceiling = best(3, || workload::spin(1)) / best(3, || workload::spin(2)) * 2.0;
+    // one and two threads alternated, best of five each: on this shared
+    // machine a burst of load from elsewhere then hits both sides alike
+    let (mut sweep1, mut sweep2, mut spin1, mut spin2) =
+        (f64::INFINITY, f64::INFINITY, f64::INFINITY, f64::INFINITY);
+    for _ in 0..5 {
+        sweep1 = sweep1.min(best(1, || workload::sweep_64(1)));
+        sweep2 = sweep2.min(best(1, || workload::sweep_64(2)));
+        spin1 = spin1.min(best(1, || workload::spin(1)));
+        spin2 = spin2.min(best(1, || workload::spin(2)));
+    }
+    let ceiling = spin1 / spin2 * 2.0;
     let j = serde_json::json!({
         "derive_ms": s.derive_ms,
         "cse_ms": s.cse_ms,
