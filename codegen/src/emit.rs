@@ -16,6 +16,7 @@ use std::path::{Path, PathBuf};
 use proc_macro2::{Ident, Literal, Span, TokenStream};
 use quote::{format_ident, quote};
 
+use crate::expr::Func;
 use crate::tape::{Op, Tape};
 use crate::top::{ModelError, TopModel};
 
@@ -101,11 +102,11 @@ fn emit_body(
     // pair sin and cos of the same argument
     let mut partner: Vec<Option<usize>> = vec![None; n];
     for (i, ins) in tape.instrs.iter().enumerate() {
-        if ins.op == Op::Sin
+        if ins.op == Op::Call(Func::Sin)
             && let Some(j) = tape
                 .instrs
                 .iter()
-                .position(|k| k.op == Op::Cos && k.a == ins.a)
+                .position(|k| k.op == Op::Call(Func::Cos) && k.a == ins.a)
         {
             partner[i] = Some(j);
             partner[j] = Some(i);
@@ -144,7 +145,11 @@ fn emit_body(
                 None => quote!(let (#s, #c) = #a.sin_cos();),
                 Some(f) => quote!(let (#s, #c) = #f(#a);),
             });
-            let (si, ci) = if ins.op == Op::Sin { (i, j) } else { (j, i) };
+            let (si, ci) = if ins.op == Op::Call(Func::Sin) {
+                (i, j)
+            } else {
+                (j, i)
+            };
             code[base + si] = Some(Code::atom(quote!(#s)));
             code[base + ci] = Some(Code::atom(quote!(#c)));
             continue;
@@ -206,12 +211,7 @@ fn emit_body(
                 let m = Ident::new(
                     match op {
                         Op::Sqrt => "sqrt",
-                        Op::Sin => "sin",
-                        Op::Cos => "cos",
-                        Op::Tan => "tan",
-                        Op::Exp => "exp",
-                        Op::Ln => "ln",
-                        Op::Abs => "abs",
+                        Op::Call(f) => f.name(),
                         _ => unreachable!("binary and power ops handled above"),
                     },
                     Span::call_site(),

@@ -48,18 +48,8 @@ pub enum Op {
     Powi(i32),
     /// `a.powf(b)` (b is a constant register)
     Powf,
-    /// `a.sin()`
-    Sin,
-    /// `a.cos()`
-    Cos,
-    /// `a.tan()`
-    Tan,
-    /// `a.exp()`
-    Exp,
-    /// `a.ln()`
-    Ln,
-    /// `a.abs()`
-    Abs,
+    /// An elementary function of `a`: `a.sin()`, `a.cos()`, ...
+    Call(Func),
 }
 
 impl Op {
@@ -73,12 +63,7 @@ impl Op {
             Op::Sqrt => (5, 0),
             Op::Powi(n) => (6, n),
             Op::Powf => (7, 0),
-            Op::Sin => (8, 0),
-            Op::Cos => (9, 0),
-            Op::Tan => (10, 0),
-            Op::Exp => (11, 0),
-            Op::Ln => (12, 0),
-            Op::Abs => (13, 0),
+            Op::Call(f) => (8, f as i32),
         }
     }
     /// True for operations with two register operands.
@@ -388,17 +373,6 @@ struct Lower<'a> {
     regs: Vec<Option<u32>>,
 }
 
-fn func_op(f: Func) -> Op {
-    match f {
-        Func::Sin => Op::Sin,
-        Func::Cos => Op::Cos,
-        Func::Tan => Op::Tan,
-        Func::Exp => Op::Exp,
-        Func::Ln => Op::Ln,
-        Func::Abs => Op::Abs,
-    }
-}
-
 /// The pair of two entries as counted: a pair that is subtracted (or divided
 /// by) as a whole is the same pair as its positive form.
 fn pair_key(a: Entry, b: Entry) -> PairKey {
@@ -586,7 +560,7 @@ impl Lower<'_> {
             },
             Node::Call(f, a) => {
                 let (c, v) = get(a);
-                let op = func_op(*f);
+                let op = Op::Call(*f);
                 let odd = matches!(f, Func::Sin | Func::Tan);
                 let even = matches!(f, Func::Cos);
                 if c == 1.0 || (c == -1.0 && (odd || even)) {
@@ -943,12 +917,7 @@ impl Tape {
                 Op::Sqrt => a.sqrt(),
                 Op::Powi(k) => a.powi(k),
                 Op::Powf => a.powf(scratch[ins.b as usize]),
-                Op::Sin => a.sin(),
-                Op::Cos => a.cos(),
-                Op::Tan => a.tan(),
-                Op::Exp => a.exp(),
-                Op::Ln => a.ln(),
-                Op::Abs => a.abs(),
+                Op::Call(f) => f.apply(a),
             };
             scratch[base + i] = v;
         }
