@@ -1,17 +1,25 @@
-//! Where the second core's time goes in `sweep_64`: per-run times on one
-//! and on two threads (their sum shows contention), and the wall times.
+//! Where the second core's time goes in the `sweep_64` workload (64 powered
+//! 10 s runs): the sum of the runs' own times ("busy") on one and on two
+//! threads, against the wall time. `busy2 / busy1` above 1 is contention
+//! (the other core, or load from elsewhere on the machine); `busy2 / (2 *
+//! wall2)` below 1 is a thread standing idle (load imbalance).
+//!
+//!     cargo run --release --example sweep_balance              # one task per run, as `kanegen sweep`
+//!     cargo run --release --example sweep_balance -- --default # rayon's default splitting
 use kanegen::builtin::Bowl;
 use kanegen_runtime::cases::case;
 use kanegen_runtime::simulate::{Powered, SimConfig, simulate_into};
 use rayon::prelude::*;
 use std::time::Instant;
 
-fn sweep(threads: usize) -> (f64, f64) {
+/// (wall, busy) seconds of the 64 runs on `threads` threads, at most
+/// `max_len` runs to a rayon task.
+fn sweep(threads: usize, max_len: usize) -> (f64, f64) {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
-        .unwrap();
-    let base = case(3).unwrap().x0;
+        .expect("a thread pool");
+    let base = case(3).expect("case 3").x0;
     let cfg = SimConfig {
         powered: Some(Powered::paper()),
         energy: false,
@@ -21,11 +29,7 @@ fn sweep(threads: usize) -> (f64, f64) {
     let busy: f64 = pool.install(|| {
         (0..64)
             .into_par_iter()
-            .with_max_len(if std::env::args().any(|a| a == "--default") {
-                usize::MAX
-            } else {
-                1
-            })
+            .with_max_len(max_len)
             .map(|k| {
                 let mut x = base;
                 x[0] = 0.8 + 2.0 * k as f64 / 63.0;
@@ -39,13 +43,16 @@ fn sweep(threads: usize) -> (f64, f64) {
 }
 
 fn main() {
+    let max_len = if std::env::args().any(|a| a == "--default") {
+        usize::MAX
+    } else {
+        1
+    };
     for _ in 0..5 {
-        let (w1, b1) = sweep(1);
-        let (w2, b2) = sweep(2);
-        let (s1, s2) = (kanegen::workload::spin(1), 0.0);
-        let _ = (s1, s2);
+        let (w1, b1) = sweep(1, max_len);
+        let (w2, b2) = sweep(2, max_len);
         println!(
-            "1 thread: wall {w1:.3} busy {b1:.3} | 2 threads: wall {w2:.3} busy {b2:.3} | speedup {:.2}, per-run slowdown {:.2}, balance {:.2}",
+            "1 thread: wall {w1:.3} s | 2 threads: wall {w2:.3} s | speedup {:.2}, per-run slowdown {:.2}, balance {:.2}",
             w1 / w2,
             b2 / b1,
             b2 / (2.0 * w2)
