@@ -96,3 +96,42 @@ fn a_new_surface_from_the_derive_macro_matches_the_tape() {
     let flat = TapeTop::new("flat").unwrap();
     assert!(compare(&Bump, &flat, 20) > 1e-6);
 }
+
+/// The compiled bowl (sine and cosine from `libm`, its own operation order)
+/// and the tape (std's, the tape's order) differ in the last bits of every
+/// derivative. Over powered 30 s runs that start near the band's outer edge
+/// and cross it again and again, that must not change what happens: the
+/// same outcome, fall times within 1e-6 s. (Before the band events had
+/// hysteresis these four runs fell seconds apart, or one not at all.)
+#[test]
+#[allow(clippy::excessive_precision)] // the starts as the sweep's CSV wrote them
+fn compiled_and_tape_runs_agree_across_the_band_edge() {
+    use kanegen_runtime::simulate::{Powered, SimConfig, simulate};
+    let tape = TapeTop::new("bowl").unwrap();
+    let cfg = SimConfig {
+        powered: Some(Powered::paper()),
+        energy: false,
+        ..SimConfig::default()
+    };
+    for (q1, u5) in [
+        (2.615_623_961_017_169_7, 333.308_964_702_105_81),
+        (2.534_506_543_632_718_8, 293.865_232_444_123_36),
+        (2.517_029_625_564_075_2, 249.430_910_464_210_51),
+        (2.410_683_514_674_409, 229.882_895_560_809_17),
+    ] {
+        let x0 = [q1, 0.0, 0.05, 0.0, 0.0, 0.0, 0.0, u5];
+        let a = simulate(&Bowl, x0, 30.0, &cfg).unwrap();
+        let b = simulate(&tape, x0, 30.0, &cfg).unwrap();
+        assert_eq!(a.end, b.end, "q1 = {q1}, u5 = {u5}");
+        assert!(
+            (a.t_end - b.t_end).abs() < 1e-6,
+            "q1 = {q1}, u5 = {u5}: {} vs {}",
+            a.t_end,
+            b.t_end
+        );
+        let kinds = |t: &kanegen_runtime::simulate::Trajectory| -> Vec<_> {
+            t.events.iter().map(|e| e.kind).collect()
+        };
+        assert_eq!(kinds(&a), kinds(&b), "q1 = {q1}, u5 = {u5}");
+    }
+}

@@ -5,7 +5,12 @@
 //! band r₃ < r < r₄, is discontinuous at the band's edges, so the band edges
 //! are terminal events of the integrator: each segment is integrated with the
 //! band state fixed, stopped exactly at the crossing, and restarted on the
-//! other side. Falling (the tilt acos(cos q₃ cos q₄) passing a limit) and loss
+//! other side. The state changes only once r is [`BAND_HYSTERESIS_CM`] past
+//! an edge (a segment inside the band ends where r falls to r₃ − δ or rises
+//! to r₄ + δ; one outside ends at r₄ − δ or r₃ + δ), so a restart on the
+//! edge never starts with an event value of the wrong sign, and a
+//! trajectory that grazes the edge just after a crossing is still seen to
+//! go back. Falling (the tilt acos(cos q₃ cos q₄) passing a limit) and loss
 //! of contact (Fn < 0) end the run; slipping (Ff/Fn > μs) is reported and ends
 //! the run only if asked.
 
@@ -212,6 +217,16 @@ pub enum SimError {
     Integrate(#[from] IntegrateError),
 }
 
+/// How far past a torque-band edge r must get before the band state
+/// changes, cm (δ above). Without it, a restart on the edge took the sign
+/// of r − r₄ from rounding: where it came out on the wrong side and the
+/// trajectory grazed back across the edge within the first step, the exit
+/// went unseen and the torque stayed on outside the band (for 1.4 s in one
+/// run of a 1,000-run sweep). 1e-9 cm is far below anything the band's
+/// position means physically, and far above the rounding of a located
+/// crossing (|Δr| about |ṙ| times the event time tolerance).
+pub const BAND_HYSTERESIS_CM: f64 = 1e-9;
+
 /// r = √(q1² + q2²).
 pub fn radius(x: &[f64; 8]) -> f64 {
     x[0].hypot(x[1])
@@ -222,10 +237,18 @@ pub fn tilt(x: &[f64; 8]) -> f64 {
     (x[2].cos() * x[3].cos()).clamp(-1.0, 1.0).acos()
 }
 
-/// dr/dt of r = √(q1² + q2²), from the dependent speeds q̇1 = u1, q̇2 = u2.
-fn radial_rate<M: TopModel + ?Sized>(model: &M, x: &[f64; 8], p: &TopParams) -> f64 {
-    let [u1, u2] = model.dependent_speeds(x, p);
-    x[0] * u1 + x[1] * u2
+/// dr/dt of r = √(q1² + q2²) in the model being run (eq. (40) as printed
+/// has q̇1, q̇2 of its own); 0 where the model cannot be evaluated (the run
+/// then stops at once with that error).
+fn radial_rate<M: TopModel + ?Sized>(model: &M, cfg: &SimConfig, x: &[f64; 8]) -> f64 {
+    let rhs = Rhs {
+        model,
+        cfg,
+        band_torque: 0.0,
+        cache: std::cell::Cell::new(None),
+        last_xdot: std::cell::Cell::new(None),
+    };
+    rhs.eval(x).map_or(0.0, |xd| x[0] * xd[0] + x[1] * xd[1])
 }
 
 /// The right-hand side of one segment.
@@ -388,12 +411,12 @@ pub fn simulate_into<M: TopModel + ?Sized>(
     let mut x = x0;
     let mut segments = 0usize;
     let mut end = End::Finished;
-    // Inside the torque band or not. Set from r at the start, then only by
-    // the band events, from the direction of the crossing: at an event the
-    // state lies on the edge to rounding, so r there cannot tell the side.
+    // Inside the torque band or not. Set from r at the start (on an edge,
+    // from the direction r moves), then only by the band events: each one
+    // crosses to the other side of the current state.
     let mut inside = cfg.powered.is_some_and(|pw| {
         let r = radius(&x);
-        let rate = radial_rate(model, &x, &p);
+        let rate = radial_rate(model, cfg, &x);
         (r > pw.r3 || (r == pw.r3 && rate > 0.0)) && (r < pw.r4 || (r == pw.r4 && rate < 0.0))
     });
     loop {
@@ -438,18 +461,16 @@ pub fn simulate_into<M: TopModel + ?Sized>(
         let (r3, r4) = cfg
             .powered
             .map_or((f64::NAN, f64::NAN), |pw| (pw.r3, pw.r4));
-        let r3_ev = ClosureEvent::new(
-            "band_r3",
-            Direction::Either,
-            true,
-            move |_t, x: &[f64; 8]| radius(x) - r3,
-        );
-        let r4_ev = ClosureEvent::new(
-            "band_r4",
-            Direction::Either,
-            true,
-            move |_t, x: &[f64; 8]| radius(x) - r4,
-        );
+        // leave the band through r3 - δ downwards or r4 + δ upwards; enter
+        // it through r4 - δ downwards or r3 + δ upwards
+        let dl = BAND_HYSTERESIS_CM;
+        let (e3, d3, e4, d4) = if inside {
+            (r3 - dl, Direction::Falling, r4 + dl, Direction::Rising)
+        } else {
+            (r3 + dl, Direction::Rising, r4 - dl, Direction::Falling)
+        };
+        let r3_ev = ClosureEvent::new("band_r3", d3, true, move |_t, x: &[f64; 8]| radius(x) - e3);
+        let r4_ev = ClosureEvent::new("band_r4", d4, true, move |_t, x: &[f64; 8]| radius(x) - e4);
         let mut evs: Vec<&dyn EventFn<8>> = vec![&fall_ev, &contact_ev, &slip_ev];
         if cfg.powered.is_some() {
             evs.push(&r3_ev);
@@ -491,15 +512,10 @@ pub fn simulate_into<M: TopModel + ?Sized>(
                 "fell" => EventKind::Fell,
                 "lost_contact" => EventKind::LostContact,
                 "slip" => EventKind::Slip,
-                _ => {
-                    // outwards through r3 enters the band, outwards through r4 leaves it
-                    let outwards = radial_rate(model, &h.x, &p) > 0.0;
-                    if outwards == (h.name == "band_r3") {
-                        EventKind::BandEnter
-                    } else {
-                        EventKind::BandExit
-                    }
-                }
+                // a band event crosses to the other side of this segment's
+                // state (the events' directions say so)
+                _ if inside => EventKind::BandExit,
+                _ => EventKind::BandEnter,
             };
             let detail = match kind {
                 EventKind::Fell => format!(

@@ -318,3 +318,124 @@ fn band_events_alternate_from_the_starting_side() {
         }
     }
 }
+
+/// A powered run from r = 2.41 cm crosses the band's outer edge r4 = 2.5 cm
+/// again and again; at t = 23.02 s it enters and 2.1 ms later grazes back
+/// out. Before the band events had hysteresis, the restart on the edge took
+/// the sign of r − r4 from rounding, and where it came out wrong the exit
+/// went unseen: the torque stayed on outside the band for 1.4 s (one run of
+/// a 1,000-run sweep; the build with glibc's sine missed it, the one with
+/// libm's did not). Now, from that start moved by up to 8 ulps in q1 (which
+/// moves the rounding at every restart), the band events alternate, the
+/// graze is seen, and every row lies on the side of the edge that its band
+/// state says.
+#[test]
+fn band_state_follows_r_through_a_grazing_crossing() {
+    let m = bowl();
+    let q1: f64 = 2.410_683_514_674_409;
+    for k in -8i64..=8 {
+        let q1 = f64::from_bits(q1.to_bits().wrapping_add_signed(k));
+        let x0 = [q1, 0.0, 0.05, 0.0, 0.0, 0.0, 0.0, 229.882_895_560_809_17];
+        band_state_follows_r(&m, x0);
+    }
+}
+
+fn band_state_follows_r(m: &TapeTop, x0: [f64; 8]) {
+    let pw = Powered::paper();
+    let cfg = SimConfig {
+        powered: Some(pw),
+        ..SimConfig::default()
+    };
+    let tr = simulate(m, x0, 30.0, &cfg).unwrap();
+    let band: Vec<_> = tr
+        .events
+        .iter()
+        .filter(|e| matches!(e.kind, EventKind::BandEnter | EventKind::BandExit))
+        .collect();
+    assert!(band.len() > 10, "x0 = {x0:?}: {band:?}");
+    for (i, e) in band.iter().enumerate() {
+        // r(0) = 2.41 cm is inside: exit, enter, exit, ...
+        assert_eq!(
+            e.kind == EventKind::BandExit,
+            i % 2 == 0,
+            "x0 = {x0:?}, band event {i}: {band:?}"
+        );
+    }
+    assert!(
+        band.windows(2).any(|w| w[0].kind == EventKind::BandEnter
+            && w[1].kind == EventKind::BandExit
+            && (w[0].t - 23.02).abs() < 0.01
+            && w[1].t - w[0].t < 3e-3),
+        "x0 = {x0:?}, the graze at 23.02 s: {band:?}"
+    );
+    let mut inside = true;
+    let mut k = 0;
+    for row in &tr.rows {
+        while k < band.len() && band[k].t <= row.t {
+            inside = band[k].kind == EventKind::BandEnter;
+            k += 1;
+        }
+        let r = row.x[0].hypot(row.x[1]);
+        let slack = 1e-6;
+        let ok = if inside {
+            r > pw.r3 - slack && r < pw.r4 + slack
+        } else {
+            r < pw.r3 + slack || r > pw.r4 - slack
+        };
+        assert!(
+            ok,
+            "x0 = {x0:?}, t = {}: r = {r} but inside = {inside}",
+            row.t
+        );
+    }
+    assert_eq!(tr.end, End::Stopped(EventKind::Fell), "x0 = {x0:?}");
+}
+
+/// A start exactly on the band's inner edge r3 is inside when r grows and
+/// outside when it shrinks (the same state with every speed reversed), so
+/// the first band event leaves the band in one case and enters it in the
+/// other.
+#[test]
+fn a_start_on_the_edge_takes_its_side_from_the_motion() {
+    let m = bowl();
+    let pw = Powered::paper();
+    let p = TopParams::paper();
+    let cfg = SimConfig {
+        powered: Some(pw),
+        ..SimConfig::default()
+    };
+    let mut sides = Vec::new();
+    for sign in [1.0, -1.0] {
+        let x0 = [
+            pw.r3,
+            0.0,
+            0.05,
+            0.02,
+            0.0,
+            sign * 1.0,
+            sign * 0.5,
+            sign * 314.0,
+        ];
+        let xd = m.xdot(&x0, &p, 0.0);
+        let outwards = x0[0] * xd[0] + x0[1] * xd[1] > 0.0;
+        sides.push(outwards);
+        let tr = simulate(&m, x0, 5.0, &cfg).unwrap();
+        let first = tr
+            .events
+            .iter()
+            .find(|e| matches!(e.kind, EventKind::BandEnter | EventKind::BandExit))
+            .unwrap_or_else(|| panic!("sign {sign}: no band event in {:?}", tr.events));
+        let expected = if outwards {
+            EventKind::BandExit
+        } else {
+            EventKind::BandEnter
+        };
+        assert_eq!(
+            first.kind, expected,
+            "sign {sign}, outwards {outwards}: {:?}",
+            tr.events
+        );
+        assert!(first.t > 1e-6, "no event at the start: {first:?}");
+    }
+    assert_ne!(sides[0], sides[1], "the reversed state moves the other way");
+}
