@@ -40,15 +40,9 @@ pub fn contact_force<M: TopModel + ?Sized>(
     udot: [f64; 3],
 ) -> ContactForce {
     let k = model.contact(x, p);
-    let mut z = [0.0; 3];
-    for (i, zi) in z.iter_mut().enumerate() {
-        let a = k.accel0[i]
-            + (0..3)
-                .map(|r| k.partial_velocity[r][i] * udot[r])
-                .sum::<f64>();
-        *zi = p.m * a;
-    }
-    z[2] += p.m * p.g;
+    let v = &k.partial_velocity;
+    let a = |i: usize| k.accel0[i] + v[0][i] * udot[0] + v[1][i] * udot[1] + v[2][i] * udot[2];
+    let z = [p.m * a(0), p.m * a(1), p.m * a(2) + p.m * p.g];
     let n = k.normal;
     let fnorm = z[0] * n[0] + z[1] * n[1] + z[2] * n[2];
     let t = [

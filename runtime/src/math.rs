@@ -8,6 +8,12 @@
 //! 30 s Case 3 run, and the `libm` version made the whole run 4-5% faster
 //! (`target/release/examples/case3_once 30`, two builds alternated).
 
+/// `cos x`.
+#[inline]
+pub fn cos(x: f64) -> f64 {
+    libm::cos(x)
+}
+
 /// `(sin x, cos x)`.
 #[inline]
 pub fn sin_cos(x: f64) -> (f64, f64) {

@@ -441,7 +441,7 @@ pub fn simulate_into<M: TopModel + ?Sized>(
         })?;
         let mut sys = |_t: f64, x: &[f64; 8]| rhs.eval(x);
         let fall_ev = ClosureEvent::new("fell", Direction::Rising, true, |_t, x: &[f64; 8]| {
-            cos_fall - x[2].cos() * x[3].cos()
+            cos_fall - crate::math::cos(x[2]) * crate::math::cos(x[3])
         });
         let contact_ev = ClosureEvent::new(
             "lost_contact",
