@@ -51,7 +51,9 @@ pub fn run(a: &Args) -> Result<(), CliError> {
     let xdot_ns = per_call(states.len(), || workload::xdot_compiled(&states, &p));
     let tape_ns = per_call(states.len(), || workload::xdot_tape(&tape, &states, &p));
     let eq40_ns = per_call(states.len(), || workload::xdot_eq40(&states, &p));
-    let sim_ms = best(15, workload::simulate_case3) * 1e3;
+    // best of 40 (0.4 s in all): a burst of load from elsewhere lasts longer
+    // than 15 runs of 10 ms
+    let sim_ms = best(40, workload::simulate_case3) * 1e3;
     // one and two threads alternated, best of five each: on this shared
     // machine a burst of load from elsewhere then hits both sides alike
     let (mut sweep1, mut sweep2, mut spin1, mut spin2) =
