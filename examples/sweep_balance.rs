@@ -7,8 +7,8 @@
 //!     cargo run --release --example sweep_balance              # one task per run, as `kanegen sweep`
 //!     cargo run --release --example sweep_balance -- --default # rayon's default splitting
 use kanegen::builtin::Bowl;
-use kanegen_runtime::cases::case;
-use kanegen_runtime::simulate::{Powered, SimConfig, simulate_into};
+use kanegen::workload::{sweep_64_config, sweep_64_start};
+use kanegen_runtime::simulate::simulate_into;
 use rayon::prelude::*;
 use std::time::Instant;
 
@@ -19,22 +19,15 @@ fn sweep(threads: usize, max_len: usize) -> (f64, f64) {
         .num_threads(threads)
         .build()
         .expect("a thread pool");
-    let base = case(3).expect("case 3").x0;
-    let cfg = SimConfig {
-        powered: Some(Powered::paper()),
-        energy: false,
-        ..SimConfig::default()
-    };
+    let cfg = sweep_64_config();
     let t = Instant::now();
     let busy: f64 = pool.install(|| {
         (0..64)
             .into_par_iter()
             .with_max_len(max_len)
             .map(|k| {
-                let mut x = base;
-                x[0] = 0.8 + 2.0 * k as f64 / 63.0;
                 let t = Instant::now();
-                let _ = simulate_into(&Bowl, x, 10.0, &cfg, &mut |_| {});
+                let _ = simulate_into(&Bowl, sweep_64_start(k), 10.0, &cfg, &mut |_| {});
                 t.elapsed().as_secs_f64()
             })
             .sum()

@@ -78,27 +78,37 @@ pub fn simulate_case3() -> usize {
     tr.stats.accepted
 }
 
+/// The settings of the `sweep_64` runs: powered, no energy column.
+pub fn sweep_64_config() -> SimConfig {
+    SimConfig {
+        powered: Some(Powered::paper()),
+        energy: false,
+        ..SimConfig::default()
+    }
+}
+
+/// Start `k` (0..64) of `sweep_64`: Case 3 with q1 from 0.8 to 2.8 cm.
+pub fn sweep_64_start(k: usize) -> [f64; 8] {
+    let mut x = case(3).expect("case 3").x0;
+    x[0] = 0.8 + 2.0 * k as f64 / 63.0;
+    x
+}
+
 /// 64 powered runs of 10 s from perturbed Case 3 states on `threads` threads.
 pub fn sweep_64(threads: usize) -> usize {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .expect("a thread pool");
-    let base = case(3).expect("case 3").x0;
-    let cfg = SimConfig {
-        powered: Some(Powered::paper()),
-        energy: false,
-        ..SimConfig::default()
-    };
+    let cfg = sweep_64_config();
     pool.install(|| {
         (0..64)
             .into_par_iter()
             // one task per run, as in `kanegen sweep`
             .with_max_len(1)
             .map(|k| {
-                let mut x = base;
-                x[0] = 0.8 + 2.0 * k as f64 / 63.0;
                 let mut steps = 0;
+                let x = sweep_64_start(k);
                 let _ = kanegen_runtime::simulate::simulate_into(&Bowl, x, 10.0, &cfg, &mut |_| {
                     steps += 1
                 });
