@@ -241,14 +241,9 @@ pub fn tilt(x: &[f64; 8]) -> f64 {
 /// has q̇1, q̇2 of its own); 0 where the model cannot be evaluated (the run
 /// then stops at once with that error).
 fn radial_rate<M: TopModel + ?Sized>(model: &M, cfg: &SimConfig, x: &[f64; 8]) -> f64 {
-    let rhs = Rhs {
-        model,
-        cfg,
-        band_torque: 0.0,
-        cache: std::cell::Cell::new(None),
-        last_xdot: std::cell::Cell::new(None),
-    };
-    rhs.eval(x).map_or(0.0, |xd| x[0] * xd[0] + x[1] * xd[1])
+    Rhs::new(model, cfg, 0.0)
+        .eval(x)
+        .map_or(0.0, |xd| x[0] * xd[0] + x[1] * xd[1])
 }
 
 /// The right-hand side of one segment.
@@ -265,7 +260,17 @@ struct Rhs<'a, M: TopModel + ?Sized> {
     last_xdot: std::cell::Cell<Option<([f64; 8], [f64; 8])>>,
 }
 
-impl<M: TopModel + ?Sized> Rhs<'_, M> {
+impl<'a, M: TopModel + ?Sized> Rhs<'a, M> {
+    fn new(model: &'a M, cfg: &'a SimConfig, band_torque: f64) -> Self {
+        Rhs {
+            model,
+            cfg,
+            band_torque,
+            cache: std::cell::Cell::new(None),
+            last_xdot: std::cell::Cell::new(None),
+        }
+    }
+
     #[inline]
     fn eval(&self, x: &[f64; 8]) -> Result<[f64; 8], String> {
         let p = &self.cfg.params;
@@ -425,13 +430,7 @@ pub fn simulate_into<M: TopModel + ?Sized>(
             Some(pw) if inside => pw.torque,
             _ => 0.0,
         };
-        let rhs = Rhs {
-            model,
-            cfg,
-            band_torque,
-            cache: std::cell::Cell::new(None),
-            last_xdot: std::cell::Cell::new(None),
-        };
+        let rhs = Rhs::new(model, cfg, band_torque);
         // a model that cannot be evaluated at the start is reported as such,
         // before any event function sees it
         rhs.eval(&x).map_err(|cause| IntegrateError::Model {
