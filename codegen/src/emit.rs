@@ -17,7 +17,8 @@ use proc_macro2::{Ident, Literal, Span, TokenStream};
 use quote::{format_ident, quote};
 
 use crate::expr::Func;
-use crate::tape::{Op, Tape};
+use crate::model::{Model, ModelTapes};
+use crate::tape::{Op, Tape, TapeError};
 use crate::top::{ModelError, TopModel};
 
 /// A Rust expression with its precedence: 0 additive, 1 multiplicative,
@@ -68,6 +69,8 @@ pub struct EmitOptions {
     /// `fn(f64) -> (f64, f64)`, e.g. `::kanegen_runtime::math::sin_cos`
     /// for the derive macro.
     pub sin_cos: Option<TokenStream>,
+    /// Largest mass matrix solved loop-free (`None`: [`UNROLL_MAX`]).
+    pub unroll_max: Option<usize>,
 }
 
 impl EmitOptions {
@@ -76,6 +79,7 @@ impl EmitOptions {
     pub fn runtime() -> EmitOptions {
         EmitOptions {
             sin_cos: Some(quote!(::kanegen_runtime::math::sin_cos)),
+            unroll_max: None,
         }
     }
 }
@@ -257,67 +261,636 @@ fn emit_body(
     }
 }
 
-/// The standard inputs of the top's functions: names and how to read them.
-fn top_inputs() -> (Vec<Ident>, Vec<TokenStream>) {
-    let names = [
-        "q1", "q2", "q3", "q4", "q5", "u3", "u4", "u5", "m", "g", "r1", "r2", "i1", "i3", "tau",
+// ---------------------------------------------------------------------------
+// Any model: consts, xdot with a solve of its size, mass matrix, forcing,
+// outputs, and the runtime trait
+// ---------------------------------------------------------------------------
+
+/// Mass matrices up to this size are solved by a loop-free LDLᵀ written out
+/// entry by entry; larger ones by the same LDLᵀ as loops over stack arrays.
+/// The crossover is measured by `cargo run --release --example solve_crossover`
+/// (README, "How cost grows").
+pub const UNROLL_MAX: usize = 12;
+
+/// True for names the emitted functions use for their own locals.
+fn is_local_name(s: &str) -> bool {
+    let digits = |t: &str| !t.is_empty() && t.chars().all(|c| c.is_ascii_digit());
+    let pair = |t: &str| t.split_once('_').is_some_and(|(a, b)| digits(a) && digits(b));
+    ["x", "p", "inp", "a", "b", "l", "dd", "min_d", "guard"].contains(&s)
+        || ["t", "d", "y", "w", "f", "inv_d"]
+            .iter()
+            .any(|pre| s.strip_prefix(pre).is_some_and(digits))
+        || ["l", "e", "m"]
+            .iter()
+            .any(|pre| s.strip_prefix(pre).is_some_and(pair))
+        || s.strip_prefix("in_").is_some_and(digits)
+}
+
+/// The Rust name a state, parameter or input is bound to in emitted code:
+/// its own name where that is a usable identifier, else `in_<k>`.
+fn binding_name(name: &str, k: usize, taken: &mut std::collections::BTreeSet<String>) -> Ident {
+    let usable = syn::parse_str::<Ident>(name).is_ok() && !is_local_name(name) && !taken.contains(name);
+    let s = if usable { name.to_string() } else { format!("in_{k}") };
+    taken.insert(s.clone());
+    Ident::new(&s, Span::call_site())
+}
+
+/// Input names and their bindings for a model's functions: the state from
+/// `x`, the parameters from `p`, the inputs from `inp`.
+fn model_inputs(model: &Model) -> (Vec<Ident>, Vec<TokenStream>) {
+    let mut taken = std::collections::BTreeSet::new();
+    let mut names = Vec::new();
+    let mut binds = Vec::new();
+    let groups: [(Vec<String>, TokenStream); 3] = [
+        (model.state_names(), quote!(x)),
+        (model.params.iter().map(|q| q.name.clone()).collect(), quote!(p)),
+        (model.inputs.iter().map(|q| q.name.clone()).collect(), quote!(inp)),
     ];
-    let idents: Vec<Ident> = names
-        .iter()
-        .map(|n| Ident::new(n, Span::call_site()))
-        .collect();
-    let binds = idents
-        .iter()
-        .enumerate()
-        .map(|(k, id)| {
-            if k < 8 {
-                let k = Literal::usize_unsuffixed(k);
-                quote!(let #id = x[#k];)
-            } else if k < 14 {
-                let k = Literal::usize_unsuffixed(k - 8);
-                quote!(let #id = p[#k];)
-            } else {
-                quote!()
+    for (group, array) in groups {
+        for (k, name) in group.iter().enumerate() {
+            let id = binding_name(name, names.len(), &mut taken);
+            let k = Literal::usize_unsuffixed(k);
+            binds.push(quote!(let #id = #array[#k];));
+            names.push(id);
+        }
+    }
+    (names, binds)
+}
+
+/// The value of register `r` when it holds a constant.
+fn const_value(tape: &Tape, r: u32) -> Option<f64> {
+    let r = r as usize;
+    (r >= tape.n_inputs)
+        .then(|| tape.consts.get(r - tape.n_inputs).copied())
+        .flatten()
+}
+
+/// An entry of the solve: its code, or a known zero.
+#[derive(Clone)]
+enum Entry {
+    Zero,
+    Code(TokenStream),
+}
+
+impl Entry {
+    fn of(ts: &TokenStream, tape_zero: bool) -> Entry {
+        if tape_zero { Entry::Zero } else { Entry::Code(ts.clone()) }
+    }
+}
+
+/// `base - Σ l·e` over the nonzero products, left to right; None when
+/// everything is zero.
+fn minus_products(base: &Entry, products: &[(Entry, Entry)]) -> Entry {
+    let mut acc: Option<TokenStream> = match base {
+        Entry::Zero => None,
+        Entry::Code(c) => Some(c.clone()),
+    };
+    for (l, e) in products {
+        if let (Entry::Code(l), Entry::Code(e)) = (l, e) {
+            acc = Some(match acc {
+                None => quote!(-(#l * #e)),
+                Some(a) => quote!(#a - #l * #e),
+            });
+        }
+    }
+    acc.map_or(Entry::Zero, Entry::Code)
+}
+
+/// The unrolled LDLᵀ solve of `M w = f`, `M` given by its upper triangle
+/// (`upper[r][c]`, `r <= c`), as statements and the solution's names. The
+/// order of operations is the one `xdot` always had for the 3×3 top:
+/// `e_ij = a_ij − Σ_{k<j} l_ik e_jk`, `d_j = a_jj − Σ_{k<j} l_jk e_jk`,
+/// `l_ij = e_ij / d_j` (by the reciprocal), forward `y_i = f_i − Σ l_ik y_k`,
+/// back `w_i = y_i / d_i − Σ_{k>i} l_ki w_k`; the last pivot divides, and
+/// adding `0 · √min(d)` makes every result NaN unless all pivots are
+/// positive (M positive definite).
+fn unrolled_ldlt(upper: &[Vec<Entry>], f: &[Entry]) -> (Vec<TokenStream>, Vec<TokenStream>) {
+    let n = f.len();
+    let mut st = Vec::new();
+    let name = |s: String| Ident::new(&s, Span::call_site());
+    let mut e: Vec<Vec<Entry>> = vec![vec![Entry::Zero; n]; n]; // e[i][j], i > j
+    let mut l: Vec<Vec<Entry>> = vec![vec![Entry::Zero; n]; n];
+    let mut d: Vec<TokenStream> = Vec::new();
+    let mut inv: Vec<TokenStream> = Vec::new();
+    for j in 0..n {
+        // the pivot
+        let prods: Vec<(Entry, Entry)> = (0..j).map(|k| (l[j][k].clone(), e[j][k].clone())).collect();
+        let dj = match minus_products(&upper[j][j], &prods) {
+            Entry::Code(c) if j == 0 => c,
+            Entry::Code(c) => {
+                let id = name(format!("d{j}"));
+                st.push(quote!(let #id = #c;));
+                quote!(#id)
             }
+            Entry::Zero => quote!(0.0),
+        };
+        d.push(dj.clone());
+        if j + 1 < n {
+            let id = name(format!("inv_d{j}"));
+            st.push(quote!(let #id = 1.0 / #dj;));
+            inv.push(quote!(#id));
+        }
+        for i in j + 1..n {
+            let prods: Vec<(Entry, Entry)> =
+                (0..j).map(|k| (l[i][k].clone(), e[j][k].clone())).collect();
+            let eij = match minus_products(&upper[j][i], &prods) {
+                Entry::Code(c) if j == 0 => Entry::Code(c),
+                Entry::Code(c) => {
+                    let id = name(format!("e{i}_{j}"));
+                    st.push(quote!(let #id = #c;));
+                    Entry::Code(quote!(#id))
+                }
+                Entry::Zero => Entry::Zero,
+            };
+            if let Entry::Code(c) = &eij {
+                let id = name(format!("l{i}_{j}"));
+                let invj = &inv[j];
+                st.push(quote!(let #id = #c * #invj;));
+                l[i][j] = Entry::Code(quote!(#id));
+            }
+            e[i][j] = eij;
+        }
+    }
+    // NaN unless every pivot is positive
+    let last = name(format!("d{}", n - 1));
+    let dl = &d[n - 1];
+    let mut min_chain = {
+        let d0 = &d[0];
+        quote!((#d0))
+    };
+    for dk in &d[1..] {
+        min_chain = quote!(#min_chain.min(#dk));
+    }
+    st.push(quote!(let #last = #dl + 0.0 * #min_chain.sqrt();));
+    // forward
+    let mut y: Vec<Entry> = Vec::new();
+    for i in 0..n {
+        let prods: Vec<(Entry, Entry)> = (0..i).map(|k| (l[i][k].clone(), y[k].clone())).collect();
+        let yi = match minus_products(&f[i], &prods) {
+            Entry::Code(c) if i == 0 => Entry::Code(c),
+            Entry::Code(c) => {
+                let id = name(format!("y{i}"));
+                st.push(quote!(let #id = #c;));
+                Entry::Code(quote!(#id))
+            }
+            Entry::Zero => Entry::Zero,
+        };
+        y.push(yi);
+    }
+    // back
+    let mut w: Vec<Entry> = vec![Entry::Zero; n];
+    for i in (0..n).rev() {
+        let scaled = match &y[i] {
+            Entry::Zero => Entry::Zero,
+            Entry::Code(c) if i + 1 == n => Entry::Code(quote!(#c / #last)),
+            Entry::Code(c) => {
+                let invi = &inv[i];
+                Entry::Code(quote!(#c * #invi))
+            }
+        };
+        let prods: Vec<(Entry, Entry)> = (i + 1..n).map(|k| (l[k][i].clone(), w[k].clone())).collect();
+        let id = name(format!("w{i}"));
+        let wi = match minus_products(&scaled, &prods) {
+            Entry::Code(c) => c,
+            // a zero solution component still carries the NaN guard
+            Entry::Zero => quote!(0.0 * #last),
+        };
+        st.push(quote!(let #id = #wi;));
+        w[i] = Entry::Code(quote!(#id));
+    }
+    let out = (0..n)
+        .map(|i| {
+            let id = name(format!("w{i}"));
+            quote!(#id)
         })
         .collect();
-    (idents, binds)
+    (st, out)
 }
 
-fn body_for(tape: &Tape, names: &[Ident], binds: &[TokenStream], opts: &EmitOptions) -> Body {
-    emit_body(tape, names, binds, opts)
+/// The same LDLᵀ as loops over stack arrays (for large mass matrices).
+fn looped_ldlt(upper: &[Vec<Entry>], f: &[Entry]) -> (Vec<TokenStream>, Vec<TokenStream>) {
+    let n = f.len();
+    let nl = Literal::usize_unsuffixed(n);
+    let code = |e: &Entry| match e {
+        Entry::Zero => quote!(0.0),
+        Entry::Code(c) => c.clone(),
+    };
+    let rows: Vec<TokenStream> = (0..n)
+        .map(|r| {
+            let cells: Vec<TokenStream> = (0..n)
+                .map(|c| code(if r <= c { &upper[r][c] } else { &upper[c][r] }))
+                .collect();
+            quote!([#(#cells),*])
+        })
+        .collect();
+    let fs: Vec<TokenStream> = f.iter().map(code).collect();
+    let st = vec![quote! {
+        // a[i][j] (i > j) becomes e_ij, then l holds e_ij / d_j; dd holds the pivots
+        let mut a: [[f64; #nl]; #nl] = [#(#rows),*];
+        let mut b: [f64; #nl] = [#(#fs),*];
+        let mut l = [[0.0f64; #nl]; #nl];
+        let mut dd = [0.0f64; #nl];
+        let mut min_d = f64::INFINITY;
+        for j in 0..#nl {
+            let mut dj = a[j][j];
+            for k in 0..j {
+                dj -= l[j][k] * a[j][k];
+            }
+            dd[j] = dj;
+            min_d = min_d.min(dj);
+            let inv = 1.0 / dj;
+            for i in j + 1..#nl {
+                let mut e = a[i][j];
+                for k in 0..j {
+                    e -= l[i][k] * a[j][k];
+                }
+                a[i][j] = e;
+                l[i][j] = e * inv;
+            }
+        }
+        for i in 0..#nl {
+            for k in 0..i {
+                b[i] -= l[i][k] * b[k];
+            }
+        }
+        let guard = 0.0 * min_d.sqrt();
+        for i in (0..#nl).rev() {
+            let mut w = b[i] / dd[i] + guard;
+            for k in i + 1..#nl {
+                w -= l[k][i] * b[k];
+            }
+            b[i] = w;
+        }
+    }];
+    let out = (0..n)
+        .map(|i| {
+            let i = Literal::usize_unsuffixed(i);
+            quote!(b[#i])
+        })
+        .collect();
+    (st, out)
 }
 
-/// Tapes for every emitted function of one top model.
-struct Tapes {
-    surface: Tape,
-    dependent: Tape,
-    mass: Tape,
-    forcing: Tape,
-    dynamics: Tape,
-    contact: Tape,
-    energy: Tape,
+/// The emitted functions of one model.
+pub struct ModelCode {
+    /// Consts and functions (no trait impl; see [`system_impl`]).
+    pub items: TokenStream,
+    /// The `xdot` function written out loop-free whatever the size (what
+    /// [`count_ops`] counts: the operations `xdot` performs).
+    pub xdot_unrolled: TokenStream,
 }
+
+fn array_type(n: usize) -> TokenStream {
+    let n = Literal::usize_unsuffixed(n);
+    quote!([f64; #n])
+}
+
+/// Emits a model's consts and functions from its tapes: `N`, `NQ`, `NU`,
+/// `NP`, `NI`, the names and defaults, `xdot(x, p, inp)`, `mass_matrix`,
+/// `forcing` and one function per output.
+pub fn emit_model(model: &Model, tapes: &ModelTapes, opts: &EmitOptions) -> ModelCode {
+    let (names, binds) = model_inputs(model);
+    let (n, nq, nu) = (model.n_state(), model.n_coordinates, model.n_speeds());
+    let (np, ni) = (model.params.len(), model.inputs.len());
+    let (xt, pt, it) = (array_type(n), array_type(np), array_type(ni));
+    let sig = quote!(x: &#xt, p: &#pt, inp: &#it);
+    let dy = emit_body(&tapes.dynamics, &names, &binds, opts);
+    let zero_out: Vec<bool> = tapes
+        .dynamics
+        .outputs
+        .iter()
+        .map(|&r| const_value(&tapes.dynamics, r) == Some(0.0))
+        .collect();
+    let kin = &dy.outputs[..nq];
+    let mut upper: Vec<Vec<Entry>> = vec![vec![Entry::Zero; nu]; nu];
+    let mut k = nq;
+    for r in 0..nu {
+        for c in r..nu {
+            upper[r][c] = Entry::of(&dy.outputs[k], zero_out[k]);
+            k += 1;
+        }
+    }
+    let f: Vec<Entry> = (0..nu).map(|i| Entry::of(&dy.outputs[k + i], zero_out[k + i])).collect();
+    let stmts = &dy.stmts;
+    let xdot_with = |(solve, w): (Vec<TokenStream>, Vec<TokenStream>)| {
+        quote! {
+            /// The state derivative ẋ = (q̇, u̇) in one pass, solving M u̇ = f by
+            /// LDLᵀ. NaN if M is not positive definite.
+            #[inline]
+            pub fn xdot(#sig) -> #xt {
+                #(#stmts)*
+                #(#solve)*
+                [#(#kin,)* #(#w),*]
+            }
+        }
+    };
+    let (xdot_fn, xdot_unrolled) = if nu == 0 {
+        let t = xdot_with((vec![], vec![]));
+        (t.clone(), t)
+    } else {
+        let unrolled = xdot_with(unrolled_ldlt(&upper, &f));
+        if nu <= opts.unroll_max.unwrap_or(UNROLL_MAX) {
+            (unrolled.clone(), unrolled)
+        } else {
+            (xdot_with(looped_ldlt(&upper, &f)), unrolled)
+        }
+    };
+    // mass matrix and forcing on their own tapes would repeat the dynamics
+    // tape's work; they are rarely on a hot path, so they reuse it
+    let mut mstmts = Vec::new();
+    let cell = |e: &Entry| match e {
+        Entry::Zero => quote!(0.0),
+        Entry::Code(c) => c.clone(),
+    };
+    let mut mrows = Vec::new();
+    for r in 0..nu {
+        let mut cells = Vec::new();
+        for c in 0..nu {
+            if r == c {
+                cells.push(cell(&upper[r][r]));
+            } else {
+                let (a, b) = (r.min(c), r.max(c));
+                let id = format_ident!("m{}_{}", a, b);
+                if r < c {
+                    let v = cell(&upper[a][b]);
+                    mstmts.push(quote!(let #id = #v;));
+                }
+                cells.push(quote!(#id));
+            }
+        }
+        mrows.push(quote!([#(#cells),*]));
+    }
+    let ut = array_type(nu);
+    let fcells: Vec<TokenStream> = f.iter().map(cell).collect();
+    let mass = quote! {
+        /// The mass matrix M of M u̇ = f (symmetric; the upper triangle is computed once).
+        #[inline]
+        pub fn mass_matrix(#sig) -> [#ut; #nu] {
+            #(#stmts)*
+            #(#mstmts)*
+            [#(#mrows),*]
+        }
+    };
+    let forcing = quote! {
+        /// The forcing vector f of M u̇ = f.
+        #[inline]
+        pub fn forcing(#sig) -> #ut {
+            #(#stmts)*
+            [#(#fcells),*]
+        }
+    };
+    let mut outs = Vec::new();
+    for (o, tape) in model.outputs.iter().zip(&tapes.outputs) {
+        let b = emit_body(tape, &names, &binds, opts);
+        let (bs, bo) = (&b.stmts, &b.outputs);
+        let id = Ident::new(&o.name, Span::call_site());
+        let doc = format!(" {}", if o.doc.is_empty() { &o.name } else { &o.doc });
+        let ot = array_type(o.values.len());
+        outs.push(quote! {
+            #[doc = #doc]
+            #[inline]
+            pub fn #id(#sig) -> #ot { #(#bs)* [#(#bo),*] }
+        });
+    }
+    let consts = model_consts(model);
+    ModelCode {
+        items: quote! { #consts #xdot_fn #mass #forcing #(#outs)* },
+        xdot_unrolled,
+    }
+}
+
+fn model_consts(model: &Model) -> TokenStream {
+    let nl = |v: usize| Literal::usize_unsuffixed(v);
+    let (n, nq, nu) = (nl(model.n_state()), nl(model.n_coordinates), nl(model.n_speeds()));
+    let (np, ni, no) = (nl(model.params.len()), nl(model.inputs.len()), nl(model.outputs.len()));
+    let name = &model.name;
+    let doc = &model.doc;
+    let state = model.state_names();
+    let quantities = |qs: &[crate::model::Quantity]| -> Vec<TokenStream> {
+        qs.iter()
+            .map(|q| {
+                let (nm, u, d) = (&q.name, &q.unit, &q.doc);
+                let v = float(q.default).ts;
+                quote!((#nm, #v, #u, #d))
+            })
+            .collect()
+    };
+    let params = quantities(&model.params);
+    let inputs = quantities(&model.inputs);
+    let outputs: Vec<TokenStream> = model
+        .outputs
+        .iter()
+        .map(|o| {
+            let (nm, d) = (&o.name, &o.doc);
+            let len = nl(o.values.len());
+            quote!((#nm, #len, #d))
+        })
+        .collect();
+    quote! {
+        /// The model's name.
+        pub const NAME: &str = #name;
+        /// What the model is.
+        pub const DOC: &str = #doc;
+        /// State length: coordinates, then independent speeds.
+        pub const N: usize = #n;
+        /// Number of coordinates.
+        pub const NQ: usize = #nq;
+        /// Number of independent speeds (the mass matrix's size).
+        pub const NU: usize = #nu;
+        /// Number of parameters.
+        pub const NP: usize = #np;
+        /// Number of inputs.
+        pub const NI: usize = #ni;
+        /// Number of outputs.
+        pub const NO: usize = #no;
+        /// State names, in order.
+        pub const STATE: [&str; N] = [#(#state),*];
+        /// Parameters: (name, default, unit, doc).
+        pub const PARAMS: [(&str, f64, &str, &str); NP] = [#(#params),*];
+        /// Inputs: (name, default, unit, doc).
+        pub const INPUTS: [(&str, f64, &str, &str); NI] = [#(#inputs),*];
+        /// Outputs: (name, length, doc).
+        pub const OUTPUTS: [(&str, usize, &str); NO] = [#(#outputs),*];
+    }
+}
+
+/// `impl ::kanegen_runtime::System<N> for #ty`, delegating to the functions
+/// of the generated module at `#module` (`self` when they are in scope).
+pub fn system_impl(model: &Model, ty: &TokenStream, module: &TokenStream) -> TokenStream {
+    let rt = quote!(::kanegen_runtime);
+    let n = Literal::usize_unsuffixed(model.n_state());
+    let (np, ni) = (
+        Literal::usize_unsuffixed(model.params.len()),
+        Literal::usize_unsuffixed(model.inputs.len()),
+    );
+    let arms: Vec<TokenStream> = model
+        .outputs
+        .iter()
+        .enumerate()
+        .map(|(k, o)| {
+            let k = Literal::usize_unsuffixed(k);
+            let id = Ident::new(&o.name, Span::call_site());
+            quote!(#k => #rt::system::copy_into(out, &#module::#id(x, p, inp)),)
+        })
+        .collect();
+    quote! {
+        impl #rt::System<#n> for #ty {
+            fn info(&self) -> #rt::SystemInfo {
+                #rt::SystemInfo::from_consts(
+                    #module::NAME, #module::DOC, &#module::STATE, #module::NQ,
+                    &#module::PARAMS, &#module::INPUTS, &#module::OUTPUTS,
+                )
+            }
+            #[inline]
+            fn xdot(&self, x: &[f64; #n], p: &[f64], inp: &[f64]) -> [f64; #n] {
+                match (<&[f64; #np]>::try_from(p), <&[f64; #ni]>::try_from(inp)) {
+                    (Ok(p), Ok(inp)) => #module::xdot(x, p, inp),
+                    _ => [f64::NAN; #n],
+                }
+            }
+            fn mass_matrix(&self, x: &[f64; #n], p: &[f64], inp: &[f64], out: &mut [f64]) {
+                if let (Ok(p), Ok(inp)) = (<&[f64; #np]>::try_from(p), <&[f64; #ni]>::try_from(inp)) {
+                    #rt::system::copy_into(out, #module::mass_matrix(x, p, inp).as_flattened());
+                }
+            }
+            fn forcing(&self, x: &[f64; #n], p: &[f64], inp: &[f64], out: &mut [f64]) {
+                if let (Ok(p), Ok(inp)) = (<&[f64; #np]>::try_from(p), <&[f64; #ni]>::try_from(inp)) {
+                    #rt::system::copy_into(out, &#module::forcing(x, p, inp));
+                }
+            }
+            #[allow(unused_variables)]
+            fn output(&self, k: usize, x: &[f64; #n], p: &[f64], inp: &[f64], out: &mut [f64]) {
+                if let (Ok(p), Ok(inp)) = (<&[f64; #np]>::try_from(p), <&[f64; #ni]>::try_from(inp)) {
+                    match k {
+                        #(#arms)*
+                        _ => {}
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// A model's module as a build script writes it: the consts and functions,
+/// a unit struct named after the model (CamelCase), and its
+/// `kanegen_runtime::System` impl.
+pub fn model_module(model: &Model, opts: &EmitOptions) -> Result<(TokenStream, Stats), TapeError> {
+    let t1 = std::time::Instant::now();
+    let tapes = model.tapes()?;
+    let cse_ms = t1.elapsed().as_secs_f64() * 1e3;
+    let t2 = std::time::Instant::now();
+    let code = emit_model(model, &tapes, opts);
+    let ty = Ident::new(&camel_case(&model.name), Span::call_site());
+    let doc = format!(" {}", if model.doc.is_empty() { &model.name } else { &model.doc });
+    let imp = system_impl(model, &quote!(#ty), &quote!(self));
+    let items = &code.items;
+    let tokens = quote! {
+        #items
+        #[doc = #doc]
+        #[derive(Clone, Copy, Debug, Default)]
+        pub struct #ty;
+        #imp
+    };
+    let (ops, temporaries) = count_ops(&code.xdot_unrolled);
+    let emit_ms = t2.elapsed().as_secs_f64() * 1e3;
+    Ok((
+        tokens,
+        Stats {
+            derive_ms: 0.0,
+            cse_ms,
+            emit_ms,
+            ops,
+            temporaries,
+        },
+    ))
+}
+
+/// `pendulum_3` → `Pendulum3`.
+pub fn camel_case(name: &str) -> String {
+    name.split('_')
+        .filter(|w| !w.is_empty())
+        .map(|w| {
+            let mut c = w.chars();
+            c.next()
+                .map(|f| f.to_ascii_uppercase().to_string() + c.as_str())
+                .unwrap_or_default()
+        })
+        .collect()
+}
+
+/// The build-script path for any model, in the style of prost-build:
+/// `Config::new().compile(&model, "name")` writes the pretty-printed module
+/// to `$OUT_DIR/name.rs` (only when its content changed); include it with
+/// `include!(concat!(env!("OUT_DIR"), "/name.rs"));` inside a module.
+#[derive(Clone, Debug, Default)]
+pub struct Config {
+    out_dir: Option<PathBuf>,
+    opts: EmitOptions,
+}
+
+impl Config {
+    /// Defaults: `$OUT_DIR`, sine and cosine from `kanegen_runtime::math`,
+    /// the solve unrolled up to [`UNROLL_MAX`].
+    pub fn new() -> Config {
+        Config {
+            out_dir: None,
+            opts: EmitOptions::runtime(),
+        }
+    }
+    /// Writes into `dir` instead of `$OUT_DIR`.
+    pub fn out_dir(mut self, dir: impl Into<PathBuf>) -> Config {
+        self.out_dir = Some(dir.into());
+        self
+    }
+    /// Solves mass matrices up to `n`×`n` loop-free (default [`UNROLL_MAX`]).
+    pub fn unroll_max(mut self, n: usize) -> Config {
+        self.opts.unroll_max = Some(n);
+        self
+    }
+    /// Emission options.
+    pub fn options(mut self, opts: EmitOptions) -> Config {
+        self.opts = opts;
+        self
+    }
+    /// Emits `model` to `<out_dir>/<file>.rs`; returns the path.
+    pub fn compile(&self, model: &Model, file: &str) -> Result<PathBuf, GenerateToError> {
+        let dir = match &self.out_dir {
+            Some(d) => d.clone(),
+            None => std::env::var_os("OUT_DIR")
+                .map(PathBuf::from)
+                .ok_or(GenerateToError::NoOutDir)?,
+        };
+        let (tokens, _) = model_module(model, &self.opts).map_err(ModelError::from)?;
+        let text = pretty_items(&tokens, &format!("model: {}", model.name));
+        write_if_changed(&dir, file, &text)
+    }
+}
+
+// ---------------------------------------------------------------------------
+// The paper's top as a client: its model, plus the surface h(x, y) itself
+// ---------------------------------------------------------------------------
 
 /// Timings and sizes of one generation, for `kanegen emit --stats`.
 #[derive(Clone, Debug, Default)]
 pub struct Stats {
-    /// Kane derivation and surface binding, ms.
+    /// Kane derivation (and, for the top, surface binding), ms.
     pub derive_ms: f64,
     /// Lowering with CSE, ms.
     pub cse_ms: f64,
-    /// Token generation and pretty-printing, ms.
+    /// Token generation (and pretty-printing where it applies), ms.
     pub emit_ms: f64,
-    /// Operations in the emitted `xdot`.
+    /// Operations in the emitted `xdot`, the solve included.
     pub ops: usize,
-    /// `let` temporaries in the emitted `xdot`.
+    /// `let` temporaries `tN` in the emitted `xdot`.
     pub temporaries: usize,
 }
 
-/// The generated module of one top model: items as tokens and as text.
+/// The generated module of one top model.
 pub struct Generated {
-    /// The items (functions), for the derive macro.
+    /// The items (consts and functions, plus `surface(x, y)`).
     pub tokens: TokenStream,
+    /// The model they were emitted from (for [`system_impl`]).
+    pub model: Model,
     /// Measurements.
     pub stats: Stats,
 }
@@ -331,14 +904,12 @@ pub fn generate(src: &str) -> Result<Generated, ModelError> {
 }
 
 /// Derives and emits for a parsed surface expression (closure, block or
-/// expression). Errors carry the span of the offending tokens.
+/// expression).
 pub fn generate_expr(e: &syn::Expr) -> Result<Generated, ModelError> {
-    let (tokens, stats) =
-        generate_expr_spanned(e, &EmitOptions::default()).map_err(|e| match e {
-            GenError::Syn(s) => ModelError::Surface(s.to_string()),
-            GenError::Model(m) => m,
-        })?;
-    Ok(Generated { tokens, stats })
+    generate_expr_spanned(e, &EmitOptions::default()).map_err(|e| match e {
+        GenError::Syn(s) => ModelError::Surface(s.to_string()),
+        GenError::Model(m) => m,
+    })
 }
 
 /// Error of [`generate_expr_spanned`].
@@ -352,138 +923,50 @@ pub enum GenError {
 
 /// Like [`generate_expr`] but keeps syn errors with their spans, and emits
 /// with `opts` (for the macro: [`EmitOptions::runtime`]).
-pub fn generate_expr_spanned(
-    e: &syn::Expr,
-    opts: &EmitOptions,
-) -> Result<(TokenStream, Stats), GenError> {
+pub fn generate_expr_spanned(e: &syn::Expr, opts: &EmitOptions) -> Result<Generated, GenError> {
     let t0 = std::time::Instant::now();
     let mut top = TopModel::derive().map_err(|k| GenError::Model(k.into()))?;
     let h = crate::surface::parse_expr(&mut top.graph, e).map_err(GenError::Syn)?;
     let out = top.bind_surface(h);
+    let model = top
+        .into_model("top", &out)
+        .map_err(|b| GenError::Model(ModelError::Surface(b.to_string())))?;
     let derive_ms = t0.elapsed().as_secs_f64() * 1e3;
 
     let t1 = std::time::Instant::now();
-    let inputs = top.inputs();
-    let g = &top.graph;
-    let build = |outs: &[crate::expr::Id]| {
-        Tape::build(g, &inputs, outs).map_err(|t| GenError::Model(t.into()))
-    };
-    let tapes = Tapes {
-        surface: build(&out.surface)?,
-        dependent: build(&out.dependent)?,
-        mass: build(&out.mass_upper)?,
-        forcing: build(&out.forcing)?,
-        dynamics: build(&out.dynamics())?,
-        contact: build(&out.contact())?,
-        energy: build(&[out.energy])?,
-    };
+    let model_err = |t| GenError::Model(ModelError::from(t));
+    let tapes = model.tapes().map_err(model_err)?;
+    let surface = Tape::build(&model.graph, &model.tape_inputs(), &out.surface).map_err(model_err)?;
     let cse_ms = t1.elapsed().as_secs_f64() * 1e3;
 
     let t2 = std::time::Instant::now();
-    let (tokens, xdot_tokens) = emit_tapes(&tapes, opts);
-    let (ops, temporaries) = count_ops(&xdot_tokens);
+    let code = emit_model(&model, &tapes, opts);
+    // the surface function takes (x, y): q1 and q2 stand for them
+    let (names, mut binds) = model_inputs(&model);
+    binds[0] = quote!(let q1 = x;);
+    binds[1] = quote!(let q2 = y;);
+    let s = emit_body(&surface, &names, &binds, opts);
+    let (ss, so) = (&s.stmts, &s.outputs);
+    let items = &code.items;
+    let tokens = quote! {
+        #items
+        /// h, ∂h/∂x, ∂h/∂y, ∂²h/∂x², ∂²h/∂x∂y, ∂²h/∂y² at (x, y).
+        #[inline]
+        pub fn surface(x: f64, y: f64) -> [f64; 6] { #(#ss)* [#(#so),*] }
+    };
+    let (ops, temporaries) = count_ops(&code.xdot_unrolled);
     let emit_ms = t2.elapsed().as_secs_f64() * 1e3;
-    Ok((
+    Ok(Generated {
         tokens,
-        Stats {
+        model,
+        stats: Stats {
             derive_ms,
             cse_ms,
             emit_ms,
             ops,
             temporaries,
         },
-    ))
-}
-
-fn emit_tapes(t: &Tapes, opts: &EmitOptions) -> (TokenStream, TokenStream) {
-    let (names, binds) = top_inputs();
-    // the surface function takes (x, y): q1 and q2 stand for them
-    let mut sbinds = binds.clone();
-    sbinds[0] = quote!(let q1 = x;);
-    sbinds[1] = quote!(let q2 = y;);
-    let s = body_for(&t.surface, &names, &sbinds, opts);
-    let (ss, so) = (&s.stmts, &s.outputs);
-    let surface = quote! {
-        /// h, ∂h/∂x, ∂h/∂y, ∂²h/∂x², ∂²h/∂x∂y, ∂²h/∂y² at (x, y).
-        #[inline]
-        pub fn surface(x: f64, y: f64) -> [f64; 6] { #(#ss)* [#(#so),*] }
-    };
-    let d = body_for(&t.dependent, &names, &binds, opts);
-    let (ds, dout) = (&d.stmts, &d.outputs);
-    let dependent = quote! {
-        /// The dependent speeds u1 = q̇1 and u2 = q̇2 from the rolling constraints.
-        #[inline]
-        pub fn dependent_speeds(x: &[f64; 8], p: &[f64; 6]) -> [f64; 2] { #(#ds)* [#(#dout),*] }
-    };
-    let m = body_for(&t.mass, &names, &binds, opts);
-    let ms = &m.stmts;
-    let mo = &m.outputs;
-    let (m00, m01, m02, m11, m12, m22) = (&mo[0], &mo[1], &mo[2], &mo[3], &mo[4], &mo[5]);
-    let mass = quote! {
-        /// The mass matrix M for (u̇3, u̇4, u̇5); symmetric, its upper triangle computed once.
-        #[inline]
-        pub fn mass_matrix(x: &[f64; 8], p: &[f64; 6]) -> [[f64; 3]; 3] {
-            #(#ms)*
-            let m01 = #m01;
-            let m02 = #m02;
-            let m12 = #m12;
-            [[#m00, m01, m02], [m01, #m11, m12], [m02, m12, #m22]]
-        }
-    };
-    let f = body_for(&t.forcing, &names, &binds, opts);
-    let (fs, fo) = (&f.stmts, &f.outputs);
-    let forcing = quote! {
-        /// The forcing vector f of M u̇ = f.
-        #[inline]
-        pub fn forcing(x: &[f64; 8], p: &[f64; 6], tau: f64) -> [f64; 3] { #(#fs)* [#(#fo),*] }
-    };
-    let x = body_for(&t.dynamics, &names, &binds, opts);
-    let (xs, xo) = (&x.stmts, &x.outputs);
-    let (u1, u2) = (&xo[0], &xo[1]);
-    let (a00, a01, a02, a11, a12, a22) = (&xo[2], &xo[3], &xo[4], &xo[5], &xo[6], &xo[7]);
-    let (f0, f1, f2) = (&xo[8], &xo[9], &xo[10]);
-    let xdot_fn = quote! {
-        /// The state derivative (q̇1, q̇2, q̇3, q̇4, q̇5, u̇3, u̇4, u̇5) in one pass,
-        /// solving M u̇ = f by an LDLᵀ factorisation. NaN if M is not positive definite.
-        #[inline]
-        pub fn xdot(x: &[f64; 8], p: &[f64; 6], tau: f64) -> [f64; 8] {
-            #(#xs)*
-            let inv_d0 = 1.0 / #a00;
-            let l10 = #a01 * inv_d0;
-            let l20 = #a02 * inv_d0;
-            let d1 = #a11 - l10 * #a01;
-            let inv_d1 = 1.0 / d1;
-            let e21 = #a12 - l20 * #a01;
-            let l21 = e21 * inv_d1;
-            let d2 = #a22 - l20 * #a02 - l21 * e21;
-            // NaN unless every pivot is positive, i.e. M is positive definite
-            let d2 = d2 + 0.0 * (#a00).min(d1).min(d2).sqrt();
-            let y1 = #f1 - l10 * #f0;
-            let y2 = #f2 - l20 * #f0 - l21 * y1;
-            let w5 = y2 / d2;
-            let w4 = y1 * inv_d1 - l21 * w5;
-            let w3 = #f0 * inv_d0 - l10 * w4 - l20 * w5;
-            [#u1, #u2, x[5], x[6], x[7], w3, w4, w5]
-        }
-    };
-    let c = body_for(&t.contact, &names, &binds, opts);
-    let (cs, co) = (&c.stmts, &c.outputs);
-    let contact = quote! {
-        /// Contact kinematics on C's basis: the remainder acceleration of M
-        /// (all u̇ = 0, 3), the partial velocities of M for u3, u4, u5 (3 × 3),
-        /// and the unit surface normal n (3).
-        #[inline]
-        pub fn contact(x: &[f64; 8], p: &[f64; 6]) -> [f64; 15] { #(#cs)* [#(#co),*] }
-    };
-    let e = body_for(&t.energy, &names, &binds, opts);
-    let (es, eo) = (&e.stmts, &e.outputs[0]);
-    let energy = quote! {
-        /// Total energy: kinetic plus gravitational potential (datum z = 0).
-        #[inline]
-        pub fn energy(x: &[f64; 8], p: &[f64; 6]) -> f64 { #(#es)* #eo }
-    };
-    let all = quote! { #surface #dependent #mass #forcing #xdot_fn #contact #energy };
-    (all, xdot_fn)
+    })
 }
 
 /// Counts `+ - * /`, unary minus and f64 method calls (`sin_cos` counts 2)
@@ -551,23 +1034,30 @@ pub const HEADER: &str = "// @generated by kanegen: do not edit; regenerate with
 /// Pretty-prints generated items with prettyplease under the `@generated`
 /// header, naming the surface they came from.
 pub fn pretty(tokens: &TokenStream, surface: &str) -> String {
+    let surface_line = surface.split_whitespace().collect::<Vec<_>>().join(" ");
+    pretty_items(tokens, &format!("surface: {surface_line}"))
+}
+
+/// Pretty-prints generated items under the `@generated` header and a second
+/// comment line `what`. Plain `//` comments only, so the text can be
+/// `include!`d.
+pub fn pretty_items(tokens: &TokenStream, what: &str) -> String {
     let file: syn::File = match syn::parse2(tokens.clone()) {
         Ok(f) => f,
         Err(e) => return format!("{HEADER}\n// emission failed to parse: {e}\n"),
     };
-    let surface_line = surface.split_whitespace().collect::<Vec<_>>().join(" ");
-    format!(
-        "{HEADER}\n// surface: {surface_line}\n\n{}",
-        prettyplease::unparse(&file)
-    )
+    format!("{HEADER}\n// {what}\n\n{}", prettyplease::unparse(&file))
 }
 
-/// Why [`generate_to`] failed.
+/// Why [`generate_to`] or [`Config::compile`] failed.
 #[derive(Debug, thiserror::Error)]
 pub enum GenerateToError {
     /// Derivation or emission failed.
     #[error(transparent)]
     Model(#[from] ModelError),
+    /// No output directory: not run from a build script and none given.
+    #[error("OUT_DIR is not set: call from a build script or give Config::out_dir")]
+    NoOutDir,
     /// Writing the file failed.
     #[error("cannot write {path}: {source}")]
     Io {
@@ -578,9 +1068,26 @@ pub enum GenerateToError {
     },
 }
 
-/// Build-script path: derives the top on `surface`, writes the pretty-printed
-/// module to `out_dir/<name>.rs`, and rewrites the file only if its content
-/// changed (so nothing downstream rebuilds needlessly). Returns the path.
+/// Writes `text` to `dir/<name>.rs` unless the file already holds exactly
+/// that (so nothing downstream rebuilds needlessly), through a temporary
+/// file and a rename. Returns the path.
+pub fn write_if_changed(dir: &Path, name: &str, text: &str) -> Result<PathBuf, GenerateToError> {
+    let path = dir.join(format!("{name}.rs"));
+    if std::fs::read_to_string(&path).ok().as_deref() == Some(text) {
+        return Ok(path);
+    }
+    let tmp = dir.join(format!(".{name}.rs.tmp"));
+    let io = |source| GenerateToError::Io {
+        path: path.clone(),
+        source,
+    };
+    std::fs::write(&tmp, text).map_err(io)?;
+    std::fs::rename(&tmp, &path).map_err(io)?;
+    Ok(path)
+}
+
+/// Build-script path for the top: derives it on `surface`, writes the
+/// pretty-printed module to `out_dir/<name>.rs` only if its content changed.
 /// Include it with `include!(concat!(env!("OUT_DIR"), "/<name>.rs"))`.
 pub fn generate_to(out_dir: &Path, name: &str, surface: &str) -> Result<PathBuf, GenerateToError> {
     let g = generate(surface)?;
@@ -588,18 +1095,7 @@ pub fn generate_to(out_dir: &Path, name: &str, surface: &str) -> Result<PathBuf,
         &g.tokens,
         crate::surface::builtin(surface).unwrap_or(surface),
     );
-    let path = out_dir.join(format!("{name}.rs"));
-    if std::fs::read_to_string(&path).ok().as_deref() == Some(text.as_str()) {
-        return Ok(path);
-    }
-    let tmp = out_dir.join(format!(".{name}.rs.tmp"));
-    let io = |source| GenerateToError::Io {
-        path: path.clone(),
-        source,
-    };
-    std::fs::write(&tmp, &text).map_err(io)?;
-    std::fs::rename(&tmp, &path).map_err(io)?;
-    Ok(path)
+    write_if_changed(out_dir, name, &text)
 }
 
 #[cfg(test)]
@@ -611,11 +1107,11 @@ mod tests {
         let e: syn::Expr = syn::parse_str(crate::surface::builtin("bowl").unwrap()).unwrap();
         let std = generate_expr_spanned(&e, &EmitOptions::default())
             .unwrap()
-            .0
+            .tokens
             .to_string();
         let rt = generate_expr_spanned(&e, &EmitOptions::runtime())
             .unwrap()
-            .0
+            .tokens
             .to_string();
         assert!(std.contains(". sin_cos ()") && !std.contains("kanegen_runtime"));
         assert!(rt.contains(":: kanegen_runtime :: math :: sin_cos (q3)"));

@@ -16,6 +16,7 @@
 use crate::expr::{Graph, Id, SymId};
 use crate::frame::{Dyadic, Frames, Vector};
 use crate::kane::{self, Body, Equations, KaneError, Load, System};
+use crate::model::{BuildError, Model, ModelBuilder};
 use crate::tape::Tape;
 
 /// Names of the state components, in state order.
@@ -297,6 +298,60 @@ impl TopModel {
             normal: std::array::from_fn(|i| b[23 + i]),
             energy: b[26],
         }
+    }
+
+    /// The top on a bound surface as a generic [`Model`] named `name`: state
+    /// q1..q5, u3, u4, u5; parameters m, g, r1, r2, I1, I3 (Table 1's values
+    /// as defaults); input τ; outputs `dependent_speeds` (u1, u2),
+    /// `contact` (remainder acceleration of M, partial velocities of M,
+    /// normal, on C's basis: 15 values) and `energy`. Takes the graph.
+    pub fn into_model(&mut self, name: &str, out: &ModelOutputs) -> Result<Model, BuildError> {
+        let graph = std::mem::take(&mut self.graph);
+        let [u3, u4, u5] = [self.sym.u[2], self.sym.u[3], self.sym.u[4]];
+        let mut g = graph;
+        let kinematics = vec![
+            out.dependent[0],
+            out.dependent[1],
+            g.sym(u3),
+            g.sym(u4),
+            g.sym(u5),
+        ];
+        let mu = out.mass_upper;
+        let mass = vec![
+            vec![mu[0], mu[1], mu[2]],
+            vec![mu[1], mu[3], mu[4]],
+            vec![mu[2], mu[4], mu[5]],
+        ];
+        let mut b = ModelBuilder::from_parts(
+            name,
+            g,
+            self.sym.state().to_vec(),
+            5,
+            kinematics,
+            mass,
+            out.forcing.to_vec(),
+        )
+        .doc("the paper's top with a spherical tip rolling on a surface h(x, y) (g, cm, s)");
+        let docs = [
+            ("g", "mass"),
+            ("cm/s^2", "gravitational acceleration"),
+            ("cm", "tip radius"),
+            ("cm", "distance from the tip centre R to the mass centre M"),
+            ("g cm^2", "transverse central moment of inertia"),
+            ("g cm^2", "axial moment of inertia"),
+        ];
+        for ((name, v), (unit, doc)) in PARAM_NAMES.iter().zip(PAPER_PARAMS).zip(docs) {
+            b = b.param(name, v, unit, doc);
+        }
+        b.input("tau", 0.0, "dyne cm", "applied torque about the symmetry axis d3")
+            .output("dependent_speeds", "u1 = q̇1 and u2 = q̇2 from the rolling constraints", &out.dependent)
+            .output(
+                "contact",
+                "contact kinematics on C's basis: the remainder acceleration of M (all u̇ = 0, 3), the partial velocities of M for u3, u4, u5 (3 × 3), the unit surface normal n (3)",
+                &out.contact(),
+            )
+            .output("energy", "total energy: kinetic plus gravitational potential (datum z = 0)", &[out.energy])
+            .build()
     }
 
     /// Tape input symbols: state (8), parameters (6), τ.

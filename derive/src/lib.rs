@@ -28,7 +28,8 @@ pub fn derive_top_model(input: TokenStream) -> TokenStream {
         Err(e) => {
             let err = e.to_compile_error();
             let fallback = model_impl(name, &format_ident!("__kanegen_unavailable"), "", false);
-            quote!(#err #fallback).into()
+            let system = fallback_system_impl(name);
+            quote!(#err #fallback #system).into()
         }
     }
 }
@@ -64,7 +65,7 @@ fn expand(input: &DeriveInput) -> syn::Result<TokenStream2> {
         ));
     }
     let surface = surface_attr(input)?;
-    let (items, _stats) = kanegen_codegen::emit::generate_expr_spanned(
+    let generated = kanegen_codegen::emit::generate_expr_spanned(
         &surface,
         &kanegen_codegen::emit::EmitOptions::runtime(),
     )
@@ -78,6 +79,12 @@ fn expand(input: &DeriveInput) -> syn::Result<TokenStream2> {
     let module = format_ident!("__kanegen_{}", name.to_string().to_lowercase());
     let src = surface.to_token_stream().to_string();
     let imp = model_impl(name, &module, &src, true);
+    let items = &generated.tokens;
+    let system = kanegen_codegen::emit::system_impl(
+        &generated.model,
+        &quote!(#name),
+        &quote!(#module),
+    );
     Ok(quote! {
         #[doc(hidden)]
         #[allow(clippy::all, clippy::pedantic, unused_parens, unused_variables, non_snake_case)]
@@ -85,6 +92,7 @@ fn expand(input: &DeriveInput) -> syn::Result<TokenStream2> {
             #items
         }
         #imp
+        #system
     })
 }
 
@@ -99,14 +107,15 @@ fn model_impl(name: &syn::Ident, module: &syn::Ident, src: &str, ok: bool) -> To
             quote!(::core::unimplemented!())
         }
     };
-    let xdot = body(quote!(#module::xdot(x, &p.as_array(), tau)));
-    let mass = body(quote!(#module::mass_matrix(x, &p.as_array())));
-    let forcing = body(quote!(#module::forcing(x, &p.as_array(), tau)));
-    let dep = body(quote!(#module::dependent_speeds(x, &p.as_array())));
+    let xdot = body(quote!(#module::xdot(x, &p.as_array(), &[tau])));
+    let mass = body(quote!(#module::mass_matrix(x, &p.as_array(), &[0.0])));
+    let forcing = body(quote!(#module::forcing(x, &p.as_array(), &[tau])));
+    let dep = body(quote!(#module::dependent_speeds(x, &p.as_array(), &[0.0])));
     let surf = body(quote!(#rt::SurfacePoint::from_array(#module::surface(x, y))));
-    let contact =
-        body(quote!(#rt::ContactKinematics::from_array(#module::contact(x, &p.as_array()))));
-    let energy = body(quote!(#module::energy(x, &p.as_array())));
+    let contact = body(quote!(#rt::ContactKinematics::from_array(
+        #module::contact(x, &p.as_array(), &[0.0])
+    )));
+    let energy = body(quote!(#module::energy(x, &p.as_array(), &[0.0])[0]));
     quote! {
         #[allow(unused_variables)]
         impl #rt::TopModel for #name {
@@ -118,6 +127,22 @@ fn model_impl(name: &syn::Ident, module: &syn::Ident, src: &str, ok: bool) -> To
             fn surface(&self, x: f64, y: f64) -> #rt::SurfacePoint { #surf }
             fn contact(&self, x: &[f64; 8], p: &#rt::TopParams) -> #rt::ContactKinematics { #contact }
             fn energy(&self, x: &[f64; 8], p: &#rt::TopParams) -> f64 { #energy }
+        }
+    }
+}
+
+/// The `System<8>` impl emitted when the surface has an error: the right
+/// signatures, bodies that never run.
+fn fallback_system_impl(name: &syn::Ident) -> TokenStream2 {
+    let rt = quote!(::kanegen_runtime);
+    quote! {
+        #[allow(unused_variables)]
+        impl #rt::System<8> for #name {
+            fn info(&self) -> #rt::SystemInfo { ::core::unimplemented!() }
+            fn xdot(&self, x: &[f64; 8], p: &[f64], inp: &[f64]) -> [f64; 8] { ::core::unimplemented!() }
+            fn mass_matrix(&self, x: &[f64; 8], p: &[f64], inp: &[f64], out: &mut [f64]) { ::core::unimplemented!() }
+            fn forcing(&self, x: &[f64; 8], p: &[f64], inp: &[f64], out: &mut [f64]) { ::core::unimplemented!() }
+            fn output(&self, k: usize, x: &[f64; 8], p: &[f64], inp: &[f64], out: &mut [f64]) { ::core::unimplemented!() }
         }
     }
 }

@@ -7,6 +7,7 @@
 //! rolling check; [`eq40`] is the paper's hand-derived model; [`simulate`]
 //! drives a run (torque band, falls, loss of contact, slip) into rows.
 
+pub mod system;
 pub mod models;
 pub mod integrate;
 pub mod events;
@@ -16,6 +17,7 @@ pub mod simulate;
 pub mod cases;
 pub mod math;
 
+pub use system::{OutputInfo, QuantityInfo, System, SystemInfo, TapeSystem};
 pub use models::{
     ContactKinematics, EvalError, SurfacePoint, TapeTop, TopModel, TopParams, checked_xdot,
 };

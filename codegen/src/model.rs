@@ -1,0 +1,542 @@
+//! A model: the ODE of any mechanical system, as one value.
+//!
+//! Kane's method ([`crate::kane`]) gives `M(q, u) u̇ = f(q, u)` and the
+//! kinematic differential equations `q̇ = k(q, u)`; a [`Model`] adds what a
+//! user runs it with: the state layout (coordinates, then independent speeds,
+//! each named), named parameters with defaults, units and docs, named inputs
+//! (specified forces or torques whose values the runtime supplies at every
+//! evaluation, so they may be functions of time and state), and named
+//! outputs (energy, constraint or contact forces, any expression of the
+//! state, parameters and inputs). Everything downstream, the emitted Rust
+//! ([`crate::emit`]) and the tape ([`ModelTapes`]), reads the layout from
+//! here, so the order of values is written down once.
+//!
+//! Every function of a model takes three arrays: the state `x` (length
+//! [`Model::n_state`]), the parameters `p` and the inputs `inp`, in the
+//! order they were declared; tape inputs are `x`, then `p`, then `inp`.
+//!
+//! Configuration (holonomic) constraints are not here yet: a model with them
+//! would add a list of constraint expressions and the coordinates they
+//! determine, checked by [`ModelBuilder::build`] the same way.
+//!
+//! ```
+//! use kanegen_codegen::expr::Graph;
+//! use kanegen_codegen::frame::{Frames, Vector};
+//! use kanegen_codegen::kane::{self, Body, Load, System};
+//! use kanegen_codegen::model::Model;
+//! // a mass on a spring: x'' = -k/m x + F/m
+//! let mut g = Graph::new();
+//! let (q, u) = (g.symbol("x"), g.symbol("v"));
+//! let (m, k, force) = (g.var("m"), g.var("k"), g.var("F"));
+//! let (qe, ue, zero) = (g.sym(q), g.sym(u), g.num(0.0));
+//! let fr = Frames::new("N");
+//! let n = fr.root();
+//! let vel = Vector::new(n, [ue, zero, zero]);
+//! let kx = g.mul(k, qe);
+//! let spring = g.sub(force, kx);
+//! let sys = System {
+//!     coordinates: vec![q],
+//!     speeds: vec![u],
+//!     kinematics: vec![(q, ue)],
+//!     bodies: vec![Body { name: "mass".into(), mass: m, velocity: vel.clone(),
+//!                         angular_velocity: Vector::zero(), inertia: None }],
+//!     loads: vec![Load::Force { velocity: vel, force: Vector::new(n, [spring, zero, zero]) }],
+//!     ..Default::default()
+//! };
+//! let eq = kane::derive(&mut g, &fr, &sys).unwrap();
+//! let model = Model::builder("spring", g, &sys, &eq)
+//!     .param("m", 2.0, "kg", "mass")
+//!     .param("k", 8.0, "N/m", "stiffness")
+//!     .input("F", 0.0, "N", "applied force")
+//!     .build()
+//!     .unwrap();
+//! assert_eq!(model.state_names(), ["x", "v"]);
+//! let tapes = model.tapes().unwrap();
+//! let xdot = tapes.xdot(&[0.5, 0.0], &model.defaults(), &[0.0]).unwrap();
+//! assert_eq!(xdot, vec![0.0, -2.0]);
+//! ```
+
+use crate::expr::{Graph, Id, SymId};
+use crate::kane::{Equations, System};
+use crate::tape::{Tape, TapeError};
+
+/// A named parameter or input: a symbol of the model's graph with a default.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Quantity {
+    /// Name (the symbol's name).
+    pub name: String,
+    /// The symbol.
+    pub sym: SymId,
+    /// Default value.
+    pub default: f64,
+    /// Unit, for documentation (`"kg"`, `"m"`, `"N m"`, `"1"`).
+    pub unit: String,
+    /// One line of documentation.
+    pub doc: String,
+}
+
+/// A named output: one or more expressions evaluated together.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Output {
+    /// Name: a snake-case Rust identifier (the emitted function's name).
+    pub name: String,
+    /// One line of documentation.
+    pub doc: String,
+    /// The values, in order.
+    pub values: Vec<Id>,
+}
+
+/// The ODE of a mechanical system; see the module documentation.
+#[derive(Clone, Debug)]
+pub struct Model {
+    /// Name (a Rust identifier; the emitted struct is its CamelCase).
+    pub name: String,
+    /// One line of documentation.
+    pub doc: String,
+    /// The expression arena every id below lives in.
+    pub graph: Graph,
+    /// State symbols: coordinates, then independent speeds.
+    pub state: Vec<SymId>,
+    /// Number of coordinates (the first `n_coordinates` of `state`).
+    pub n_coordinates: usize,
+    /// Parameters, in order.
+    pub params: Vec<Quantity>,
+    /// Inputs, in order.
+    pub inputs: Vec<Quantity>,
+    /// q̇ for each coordinate (dependent speeds eliminated).
+    pub kinematics: Vec<Id>,
+    /// Mass matrix, row-major, symmetric.
+    pub mass: Vec<Vec<Id>>,
+    /// Forcing vector.
+    pub forcing: Vec<Id>,
+    /// Outputs, in order.
+    pub outputs: Vec<Output>,
+}
+
+/// Why a model could not be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum BuildError {
+    /// A parameter or input names a symbol the graph does not have.
+    #[error("`{0}` is not a symbol of the model")]
+    UnknownSymbol(String),
+    /// Two declarations share a name.
+    #[error("`{0}` is declared twice")]
+    Duplicate(String),
+    /// A name cannot be used (outputs and the model itself need Rust identifiers).
+    #[error("`{name}` cannot name {what}: {why}")]
+    BadName {
+        /// The name.
+        name: String,
+        /// What it names.
+        what: &'static str,
+        /// Why not.
+        why: &'static str,
+    },
+    /// A default value is not finite.
+    #[error("the default of `{0}` is not a finite number")]
+    NonFiniteDefault(String),
+    /// An expression uses a symbol that is neither state, parameter nor input.
+    #[error(
+        "{place} uses `{symbol}`, which is not a state, parameter or input (declare it with .param or .input)"
+    )]
+    Unbound {
+        /// Where (e.g. "the forcing vector", "output `energy`").
+        place: String,
+        /// The symbol.
+        symbol: String,
+    },
+    /// The system is inconsistent (kinematics missing, sizes).
+    #[error("{0}")]
+    Shape(String),
+}
+
+/// Builds a [`Model`] from the result of Kane's method; see [`Model::builder`].
+#[derive(Debug)]
+pub struct ModelBuilder {
+    model: Model,
+    error: Option<BuildError>,
+}
+
+/// Names used by the emitted code itself.
+const RESERVED: [&str; 12] = [
+    "xdot",
+    "mass_matrix",
+    "forcing",
+    "info",
+    "output",
+    "x",
+    "p",
+    "inp",
+    "N",
+    "NQ",
+    "NU",
+    "NP",
+];
+
+fn is_identifier(s: &str) -> bool {
+    let mut c = s.chars();
+    matches!(c.next(), Some(ch) if ch.is_ascii_alphabetic() || ch == '_')
+        && c.all(|ch| ch.is_ascii_alphanumeric() || ch == '_')
+        && syn::parse_str::<syn::Ident>(s).is_ok()
+}
+
+impl Model {
+    /// Starts a model named `name` from the equations `eq` that
+    /// [`crate::kane::derive`] gave for `sys`, in `graph`. The state is
+    /// `sys.coordinates` then `eq.speeds`, named by their symbols.
+    pub fn builder(name: &str, graph: Graph, sys: &System, eq: &Equations) -> ModelBuilder {
+        let mut error = None;
+        let mut kinematics = Vec::new();
+        for &q in &sys.coordinates {
+            match eq.kinematics.iter().find(|(k, _)| *k == q) {
+                Some((_, rate)) => kinematics.push(*rate),
+                None => {
+                    error.get_or_insert(BuildError::Shape(format!(
+                        "coordinate `{}` has no kinematic differential equation",
+                        graph.symbol_name(q)
+                    )));
+                }
+            }
+        }
+        let mut state = sys.coordinates.clone();
+        state.extend(&eq.speeds);
+        let mut b = ModelBuilder::from_parts(
+            name,
+            graph,
+            state,
+            sys.coordinates.len(),
+            kinematics,
+            eq.mass.clone(),
+            eq.forcing.clone(),
+        );
+        if b.error.is_none() {
+            b.error = error;
+        }
+        b
+    }
+
+    /// Length of the state.
+    pub fn n_state(&self) -> usize {
+        self.state.len()
+    }
+    /// Number of independent speeds (the size of the mass matrix).
+    pub fn n_speeds(&self) -> usize {
+        self.state.len() - self.n_coordinates
+    }
+    /// State names, in order.
+    pub fn state_names(&self) -> Vec<String> {
+        self.state
+            .iter()
+            .map(|&s| self.graph.symbol_name(s).to_string())
+            .collect()
+    }
+    /// The parameters' defaults, in order.
+    pub fn defaults(&self) -> Vec<f64> {
+        self.params.iter().map(|p| p.default).collect()
+    }
+    /// The inputs' defaults, in order.
+    pub fn input_defaults(&self) -> Vec<f64> {
+        self.inputs.iter().map(|p| p.default).collect()
+    }
+    /// Tape input symbols: state, parameters, inputs.
+    pub fn tape_inputs(&self) -> Vec<SymId> {
+        let mut v = self.state.clone();
+        v.extend(self.params.iter().map(|p| p.sym));
+        v.extend(self.inputs.iter().map(|p| p.sym));
+        v
+    }
+    /// The mass matrix's upper triangle, row by row (`m00, m01, …, m11, …`).
+    pub fn mass_upper(&self) -> Vec<Id> {
+        let n = self.n_speeds();
+        (0..n)
+            .flat_map(|r| (r..n).map(move |c| (r, c)))
+            .map(|(r, c)| self.mass[r][c])
+            .collect()
+    }
+    /// The dynamics in emission order: q̇ (one per coordinate), the mass
+    /// matrix's upper triangle, the forcing vector.
+    pub fn dynamics(&self) -> Vec<Id> {
+        let mut v = self.kinematics.clone();
+        v.extend(self.mass_upper());
+        v.extend(&self.forcing);
+        v
+    }
+    /// The output named `name`.
+    pub fn output(&self, name: &str) -> Option<&Output> {
+        self.outputs.iter().find(|o| o.name == name)
+    }
+    /// Lowers every function of the model to tapes (CSE included).
+    pub fn tapes(&self) -> Result<ModelTapes, TapeError> {
+        let inputs = self.tape_inputs();
+        let dynamics = Tape::build(&self.graph, &inputs, &self.dynamics())?;
+        let outputs = self
+            .outputs
+            .iter()
+            .map(|o| Tape::build(&self.graph, &inputs, &o.values))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(ModelTapes {
+            n_state: self.n_state(),
+            n_coordinates: self.n_coordinates,
+            n_params: self.params.len(),
+            n_inputs: self.inputs.len(),
+            dynamics,
+            outputs,
+        })
+    }
+}
+
+impl ModelBuilder {
+    /// Starts a model from its parts: the state symbols (coordinates first),
+    /// the number of coordinates, q̇ per coordinate, the mass matrix
+    /// (row-major) and the forcing vector, all in `graph`.
+    pub fn from_parts(
+        name: &str,
+        graph: Graph,
+        state: Vec<SymId>,
+        n_coordinates: usize,
+        kinematics: Vec<Id>,
+        mass: Vec<Vec<Id>>,
+        forcing: Vec<Id>,
+    ) -> ModelBuilder {
+        let error = if !is_identifier(name) || name.chars().any(|c| c.is_ascii_uppercase()) {
+            Some(BuildError::BadName {
+                name: name.into(),
+                what: "a model",
+                why: "expected a snake-case Rust identifier",
+            })
+        } else if n_coordinates > state.len() || kinematics.len() != n_coordinates {
+            Some(BuildError::Shape(format!(
+                "{} kinematic equations for {n_coordinates} coordinates",
+                kinematics.len()
+            )))
+        } else {
+            None
+        };
+        ModelBuilder {
+            model: Model {
+                name: name.to_string(),
+                doc: String::new(),
+                graph,
+                state,
+                n_coordinates,
+                params: Vec::new(),
+                inputs: Vec::new(),
+                kinematics,
+                mass,
+                forcing,
+                outputs: Vec::new(),
+            },
+            error,
+        }
+    }
+
+    fn declare(&mut self, name: &str, default: f64, unit: &str, doc: &str) -> Option<Quantity> {
+        if self.error.is_some() {
+            return None;
+        }
+        let m = &self.model;
+        let taken = m.params.iter().chain(&m.inputs).any(|q| q.name == name);
+        let Some(sym) = m.graph.find_symbol(name) else {
+            self.error = Some(BuildError::UnknownSymbol(name.into()));
+            return None;
+        };
+        if taken || m.state.contains(&sym) {
+            self.error = Some(BuildError::Duplicate(name.into()));
+            return None;
+        }
+        if !default.is_finite() {
+            self.error = Some(BuildError::NonFiniteDefault(name.into()));
+            return None;
+        }
+        Some(Quantity {
+            name: name.into(),
+            sym,
+            default,
+            unit: unit.into(),
+            doc: doc.into(),
+        })
+    }
+
+    /// Declares the symbol `name` a parameter (a constant of the run).
+    pub fn param(mut self, name: &str, default: f64, unit: &str, doc: &str) -> Self {
+        if let Some(q) = self.declare(name, default, unit, doc) {
+            self.model.params.push(q);
+        }
+        self
+    }
+
+    /// Declares the symbol `name` an input (a value the runtime supplies at
+    /// every evaluation: a specified force or torque, possibly a function of
+    /// time and state).
+    pub fn input(mut self, name: &str, default: f64, unit: &str, doc: &str) -> Self {
+        if let Some(q) = self.declare(name, default, unit, doc) {
+            self.model.inputs.push(q);
+        }
+        self
+    }
+
+    /// Adds an output `name` (a snake-case identifier) with `values`.
+    pub fn output(mut self, name: &str, doc: &str, values: &[Id]) -> Self {
+        if self.error.is_some() {
+            return self;
+        }
+        if !is_identifier(name) || name.chars().any(|c| c.is_ascii_uppercase()) {
+            self.error = Some(BuildError::BadName {
+                name: name.into(),
+                what: "an output",
+                why: "expected a snake-case Rust identifier",
+            });
+        } else if RESERVED.contains(&name) {
+            self.error = Some(BuildError::BadName {
+                name: name.into(),
+                what: "an output",
+                why: "the emitted module uses it",
+            });
+        } else if self.model.outputs.iter().any(|o| o.name == name) {
+            self.error = Some(BuildError::Duplicate(name.into()));
+        } else if values.is_empty() {
+            self.error = Some(BuildError::Shape(format!("output `{name}` has no values")));
+        } else {
+            self.model.outputs.push(Output {
+                name: name.into(),
+                doc: doc.into(),
+                values: values.to_vec(),
+            });
+        }
+        self
+    }
+
+    /// Sets the model's documentation line.
+    pub fn doc(mut self, doc: &str) -> Self {
+        self.model.doc = doc.into();
+        self
+    }
+
+    /// The graph, to build output expressions after declaring.
+    pub fn graph(&mut self) -> &mut Graph {
+        &mut self.model.graph
+    }
+
+    /// Checks the model: every expression uses only the state, parameters
+    /// and inputs; the mass matrix is square and matches the speeds.
+    pub fn build(self) -> Result<Model, BuildError> {
+        if let Some(e) = self.error {
+            return Err(e);
+        }
+        let m = self.model;
+        let n = m.n_speeds();
+        if m.mass.len() != n || m.mass.iter().any(|r| r.len() != n) || m.forcing.len() != n {
+            return Err(BuildError::Shape(format!(
+                "the mass matrix and forcing vector must be {n}x{n} and {n} for {n} speeds"
+            )));
+        }
+        let allowed = m.tape_inputs();
+        let check = |place: &str, ids: &[Id]| -> Result<(), BuildError> {
+            match m
+                .graph
+                .free_symbols(ids)
+                .into_iter()
+                .find(|s| !allowed.contains(s))
+            {
+                Some(s) => Err(BuildError::Unbound {
+                    place: place.to_string(),
+                    symbol: m.graph.symbol_name(s).to_string(),
+                }),
+                None => Ok(()),
+            }
+        };
+        check("the kinematic equations", &m.kinematics)?;
+        check("the mass matrix", &m.mass_upper())?;
+        check("the forcing vector", &m.forcing)?;
+        for o in &m.outputs {
+            check(&format!("output `{}`", o.name), &o.values)?;
+        }
+        Ok(m)
+    }
+}
+
+/// A model lowered to tapes: evaluates it at run time without compiling.
+#[derive(Clone, Debug)]
+pub struct ModelTapes {
+    /// State length.
+    pub n_state: usize,
+    /// Number of coordinates.
+    pub n_coordinates: usize,
+    /// Number of parameters.
+    pub n_params: usize,
+    /// Number of inputs.
+    pub n_inputs: usize,
+    /// q̇ (n_coordinates), the mass matrix's upper triangle, the forcing.
+    pub dynamics: Tape,
+    /// One tape per output, in order.
+    pub outputs: Vec<Tape>,
+}
+
+/// Why a model could not be evaluated.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum EvalError {
+    /// An argument has the wrong length.
+    #[error("{what} has {got} values, the model takes {expected}")]
+    Length {
+        /// Which argument.
+        what: &'static str,
+        /// Its length.
+        got: usize,
+        /// The model's.
+        expected: usize,
+    },
+    /// The mass matrix is not positive definite (or not finite).
+    #[error("the mass matrix is not positive definite")]
+    MassMatrix,
+}
+
+impl ModelTapes {
+    /// Number of independent speeds.
+    pub fn n_speeds(&self) -> usize {
+        self.n_state - self.n_coordinates
+    }
+
+    /// The tape inputs for `(x, p, inp)`, checking lengths.
+    pub fn pack(&self, x: &[f64], p: &[f64], inp: &[f64]) -> Result<Vec<f64>, EvalError> {
+        for (what, got, expected) in [
+            ("the state", x.len(), self.n_state),
+            ("the parameter list", p.len(), self.n_params),
+            ("the input list", inp.len(), self.n_inputs),
+        ] {
+            if got != expected {
+                return Err(EvalError::Length {
+                    what,
+                    got,
+                    expected,
+                });
+            }
+        }
+        let mut v = Vec::with_capacity(x.len() + p.len() + inp.len());
+        v.extend_from_slice(x);
+        v.extend_from_slice(p);
+        v.extend_from_slice(inp);
+        Ok(v)
+    }
+
+    /// ẋ from the evaluated dynamics outputs `d` (see [`Self::dynamics`]) and
+    /// the state, solving `M u̇ = f` by Cholesky into `out`.
+    pub fn assemble(&self, x: &[f64], d: &[f64], out: &mut [f64]) -> Result<(), EvalError> {
+        let (nq, nu) = (self.n_coordinates, self.n_speeds());
+        out[..nq].copy_from_slice(&d[..nq]);
+        let upper = &d[nq..nq + nu * (nu + 1) / 2];
+        let f = &d[nq + nu * (nu + 1) / 2..];
+        let _ = x;
+        if !crate::linalg::solve_spd_upper(nu, upper, f, &mut out[nq..]) {
+            return Err(EvalError::MassMatrix);
+        }
+        Ok(())
+    }
+
+    /// ẋ at `(x, p, inp)`.
+    pub fn xdot(&self, x: &[f64], p: &[f64], inp: &[f64]) -> Result<Vec<f64>, EvalError> {
+        let d = self.dynamics.eval(&self.pack(x, p, inp)?);
+        let mut out = vec![0.0; self.n_state];
+        self.assemble(x, &d, &mut out)?;
+        Ok(out)
+    }
+}

@@ -1,0 +1,375 @@
+//! The one runtime trait for any mechanical system, and the tape-backed
+//! implementation for models derived at run time.
+//!
+//! A [`System`] with state size `N` (a const generic parameter, so the
+//! integrators keep the state on the stack) evaluates `ẋ(x, p, inp)` for
+//! parameters `p` and inputs `inp` in the order its [`SystemInfo`] lists
+//! them, plus the mass matrix, the forcing vector and each named output.
+//! Code emitted by `kanegen_codegen::emit` implements it with straight-line
+//! f64 arithmetic; [`TapeSystem`] implements it for any
+//! `kanegen_codegen::model::Model` without compiling anything.
+
+use std::cell::RefCell;
+
+use kanegen_codegen::model::{Model, ModelTapes};
+
+/// A parameter or input: name, default, unit, one line of documentation.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct QuantityInfo {
+    /// Name.
+    pub name: String,
+    /// Default value.
+    pub default: f64,
+    /// Unit.
+    pub unit: String,
+    /// Documentation.
+    pub doc: String,
+}
+
+/// A named output and its length.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct OutputInfo {
+    /// Name.
+    pub name: String,
+    /// Number of values.
+    pub len: usize,
+    /// Documentation.
+    pub doc: String,
+}
+
+/// What a system is: names and sizes, for the driver, the command line and
+/// error messages.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct SystemInfo {
+    /// Name.
+    pub name: String,
+    /// Documentation.
+    pub doc: String,
+    /// State names: coordinates, then independent speeds.
+    pub state: Vec<String>,
+    /// Number of coordinates.
+    pub n_coordinates: usize,
+    /// Parameters, in order.
+    pub params: Vec<QuantityInfo>,
+    /// Inputs, in order.
+    pub inputs: Vec<QuantityInfo>,
+    /// Outputs, in order.
+    pub outputs: Vec<OutputInfo>,
+}
+
+type QuantityConst<'a> = (&'a str, f64, &'a str, &'a str);
+
+impl SystemInfo {
+    /// From the consts of an emitted module.
+    pub fn from_consts(
+        name: &str,
+        doc: &str,
+        state: &[&str],
+        n_coordinates: usize,
+        params: &[QuantityConst<'_>],
+        inputs: &[QuantityConst<'_>],
+        outputs: &[(&str, usize, &str)],
+    ) -> SystemInfo {
+        let q = |v: &[QuantityConst<'_>]| {
+            v.iter()
+                .map(|&(name, default, unit, doc)| QuantityInfo {
+                    name: name.into(),
+                    default,
+                    unit: unit.into(),
+                    doc: doc.into(),
+                })
+                .collect()
+        };
+        SystemInfo {
+            name: name.into(),
+            doc: doc.into(),
+            state: state.iter().map(|s| s.to_string()).collect(),
+            n_coordinates,
+            params: q(params),
+            inputs: q(inputs),
+            outputs: outputs
+                .iter()
+                .map(|&(name, len, doc)| OutputInfo {
+                    name: name.into(),
+                    len,
+                    doc: doc.into(),
+                })
+                .collect(),
+        }
+    }
+
+    /// From a model.
+    pub fn of_model(m: &Model) -> SystemInfo {
+        let q = |v: &[kanegen_codegen::model::Quantity]| {
+            v.iter()
+                .map(|q| QuantityInfo {
+                    name: q.name.clone(),
+                    default: q.default,
+                    unit: q.unit.clone(),
+                    doc: q.doc.clone(),
+                })
+                .collect()
+        };
+        SystemInfo {
+            name: m.name.clone(),
+            doc: m.doc.clone(),
+            state: m.state_names(),
+            n_coordinates: m.n_coordinates,
+            params: q(&m.params),
+            inputs: q(&m.inputs),
+            outputs: m
+                .outputs
+                .iter()
+                .map(|o| OutputInfo {
+                    name: o.name.clone(),
+                    len: o.values.len(),
+                    doc: o.doc.clone(),
+                })
+                .collect(),
+        }
+    }
+
+    /// Number of independent speeds.
+    pub fn n_speeds(&self) -> usize {
+        self.state.len() - self.n_coordinates
+    }
+    /// The parameters' defaults.
+    pub fn defaults(&self) -> Vec<f64> {
+        self.params.iter().map(|p| p.default).collect()
+    }
+    /// The inputs' defaults.
+    pub fn input_defaults(&self) -> Vec<f64> {
+        self.inputs.iter().map(|p| p.default).collect()
+    }
+    /// Index of the state component `name`.
+    pub fn state_index(&self, name: &str) -> Option<usize> {
+        self.state.iter().position(|s| s == name)
+    }
+    /// Index of the parameter `name`.
+    pub fn param_index(&self, name: &str) -> Option<usize> {
+        self.params.iter().position(|s| s.name == name)
+    }
+    /// Index of the input `name`.
+    pub fn input_index(&self, name: &str) -> Option<usize> {
+        self.inputs.iter().position(|s| s.name == name)
+    }
+    /// Index of the output `name`.
+    pub fn output_index(&self, name: &str) -> Option<usize> {
+        self.outputs.iter().position(|s| s.name == name)
+    }
+    /// Column names of the outputs: `name` for a scalar, `name[k]` otherwise.
+    pub fn output_columns(&self) -> Vec<String> {
+        self.outputs
+            .iter()
+            .flat_map(|o| {
+                (0..o.len).map(move |k| {
+                    if o.len == 1 {
+                        o.name.clone()
+                    } else {
+                        format!("{}[{k}]", o.name)
+                    }
+                })
+            })
+            .collect()
+    }
+}
+
+/// Copies `src` into the start of `dst` (as much as fits).
+#[inline]
+pub fn copy_into(dst: &mut [f64], src: &[f64]) {
+    for (d, s) in dst.iter_mut().zip(src) {
+        *d = *s;
+    }
+}
+
+/// Any mechanical system with `N` states. See the module documentation.
+///
+/// `p` and `inp` must have the lengths [`SystemInfo`] gives; the driver
+/// checks them once, and an implementation returns NaN rather than
+/// panicking when they do not.
+pub trait System<const N: usize>: Sync {
+    /// Names, sizes and defaults.
+    fn info(&self) -> SystemInfo;
+    /// ẋ = (q̇, u̇); NaN when the mass matrix is not positive definite.
+    fn xdot(&self, x: &[f64; N], p: &[f64], inp: &[f64]) -> [f64; N];
+    /// The mass matrix, row-major, into `out` (NU × NU values).
+    fn mass_matrix(&self, x: &[f64; N], p: &[f64], inp: &[f64], out: &mut [f64]);
+    /// The forcing vector into `out` (NU values).
+    fn forcing(&self, x: &[f64; N], p: &[f64], inp: &[f64], out: &mut [f64]);
+    /// Output `k` (in [`SystemInfo::outputs`] order) into `out`.
+    fn output(&self, k: usize, x: &[f64; N], p: &[f64], inp: &[f64], out: &mut [f64]);
+}
+
+impl<const N: usize, S: System<N> + ?Sized> System<N> for &S {
+    fn info(&self) -> SystemInfo {
+        (**self).info()
+    }
+    fn xdot(&self, x: &[f64; N], p: &[f64], inp: &[f64]) -> [f64; N] {
+        (**self).xdot(x, p, inp)
+    }
+    fn mass_matrix(&self, x: &[f64; N], p: &[f64], inp: &[f64], out: &mut [f64]) {
+        (**self).mass_matrix(x, p, inp, out)
+    }
+    fn forcing(&self, x: &[f64; N], p: &[f64], inp: &[f64], out: &mut [f64]) {
+        (**self).forcing(x, p, inp, out)
+    }
+    fn output(&self, k: usize, x: &[f64; N], p: &[f64], inp: &[f64], out: &mut [f64]) {
+        (**self).output(k, x, p, inp, out)
+    }
+}
+
+/// Per-thread buffers of one tape system: registers, packed inputs, the
+/// dynamics outputs (reused by the solve).
+#[derive(Default)]
+struct Buffers {
+    regs: Vec<f64>,
+    inputs: Vec<f64>,
+    outs: Vec<f64>,
+    work: Vec<f64>,
+}
+
+thread_local! {
+    /// Buffers keyed by (system uid, tape index), reused across calls so that
+    /// evaluation does not allocate after the first call on a thread.
+    static BUFFERS: RefCell<Vec<((u64, usize), Buffers)>> = const { RefCell::new(Vec::new()) };
+}
+
+/// A model derived at run time and evaluated on its tapes.
+#[derive(Debug)]
+pub struct TapeSystem<const N: usize> {
+    uid: u64,
+    info: SystemInfo,
+    tapes: ModelTapes,
+}
+
+/// Why a tape system could not be made.
+#[derive(Debug, PartialEq, thiserror::Error)]
+pub enum TapeSystemError {
+    /// The model's state length is not `N`.
+    #[error("the model has {got} states, this system type takes {expected}")]
+    StateSize {
+        /// The model's.
+        got: usize,
+        /// N.
+        expected: usize,
+    },
+    /// Lowering failed.
+    #[error(transparent)]
+    Tape(#[from] kanegen_codegen::tape::TapeError),
+}
+
+impl<const N: usize> TapeSystem<N> {
+    /// Lowers `model` to tapes.
+    pub fn new(model: &Model) -> Result<TapeSystem<N>, TapeSystemError> {
+        if model.n_state() != N {
+            return Err(TapeSystemError::StateSize {
+                got: model.n_state(),
+                expected: N,
+            });
+        }
+        Ok(TapeSystem {
+            uid: crate::models::next_tape_uid(),
+            info: SystemInfo::of_model(model),
+            tapes: model.tapes()?,
+        })
+    }
+
+    /// The tapes.
+    pub fn tapes(&self) -> &ModelTapes {
+        &self.tapes
+    }
+
+    /// Evaluates tape `which` (0: dynamics, 1 + k: output k) at (x, p, inp)
+    /// and hands its outputs to `f`; None when p or inp have the wrong length.
+    fn with_eval<R>(
+        &self,
+        which: usize,
+        x: &[f64; N],
+        p: &[f64],
+        inp: &[f64],
+        f: impl FnOnce(&[f64], &mut Vec<f64>) -> R,
+    ) -> Option<R> {
+        let t = &self.tapes;
+        if p.len() != t.n_params || inp.len() != t.n_inputs {
+            return None;
+        }
+        let tape = if which == 0 {
+            &t.dynamics
+        } else {
+            t.outputs.get(which - 1)?
+        };
+        BUFFERS.with(|b| {
+            let mut b = b.borrow_mut();
+            let key = (self.uid, which);
+            let k = match b.iter().position(|(k, _)| *k == key) {
+                Some(k) => k,
+                None => {
+                    b.push((
+                        key,
+                        Buffers {
+                            regs: tape.scratch(),
+                            inputs: vec![0.0; N + p.len() + inp.len()],
+                            outs: vec![0.0; tape.outputs.len()],
+                            work: Vec::new(),
+                        },
+                    ));
+                    b.len() - 1
+                }
+            };
+            let buf = &mut b[k].1;
+            buf.inputs[..N].copy_from_slice(x);
+            buf.inputs[N..N + p.len()].copy_from_slice(p);
+            buf.inputs[N + p.len()..].copy_from_slice(inp);
+            tape.eval_with(&buf.inputs, &mut buf.regs, &mut buf.outs);
+            Some(f(&buf.outs, &mut buf.work))
+        })
+    }
+}
+
+impl<const N: usize> System<N> for TapeSystem<N> {
+    fn info(&self) -> SystemInfo {
+        self.info.clone()
+    }
+    fn xdot(&self, x: &[f64; N], p: &[f64], inp: &[f64]) -> [f64; N] {
+        let mut out = [f64::NAN; N];
+        let ok = self.with_eval(0, x, p, inp, |d, work| {
+            // the solve factors a copy of the packed matrix in the
+            // thread's work buffer
+            let nq = self.tapes.n_coordinates;
+            let nu = N - nq;
+            let nm = nu * (nu + 1) / 2;
+            out[..nq].copy_from_slice(&d[..nq]);
+            out[nq..].copy_from_slice(&d[nq + nm..nq + nm + nu]);
+            work.clear();
+            work.extend_from_slice(&d[nq..nq + nm]);
+            kanegen_codegen::linalg::cholesky_solve_in_place(nu, work, &mut out[nq..])
+        });
+        if ok != Some(true) {
+            return [f64::NAN; N];
+        }
+        out
+    }
+    fn mass_matrix(&self, x: &[f64; N], p: &[f64], inp: &[f64], out: &mut [f64]) {
+        let nq = self.tapes.n_coordinates;
+        let nu = N - nq;
+        self.with_eval(0, x, p, inp, |d, _| {
+            for r in 0..nu {
+                for c in 0..nu {
+                    let (a, b) = (r.min(c), r.max(c));
+                    if let Some(o) = out.get_mut(r * nu + c) {
+                        *o = d[nq + kanegen_codegen::linalg::upper_index(nu, a, b)];
+                    }
+                }
+            }
+        });
+    }
+    fn forcing(&self, x: &[f64; N], p: &[f64], inp: &[f64], out: &mut [f64]) {
+        let nq = self.tapes.n_coordinates;
+        let nu = N - nq;
+        let nm = nu * (nu + 1) / 2;
+        self.with_eval(0, x, p, inp, |d, _| copy_into(out, &d[nq + nm..]));
+    }
+    fn output(&self, k: usize, x: &[f64; N], p: &[f64], inp: &[f64], out: &mut [f64]) {
+        self.with_eval(1 + k, x, p, inp, |d, _| copy_into(out, d));
+    }
+}
