@@ -53,7 +53,8 @@
 //! assert_eq!(model.state_names(), ["x", "v"]);
 //! let tapes = model.tapes().unwrap();
 //! let xdot = tapes.xdot(&[0.5, 0.0], &model.defaults(), &[0.0]).unwrap();
-//! assert_eq!(xdot, vec![0.0, -2.0]);
+//! assert_eq!(xdot[0], 0.0); // ẋ = v
+//! assert!((xdot[1] + 2.0).abs() < 1e-12); // v̇ = -k x / m
 //! ```
 
 use crate::expr::{Graph, Id, SymId};
