@@ -13,6 +13,7 @@ pub mod integrate;
 pub mod events;
 pub mod contact;
 pub mod eq40;
+pub mod driver;
 pub mod simulate;
 pub mod cases;
 pub mod math;

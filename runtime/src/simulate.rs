@@ -15,11 +15,10 @@
 //! the run only if asked.
 
 use crate::contact::{ContactForce, contact_force};
+use crate::driver::{DriveConfig, DriveEnd, DriveError, Emit, EventDef, Problem, Transition, drive};
 use crate::eq40;
-use crate::events::{ClosureEvent, Direction, EventFn};
-use crate::integrate::{
-    Config, IntegrateError, Method, Output, Stats, Stop, Tolerances, integrate,
-};
+use crate::events::Direction;
+use crate::integrate::{IntegrateError, Method, Output, Stats};
 use crate::models::{TopModel, TopParams, diagnose};
 
 /// Which equations are integrated.
@@ -217,6 +216,15 @@ pub enum SimError {
     Integrate(#[from] IntegrateError),
 }
 
+impl From<DriveError> for SimError {
+    fn from(e: DriveError) -> SimError {
+        match e {
+            DriveError::Invalid(s) => SimError::Invalid(s),
+            DriveError::Integrate(e) => SimError::Integrate(e),
+        }
+    }
+}
+
 /// How far past a torque-band edge r must get before the band state
 /// changes, cm (δ above). Without it, a restart on the edge took the sign
 /// of r − r₄ from rounding: where it came out on the wrong side and the
@@ -241,17 +249,32 @@ pub fn tilt(x: &[f64; 8]) -> f64 {
 /// has q̇1, q̇2 of its own); 0 where the model cannot be evaluated (the run
 /// then stops at once with that error).
 fn radial_rate<M: TopModel + ?Sized>(model: &M, cfg: &SimConfig, x: &[f64; 8]) -> f64 {
-    Rhs::new(model, cfg, 0.0)
+    TopProblem::new(model, cfg, 0.0)
         .eval(x)
         .map_or(0.0, |xd| x[0] * xd[0] + x[1] * xd[1])
 }
 
-/// The right-hand side of one segment.
-struct Rhs<'a, M: TopModel + ?Sized> {
+/// The events of the top's runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum TopEvent {
+    Fell,
+    LostContact,
+    Slip,
+    BandR3,
+    BandR4,
+}
+
+/// The top as a [`Problem`] of the driver: the mode is whether the top is
+/// inside the torque band.
+struct TopProblem<'a, M: TopModel + ?Sized> {
     model: &'a M,
     cfg: &'a SimConfig,
+    /// cos of the fall limit: the fall event compares cos(tilt) = cos q3
+    /// cos q4 with it (the same crossing as tilt = limit, without an acos
+    /// per step).
+    cos_fall: f64,
     /// Torque constant in force during this segment (0 outside the band).
-    band_torque: f64,
+    band_torque: std::cell::Cell<f64>,
     /// The last contact force computed (the contact and slip events ask for
     /// the same state one after the other).
     cache: std::cell::Cell<Option<([f64; 8], Option<ContactForce>)>>,
@@ -260,12 +283,13 @@ struct Rhs<'a, M: TopModel + ?Sized> {
     last_xdot: std::cell::Cell<Option<([f64; 8], [f64; 8])>>,
 }
 
-impl<'a, M: TopModel + ?Sized> Rhs<'a, M> {
+impl<'a, M: TopModel + ?Sized> TopProblem<'a, M> {
     fn new(model: &'a M, cfg: &'a SimConfig, band_torque: f64) -> Self {
-        Rhs {
+        TopProblem {
             model,
             cfg,
-            band_torque,
+            cos_fall: cfg.fall_limit_deg.to_radians().cos(),
+            band_torque: std::cell::Cell::new(band_torque),
             cache: std::cell::Cell::new(None),
             last_xdot: std::cell::Cell::new(None),
         }
@@ -275,19 +299,20 @@ impl<'a, M: TopModel + ?Sized> Rhs<'a, M> {
     fn eval(&self, x: &[f64; 8]) -> Result<[f64; 8], String> {
         let p = &self.cfg.params;
         let nu = self.cfg.powered.map_or(0.0, |w| w.nu);
+        let band_torque = self.band_torque.get();
         let xd = match self.cfg.model {
             ModelKind::Full => {
-                let tau = self.band_torque - nu * p.i3 * x[7];
+                let tau = band_torque - nu * p.i3 * x[7];
                 let xd = self.model.xdot(x, p, tau);
                 self.last_xdot.set(Some((*x, xd)));
                 xd
             }
             ModelKind::Eq40 => {
-                let u5dot = self.band_torque / p.i3 - nu * x[7];
+                let u5dot = band_torque / p.i3 - nu * x[7];
                 eq40::xdot_as_printed(self.model, x, p, u5dot)
             }
             ModelKind::Eq40Corrected => {
-                let u5dot = self.band_torque / p.i3 - nu * x[7];
+                let u5dot = band_torque / p.i3 - nu * x[7];
                 eq40::Corrected::shared()?.xdot(self.model, x, p, u5dot)
             }
         };
@@ -305,7 +330,7 @@ impl<'a, M: TopModel + ?Sized> Rhs<'a, M> {
         diagnose(self.model, x, &self.cfg.params).to_string()
     }
 
-    /// Contact force at `x` in the full model (for both model kinds: the
+    /// Contact force at `x` in the full model (for every model kind: the
     /// force the rolling constraint needs at that state).
     fn contact(&self, x: &[f64; 8]) -> Option<ContactForce> {
         if let Some((cx, c)) = self.cache.get()
@@ -324,7 +349,7 @@ impl<'a, M: TopModel + ?Sized> Rhs<'a, M> {
         let xd = match self.last_xdot.get() {
             Some((lx, xd)) if lx == *x => xd,
             _ => {
-                let tau = self.band_torque - nu * p.i3 * x[7];
+                let tau = self.band_torque.get() - nu * p.i3 * x[7];
                 self.model.xdot(x, p, tau)
             }
         };
@@ -332,6 +357,105 @@ impl<'a, M: TopModel + ?Sized> Rhs<'a, M> {
             return None;
         }
         Some(contact_force(self.model, x, p, [xd[5], xd[6], xd[7]]))
+    }
+
+    /// Band edges of a segment: (r3 edge, its direction, r4 edge, its
+    /// direction). A segment inside leaves through r3 - δ downwards or
+    /// r4 + δ upwards; one outside enters through r4 - δ downwards or
+    /// r3 + δ upwards.
+    fn band_edges(&self, inside: bool) -> (f64, Direction, f64, Direction) {
+        let (r3, r4) = self
+            .cfg
+            .powered
+            .map_or((f64::NAN, f64::NAN), |pw| (pw.r3, pw.r4));
+        let dl = BAND_HYSTERESIS_CM;
+        if inside {
+            (r3 - dl, Direction::Falling, r4 + dl, Direction::Rising)
+        } else {
+            (r3 + dl, Direction::Rising, r4 - dl, Direction::Falling)
+        }
+    }
+}
+
+impl<M: TopModel + ?Sized> Problem<8> for TopProblem<'_, M> {
+    type Mode = bool;
+    type Event = TopEvent;
+
+    /// Inside the torque band or not, from r at the start (on an edge, from
+    /// the direction r moves); afterwards only the band events change it,
+    /// each crossing to the other side of the current state.
+    fn initial_mode(&self, _t: f64, x: &[f64; 8]) -> bool {
+        self.cfg.powered.is_some_and(|pw| {
+            let r = radius(x);
+            let rate = radial_rate(self.model, self.cfg, x);
+            (r > pw.r3 || (r == pw.r3 && rate > 0.0)) && (r < pw.r4 || (r == pw.r4 && rate < 0.0))
+        })
+    }
+
+    fn begin_segment(&self, inside: bool) {
+        self.band_torque.set(match self.cfg.powered {
+            Some(pw) if inside => pw.torque,
+            _ => 0.0,
+        });
+        self.cache.set(None);
+        self.last_xdot.set(None);
+    }
+
+    #[inline]
+    fn rhs(&self, _inside: bool, _t: f64, x: &[f64; 8]) -> Result<[f64; 8], String> {
+        self.eval(x)
+    }
+
+    fn events(&self, inside: bool) -> Vec<EventDef<TopEvent>> {
+        let ev = |id, direction, terminal| EventDef {
+            id,
+            direction,
+            terminal,
+        };
+        let mut v = vec![
+            ev(TopEvent::Fell, Direction::Rising, true),
+            ev(TopEvent::LostContact, Direction::Falling, true),
+            ev(TopEvent::Slip, Direction::Rising, self.cfg.slip_terminal),
+        ];
+        if self.cfg.powered.is_some() {
+            let (_, d3, _, d4) = self.band_edges(inside);
+            v.push(ev(TopEvent::BandR3, d3, true));
+            v.push(ev(TopEvent::BandR4, d4, true));
+        }
+        v
+    }
+
+    #[inline]
+    fn event_value(&self, inside: bool, id: TopEvent, _t: f64, x: &[f64; 8]) -> f64 {
+        match id {
+            TopEvent::Fell => self.cos_fall - crate::math::cos(x[2]) * crate::math::cos(x[3]),
+            TopEvent::LostContact => self.contact(x).map_or(f64::NAN, |c| c.normal),
+            TopEvent::Slip => self
+                .contact(x)
+                .map_or(f64::NAN, |c| c.friction - self.cfg.mu_s * c.normal),
+            TopEvent::BandR3 => radius(x) - self.band_edges(inside).0,
+            TopEvent::BandR4 => radius(x) - self.band_edges(inside).2,
+        }
+    }
+
+    fn transition(&self, inside: bool, id: TopEvent, _t: f64, _x: &[f64; 8]) -> Transition<bool> {
+        match id {
+            TopEvent::Fell | TopEvent::LostContact | TopEvent::Slip => Transition::Stop,
+            // a band event crosses to the other side of this segment's state
+            TopEvent::BandR3 | TopEvent::BandR4 => Transition::Switch(!inside),
+        }
+    }
+}
+
+/// The event kind a report shows for a located top event in a segment
+/// inside (or outside) the band.
+fn event_kind(id: TopEvent, inside: bool) -> EventKind {
+    match id {
+        TopEvent::Fell => EventKind::Fell,
+        TopEvent::LostContact => EventKind::LostContact,
+        TopEvent::Slip => EventKind::Slip,
+        TopEvent::BandR3 | TopEvent::BandR4 if inside => EventKind::BandExit,
+        TopEvent::BandR3 | TopEvent::BandR4 => EventKind::BandEnter,
     }
 }
 
@@ -350,7 +474,8 @@ pub fn simulate<M: TopModel + ?Sized>(
 
 /// Simulates from `x0` over `[0, duration]`, handing each row to `sink` as
 /// it is computed (nothing is stored: for sweeps). The returned trajectory
-/// has no rows.
+/// has no rows. The run is the generic driver ([`crate::driver::drive`])
+/// with the top as its problem.
 pub fn simulate_into<M: TopModel + ?Sized>(
     model: &M,
     x0: [f64; 8],
@@ -383,201 +508,65 @@ pub fn simulate_into<M: TopModel + ?Sized>(
         ));
     }
     let p = cfg.params;
-    // the fall event compares cos(tilt) = cos q3 cos q4 with cos(limit)
-    // (the same crossing as tilt = limit, without an acos per step)
-    let cos_fall = cfg.fall_limit_deg.to_radians().cos();
-    let mut icfg = Config::new(cfg.method, Tolerances::scalar(cfg.rtol, cfg.atol));
-    icfg.max_steps = cfg.max_steps;
-    let requested: Option<Vec<f64>> = match &cfg.output {
-        Output::Steps => None,
-        Output::At(ts) => Some(ts.clone()),
-        Output::Grid(dt) => {
-            if !(dt.is_finite() && *dt > 0.0) {
-                return Err(SimError::Invalid(format!(
-                    "the grid step must be positive, got {dt}"
-                )));
-            }
-            let n = (duration / dt - 1e-9).floor() as usize;
-            let mut v: Vec<f64> = (0..=n).map(|k| k as f64 * dt).collect();
-            v.push(duration);
-            Some(v)
-        }
+    let problem = TopProblem::new(model, cfg, 0.0);
+    let dcfg = DriveConfig {
+        method: cfg.method,
+        rtol: cfg.rtol,
+        atol: cfg.atol,
+        max_steps: cfg.max_steps,
+        output: cfg.output.clone(),
     };
-    if let Some(ts) = &requested
-        && let Some(bad) = ts.iter().find(|t| !(**t >= 0.0 && **t <= duration))
-    {
-        return Err(SimError::Invalid(format!(
-            "output time {bad} is outside the run [0, {duration}]"
-        )));
-    }
     let mut events: Vec<Event> = Vec::new();
-    let mut stats = Stats::default();
-    let mut t = 0.0;
-    let mut x = x0;
-    let mut segments = 0usize;
-    let mut end = End::Finished;
-    // Inside the torque band or not. Set from r at the start (on an edge,
-    // from the direction r moves), then only by the band events: each one
-    // crosses to the other side of the current state.
-    let mut inside = cfg.powered.is_some_and(|pw| {
-        let r = radius(&x);
-        let rate = radial_rate(model, cfg, &x);
-        (r > pw.r3 || (r == pw.r3 && rate > 0.0)) && (r < pw.r4 || (r == pw.r4 && rate < 0.0))
-    });
-    loop {
-        segments += 1;
-        let band_torque = match cfg.powered {
-            Some(pw) if inside => pw.torque,
-            _ => 0.0,
-        };
-        let rhs = Rhs::new(model, cfg, band_torque);
-        // a model that cannot be evaluated at the start is reported as such,
-        // before any event function sees it
-        rhs.eval(&x).map_err(|cause| IntegrateError::Model {
-            t,
-            x: x.to_vec(),
-            cause,
-        })?;
-        let mut sys = |_t: f64, x: &[f64; 8]| rhs.eval(x);
-        let fall_ev = ClosureEvent::new("fell", Direction::Rising, true, |_t, x: &[f64; 8]| {
-            cos_fall - crate::math::cos(x[2]) * crate::math::cos(x[3])
-        });
-        let contact_ev = ClosureEvent::new(
-            "lost_contact",
-            Direction::Falling,
-            true,
-            |_t, x: &[f64; 8]| rhs.contact(x).map_or(f64::NAN, |c| c.normal),
-        );
-        let slip_ev = ClosureEvent::new(
-            "slip",
-            Direction::Rising,
-            cfg.slip_terminal,
-            |_t, x: &[f64; 8]| {
-                rhs.contact(x)
-                    .map_or(f64::NAN, |c| c.friction - cfg.mu_s * c.normal)
-            },
-        );
-        let (r3, r4) = cfg
-            .powered
-            .map_or((f64::NAN, f64::NAN), |pw| (pw.r3, pw.r4));
-        // leave the band through r3 - δ downwards or r4 + δ upwards; enter
-        // it through r4 - δ downwards or r3 + δ upwards
-        let dl = BAND_HYSTERESIS_CM;
-        let (e3, d3, e4, d4) = if inside {
-            (r3 - dl, Direction::Falling, r4 + dl, Direction::Rising)
-        } else {
-            (r3 + dl, Direction::Rising, r4 - dl, Direction::Falling)
-        };
-        let r3_ev = ClosureEvent::new("band_r3", d3, true, move |_t, x: &[f64; 8]| radius(x) - e3);
-        let r4_ev = ClosureEvent::new("band_r4", d4, true, move |_t, x: &[f64; 8]| radius(x) - e4);
-        let mut evs: Vec<&dyn EventFn<8>> = vec![&fall_ev, &contact_ev, &slip_ev];
-        if cfg.powered.is_some() {
-            evs.push(&r3_ev);
-            evs.push(&r4_ev);
-        }
-        icfg.output = match &requested {
-            None => Output::Steps,
-            Some(ts) => Output::At(ts.iter().copied().filter(|&s| s >= t).collect()),
-        };
-        let first_segment = segments == 1;
-        let mut skip_first = requested.is_none() && !first_segment;
-        let mut observer = |tt: f64, xx: &[f64; 8]| {
-            // a restarted segment's first row repeats the previous segment's last
-            if skip_first {
-                skip_first = false;
-                return;
-            }
-            // the contact force is cached: the contact and slip events at this
-            // step end ask for the same state
-            let c = rhs.contact(xx);
+    let out = drive(&problem, x0, duration, &dcfg, &mut |inside, e| match e {
+        Emit::Row { t, x } => {
+            // the contact force is cached: the contact and slip events at
+            // this step end ask for the same state
+            let c = problem.contact(x);
             sink(Row {
-                t: tt,
-                x: *xx,
+                t,
+                x: *x,
                 fn_: c.map_or(f64::NAN, |c| c.normal),
                 ff: c.map_or(f64::NAN, |c| c.friction),
                 energy: if cfg.energy {
-                    model.energy(xx, &p)
+                    model.energy(x, &p)
                 } else {
                     f64::NAN
                 },
             });
-        };
-        let out = integrate(&mut sys, t, x, duration, &icfg, &evs, &mut observer)?;
-        stats.accepted += out.stats.accepted;
-        stats.rejected += out.stats.rejected;
-        stats.evaluations += out.stats.evaluations;
-        for h in &out.events {
-            let kind = match h.name.as_str() {
-                "fell" => EventKind::Fell,
-                "lost_contact" => EventKind::LostContact,
-                "slip" => EventKind::Slip,
-                // a band event crosses to the other side of this segment's
-                // state (the events' directions say so)
-                _ if inside => EventKind::BandExit,
-                _ => EventKind::BandEnter,
-            };
+        }
+        Emit::Event { id, t, x } => {
+            let kind = event_kind(id, inside);
             let detail = match kind {
                 EventKind::Fell => format!(
                     "tilt {:.2} deg > {:.2} deg",
-                    tilt(&h.x).to_degrees(),
+                    tilt(x).to_degrees(),
                     cfg.fall_limit_deg
                 ),
                 EventKind::LostContact => "normal force fell below zero".to_string(),
                 EventKind::Slip => {
-                    let c = rhs.contact(&h.x);
+                    let c = problem.contact(x);
                     format!(
                         "Ff/Fn = {:.4} > mu_s = {}",
                         c.map_or(f64::NAN, |c| c.ratio()),
                         cfg.mu_s
                     )
                 }
-                EventKind::BandEnter | EventKind::BandExit => format!("r = {:.6} cm", radius(&h.x)),
+                EventKind::BandEnter | EventKind::BandExit => format!("r = {:.6} cm", radius(x)),
             };
-            events.push(Event {
-                t: h.t,
-                kind,
-                detail,
-            });
+            events.push(Event { t, kind, detail });
         }
-        t = out.t;
-        x = out.x;
-        match out.stop {
-            Stop::Finished => break,
-            Stop::Event { index, .. } => {
-                let name = evs[index].name();
-                match name {
-                    "fell" => {
-                        end = End::Stopped(EventKind::Fell);
-                        break;
-                    }
-                    "lost_contact" => {
-                        end = End::Stopped(EventKind::LostContact);
-                        break;
-                    }
-                    "slip" => {
-                        end = End::Stopped(EventKind::Slip);
-                        break;
-                    }
-                    _ => {
-                        // the last recorded event is this band crossing
-                        if let Some(e) = events.last() {
-                            inside = e.kind == EventKind::BandEnter;
-                        }
-                        if t >= duration {
-                            break;
-                        }
-                    }
-                }
-            }
-        }
-    }
+    })?;
+    let end = match out.end {
+        DriveEnd::Finished => End::Finished,
+        DriveEnd::Stopped(id) => End::Stopped(event_kind(id, out.mode)),
+    };
     Ok(Trajectory {
         rows: Vec::new(),
         events,
         end,
-        t_end: t,
-        x_end: x,
-        stats,
-        segments,
+        t_end: out.t,
+        x_end: out.x,
+        stats: out.stats,
+        segments: out.segments,
     })
 }
