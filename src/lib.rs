@@ -2,6 +2,7 @@
 //! the commands), so that tests and benchmarks can call it directly.
 
 pub mod builtin;
+pub mod systems;
 pub mod cmd;
 pub mod plot;
 pub mod workload;

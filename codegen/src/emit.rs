@@ -275,7 +275,10 @@ pub const UNROLL_MAX: usize = 12;
 /// True for names the emitted functions use for their own locals.
 fn is_local_name(s: &str) -> bool {
     let digits = |t: &str| !t.is_empty() && t.chars().all(|c| c.is_ascii_digit());
-    let pair = |t: &str| t.split_once('_').is_some_and(|(a, b)| digits(a) && digits(b));
+    let pair = |t: &str| {
+        t.split_once('_')
+            .is_some_and(|(a, b)| digits(a) && digits(b))
+    };
     ["x", "p", "inp", "a", "b", "l", "dd", "min_d", "guard"].contains(&s)
         || ["t", "d", "y", "w", "f", "inv_d"]
             .iter()
@@ -289,8 +292,13 @@ fn is_local_name(s: &str) -> bool {
 /// The Rust name a state, parameter or input is bound to in emitted code:
 /// its own name where that is a usable identifier, else `in_<k>`.
 fn binding_name(name: &str, k: usize, taken: &mut std::collections::BTreeSet<String>) -> Ident {
-    let usable = syn::parse_str::<Ident>(name).is_ok() && !is_local_name(name) && !taken.contains(name);
-    let s = if usable { name.to_string() } else { format!("in_{k}") };
+    let usable =
+        syn::parse_str::<Ident>(name).is_ok() && !is_local_name(name) && !taken.contains(name);
+    let s = if usable {
+        name.to_string()
+    } else {
+        format!("in_{k}")
+    };
     taken.insert(s.clone());
     Ident::new(&s, Span::call_site())
 }
@@ -303,8 +311,14 @@ fn model_inputs(model: &Model) -> (Vec<Ident>, Vec<TokenStream>) {
     let mut binds = Vec::new();
     let groups: [(Vec<String>, TokenStream); 3] = [
         (model.state_names(), quote!(x)),
-        (model.params.iter().map(|q| q.name.clone()).collect(), quote!(p)),
-        (model.inputs.iter().map(|q| q.name.clone()).collect(), quote!(inp)),
+        (
+            model.params.iter().map(|q| q.name.clone()).collect(),
+            quote!(p),
+        ),
+        (
+            model.inputs.iter().map(|q| q.name.clone()).collect(),
+            quote!(inp),
+        ),
     ];
     for (group, array) in groups {
         for (k, name) in group.iter().enumerate() {
@@ -334,7 +348,11 @@ enum Entry {
 
 impl Entry {
     fn of(ts: &TokenStream, tape_zero: bool) -> Entry {
-        if tape_zero { Entry::Zero } else { Entry::Code(ts.clone()) }
+        if tape_zero {
+            Entry::Zero
+        } else {
+            Entry::Code(ts.clone())
+        }
     }
 }
 
@@ -374,7 +392,8 @@ fn unrolled_ldlt(upper: &[Vec<Entry>], f: &[Entry]) -> (Vec<TokenStream>, Vec<To
     let mut inv: Vec<TokenStream> = Vec::new();
     for j in 0..n {
         // the pivot
-        let prods: Vec<(Entry, Entry)> = (0..j).map(|k| (l[j][k].clone(), e[j][k].clone())).collect();
+        let prods: Vec<(Entry, Entry)> =
+            (0..j).map(|k| (l[j][k].clone(), e[j][k].clone())).collect();
         let dj = match minus_products(&upper[j][j], &prods) {
             Entry::Code(c) if j == 0 => c,
             Entry::Code(c) => {
@@ -448,7 +467,9 @@ fn unrolled_ldlt(upper: &[Vec<Entry>], f: &[Entry]) -> (Vec<TokenStream>, Vec<To
                 Entry::Code(quote!(#c * #invi))
             }
         };
-        let prods: Vec<(Entry, Entry)> = (i + 1..n).map(|k| (l[k][i].clone(), w[k].clone())).collect();
+        let prods: Vec<(Entry, Entry)> = (i + 1..n)
+            .map(|k| (l[k][i].clone(), w[k].clone()))
+            .collect();
         let id = name(format!("w{i}"));
         let wi = match minus_products(&scaled, &prods) {
             Entry::Code(c) => c,
@@ -570,13 +591,16 @@ pub fn emit_model(model: &Model, tapes: &ModelTapes, opts: &EmitOptions) -> Mode
             k += 1;
         }
     }
-    let f: Vec<Entry> = (0..nu).map(|i| Entry::of(&dy.outputs[k + i], zero_out[k + i])).collect();
+    let f: Vec<Entry> = (0..nu)
+        .map(|i| Entry::of(&dy.outputs[k + i], zero_out[k + i]))
+        .collect();
     let stmts = &dy.stmts;
     let xdot_with = |(solve, w): (Vec<TokenStream>, Vec<TokenStream>)| {
         quote! {
             /// The state derivative ẋ = (q̇, u̇) in one pass, solving M u̇ = f by
             /// LDLᵀ. NaN if M is not positive definite.
             #[inline]
+            #[allow(unused_variables, non_snake_case, clippy::all)]
             pub fn xdot(#sig) -> #xt {
                 #(#stmts)*
                 #(#solve)*
@@ -621,11 +645,13 @@ pub fn emit_model(model: &Model, tapes: &ModelTapes, opts: &EmitOptions) -> Mode
         mrows.push(quote!([#(#cells),*]));
     }
     let ut = array_type(nu);
+    let nu_lit = Literal::usize_unsuffixed(nu);
     let fcells: Vec<TokenStream> = f.iter().map(cell).collect();
     let mass = quote! {
         /// The mass matrix M of M u̇ = f (symmetric; the upper triangle is computed once).
         #[inline]
-        pub fn mass_matrix(#sig) -> [#ut; #nu] {
+        #[allow(unused_variables, non_snake_case, clippy::all)]
+        pub fn mass_matrix(#sig) -> [#ut; #nu_lit] {
             #(#stmts)*
             #(#mstmts)*
             [#(#mrows),*]
@@ -634,6 +660,7 @@ pub fn emit_model(model: &Model, tapes: &ModelTapes, opts: &EmitOptions) -> Mode
     let forcing = quote! {
         /// The forcing vector f of M u̇ = f.
         #[inline]
+        #[allow(unused_variables, non_snake_case, clippy::all)]
         pub fn forcing(#sig) -> #ut {
             #(#stmts)*
             [#(#fcells),*]
@@ -649,6 +676,7 @@ pub fn emit_model(model: &Model, tapes: &ModelTapes, opts: &EmitOptions) -> Mode
         outs.push(quote! {
             #[doc = #doc]
             #[inline]
+            #[allow(unused_variables, non_snake_case, clippy::all)]
             pub fn #id(#sig) -> #ot { #(#bs)* [#(#bo),*] }
         });
     }
@@ -661,8 +689,16 @@ pub fn emit_model(model: &Model, tapes: &ModelTapes, opts: &EmitOptions) -> Mode
 
 fn model_consts(model: &Model) -> TokenStream {
     let nl = |v: usize| Literal::usize_unsuffixed(v);
-    let (n, nq, nu) = (nl(model.n_state()), nl(model.n_coordinates), nl(model.n_speeds()));
-    let (np, ni, no) = (nl(model.params.len()), nl(model.inputs.len()), nl(model.outputs.len()));
+    let (n, nq, nu) = (
+        nl(model.n_state()),
+        nl(model.n_coordinates),
+        nl(model.n_speeds()),
+    );
+    let (np, ni, no) = (
+        nl(model.params.len()),
+        nl(model.inputs.len()),
+        nl(model.outputs.len()),
+    );
     let name = &model.name;
     let doc = &model.doc;
     let state = model.state_names();
@@ -781,7 +817,14 @@ pub fn model_module(model: &Model, opts: &EmitOptions) -> Result<(TokenStream, S
     let t2 = std::time::Instant::now();
     let code = emit_model(model, &tapes, opts);
     let ty = Ident::new(&camel_case(&model.name), Span::call_site());
-    let doc = format!(" {}", if model.doc.is_empty() { &model.name } else { &model.doc });
+    let doc = format!(
+        " {}",
+        if model.doc.is_empty() {
+            &model.name
+        } else {
+            &model.doc
+        }
+    );
     let imp = system_impl(model, &quote!(#ty), &quote!(self));
     let items = &code.items;
     let tokens = quote! {
@@ -936,7 +979,8 @@ pub fn generate_expr_spanned(e: &syn::Expr, opts: &EmitOptions) -> Result<Genera
     let t1 = std::time::Instant::now();
     let model_err = |t| GenError::Model(ModelError::from(t));
     let tapes = model.tapes().map_err(model_err)?;
-    let surface = Tape::build(&model.graph, &model.tape_inputs(), &out.surface).map_err(model_err)?;
+    let surface =
+        Tape::build(&model.graph, &model.tape_inputs(), &out.surface).map_err(model_err)?;
     let cse_ms = t1.elapsed().as_secs_f64() * 1e3;
 
     let t2 = std::time::Instant::now();

@@ -102,7 +102,7 @@ pub struct Equations {
 }
 
 /// What can go wrong in [`derive`].
-#[derive(Debug, thiserror::Error, PartialEq)]
+#[derive(Debug, Clone, thiserror::Error, PartialEq)]
 pub enum KaneError {
     /// The constraint count differs from the dependent-speed count.
     #[error("{constraints} constraints for {dependent} dependent speeds")]

@@ -29,6 +29,7 @@ pub mod frame;
 pub mod kane;
 pub mod model;
 pub mod top;
+pub mod systems;
 pub mod linearize;
 pub mod paper;
 pub mod sample;

@@ -1,0 +1,364 @@
+//! The built-in systems by name, compiled or on the tape, behind one type.
+//!
+//! `top` is the paper's top (its own commands: torque band, eq. (40), the
+//! paper); every other system goes through the generic path: a
+//! [`kanegen_runtime::System`] of its state size, compiled by `build.rs`
+//! (`rolling_disk`, `pendulum:1` to `pendulum:4`) or derived now and run on
+//! the tape (`pendulum:N` for any other N up to 20, or any system with
+//! `--tape`). The state size is a const generic of the runtime, so a
+//! system chosen at run time is held as [`DynSystem`], one variant per
+//! supported size, and [`with_system!`] runs generic code on it.
+
+use kanegen_codegen::model::Model;
+use kanegen_codegen::systems;
+use kanegen_runtime::{System, SystemInfo, TapeSystem};
+
+use crate::cmd::CliError;
+
+/// The generated modules of the compiled systems (`build.rs`).
+#[allow(missing_docs)]
+pub mod generated {
+    pub mod rolling_disk {
+        include!(concat!(env!("OUT_DIR"), "/rolling_disk.rs"));
+    }
+    pub mod pendulum_1 {
+        include!(concat!(env!("OUT_DIR"), "/pendulum_1.rs"));
+    }
+    pub mod pendulum_2 {
+        include!(concat!(env!("OUT_DIR"), "/pendulum_2.rs"));
+    }
+    pub mod pendulum_3 {
+        include!(concat!(env!("OUT_DIR"), "/pendulum_3.rs"));
+    }
+    pub mod pendulum_4 {
+        include!(concat!(env!("OUT_DIR"), "/pendulum_4.rs"));
+    }
+}
+
+/// Largest pendulum the command line runs (its state, 2(N + 1), must be a
+/// size [`DynSystem`] has).
+pub const PENDULUM_CLI_MAX: usize = 20;
+
+/// State sizes a system chosen at run time may have: 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30, 32, 34, 36, 38, 40, 42.
+pub const SIZES: [usize; 27] = [
+    1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30, 32, 34, 36, 38, 40,
+    42,
+];
+
+/// A system of any supported state size.
+pub enum DynSystem {
+    /// 1 states.
+    S1(Box<dyn System<1> + Send + Sync>),
+    /// 2 states.
+    S2(Box<dyn System<2> + Send + Sync>),
+    /// 3 states.
+    S3(Box<dyn System<3> + Send + Sync>),
+    /// 4 states.
+    S4(Box<dyn System<4> + Send + Sync>),
+    /// 5 states.
+    S5(Box<dyn System<5> + Send + Sync>),
+    /// 6 states.
+    S6(Box<dyn System<6> + Send + Sync>),
+    /// 7 states.
+    S7(Box<dyn System<7> + Send + Sync>),
+    /// 8 states.
+    S8(Box<dyn System<8> + Send + Sync>),
+    /// 9 states.
+    S9(Box<dyn System<9> + Send + Sync>),
+    /// 10 states.
+    S10(Box<dyn System<10> + Send + Sync>),
+    /// 11 states.
+    S11(Box<dyn System<11> + Send + Sync>),
+    /// 12 states.
+    S12(Box<dyn System<12> + Send + Sync>),
+    /// 14 states.
+    S14(Box<dyn System<14> + Send + Sync>),
+    /// 16 states.
+    S16(Box<dyn System<16> + Send + Sync>),
+    /// 18 states.
+    S18(Box<dyn System<18> + Send + Sync>),
+    /// 20 states.
+    S20(Box<dyn System<20> + Send + Sync>),
+    /// 22 states.
+    S22(Box<dyn System<22> + Send + Sync>),
+    /// 24 states.
+    S24(Box<dyn System<24> + Send + Sync>),
+    /// 26 states.
+    S26(Box<dyn System<26> + Send + Sync>),
+    /// 28 states.
+    S28(Box<dyn System<28> + Send + Sync>),
+    /// 30 states.
+    S30(Box<dyn System<30> + Send + Sync>),
+    /// 32 states.
+    S32(Box<dyn System<32> + Send + Sync>),
+    /// 34 states.
+    S34(Box<dyn System<34> + Send + Sync>),
+    /// 36 states.
+    S36(Box<dyn System<36> + Send + Sync>),
+    /// 38 states.
+    S38(Box<dyn System<38> + Send + Sync>),
+    /// 40 states.
+    S40(Box<dyn System<40> + Send + Sync>),
+    /// 42 states.
+    S42(Box<dyn System<42> + Send + Sync>),
+}
+
+/// Runs `$body` with `$s` bound to the `&Box<dyn System<$N>>` inside a
+/// [`DynSystem`] and `$N` a const of its state size.
+#[macro_export]
+macro_rules! with_system {
+    ($sys:expr, $s:ident, $N:ident => $body:expr) => {
+        match $sys {
+            DynSystem::S1($s) => {
+                #[allow(dead_code)]
+                const $N: usize = 1;
+                $body
+            }
+            DynSystem::S2($s) => {
+                #[allow(dead_code)]
+                const $N: usize = 2;
+                $body
+            }
+            DynSystem::S3($s) => {
+                #[allow(dead_code)]
+                const $N: usize = 3;
+                $body
+            }
+            DynSystem::S4($s) => {
+                #[allow(dead_code)]
+                const $N: usize = 4;
+                $body
+            }
+            DynSystem::S5($s) => {
+                #[allow(dead_code)]
+                const $N: usize = 5;
+                $body
+            }
+            DynSystem::S6($s) => {
+                #[allow(dead_code)]
+                const $N: usize = 6;
+                $body
+            }
+            DynSystem::S7($s) => {
+                #[allow(dead_code)]
+                const $N: usize = 7;
+                $body
+            }
+            DynSystem::S8($s) => {
+                #[allow(dead_code)]
+                const $N: usize = 8;
+                $body
+            }
+            DynSystem::S9($s) => {
+                #[allow(dead_code)]
+                const $N: usize = 9;
+                $body
+            }
+            DynSystem::S10($s) => {
+                #[allow(dead_code)]
+                const $N: usize = 10;
+                $body
+            }
+            DynSystem::S11($s) => {
+                #[allow(dead_code)]
+                const $N: usize = 11;
+                $body
+            }
+            DynSystem::S12($s) => {
+                #[allow(dead_code)]
+                const $N: usize = 12;
+                $body
+            }
+            DynSystem::S14($s) => {
+                #[allow(dead_code)]
+                const $N: usize = 14;
+                $body
+            }
+            DynSystem::S16($s) => {
+                #[allow(dead_code)]
+                const $N: usize = 16;
+                $body
+            }
+            DynSystem::S18($s) => {
+                #[allow(dead_code)]
+                const $N: usize = 18;
+                $body
+            }
+            DynSystem::S20($s) => {
+                #[allow(dead_code)]
+                const $N: usize = 20;
+                $body
+            }
+            DynSystem::S22($s) => {
+                #[allow(dead_code)]
+                const $N: usize = 22;
+                $body
+            }
+            DynSystem::S24($s) => {
+                #[allow(dead_code)]
+                const $N: usize = 24;
+                $body
+            }
+            DynSystem::S26($s) => {
+                #[allow(dead_code)]
+                const $N: usize = 26;
+                $body
+            }
+            DynSystem::S28($s) => {
+                #[allow(dead_code)]
+                const $N: usize = 28;
+                $body
+            }
+            DynSystem::S30($s) => {
+                #[allow(dead_code)]
+                const $N: usize = 30;
+                $body
+            }
+            DynSystem::S32($s) => {
+                #[allow(dead_code)]
+                const $N: usize = 32;
+                $body
+            }
+            DynSystem::S34($s) => {
+                #[allow(dead_code)]
+                const $N: usize = 34;
+                $body
+            }
+            DynSystem::S36($s) => {
+                #[allow(dead_code)]
+                const $N: usize = 36;
+                $body
+            }
+            DynSystem::S38($s) => {
+                #[allow(dead_code)]
+                const $N: usize = 38;
+                $body
+            }
+            DynSystem::S40($s) => {
+                #[allow(dead_code)]
+                const $N: usize = 40;
+                $body
+            }
+            DynSystem::S42($s) => {
+                #[allow(dead_code)]
+                const $N: usize = 42;
+                $body
+            }
+        }
+    };
+}
+
+/// A built-in system resolved from `--system`.
+pub struct Resolved {
+    /// Its name as given (`pendulum:3`).
+    pub name: String,
+    /// Compiled or on the tape.
+    pub compiled: bool,
+    /// The system.
+    pub system: DynSystem,
+}
+
+impl Resolved {
+    /// Names, sizes and defaults.
+    pub fn info(&self) -> SystemInfo {
+        with_system!(&self.system, s, N => s.info())
+    }
+}
+
+/// The built-in systems' names, for messages.
+pub const NAMES: &str = "top, rolling_disk, pendulum:N (N = 1..20)";
+
+/// The symbolic model of a built-in system other than the top.
+pub fn model(name: &str) -> Result<Model, CliError> {
+    let bad = |why: String| CliError::arg("--system", why);
+    let m = if name == "rolling_disk" {
+        systems::rolling_disk()
+    } else if let Some(n) = name.strip_prefix("pendulum:") {
+        let n: usize = n.parse().map_err(|_| {
+            bad(format!(
+                "`{name}`: expected pendulum:N with N a whole number"
+            ))
+        })?;
+        if !(1..=PENDULUM_CLI_MAX).contains(&n) {
+            return Err(bad(format!(
+                "`{name}`: the pendulum takes 1 to 20 links here"
+            )));
+        }
+        systems::pendulum(n)
+    } else {
+        return Err(bad(format!("unknown system `{name}` (built-ins: {NAMES})")));
+    };
+    m.map_err(|e| bad(e.to_string()))
+}
+
+/// Lowers `model` to a tape system of its size.
+pub fn on_tape(model: &Model) -> Result<DynSystem, CliError> {
+    let err =
+        |e: kanegen_runtime::system::TapeSystemError| CliError::arg("--system", e.to_string());
+    Ok(match model.n_state() {
+        1 => DynSystem::S1(Box::new(TapeSystem::<1>::new(model).map_err(err)?)),
+        2 => DynSystem::S2(Box::new(TapeSystem::<2>::new(model).map_err(err)?)),
+        3 => DynSystem::S3(Box::new(TapeSystem::<3>::new(model).map_err(err)?)),
+        4 => DynSystem::S4(Box::new(TapeSystem::<4>::new(model).map_err(err)?)),
+        5 => DynSystem::S5(Box::new(TapeSystem::<5>::new(model).map_err(err)?)),
+        6 => DynSystem::S6(Box::new(TapeSystem::<6>::new(model).map_err(err)?)),
+        7 => DynSystem::S7(Box::new(TapeSystem::<7>::new(model).map_err(err)?)),
+        8 => DynSystem::S8(Box::new(TapeSystem::<8>::new(model).map_err(err)?)),
+        9 => DynSystem::S9(Box::new(TapeSystem::<9>::new(model).map_err(err)?)),
+        10 => DynSystem::S10(Box::new(TapeSystem::<10>::new(model).map_err(err)?)),
+        11 => DynSystem::S11(Box::new(TapeSystem::<11>::new(model).map_err(err)?)),
+        12 => DynSystem::S12(Box::new(TapeSystem::<12>::new(model).map_err(err)?)),
+        14 => DynSystem::S14(Box::new(TapeSystem::<14>::new(model).map_err(err)?)),
+        16 => DynSystem::S16(Box::new(TapeSystem::<16>::new(model).map_err(err)?)),
+        18 => DynSystem::S18(Box::new(TapeSystem::<18>::new(model).map_err(err)?)),
+        20 => DynSystem::S20(Box::new(TapeSystem::<20>::new(model).map_err(err)?)),
+        22 => DynSystem::S22(Box::new(TapeSystem::<22>::new(model).map_err(err)?)),
+        24 => DynSystem::S24(Box::new(TapeSystem::<24>::new(model).map_err(err)?)),
+        26 => DynSystem::S26(Box::new(TapeSystem::<26>::new(model).map_err(err)?)),
+        28 => DynSystem::S28(Box::new(TapeSystem::<28>::new(model).map_err(err)?)),
+        30 => DynSystem::S30(Box::new(TapeSystem::<30>::new(model).map_err(err)?)),
+        32 => DynSystem::S32(Box::new(TapeSystem::<32>::new(model).map_err(err)?)),
+        34 => DynSystem::S34(Box::new(TapeSystem::<34>::new(model).map_err(err)?)),
+        36 => DynSystem::S36(Box::new(TapeSystem::<36>::new(model).map_err(err)?)),
+        38 => DynSystem::S38(Box::new(TapeSystem::<38>::new(model).map_err(err)?)),
+        40 => DynSystem::S40(Box::new(TapeSystem::<40>::new(model).map_err(err)?)),
+        42 => DynSystem::S42(Box::new(TapeSystem::<42>::new(model).map_err(err)?)),
+        n => {
+            return Err(CliError::arg(
+                "--system",
+                format!("{n} states: not a size this program is built for ({SIZES:?})"),
+            ));
+        }
+    })
+}
+
+/// The compiled system of this name, if there is one.
+pub fn compiled(name: &str) -> Option<DynSystem> {
+    use generated::*;
+    Some(match name {
+        "rolling_disk" => DynSystem::S8(Box::new(rolling_disk::RollingDisk)),
+        "pendulum:1" => DynSystem::S4(Box::new(pendulum_1::Pendulum1)),
+        "pendulum:2" => DynSystem::S6(Box::new(pendulum_2::Pendulum2)),
+        "pendulum:3" => DynSystem::S8(Box::new(pendulum_3::Pendulum3)),
+        "pendulum:4" => DynSystem::S10(Box::new(pendulum_4::Pendulum4)),
+        _ => return None,
+    })
+}
+
+/// Resolves `--system NAME` (not `top`): the compiled system unless
+/// `force_tape` or there is none, else derived now and run on the tape.
+pub fn resolve(name: &str, force_tape: bool) -> Result<Resolved, CliError> {
+    if !force_tape && let Some(system) = compiled(name) {
+        return Ok(Resolved {
+            name: name.into(),
+            compiled: true,
+            system,
+        });
+    }
+    let m = model(name)?;
+    Ok(Resolved {
+        name: name.into(),
+        compiled: false,
+        system: on_tape(&m)?,
+    })
+}
