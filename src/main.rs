@@ -3,8 +3,9 @@
 use clap::{Parser, Subcommand};
 use kanegen::cmd;
 
-/// Kane's-method equations of a top with a spherical tip on a curved surface,
-/// generated, compiled and integrated.
+/// Kane's-method equations of motion, generated, compiled and integrated: the
+/// paper's top with a spherical tip on a curved surface, and any other
+/// built-in system (`kanegen systems`).
 #[derive(Parser, Debug)]
 #[command(name = "kanegen", version, about)]
 struct Cli {
@@ -14,6 +15,8 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// List the built-in systems: states, parameters (defaults) and inputs.
+    Systems(cmd::systems::Args),
     /// Print ẋ for states read from standard input (one per line).
     Xdot(cmd::xdot::Args),
     /// Print the generated Rust module for a surface.
@@ -49,6 +52,7 @@ fn main() {
         }
     };
     let r = match &cli.command {
+        Command::Systems(a) => cmd::systems::run(a),
         Command::Xdot(a) => cmd::xdot::run(a),
         Command::Emit(a) => cmd::emit::run(a),
         Command::Eq40(a) => cmd::eq40::run(a),

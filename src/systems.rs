@@ -109,137 +109,137 @@ pub enum DynSystem {
 macro_rules! with_system {
     ($sys:expr, $s:ident, $N:ident => $body:expr) => {
         match $sys {
-            DynSystem::S1($s) => {
+            $crate::systems::DynSystem::S1($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 1;
                 $body
             }
-            DynSystem::S2($s) => {
+            $crate::systems::DynSystem::S2($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 2;
                 $body
             }
-            DynSystem::S3($s) => {
+            $crate::systems::DynSystem::S3($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 3;
                 $body
             }
-            DynSystem::S4($s) => {
+            $crate::systems::DynSystem::S4($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 4;
                 $body
             }
-            DynSystem::S5($s) => {
+            $crate::systems::DynSystem::S5($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 5;
                 $body
             }
-            DynSystem::S6($s) => {
+            $crate::systems::DynSystem::S6($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 6;
                 $body
             }
-            DynSystem::S7($s) => {
+            $crate::systems::DynSystem::S7($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 7;
                 $body
             }
-            DynSystem::S8($s) => {
+            $crate::systems::DynSystem::S8($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 8;
                 $body
             }
-            DynSystem::S9($s) => {
+            $crate::systems::DynSystem::S9($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 9;
                 $body
             }
-            DynSystem::S10($s) => {
+            $crate::systems::DynSystem::S10($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 10;
                 $body
             }
-            DynSystem::S11($s) => {
+            $crate::systems::DynSystem::S11($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 11;
                 $body
             }
-            DynSystem::S12($s) => {
+            $crate::systems::DynSystem::S12($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 12;
                 $body
             }
-            DynSystem::S14($s) => {
+            $crate::systems::DynSystem::S14($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 14;
                 $body
             }
-            DynSystem::S16($s) => {
+            $crate::systems::DynSystem::S16($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 16;
                 $body
             }
-            DynSystem::S18($s) => {
+            $crate::systems::DynSystem::S18($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 18;
                 $body
             }
-            DynSystem::S20($s) => {
+            $crate::systems::DynSystem::S20($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 20;
                 $body
             }
-            DynSystem::S22($s) => {
+            $crate::systems::DynSystem::S22($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 22;
                 $body
             }
-            DynSystem::S24($s) => {
+            $crate::systems::DynSystem::S24($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 24;
                 $body
             }
-            DynSystem::S26($s) => {
+            $crate::systems::DynSystem::S26($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 26;
                 $body
             }
-            DynSystem::S28($s) => {
+            $crate::systems::DynSystem::S28($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 28;
                 $body
             }
-            DynSystem::S30($s) => {
+            $crate::systems::DynSystem::S30($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 30;
                 $body
             }
-            DynSystem::S32($s) => {
+            $crate::systems::DynSystem::S32($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 32;
                 $body
             }
-            DynSystem::S34($s) => {
+            $crate::systems::DynSystem::S34($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 34;
                 $body
             }
-            DynSystem::S36($s) => {
+            $crate::systems::DynSystem::S36($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 36;
                 $body
             }
-            DynSystem::S38($s) => {
+            $crate::systems::DynSystem::S38($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 38;
                 $body
             }
-            DynSystem::S40($s) => {
+            $crate::systems::DynSystem::S40($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 40;
                 $body
             }
-            DynSystem::S42($s) => {
+            $crate::systems::DynSystem::S42($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 42;
                 $body

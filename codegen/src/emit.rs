@@ -1038,6 +1038,15 @@ pub fn count_ops(tokens: &TokenStream) -> (usize, usize) {
             }
             syn::visit::visit_expr_unary(self, e);
         }
+        fn visit_expr_call(&mut self, e: &'a syn::ExprCall) {
+            // `path::sin_cos(x)` (EmitOptions::sin_cos) is two operations
+            if let syn::Expr::Path(p) = &*e.func
+                && p.path.segments.last().is_some_and(|s| s.ident == "sin_cos")
+            {
+                self.ops += 2;
+            }
+            syn::visit::visit_expr_call(self, e);
+        }
         fn visit_expr_method_call(&mut self, e: &'a syn::ExprMethodCall) {
             self.ops += if e.method == "sin_cos" { 2 } else { 1 };
             syn::visit::visit_expr_method_call(self, e);
@@ -1140,6 +1149,51 @@ pub fn generate_to(out_dir: &Path, name: &str, surface: &str) -> Result<PathBuf,
         crate::surface::builtin(surface).unwrap_or(surface),
     );
     write_if_changed(out_dir, name, &text)
+}
+
+/// A stand-alone `M w = f` solve of size `n` with the same LDLᵀ the emitted
+/// `xdot` uses: `unrolled` picks the loop-free form (what `xdot` gets up to
+/// [`UNROLL_MAX`] speeds), otherwise the loops over stack arrays. Emits
+/// `pub fn <name>(a: &[f64; n(n+1)/2], f: &[f64; n]) -> [f64; n]` with `a`
+/// the upper triangle packed row by row (`a[0..n]` is row 0 from the
+/// diagonal on, then row 1 from its diagonal, ...). NaN unless M is
+/// positive definite. For benchmarking the two forms against each other.
+pub fn solve_fn(name: &str, n: usize, unrolled: bool) -> TokenStream {
+    assert!(n > 0, "solve_fn: n must be positive");
+    let id = Ident::new(name, Span::call_site());
+    let mut upper: Vec<Vec<Entry>> = vec![vec![Entry::Zero; n]; n];
+    let mut k = 0;
+    for (r, row) in upper.iter_mut().enumerate() {
+        for cell in row.iter_mut().skip(r) {
+            let kl = Literal::usize_unsuffixed(k);
+            *cell = Entry::Code(quote!(a[#kl]));
+            k += 1;
+        }
+    }
+    let f: Vec<Entry> = (0..n)
+        .map(|i| {
+            let il = Literal::usize_unsuffixed(i);
+            Entry::Code(quote!(f[#il]))
+        })
+        .collect();
+    let (st, out) = if unrolled {
+        unrolled_ldlt(&upper, &f)
+    } else {
+        looped_ldlt(&upper, &f)
+    };
+    let (na, nf) = (Literal::usize_unsuffixed(k), Literal::usize_unsuffixed(n));
+    let doc = format!(
+        " M w = f for a {n}×{n} M (upper triangle packed by rows), LDLᵀ {}.",
+        if unrolled { "unrolled" } else { "looped" }
+    );
+    quote! {
+        #[doc = #doc]
+        #[allow(unused_variables, unused_mut, non_snake_case, clippy::all)]
+        pub fn #id(a: &[f64; #na], f: &[f64; #nf]) -> [f64; #nf] {
+            #(#st)*
+            [#(#out),*]
+        }
+    }
 }
 
 #[cfg(test)]

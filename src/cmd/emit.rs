@@ -11,10 +11,42 @@ pub struct Args {
     /// Print one JSON object of timings and sizes instead of the code.
     #[arg(long)]
     pub stats: bool,
+    /// The system: top (default; its surface from --surface), rolling_disk, pendulum:N.
+    #[arg(long, default_value = "top")]
+    pub system: String,
 }
 
 /// Runs the command.
 pub fn run(a: &Args) -> Result<(), CliError> {
+    if a.system != "top" {
+        if a.surface != "bowl" {
+            return Err(CliError::arg("--surface", "only for --system top"));
+        }
+        let t0 = std::time::Instant::now();
+        let model = crate::systems::model(&a.system)?;
+        let derive_ms = t0.elapsed().as_secs_f64() * 1e3;
+        let (tokens, s) = kanegen_codegen::emit::model_module(
+            &model,
+            &kanegen_codegen::emit::EmitOptions::runtime(),
+        )
+        .map_err(|e| CliError::arg("--system", e))?;
+        if a.stats {
+            let j = serde_json::json!({
+                "derive_ms": derive_ms,
+                "cse_ms": s.cse_ms,
+                "emit_ms": s.emit_ms,
+                "ops": s.ops,
+                "temporaries": s.temporaries,
+            });
+            println!("{j}");
+        } else {
+            print!(
+                "{}",
+                kanegen_codegen::emit::pretty_items(&tokens, &format!("model: {}", model.name))
+            );
+        }
+        return Ok(());
+    }
     let g =
         kanegen_codegen::emit::generate(&a.surface).map_err(|e| CliError::arg("--surface", e))?;
     if a.stats {

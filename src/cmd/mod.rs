@@ -8,6 +8,8 @@ pub mod paper;
 pub mod simulate;
 pub mod stability;
 pub mod sweep;
+pub mod system;
+pub mod systems;
 pub mod xdot;
 
 use kanegen_runtime::{TapeTop, TopModel};
@@ -65,6 +67,47 @@ impl Model {
             Model::Tape(t) => t.as_ref(),
         }
     }
+}
+
+/// The top's parameters: Table 1 with `--param name=value` applied (names
+/// m g r1 r2 I1 I3).
+pub fn top_params(specs: &[String]) -> Result<kanegen_runtime::TopParams, CliError> {
+    let mut p = kanegen_runtime::TopParams::paper();
+    let mut seen = std::collections::BTreeSet::new();
+    for spec in specs {
+        let (name, v) = system::assignment(spec)?;
+        if !seen.insert(name.to_string()) {
+            return Err(CliError::arg("--param", format!("`{name}` is given twice")));
+        }
+        let slot = match name {
+            "m" => &mut p.m,
+            "g" => &mut p.g,
+            "r1" => &mut p.r1,
+            "r2" => &mut p.r2,
+            "I1" => &mut p.i1,
+            "I3" => &mut p.i3,
+            "tau" => {
+                return Err(CliError::arg(
+                    "--param",
+                    "tau is the top's input: use --tau (xdot) or --powered (simulate)",
+                ));
+            }
+            _ => {
+                return Err(CliError::arg(
+                    "--param",
+                    format!("`{name}` is not a parameter of the top (parameters: m g r1 r2 I1 I3)"),
+                ));
+            }
+        };
+        if name != "g" && v <= 0.0 {
+            return Err(CliError::arg(
+                "--param",
+                format!("`{spec}`: {name} must be positive"),
+            ));
+        }
+        *slot = v;
+    }
+    Ok(p)
 }
 
 /// Parses a list of numbers separated by commas and/or spaces.

@@ -68,6 +68,14 @@ pub struct Args {
     /// Also draw the trajectory of R (x = q1, y = q2) to this .svg or .png file.
     #[arg(long)]
     pub plot: Option<std::path::PathBuf>,
+    /// The system: top (default), rolling_disk, pendulum:N (`kanegen systems`).
+    /// Other systems take --x0 in their listed state order and --duration.
+    #[arg(long, default_value = "top")]
+    pub system: String,
+    /// Set a parameter (or, for systems other than the top, a constant
+    /// input): name=value, repeatable. The top's: m g r1 r2 I1 I3.
+    #[arg(long = "param", allow_hyphen_values = true)]
+    pub params: Vec<String>,
 }
 
 /// Resolved inputs of a run.
@@ -212,6 +220,7 @@ impl Args {
             ));
         }
         let mu_s = positive("--mu-s", self.mu_s)?;
+        let params = super::top_params(&self.params)?;
         let powered = if self.powered {
             if !(self.r3 >= 0.0 && self.r4 > self.r3 && self.r4.is_finite()) {
                 return Err(CliError::arg("--r3/--r4", "expected 0 <= r3 < r4"));
@@ -236,6 +245,7 @@ impl Args {
             duration,
             cfg: SimConfig {
                 model,
+                params,
                 powered,
                 method,
                 rtol: self.integ.rtol,
@@ -321,8 +331,106 @@ pub fn write_atomic(path: &std::path::Path, text: &[u8], arg: &str) -> Result<()
     Ok(())
 }
 
+/// The options that only the top has, if any is set.
+fn top_only_option(a: &Args) -> Option<&'static str> {
+    let d = (85.0, 0.6, 2.5, 0.09, 60.0, 0.3);
+    [
+        (a.case.is_some(), "--case"),
+        (a.surface != "bowl", "--surface"),
+        (a.powered, "--powered"),
+        (a.torque != d.0, "--torque"),
+        (a.r3 != d.1, "--r3"),
+        (a.r4 != d.2, "--r4"),
+        (a.nu != d.3, "--nu"),
+        (a.model != "full", "--model"),
+        (a.fall_limit != d.4, "--fall-limit"),
+        (a.mu_s != d.5, "--mu-s"),
+        (a.stop_on_slip, "--stop-on-slip"),
+        (a.plot.is_some(), "--plot"),
+    ]
+    .into_iter()
+    .find(|(set, _)| *set)
+    .map(|(_, name)| name)
+}
+
+/// `simulate --system NAME` for a system other than the top.
+fn run_system(a: &Args) -> Result<(), CliError> {
+    if let Some(opt) = top_only_option(a) {
+        return Err(CliError::arg(opt, "only for --system top"));
+    }
+    let r = crate::systems::resolve(&a.system, a.tape)?;
+    let info = r.info();
+    let x0 = match &a.x0 {
+        Some(s) => parse_numbers(s).map_err(|e| CliError::arg("--x0", e))?,
+        None => {
+            return Err(CliError::arg(
+                "--x0",
+                format!("required: the initial state {}", info.state.join(",")),
+            ));
+        }
+    };
+    if x0.len() != info.state.len() {
+        return Err(CliError::arg(
+            "--x0",
+            format!(
+                "expected {} numbers ({}), found {}",
+                info.state.len(),
+                info.state.join(","),
+                x0.len()
+            ),
+        ));
+    }
+    let duration = positive(
+        "--duration",
+        a.duration
+            .ok_or_else(|| CliError::arg("--duration", "required with --system"))?,
+    )?;
+    let values = super::system::values(&info, &a.params)?;
+    let output = super::system::output(a.at.as_deref(), a.grid, duration)?;
+    let spec = super::system::RunSpec {
+        x0,
+        duration,
+        values,
+        drive: kanegen_runtime::driver::DriveConfig {
+            method: a.integ.method()?,
+            rtol: a.integ.rtol,
+            atol: a.integ.atol,
+            output,
+            ..Default::default()
+        },
+    };
+    let t0 = std::time::Instant::now();
+    let mut text = super::system::header(&info);
+    let sum = super::system::simulate(&r, &spec, &mut |row| text.push_str(&row))?;
+    let wall = t0.elapsed();
+    if let Err(e) = &sum.outcome {
+        return Err(CliError(format!("simulation stopped: {e}")));
+    }
+    match &a.out {
+        Some(p) => write_atomic(p, text.as_bytes(), "--out")?,
+        None => {
+            let mut o = std::io::stdout().lock();
+            o.write_all(text.as_bytes())
+                .map_err(|e| CliError(format!("standard output: {e}")))?;
+        }
+    }
+    eprintln!(
+        "kanegen simulate: {} ({}), finished at t = {:.6} s; {} steps, {} evaluations; wall {:.3} s",
+        r.name,
+        super::system::describe(&r),
+        sum.t_end,
+        sum.steps,
+        sum.evaluations,
+        wall.as_secs_f64()
+    );
+    Ok(())
+}
+
 /// Runs the command.
 pub fn run(a: &Args) -> Result<(), CliError> {
+    if a.system != "top" {
+        return run_system(a);
+    }
     let r = a.resolve()?;
     if let Some(p) = &a.plot
         && !matches!(p.extension().and_then(|e| e.to_str()), Some("png" | "svg"))

@@ -2,7 +2,7 @@
 
 use std::io::{BufRead, Write};
 
-use kanegen_runtime::{TopParams, checked_xdot};
+use kanegen_runtime::checked_xdot;
 
 use super::{CliError, Model, fmt17, parse_numbers};
 
@@ -18,6 +18,13 @@ pub struct Args {
     /// Evaluate built-ins on the tape instead of the compiled code.
     #[arg(long)]
     pub tape: bool,
+    /// The system: top (default), rolling_disk, pendulum:N (`kanegen systems`).
+    #[arg(long, default_value = "top")]
+    pub system: String,
+    /// Set a parameter (or, for systems other than the top, a constant
+    /// input): name=value, repeatable. The top's: m g r1 r2 I1 I3.
+    #[arg(long = "param", allow_hyphen_values = true)]
+    pub params: Vec<String>,
 }
 
 /// Reads states (8 numbers a line: q1 q2 q3 q4 q5 u3 u4 u5, spaces or commas)
@@ -28,9 +35,27 @@ pub fn run(a: &Args) -> Result<(), CliError> {
     if !a.tau.is_finite() {
         return Err(CliError::arg("--tau", "expected a finite number"));
     }
+    if a.system != "top" {
+        if a.surface != "bowl" || a.tau != 0.0 {
+            return Err(CliError::arg(
+                if a.surface != "bowl" {
+                    "--surface"
+                } else {
+                    "--tau"
+                },
+                "only for --system top",
+            ));
+        }
+        let r = crate::systems::resolve(&a.system, a.tape)?;
+        let failed = super::system::xdot(&r, &a.params)?;
+        if failed > 0 {
+            return Err(CliError(format!("{failed} line(s) could not be evaluated")));
+        }
+        return Ok(());
+    }
     let model = Model::new(&a.surface, a.tape)?;
     let m = model.get();
-    let p = TopParams::paper();
+    let p = super::top_params(&a.params)?;
     let stdin = std::io::stdin();
     let stdout = std::io::stdout();
     let mut out = std::io::BufWriter::new(stdout.lock());

@@ -1,0 +1,288 @@
+//! `--system NAME` for any built-in system other than the top: parameters
+//! and inputs by name (`--param name=value`), and the generic forms of
+//! `xdot`, `simulate`, `emit` and `sweep` on [`crate::systems`].
+
+use std::io::{BufRead, Write};
+
+use kanegen_runtime::driver::{DriveConfig, SystemRun, simulate_system};
+use kanegen_runtime::integrate::Output;
+use kanegen_runtime::{System, SystemInfo};
+
+use super::{CliError, csv_record, fmt17, parse_numbers};
+use crate::systems::Resolved;
+use crate::with_system;
+
+/// Parameters and constant inputs of a run, from `--param name=value`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Values {
+    /// Parameters, in the system's order.
+    pub params: Vec<f64>,
+    /// Inputs, in the system's order.
+    pub inputs: Vec<f64>,
+}
+
+/// Splits `name=value` with a finite number.
+pub fn assignment(spec: &str) -> Result<(&str, f64), CliError> {
+    let (name, v) = spec
+        .split_once('=')
+        .ok_or_else(|| CliError::arg("--param", format!("`{spec}`: expected name=value")))?;
+    let v: f64 = v
+        .trim()
+        .parse()
+        .ok()
+        .filter(|v: &f64| v.is_finite())
+        .ok_or_else(|| {
+            CliError::arg(
+                "--param",
+                format!("`{spec}`: `{}` is not a finite number", v.trim()),
+            )
+        })?;
+    Ok((name.trim(), v))
+}
+
+/// What `--param` may name in `info`, for messages.
+pub fn param_names(info: &SystemInfo) -> String {
+    let p: Vec<&str> = info.params.iter().map(|q| q.name.as_str()).collect();
+    let i: Vec<&str> = info.inputs.iter().map(|q| q.name.as_str()).collect();
+    if i.is_empty() {
+        format!("parameters: {}", p.join(" "))
+    } else {
+        format!("parameters: {}; inputs: {}", p.join(" "), i.join(" "))
+    }
+}
+
+/// The defaults of `info` with `--param` assignments applied (a parameter
+/// or an input held constant).
+pub fn values(info: &SystemInfo, specs: &[String]) -> Result<Values, CliError> {
+    let mut v = Values {
+        params: info.defaults(),
+        inputs: info.input_defaults(),
+    };
+    let mut seen = std::collections::BTreeSet::new();
+    for spec in specs {
+        let (name, x) = assignment(spec)?;
+        if !seen.insert(name.to_string()) {
+            return Err(CliError::arg("--param", format!("`{name}` is given twice")));
+        }
+        if let Some(k) = info.param_index(name) {
+            v.params[k] = x;
+        } else if let Some(k) = info.input_index(name) {
+            v.inputs[k] = x;
+        } else {
+            return Err(CliError::arg(
+                "--param",
+                format!(
+                    "`{name}` is not a parameter of {} ({})",
+                    info.name,
+                    param_names(info)
+                ),
+            ));
+        }
+    }
+    Ok(v)
+}
+
+/// Parses a state of `info`'s length, in its order.
+pub fn state<const N: usize>(s: &str, info: &SystemInfo) -> Result<[f64; N], String> {
+    let v = parse_numbers(s)?;
+    let got = v.len();
+    v.try_into().map_err(|_| {
+        format!(
+            "expected {N} numbers ({}), found {got}",
+            info.state.join(" ")
+        )
+    })
+}
+
+/// `kanegen xdot --system NAME`: states on standard input in the listed
+/// order, ẋ out, one line each. Returns the number of failed lines.
+pub fn xdot(r: &Resolved, specs: &[String]) -> Result<usize, CliError> {
+    let info = r.info();
+    let vals = values(&info, specs)?;
+    with_system!(&r.system, s, N => xdot_lines::<N>(s.as_ref(), &info, &vals))
+}
+
+fn xdot_lines<const N: usize>(
+    s: &(dyn System<N> + Send + Sync),
+    info: &SystemInfo,
+    vals: &Values,
+) -> Result<usize, CliError> {
+    let stdin = std::io::stdin();
+    let stdout = std::io::stdout();
+    let mut out = std::io::BufWriter::new(stdout.lock());
+    let mut failed = 0usize;
+    for (n, line) in stdin.lock().lines().enumerate() {
+        let line = line.map_err(|e| CliError(format!("standard input: {e}")))?;
+        let t = line.trim();
+        if t.is_empty() || t.starts_with('#') {
+            continue;
+        }
+        let res = state::<N>(t, info).and_then(|x| {
+            let xd = s.xdot(&x, &vals.params, &vals.inputs);
+            if xd.iter().all(|v| v.is_finite()) {
+                Ok(xd)
+            } else {
+                Err(
+                    "the state derivative is not finite (is the mass matrix positive definite?)"
+                        .into(),
+                )
+            }
+        });
+        match res {
+            Ok(xd) => {
+                let v: Vec<String> = xd.iter().map(|v| fmt17(*v)).collect();
+                writeln!(out, "{}", v.join(" "))
+                    .map_err(|e| CliError(format!("standard output: {e}")))?;
+            }
+            Err(e) => {
+                failed += 1;
+                out.flush().ok();
+                eprintln!("kanegen: error: line {}: {e}", n + 1);
+            }
+        }
+    }
+    out.flush()
+        .map_err(|e| CliError(format!("standard output: {e}")))?;
+    Ok(failed)
+}
+
+/// A generic run's settings.
+pub struct RunSpec {
+    /// Initial state (in the listed order).
+    pub x0: Vec<f64>,
+    /// Duration, s.
+    pub duration: f64,
+    /// Parameters and inputs.
+    pub values: Values,
+    /// Integrator settings.
+    pub drive: DriveConfig,
+}
+
+/// How a generic run ended, for reports.
+pub struct RunSummary {
+    /// `finished`, or the error.
+    pub outcome: Result<(), String>,
+    /// Final time.
+    pub t_end: f64,
+    /// Final state.
+    pub x_end: Vec<f64>,
+    /// Accepted steps.
+    pub steps: usize,
+    /// Right-hand-side evaluations.
+    pub evaluations: usize,
+}
+
+/// CSV header of a generic trajectory: t, the state names, the outputs.
+pub fn header(info: &SystemInfo) -> String {
+    let mut h = vec!["t".to_string()];
+    h.extend(info.state.iter().cloned());
+    h.extend(info.output_columns());
+    csv_record(h)
+}
+
+/// Simulates `r` and hands each CSV row (as text) to `sink`.
+pub fn simulate(
+    r: &Resolved,
+    spec: &RunSpec,
+    sink: &mut dyn FnMut(String),
+) -> Result<RunSummary, CliError> {
+    with_system!(&r.system, s, N => simulate_n::<N>(s.as_ref(), spec, sink))
+}
+
+fn simulate_n<const N: usize>(
+    s: &(dyn System<N> + Send + Sync),
+    spec: &RunSpec,
+    sink: &mut dyn FnMut(String),
+) -> Result<RunSummary, CliError> {
+    let x0: [f64; N] = spec.x0.clone().try_into().map_err(|v: Vec<f64>| {
+        CliError::arg("--x0", format!("expected {N} numbers, found {}", v.len()))
+    })?;
+    let mut run = SystemRun::new(s);
+    run.params = spec.values.params.clone();
+    run.inputs = kanegen_runtime::driver::Inputs::Constant(spec.values.inputs.clone());
+    let res = simulate_system(&run, x0, spec.duration, &spec.drive, &mut |row| {
+        let mut v = vec![fmt17(row.t)];
+        v.extend(row.x.iter().map(|x| fmt17(*x)));
+        v.extend(row.outputs.iter().map(|y| {
+            if y.is_finite() {
+                fmt17(*y)
+            } else {
+                String::new()
+            }
+        }));
+        sink(csv_record(v));
+    });
+    Ok(match res {
+        Ok(tr) => RunSummary {
+            outcome: Ok(()),
+            t_end: tr.outcome.t,
+            x_end: tr.outcome.x.to_vec(),
+            steps: tr.outcome.stats.accepted,
+            evaluations: tr.outcome.stats.evaluations,
+        },
+        Err(e) => RunSummary {
+            outcome: Err(e.to_string()),
+            t_end: f64::NAN,
+            x_end: vec![f64::NAN; N],
+            steps: 0,
+            evaluations: 0,
+        },
+    })
+}
+
+/// The output rows of a generic `simulate`: `--at`, `--grid` or every step.
+pub fn output(at: Option<&str>, grid: Option<f64>, duration: f64) -> Result<Output, CliError> {
+    match (at, grid) {
+        (Some(s), _) => {
+            let ts = parse_numbers(s).map_err(|e| CliError::arg("--at", e))?;
+            if ts.is_empty() {
+                return Err(CliError::arg("--at", "expected at least one time"));
+            }
+            if let Some(t) = ts.iter().find(|t| !(**t >= 0.0 && **t <= duration)) {
+                return Err(CliError::arg(
+                    "--at",
+                    format!("time {t} is outside the run [0, {duration}]"),
+                ));
+            }
+            if ts.windows(2).any(|w| w[1] < w[0]) {
+                return Err(CliError::arg("--at", "times must be in increasing order"));
+            }
+            Ok(Output::At(ts))
+        }
+        (None, Some(dt)) if dt.is_finite() && dt > 0.0 => Ok(Output::Grid(dt)),
+        (None, Some(dt)) => Err(CliError::arg(
+            "--grid",
+            format!("expected a positive number, got {dt}"),
+        )),
+        (None, None) => Ok(Output::Steps),
+    }
+}
+
+/// The info of every built-in system, `top` first (the pendulum for N = 1
+/// stands for `pendulum:N`).
+pub fn catalogue() -> Result<Vec<(String, SystemInfo, String)>, CliError> {
+    let top = kanegen_runtime::System::<8>::info(&crate::builtin::Bowl);
+    let mut v = vec![(
+        "top".to_string(),
+        top,
+        "--surface EXPR|bowl|flat|paraboloid; compiled for the built-in surfaces, tape otherwise"
+            .to_string(),
+    )];
+    let disk = crate::systems::resolve("rolling_disk", false)?.info();
+    v.push(("rolling_disk".into(), disk, "compiled".into()));
+    let p = crate::systems::resolve("pendulum:1", false)?.info();
+    v.push((
+        "pendulum:N".into(),
+        p,
+        format!(
+            "N = 1..{}; compiled for N = 1..4, tape otherwise; shown for N = 1",
+            crate::systems::PENDULUM_CLI_MAX
+        ),
+    ));
+    Ok(v)
+}
+
+/// `compiled` or `tape`.
+pub fn describe(r: &Resolved) -> &'static str {
+    if r.compiled { "compiled" } else { "tape" }
+}

@@ -1,0 +1,58 @@
+//! `kanegen systems`: the built-in systems, their states, parameters and
+//! inputs.
+
+use super::CliError;
+
+/// Arguments of `kanegen systems`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// One JSON array instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs the command.
+pub fn run(a: &Args) -> Result<(), CliError> {
+    let cat = super::system::catalogue()?;
+    if a.json {
+        let v: Vec<serde_json::Value> = cat
+            .iter()
+            .map(|(name, info, how)| {
+                serde_json::json!({
+                    "name": name,
+                    "how": how,
+                    "doc": info.doc,
+                    "state": info.state,
+                    "coordinates": info.n_coordinates,
+                    "params": info.params,
+                    "inputs": info.inputs,
+                    "outputs": info.outputs,
+                })
+            })
+            .collect();
+        println!("{}", serde_json::Value::Array(v));
+        return Ok(());
+    }
+    for (name, info, how) in &cat {
+        println!("{name}: {}", info.doc);
+        println!("  {how}");
+        println!("  state: {}", info.state.join(" "));
+        let q = |v: &[kanegen_runtime::QuantityInfo]| {
+            v.iter()
+                .map(|q| format!("{}={} {}", q.name, q.default, q.unit))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        println!("  parameters: {}", q(&info.params));
+        if !info.inputs.is_empty() {
+            println!("  inputs: {}", q(&info.inputs));
+        }
+        let outs: Vec<String> = info
+            .outputs
+            .iter()
+            .map(|o| format!("{} ({})", o.name, o.len))
+            .collect();
+        println!("  outputs: {}", outs.join(", "));
+    }
+    Ok(())
+}
