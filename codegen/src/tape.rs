@@ -25,7 +25,7 @@
 //! ([`crate::emit`]) prints a tape as Rust; [`Tape::eval`] interprets it, so
 //! equations derived at run time are evaluated without compiling anything.
 
-use std::collections::{BTreeMap, HashMap};
+use std::collections::{BTreeMap, BTreeSet, BinaryHeap, HashMap};
 
 use crate::expr::{Func, Graph, Id, Node, Num, SymId};
 
@@ -250,6 +250,33 @@ fn horner(w: &mut Graph, c0: f64, terms: &[(Id, f64)]) -> Id {
     horner(w, c0, &rest)
 }
 
+/// Largest sum (terms) that [`horner`] factors.
+const HORNER_MAX_TERMS: usize = 256;
+/// Largest `terms × factors` of a sum that [`horner`] factors: its work and
+/// the nodes it creates grow like that product (one level per factored
+/// base, every level rewriting the remaining terms), and its recursion
+/// depth like the number of terms.
+const HORNER_MAX_WORK: usize = 1 << 20;
+
+/// Whether the sum `s` is small enough for [`horner`]; larger sums are left
+/// as they are (their products still share pairs in stage 3).
+fn horner_affordable(w: &Graph, s: Id) -> bool {
+    let Node::Add(_, t) = w.node(s) else {
+        return true;
+    };
+    if t.len() > HORNER_MAX_TERMS {
+        return false;
+    }
+    let factors: usize = t
+        .iter()
+        .map(|(a, _)| match w.node(*a) {
+            Node::Mul(f) => f.len(),
+            _ => 1,
+        })
+        .sum();
+    t.len() * factors <= HORNER_MAX_WORK
+}
+
 /// `c·P·sin²a + c·P·cos²a → c·P` for one such pair of terms, if any.
 fn pythagoras(w: &mut Graph, terms: &[(Id, f64)]) -> Option<Vec<(Id, f64)>> {
     for (i, &(t, c)) in terms.iter().enumerate() {
@@ -302,7 +329,12 @@ fn factor_sums(w: &mut Graph, roots: &[Id]) -> Vec<Id> {
             Node::Add(c0, t) => {
                 let terms: Vec<(Id, f64)> =
                     t.iter().map(|(c, k)| (new[c.index()], k.get())).collect();
-                horner(w, c0.get(), &terms)
+                let s = w.add_terms(c0.get(), &terms);
+                if horner_affordable(w, s) {
+                    horner(w, c0.get(), &terms)
+                } else {
+                    s
+                }
             }
             Node::Mul(f) => {
                 // orient sum factors (first term added), so that `x·(a − b)`
@@ -333,6 +365,10 @@ fn factor_sums(w: &mut Graph, roots: &[Id]) -> Vec<Id> {
 // Stage 2: n-ary values with signs, then shared pairs, then instructions.
 
 type VId = u32;
+
+/// Plans (operand lists of products and sums) longer than this share pairs
+/// by [`Lower::share_runs`] rather than by counting all their pairs.
+const LONG_PLAN: usize = 24;
 
 /// Integer powers up to this are products of repeated operands.
 const SMALL_POWER: i32 = 4;
@@ -683,8 +719,29 @@ impl Lower<'_> {
     /// Greedy extraction of the operand pair shared by most products (or
     /// sums), repeated while some pair is shared by two or more: the pair is
     /// computed once and replaces its operands wherever they occur together.
+    ///
+    /// Counting every pair of a plan costs the square of its length, so
+    /// plans longer than [`LONG_PLAN`] first go through [`Lower::share_runs`]
+    /// (adjacent pairs only), and take part here only if that leaves them
+    /// short. Counts are kept in a set ordered by (count, pair), so the
+    /// best pair is the last one; each extraction rewrites only the plans
+    /// that contain the pair.
     fn share_pairs(&mut self, sums: bool, jobs: &[VId]) {
-        let mut counts: BTreeMap<PairKey, usize> = BTreeMap::new();
+        let long: Vec<VId> = jobs
+            .iter()
+            .copied()
+            .filter(|&j| self.plan_len(j) > LONG_PLAN)
+            .collect();
+        if !long.is_empty() {
+            self.share_runs(sums, &long);
+        }
+        let jobs: Vec<VId> = jobs
+            .iter()
+            .copied()
+            .filter(|&j| self.plan_len(j) <= LONG_PLAN)
+            .collect();
+        let mut counts: HashMap<PairKey, usize> = HashMap::new();
+        let mut ranked: BTreeSet<(usize, PairKey)> = BTreeSet::new();
         let mut occurs: HashMap<PairKey, Vec<usize>> = HashMap::new();
         for (ji, &j) in jobs.iter().enumerate() {
             for k in job_keys(self.plan[j as usize].as_deref().unwrap_or(&[])) {
@@ -692,12 +749,30 @@ impl Lower<'_> {
                 occurs.entry(k).or_default().push(ji);
             }
         }
+        for (&k, &n) in &counts {
+            ranked.insert((n, k));
+        }
+        let bump = |counts: &mut HashMap<PairKey, usize>,
+                    ranked: &mut BTreeSet<(usize, PairKey)>,
+                    k: PairKey,
+                    up: bool| {
+            let n = counts.entry(k).or_default();
+            if *n > 0 {
+                ranked.remove(&(*n, k));
+            }
+            if up {
+                *n += 1;
+            } else {
+                *n -= 1;
+            }
+            if *n > 0 {
+                ranked.insert((*n, k));
+            } else {
+                counts.remove(&k);
+            }
+        };
         loop {
-            let best = counts
-                .iter()
-                .filter(|(_, n)| **n >= 2)
-                .max_by(|a, b| a.1.cmp(b.1).then(a.0.cmp(b.0)))
-                .map(|(k, _)| *k);
+            let best = ranked.last().filter(|(n, _)| *n >= 2).map(|(_, k)| *k);
             let Some(key) = best else { break };
             let (a, b) = key;
             let pv = if sums {
@@ -723,22 +798,147 @@ impl Lower<'_> {
                     None => continue,
                 };
                 for k in job_keys(&old) {
-                    if let Some(n) = counts.get_mut(&k) {
-                        *n -= 1;
-                        if *n == 0 {
-                            counts.remove(&k);
-                        }
+                    if counts.contains_key(&k) {
+                        bump(&mut counts, &mut ranked, k, false);
                     }
                 }
                 new.push((pv, flipped));
                 new.sort_unstable();
                 for k in job_keys(&new) {
-                    *counts.entry(k).or_default() += 1;
+                    bump(&mut counts, &mut ranked, k, true);
                     occurs.entry(k).or_default().push(ji);
                 }
                 self.plan[j as usize] = Some(new);
             }
+            if let Some(n) = counts.remove(&key) {
+                ranked.remove(&(n, key));
+            }
+        }
+    }
+
+    fn plan_len(&self, v: VId) -> usize {
+        self.plan[v as usize].as_ref().map_or(0, Vec::len)
+    }
+
+    /// Pair extraction for long plans, in time and memory linear in their
+    /// total length (Re-Pair): each plan is a sequence (sorted at first),
+    /// and only pairs of neighbours are counted, by occurrence. The most
+    /// frequent pair (ties: the greatest) is computed once and replaces
+    /// each of its non-overlapping occurrences in place, where it forms new
+    /// pairs with its neighbours; repeated while some pair occurs twice. A
+    /// run of operands shared by several plans (`a·b·c·d·x`, `a·b·c·d·y`)
+    /// so becomes one chain of products.
+    fn share_runs(&mut self, sums: bool, jobs: &[VId]) {
+        const NONE: u32 = u32::MAX;
+        let mut ent: Vec<Entry> = Vec::new();
+        let mut prv: Vec<u32> = Vec::new();
+        let mut nxt: Vec<u32> = Vec::new();
+        let mut starts: Vec<u32> = Vec::with_capacity(jobs.len());
+        for &j in jobs {
+            let p = self.plan[j as usize].as_deref().unwrap_or(&[]);
+            let s = ent.len() as u32;
+            starts.push(s);
+            for (i, &e) in p.iter().enumerate() {
+                let i = i as u32;
+                ent.push(e);
+                prv.push(if i == 0 { NONE } else { s + i - 1 });
+                nxt.push(if i + 1 == p.len() as u32 {
+                    NONE
+                } else {
+                    s + i + 1
+                });
+            }
+        }
+        let mut alive = vec![true; ent.len()];
+        // occurrences by the position of their left operand; validated when used
+        let mut occurs: HashMap<PairKey, Vec<u32>> = HashMap::new();
+        let mut counts: HashMap<PairKey, u32> = HashMap::new();
+        for p in 0..ent.len() {
+            let q = nxt[p];
+            if q != NONE {
+                let k = pair_key(ent[p], ent[q as usize]);
+                *counts.entry(k).or_default() += 1;
+                occurs.entry(k).or_default().push(p as u32);
+            }
+        }
+        let mut heap: BinaryHeap<(u32, PairKey)> = counts.iter().map(|(&k, &n)| (n, k)).collect();
+        while let Some((n, key)) = heap.pop() {
+            if counts.get(&key) != Some(&n) {
+                continue; // stale
+            }
+            if n < 2 {
+                break;
+            }
             counts.remove(&key);
+            let (a, b) = key;
+            let pv = if sums {
+                self.intern(V::Sum(vec![a, b].into_boxed_slice()))
+            } else {
+                self.intern(V::Prod(vec![a, b].into_boxed_slice()))
+            };
+            let mut list = occurs.remove(&key).unwrap_or_default();
+            list.sort_unstable();
+            list.dedup();
+            let mut changed: Vec<PairKey> = Vec::new();
+            for p in list {
+                let p = p as usize;
+                if !alive[p] || nxt[p] == NONE {
+                    continue;
+                }
+                let q = nxt[p] as usize;
+                let (x, y) = (ent[p], ent[q]);
+                if pair_key(x, y) != key {
+                    continue;
+                }
+                let l = prv[p];
+                let r = nxt[q];
+                let gone = [
+                    (l != NONE).then(|| pair_key(ent[l as usize], x)),
+                    (r != NONE).then(|| pair_key(y, ent[r as usize])),
+                ];
+                for k in gone.into_iter().flatten() {
+                    if let Some(c) = counts.get_mut(&k) {
+                        *c -= 1;
+                        changed.push(k);
+                    }
+                }
+                // a pair subtracted (or divided by) as a whole
+                ent[p] = (pv, x.1 && y.1);
+                alive[q] = false;
+                nxt[p] = r;
+                if r != NONE {
+                    prv[r as usize] = p as u32;
+                }
+                for (s, t) in [(l, p as u32), (p as u32, r)] {
+                    if s != NONE && t != NONE {
+                        let k = pair_key(ent[s as usize], ent[t as usize]);
+                        *counts.entry(k).or_default() += 1;
+                        occurs.entry(k).or_default().push(s);
+                        changed.push(k);
+                    }
+                }
+            }
+            changed.sort_unstable();
+            changed.dedup();
+            for k in changed {
+                match counts.get(&k) {
+                    Some(0) => {
+                        counts.remove(&k);
+                    }
+                    Some(&c) => heap.push((c, k)),
+                    None => {}
+                }
+            }
+        }
+        for (&j, &s) in jobs.iter().zip(&starts) {
+            let mut p = s;
+            let mut out = Vec::new();
+            while p != NONE {
+                out.push(ent[p as usize]);
+                p = nxt[p as usize];
+            }
+            out.sort_unstable();
+            self.plan[j as usize] = Some(out);
         }
     }
 
