@@ -17,24 +17,30 @@
 //!   v_i … v_(i+7) (pair sharing over many products);
 //! - `wide`: one sum of n products `v_i·v_(i+1)·sin(v_i)` over n symbols.
 //!
-//! A child exceeding the limit of [`Tape::build`] prints its error instead.
+//! `input MiB` is the resident memory once the input is built, `peak MiB`
+//! the peak of the whole process. `dag size` is [`dag_size`] (nodes and operands) of all outputs. A child
+//! exceeding the limit of [`Tape::build`] prints its error instead.
 
 use std::process::Command;
 use std::time::Instant;
 
 use kanegen_codegen::expr::{Graph, Id, SymId};
-use kanegen_codegen::tape::Tape;
+use kanegen_codegen::tape::{Tape, dag_size};
 use kanegen_codegen::top::TopModel;
 
 const KINDS: [&str; 5] = ["sin", "sin-surface", "sum", "prod", "wide"];
 const SIZES: [usize; 7] = [50, 100, 200, 400, 800, 1600, 3200];
 
 fn vm_hwm_kib() -> u64 {
+    status_kib("VmHWM:")
+}
+
+fn status_kib(field: &str) -> u64 {
     std::fs::read_to_string("/proc/self/status")
         .ok()
         .and_then(|s| {
             s.lines()
-                .find(|l| l.starts_with("VmHWM:"))
+                .find(|l| l.starts_with(field))
                 .and_then(|l| l.split_whitespace().nth(1)?.parse().ok())
         })
         .unwrap_or(0)
@@ -59,6 +65,7 @@ fn one(kind: &str, n: usize) {
             let out = top.bind_surface(h);
             let inputs = top.inputs();
             let derive = t0.elapsed();
+            print!("{} ", status_kib("VmRSS:"));
             let g = &top.graph;
             let sets = [
                 out.dynamics(),
@@ -77,19 +84,20 @@ fn one(kind: &str, n: usize) {
             let lower = t1.elapsed();
             let all: Vec<Id> = sets.concat();
             print!("{:.1} ", derive.as_secs_f64() * 1e3);
-            (lower, instrs, g.dag_size(&all))
+            (lower, instrs, dag_size(g, &all))
         }
         _ => {
             let mut g = Graph::new();
             let outs = build_plain(&mut g, kind, n);
             let inputs: Vec<SymId> = (0..g.symbol_count() as u32).map(SymId).collect();
+            print!("{} ", status_kib("VmRSS:"));
             print!("{:.1} ", t0.elapsed().as_secs_f64() * 1e3);
             let t1 = Instant::now();
             let t = match Tape::build(&g, &inputs, &outs) {
                 Ok(t) => t,
                 Err(e) => return println!("error: {e}"),
             };
-            (t1.elapsed(), t.op_count(), g.dag_size(&outs))
+            (t1.elapsed(), t.op_count(), dag_size(&g, &outs))
         }
     };
     println!(
@@ -157,8 +165,8 @@ fn main() {
     for kind in kinds {
         println!("{kind}:");
         println!(
-            "{:>6} {:>10} {:>10} {:>8} {:>9} {:>10}",
-            "n", "derive ms", "lower ms", "instrs", "dag nodes", "peak MiB"
+            "{:>6} {:>10} {:>10} {:>8} {:>9} {:>10} {:>9}",
+            "n", "derive ms", "lower ms", "instrs", "dag size", "input MiB", "peak MiB"
         );
         for &n in SIZES.iter().filter(|&&n| n <= max) {
             let out = Command::new(&exe)
@@ -167,14 +175,19 @@ fn main() {
                 .unwrap();
             let text = String::from_utf8_lossy(&out.stdout);
             let f: Vec<&str> = text.split_whitespace().collect();
-            if !out.status.success() || f.len() < 5 {
+            if !out.status.success() || f.len() < 6 {
                 println!("{n:>6} {}", text.trim());
                 continue;
             }
-            let mib = f[4].parse::<f64>().unwrap_or(0.0) / 1024.0;
+            let mib = |s: &str| s.parse::<f64>().unwrap_or(0.0) / 1024.0;
             println!(
-                "{n:>6} {:>10} {:>10} {:>8} {:>9} {:>10.1}",
-                f[0], f[1], f[2], f[3], mib
+                "{n:>6} {:>10} {:>10} {:>8} {:>9} {:>10.1} {:>9.1}",
+                f[1],
+                f[2],
+                f[3],
+                f[4],
+                mib(f[0]),
+                mib(f[5])
             );
         }
     }

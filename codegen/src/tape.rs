@@ -19,6 +19,18 @@
 //!    repeatedly, so `a·b·c` and `a·b·d` share `a·b` and `a·c·d` and `b·c·d`
 //!    share `c·d`.
 //!
+//! Cost: every step is about linear in the size of the DAG (nodes plus
+//! operands), whatever its depth or width. The factoring of step 1 rewrites
+//! the remaining terms once per base it takes out, so it only runs on sums
+//! of at most 256 terms and 2²⁰ terms × factors; counting all pairs in
+//! step 3 costs the square of a plan's length, so plans longer than 24
+//! operands share adjacent pairs instead (Re-Pair: the most frequent pair
+//! replaces its occurrences in place, so a run of operands common to many
+//! plans becomes one chain), and the most-shared pair is kept in ordered
+//! counts updated only for the plans that contain it. No walk recurses
+//! (values nest as deep as the input), and an input larger than
+//! [`MAX_DAG_SIZE`] is an error rather than a long wait.
+//!
 //! Instructions are hash-consed as they are emitted, so anything the steps
 //! above still produce twice is computed once: together this is the
 //! common-subexpression elimination for everything downstream. The emitter
@@ -26,6 +38,7 @@
 //! equations derived at run time are evaluated without compiling anything.
 
 use std::collections::{BTreeMap, BTreeSet, BinaryHeap, HashMap};
+use std::hash::{BuildHasherDefault, Hasher};
 
 use crate::expr::{Func, Graph, Id, Node, Num, SymId};
 
@@ -89,6 +102,31 @@ pub enum TapeError {
     /// An output depends on a symbol that is not among the inputs.
     #[error("expression uses symbol `{0}`, which is not an input")]
     UnboundSymbol(String),
+    /// The outputs' DAG exceeds what the lowering takes on ([`MAX_DAG_SIZE`]):
+    /// its size counts every node and every operand of a sum or product.
+    #[error("expression too large: {size} nodes and operands (limit {limit})")]
+    TooLarge {
+        /// Size of the outputs' DAG.
+        size: usize,
+        /// The limit.
+        limit: usize,
+    },
+}
+
+/// Largest DAG (nodes plus operands of sums and products) that
+/// [`Tape::build`] lowers; its time and memory grow about linearly with this
+/// size (some hundred bytes per unit at the peak).
+pub const MAX_DAG_SIZE: usize = 1 << 25;
+
+/// Nodes plus operands of sums and products reachable from `roots`.
+pub fn dag_size(g: &Graph, roots: &[Id]) -> usize {
+    g.reachable(roots)
+        .iter()
+        .map(|&id| match g.node(id) {
+            Node::Add(_, t) | Node::Mul(t) => 1 + t.len(),
+            _ => 1,
+        })
+        .sum()
 }
 
 /// A lowered set of outputs. See the module documentation.
@@ -106,6 +144,44 @@ pub struct Tape {
     pub outputs: Vec<u32>,
 }
 
+/// A fast hasher for the lowering's private tables (the Fx hash of rustc):
+/// their keys are small integers, none is iterated to order any output.
+#[derive(Default, Clone, Copy)]
+struct FxHasher(u64);
+
+impl FxHasher {
+    fn add(&mut self, w: u64) {
+        self.0 = (self.0.rotate_left(5) ^ w).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+}
+
+impl Hasher for FxHasher {
+    fn write(&mut self, bytes: &[u8]) {
+        for c in bytes.chunks(8) {
+            let mut b = [0u8; 8];
+            b[..c.len()].copy_from_slice(c);
+            self.add(u64::from_le_bytes(b));
+        }
+    }
+    fn write_u8(&mut self, i: u8) {
+        self.add(i.into());
+    }
+    fn write_u32(&mut self, i: u32) {
+        self.add(i.into());
+    }
+    fn write_u64(&mut self, i: u64) {
+        self.add(i);
+    }
+    fn write_usize(&mut self, i: usize) {
+        self.add(i as u64);
+    }
+    fn finish(&self) -> u64 {
+        self.0
+    }
+}
+
+type FxMap<K, V> = HashMap<K, V, BuildHasherDefault<FxHasher>>;
+
 /// Registers of instructions are numbered after inputs and constants; while
 /// building we do not know how many constants there will be, so instruction
 /// registers are provisionally tagged with a high bit and renumbered at the end.
@@ -115,9 +191,9 @@ const INSTR_TAG: u32 = 1 << 31;
 struct Emitter {
     const_base: u32,
     consts: Vec<f64>,
-    const_lookup: HashMap<u64, u32>,
+    const_lookup: FxMap<u64, u32>,
     instrs: Vec<Instr>,
-    instr_lookup: HashMap<((u8, i32), u32, u32), u32>,
+    instr_lookup: FxMap<((u8, i32), u32, u32), u32>,
 }
 
 impl Emitter {
@@ -174,17 +250,18 @@ impl Emitter {
 fn workspace(g: &Graph, roots: &[Id]) -> (Graph, Vec<Id>) {
     let order = g.reachable(roots);
     let mut w = Graph::new();
-    let mut map: HashMap<Id, Id> = HashMap::with_capacity(order.len());
+    let mut map: Vec<Id> = vec![Id(u32::MAX); g.len()];
     for &id in &order {
+        let m = |c: &Id| map[c.index()];
         let n = match g.node(id) {
-            Node::Add(c0, t) => Node::Add(*c0, t.iter().map(|(c, k)| (map[c], *k)).collect()),
-            Node::Mul(f) => Node::Mul(f.iter().map(|(b, e)| (map[b], *e)).collect()),
-            Node::Call(f, a) => Node::Call(*f, map[a]),
+            Node::Add(c0, t) => Node::Add(*c0, t.iter().map(|(c, k)| (m(c), *k)).collect()),
+            Node::Mul(f) => Node::Mul(f.iter().map(|(b, e)| (m(b), *e)).collect()),
+            Node::Call(f, a) => Node::Call(*f, m(a)),
             n => n.clone(),
         };
-        map.insert(id, w.intern_canonical(n));
+        map[id.index()] = w.intern_canonical(n);
     }
-    let roots = roots.iter().map(|r| map[r]).collect();
+    let roots = roots.iter().map(|r| map[r.index()]).collect();
     (w, roots)
 }
 
@@ -403,7 +480,7 @@ struct Lower<'a> {
     inputs: &'a [SymId],
     em: Emitter,
     vals: Vec<V>,
-    lookup: HashMap<V, VId>,
+    lookup: FxMap<V, VId>,
     /// How each value is computed (products and sums after pair extraction).
     plan: Vec<Option<Vec<Entry>>>,
     regs: Vec<Option<u32>>,
@@ -740,9 +817,9 @@ impl Lower<'_> {
             .copied()
             .filter(|&j| self.plan_len(j) <= LONG_PLAN)
             .collect();
-        let mut counts: HashMap<PairKey, usize> = HashMap::new();
+        let mut counts: FxMap<PairKey, usize> = FxMap::default();
         let mut ranked: BTreeSet<(usize, PairKey)> = BTreeSet::new();
-        let mut occurs: HashMap<PairKey, Vec<usize>> = HashMap::new();
+        let mut occurs: FxMap<PairKey, Vec<usize>> = FxMap::default();
         for (ji, &j) in jobs.iter().enumerate() {
             for k in job_keys(self.plan[j as usize].as_deref().unwrap_or(&[])) {
                 *counts.entry(k).or_default() += 1;
@@ -752,7 +829,7 @@ impl Lower<'_> {
         for (&k, &n) in &counts {
             ranked.insert((n, k));
         }
-        let bump = |counts: &mut HashMap<PairKey, usize>,
+        let bump = |counts: &mut FxMap<PairKey, usize>,
                     ranked: &mut BTreeSet<(usize, PairKey)>,
                     k: PairKey,
                     up: bool| {
@@ -851,8 +928,8 @@ impl Lower<'_> {
         }
         let mut alive = vec![true; ent.len()];
         // occurrences by the position of their left operand; validated when used
-        let mut occurs: HashMap<PairKey, Vec<u32>> = HashMap::new();
-        let mut counts: HashMap<PairKey, u32> = HashMap::new();
+        let mut occurs: FxMap<PairKey, Vec<u32>> = FxMap::default();
+        let mut counts: FxMap<PairKey, u32> = FxMap::default();
         for p in 0..ent.len() {
             let q = nxt[p];
             if q != NONE {
@@ -942,52 +1019,82 @@ impl Lower<'_> {
         }
     }
 
-    /// The register of a value, emitting its instructions (operands first).
-    fn reg(&mut self, v: VId) -> u32 {
-        if let Some(r) = self.regs[v as usize] {
+    /// The register of a value, emitting its instructions (operands first,
+    /// each product's multiplications as soon as their operands exist). The
+    /// walk keeps its own stack: values nest as deep as the input does.
+    fn reg(&mut self, root: VId) -> u32 {
+        if let Some(r) = self.regs[root as usize] {
             return r;
         }
-        let r = match self.vals[v as usize].clone() {
-            V::Leaf(r) => r,
-            V::Un(op, a) => {
-                let a = self.reg(a);
-                self.em.emit(op, a, 0)
-            }
-            V::Pow(a, k) => {
-                let a = self.reg(a);
-                self.em.int_power(a, k)
-            }
-            V::Powf(a, e) => {
-                let a = self.reg(a);
-                let c = self.em.konst(e.get());
-                self.em.emit(Op::Powf, a, c)
-            }
-            V::Prod(e) => {
-                let plan = self.plan[v as usize].clone().unwrap_or_else(|| e.to_vec());
-                let mut num: Option<u32> = None;
-                let mut den: Option<u32> = None;
-                for (x, d) in plan {
-                    let r = self.reg(x);
-                    let acc = if d { &mut den } else { &mut num };
+        let mut stack = vec![self.frame(root)];
+        loop {
+            let f = stack.last_mut().expect("nonempty");
+            if let Some(&(x, d)) = f.operands.get(f.next) {
+                let Some(r) = self.regs[x as usize] else {
+                    let child = self.frame(x);
+                    stack.push(child);
+                    continue;
+                };
+                f.next += 1;
+                if matches!(self.vals[f.v as usize], V::Prod(_)) {
+                    let acc = if d { &mut f.den } else { &mut f.num };
                     *acc = Some(match *acc {
                         Some(p) => self.em.emit(Op::Mul, p, r),
                         None => r,
                     });
+                } else {
+                    f.regs.push((r, d));
                 }
-                match (num, den) {
-                    (Some(n), Some(d)) => self.em.emit(Op::Div, n, d),
-                    (Some(n), None) => n,
-                    (None, Some(d)) => {
-                        let one = self.em.konst(1.0);
-                        self.em.emit(Op::Div, one, d)
-                    }
-                    (None, None) => self.em.konst(1.0),
-                }
+                continue;
             }
-            V::Sum(e) => {
-                let plan = self.plan[v as usize].clone().unwrap_or_else(|| e.to_vec());
-                let mut regs: Vec<(u32, bool)> =
-                    plan.iter().map(|&(x, n)| (self.reg(x), n)).collect();
+            let f = stack.pop().expect("nonempty");
+            let r = self.finish(f);
+            if stack.is_empty() {
+                return r;
+            }
+        }
+    }
+
+    /// A value to emit and its operands (the plan of a product or sum).
+    fn frame(&self, v: VId) -> Frame {
+        let operands = match &self.vals[v as usize] {
+            V::Leaf(_) => Vec::new(),
+            V::Un(_, a) | V::Pow(a, _) | V::Powf(a, _) => vec![(*a, false)],
+            V::Prod(e) | V::Sum(e) => self.plan[v as usize].clone().unwrap_or_else(|| e.to_vec()),
+        };
+        Frame {
+            v,
+            operands,
+            next: 0,
+            num: None,
+            den: None,
+            regs: Vec::new(),
+        }
+    }
+
+    /// Emits a value whose operands all have registers.
+    fn finish(&mut self, f: Frame) -> u32 {
+        let v = f.v;
+        let a = f.regs.first().map_or(0, |x| x.0);
+        let r = match self.vals[v as usize].clone() {
+            V::Leaf(r) => r,
+            V::Un(op, _) => self.em.emit(op, a, 0),
+            V::Pow(_, k) => self.em.int_power(a, k),
+            V::Powf(_, e) => {
+                let c = self.em.konst(e.get());
+                self.em.emit(Op::Powf, a, c)
+            }
+            V::Prod(_) => match (f.num, f.den) {
+                (Some(n), Some(d)) => self.em.emit(Op::Div, n, d),
+                (Some(n), None) => n,
+                (None, Some(d)) => {
+                    let one = self.em.konst(1.0);
+                    self.em.emit(Op::Div, one, d)
+                }
+                (None, None) => self.em.konst(1.0),
+            },
+            V::Sum(_) => {
+                let mut regs = f.regs;
                 // positive operands first, so that subtractions need no unary minus
                 regs.sort_by_key(|x| x.1);
                 let mut acc = regs[0].0;
@@ -1010,10 +1117,31 @@ impl Lower<'_> {
     }
 }
 
+/// A value being emitted by [`Lower::reg`].
+struct Frame {
+    v: VId,
+    /// Operands in plan order (the argument of a unary operation or power).
+    operands: Vec<Entry>,
+    /// Operands done so far.
+    next: usize,
+    /// A product's numerator and denominator so far.
+    num: Option<u32>,
+    den: Option<u32>,
+    /// A sum's (or unary operation's) operand registers so far.
+    regs: Vec<(u32, bool)>,
+}
+
 impl Tape {
     /// Lowers `outputs` with the given input symbols (in register order),
     /// as the module documentation describes. `g` is not changed.
     pub fn build(g: &Graph, inputs: &[SymId], outputs: &[Id]) -> Result<Tape, TapeError> {
+        let size = dag_size(g, outputs);
+        if size > MAX_DAG_SIZE {
+            return Err(TapeError::TooLarge {
+                size,
+                limit: MAX_DAG_SIZE,
+            });
+        }
         let (mut w, roots) = workspace(g, outputs);
         let roots = factor_sums(&mut w, &roots);
         let mut lw = Lower {
@@ -1023,12 +1151,12 @@ impl Tape {
             em: Emitter {
                 const_base: inputs.len() as u32,
                 consts: Vec::new(),
-                const_lookup: HashMap::new(),
+                const_lookup: FxMap::default(),
                 instrs: Vec::new(),
-                instr_lookup: HashMap::new(),
+                instr_lookup: FxMap::default(),
             },
             vals: Vec::new(),
-            lookup: HashMap::new(),
+            lookup: FxMap::default(),
             plan: Vec::new(),
             regs: Vec::new(),
         };
