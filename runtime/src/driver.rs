@@ -17,7 +17,9 @@
 //! [`crate::simulate`] is another client, with its torque band as modes.
 
 use crate::events::{ClosureEvent, Direction, EventFn};
-use crate::integrate::{Config, IntegrateError, Method, Output, Stats, Stop, Tolerances, integrate};
+use crate::integrate::{
+    Config, IntegrateError, Method, Output, Stats, Stop, Tolerances, integrate,
+};
 use crate::system::System;
 
 /// What follows a terminal event.
@@ -190,7 +192,9 @@ pub fn drive<const N: usize, P: Problem<N>>(
     sink: &mut dyn FnMut(P::Mode, Emit<'_, P::Event, N>),
 ) -> Result<DriveOutcome<P::Event, P::Mode, N>, DriveError> {
     if !x0.iter().all(|v| v.is_finite()) {
-        return Err(DriveError::Invalid("the initial state is not finite".into()));
+        return Err(DriveError::Invalid(
+            "the initial state is not finite".into(),
+        ));
     }
     if !(duration.is_finite() && duration > 0.0) {
         return Err(DriveError::Invalid(format!(
@@ -339,7 +343,13 @@ impl<'a, const N: usize, S: System<N> + ?Sized> SystemRun<'a, N, S> {
     }
 
     /// The inputs at (t, x) into `buf`; returns the filled slice.
-    fn inputs_at<'b>(&self, t: f64, x: &[f64; N], buf: &'b mut [f64; MAX_INPUTS], n: usize) -> &'b [f64] {
+    fn inputs_at<'b>(
+        &self,
+        t: f64,
+        x: &[f64; N],
+        buf: &'b mut [f64; MAX_INPUTS],
+        n: usize,
+    ) -> &'b [f64] {
         match &self.inputs {
             Inputs::Constant(v) => {
                 buf[..n].copy_from_slice(&v[..n]);
@@ -374,7 +384,8 @@ impl<'a, const N: usize, S: System<N> + ?Sized> SystemRun<'a, N, S> {
         for (k, o) in info.outputs.iter().enumerate() {
             let start = out.len();
             out.resize(start + o.len, f64::NAN);
-            self.system.output(k, x, &self.params, inp, &mut out[start..]);
+            self.system
+                .output(k, x, &self.params, inp, &mut out[start..]);
         }
     }
 
@@ -491,7 +502,11 @@ pub fn simulate_system<const N: usize, S: System<N> + ?Sized>(
                 outputs: outs.clone(),
             });
         }
-        Emit::Event { id, t, x } => events.push(SystemEvent { index: id, t, x: *x }),
+        Emit::Event { id, t, x } => events.push(SystemEvent {
+            index: id,
+            t,
+            x: *x,
+        }),
     })?;
     Ok(SystemTrajectory { events, outcome })
 }

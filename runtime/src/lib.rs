@@ -18,7 +18,7 @@ pub mod simulate;
 pub mod cases;
 pub mod math;
 
-pub use system::{OutputInfo, QuantityInfo, System, SystemInfo, TapeSystem};
 pub use models::{
     ContactKinematics, EvalError, SurfacePoint, TapeTop, TopModel, TopParams, checked_xdot,
 };
+pub use system::{OutputInfo, QuantityInfo, System, SystemInfo, TapeSystem};

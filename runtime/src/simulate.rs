@@ -15,7 +15,9 @@
 //! the run only if asked.
 
 use crate::contact::{ContactForce, contact_force};
-use crate::driver::{DriveConfig, DriveEnd, DriveError, Emit, EventDef, Problem, Transition, drive};
+use crate::driver::{
+    DriveConfig, DriveEnd, DriveError, Emit, EventDef, Problem, Transition, drive,
+};
 use crate::eq40;
 use crate::events::Direction;
 use crate::integrate::{IntegrateError, Method, Output, Stats};
