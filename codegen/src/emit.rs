@@ -326,7 +326,8 @@ pub struct Generated {
 /// and emits its functions.
 pub fn generate(src: &str) -> Result<Generated, ModelError> {
     let source = crate::surface::builtin(src).unwrap_or(src);
-    let e: syn::Expr = syn::parse_str(source).map_err(|e| ModelError::Surface(e.to_string()))?;
+    let e: syn::Expr =
+        crate::surface::parse_syn(source).map_err(|e| ModelError::Surface(e.to_string()))?;
     generate_expr(&e)
 }
 

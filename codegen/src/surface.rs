@@ -44,15 +44,190 @@ pub fn builtin(name: &str) -> Option<&'static str> {
 const SUPPORTED: &str = "supported: float literals, x, y, + - * /, unary -, parentheses, \
     .sqrt() .powi(n) .powf(c) .sin() .cos() .tan() .exp() .ln() .abs(), and `let` bindings in a block";
 
+/// Longest surface text [`parse_str`] accepts, bytes. The built-in bowl is
+/// about 150.
+pub const MAX_SOURCE_LEN: usize = 10_000;
+
+/// Deepest nesting [`parse_str`] and [`parse_expr`] accept: brackets, runs
+/// of prefix operators, and the constructs syn parses by recursion, counted
+/// on the text before syn sees it (syn recurses once per level and overflows
+/// the stack at a few hundred levels on a 2 MiB thread); and the depth of the
+/// parsed expression tree, which [`parse_expr`] checks without recursion
+/// before lowering it (the lowering recurses once per level).
+pub const MAX_DEPTH: usize = 64;
+
+/// Deepest expression tree [`parse_expr`] lowers: a sum or product of many
+/// terms is a left-leaning chain one level per operator, so this allows long
+/// polynomials (the text limit bounds the rest).
+pub const MAX_TREE_DEPTH: usize = 512;
+
+/// Checks `src` against [`MAX_SOURCE_LEN`] and [`MAX_DEPTH`] without
+/// parsing it (no recursion), so that syn is never handed input deep enough
+/// to overflow the stack. The nesting measure counts, at each point of the
+/// text, the open brackets, the prefix operators and keywords since the last
+/// operand, and the right-associative or recursively parsed tokens (`=`,
+/// `|`, `..`, keywords) since the last `;` in each open bracket. It
+/// over-counts rather than under-counts.
+pub fn check_text(src: &str) -> syn::Result<()> {
+    let here = proc_macro2::Span::call_site();
+    if src.len() > MAX_SOURCE_LEN {
+        return Err(syn::Error::new(
+            here,
+            format!(
+                "the surface expression is {} bytes long; the limit is {MAX_SOURCE_LEN}",
+                src.len()
+            ),
+        ));
+    }
+    // per open bracket: right-associative tokens since its last `;`
+    let mut levels: Vec<usize> = vec![0];
+    let mut sticky = 0usize; // sum of `levels`
+    let mut run = 0usize; // prefix tokens since the last operand
+    let b = src.as_bytes();
+    let mut i = 0;
+    while i < b.len() {
+        let c = b[i];
+        let mut operand = false;
+        let mut prefix = false;
+        let mut right = false;
+        match c {
+            b'(' | b'[' | b'{' => levels.push(0),
+            b')' | b']' | b'}' => {
+                if levels.len() > 1 {
+                    sticky -= levels.pop().unwrap_or(0);
+                }
+                operand = true;
+            }
+            b';' => {
+                if let Some(l) = levels.last_mut() {
+                    sticky -= *l;
+                    *l = 0;
+                }
+                prefix = true;
+            }
+            b'=' | b'|' => right = true,
+            b'.' if b.get(i + 1) == Some(&b'.') => {
+                right = true;
+                i += 1;
+            }
+            _ if c.is_ascii_alphanumeric() || c == b'_' || c >= 0x80 => {
+                let start = i;
+                while i < b.len()
+                    && (b[i].is_ascii_alphanumeric()
+                        || b[i] == b'_'
+                        || b[i] == b'.'
+                        || b[i] >= 0x80)
+                    && !(b[i] == b'.' && !b[start].is_ascii_digit())
+                {
+                    i += 1;
+                }
+                let word = &src[start..i];
+                if KEYWORDS.contains(&word) {
+                    right = true;
+                } else {
+                    operand = true;
+                }
+                i -= 1;
+            }
+            _ if c.is_ascii_whitespace() => {}
+            _ => prefix = true,
+        }
+        if right {
+            if let Some(l) = levels.last_mut() {
+                *l += 1;
+            }
+            sticky += 1;
+        }
+        if operand {
+            run = 0;
+        } else if prefix || right {
+            run += 1;
+        }
+        let depth = levels.len() - 1 + sticky + run;
+        if depth > MAX_DEPTH {
+            return Err(syn::Error::new(
+                here,
+                format!(
+                    "the surface expression nests more than {MAX_DEPTH} levels deep \
+                     (brackets, unary operators, `let`, closures) near byte {i}"
+                ),
+            ));
+        }
+        i += 1;
+    }
+    Ok(())
+}
+
+/// Words syn parses by recursion (or that open a nested parse), counted by
+/// [`check_text`].
+const KEYWORDS: &[&str] = &[
+    "let", "return", "break", "continue", "yield", "become", "box", "move", "async", "await",
+    "static", "const", "unsafe", "if", "else", "match", "while", "for", "loop", "in", "as", "do",
+    "try", "gen", "raw", "ref", "mut", "dyn", "impl", "fn", "where", "type",
+];
+
+/// Parses surface text into a syn expression after [`check_text`].
+pub fn parse_syn(src: &str) -> syn::Result<Expr> {
+    check_text(src)?;
+    syn::parse_str(src)
+}
+
 /// Parses `src` (an expression, a block, or a two-argument closure) into `g`,
-/// with the coordinates as the symbols `x` and `y`.
+/// with the coordinates as the symbols `x` and `y`. Text longer than
+/// [`MAX_SOURCE_LEN`] or nested deeper than [`MAX_DEPTH`] is an error.
 pub fn parse_str(g: &mut Graph, src: &str) -> syn::Result<Id> {
-    let e: Expr = syn::parse_str(src)?;
+    let e: Expr = parse_syn(src)?;
     parse_expr(g, &e)
 }
 
-/// Parses a syn expression (see [`parse_str`]).
+/// The depth of an expression tree, computed with an explicit stack. Only
+/// the constructs [`lower`] descends into are followed; the first level
+/// deeper than `limit` is returned as an error at its span.
+fn check_tree(e: &Expr, limit: usize) -> syn::Result<()> {
+    let mut stack: Vec<(&Expr, usize)> = vec![(e, 1)];
+    while let Some((e, d)) = stack.pop() {
+        if d > limit {
+            return Err(syn::Error::new(
+                e.span(),
+                format!("the surface expression is nested more than {limit} levels deep"),
+            ));
+        }
+        match e {
+            Expr::Paren(p) => stack.push((&p.expr, d + 1)),
+            Expr::Group(p) => stack.push((&p.expr, d + 1)),
+            Expr::Unary(u) => stack.push((&u.expr, d + 1)),
+            Expr::Binary(b) => {
+                stack.push((&b.left, d + 1));
+                stack.push((&b.right, d + 1));
+            }
+            Expr::MethodCall(m) => {
+                stack.push((&m.receiver, d + 1));
+                stack.extend(m.args.iter().map(|a| (a, d + 1)));
+            }
+            Expr::Closure(c) => stack.push((&c.body, d + 1)),
+            Expr::Block(b) => {
+                for s in &b.block.stmts {
+                    match s {
+                        Stmt::Local(l) => {
+                            if let Some(init) = &l.init {
+                                stack.push((&init.expr, d + 1));
+                            }
+                        }
+                        Stmt::Expr(e, _) => stack.push((e, d + 1)),
+                        _ => {}
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
+/// Parses a syn expression (see [`parse_str`]). A tree deeper than
+/// [`MAX_TREE_DEPTH`] is an error at the offending tokens.
 pub fn parse_expr(g: &mut Graph, e: &Expr) -> syn::Result<Id> {
+    check_tree(e, MAX_TREE_DEPTH)?;
     let x = g.var("x");
     let y = g.var("y");
     let mut scope = Scope { names: Vec::new() };
@@ -352,5 +527,71 @@ mod tests {
             let e = parse_str(&mut g, src).unwrap_err().to_string();
             assert!(e.contains(want), "{src}: {e}");
         }
+    }
+
+    /// Input an adversarial user would type: deep brackets, long runs of
+    /// unary operators and of recursively parsed constructs, long chains.
+    /// Each is an error naming the limit, or parses, on a 2 MiB thread (the
+    /// size of a test thread; the main thread has 8 MiB), never a stack
+    /// overflow.
+    #[test]
+    fn deep_and_long_input_is_an_error_not_a_crash() {
+        let n = 2000;
+        let cases: Vec<(String, &str)> = vec![
+            (
+                format!("{}x{}", "(".repeat(n), ")".repeat(n)),
+                "levels deep",
+            ),
+            (format!("{}x", "-".repeat(n)), "levels deep"),
+            (format!("{}x", "- ".repeat(n)), "levels deep"),
+            (format!("{}x", "!".repeat(n)), "levels deep"),
+            (format!("{}x", "&".repeat(n)), "levels deep"),
+            (format!("{}x", "*".repeat(n)), "levels deep"),
+            (format!("{}x", "return ".repeat(n / 2)), "levels deep"),
+            (format!("{}x", "|a| ".repeat(n / 2)), "levels deep"),
+            (format!("x{}", " = x".repeat(n / 2)), "levels deep"),
+            (format!("x{}", " += x".repeat(n / 2)), "levels deep"),
+            (
+                format!("{}x{}", "{".repeat(n), "}".repeat(n)),
+                "levels deep",
+            ),
+            (
+                format!("{}x{}", "[".repeat(n), "]".repeat(n)),
+                "levels deep",
+            ),
+            (format!("{}x", "x + ".repeat(n / 2)), "levels deep"),
+            (format!("x{}", ".sin()".repeat(1000)), "levels deep"),
+            (format!("{}x", "x * ".repeat(3000)), "bytes long"),
+            (format!("{}0", "(-".repeat(n)), "levels deep"),
+            ("x".repeat(MAX_SOURCE_LEN + 1), "bytes long"),
+        ];
+        std::thread::Builder::new()
+            .stack_size(2 << 20)
+            .spawn(move || {
+                for (src, want) in &cases {
+                    let mut g = Graph::new();
+                    let e = parse_str(&mut g, src).unwrap_err().to_string();
+                    assert!(e.contains(want), "{}...: {e}", &src[..40.min(src.len())]);
+                }
+                // what is allowed is lowered without overflow: the deepest
+                // brackets, and a long sum
+                let ok = [
+                    format!(
+                        "{}x{}",
+                        "(".repeat(MAX_DEPTH - 1),
+                        ")".repeat(MAX_DEPTH - 1)
+                    ),
+                    format!("{}x", "-".repeat(MAX_DEPTH - 1)),
+                    format!("x{}", " + x * y".repeat(MAX_TREE_DEPTH - 2)),
+                    format!("x{}", ".sin()".repeat(MAX_TREE_DEPTH - 2)),
+                ];
+                for src in &ok {
+                    let mut g = Graph::new();
+                    assert!(parse_str(&mut g, src).is_ok(), "{}", &src[..40]);
+                }
+            })
+            .unwrap()
+            .join()
+            .unwrap();
     }
 }

@@ -90,3 +90,26 @@ proptest! {
         eval_both(&s);
     }
 }
+
+/// Prefix-like and bracket fragments, repeated: the shapes that make a
+/// recursive parser overflow its stack.
+const DEEP: &[&str] = &[
+    "(", ")", "-", "!", "&", "*", "{", "}", "[", "]", "|a| ", "return ", "x = ", "x + ", ".sin()",
+    "let r = ", ";", "x", "0.5", "..", "if ", "move ", " as f64", "+=",
+];
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
+
+    /// Long random sequences of those fragments, one fragment often
+    /// repeated many times, never crash the parser (the test thread has a
+    /// 2 MiB stack) and are either parsed or rejected with an error.
+    #[test]
+    fn long_deep_strings_never_overflow(
+        parts in proptest::collection::vec((0..DEEP.len(), 1usize..800), 1..6)
+    ) {
+        let src: String = parts.iter().map(|&(i, n)| DEEP[i].repeat(n)).collect();
+        let mut g = Graph::new();
+        let _ = parse_str(&mut g, &src);
+    }
+}
