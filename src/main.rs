@@ -32,7 +32,45 @@ enum Command {
     Bench(cmd::bench::Args),
 }
 
+/// Restores the default action of SIGPIPE (the Rust runtime ignores it), so
+/// that writing to a closed pipe (`kanegen paper | head -1`) ends the
+/// process quietly the way `cat` and `grep` end: killed by the signal, which
+/// the shell reports as status 141 (128 + 13). Without this every `print!`
+/// would panic on the broken pipe.
+#[cfg(unix)]
+fn default_sigpipe() {
+    unsafe extern "C" {
+        fn signal(signum: i32, handler: usize) -> usize;
+    }
+    const SIGPIPE: i32 = 13; // Linux, macOS and the BSDs
+    const SIG_DFL: usize = 0;
+    // SAFETY: called once at the start of main, before any thread exists;
+    // SIG_DFL is a valid disposition for SIGPIPE
+    unsafe {
+        signal(SIGPIPE, SIG_DFL);
+    }
+}
+
+#[cfg(not(unix))]
+fn default_sigpipe() {}
+
+/// clap's error message as one line: its first paragraph (the message and
+/// any list of arguments it names), joined.
+fn one_line(text: &str) -> String {
+    let words: Vec<&str> = text
+        .lines()
+        .take_while(|l| !l.trim().is_empty())
+        .map(str::trim)
+        .collect();
+    if words.is_empty() {
+        "invalid arguments".into()
+    } else {
+        words.join(" ")
+    }
+}
+
 fn main() {
+    default_sigpipe();
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) if !e.use_stderr() => {
@@ -42,9 +80,7 @@ fn main() {
         }
         Err(e) => {
             // clap's message, as one line
-            let text = e.to_string();
-            let first = text.lines().next().unwrap_or("invalid arguments");
-            eprintln!("kanegen: {first}");
+            eprintln!("kanegen: {}", one_line(&e.to_string()));
             std::process::exit(2);
         }
     };
@@ -61,5 +97,37 @@ fn main() {
     if let Err(e) = r {
         eprintln!("kanegen: error: {e}");
         std::process::exit(2);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    /// Every option that takes a value accepts one that begins with `-`
+    /// (`--surface "-0.05*x*x"`, `--at -0`, `--r3 -1`), so a negative number
+    /// or an expression is never mistaken for a flag.
+    #[test]
+    fn every_option_with_a_value_accepts_a_leading_hyphen() {
+        let cli = Cli::command();
+        let mut missing = Vec::new();
+        for sub in cli.get_subcommands() {
+            for arg in sub.get_arguments() {
+                let takes_value = arg.get_action().takes_values();
+                if takes_value && !arg.is_allow_hyphen_values_set() {
+                    missing.push(format!("{} --{}", sub.get_name(), arg.get_id()));
+                }
+            }
+        }
+        assert!(missing.is_empty(), "without allow_hyphen_values: {missing:?}");
+    }
+
+    #[test]
+    fn clap_errors_become_one_line() {
+        assert_eq!(
+            one_line("error: the following required arguments were not provided:\n  --powered\n\nUsage: x\n"),
+            "error: the following required arguments were not provided: --powered"
+        );
     }
 }

@@ -6,7 +6,7 @@ use super::CliError;
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Surface h(x, y): a Rust expression in x and y, or a built-in (bowl, flat, paraboloid).
-    #[arg(long, default_value = "bowl")]
+    #[arg(long, default_value = "bowl", allow_hyphen_values = true)]
     pub surface: String,
     /// Print one JSON object of timings and sizes instead of the code.
     #[arg(long)]

@@ -23,7 +23,7 @@ use crate::plot::{self, Series, SeriesKind};
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Output directory.
-    #[arg(long, default_value = "paper-results")]
+    #[arg(long, default_value = "paper-results", allow_hyphen_values = true)]
     pub out: PathBuf,
     /// Integrator and tolerances.
     #[command(flatten)]

@@ -12,7 +12,7 @@ use super::{CliError, Model, csv_record, fmt17, parse_numbers};
 #[derive(clap::Args, Debug, Clone)]
 pub struct Args {
     /// Table 2 case 1..4 (initial state and duration).
-    #[arg(long, conflicts_with = "x0")]
+    #[arg(long, conflicts_with = "x0", allow_hyphen_values = true)]
     pub case: Option<usize>,
     /// Initial state q1,q2,q3,q4,q5,u3,u4,u5 (cm, rad, rad/s).
     #[arg(long, allow_hyphen_values = true)]
@@ -21,7 +21,7 @@ pub struct Args {
     #[arg(long, allow_hyphen_values = true)]
     pub duration: Option<f64>,
     /// Surface h(x, y): a Rust expression in x and y, or a built-in (bowl, flat, paraboloid).
-    #[arg(long, default_value = "bowl")]
+    #[arg(long, default_value = "bowl", allow_hyphen_values = true)]
     pub surface: String,
     /// Evaluate built-ins on the tape instead of the compiled code.
     #[arg(long)]
@@ -30,25 +30,25 @@ pub struct Args {
     #[arg(long)]
     pub powered: bool,
     /// Torque constant in the band, dyne cm.
-    #[arg(long, default_value_t = 85.0, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = 85.0, allow_hyphen_values = true, requires = "powered")]
     pub torque: f64,
     /// Inner radius of the torque band, cm.
-    #[arg(long, default_value_t = 0.6, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = 0.6, allow_hyphen_values = true, requires = "powered")]
     pub r3: f64,
     /// Outer radius of the torque band, cm.
-    #[arg(long, default_value_t = 2.5, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = 2.5, allow_hyphen_values = true, requires = "powered")]
     pub r4: f64,
     /// Aerodynamic drag coefficient nu, 1/s.
-    #[arg(long, default_value_t = 0.09, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = 0.09, allow_hyphen_values = true, requires = "powered")]
     pub nu: f64,
     /// Equations: full (generated), eq40 (the paper's, as printed) or eq40-corrected (eq. 40 with the generated coefficients).
-    #[arg(long, default_value = "full")]
+    #[arg(long, default_value = "full", allow_hyphen_values = true)]
     pub model: String,
     /// Integrator and tolerances.
     #[command(flatten)]
     pub integ: IntegratorArgs,
     /// Output only at these times (from the dense output), comma-separated.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub at: Option<String>,
     /// Output on a fixed grid with this spacing, s.
     #[arg(long, conflicts_with = "at", allow_hyphen_values = true)]
@@ -63,10 +63,10 @@ pub struct Args {
     #[arg(long)]
     pub stop_on_slip: bool,
     /// Write the CSV here (default: standard output).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub out: Option<std::path::PathBuf>,
     /// Also draw the trajectory of R (x = q1, y = q2) to this .svg or .png file.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub plot: Option<std::path::PathBuf>,
 }
 
@@ -95,13 +95,13 @@ fn positive(name: &str, v: f64) -> Result<f64, CliError> {
 #[derive(clap::Args, Debug, Clone)]
 pub struct IntegratorArgs {
     /// Integrator: dop853, dopri5 or rk4 (the paper used a fixed-step Runge-Kutta).
-    #[arg(long, default_value = "dop853")]
+    #[arg(long, default_value = "dop853", allow_hyphen_values = true)]
     pub integrator: String,
-    /// Relative tolerance (adaptive integrators).
-    #[arg(long, default_value_t = 1e-10, allow_hyphen_values = true)]
+    /// Relative tolerance (adaptive integrators), 1e-15 to 0.1.
+    #[arg(long, default_value_t = 1e-10, allow_hyphen_values = true, conflicts_with = "step")]
     pub rtol: f64,
-    /// Absolute tolerance (adaptive integrators).
-    #[arg(long, default_value_t = 1e-10, allow_hyphen_values = true)]
+    /// Absolute tolerance (adaptive integrators), above 0 and at most 1.
+    #[arg(long, default_value_t = 1e-10, allow_hyphen_values = true, conflicts_with = "step")]
     pub atol: f64,
     /// Step, s (rk4).
     #[arg(long, allow_hyphen_values = true)]
@@ -115,6 +115,16 @@ impl IntegratorArgs {
     }
 }
 
+/// The relative tolerances accepted: below 1e-15 no step meets it in f64,
+/// above 0.1 there is no error control to speak of (`--rtol 1`).
+pub const RTOL_RANGE: (f64, f64) = (1e-15, 0.1);
+
+/// Largest absolute tolerance accepted (the state is in cm, rad and rad/s).
+pub const ATOL_MAX: f64 = 1.0;
+
+/// Most output rows `--grid` or `--at` may ask for.
+pub const MAX_ROWS: f64 = 2_000_000.0;
+
 /// Parses the method and checks the tolerances.
 pub fn method(
     integrator: &str,
@@ -122,8 +132,27 @@ pub fn method(
     rtol: f64,
     atol: f64,
 ) -> Result<Method, CliError> {
-    positive("--rtol", rtol)?;
-    positive("--atol", atol)?;
+    if !(RTOL_RANGE.0..=RTOL_RANGE.1).contains(&rtol) {
+        return Err(CliError::arg(
+            "--rtol",
+            format!(
+                "expected a relative tolerance from {:e} to {}, got {rtol}",
+                RTOL_RANGE.0, RTOL_RANGE.1
+            ),
+        ));
+    }
+    if !(atol > 0.0 && atol <= ATOL_MAX) {
+        return Err(CliError::arg(
+            "--atol",
+            format!("expected an absolute tolerance above 0 and at most {ATOL_MAX}, got {atol}"),
+        ));
+    }
+    if step.is_some() && integrator != "rk4" {
+        return Err(CliError::arg(
+            "--step",
+            format!("a fixed step applies to rk4 only, not to `{integrator}` (which is adaptive)"),
+        ));
+    }
     match integrator {
         "dop853" => Ok(Method::Dop853),
         "dopri5" => Ok(Method::Dopri5),
@@ -186,9 +215,20 @@ impl Args {
         let method = self.integ.method()?;
         let output = match (&self.at, self.grid) {
             (Some(s), _) => {
-                let ts = parse_numbers(s).map_err(|e| CliError::arg("--at", e))?;
+                // + 0.0: `--at -0` is the time 0, written as 0
+                let ts: Vec<f64> = parse_numbers(s)
+                    .map_err(|e| CliError::arg("--at", e))?
+                    .into_iter()
+                    .map(|t| t + 0.0)
+                    .collect();
                 if ts.is_empty() {
                     return Err(CliError::arg("--at", "expected at least one time"));
+                }
+                if ts.len() as f64 > MAX_ROWS {
+                    return Err(CliError::arg(
+                        "--at",
+                        format!("{} times; the limit is {MAX_ROWS:e}", ts.len()),
+                    ));
                 }
                 if let Some(t) = ts.iter().find(|t| !(**t >= 0.0 && **t <= duration)) {
                     return Err(CliError::arg(
@@ -201,7 +241,19 @@ impl Args {
                 }
                 Output::At(ts)
             }
-            (None, Some(dt)) => Output::Grid(positive("--grid", dt)?),
+            (None, Some(dt)) => {
+                let dt = positive("--grid", dt)?;
+                if duration / dt > MAX_ROWS {
+                    return Err(CliError::arg(
+                        "--grid",
+                        format!(
+                            "{dt:?} s over {duration:?} s is {:.3e} rows; the limit is {MAX_ROWS:e}",
+                            duration / dt
+                        ),
+                    ));
+                }
+                Output::Grid(dt)
+            }
             (None, None) => Output::Steps,
         };
         let fall = self.fall_limit;
@@ -280,7 +332,13 @@ pub fn csv(tr: &Trajectory) -> String {
 /// renamed onto `path` at the end, so nothing is half-written. A path that
 /// exists and is not a regular file (`/dev/null`, a FIFO, a terminal) is
 /// written directly: renaming onto it would replace the device itself.
+///
+/// The path goes through [`output_path`] first: a symbolic link is written
+/// through (the file it points to is replaced, the link stays), a read-only
+/// file is refused. A replaced file keeps its permissions.
 pub fn write_atomic(path: &std::path::Path, text: &[u8], arg: &str) -> Result<(), CliError> {
+    let resolved = output_path(path, arg)?;
+    let path = resolved.as_path();
     if let Ok(meta) = std::fs::metadata(path)
         && !meta.is_file()
     {
@@ -308,8 +366,15 @@ pub fn write_atomic(path: &std::path::Path, text: &[u8], arg: &str) -> Result<()
         name.to_string_lossy(),
         std::process::id()
     ));
-    let res = std::fs::File::create(&tmp)
-        .and_then(|mut f| f.write_all(text).and_then(|_| f.sync_all()))
+    let perms = std::fs::metadata(path).ok().map(|m| m.permissions());
+    let res = std::fs::File::create_new(&tmp)
+        .and_then(|mut f| {
+            f.write_all(text)?;
+            if let Some(p) = perms {
+                f.set_permissions(p)?;
+            }
+            f.sync_all()
+        })
         .and_then(|_| std::fs::rename(&tmp, path));
     if let Err(e) = res {
         let _ = std::fs::remove_file(&tmp);
@@ -319,6 +384,145 @@ pub fn write_atomic(path: &std::path::Path, text: &[u8], arg: &str) -> Result<()
         ));
     }
     Ok(())
+}
+
+/// Checks an output path before any work is done, and returns the path to
+/// write: the argument itself, or for a symbolic link the file it points to
+/// (so the link survives the atomic rename). Refused, with exit status 2:
+/// a value that looks like an option (`-` or `--...`: a forgotten value), a
+/// directory, a read-only file, a dangling link, a directory that does not
+/// exist or where a file cannot be created (tried with a probe file that is
+/// removed at once). A FIFO or device is accepted as it is (written into,
+/// not replaced).
+pub fn output_path(path: &std::path::Path, arg: &str) -> Result<std::path::PathBuf, CliError> {
+    use std::path::{Path, PathBuf};
+    let shown = path.display();
+    let s = path.to_string_lossy();
+    if s.is_empty() {
+        return Err(CliError::arg(arg, "expected a file name"));
+    }
+    if s == "-" || s.starts_with("--") {
+        return Err(CliError::arg(
+            arg,
+            format!(
+                "`{s}` looks like an option, not a file name (for a file of that name write ./{s})"
+            ),
+        ));
+    }
+    let mut target: PathBuf = path.to_path_buf();
+    if let Ok(lm) = std::fs::symlink_metadata(path)
+        && lm.file_type().is_symlink()
+    {
+        target = std::fs::canonicalize(path).map_err(|e| {
+            CliError::arg(
+                arg,
+                format!("`{shown}` is a symbolic link whose target cannot be resolved: {e}"),
+            )
+        })?;
+    }
+    if let Ok(meta) = std::fs::metadata(&target) {
+        if meta.is_dir() {
+            return Err(CliError::arg(arg, format!("`{shown}` is a directory")));
+        }
+        if !meta.is_file() {
+            return Ok(target);
+        }
+        // a file the user may not write (mode bits, or for root a file
+        // with no write bit at all) is not replaced by the rename, which
+        // only needs the directory to be writable
+        let writable = std::fs::OpenOptions::new().append(true).open(&target);
+        if meta.permissions().readonly() || writable.is_err() {
+            return Err(CliError::arg(
+                arg,
+                format!("`{shown}` is read-only; it is not replaced"),
+            ));
+        }
+    }
+    let dir = target
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = target
+        .file_name()
+        .ok_or_else(|| CliError::arg(arg, format!("`{shown}` is not a file path")))?;
+    match std::fs::metadata(dir) {
+        Ok(m) if m.is_dir() => {}
+        Ok(_) => {
+            return Err(CliError::arg(
+                arg,
+                format!("cannot write `{shown}`: `{}` is not a directory", dir.display()),
+            ));
+        }
+        Err(e) => {
+            return Err(CliError::arg(
+                arg,
+                format!("cannot write `{shown}`: directory `{}`: {e}", dir.display()),
+            ));
+        }
+    }
+    let probe = dir.join(format!(
+        ".{}.probe{}",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
+    match std::fs::File::create_new(&probe) {
+        Ok(_) => {
+            let _ = std::fs::remove_file(&probe);
+        }
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
+        Err(e) => {
+            return Err(CliError::arg(
+                arg,
+                format!("cannot write `{shown}`: {e}"),
+            ));
+        }
+    }
+    Ok(target)
+}
+
+/// Checks `--out` and `--plot` before any work: each through
+/// [`output_path`], and not the same file.
+pub fn check_outputs(
+    out: Option<&std::path::Path>,
+    plot: Option<&std::path::Path>,
+) -> Result<(), CliError> {
+    let o = out.map(|p| output_path(p, "--out")).transpose()?;
+    let p = plot.map(|p| output_path(p, "--plot")).transpose()?;
+    if let (Some(o), Some(p)) = (&o, &p) {
+        let same = o == p
+            || matches!(
+                (std::fs::canonicalize(o), std::fs::canonicalize(p)),
+                (Ok(a), Ok(b)) if a == b
+            );
+        if same {
+            return Err(CliError::arg(
+                "--plot",
+                "the same file as --out: one would overwrite the other",
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Writes the CSV to `--out`, or to standard output without it. If `--out`
+/// fails at the end (the disk filled up), the CSV goes to standard output
+/// instead, so the finished work is not lost, and the error says so.
+pub fn write_csv(out: Option<&std::path::Path>, text: &str) -> Result<(), CliError> {
+    let stdout = |text: &str| {
+        let mut o = std::io::stdout().lock();
+        o.write_all(text.as_bytes())
+            .and_then(|_| o.flush())
+            .map_err(|e| CliError(format!("standard output: {e}")))
+    };
+    match out {
+        Some(p) => write_atomic(p, text.as_bytes(), "--out").map_err(|e| {
+            match stdout(text) {
+                Ok(()) => CliError(format!("{e} (the CSV was written to standard output instead)")),
+                Err(_) => e,
+            }
+        }),
+        None => stdout(text),
+    }
 }
 
 /// Runs the command.
@@ -332,21 +536,16 @@ pub fn run(a: &Args) -> Result<(), CliError> {
             format!("`{}`: expected a .png or .svg file", p.display()),
         ));
     }
+    check_outputs(a.out.as_deref(), a.plot.as_deref())?;
     let model = Model::new(&a.surface, a.tape)?;
     let t0 = std::time::Instant::now();
     let tr = simulate(model.get(), r.x0, r.duration, &r.cfg)
         .map_err(|e| CliError(format!("simulation stopped: {e}")))?;
     let wall = t0.elapsed();
     let text = csv(&tr);
-    match &a.out {
-        Some(p) => write_atomic(p, text.as_bytes(), "--out")?,
-        None => {
-            let mut o = std::io::stdout().lock();
-            o.write_all(text.as_bytes())
-                .map_err(|e| CliError(format!("standard output: {e}")))?;
-        }
-    }
+    // the figure first: if it fails, nothing has gone to standard output
     if let Some(p) = &a.plot {
+        let p = &output_path(p, "--plot")?;
         let pts: Vec<(f64, f64)> = tr.rows.iter().map(|r| (r.x[0], r.x[1])).collect();
         let title = format!(
             "{} model{}, surface {}, {:.1} s",
@@ -368,6 +567,7 @@ pub fn run(a: &Args) -> Result<(), CliError> {
         crate::plot::trajectory(p, &title, &series, band)
             .map_err(|e| CliError::arg("--plot", e))?;
     }
+    write_csv(a.out.as_deref(), &text)?;
     let end = match tr.end {
         End::Finished => "finished".to_string(),
         End::Stopped(k) => format!("stopped: {}", k.name()),

@@ -19,7 +19,7 @@ use kanegen_runtime::simulate::{
 };
 use rayon::prelude::*;
 
-use super::simulate::{IntegratorArgs, write_atomic};
+use super::simulate::IntegratorArgs;
 use super::{CliError, Model, csv_record, fmt17};
 
 /// The parameters a sweep can vary.
@@ -35,13 +35,13 @@ pub struct Args {
     #[arg(long = "param", required = true, allow_hyphen_values = true)]
     pub params: Vec<String>,
     /// Random samples per grid point (needed with `lo..hi` parameters).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub samples: Option<usize>,
     /// Seed of the random sample.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_hyphen_values = true, requires = "samples")]
     pub seed: u64,
     /// Table 2 case giving the values that are not swept.
-    #[arg(long, default_value_t = 3)]
+    #[arg(long, default_value_t = 3, allow_hyphen_values = true)]
     pub case: usize,
     /// Powered model.
     #[arg(long)]
@@ -50,30 +50,44 @@ pub struct Args {
     #[arg(long, default_value_t = 30.0, allow_hyphen_values = true)]
     pub duration: f64,
     /// Equations: full, eq40 or eq40-corrected.
-    #[arg(long, default_value = "full")]
+    #[arg(long, default_value = "full", allow_hyphen_values = true)]
     pub model: String,
     /// Surface (expression or built-in).
-    #[arg(long, default_value = "bowl")]
+    #[arg(long, default_value = "bowl", allow_hyphen_values = true)]
     pub surface: String,
     /// Integrator and tolerances.
     #[command(flatten)]
     pub integ: IntegratorArgs,
     /// Worker threads (default: all cores).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub threads: Option<usize>,
     /// Run only the i-th of N contiguous slices, `i/N` with 0 <= i < N.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub shard: Option<String>,
     /// Write the CSV here (default: standard output).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub out: Option<PathBuf>,
     /// Plot a map of outcome and time to fall (needs exactly two grid parameters).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub plot: Option<PathBuf>,
     /// Hide the progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Static friction coefficient for the slip check (or sweep `mu_s`).
+    #[arg(long, default_value_t = 0.3, allow_hyphen_values = true)]
+    pub mu_s: f64,
+    /// End a run when the top would slip (outcome `slipped`).
+    #[arg(long)]
+    pub stop_on_slip: bool,
 }
+
+/// Most runs one process computes (after `--shard`): the results are held
+/// in memory until they are written in order. A larger sweep is split with
+/// `--shard`.
+pub const MAX_RUNS: usize = 1_000_000;
+
+/// Most worker threads.
+pub const MAX_THREADS: usize = 1024;
 
 /// One swept parameter.
 #[derive(Clone, Debug, PartialEq)]
@@ -206,22 +220,23 @@ pub struct Plan {
 }
 
 impl Plan {
-    /// Number of runs.
+    /// Number of runs (saturating: see [`Plan::checked_len`]).
     pub fn len(&self) -> usize {
-        self.grid_len() * self.samples
+        self.checked_len().unwrap_or(usize::MAX)
     }
-    /// True when there is nothing to run.
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
-    fn grid_len(&self) -> usize {
+    /// Number of runs, None if it overflows.
+    pub fn checked_len(&self) -> Option<usize> {
         self.axes
             .iter()
             .map(|a| match a {
                 Axis::Grid { count, .. } => *count,
                 Axis::Random { .. } => 1,
             })
-            .product()
+            .try_fold(self.samples, usize::checked_mul)
+    }
+    /// True when there is nothing to run.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
     }
     /// The values of run `k`, one per axis.
     pub fn values(&self, k: usize) -> Vec<f64> {
@@ -272,6 +287,10 @@ pub struct RunResult {
     pub final_spin: f64,
     /// Why a run failed (empty otherwise).
     pub detail: String,
+    /// Slip events (Ff/Fn rising above mu_s).
+    pub slip_events: usize,
+    /// Time of the first slip, s.
+    pub first_slip_t: Option<f64>,
 }
 
 /// Runs one point of the sweep.
@@ -324,11 +343,17 @@ pub fn run_one(
         max_tilt_deg: tmax.to_degrees(),
         final_spin: f64::NAN,
         detail: String::new(),
+        slip_events: 0,
+        first_slip_t: None,
     };
     match res {
         Ok(tr) => {
             out.steps = tr.stats.accepted;
             out.final_spin = tr.x_end[7];
+            for e in tr.events.iter().filter(|e| e.kind == EventKind::Slip) {
+                out.slip_events += 1;
+                out.first_slip_t = out.first_slip_t.or(Some(e.t));
+            }
             if let End::Stopped(kind) = tr.end {
                 out.outcome = match kind {
                     EventKind::Fell => "fell",
@@ -366,6 +391,8 @@ pub fn header(plan: &Plan) -> String {
         "r_max",
         "max_tilt_deg",
         "final_spin",
+        "slip_events",
+        "first_slip_t",
         "detail",
     ]);
     csv_record(h)
@@ -380,8 +407,44 @@ pub fn row(r: &RunResult) -> String {
     for v in [r.peak_ratio, r.r_min, r.r_max, r.max_tilt_deg, r.final_spin] {
         f.push(csv_field(v));
     }
+    f.push(r.slip_events.to_string());
+    f.push(r.first_slip_t.map_or(String::new(), fmt17));
     f.push(r.detail.clone());
     csv_record(f)
+}
+
+/// The runs `[lo, hi)` of shard `i` of `n` over `len` runs, without
+/// overflow (the products are taken in 128 bits).
+pub fn shard_range(i: usize, n: usize, len: usize) -> (usize, usize) {
+    let at = |k: usize| ((k as u128 * len as u128) / n as u128) as usize;
+    (at(i), at(i + 1))
+}
+
+/// Checks a swept parameter's values against what the model accepts:
+/// finite spans, `mu_s` > 0, `nu` >= 0.
+fn check_axis(a: &Axis) -> Result<(), CliError> {
+    let name = NAMES[a.which()];
+    let (lo, hi) = match *a {
+        Axis::Grid { start, stop, .. } => (start.min(stop), start.max(stop)),
+        Axis::Random { lo, hi, .. } => (lo, hi),
+    };
+    if !(hi - lo).is_finite() {
+        return Err(CliError::arg(
+            "--param",
+            format!("`{name}`: the range {lo:?} to {hi:?} is too wide to step through"),
+        ));
+    }
+    match name {
+        "mu_s" if lo <= 0.0 => Err(CliError::arg(
+            "--param",
+            format!("`mu_s` must be positive, the range starts at {lo:?}"),
+        )),
+        "nu" if lo < 0.0 => Err(CliError::arg(
+            "--param",
+            format!("`nu` must be >= 0, the range starts at {lo:?}"),
+        )),
+        _ => Ok(()),
+    }
 }
 
 fn parse_shard(s: &str) -> Result<(usize, usize), CliError> {
@@ -412,6 +475,9 @@ pub fn sweep(a: &Args) -> Result<(String, Plan, Vec<RunResult>), CliError> {
                 format!("`{}` is given twice", NAMES[ax.which()]),
             ));
         }
+    }
+    for ax in &axes {
+        check_axis(ax)?;
     }
     let random = axes.iter().any(|a| matches!(a, Axis::Random { .. }));
     let samples = match (random, a.samples) {
@@ -462,16 +528,44 @@ pub fn sweep(a: &Args) -> Result<(String, Plan, Vec<RunResult>), CliError> {
     let method = a.integ.method()?;
     let threads = match a.threads {
         Some(0) => return Err(CliError::arg("--threads", "expected at least 1")),
+        Some(n) if n > MAX_THREADS => {
+            return Err(CliError::arg(
+                "--threads",
+                format!("expected at most {MAX_THREADS}, got {n}"),
+            ));
+        }
         Some(n) => n,
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
     };
+    if !(a.mu_s.is_finite() && a.mu_s > 0.0) {
+        return Err(CliError::arg(
+            "--mu-s",
+            format!("expected a positive number, got {}", a.mu_s),
+        ));
+    }
+    let total = plan.checked_len().ok_or_else(|| {
+        CliError::arg(
+            "--param",
+            "the number of runs (the product of the counts and --samples) overflows",
+        )
+    })?;
     let (lo, hi) = match &a.shard {
         Some(s) => {
             let (i, n) = parse_shard(s)?;
-            (i * plan.len() / n, (i + 1) * plan.len() / n)
+            shard_range(i, n, total)
         }
-        None => (0, plan.len()),
+        None => (0, total),
     };
+    if hi - lo > MAX_RUNS {
+        let shards = total.div_ceil(MAX_RUNS);
+        return Err(CliError::arg(
+            if a.shard.is_some() { "--shard" } else { "--param" },
+            format!(
+                "{} runs in one process; the limit is {MAX_RUNS}: split the sweep of {total} runs with --shard i/N, N >= {shards}",
+                hi - lo
+            ),
+        ));
+    }
     let model = Model::new(&a.surface, false)?;
     let model = model.get();
     let base = SimConfig {
@@ -481,6 +575,8 @@ pub fn sweep(a: &Args) -> Result<(String, Plan, Vec<RunResult>), CliError> {
         rtol: a.integ.rtol,
         atol: a.integ.atol,
         energy: false,
+        mu_s: a.mu_s,
+        slip_terminal: a.stop_on_slip,
         ..SimConfig::default()
     };
     let pool = rayon::ThreadPoolBuilder::new()
@@ -543,13 +639,14 @@ pub fn run(a: &Args) -> Result<(), CliError> {
             }
         }
     }
+    // every output path checked before the sweep, not after it
+    super::simulate::check_outputs(a.out.as_deref(), a.plot.as_deref())?;
     let t0 = std::time::Instant::now();
     let (text, plan, results) = sweep(a)?;
-    match &a.out {
-        Some(p) => write_atomic(p, text.as_bytes(), "--out")?,
-        None => print!("{text}"),
-    }
+    // the CSV first: the finished runs are saved even if the map fails
+    super::simulate::write_csv(a.out.as_deref(), &text)?;
     if let Some(p) = &a.plot {
+        let p = &super::simulate::output_path(p, "--plot")?;
         let cats = ["ran", "fell", "lost_contact", "slipped", "error"];
         let cells: Vec<crate::plot::MapCell> = results
             .iter()

@@ -10,10 +10,10 @@ use super::{CliError, Model, fmt17, parse_numbers};
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Surface h(x, y): a Rust expression in x and y, or a built-in (bowl, flat, paraboloid).
-    #[arg(long, default_value = "bowl")]
+    #[arg(long, default_value = "bowl", allow_hyphen_values = true)]
     pub surface: String,
     /// Applied torque about the symmetry axis, dyne cm.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub tau: f64,
     /// Evaluate built-ins on the tape instead of the compiled code.
     #[arg(long)]
