@@ -40,6 +40,22 @@ fn bad_input_exits_2_with_one_clear_line() {
     let blocked = dir.join("not-a-dir");
     std::fs::write(&blocked, "x").unwrap();
     let into_file = format!("{}/out.csv", blocked.display());
+    let deep_parens = format!("{}x{}", "(".repeat(3000), ")".repeat(3000));
+    let deep_minus = "-".repeat(5000) + "x";
+    let long_sum = "x + ".repeat(4000) + "x";
+    // none of these is written: the errors come before the work
+    let ok_csv = dir.join("ok.csv").display().to_string();
+    let same_png = dir.join("same.png").display().to_string();
+    let dir_s = dir.display().to_string();
+    let readonly = dir.join("readonly.csv");
+    std::fs::write(&readonly, "keep").unwrap();
+    let mut perms = std::fs::metadata(&readonly).unwrap().permissions();
+    perms.set_readonly(true);
+    std::fs::set_permissions(&readonly, perms).unwrap();
+    let readonly_s = readonly.display().to_string();
+    let dangling = dir.join("dangling.csv");
+    std::os::unix::fs::symlink(dir.join("no-such-target"), &dangling).unwrap();
+    let dangling_s = dangling.display().to_string();
     let cases: &[(&[&str], &str, &str)] = &[
         // (args, stdin, expected fragment of the error line)
         (&["xdot", "--surface", "x +"], "", "--surface"),
@@ -197,6 +213,233 @@ fn bad_input_exits_2_with_one_clear_line() {
             "--extended",
         ),
         (&["bogus"], "", "unrecognized subcommand"),
+        // class 1: input deep or long enough to overflow a recursive parser
+        (&["xdot", "--surface", &deep_parens], "", "levels deep"),
+        (&["xdot", "--surface", &deep_minus], "", "levels deep"),
+        (&["emit", "--surface", &deep_minus], "", "levels deep"),
+        (
+            &["simulate", "--case", "3", "--surface", &long_sum],
+            "",
+            "bytes long",
+        ),
+        (
+            &["sweep", "--param", "q1=1:2:2", "--surface", &deep_parens],
+            "",
+            "levels deep",
+        ),
+        // class 1/3: counts whose product or size overflows
+        (
+            &[
+                "sweep",
+                "--param",
+                "q1=0..1",
+                "--samples",
+                "18446744073709551615",
+            ],
+            "",
+            "--shard i/N",
+        ),
+        (
+            &[
+                "sweep",
+                "--param",
+                "q1=0:1:4294967296",
+                "--param",
+                "u5=1:2:4294967296",
+                "--param",
+                "q2=0:1:4294967296",
+            ],
+            "",
+            "overflows",
+        ),
+        (
+            &[
+                "sweep",
+                "--param",
+                "q1=0:1:100000",
+                "--param",
+                "u5=1:2:100000",
+            ],
+            "",
+            "the limit is 1000000",
+        ),
+        (
+            &["sweep", "--param", "q1=1:2:2", "--threads", "100000"],
+            "",
+            "--threads",
+        ),
+        (
+            &["sweep", "--param", "q1=1:2:2", "--threads", "-1"],
+            "",
+            "--threads",
+        ),
+        (
+            &["sweep", "--param", "q1=1:2:2", "--shard", "-1/2"],
+            "",
+            "--shard",
+        ),
+        (
+            &["simulate", "--case", "3", "--grid", "1e-300"],
+            "",
+            "the limit is",
+        ),
+        // class 4: options that cannot apply, values that cannot be right
+        (&["sweep", "--param", "mu_s=-0.5:0.5:3"], "", "mu_s"),
+        (
+            &["sweep", "--param", "mu_s=0..1", "--samples", "2"],
+            "",
+            "mu_s",
+        ),
+        (&["sweep", "--param", "nu=-1:1:3", "--powered"], "", "nu"),
+        (&["sweep", "--param", "q1=-1e308:1e308:3"], "", "too wide"),
+        (
+            &["sweep", "--param", "q1=1:2:2", "--mu-s", "-1"],
+            "",
+            "--mu-s",
+        ),
+        (
+            &["sweep", "--param", "q1=1:2:2", "--seed", "4"],
+            "",
+            "--samples",
+        ),
+        (
+            &["simulate", "--case", "3", "--torque", "10"],
+            "",
+            "--powered",
+        ),
+        (&["simulate", "--case", "3", "--r3", "1"], "", "--powered"),
+        (&["simulate", "--case", "3", "--r4", "1"], "", "--powered"),
+        (&["simulate", "--case", "3", "--nu", "1"], "", "--powered"),
+        (&["simulate", "--case", "3", "--mu-s", "-0.3"], "", "--mu-s"),
+        (
+            &["simulate", "--case", "3", "--step", "1e-3"],
+            "",
+            "rk4 only",
+        ),
+        (
+            &[
+                "simulate",
+                "--case",
+                "3",
+                "--integrator",
+                "dopri5",
+                "--step",
+                "1e-3",
+            ],
+            "",
+            "rk4 only",
+        ),
+        (
+            &[
+                "simulate",
+                "--case",
+                "3",
+                "--integrator",
+                "rk4",
+                "--step",
+                "1e-3",
+                "--rtol",
+                "1e-6",
+            ],
+            "",
+            "--rtol",
+        ),
+        (&["simulate", "--case", "3", "--rtol", "1"], "", "--rtol"),
+        (
+            &["simulate", "--case", "3", "--rtol", "1e-20"],
+            "",
+            "--rtol",
+        ),
+        (&["simulate", "--case", "3", "--atol", "5"], "", "--atol"),
+        (
+            &["sweep", "--param", "q1=1:2:2", "--rtol", "0.5"],
+            "",
+            "--rtol",
+        ),
+        (&["paper", "--step", "1e-3"], "", "rk4 only"),
+        (
+            &["simulate", "--case", "3", "--at", "-1"],
+            "",
+            "outside the run",
+        ),
+        (
+            &["simulate", "--x0", "-1,0,0,0,0,0,0", "--duration", "1"],
+            "",
+            "expected 8",
+        ),
+        (&["xdot", "--surface", "-x.sin() -"], "", "--surface"),
+        // class 5: output paths checked before the work
+        (
+            &[
+                "simulate",
+                "--case",
+                "3",
+                "--out",
+                &ok_csv,
+                "--plot",
+                "/nonexistent/p.png",
+            ],
+            "",
+            "--plot",
+        ),
+        (
+            &[
+                "sweep",
+                "--param",
+                "q1=1:2:2",
+                "--out",
+                &ok_csv,
+                "--plot",
+                "/nonexistent/p.png",
+            ],
+            "",
+            "--plot",
+        ),
+        (
+            &[
+                "sweep",
+                "--param",
+                "q1=1:2:2",
+                "--out",
+                "/nonexistent/s.csv",
+            ],
+            "",
+            "--out",
+        ),
+        (
+            &["simulate", "--case", "3", "--out", "--plot"],
+            "",
+            "looks like an option",
+        ),
+        (
+            &["simulate", "--case", "3", "--out", "-"],
+            "",
+            "looks like an option",
+        ),
+        (
+            &["simulate", "--case", "3", "--out", &dir_s],
+            "",
+            "is a directory",
+        ),
+        (
+            &["simulate", "--case", "3", "--out", &readonly_s],
+            "",
+            "read-only",
+        ),
+        (
+            &["simulate", "--case", "3", "--out", &dangling_s],
+            "",
+            "symbolic link",
+        ),
+        (
+            &[
+                "simulate", "--case", "3", "--out", &same_png, "--plot", &same_png,
+            ],
+            "",
+            "same file",
+        ),
+        (&["paper", "--out", &into_file], "", "--out"),
+        (&["paper", "--out", "--quiet"], "", "looks like an option"),
     ];
     for (args, stdin, want) in cases {
         let (code, out, err) = kanegen(args, stdin);
@@ -215,12 +458,19 @@ fn bad_input_exits_2_with_one_clear_line() {
             assert!(lines >= 1, "{args:?}: no `kanegen: error` line in {err}");
         }
     }
-    // nothing half-written next to the blocked path or in the directory
-    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+    // nothing half-written next to the blocked path or in the directory,
+    // and the read-only file untouched
+    let mut leftovers: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
-        .map(|e| e.unwrap().file_name())
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
-    assert_eq!(leftovers.len(), 1, "{leftovers:?}");
+    leftovers.sort();
+    assert_eq!(
+        leftovers,
+        ["dangling.csv", "not-a-dir", "readonly.csv"],
+        "{leftovers:?}"
+    );
+    assert_eq!(std::fs::read_to_string(&readonly).unwrap(), "keep");
 }
 
 #[test]
@@ -361,7 +611,7 @@ fn a_failing_run_does_not_stop_the_sweep() {
         rows[0]
     );
     assert!(
-        rows[0].contains(",0,,,,,,\""),
+        rows[0].contains(",0,,,,,,0,,\""),
         "no numbers for a run without rows: {}",
         rows[0]
     );
@@ -420,4 +670,119 @@ fn out_onto_a_fifo_writes_into_it_and_keeps_it() {
         "the FIFO was replaced"
     );
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// A reader that closes the pipe early (`kanegen sweep ... | head -1`): the
+/// process ends quietly, killed by SIGPIPE as `cat` or `grep` would be (the
+/// shell reports 141), with no panic message and no backtrace.
+#[test]
+fn a_closed_pipe_ends_the_process_quietly() {
+    use std::io::{BufRead, BufReader};
+    use std::os::unix::process::ExitStatusExt;
+    // about 2,000 rows of 200 bytes: more than a pipe buffer holds
+    let mut child = Command::new(env!("CARGO_BIN_EXE_kanegen"))
+        .args([
+            "sweep",
+            "--param",
+            "q1=0.5:2.5:2000",
+            "--duration",
+            "0.001",
+            "--quiet",
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("kanegen runs");
+    let mut first = String::new();
+    {
+        let mut r = BufReader::new(child.stdout.take().expect("stdout"));
+        r.read_line(&mut first).expect("one line");
+        // r is dropped here: the read end closes, as `head -1` closes it
+    }
+    let out = child.wait_with_output().expect("kanegen finishes");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(first.starts_with("q1,outcome"), "{first}");
+    assert_eq!(
+        out.status.signal(),
+        Some(13),
+        "expected death by SIGPIPE, got {:?}; stderr: {err}",
+        out.status
+    );
+    assert!(
+        !err.contains("panicked") && !err.contains("RUST_BACKTRACE"),
+        "{err}"
+    );
+}
+
+/// `--out` through a symbolic link writes the file the link points to and
+/// keeps the link; an existing file keeps its permissions.
+#[test]
+fn out_through_a_symlink_writes_its_target_and_keeps_the_link() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tmpdir("link");
+    let target = dir.join("target.csv");
+    std::fs::write(&target, "old").unwrap();
+    std::fs::set_permissions(&target, std::fs::Permissions::from_mode(0o640)).unwrap();
+    let link = dir.join("link.csv");
+    std::os::unix::fs::symlink(&target, &link).unwrap();
+    let (code, _, err) = kanegen(
+        &[
+            "simulate",
+            "--case",
+            "3",
+            "--duration",
+            "0.02",
+            "--at",
+            "0.01,0.02",
+            "--out",
+            &link.display().to_string(),
+        ],
+        "",
+    );
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        std::fs::symlink_metadata(&link)
+            .unwrap()
+            .file_type()
+            .is_symlink()
+    );
+    let text = std::fs::read_to_string(&target).unwrap();
+    assert!(text.starts_with("t,q1,q2"), "{text}");
+    let mode = std::fs::metadata(&target).unwrap().permissions().mode() & 0o777;
+    assert_eq!(mode, 0o640);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// `--param mu_s` in a sweep changes the slip count, and `--stop-on-slip`
+/// ends the runs that slip with outcome `slipped`.
+#[test]
+fn sweep_mu_s_changes_slips_and_stop_on_slip_ends_runs() {
+    let run = |extra: &[&str]| {
+        let mut a = vec![
+            "sweep",
+            "--param",
+            "mu_s=0.01:0.5:2",
+            "--duration",
+            "1",
+            "--quiet",
+        ];
+        a.extend_from_slice(extra);
+        let (code, out, err) = kanegen(&a, "");
+        assert_eq!(code, 0, "{err}");
+        out
+    };
+    let out = run(&[]);
+    let mut lines = out.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (slips, outcome) = (col("slip_events"), col("outcome"));
+    let rows: Vec<Vec<String>> = lines
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
+    let n: Vec<usize> = rows.iter().map(|r| r[slips].parse().unwrap()).collect();
+    assert!(n[0] > 0, "mu_s = 0.01 slips at once: {out}");
+    assert_eq!(n[1], 0, "mu_s = 0.5 does not slip: {out}");
+    let stopped = run(&["--stop-on-slip"]);
+    let first: Vec<&str> = stopped.lines().nth(1).unwrap().split(',').collect();
+    assert_eq!(first[outcome], "slipped", "{stopped}");
 }

@@ -7,6 +7,10 @@ use std::process::Command;
 #[test]
 fn paper_writes_report_results_and_every_figure() {
     let dir = std::env::temp_dir().join(format!("kanegen-paper-{}", std::process::id()));
+    // a figure left by an earlier run goes; a file of the user's stays
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("fig99_stale_case9.png"), "old").unwrap();
+    std::fs::write(dir.join("notes.txt"), "mine").unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_kanegen"))
         .args(["paper", "--quiet", "--extended", "20", "--out"])
         .arg(&dir)
@@ -19,6 +23,38 @@ fn paper_writes_report_results_and_every_figure() {
     );
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("results.json")).unwrap()).unwrap();
+    assert!(
+        !dir.join("fig99_stale_case9.png").exists(),
+        "stale figure kept"
+    );
+    assert!(
+        dir.join("notes.txt").exists(),
+        "a file that is not a figure was removed"
+    );
+    assert_eq!(json["schema_version"], 2);
+    for key in ["m", "g", "r1", "r2", "i1", "i3"] {
+        assert!(json["params"][key].as_f64().is_some(), "params.{key}");
+    }
+    for key in ["torque", "r3", "r4", "nu"] {
+        assert!(json["powered"][key].as_f64().is_some(), "powered.{key}");
+    }
+    for p in json["eq40_disagree"].as_array().unwrap() {
+        assert!(p["row"].is_string() && p["column"].is_string(), "{p}");
+    }
+    let outcomes = ["finished", "fell", "lost_contact", "slipped", "error"];
+    for r in json["runs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .chain(json["extended"].as_array().unwrap())
+    {
+        for key in ["outcome", "eq40_outcome", "eq40_corrected_outcome"] {
+            if let Some(o) = r[key].as_str() {
+                assert!(outcomes.contains(&o), "{key} = {o}");
+            }
+        }
+        assert!(outcomes.contains(&r["outcome"].as_str().unwrap()));
+    }
     let runs = json["runs"].as_array().unwrap();
     assert_eq!(runs.len(), 8);
     for powered in [false, true] {
@@ -71,5 +107,43 @@ fn paper_writes_report_results_and_every_figure() {
     ] {
         assert!(report.contains(section), "report.md lacks {section}");
     }
+    // every table: as many cells in each row as in its header
+    let shapes = table_shapes(&report);
+    assert_eq!(shapes.len(), 5, "{shapes:?}");
+    for t in &shapes {
+        assert!(t.iter().all(|w| *w == t[0]), "ragged table {t:?}");
+    }
+    let table2 = report
+        .lines()
+        .find(|l| l.starts_with("| Case | power |"))
+        .unwrap();
+    assert!(table2.contains("eq. (40) corrected run"), "{table2}");
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// The cell count of each line of each Markdown table in `md`, splitting
+/// on `|` that is not escaped.
+fn table_shapes(md: &str) -> Vec<Vec<usize>> {
+    let mut tables: Vec<Vec<usize>> = Vec::new();
+    let mut open = false;
+    for line in md.lines().map(str::trim) {
+        if !line.starts_with('|') {
+            open = false;
+            continue;
+        }
+        let mut cells = 0;
+        let mut prev = ' ';
+        for c in line.chars() {
+            if c == '|' && prev != '\\' {
+                cells += 1;
+            }
+            prev = c;
+        }
+        if !open {
+            tables.push(Vec::new());
+            open = true;
+        }
+        tables.last_mut().unwrap().push(cells - 1);
+    }
+    tables
 }

@@ -42,7 +42,52 @@ pub struct Args {
 /// The paper's peak Ff/Fn for the powered cases (section 6).
 const PAPER_PEAK: [(usize, f64); 2] = [(3, 0.224), (4, 0.107)];
 
-/// One run's summary, as in the report and results.json.
+/// How a run ended, in results.json (`docs/results-json.md`).
+#[derive(Serialize, Debug, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// Ran to the end of its duration.
+    Finished,
+    /// The tilt passed the fall limit.
+    Fell,
+    /// The normal force became negative.
+    LostContact,
+    /// Ff/Fn passed mu_s with slip terminal.
+    Slipped,
+    /// The run could not be completed (see the `error` field beside it).
+    Error,
+}
+
+impl Outcome {
+    /// The name, as in results.json.
+    pub fn name(self) -> &'static str {
+        match self {
+            Outcome::Finished => "finished",
+            Outcome::Fell => "fell",
+            Outcome::LostContact => "lost_contact",
+            Outcome::Slipped => "slipped",
+            Outcome::Error => "error",
+        }
+    }
+
+    fn of(tr: &Trajectory) -> Outcome {
+        match tr.end {
+            End::Finished => Outcome::Finished,
+            End::Stopped(EventKind::Fell) => Outcome::Fell,
+            End::Stopped(EventKind::LostContact) => Outcome::LostContact,
+            End::Stopped(EventKind::Slip) => Outcome::Slipped,
+            // band events are never terminal
+            End::Stopped(EventKind::BandEnter | EventKind::BandExit) => Outcome::Error,
+        }
+    }
+}
+
+/// The version of the results.json layout (`docs/results-json.md`).
+pub const SCHEMA_VERSION: u32 = 2;
+
+/// One run's summary, as in the report and results.json. A number that
+/// could not be computed (a run that failed before its first row) is
+/// `None` (JSON `null`), never NaN.
 #[derive(Serialize, Debug, Clone)]
 pub struct RunSummary {
     /// Table 2 case.
@@ -51,8 +96,10 @@ pub struct RunSummary {
     pub powered: bool,
     /// Run length asked, s.
     pub duration: f64,
-    /// "finished", "fell", "lost_contact" or "error: ...".
-    pub outcome: String,
+    /// How the full-model run ended.
+    pub outcome: Outcome,
+    /// Why it failed, with outcome `error`.
+    pub error: Option<String>,
     /// Time reached, s.
     pub t_end: f64,
     /// Time of the fall, s.
@@ -66,48 +113,99 @@ pub struct RunSummary {
     /// Entries into the torque band.
     pub band_entries: usize,
     /// Smallest r, cm.
-    pub r_min: f64,
+    pub r_min: Option<f64>,
     /// Largest r, cm.
-    pub r_max: f64,
+    pub r_max: Option<f64>,
     /// Largest tilt acos(cos q3 cos q4), degrees.
-    pub max_tilt_deg: f64,
+    pub max_tilt_deg: Option<f64>,
     /// Final spin u5, rad/s.
-    pub final_spin: f64,
+    pub final_spin: Option<f64>,
     /// Peak Ff/Fn over the rows.
-    pub peak_friction_ratio: f64,
+    pub peak_friction_ratio: Option<f64>,
     /// Its time, s.
-    pub peak_friction_ratio_t: f64,
+    pub peak_friction_ratio_t: Option<f64>,
     /// The paper's peak, where it gives one.
     pub paper_peak_friction_ratio: Option<f64>,
-    /// Relative energy drift max |E - E0| / |E0| (meaningful unpowered).
-    pub energy_drift: f64,
+    /// Relative energy drift max |E - E0| / |E0| (unpowered runs only).
+    pub energy_drift: Option<f64>,
     /// Largest |R_full - R_eq40| over the common time span, cm.
     pub eq40_max_deviation_cm: Option<f64>,
     /// How the eq. (40) run ended.
-    pub eq40_outcome: String,
+    pub eq40_outcome: Outcome,
+    /// The time it reached, s.
+    pub eq40_t_end: Option<f64>,
+    /// Why it failed, with outcome `error`.
+    pub eq40_error: Option<String>,
     /// Largest |R_full - R_eq40-corrected| (generated coefficients), cm.
     pub eq40_corrected_max_deviation_cm: Option<f64>,
     /// How the corrected eq. (40) run ended.
-    pub eq40_corrected_outcome: String,
+    pub eq40_corrected_outcome: Outcome,
+    /// The time it reached, s.
+    pub eq40_corrected_t_end: Option<f64>,
+    /// Why it failed, with outcome `error`.
+    pub eq40_corrected_error: Option<String>,
     /// Accepted steps.
     pub steps: usize,
     /// Wall time of the full-model run, ms.
     pub wall_ms: f64,
 }
 
-/// The whole results.json.
+/// Table 1, by name.
+#[derive(Serialize, Debug, Clone, Copy)]
+pub struct Table1 {
+    /// Mass, g.
+    pub m: f64,
+    /// Gravity, cm/s².
+    pub g: f64,
+    /// Tip radius, cm.
+    pub r1: f64,
+    /// Tip centre to mass centre, cm.
+    pub r2: f64,
+    /// Transverse moment of inertia, g cm².
+    pub i1: f64,
+    /// Axial moment of inertia, g cm².
+    pub i3: f64,
+}
+
+/// The powered model's constants, by name.
+#[derive(Serialize, Debug, Clone, Copy)]
+pub struct PoweredConstants {
+    /// Torque in the band, dyne cm.
+    pub torque: f64,
+    /// Inner radius of the band, cm.
+    pub r3: f64,
+    /// Outer radius of the band, cm.
+    pub r4: f64,
+    /// Drag, 1/s.
+    pub nu: f64,
+}
+
+/// One coefficient of eq. (40) that disagrees.
+#[derive(Serialize, Debug, Clone)]
+pub struct Eq40Pair {
+    /// The row (equation).
+    pub row: String,
+    /// The column (variable).
+    pub column: String,
+}
+
+/// The whole results.json (`docs/results-json.md`).
 #[derive(Serialize, Debug)]
 pub struct Results {
-    /// Integrator settings.
+    /// Layout version, [`SCHEMA_VERSION`].
+    pub schema_version: u32,
+    /// Integrator: dop853, dopri5 or rk4.
     pub integrator: String,
-    /// rtol.
-    pub rtol: f64,
-    /// atol.
-    pub atol: f64,
+    /// rtol (adaptive integrators; null for rk4).
+    pub rtol: Option<f64>,
+    /// atol (adaptive integrators; null for rk4).
+    pub atol: Option<f64>,
+    /// Fixed step, s (rk4; null otherwise).
+    pub step: Option<f64>,
     /// Parameters (Table 1).
-    pub params: [f64; 6],
-    /// Powered model constants: torque, r3, r4, nu.
-    pub powered: [f64; 4],
+    pub params: Table1,
+    /// Powered model constants.
+    pub powered: PoweredConstants,
     /// mu_s used for the slip check.
     pub mu_s: f64,
     /// Critical spin, fixed tip (generated linearization), rad/s.
@@ -118,8 +216,8 @@ pub struct Results {
     pub eq40_agree: usize,
     /// eq. (40) pairs compared.
     pub eq40_terms: usize,
-    /// The disagreeing pairs as "row/column".
-    pub eq40_disagree: Vec<String>,
+    /// The disagreeing pairs.
+    pub eq40_disagree: Vec<Eq40Pair>,
     /// Every case, unpowered then powered.
     pub runs: Vec<RunSummary>,
     /// Extended powered runs.
@@ -146,19 +244,20 @@ fn summarize(
         case: c.number,
         powered,
         duration,
-        outcome: String::new(),
+        outcome: Outcome::Error,
+        error: None,
         t_end: 0.0,
         fall_time: None,
         lost_contact_time: None,
         slip_events: 0,
         first_slip_time: None,
         band_entries: 0,
-        r_min: f64::NAN,
-        r_max: f64::NAN,
-        max_tilt_deg: f64::NAN,
-        final_spin: f64::NAN,
-        peak_friction_ratio: f64::NAN,
-        peak_friction_ratio_t: f64::NAN,
+        r_min: None,
+        r_max: None,
+        max_tilt_deg: None,
+        final_spin: None,
+        peak_friction_ratio: None,
+        peak_friction_ratio_t: None,
         paper_peak_friction_ratio: if powered {
             PAPER_PEAK
                 .iter()
@@ -167,22 +266,27 @@ fn summarize(
         } else {
             None
         },
-        energy_drift: f64::NAN,
+        energy_drift: None,
         eq40_max_deviation_cm: None,
-        eq40_outcome: String::new(),
+        eq40_outcome: Outcome::Error,
+        eq40_t_end: None,
+        eq40_error: None,
         eq40_corrected_max_deviation_cm: None,
-        eq40_corrected_outcome: String::new(),
+        eq40_corrected_outcome: Outcome::Error,
+        eq40_corrected_t_end: None,
+        eq40_corrected_error: None,
         steps: 0,
         wall_ms,
     };
     let tr = match tr {
         Ok(t) => t,
         Err(e) => {
-            s.outcome = format!("error: {e}");
+            s.outcome = Outcome::Error;
+            s.error = Some(e.clone());
             return s;
         }
     };
-    s.outcome = outcome(tr);
+    s.outcome = Outcome::of(tr);
     s.t_end = tr.t_end;
     s.steps = tr.stats.accepted;
     for e in &tr.events {
@@ -197,22 +301,29 @@ fn summarize(
             EventKind::BandExit => {}
         }
     }
+    let finite = |v: f64| v.is_finite().then_some(v);
     let rs = tr.rows.iter().map(|r| radius(&r.x));
-    s.r_min = rs.clone().fold(f64::INFINITY, f64::min);
-    s.r_max = rs.fold(0.0, f64::max);
-    s.max_tilt_deg = tr
-        .rows
-        .iter()
-        .map(|r| tilt(&r.x))
-        .fold(0.0, f64::max)
-        .to_degrees();
-    s.final_spin = tr.x_end[7];
+    s.r_min = finite(rs.clone().fold(f64::INFINITY, f64::min));
+    s.r_max = finite(rs.fold(f64::NEG_INFINITY, f64::max));
+    s.max_tilt_deg = finite(
+        tr.rows
+            .iter()
+            .map(|r| tilt(&r.x))
+            .fold(f64::NEG_INFINITY, f64::max)
+            .to_degrees(),
+    );
+    s.final_spin = finite(tr.x_end[7]);
     let e0 = tr.rows.first().map_or(f64::NAN, |r| r.energy);
-    s.energy_drift = tr
-        .rows
-        .iter()
-        .map(|r| ((r.energy - e0) / e0).abs())
-        .fold(0.0, f64::max);
+    s.energy_drift = if powered {
+        None
+    } else {
+        finite(
+            tr.rows
+                .iter()
+                .map(|r| ((r.energy - e0) / e0).abs())
+                .fold(f64::NEG_INFINITY, f64::max),
+        )
+    };
     let (mut best, mut best_t) = (f64::NEG_INFINITY, f64::NAN);
     for r in &tr.rows {
         if r.fn_ > 0.0 {
@@ -223,16 +334,9 @@ fn summarize(
             }
         }
     }
-    s.peak_friction_ratio = best;
-    s.peak_friction_ratio_t = best_t;
+    s.peak_friction_ratio = finite(best);
+    s.peak_friction_ratio_t = finite(best_t);
     s
-}
-
-fn outcome(tr: &Trajectory) -> String {
-    match tr.end {
-        End::Finished => "finished".into(),
-        End::Stopped(k) => k.name().into(),
-    }
 }
 
 /// Largest distance between R of two grid runs over their common times.
@@ -262,14 +366,21 @@ fn one_run(
     let mut summary = summarize(c, powered, duration, &full, wall_ms);
     let dev = eq40_deviation(model, c, powered, duration, &cfg);
     summary.eq40_max_deviation_cm = dev.printed.as_ref().ok().map(|d| d.0);
-    summary.eq40_outcome = match &dev.printed {
-        Ok((_, o)) => o.clone(),
-        Err(e) => format!("error: {e}"),
-    };
+    (summary.eq40_outcome, summary.eq40_t_end, summary.eq40_error) =
+        match (&dev.printed, dev.printed_end) {
+            (Ok(_), Some((o, t))) => (o, Some(t), None),
+            (Err(e), _) => (Outcome::Error, None, Some(e.clone())),
+            (Ok(_), None) => (Outcome::Error, None, None),
+        };
     summary.eq40_corrected_max_deviation_cm = dev.corrected.as_ref().ok().map(|d| d.0);
-    summary.eq40_corrected_outcome = match &dev.corrected {
-        Ok((_, o)) => o.clone(),
-        Err(e) => format!("error: {e}"),
+    (
+        summary.eq40_corrected_outcome,
+        summary.eq40_corrected_t_end,
+        summary.eq40_corrected_error,
+    ) = match (&dev.corrected, dev.corrected_end) {
+        (Ok(_), Some((o, t))) => (o, Some(t), None),
+        (Err(e), _) => (Outcome::Error, None, Some(e.clone())),
+        (Ok(_), None) => (Outcome::Error, None, None),
     };
     RunData {
         summary,
@@ -286,6 +397,10 @@ pub struct Deviation {
     pub printed: Result<(f64, String), String>,
     /// Eq. (40) with the generated coefficients.
     pub corrected: Result<(f64, String), String>,
+    /// How the printed run ended and the time it reached.
+    pub printed_end: Option<(Outcome, f64)>,
+    /// How the corrected run ended and the time it reached.
+    pub corrected_end: Option<(Outcome, f64)>,
     printed_run: Option<Trajectory>,
     corrected_run: Option<Trajectory>,
 }
@@ -319,11 +434,20 @@ pub fn eq40_deviation(
     let summary = |r: &Result<Trajectory, kanegen_runtime::simulate::SimError>| -> Result<(f64, String), String> {
         let f = full.as_ref().map_err(|e| format!("full model: {e}"))?;
         let e = r.as_ref().map_err(|e| e.to_string())?;
-        Ok((max_deviation(f, e), format!("{} at t = {:.3} s", outcome(e), e.t_end)))
+        let end = match e.end {
+            End::Finished => "finished",
+            End::Stopped(k) => k.name(),
+        };
+        Ok((max_deviation(f, e), format!("{end} at t = {:.3} s", e.t_end)))
+    };
+    let end = |r: &Result<Trajectory, kanegen_runtime::simulate::SimError>| {
+        r.as_ref().ok().map(|t| (Outcome::of(t), t.t_end))
     };
     Deviation {
         printed: summary(&p),
         corrected: summary(&q),
+        printed_end: end(&p),
+        corrected_end: end(&q),
         printed_run: p.ok(),
         corrected_run: q.ok(),
     }
@@ -411,7 +535,7 @@ fn figures(
         .find(|r| r.summary.powered && r.summary.case == 3)
         && let Some(full) = &rd.full
     {
-        let tp = rd.summary.peak_friction_ratio_t;
+        let tp = rd.summary.peak_friction_ratio_t.unwrap_or(f64::NAN);
         let pts: Vec<(f64, f64)> = full
             .rows
             .iter()
@@ -445,11 +569,65 @@ fn figures(
     Ok(names)
 }
 
+/// The figure files a complete run writes, SVG and PNG.
+pub fn figure_names() -> Vec<String> {
+    let mut stems = vec!["fig04_bowl_profile".to_string()];
+    for (powered, first) in [(false, 5), (true, 9)] {
+        for case in 1..=4 {
+            stems.push(format!(
+                "fig{:02}_{}_case{case}",
+                first + case - 1,
+                if powered { "powered" } else { "unpowered" }
+            ));
+        }
+    }
+    stems.push("fig13_friction_ratio_powered_case3".into());
+    stems
+        .iter()
+        .flat_map(|s| [format!("{s}.svg"), format!("{s}.png")])
+        .collect()
+}
+
+/// True for a file name `kanegen paper` writes figures under: `figNN_*.svg`
+/// or `figNN_*.png`.
+fn is_figure_name(name: &str) -> bool {
+    let b = name.as_bytes();
+    b.len() > 6
+        && name.starts_with("fig")
+        && b[3].is_ascii_digit()
+        && b[4].is_ascii_digit()
+        && b[5] == b'_'
+        && (name.ends_with(".svg") || name.ends_with(".png"))
+}
+
+/// Removes figures of an earlier run that this run did not write (a case
+/// whose run failed now has no figure, not last time's): only files named
+/// like kanegen's figures (`figNN_*.svg|png`), nothing else in the directory.
+fn remove_stale_figures(dir: &Path, written: &[String]) -> Result<(), CliError> {
+    let entries = std::fs::read_dir(dir)
+        .map_err(|e| CliError::arg("--out", format!("cannot list `{}`: {e}", dir.display())))?;
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        if is_figure_name(&name) && !written.contains(&name) {
+            std::fs::remove_file(e.path()).map_err(|err| {
+                CliError::arg(
+                    "--out",
+                    format!(
+                        "cannot remove the stale figure `{}`: {err}",
+                        e.path().display()
+                    ),
+                )
+            })?;
+        }
+    }
+    Ok(())
+}
+
 /// What the report needs from `kanegen eq40` and `kanegen stability`.
 struct Eq40Summary {
     agree: usize,
     total: usize,
-    disagree: Vec<String>,
+    disagree: Vec<Eq40Pair>,
     markdown_summary: String,
     fixed_tip: f64,
     finite_tip: f64,
@@ -458,10 +636,13 @@ struct Eq40Summary {
 fn eq40_summary() -> Result<Eq40Summary, CliError> {
     let r = super::eq40::report()?;
     let terms = &r.eq40.terms;
-    let disagree: Vec<String> = terms
+    let disagree: Vec<Eq40Pair> = terms
         .iter()
         .filter(|t| !t.verdict.agrees())
-        .map(|t| format!("{}/{}", t.row, t.column))
+        .map(|t| Eq40Pair {
+            row: t.row.to_string(),
+            column: t.column.to_string(),
+        })
         .collect();
     let flat_ok = r
         .eq34
@@ -478,7 +659,11 @@ fn eq40_summary() -> Result<Eq40Summary, CliError> {
         let _ = write!(
             md,
             "The pairs (row/column) that disagree: {}. The term-by-term analysis, with which side is right, is in docs/eq40-comparison.md (`kanegen eq40 --markdown`).",
-            disagree.join(", ")
+            disagree
+                .iter()
+                .map(|p| format!("{}/{}", p.row, p.column))
+                .collect::<Vec<_>>()
+                .join(", ")
         );
     }
     let _ = write!(
@@ -516,8 +701,26 @@ pub fn run(a: &Args) -> Result<(), CliError> {
     if !(a.mu_s.is_finite() && a.mu_s > 0.0) {
         return Err(CliError::arg("--mu-s", "expected a positive number"));
     }
+    let out_s = a.out.to_string_lossy();
+    if out_s.is_empty() || out_s == "-" || out_s.starts_with("--") {
+        return Err(CliError::arg(
+            "--out",
+            format!(
+                "`{out_s}` looks like an option, not a directory (for a directory of that name write ./{out_s})"
+            ),
+        ));
+    }
     std::fs::create_dir_all(&a.out)
         .map_err(|e| CliError::arg("--out", format!("cannot create `{}`: {e}", a.out.display())))?;
+    // every file this run writes, checked before the runs (read-only files,
+    // a directory where a file goes, an unwritable directory)
+    for f in ["results.json", "report.md"]
+        .into_iter()
+        .map(String::from)
+        .chain(figure_names())
+    {
+        super::simulate::output_path(&a.out.join(f), "--out")?;
+    }
     let model = Model::new("bowl", false)?;
     let model = model.get();
     let base = SimConfig {
@@ -578,14 +781,34 @@ pub fn run(a: &Args) -> Result<(), CliError> {
     bar.set_message("figures");
     let pw = Powered::paper();
     let figs = figures(&a.out, &runs, model, (pw.r3, pw.r4))?;
+    remove_stale_figures(&a.out, &figs)?;
     bar.inc(1);
     let p = TopParams::paper();
+    let pa = p.as_array();
+    let (rtol, atol, step) = match method {
+        Method::Rk4 { step } => (None, None, Some(step)),
+        _ => (Some(a.integ.rtol), Some(a.integ.atol), None),
+    };
     let results = Results {
+        schema_version: SCHEMA_VERSION,
         integrator: a.integ.integrator.clone(),
-        rtol: a.integ.rtol,
-        atol: a.integ.atol,
-        params: p.as_array(),
-        powered: [pw.torque, pw.r3, pw.r4, pw.nu],
+        rtol,
+        atol,
+        step,
+        params: Table1 {
+            m: pa[0],
+            g: pa[1],
+            r1: pa[2],
+            r2: pa[3],
+            i1: pa[4],
+            i3: pa[5],
+        },
+        powered: PoweredConstants {
+            torque: pw.torque,
+            r3: pw.r3,
+            r4: pw.r4,
+            nu: pw.nu,
+        },
         mu_s: a.mu_s,
         fixed_tip_rad_s: fixed,
         finite_tip_rad_s: finite,
@@ -624,7 +847,7 @@ pub fn run(a: &Args) -> Result<(), CliError> {
         println!(
             "  extended powered Case {}: {}{}",
             r.case,
-            r.outcome,
+            r.outcome.name(),
             r.fall_time
                 .map_or(format!(", {} s without a fall", r.duration), |t| format!(
                     " at t = {t:.2} s"
@@ -637,14 +860,40 @@ pub fn run(a: &Args) -> Result<(), CliError> {
         .filter(|r| r.powered && r.paper_peak_friction_ratio.is_some())
     {
         println!(
-            "  powered Case {}: peak Ff/Fn {:.3} at t = {:.2} s (paper {:.3})",
+            "  powered Case {}: peak Ff/Fn {} at t = {} s (paper {})",
             r.case,
-            r.peak_friction_ratio,
-            r.peak_friction_ratio_t,
-            r.paper_peak_friction_ratio.unwrap_or(f64::NAN)
+            fmt_opt(r.peak_friction_ratio, 3),
+            fmt_opt(r.peak_friction_ratio_t, 2),
+            fmt_opt(r.paper_peak_friction_ratio, 3)
         );
     }
     Ok(())
+}
+
+/// A Markdown table cell: `|` escaped and line breaks flattened, so a
+/// message cannot change the table's shape.
+fn cell(s: &str) -> String {
+    s.replace('|', "\\|").replace(['\n', '\r'], " ")
+}
+
+/// A range "a – b" or "–".
+fn fmt_range(a: Option<f64>, b: Option<f64>, digits: usize) -> String {
+    match (a, b) {
+        (Some(a), Some(b)) => format!("{a:.digits$} – {b:.digits$}"),
+        _ => "–".into(),
+    }
+}
+
+/// How a run ended, for a table cell: the outcome, with the time it
+/// reached or the error message.
+fn fmt_end(o: Outcome, t: Option<f64>, err: Option<&str>) -> String {
+    match (o, err) {
+        (Outcome::Error, Some(e)) => cell(&format!("error: {e}")),
+        (o, _) => match t {
+            Some(t) => format!("{} at t = {t:.3} s", o.name()),
+            None => o.name().to_string(),
+        },
+    }
 }
 
 fn report(r: &Results, eq40_summary: &str, method: Method, wall: f64) -> String {
@@ -652,12 +901,14 @@ fn report(r: &Results, eq40_summary: &str, method: Method, wall: f64) -> String 
     let integ = match method {
         Method::Rk4 { step } => format!("classical RK4, fixed step {step} s (the paper's scheme)"),
         Method::Dopri5 => format!(
-            "Dormand-Prince 5(4), adaptive, rtol = {}, atol = {}",
-            r.rtol, r.atol
+            "Dormand-Prince 5(4), adaptive, rtol = {:e}, atol = {:e}",
+            r.rtol.unwrap_or(f64::NAN),
+            r.atol.unwrap_or(f64::NAN)
         ),
         Method::Dop853 => format!(
-            "DOP853 (Hairer), adaptive, rtol = {}, atol = {}",
-            r.rtol, r.atol
+            "DOP853 (Hairer), adaptive, rtol = {:e}, atol = {:e}",
+            r.rtol.unwrap_or(f64::NAN),
+            r.atol.unwrap_or(f64::NAN)
         ),
     };
     let _ = writeln!(
@@ -681,7 +932,7 @@ fn report(r: &Results, eq40_summary: &str, method: Method, wall: f64) -> String 
     let _ = writeln!(
         s,
         "- Integrator: {integ}. Powered model: torque T = {} dyne cm about the symmetry axis for {} < r < {} cm, drag ν = {} 1/s, acting in the full model as τ = T(r) − ν I3 u5; the band edges are located as events and the integration restarts there.",
-        r.powered[0], r.powered[1], r.powered[2], r.powered[3]
+        r.powered.torque, r.powered.r3, r.powered.r4, r.powered.nu
     );
     let _ = writeln!(
         s,
@@ -696,7 +947,7 @@ fn report(r: &Results, eq40_summary: &str, method: Method, wall: f64) -> String 
     let _ = writeln!(
         s,
         "| {} | {} | {} | {} | {} | {} |\n",
-        p[0], p[1], p[2], p[3], p[4], p[5]
+        p.m, p.g, p.r1, p.r2, p.i1, p.i3
     );
     let _ = writeln!(
         s,
@@ -738,7 +989,7 @@ fn report(r: &Results, eq40_summary: &str, method: Method, wall: f64) -> String 
     let _ = writeln!(s, "## The Table 2 cases (full model)\n");
     let _ = writeln!(
         s,
-        "| Case | power | outcome | events | r range (cm) | max tilt (°) | final spin (rad/s) | peak Ff/Fn (t, s) | paper peak | energy drift | eq. (40) deviation (cm) | eq. (40) run |\n|---|---|---|---|---|---|---|---|---|---|---|---|"
+        "| Case | power | outcome | events | r range (cm) | max tilt (°) | final spin (rad/s) | peak Ff/Fn (t, s) | paper peak | energy drift | eq. (40) deviation (cm) | eq. (40) run | eq. (40) corrected deviation (cm) | eq. (40) corrected run |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     );
     for x in &r.runs {
         let ev = format!(
@@ -756,27 +1007,30 @@ fn report(r: &Results, eq40_summary: &str, method: Method, wall: f64) -> String 
         );
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {:.3} – {:.3} | {:.2} | {:.2} | {:.3} ({:.2}) | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} ({}) | {} | {} | {} | {} | {} | {} |",
             x.case,
             if x.powered { "powered" } else { "unpowered" },
-            x.outcome,
+            fmt_end(x.outcome, None, x.error.as_deref()),
             ev,
-            x.r_min,
-            x.r_max,
-            x.max_tilt_deg,
-            x.final_spin,
-            x.peak_friction_ratio,
-            x.peak_friction_ratio_t,
+            fmt_range(x.r_min, x.r_max, 3),
+            fmt_opt(x.max_tilt_deg, 2),
+            fmt_opt(x.final_spin, 2),
+            fmt_opt(x.peak_friction_ratio, 3),
+            fmt_opt(x.peak_friction_ratio_t, 2),
             fmt_opt(x.paper_peak_friction_ratio, 3),
-            if x.powered {
-                "– (powered)".into()
-            } else {
-                format!("{:.1e}", x.energy_drift)
+            match (x.powered, x.energy_drift) {
+                (true, _) => "– (powered)".into(),
+                (false, Some(d)) => format!("{d:.1e}"),
+                (false, None) => "–".into(),
             },
             fmt_opt(x.eq40_max_deviation_cm, 3),
-            x.eq40_outcome,
+            fmt_end(x.eq40_outcome, x.eq40_t_end, x.eq40_error.as_deref()),
             fmt_opt(x.eq40_corrected_max_deviation_cm, 3),
-            x.eq40_corrected_outcome
+            fmt_end(
+                x.eq40_corrected_outcome,
+                x.eq40_corrected_t_end,
+                x.eq40_corrected_error.as_deref()
+            )
         );
     }
     let _ = writeln!(
@@ -792,14 +1046,13 @@ fn report(r: &Results, eq40_summary: &str, method: Method, wall: f64) -> String 
         };
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {:.2} | {:.3} – {:.3} | {:.3} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} |",
             x.case,
-            x.outcome,
+            fmt_end(x.outcome, None, x.error.as_deref()),
             fmt_opt(x.fall_time, 2),
-            x.final_spin,
-            x.r_min,
-            x.r_max,
-            x.peak_friction_ratio,
+            fmt_opt(x.final_spin, 2),
+            fmt_range(x.r_min, x.r_max, 3),
+            fmt_opt(x.peak_friction_ratio, 3),
             paper
         );
     }
@@ -808,4 +1061,119 @@ fn report(r: &Results, eq40_summary: &str, method: Method, wall: f64) -> String 
         let _ = writeln!(s, "![{f}]({f})\n");
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The cells of each Markdown table in `md`: one `Vec` of cell counts
+    /// per table (header, separator, rows), splitting on `|` not escaped.
+    pub fn table_shapes(md: &str) -> Vec<Vec<usize>> {
+        let mut tables: Vec<Vec<usize>> = Vec::new();
+        let mut open = false;
+        for line in md.lines() {
+            let t = line.trim();
+            if !t.starts_with('|') {
+                open = false;
+                continue;
+            }
+            let mut cells = 0;
+            let mut prev = ' ';
+            for c in t.chars() {
+                if c == '|' && prev != '\\' {
+                    cells += 1;
+                }
+                prev = c;
+            }
+            if !open {
+                tables.push(Vec::new());
+                open = true;
+            }
+            if let Some(last) = tables.last_mut() {
+                last.push(cells - 1);
+            }
+        }
+        tables
+    }
+
+    /// Every table of report.md has as many cells in each row as in its
+    /// header, also when a run failed with a message holding `|` and line
+    /// breaks, and every number that could not be computed is `null` in
+    /// results.json, never NaN.
+    #[test]
+    fn report_tables_are_rectangular_and_json_has_no_nan() {
+        let bad: Result<Trajectory, String> = Err("stopped | at t = 1\nsecond line".into());
+        let mut runs = Vec::new();
+        for powered in [false, true] {
+            for c in &CASES {
+                let mut s = summarize(c, powered, c.duration, &bad, 1.0);
+                s.eq40_error = Some("a | b".into());
+                s.eq40_corrected_outcome = Outcome::Fell;
+                s.eq40_corrected_t_end = Some(2.5);
+                s.eq40_corrected_max_deviation_cm = Some(0.25);
+                runs.push(s);
+            }
+        }
+        let extended = CASES
+            .iter()
+            .map(|c| summarize(c, true, 120.0, &bad, 1.0))
+            .collect();
+        let r = Results {
+            schema_version: SCHEMA_VERSION,
+            integrator: "dop853".into(),
+            rtol: Some(1e-10),
+            atol: Some(1e-10),
+            step: None,
+            params: Table1 {
+                m: 1.0,
+                g: 981.0,
+                r1: 0.1,
+                r2: 1.0,
+                i1: 1.0,
+                i3: 1.0,
+            },
+            powered: PoweredConstants {
+                torque: 85.0,
+                r3: 0.6,
+                r4: 2.5,
+                nu: 0.09,
+            },
+            mu_s: 0.3,
+            fixed_tip_rad_s: 146.67,
+            finite_tip_rad_s: 134.25,
+            eq40_agree: 40,
+            eq40_terms: 42,
+            eq40_disagree: vec![Eq40Pair {
+                row: "q2dot".into(),
+                column: "h1".into(),
+            }],
+            runs,
+            extended,
+            figures: vec![],
+        };
+        let md = report(&r, "summary", Method::Dop853, 1.0);
+        let shapes = table_shapes(&md);
+        assert_eq!(shapes.len(), 5, "{md}");
+        for t in &shapes {
+            assert!(t.iter().all(|w| *w == t[0]), "ragged table {t:?} in\n{md}");
+        }
+        let json = serde_json::to_string(&r).unwrap();
+        assert!(!json.contains("NaN") && !json.contains("inf"), "{json}");
+        let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+        assert_eq!(v["runs"][0]["outcome"], "error");
+        assert_eq!(v["runs"][0]["r_min"], serde_json::Value::Null);
+        assert_eq!(v["runs"][0]["eq40_corrected_outcome"], "fell");
+        assert_eq!(v["params"]["i3"], 1.0);
+        assert_eq!(v["powered"]["nu"], 0.09);
+        assert_eq!(v["eq40_disagree"][0]["column"], "h1");
+    }
+
+    #[test]
+    fn figure_names_are_recognised_as_figures() {
+        let names = figure_names();
+        assert_eq!(names.len(), 20);
+        assert!(names.iter().all(|n| is_figure_name(n)));
+        assert!(!is_figure_name("report.md") && !is_figure_name("figure.png"));
+    }
 }

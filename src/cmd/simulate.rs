@@ -30,16 +30,36 @@ pub struct Args {
     #[arg(long)]
     pub powered: bool,
     /// Torque constant in the band, dyne cm.
-    #[arg(long, default_value_t = 85.0, allow_hyphen_values = true, requires = "powered")]
+    #[arg(
+        long,
+        default_value_t = 85.0,
+        allow_hyphen_values = true,
+        requires = "powered"
+    )]
     pub torque: f64,
     /// Inner radius of the torque band, cm.
-    #[arg(long, default_value_t = 0.6, allow_hyphen_values = true, requires = "powered")]
+    #[arg(
+        long,
+        default_value_t = 0.6,
+        allow_hyphen_values = true,
+        requires = "powered"
+    )]
     pub r3: f64,
     /// Outer radius of the torque band, cm.
-    #[arg(long, default_value_t = 2.5, allow_hyphen_values = true, requires = "powered")]
+    #[arg(
+        long,
+        default_value_t = 2.5,
+        allow_hyphen_values = true,
+        requires = "powered"
+    )]
     pub r4: f64,
     /// Aerodynamic drag coefficient nu, 1/s.
-    #[arg(long, default_value_t = 0.09, allow_hyphen_values = true, requires = "powered")]
+    #[arg(
+        long,
+        default_value_t = 0.09,
+        allow_hyphen_values = true,
+        requires = "powered"
+    )]
     pub nu: f64,
     /// Equations: full (generated), eq40 (the paper's, as printed) or eq40-corrected (eq. 40 with the generated coefficients).
     #[arg(long, default_value = "full", allow_hyphen_values = true)]
@@ -98,10 +118,20 @@ pub struct IntegratorArgs {
     #[arg(long, default_value = "dop853", allow_hyphen_values = true)]
     pub integrator: String,
     /// Relative tolerance (adaptive integrators), 1e-15 to 0.1.
-    #[arg(long, default_value_t = 1e-10, allow_hyphen_values = true, conflicts_with = "step")]
+    #[arg(
+        long,
+        default_value_t = 1e-10,
+        allow_hyphen_values = true,
+        conflicts_with = "step"
+    )]
     pub rtol: f64,
     /// Absolute tolerance (adaptive integrators), above 0 and at most 1.
-    #[arg(long, default_value_t = 1e-10, allow_hyphen_values = true, conflicts_with = "step")]
+    #[arg(
+        long,
+        default_value_t = 1e-10,
+        allow_hyphen_values = true,
+        conflicts_with = "step"
+    )]
     pub atol: f64,
     /// Step, s (rk4).
     #[arg(long, allow_hyphen_values = true)]
@@ -450,7 +480,10 @@ pub fn output_path(path: &std::path::Path, arg: &str) -> Result<std::path::PathB
         Ok(_) => {
             return Err(CliError::arg(
                 arg,
-                format!("cannot write `{shown}`: `{}` is not a directory", dir.display()),
+                format!(
+                    "cannot write `{shown}`: `{}` is not a directory",
+                    dir.display()
+                ),
             ));
         }
         Err(e) => {
@@ -471,10 +504,7 @@ pub fn output_path(path: &std::path::Path, arg: &str) -> Result<std::path::PathB
         }
         Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
         Err(e) => {
-            return Err(CliError::arg(
-                arg,
-                format!("cannot write `{shown}`: {e}"),
-            ));
+            return Err(CliError::arg(arg, format!("cannot write `{shown}`: {e}")));
         }
     }
     Ok(target)
@@ -515,11 +545,11 @@ pub fn write_csv(out: Option<&std::path::Path>, text: &str) -> Result<(), CliErr
             .map_err(|e| CliError(format!("standard output: {e}")))
     };
     match out {
-        Some(p) => write_atomic(p, text.as_bytes(), "--out").map_err(|e| {
-            match stdout(text) {
-                Ok(()) => CliError(format!("{e} (the CSV was written to standard output instead)")),
-                Err(_) => e,
-            }
+        Some(p) => write_atomic(p, text.as_bytes(), "--out").map_err(|e| match stdout(text) {
+            Ok(()) => CliError(format!(
+                "{e} (the CSV was written to standard output instead)"
+            )),
+            Err(_) => e,
         }),
         None => stdout(text),
     }

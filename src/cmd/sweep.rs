@@ -38,7 +38,12 @@ pub struct Args {
     #[arg(long, allow_hyphen_values = true)]
     pub samples: Option<usize>,
     /// Seed of the random sample.
-    #[arg(long, default_value_t = 1, allow_hyphen_values = true, requires = "samples")]
+    #[arg(
+        long,
+        default_value_t = 1,
+        allow_hyphen_values = true,
+        requires = "samples"
+    )]
     pub seed: u64,
     /// Table 2 case giving the values that are not swept.
     #[arg(long, default_value_t = 3, allow_hyphen_values = true)]
@@ -559,7 +564,11 @@ pub fn sweep(a: &Args) -> Result<(String, Plan, Vec<RunResult>), CliError> {
     if hi - lo > MAX_RUNS {
         let shards = total.div_ceil(MAX_RUNS);
         return Err(CliError::arg(
-            if a.shard.is_some() { "--shard" } else { "--param" },
+            if a.shard.is_some() {
+                "--shard"
+            } else {
+                "--param"
+            },
             format!(
                 "{} runs in one process; the limit is {MAX_RUNS}: split the sweep of {total} runs with --shard i/N, N >= {shards}",
                 hi - lo
