@@ -112,12 +112,13 @@ pub fn check_text(src: &str) -> syn::Result<()> {
             }
             _ if c.is_ascii_alphanumeric() || c == b'_' || c >= 0x80 => {
                 let start = i;
+                // a number takes its decimal point; a name stops at `.`
+                let number = b[start].is_ascii_digit();
                 while i < b.len()
                     && (b[i].is_ascii_alphanumeric()
                         || b[i] == b'_'
-                        || b[i] == b'.'
-                        || b[i] >= 0x80)
-                    && !(b[i] == b'.' && !b[start].is_ascii_digit())
+                        || b[i] >= 0x80
+                        || (b[i] == b'.' && number))
                 {
                     i += 1;
                 }
@@ -245,11 +246,48 @@ pub fn parse_expr(g: &mut Graph, e: &Expr) -> syn::Result<Id> {
             let name = pat_name(p)?;
             scope.names.push((name, v, true));
         }
-        return lower(g, &c.body, &mut scope);
+        let h = lower(g, &c.body, &mut scope)?;
+        return check_call_depth(g, h, e);
     }
     scope.names.push(("x".into(), x, true));
     scope.names.push(("y".into(), y, true));
-    lower(g, e, &mut scope)
+    let h = lower(g, e, &mut scope)?;
+    check_call_depth(g, h, e)
+}
+
+/// Deepest nesting of functions (`sin`, `exp`, `abs`, ...) in a surface's
+/// DAG, `let` bindings included. The derivation differentiates the surface
+/// twice and eliminates common subexpressions over the result, and that
+/// grows steeply with the nesting: 64 nested calls take about a second.
+pub const MAX_CALL_DEPTH: usize = 64;
+
+/// Checks the lowered surface against [`MAX_CALL_DEPTH`] (one pass over the
+/// DAG, children before parents, no recursion).
+fn check_call_depth(g: &Graph, h: Id, e: &Expr) -> syn::Result<Id> {
+    let order = g.reachable(&[h]);
+    let mut depth: std::collections::HashMap<Id, usize> =
+        std::collections::HashMap::with_capacity(order.len());
+    let mut deepest = 0;
+    for id in order {
+        let below = g
+            .children(id)
+            .iter()
+            .map(|c| depth.get(c).copied().unwrap_or(0))
+            .max()
+            .unwrap_or(0);
+        let d = below + usize::from(matches!(g.node(id), crate::expr::Node::Call(..)));
+        deepest = deepest.max(d);
+        depth.insert(id, d);
+    }
+    if deepest > MAX_CALL_DEPTH {
+        return Err(syn::Error::new(
+            e.span(),
+            format!(
+                "the surface nests functions {deepest} deep (sin, exp, ...); the limit is {MAX_CALL_DEPTH}"
+            ),
+        ));
+    }
+    Ok(h)
 }
 
 struct Scope {
@@ -561,6 +599,20 @@ mod tests {
             ),
             (format!("{}x", "x + ".repeat(n / 2)), "levels deep"),
             (format!("x{}", ".sin()".repeat(1000)), "levels deep"),
+            (
+                format!("x{}", ".sin()".repeat(MAX_CALL_DEPTH + 1)),
+                "nests functions",
+            ),
+            (
+                format!(
+                    "{{ let a0 = x; {} a{n} }}",
+                    (1..=100)
+                        .map(|k| format!("let a{k} = a{}.cos();", k - 1))
+                        .collect::<String>(),
+                    n = 100
+                ),
+                "nests functions",
+            ),
             (format!("{}x", "x * ".repeat(3000)), "bytes long"),
             (format!("{}0", "(-".repeat(n)), "levels deep"),
             ("x".repeat(MAX_SOURCE_LEN + 1), "bytes long"),
@@ -583,7 +635,7 @@ mod tests {
                     ),
                     format!("{}x", "-".repeat(MAX_DEPTH - 1)),
                     format!("x{}", " + x * y".repeat(MAX_TREE_DEPTH - 2)),
-                    format!("x{}", ".sin()".repeat(MAX_TREE_DEPTH - 2)),
+                    format!("x{}", ".sin()".repeat(MAX_CALL_DEPTH)),
                 ];
                 for src in &ok {
                     let mut g = Graph::new();

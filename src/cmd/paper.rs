@@ -130,16 +130,16 @@ pub struct RunSummary {
     pub energy_drift: Option<f64>,
     /// Largest |R_full - R_eq40| over the common time span, cm.
     pub eq40_max_deviation_cm: Option<f64>,
-    /// How the eq. (40) run ended.
-    pub eq40_outcome: Outcome,
+    /// How the eq. (40) run ended (null where it was not run: the extended runs).
+    pub eq40_outcome: Option<Outcome>,
     /// The time it reached, s.
     pub eq40_t_end: Option<f64>,
     /// Why it failed, with outcome `error`.
     pub eq40_error: Option<String>,
     /// Largest |R_full - R_eq40-corrected| (generated coefficients), cm.
     pub eq40_corrected_max_deviation_cm: Option<f64>,
-    /// How the corrected eq. (40) run ended.
-    pub eq40_corrected_outcome: Outcome,
+    /// How the corrected eq. (40) run ended (null where it was not run).
+    pub eq40_corrected_outcome: Option<Outcome>,
     /// The time it reached, s.
     pub eq40_corrected_t_end: Option<f64>,
     /// Why it failed, with outcome `error`.
@@ -268,11 +268,11 @@ fn summarize(
         },
         energy_drift: None,
         eq40_max_deviation_cm: None,
-        eq40_outcome: Outcome::Error,
+        eq40_outcome: None,
         eq40_t_end: None,
         eq40_error: None,
         eq40_corrected_max_deviation_cm: None,
-        eq40_corrected_outcome: Outcome::Error,
+        eq40_corrected_outcome: None,
         eq40_corrected_t_end: None,
         eq40_corrected_error: None,
         steps: 0,
@@ -368,9 +368,9 @@ fn one_run(
     summary.eq40_max_deviation_cm = dev.printed.as_ref().ok().map(|d| d.0);
     (summary.eq40_outcome, summary.eq40_t_end, summary.eq40_error) =
         match (&dev.printed, dev.printed_end) {
-            (Ok(_), Some((o, t))) => (o, Some(t), None),
-            (Err(e), _) => (Outcome::Error, None, Some(e.clone())),
-            (Ok(_), None) => (Outcome::Error, None, None),
+            (Ok(_), Some((o, t))) => (Some(o), Some(t), None),
+            (Err(e), _) => (Some(Outcome::Error), None, Some(e.clone())),
+            (Ok(_), None) => (None, None, None),
         };
     summary.eq40_corrected_max_deviation_cm = dev.corrected.as_ref().ok().map(|d| d.0);
     (
@@ -378,9 +378,9 @@ fn one_run(
         summary.eq40_corrected_t_end,
         summary.eq40_corrected_error,
     ) = match (&dev.corrected, dev.corrected_end) {
-        (Ok(_), Some((o, t))) => (o, Some(t), None),
-        (Err(e), _) => (Outcome::Error, None, Some(e.clone())),
-        (Ok(_), None) => (Outcome::Error, None, None),
+        (Ok(_), Some((o, t))) => (Some(o), Some(t), None),
+        (Err(e), _) => (Some(Outcome::Error), None, Some(e.clone())),
+        (Ok(_), None) => (None, None, None),
     };
     RunData {
         summary,
@@ -780,8 +780,15 @@ pub fn run(a: &Args) -> Result<(), CliError> {
     }
     bar.set_message("figures");
     let pw = Powered::paper();
-    let figs = figures(&a.out, &runs, model, (pw.r3, pw.r4))?;
-    remove_stale_figures(&a.out, &figs)?;
+    // a figure that fails does not lose the runs: results.json and
+    // report.md are written first, then the error is returned
+    let (figs, fig_err) = match figures(&a.out, &runs, model, (pw.r3, pw.r4)) {
+        Ok(f) => {
+            remove_stale_figures(&a.out, &f)?;
+            (f, None)
+        }
+        Err(e) => (Vec::new(), Some(e)),
+    };
     bar.inc(1);
     let p = TopParams::paper();
     let pa = p.as_array();
@@ -830,6 +837,12 @@ pub fn run(a: &Args) -> Result<(), CliError> {
     );
     write_atomic(&a.out.join("report.md"), report.as_bytes(), "--out")?;
     bar.finish_and_clear();
+    if let Some(e) = fig_err {
+        return Err(CliError(format!(
+            "figures: {e} (results.json and report.md were written to {})",
+            a.out.display()
+        )));
+    }
     let wall = t_start.elapsed().as_secs_f64();
     println!(
         "kanegen paper: wrote {}/report.md, results.json and {} figures in {wall:.1} s",
@@ -886,10 +899,11 @@ fn fmt_range(a: Option<f64>, b: Option<f64>, digits: usize) -> String {
 
 /// How a run ended, for a table cell: the outcome, with the time it
 /// reached or the error message.
-fn fmt_end(o: Outcome, t: Option<f64>, err: Option<&str>) -> String {
-    match (o, err) {
-        (Outcome::Error, Some(e)) => cell(&format!("error: {e}")),
-        (o, _) => match t {
+fn fmt_end(o: impl Into<Option<Outcome>>, t: Option<f64>, err: Option<&str>) -> String {
+    match (o.into(), err) {
+        (None, _) => "–".into(),
+        (Some(Outcome::Error), Some(e)) => cell(&format!("error: {e}")),
+        (Some(o), _) => match t {
             Some(t) => format!("{} at t = {t:.3} s", o.name()),
             None => o.name().to_string(),
         },
@@ -1109,7 +1123,7 @@ mod tests {
             for c in &CASES {
                 let mut s = summarize(c, powered, c.duration, &bad, 1.0);
                 s.eq40_error = Some("a | b".into());
-                s.eq40_corrected_outcome = Outcome::Fell;
+                s.eq40_corrected_outcome = Some(Outcome::Fell);
                 s.eq40_corrected_t_end = Some(2.5);
                 s.eq40_corrected_max_deviation_cm = Some(0.25);
                 runs.push(s);
