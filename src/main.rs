@@ -120,13 +120,18 @@ mod tests {
                 }
             }
         }
-        assert!(missing.is_empty(), "without allow_hyphen_values: {missing:?}");
+        assert!(
+            missing.is_empty(),
+            "without allow_hyphen_values: {missing:?}"
+        );
     }
 
     #[test]
     fn clap_errors_become_one_line() {
         assert_eq!(
-            one_line("error: the following required arguments were not provided:\n  --powered\n\nUsage: x\n"),
+            one_line(
+                "error: the following required arguments were not provided:\n  --powered\n\nUsage: x\n"
+            ),
             "error: the following required arguments were not provided: --powered"
         );
     }
