@@ -10,16 +10,16 @@ use super::{CliError, Model, fmt17, parse_numbers};
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Surface h(x, y): a Rust expression in x and y, or a built-in (bowl, flat, paraboloid).
-    #[arg(long, default_value = "bowl")]
+    #[arg(long, default_value = "bowl", allow_hyphen_values = true)]
     pub surface: String,
     /// Applied torque about the symmetry axis, dyne cm.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub tau: f64,
     /// Evaluate built-ins on the tape instead of the compiled code.
     #[arg(long)]
     pub tape: bool,
     /// The system: top (default), rolling_disk, pendulum:N (`kanegen systems`).
-    #[arg(long, default_value = "top")]
+    #[arg(long, default_value = "top", allow_hyphen_values = true)]
     pub system: String,
     /// Set a parameter (or, for systems other than the top, a constant
     /// input): name=value, repeatable. The top's: m g r1 r2 I1 I3.
