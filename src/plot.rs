@@ -1611,3 +1611,321 @@ impl Figure for MapFig<'_> {
         Ok(())
     }
 }
+
+// ----------------------------------------------------------- scaling (log-log)
+
+const SCALING_SIZE: (u32, u32) = (1500, 680);
+
+/// One panel of a [`scaling`] figure: series of `(N, value)` pairs.
+#[derive(Debug, Clone, Copy)]
+pub struct ScalingPanel<'a> {
+    /// Panel title (may be empty).
+    pub title: &'a str,
+    /// Vertical axis description.
+    pub y_label: &'a str,
+    /// The series; points with a non-finite or non-positive coordinate are
+    /// skipped. `Line` and `DashedLine` are drawn with a dot at every point.
+    pub series: &'a [Series<'a>],
+}
+
+/// Least-squares power law through the points with `x >= x_min` (and both
+/// coordinates positive and finite): the slope `k` and intercept `c` of
+/// `log10 y = k log10 x + c`, i.e. `y ≈ 10^c x^k`. None with fewer than two
+/// distinct x.
+pub fn loglog_fit(points: &[(f64, f64)], x_min: f64) -> Option<(f64, f64)> {
+    let pts: Vec<(f64, f64)> = points
+        .iter()
+        .filter(|&&(x, y)| x.is_finite() && y.is_finite() && x > 0.0 && y > 0.0 && x >= x_min)
+        .map(|&(x, y)| (x.log10(), y.log10()))
+        .collect();
+    let n = pts.len() as f64;
+    let (mx, my) = pts
+        .iter()
+        .fold((0.0, 0.0), |(a, b), &(x, y)| (a + x / n, b + y / n));
+    let sxx: f64 = pts.iter().map(|&(x, _)| (x - mx) * (x - mx)).sum();
+    let sxy: f64 = pts.iter().map(|&(x, y)| (x - mx) * (y - my)).sum();
+    if pts.len() < 2 || sxx.is_nan() || sxx <= 0.0 {
+        return None;
+    }
+    let k = sxy / sxx;
+    Some((k, my - k * mx))
+}
+
+/// How cost grows with problem size: side-by-side panels on log-log axes,
+/// one line with dots per series, each with its least-squares power law
+/// over `x >= fit_from` ([`loglog_fit`]) drawn dashed in the same colour and
+/// its exponent appended to the legend label ("label: exponent k"). The
+/// horizontal ticks are the distinct x of the data, the vertical ones the
+/// decades.  1500x680 px for PNG.
+pub fn scaling(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    panels: &[ScalingPanel],
+    fit_from: f64,
+) -> Result<(), PlotError> {
+    let format = format_of(path)?;
+    if panels.is_empty() {
+        return Err(PlotError::NoData {
+            path: path.to_path_buf(),
+            what: "no panels given".into(),
+        });
+    }
+    let mut out = Vec::new();
+    for (k, p) in panels.iter().enumerate() {
+        let positive: Vec<Vec<(f64, f64)>> = p
+            .series
+            .iter()
+            .map(|s| {
+                s.points
+                    .iter()
+                    .map(|&(x, y)| {
+                        if x > 0.0 && y > 0.0 {
+                            (x, y)
+                        } else {
+                            (f64::NAN, f64::NAN)
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        let series: Vec<Series> = p
+            .series
+            .iter()
+            .zip(&positive)
+            .map(|(s, pts)| Series { points: pts, ..*s })
+            .collect();
+        let series = clean_all(path, &series).map_err(|e| match e {
+            PlotError::NoData { path, what } => PlotError::NoData {
+                path,
+                what: format!("panel {} ({}): {what}", k + 1, p.title),
+            },
+            e => e,
+        })?;
+        let fits = series
+            .iter()
+            .map(|s| loglog_fit(&s.points().collect::<Vec<_>>(), fit_from))
+            .collect();
+        out.push(ScalingPanelData {
+            title: p.title.to_string(),
+            y_label: p.y_label.to_string(),
+            series,
+            fits,
+        });
+    }
+    let fig = ScalingFig {
+        title,
+        x_label,
+        panels: out,
+        fit_from,
+    };
+    render(path, format, SCALING_SIZE, &fig)
+}
+
+struct ScalingPanelData {
+    title: String,
+    y_label: String,
+    series: Vec<Clean>,
+    fits: Vec<Option<(f64, f64)>>,
+}
+
+struct ScalingFig<'a> {
+    title: &'a str,
+    x_label: &'a str,
+    panels: Vec<ScalingPanelData>,
+    fit_from: f64,
+}
+
+/// A linear axis in log10 units with given bold (labelled) and light
+/// grid positions (plotters' `WithKeyPoints` over `f64` has no formatter).
+#[derive(Clone)]
+struct LogAxis {
+    inner: RangedCoordf64,
+    bold: Vec<f64>,
+    light: Vec<f64>,
+}
+
+impl plotters::coord::ranged1d::Ranged for LogAxis {
+    type ValueType = f64;
+    type FormatOption = plotters::coord::ranged1d::NoDefaultFormatting;
+
+    fn range(&self) -> Range<f64> {
+        self.inner.range()
+    }
+
+    fn map(&self, value: &f64, limit: (i32, i32)) -> i32 {
+        self.inner.map(value, limit)
+    }
+
+    fn key_points<Hint: plotters::coord::ranged1d::KeyPointHint>(&self, hint: Hint) -> Vec<f64> {
+        if hint.weight().allow_light_points() {
+            self.light.clone()
+        } else {
+            self.bold.clone()
+        }
+    }
+}
+
+impl plotters::coord::ranged1d::ValueFormatter<f64> for LogAxis {
+    fn format(value: &f64) -> String {
+        pow10_label(*value)
+    }
+}
+
+/// A tick label for `10^v`.
+fn pow10_label(v: f64) -> String {
+    let x = 10f64.powf(v);
+    if !(1e-3..1e5).contains(&x) {
+        format!("1e{}", v.round())
+    } else if x >= 1.0 {
+        format!("{}", x.round())
+    } else {
+        fmt_num(x)
+    }
+}
+
+impl ScalingFig<'_> {
+    fn draw_panel<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+        p: &ScalingPanelData,
+    ) -> Result<(), String> {
+        let area = if p.title.trim().is_empty() {
+            area.clone()
+        } else {
+            area.titled(&p.title, font(SUBTITLE_SIZE)).msg()?
+        };
+        let log = |(x, y): (f64, f64)| (x.log10(), y.log10());
+        let pts: Vec<(f64, f64)> = p.series.iter().flat_map(Clean::points).map(log).collect();
+        let (x0, x1, y0, y1) = bbox(pts.iter().copied()).ok_or("no finite points")?;
+        let xr = padded(x0, x1, 0.04);
+        let mut yr = padded(y0, y1, 0.06);
+        // the legend goes above the data: room for it at the top
+        let labels: Vec<String> = p
+            .series
+            .iter()
+            .zip(&p.fits)
+            .map(|(s, fit)| match fit {
+                Some((k, _)) => format!("{}: exponent {k:.2}", s.label),
+                None => s.label.clone(),
+            })
+            .collect();
+        let refs: Vec<&str> = labels.iter().map(String::as_str).collect();
+        let (x_area, y_area, margin) = (70, 95, 16);
+        let (_, lh) = legend_size(&area, &refs);
+        let ph = f64::from(area.dim_in_pixel().1) - f64::from(x_area + 2 * margin);
+        let f = ((lh + 16.0) / ph.max(1.0)).min(0.45);
+        yr.end = yr.start + (yr.end - yr.start) / (1.0 - f);
+
+        let mut xs: Vec<f64> = pts.iter().map(|p| p.0).collect();
+        xs.sort_by(f64::total_cmp);
+        xs.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+        let (d0, d1) = (yr.start.ceil() as i32, yr.end.floor() as i32);
+        let decades: Vec<f64> = (d0..=d1).map(f64::from).collect();
+        let minor: Vec<f64> = (d0 - 1..=d1)
+            .flat_map(|d| (2..10).map(move |m| f64::from(d) + f64::from(m).log10()))
+            .filter(|v| yr.contains(v))
+            .collect();
+        let mut chart = ChartBuilder::on(&area)
+            .margin(margin)
+            .margin_right(30)
+            .x_label_area_size(x_area)
+            .y_label_area_size(y_area)
+            .build_cartesian_2d(
+                LogAxis {
+                    inner: xr.clone().into(),
+                    bold: xs,
+                    light: Vec::new(),
+                },
+                LogAxis {
+                    inner: yr.clone().into(),
+                    bold: decades,
+                    light: minor,
+                },
+            )
+            .msg()?;
+        chart
+            .configure_mesh()
+            .x_desc(self.x_label)
+            .y_desc(p.y_label.as_str())
+            .x_label_formatter(&|v| pow10_label(*v))
+            .y_label_formatter(&|v| pow10_label(*v))
+            .label_style(font(TICK_SIZE))
+            .axis_desc_style(font(AXIS_DESC_SIZE))
+            .bold_line_style(MESH_BOLD)
+            .light_line_style(MESH_LIGHT)
+            .axis_style(AXIS_COLOR)
+            .draw()
+            .msg()?;
+        for (i, (s, label)) in p.series.iter().zip(&labels).enumerate() {
+            let c = series_style(i);
+            let dashed = s.kind == SeriesKind::DashedLine;
+            for (k, seg) in s.segments.iter().enumerate() {
+                let seg: Vec<(f64, f64)> = seg.iter().copied().map(log).collect();
+                let anno = if s.kind == SeriesKind::Points {
+                    chart
+                        .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())
+                        .msg()?
+                } else if dashed {
+                    chart
+                        .draw_series(DashedLineSeries::new(seg.clone(), 9, 6, c.stroke_width(2)))
+                        .msg()?
+                } else {
+                    chart
+                        .draw_series(LineSeries::new(seg.clone(), c.stroke_width(2)))
+                        .msg()?
+                };
+                if k == 0 && !s.label.trim().is_empty() {
+                    let mark = match s.kind {
+                        SeriesKind::Line => LegendMark::Line(c, 2),
+                        SeriesKind::DashedLine => LegendMark::Dashed(c, 2),
+                        SeriesKind::Points => LegendMark::Dot(c),
+                    };
+                    add_legend(anno, label, mark);
+                }
+                chart
+                    .draw_series(seg.iter().map(|&q| Circle::new(q, 4, c.filled())))
+                    .msg()?;
+            }
+        }
+        // the fitted power laws, thin and dashed, over the fitted range
+        for (i, fit) in p.fits.iter().enumerate() {
+            let Some((k, c0)) = fit else { continue };
+            let a = self.fit_from.max(10f64.powf(x0)).log10();
+            let line = [(a, k * a + c0), (x1, k * x1 + c0)];
+            chart
+                .draw_series(DashedLineSeries::new(
+                    line,
+                    5,
+                    5,
+                    series_style(i).mix(0.7).stroke_width(1),
+                ))
+                .msg()?;
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .margin(12)
+            .legend_area_size(30)
+            .label_font(font(LEGEND_SIZE))
+            .background_style(WHITE.mix(0.88))
+            .border_style(AXIS_COLOR)
+            .draw()
+            .msg()
+    }
+}
+
+impl Figure for ScalingFig<'_> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        _raster: bool,
+    ) -> Result<(), String> {
+        let area = titled(root, self.title)?;
+        let cells = area.split_evenly((1, self.panels.len()));
+        for (p, cell) in self.panels.iter().zip(&cells) {
+            self.draw_panel(cell, p)?;
+        }
+        Ok(())
+    }
+}
