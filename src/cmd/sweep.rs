@@ -22,16 +22,21 @@ use rayon::prelude::*;
 use super::simulate::IntegratorArgs;
 use super::{CliError, Model, csv_record, fmt17};
 
-/// The parameters a sweep can vary.
-pub const NAMES: [&str; 10] = [
-    "q1", "q2", "q3", "q4", "u3", "u4", "u5", "torque", "nu", "mu_s",
+/// What a sweep of the top can vary: initial state, torque band, friction,
+/// and the physical parameters (appended last, so the random streams of
+/// the others keep their indices).
+pub const NAMES: [&str; 16] = [
+    "q1", "q2", "q3", "q4", "u3", "u4", "u5", "torque", "nu", "mu_s", "m", "g", "r1", "r2", "I1",
+    "I3",
 ];
 
 /// Arguments of `kanegen sweep`.
 #[derive(clap::Args, Debug, Clone)]
 pub struct Args {
-    /// A swept parameter: `name=start:stop:count` (grid) or `name=lo..hi`
-    /// (uniform random, with --samples). Names: q1 q2 q3 q4 u3 u4 u5 torque nu mu_s.
+    /// A swept parameter: `name=start:stop:count` (grid), `name=lo..hi`
+    /// (uniform random, with --samples) or `name=value` (held fixed). For the
+    /// top: q1 q2 q3 q4 u3 u4 u5 torque nu mu_s m g r1 r2 I1 I3; for another
+    /// --system: its state names, parameters and inputs.
     #[arg(long = "param", required = true, allow_hyphen_values = true)]
     pub params: Vec<String>,
     /// Random samples per grid point (needed with `lo..hi` parameters).
@@ -78,6 +83,16 @@ pub struct Args {
     /// Hide the progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// The system: top (default), rolling_disk, pendulum:N (`kanegen systems`).
+    #[arg(long, default_value = "top", allow_hyphen_values = true)]
+    pub system: String,
+    /// Base initial state for a system other than the top, in its listed
+    /// order (default all zeros); the top's comes from --case.
+    #[arg(long, allow_hyphen_values = true)]
+    pub x0: Option<String>,
+    /// Run a system other than the top on the tape even where it is compiled.
+    #[arg(long)]
+    pub tape: bool,
     /// Static friction coefficient for the slip check (or sweep `mu_s`).
     #[arg(long, default_value_t = 0.3, allow_hyphen_values = true)]
     pub mu_s: f64,
@@ -137,27 +152,43 @@ fn num(s: &str, spec: &str) -> Result<f64, CliError> {
     }
 }
 
-/// Parses `name=start:stop:count` or `name=lo..hi`.
+/// Parses `name=start:stop:count`, `name=lo..hi` or `name=value` for the top.
 pub fn parse_axis(spec: &str) -> Result<Axis, CliError> {
+    parse_axis_in(spec, &NAMES)
+}
+
+/// Parses an axis whose name is one of `names` (its index is the axis's
+/// `which`).
+pub fn parse_axis_in<S: AsRef<str>>(spec: &str, names: &[S]) -> Result<Axis, CliError> {
     let (name, range) = spec.split_once('=').ok_or_else(|| {
         CliError::arg(
             "--param",
-            format!("`{spec}`: expected name=start:stop:count or name=lo..hi"),
+            format!("`{spec}`: expected name=start:stop:count, name=lo..hi or name=value"),
         )
     })?;
-    let which = NAMES
+    let which = names
         .iter()
-        .position(|n| *n == name.trim())
+        .position(|n| n.as_ref() == name.trim())
         .ok_or_else(|| {
+            let all: Vec<&str> = names.iter().map(|n| n.as_ref()).collect();
             CliError::arg(
                 "--param",
                 format!(
                     "unknown parameter `{}` (one of: {})",
                     name.trim(),
-                    NAMES.join(" ")
+                    all.join(" ")
                 ),
             )
         })?;
+    if !range.contains(':') && !range.contains("..") {
+        let v = num(range, spec)?;
+        return Ok(Axis::Grid {
+            which,
+            start: v,
+            stop: v,
+            count: 1,
+        });
+    }
     if let Some((lo, hi)) = range.split_once("..") {
         let (lo, hi) = (num(lo, spec)?, num(hi, spec)?);
         if hi <= lo {
@@ -169,7 +200,7 @@ pub fn parse_axis(spec: &str) -> Result<Axis, CliError> {
     if parts.len() != 3 {
         return Err(CliError::arg(
             "--param",
-            format!("`{spec}`: expected name=start:stop:count or name=lo..hi"),
+            format!("`{spec}`: expected name=start:stop:count, name=lo..hi or name=value"),
         ));
     }
     let (start, stop) = (num(parts[0], spec)?, num(parts[1], spec)?);
@@ -321,7 +352,13 @@ pub fn run_one(
             "u5" => x0[7] = *v,
             "torque" => cfg.powered.iter_mut().for_each(|p| p.torque = *v),
             "nu" => cfg.powered.iter_mut().for_each(|p| p.nu = *v),
-            _ => cfg.mu_s = *v,
+            "mu_s" => cfg.mu_s = *v,
+            "m" => cfg.params.m = *v,
+            "g" => cfg.params.g = *v,
+            "r1" => cfg.params.r1 = *v,
+            "r2" => cfg.params.r2 = *v,
+            "I1" => cfg.params.i1 = *v,
+            _ => cfg.params.i3 = *v,
         }
     }
     // NaN until a row is seen (f64::max and min ignore NaN): a run that
@@ -484,6 +521,68 @@ pub fn sweep(a: &Args) -> Result<(String, Plan, Vec<RunResult>), CliError> {
     for ax in &axes {
         check_axis(ax)?;
     }
+    if !a.powered
+        && axes
+            .iter()
+            .any(|x| matches!(NAMES[x.which()], "torque" | "nu"))
+    {
+        return Err(CliError::arg(
+            "--param",
+            "torque and nu are parameters of the powered model: add --powered",
+        ));
+    }
+    let (plan, lo, hi) = plan_and_range(a, axes)?;
+
+    let c = cases::case(a.case)
+        .ok_or_else(|| CliError::arg("--case", format!("expected 1, 2, 3 or 4, got {}", a.case)))?;
+    if !(a.duration.is_finite() && a.duration > 0.0) {
+        return Err(CliError::arg(
+            "--duration",
+            format!("expected a positive number, got {}", a.duration),
+        ));
+    }
+    let model_kind = ModelKind::parse(&a.model).ok_or_else(|| {
+        CliError::arg(
+            "--model",
+            format!("unknown model `{}` (full, eq40, eq40-corrected)", a.model),
+        )
+    })?;
+    let method = a.integ.method()?;
+    if !(a.mu_s.is_finite() && a.mu_s > 0.0) {
+        return Err(CliError::arg(
+            "--mu-s",
+            format!("expected a positive number, got {}", a.mu_s),
+        ));
+    }
+    let model = Model::new(&a.surface, false)?;
+    let model = model.get();
+    let base = SimConfig {
+        model: model_kind,
+        powered: a.powered.then(Powered::paper),
+        method,
+        rtol: a.integ.rtol,
+        atol: a.integ.atol,
+        energy: false,
+        mu_s: a.mu_s,
+        slip_terminal: a.stop_on_slip,
+        ..SimConfig::default()
+    };
+    let results: Vec<RunResult> = run_parallel(a, lo, hi, |k| {
+        run_one(model, &plan, k, c.x0, a.duration, &base)
+    })?;
+    let mut text = String::new();
+    if lo == 0 {
+        text.push_str(&header(&plan));
+    }
+    for r in &results {
+        let _ = write!(text, "{}", row(r));
+    }
+    Ok((text, plan, results))
+}
+
+/// The plan of `axes` with the sweep's `--samples` and `--seed`, and the
+/// range of run indices this process computes (all, or its `--shard`).
+fn plan_and_range(a: &Args, axes: Vec<Axis>) -> Result<(Plan, usize, usize), CliError> {
     let random = axes.iter().any(|a| matches!(a, Axis::Random { .. }));
     let samples = match (random, a.samples) {
         (true, Some(n)) if n >= 1 => n,
@@ -501,53 +600,11 @@ pub fn sweep(a: &Args) -> Result<(String, Plan, Vec<RunResult>), CliError> {
         }
         (false, None) => 1,
     };
-    if !a.powered
-        && axes
-            .iter()
-            .any(|x| matches!(NAMES[x.which()], "torque" | "nu"))
-    {
-        return Err(CliError::arg(
-            "--param",
-            "torque and nu are parameters of the powered model: add --powered",
-        ));
-    }
     let plan = Plan {
         axes,
         samples,
         seed: a.seed,
     };
-    let c = cases::case(a.case)
-        .ok_or_else(|| CliError::arg("--case", format!("expected 1, 2, 3 or 4, got {}", a.case)))?;
-    if !(a.duration.is_finite() && a.duration > 0.0) {
-        return Err(CliError::arg(
-            "--duration",
-            format!("expected a positive number, got {}", a.duration),
-        ));
-    }
-    let model_kind = ModelKind::parse(&a.model).ok_or_else(|| {
-        CliError::arg(
-            "--model",
-            format!("unknown model `{}` (full, eq40, eq40-corrected)", a.model),
-        )
-    })?;
-    let method = a.integ.method()?;
-    let threads = match a.threads {
-        Some(0) => return Err(CliError::arg("--threads", "expected at least 1")),
-        Some(n) if n > MAX_THREADS => {
-            return Err(CliError::arg(
-                "--threads",
-                format!("expected at most {MAX_THREADS}, got {n}"),
-            ));
-        }
-        Some(n) => n,
-        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
-    };
-    if !(a.mu_s.is_finite() && a.mu_s > 0.0) {
-        return Err(CliError::arg(
-            "--mu-s",
-            format!("expected a positive number, got {}", a.mu_s),
-        ));
-    }
     let total = plan.checked_len().ok_or_else(|| {
         CliError::arg(
             "--param",
@@ -575,18 +632,27 @@ pub fn sweep(a: &Args) -> Result<(String, Plan, Vec<RunResult>), CliError> {
             ),
         ));
     }
-    let model = Model::new(&a.surface, false)?;
-    let model = model.get();
-    let base = SimConfig {
-        model: model_kind,
-        powered: a.powered.then(Powered::paper),
-        method,
-        rtol: a.integ.rtol,
-        atol: a.integ.atol,
-        energy: false,
-        mu_s: a.mu_s,
-        slip_terminal: a.stop_on_slip,
-        ..SimConfig::default()
+    Ok((plan, lo, hi))
+}
+
+/// Runs `f(k)` for k in `lo..hi` on `--threads` threads, one rayon task a
+/// run, with a progress bar unless `--quiet`; results in index order.
+fn run_parallel<R: Send>(
+    a: &Args,
+    lo: usize,
+    hi: usize,
+    f: impl Fn(usize) -> R + Sync,
+) -> Result<Vec<R>, CliError> {
+    let threads = match a.threads {
+        Some(0) => return Err(CliError::arg("--threads", "expected at least 1")),
+        Some(n) if n > MAX_THREADS => {
+            return Err(CliError::arg(
+                "--threads",
+                format!("expected at most {MAX_THREADS}, got {n}"),
+            ));
+        }
+        Some(n) => n,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
     };
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -601,7 +667,7 @@ pub fn sweep(a: &Args) -> Result<(String, Plan, Vec<RunResult>), CliError> {
         ProgressStyle::with_template("{bar:30} {pos}/{len} runs, {per_sec}, {eta} left")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    let results: Vec<RunResult> = pool.install(|| {
+    let results: Vec<R> = pool.install(|| {
         (lo..hi)
             .into_par_iter()
             // every run its own task: runs take from microseconds (an early
@@ -610,25 +676,153 @@ pub fn sweep(a: &Args) -> Result<(String, Plan, Vec<RunResult>), CliError> {
             // (one thread idled for 15% of sweep_64 at the end)
             .with_max_len(1)
             .map(|k| {
-                let r = run_one(model, &plan, k, c.x0, a.duration, &base);
+                let r = f(k);
                 bar.inc(1);
                 r
             })
             .collect()
     });
     bar.finish_and_clear();
+    Ok(results)
+}
+
+/// `kanegen sweep --system NAME` for a system other than the top: axes over
+/// its state names, parameters and inputs (held constant during a run),
+/// around `--x0`; one row per run: the swept values, `ran` or `error`, the
+/// final time, the steps, the final state, and the error.
+fn run_system_sweep(a: &Args) -> Result<(), CliError> {
+    let only_top = [
+        (a.case != 3, "--case"),
+        (a.powered, "--powered"),
+        (a.model != "full", "--model"),
+        (a.surface != "bowl", "--surface"),
+        (a.stop_on_slip, "--stop-on-slip"),
+        (a.mu_s != 0.3, "--mu-s"),
+        (a.plot.is_some(), "--plot"),
+    ];
+    if let Some((_, opt)) = only_top.iter().find(|(set, _)| *set) {
+        return Err(CliError::arg(opt, "only for --system top"));
+    }
+    super::simulate::check_outputs(a.out.as_deref(), None)?;
+    let t0 = std::time::Instant::now();
+    let r = crate::systems::resolve(&a.system, a.tape)?;
+    let info = r.info();
+    let mut names: Vec<String> = info.state.clone();
+    names.extend(info.params.iter().map(|q| q.name.clone()));
+    names.extend(info.inputs.iter().map(|q| q.name.clone()));
+    let axes = a
+        .params
+        .iter()
+        .map(|p| parse_axis_in(p, &names))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut seen = vec![false; names.len()];
+    for ax in &axes {
+        if std::mem::replace(&mut seen[ax.which()], true) {
+            return Err(CliError::arg(
+                "--param",
+                format!("`{}` is given twice", names[ax.which()]),
+            ));
+        }
+    }
+    let x0 = match &a.x0 {
+        Some(s) => super::parse_numbers(s).map_err(|e| CliError::arg("--x0", e))?,
+        None => vec![0.0; info.state.len()],
+    };
+    if x0.len() != info.state.len() {
+        return Err(CliError::arg(
+            "--x0",
+            format!(
+                "expected {} numbers ({}), found {}",
+                info.state.len(),
+                info.state.join(","),
+                x0.len()
+            ),
+        ));
+    }
+    if !(a.duration.is_finite() && a.duration > 0.0) {
+        return Err(CliError::arg(
+            "--duration",
+            format!("expected a positive number, got {}", a.duration),
+        ));
+    }
+    let (plan, lo, hi) = plan_and_range(a, axes)?;
+    let base = super::system::values(&info, &[])?;
+    let drive = kanegen_runtime::driver::DriveConfig {
+        method: a.integ.method()?,
+        rtol: a.integ.rtol,
+        atol: a.integ.atol,
+        // only the final state is reported
+        output: kanegen_runtime::integrate::Output::At(vec![]),
+        ..Default::default()
+    };
+    let (ns, np) = (info.state.len(), info.params.len());
+    let rows = run_parallel(a, lo, hi, |k| {
+        let values = plan.values(k);
+        let mut spec = super::system::RunSpec {
+            x0: x0.clone(),
+            duration: a.duration,
+            values: base.clone(),
+            drive: drive.clone(),
+        };
+        for (ax, v) in plan.axes.iter().zip(&values) {
+            match ax.which() {
+                i if i < ns => spec.x0[i] = *v,
+                i if i < ns + np => spec.values.params[i - ns] = *v,
+                i => spec.values.inputs[i - ns - np] = *v,
+            }
+        }
+        let sum = super::system::simulate(&r, &spec, &mut |_| {});
+        let mut f: Vec<String> = values.iter().map(|v| fmt17(*v)).collect();
+        let failed = !matches!(&sum, Ok(s) if s.outcome.is_ok());
+        match sum {
+            Ok(s) => {
+                let (outcome, detail) = match s.outcome {
+                    Ok(()) => ("ran", String::new()),
+                    Err(e) => ("error", e),
+                };
+                f.push(outcome.into());
+                f.push(csv_field(s.t_end));
+                f.push(s.steps.to_string());
+                f.extend(s.x_end.iter().map(|v| csv_field(*v)));
+                f.push(detail);
+            }
+            Err(e) => {
+                f.push("error".into());
+                f.extend(std::iter::repeat_n(String::new(), 2 + ns));
+                f.push(e.to_string());
+            }
+        }
+        (failed, csv_record(f))
+    })?;
     let mut text = String::new();
     if lo == 0 {
-        text.push_str(&header(&plan));
+        let mut h: Vec<String> = plan.axes.iter().map(|x| names[x.which()].clone()).collect();
+        h.extend(["outcome".into(), "t_end".into(), "steps".into()]);
+        h.extend(info.state.iter().map(|s| format!("end_{s}")));
+        h.push("detail".into());
+        text.push_str(&csv_record(h));
     }
-    for r in &results {
-        let _ = write!(text, "{}", row(r));
+    let errors = rows.iter().filter(|(failed, _)| *failed).count();
+    for (_, row) in &rows {
+        text.push_str(row);
     }
-    Ok((text, plan, results))
+    super::simulate::write_csv(a.out.as_deref(), &text)?;
+    eprintln!(
+        "kanegen sweep: {} ({}): {} runs ({} errors) in {:.2} s",
+        r.name,
+        super::system::describe(&r),
+        rows.len(),
+        errors,
+        t0.elapsed().as_secs_f64()
+    );
+    Ok(())
 }
 
 /// Runs the command.
 pub fn run(a: &Args) -> Result<(), CliError> {
+    if a.system != "top" {
+        return run_system_sweep(a);
+    }
     if let Some(p) = &a.plot {
         // fail before the sweep, not after it
         let grid = a.params.iter().filter(|s| !s.contains("..")).count();
