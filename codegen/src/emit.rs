@@ -585,9 +585,9 @@ pub fn emit_model(model: &Model, tapes: &ModelTapes, opts: &EmitOptions) -> Mode
     let kin = &dy.outputs[..nq];
     let mut upper: Vec<Vec<Entry>> = vec![vec![Entry::Zero; nu]; nu];
     let mut k = nq;
-    for r in 0..nu {
-        for c in r..nu {
-            upper[r][c] = Entry::of(&dy.outputs[k], zero_out[k]);
+    for (r, row) in upper.iter_mut().enumerate() {
+        for cell in &mut row[r..] {
+            *cell = Entry::of(&dy.outputs[k], zero_out[k]);
             k += 1;
         }
     }
@@ -770,6 +770,7 @@ pub fn system_impl(model: &Model, ty: &TokenStream, module: &TokenStream) -> Tok
         })
         .collect();
     quote! {
+        #[allow(clippy::all)]
         impl #rt::System<#n> for #ty {
             fn info(&self) -> #rt::SystemInfo {
                 #rt::SystemInfo::from_consts(

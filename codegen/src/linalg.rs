@@ -31,7 +31,8 @@ pub fn cholesky_solve_in_place(n: usize, a: &mut [f64], b: &mut [f64]) -> bool {
             let l = a[idx(k, j)];
             s -= l * l;
         }
-        if !(s > 0.0) {
+        // also false for NaN
+        if s.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
             return false;
         }
         let ljj = s.sqrt();

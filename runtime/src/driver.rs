@@ -181,6 +181,16 @@ pub fn requested_times(output: &Output, duration: f64) -> Result<Option<Vec<f64>
     Ok(requested)
 }
 
+/// What [`drive`] hands rows and events to, with the mode in force.
+pub type Sink<'s, P, const N: usize> =
+    dyn FnMut(<P as Problem<N>>::Mode, Emit<'_, <P as Problem<N>>::Event, N>) + 's;
+
+/// A function of time and state filling the inputs.
+pub type InputFn<'a, const N: usize> = dyn Fn(f64, &[f64; N], &mut [f64]) + Sync + 'a;
+
+/// An event function of time and state.
+pub type EventValue<'a, const N: usize> = dyn Fn(f64, &[f64; N]) -> f64 + Sync + 'a;
+
 /// Runs `problem` from `x0` over `[0, duration]`; see the module
 /// documentation. A restarted segment's first row (which repeats the last
 /// row before the restart) is not emitted again.
@@ -189,7 +199,7 @@ pub fn drive<const N: usize, P: Problem<N>>(
     x0: [f64; N],
     duration: f64,
     cfg: &DriveConfig,
-    sink: &mut dyn FnMut(P::Mode, Emit<'_, P::Event, N>),
+    sink: &mut Sink<'_, P, N>,
 ) -> Result<DriveOutcome<P::Event, P::Mode, N>, DriveError> {
     if !x0.iter().all(|v| v.is_finite()) {
         return Err(DriveError::Invalid(
@@ -300,7 +310,7 @@ pub enum Inputs<'a, const N: usize> {
     /// The same values throughout.
     Constant(Vec<f64>),
     /// `f(t, x, inp)` fills `inp` at every evaluation.
-    Function(Box<dyn Fn(f64, &[f64; N], &mut [f64]) + Sync + 'a>),
+    Function(Box<InputFn<'a, N>>),
 }
 
 /// A user event: `f(t, x)` crossing zero.
@@ -312,7 +322,7 @@ pub struct UserEvent<'a, const N: usize> {
     /// Whether it ends the run.
     pub terminal: bool,
     /// The event function.
-    pub f: Box<dyn Fn(f64, &[f64; N]) -> f64 + Sync + 'a>,
+    pub f: Box<EventValue<'a, N>>,
 }
 
 /// A run of any [`System`]: the system, its parameters and inputs, events.
