@@ -11,6 +11,11 @@
 //! - `sin`: the top on the surface `sin(sin(…sin(x)))` (n nested), lowered
 //!   like `TopTape::from_model` does (dynamics, surface, contact, energy);
 //!   `derive` is the time to derive and bind, `lower` the four lowerings;
+//! - `full`: the same top and surface through the whole code generator
+//!   ([`kanegen_codegen::emit::generate_bound`], what `kanegen emit` does
+//!   after parsing): `derive` is its derivation and binding, `lower` the
+//!   lowering of all its tapes plus the emission of the Rust code, `instrs`
+//!   the operations of the emitted `xdot`;
 //! - `sin-surface`: only h, hx, hy, hxx, hxy, hyy of that surface on (x, y);
 //! - `sum`: one polynomial `Σ (k+1)·x^k·y^(n−1−k)` of n terms (Horner);
 //! - `prod`: n outputs, output i the product of the 8 symbols
@@ -28,7 +33,7 @@ use kanegen_codegen::expr::{Graph, Id, SymId};
 use kanegen_codegen::tape::{Tape, dag_size};
 use kanegen_codegen::top::TopModel;
 
-const KINDS: [&str; 5] = ["sin", "sin-surface", "sum", "prod", "wide"];
+const KINDS: [&str; 6] = ["sin", "full", "sin-surface", "sum", "prod", "wide"];
 const SIZES: [usize; 7] = [50, 100, 200, 400, 800, 1600, 3200];
 
 fn vm_hwm_kib() -> u64 {
@@ -85,6 +90,26 @@ fn one(kind: &str, n: usize) {
             let all: Vec<Id> = sets.concat();
             print!("{:.1} ", derive.as_secs_f64() * 1e3);
             (lower, instrs, dag_size(g, &all))
+        }
+        "full" => {
+            let mut top = TopModel::derive().unwrap();
+            let h = nested_sin(&mut top.graph, n);
+            print!("{} ", status_kib("VmRSS:"));
+            let opts = kanegen_codegen::emit::EmitOptions::default();
+            let out = match kanegen_codegen::emit::generate_bound(top, h, &opts) {
+                Ok(out) => out,
+                Err(e) => return println!("error: {e}"),
+            };
+            let st = &out.stats;
+            let derive = t0.elapsed().as_secs_f64() * 1e3 - st.cse_ms - st.emit_ms;
+            print!("{derive:.1} ");
+            let m = &out.model;
+            let mut all = m.dynamics();
+            for o in &m.outputs {
+                all.extend(&o.values);
+            }
+            let lower = std::time::Duration::from_secs_f64((st.cse_ms + st.emit_ms) / 1e3);
+            (lower, st.ops, dag_size(&m.graph, &all))
         }
         _ => {
             let mut g = Graph::new();

@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 use proc_macro2::{Ident, Literal, Span, TokenStream};
 use quote::{format_ident, quote};
 
-use crate::expr::Func;
+use crate::expr::{Func, Id};
 use crate::model::{Model, ModelTapes};
 use crate::tape::{Op, Tape, TapeError};
 use crate::top::{ModelError, TopModel};
@@ -585,9 +585,9 @@ pub fn emit_model(model: &Model, tapes: &ModelTapes, opts: &EmitOptions) -> Mode
     let kin = &dy.outputs[..nq];
     let mut upper: Vec<Vec<Entry>> = vec![vec![Entry::Zero; nu]; nu];
     let mut k = nq;
-    for r in 0..nu {
-        for c in r..nu {
-            upper[r][c] = Entry::of(&dy.outputs[k], zero_out[k]);
+    for (r, row) in upper.iter_mut().enumerate() {
+        for cell in &mut row[r..] {
+            *cell = Entry::of(&dy.outputs[k], zero_out[k]);
             k += 1;
         }
     }
@@ -971,14 +971,30 @@ pub fn generate_expr_spanned(e: &syn::Expr, opts: &EmitOptions) -> Result<Genera
     let t0 = std::time::Instant::now();
     let mut top = TopModel::derive().map_err(|k| GenError::Model(k.into()))?;
     let h = crate::surface::parse_expr(&mut top.graph, e).map_err(GenError::Syn)?;
+    generate_from(top, h, opts, t0).map_err(GenError::Model)
+}
+
+/// Emits the top on a surface `h` already built in `top.graph` (an
+/// expression in its symbols `x` and `y`), bypassing the parser and its
+/// limits: for measuring inputs larger than a surface text may be.
+pub fn generate_bound(top: TopModel, h: Id, opts: &EmitOptions) -> Result<Generated, ModelError> {
+    generate_from(top, h, opts, std::time::Instant::now())
+}
+
+fn generate_from(
+    mut top: TopModel,
+    h: Id,
+    opts: &EmitOptions,
+    t0: std::time::Instant,
+) -> Result<Generated, ModelError> {
     let out = top.bind_surface(h);
     let model = top
         .into_model("top", &out)
-        .map_err(|b| GenError::Model(ModelError::Surface(b.to_string())))?;
+        .map_err(|b| ModelError::Surface(b.to_string()))?;
     let derive_ms = t0.elapsed().as_secs_f64() * 1e3;
 
     let t1 = std::time::Instant::now();
-    let model_err = |t| GenError::Model(ModelError::from(t));
+    let model_err = ModelError::from;
     let tapes = model.tapes().map_err(model_err)?;
     let surface =
         Tape::build(&model.graph, &model.tape_inputs(), &out.surface).map_err(model_err)?;

@@ -22,7 +22,8 @@
 //! Cost: every step is about linear in the size of the DAG (nodes plus
 //! operands), whatever its depth or width. The factoring of step 1 rewrites
 //! the remaining terms once per base it takes out, so it only runs on sums
-//! of at most 256 terms and 2²⁰ terms × factors; counting all pairs in
+//! of at most 256 terms and 2²⁰ terms × factors (checked at every level:
+//! a quotient that is a larger sum is flattened into one); counting all pairs in
 //! step 3 costs the square of a plan's length, so plans longer than 24
 //! operands share adjacent pairs instead (Re-Pair: the most frequent pair
 //! replaces its occurrences in place, so a run of operands common to many
@@ -123,6 +124,31 @@ pub fn dag_size(g: &Graph, roots: &[Id]) -> usize {
     g.reachable(roots)
         .iter()
         .map(|&id| match g.node(id) {
+            Node::Add(_, t) | Node::Mul(t) => 1 + t.len(),
+            _ => 1,
+        })
+        .sum()
+}
+
+/// How much one lowering handled ([`Tape::build_measured`]): counts that grow
+/// with its time and memory, so tests can check their growth without timing.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct LoweringWork {
+    /// [`dag_size`] of the outputs.
+    pub input: usize,
+    /// Nodes plus operands of the factored private copy, counting every node
+    /// the factoring created (those it then discarded too).
+    pub factored: usize,
+    /// Operands of all products and sums before the pair sharing.
+    pub plans: usize,
+    /// Instructions of the tape.
+    pub instrs: usize,
+}
+
+/// Nodes plus operands of every node of `g`.
+fn total_size(g: &Graph) -> usize {
+    (0..g.len() as u32)
+        .map(|i| match g.node(Id(i)) {
             Node::Add(_, t) | Node::Mul(t) => 1 + t.len(),
             _ => 1,
         })
@@ -277,10 +303,16 @@ fn factors_of(w: &Graph, t: Id) -> Vec<(Id, f64)> {
 /// most terms (with exponents of one sign) is factored out at its smallest
 /// power, `x·a + x²·b + c → x·(a + x·b) + c`, and both parts are factored
 /// again. Every step replaces two or more terms by one, so this terminates.
+///
+/// Every level is bounded by [`horner_affordable`], not just the first: a
+/// quotient that is a lone sum is flattened into the level below
+/// (`x·a + x·(b + c) → x·(a + b + c)`), and that sum may be one too large
+/// to factor (the second derivative of a deeply nested surface: n terms of
+/// n factors), which is then left as it is, as it is everywhere else.
 fn horner(w: &mut Graph, c0: f64, terms: &[(Id, f64)]) -> Id {
     let s = w.add_terms(c0, terms);
     let (c0, terms): (f64, Vec<(Id, f64)>) = match w.node(s) {
-        Node::Add(c0, t) if t.len() >= 2 => {
+        Node::Add(c0, t) if t.len() >= 2 && horner_affordable(w, s) => {
             (c0.get(), t.iter().map(|(a, k)| (*a, k.get())).collect())
         }
         _ => return s,
@@ -406,12 +438,7 @@ fn factor_sums(w: &mut Graph, roots: &[Id]) -> Vec<Id> {
             Node::Add(c0, t) => {
                 let terms: Vec<(Id, f64)> =
                     t.iter().map(|(c, k)| (new[c.index()], k.get())).collect();
-                let s = w.add_terms(c0.get(), &terms);
-                if horner_affordable(w, s) {
-                    horner(w, c0.get(), &terms)
-                } else {
-                    s
-                }
+                horner(w, c0.get(), &terms)
             }
             Node::Mul(f) => {
                 // orient sum factors (first term added), so that `x·(a − b)`
@@ -1135,6 +1162,15 @@ impl Tape {
     /// Lowers `outputs` with the given input symbols (in register order),
     /// as the module documentation describes. `g` is not changed.
     pub fn build(g: &Graph, inputs: &[SymId], outputs: &[Id]) -> Result<Tape, TapeError> {
+        Tape::build_measured(g, inputs, outputs).map(|(t, _)| t)
+    }
+
+    /// [`Tape::build`], also returning how much it handled.
+    pub fn build_measured(
+        g: &Graph,
+        inputs: &[SymId],
+        outputs: &[Id],
+    ) -> Result<(Tape, LoweringWork), TapeError> {
         let size = dag_size(g, outputs);
         if size > MAX_DAG_SIZE {
             return Err(TapeError::TooLarge {
@@ -1144,6 +1180,7 @@ impl Tape {
         }
         let (mut w, roots) = workspace(g, outputs);
         let roots = factor_sums(&mut w, &roots);
+        let factored = total_size(&w);
         let mut lw = Lower {
             source: g,
             w: &w,
@@ -1187,6 +1224,7 @@ impl Tape {
                 _ => {}
             }
         }
+        let plans = prods.iter().chain(&sums).map(|&v| lw.plan_len(v)).sum();
         lw.share_pairs(false, &prods);
         lw.share_pairs(true, &sums);
         let out_regs: Vec<u32> = outs.iter().map(|&v| lw.reg(v)).collect();
@@ -1208,13 +1246,20 @@ impl Tape {
                 b: if i.op.is_binary() { fix(i.b) } else { 0 },
             })
             .collect();
-        Ok(Tape {
+        let tape = Tape {
             n_inputs: inputs.len(),
             inputs: inputs.to_vec(),
             consts: em.consts,
             instrs,
             outputs: out_regs.into_iter().map(fix).collect(),
-        })
+        };
+        let work = LoweringWork {
+            input: size,
+            factored,
+            plans,
+            instrs: tape.instrs.len(),
+        };
+        Ok((tape, work))
     }
 
     /// Total number of registers.

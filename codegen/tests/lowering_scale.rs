@@ -3,7 +3,8 @@
 //! what the DAG does. (Time and memory: `examples/lowering_scale.rs`.)
 
 use kanegen_codegen::expr::{Graph, Id, SymId};
-use kanegen_codegen::tape::{Tape, TapeError};
+use kanegen_codegen::tape::{LoweringWork, Tape, TapeError};
+use kanegen_codegen::top::TopModel;
 
 fn nested_sin(g: &mut Graph, n: usize) -> Id {
     let mut e = g.var("x");
@@ -122,4 +123,35 @@ fn too_large_is_a_typed_error() {
         e.to_string(),
         "expression too large: 10 nodes and operands (limit 5)"
     );
+}
+
+/// The work of lowering the top's equations (dynamics, contact, energy, as
+/// `TopTape::from_model` lowers them) on the surface sin(sin(…sin(x))) of
+/// n levels, built directly in the graph (the parser takes 64).
+fn top_work(n: usize) -> Vec<LoweringWork> {
+    let mut top = TopModel::derive().unwrap();
+    let h = nested_sin(&mut top.graph, n);
+    let out = top.bind_surface(h);
+    let inputs = top.inputs();
+    [out.dynamics(), out.contact(), vec![out.energy]]
+        .iter()
+        .map(|outs| Tape::build_measured(&top.graph, &inputs, outs).unwrap().1)
+        .collect()
+}
+
+#[test]
+fn the_top_on_a_deeply_nested_surface_lowers_in_linear_work() {
+    // the input is quadratic in n (hxx has n terms of about n factors); the
+    // factoring must not be: past the Horner limit (n³ > 2²⁰ for hxx) no
+    // level of any sum may factor hxx again after flattening it into a
+    // product's quotient, which made this cubic (n = 200: 2.7 M list
+    // entries and 22 k new nodes of ~n operands in each of two sums)
+    let (a, b) = (top_work(150), top_work(300));
+    for w in a.iter().chain(&b) {
+        assert!(w.factored <= 3 * w.input, "{w:?}");
+        assert!(w.plans <= 2 * w.input, "{w:?}");
+    }
+    for (x, y) in a.iter().zip(&b) {
+        assert!(y.instrs <= 2 * x.instrs + 16, "{x:?} then {y:?}");
+    }
 }
