@@ -31,7 +31,7 @@ pub fn cholesky_solve_in_place(n: usize, a: &mut [f64], b: &mut [f64]) -> bool {
             let l = a[idx(k, j)];
             s -= l * l;
         }
-        if !(s > 0.0) {
+        if s.is_nan() || s <= 0.0 {
             return false;
         }
         let ljj = s.sqrt();

@@ -189,7 +189,7 @@ pub fn drive<const N: usize, P: Problem<N>>(
     x0: [f64; N],
     duration: f64,
     cfg: &DriveConfig,
-    sink: &mut dyn FnMut(P::Mode, Emit<'_, P::Event, N>),
+    sink: &mut Sink<'_, P::Mode, P::Event, N>,
 ) -> Result<DriveOutcome<P::Event, P::Mode, N>, DriveError> {
     if !x0.iter().all(|v| v.is_finite()) {
         return Err(DriveError::Invalid(
@@ -300,8 +300,17 @@ pub enum Inputs<'a, const N: usize> {
     /// The same values throughout.
     Constant(Vec<f64>),
     /// `f(t, x, inp)` fills `inp` at every evaluation.
-    Function(Box<dyn Fn(f64, &[f64; N], &mut [f64]) + Sync + 'a>),
+    Function(InputFn<'a, N>),
 }
+
+/// Receives what [`drive`] emits, with the mode it belongs to.
+pub type Sink<'s, M, E, const N: usize> = dyn for<'e> FnMut(M, Emit<'e, E, N>) + 's;
+
+/// `f(t, x, inp)`: fills the inputs `inp` ([`Inputs::Function`]).
+pub type InputFn<'a, const N: usize> = Box<dyn Fn(f64, &[f64; N], &mut [f64]) + Sync + 'a>;
+
+/// `f(t, x)`: a user event function ([`UserEvent::f`]).
+pub type UserEventFn<'a, const N: usize> = Box<dyn Fn(f64, &[f64; N]) -> f64 + Sync + 'a>;
 
 /// A user event: `f(t, x)` crossing zero.
 pub struct UserEvent<'a, const N: usize> {
@@ -312,7 +321,7 @@ pub struct UserEvent<'a, const N: usize> {
     /// Whether it ends the run.
     pub terminal: bool,
     /// The event function.
-    pub f: Box<dyn Fn(f64, &[f64; N]) -> f64 + Sync + 'a>,
+    pub f: UserEventFn<'a, N>,
 }
 
 /// A run of any [`System`]: the system, its parameters and inputs, events.
