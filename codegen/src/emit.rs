@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 use proc_macro2::{Ident, Literal, Span, TokenStream};
 use quote::{format_ident, quote};
 
-use crate::expr::Func;
+use crate::expr::{Func, Id};
 use crate::model::{Model, ModelTapes};
 use crate::tape::{Op, Tape, TapeError};
 use crate::top::{ModelError, TopModel};
@@ -268,9 +268,11 @@ fn emit_body(
 
 /// Mass matrices up to this size are solved by a loop-free LDLᵀ written out
 /// entry by entry; larger ones by the same LDLᵀ as loops over stack arrays.
-/// The crossover is measured by `cargo run --release --example solve_crossover`
-/// (README, "How cost grows").
-pub const UNROLL_MAX: usize = 12;
+/// `cargo bench --bench solve_crossover` found no crossover up to n = 21:
+/// the two are level at n <= 4 and the unrolled solve is 1.4-3x faster from
+/// n = 6 on (docs/scaling.md), so loops are kept for sizes past the measured
+/// range, where the unrolled code (n³/3 operations) grows past ~5,000 lines.
+pub const UNROLL_MAX: usize = 24;
 
 /// True for names the emitted functions use for their own locals.
 fn is_local_name(s: &str) -> bool {
@@ -972,14 +974,30 @@ pub fn generate_expr_spanned(e: &syn::Expr, opts: &EmitOptions) -> Result<Genera
     let t0 = std::time::Instant::now();
     let mut top = TopModel::derive().map_err(|k| GenError::Model(k.into()))?;
     let h = crate::surface::parse_expr(&mut top.graph, e).map_err(GenError::Syn)?;
+    generate_from(top, h, opts, t0).map_err(GenError::Model)
+}
+
+/// Emits the top on a surface `h` already built in `top.graph` (an
+/// expression in its symbols `x` and `y`), bypassing the parser and its
+/// limits: for measuring inputs larger than a surface text may be.
+pub fn generate_bound(top: TopModel, h: Id, opts: &EmitOptions) -> Result<Generated, ModelError> {
+    generate_from(top, h, opts, std::time::Instant::now())
+}
+
+fn generate_from(
+    mut top: TopModel,
+    h: Id,
+    opts: &EmitOptions,
+    t0: std::time::Instant,
+) -> Result<Generated, ModelError> {
     let out = top.bind_surface(h);
     let model = top
         .into_model("top", &out)
-        .map_err(|b| GenError::Model(ModelError::Surface(b.to_string())))?;
+        .map_err(|b| ModelError::Surface(b.to_string()))?;
     let derive_ms = t0.elapsed().as_secs_f64() * 1e3;
 
     let t1 = std::time::Instant::now();
-    let model_err = |t| GenError::Model(ModelError::from(t));
+    let model_err = ModelError::from;
     let tapes = model.tapes().map_err(model_err)?;
     let surface =
         Tape::build(&model.graph, &model.tape_inputs(), &out.surface).map_err(model_err)?;

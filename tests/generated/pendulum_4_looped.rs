@@ -386,6 +386,7 @@ pub fn energy(x: &[f64; 10], p: &[f64; 10], inp: &[f64; 1]) -> [f64; 1] {
 /// 4-link pendulum on a sliding cart (PyDy's example; SI units)
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Pendulum4;
+#[allow(clippy::all)]
 impl ::kanegen_runtime::System<10> for Pendulum4 {
     fn info(&self) -> ::kanegen_runtime::SystemInfo {
         ::kanegen_runtime::SystemInfo::from_consts(
