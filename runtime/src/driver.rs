@@ -191,6 +191,31 @@ pub type InputFn<'a, const N: usize> = dyn Fn(f64, &[f64; N], &mut [f64]) + Sync
 /// An event function of time and state.
 pub type EventValue<'a, const N: usize> = dyn Fn(f64, &[f64; N]) -> f64 + Sync + 'a;
 
+/// The first terminal event of `defs` whose value at (t, x) is strictly on
+/// the far side of its crossing (positive for a rising event, negative for
+/// a falling one; either sign never is) and whose transition stops the run.
+/// Exactly zero is not past: that is where a located event leaves a restart.
+fn already_past<const N: usize, P: Problem<N>>(
+    problem: &P,
+    mode: P::Mode,
+    defs: &[EventDef<P::Event>],
+    t: f64,
+    x: &[f64; N],
+) -> Option<P::Event> {
+    defs.iter()
+        .filter(|d| d.terminal)
+        .find(|d| {
+            let g = problem.event_value(mode, d.id, t, x);
+            let past = match d.direction {
+                Direction::Rising => g > 0.0,
+                Direction::Falling => g < 0.0,
+                Direction::Either => false,
+            };
+            past && problem.transition(mode, d.id, t, x) == Transition::Stop
+        })
+        .map(|d| d.id)
+}
+
 /// Runs `problem` from `x0` over `[0, duration]`; see the module
 /// documentation. A restarted segment's first row (which repeats the last
 /// row before the restart) is not emitted again.
@@ -233,6 +258,13 @@ pub fn drive<const N: usize, P: Problem<N>>(
             })?;
         let mut sys = |tt: f64, xx: &[f64; N]| problem.rhs(mode, tt, xx);
         let defs = problem.events(mode);
+        // a terminal condition that already holds at the start of the
+        // segment (a start past the fall limit, with a negative normal
+        // force, ...) ends the run here: the integrator only sees crossings
+        if let Some(id) = already_past(problem, mode, &defs, t, &x) {
+            sink(mode, Emit::Event { id, t, x: &x });
+            break DriveEnd::Stopped(id);
+        }
         let closures: Vec<_> = defs
             .iter()
             .map(|d| {

@@ -439,3 +439,23 @@ fn a_start_on_the_edge_takes_its_side_from_the_motion() {
     }
     assert_ne!(sides[0], sides[1], "the reversed state moves the other way");
 }
+
+#[test]
+fn a_terminal_condition_that_holds_at_the_start_ends_the_run_there() {
+    let model = kanegen_runtime::TapeTop::new("bowl").unwrap();
+    let cfg = kanegen_runtime::simulate::SimConfig::default();
+    // tilted 68.75 degrees: past the 60-degree fall limit before any step
+    let x0 = [1.0, 0.0, 1.2, 0.0, 0.0, 0.0, 0.0, 300.0];
+    let tr = kanegen_runtime::simulate::simulate(&model, x0, 1.0, &cfg).unwrap();
+    assert_eq!(
+        tr.end,
+        kanegen_runtime::simulate::End::Stopped(kanegen_runtime::simulate::EventKind::Fell)
+    );
+    assert_eq!((tr.t_end, tr.stats.accepted, tr.events.len()), (0.0, 0, 1));
+    // inside the limit the same start runs
+    let mut ok = x0;
+    ok[2] = 0.5;
+    let tr = kanegen_runtime::simulate::simulate(&model, ok, 0.5, &cfg).unwrap();
+    assert_eq!(tr.end, kanegen_runtime::simulate::End::Finished);
+    assert!(tr.stats.accepted > 10);
+}
