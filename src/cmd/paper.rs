@@ -727,6 +727,7 @@ pub fn run(a: &Args) -> Result<(), CliError> {
         method,
         rtol: a.integ.rtol,
         atol: a.integ.atol,
+        max_steps: a.integ.max_steps()?,
         mu_s: a.mu_s,
         ..SimConfig::default()
     };

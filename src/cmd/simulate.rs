@@ -144,9 +144,21 @@ pub struct IntegratorArgs {
     /// Step, s (rk4).
     #[arg(long, allow_hyphen_values = true)]
     pub step: Option<f64>,
+    /// Largest number of integrator steps per segment (a run that needs
+    /// more stops with "too many steps").
+    #[arg(long, default_value_t = 2_000_000, allow_hyphen_values = true)]
+    pub max_steps: usize,
 }
 
 impl IntegratorArgs {
+    /// `--max-steps`, at least 1.
+    pub fn max_steps(&self) -> Result<usize, CliError> {
+        if self.max_steps == 0 {
+            return Err(CliError::arg("--max-steps", "expected at least 1"));
+        }
+        Ok(self.max_steps)
+    }
+
     /// The method, with the tolerances checked.
     pub fn method(&self) -> Result<Method, CliError> {
         method(&self.integrator, self.step, self.rtol, self.atol)
@@ -332,6 +344,7 @@ impl Args {
                 method,
                 rtol: self.integ.rtol,
                 atol: self.integ.atol,
+                max_steps: self.integ.max_steps()?,
                 output,
                 fall_limit_deg: fall,
                 mu_s,
@@ -491,8 +504,8 @@ fn run_system(a: &Args) -> Result<(), CliError> {
             method: a.integ.method()?,
             rtol: a.integ.rtol,
             atol: a.integ.atol,
+            max_steps: a.integ.max_steps()?,
             output,
-            ..Default::default()
         },
     };
     let t0 = std::time::Instant::now();

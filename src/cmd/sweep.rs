@@ -562,6 +562,7 @@ pub fn sweep(a: &Args) -> Result<(String, Plan, Vec<RunResult>), CliError> {
         method,
         rtol: a.integ.rtol,
         atol: a.integ.atol,
+        max_steps: a.integ.max_steps()?,
         energy: false,
         mu_s: a.mu_s,
         slip_terminal: a.stop_on_slip,
@@ -751,9 +752,9 @@ fn run_system_sweep(a: &Args) -> Result<(), CliError> {
         method: a.integ.method()?,
         rtol: a.integ.rtol,
         atol: a.integ.atol,
+        max_steps: a.integ.max_steps()?,
         // only the final state is reported
         output: kanegen_runtime::integrate::Output::At(vec![]),
-        ..Default::default()
     };
     let (ns, np) = (info.state.len(), info.params.len());
     let rows = run_parallel(a, lo, hi, |k| {
