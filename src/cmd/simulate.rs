@@ -4,7 +4,7 @@ use std::io::Write;
 
 use kanegen_runtime::cases;
 use kanegen_runtime::integrate::{Method, Output};
-use kanegen_runtime::simulate::{End, ModelKind, Powered, SimConfig, Trajectory, simulate};
+use kanegen_runtime::simulate::{End, ModelKind, Powered, SimConfig, Trajectory};
 
 use super::{CliError, Model, csv_record, fmt17, parse_numbers};
 
@@ -355,10 +355,38 @@ impl Args {
     }
 }
 
-/// The CSV text of a trajectory: header, rows, then `# event` lines.
-pub fn csv(tr: &Trajectory) -> String {
+/// A run that failed after `rows`: the rows are written as a CSV ending in
+/// `# stopped: <cause>` (to `--out` or standard output), and the error says
+/// so (exit status 2).
+fn stopped(
+    out: Option<&std::path::Path>,
+    rows: &[kanegen_runtime::simulate::Row],
+    cause: &str,
+) -> CliError {
+    let mut text = csv_rows(rows);
+    let cause_line = cause.replace('\n', " ");
+    text.push_str(&format!("# stopped: {cause_line}\n"));
+    let written = if rows.is_empty() {
+        String::new()
+    } else {
+        match write_csv(out, &text) {
+            Ok(()) => format!(
+                " ({} rows before it written, ending in `# stopped:`)",
+                rows.len()
+            ),
+            Err(e) => format!(
+                " (and the {} rows before it could not be written: {e})",
+                rows.len()
+            ),
+        }
+    };
+    CliError(format!("simulation stopped: {cause}{written}"))
+}
+
+/// The CSV header and rows of the top's runs.
+fn csv_rows(rows: &[kanegen_runtime::simulate::Row]) -> String {
     let mut s = String::from("t,q1,q2,q3,q4,q5,u3,u4,u5,fn,ff,energy\n");
-    for r in &tr.rows {
+    for r in rows {
         let mut v = vec![fmt17(r.t)];
         v.extend(r.x.iter().map(|x| fmt17(*x)));
         for y in [r.fn_, r.ff, r.energy] {
@@ -370,6 +398,12 @@ pub fn csv(tr: &Trajectory) -> String {
         }
         s.push_str(&csv_record(v));
     }
+    s
+}
+
+/// The CSV text of a trajectory: header, rows, then `# event` lines.
+pub fn csv(tr: &Trajectory) -> String {
+    let mut s = csv_rows(&tr.rows);
     for e in &tr.events {
         s.push_str(&format!(
             "# event {},{},{}\n",
@@ -513,7 +547,20 @@ fn run_system(a: &Args) -> Result<(), CliError> {
     let sum = super::system::simulate(&r, &spec, &mut |row| text.push_str(&row))?;
     let wall = t0.elapsed();
     if let Err(e) = &sum.outcome {
-        return Err(CliError(format!("simulation stopped: {e}")));
+        // the rows computed before the failure are kept, marked as such
+        let n = text.lines().count() - 1;
+        if n == 0 {
+            return Err(CliError(format!("simulation stopped: {e}")));
+        }
+        text.push_str(&format!("# stopped: {}\n", e.replace('\n', " ")));
+        return Err(match write_csv(a.out.as_deref(), &text) {
+            Ok(()) => CliError(format!(
+                "simulation stopped: {e} ({n} rows before it written, ending in `# stopped:`)"
+            )),
+            Err(w) => CliError(format!(
+                "simulation stopped: {e} (and the rows before it could not be written: {w})"
+            )),
+        });
     }
     write_csv(a.out.as_deref(), &text)?;
     eprintln!(
@@ -684,8 +731,24 @@ pub fn run(a: &Args) -> Result<(), CliError> {
     check_outputs(a.out.as_deref(), a.plot.as_deref())?;
     let model = Model::new(&a.surface, a.tape)?;
     let t0 = std::time::Instant::now();
-    let tr = simulate(model.get(), r.x0, r.duration, &r.cfg)
-        .map_err(|e| CliError(format!("simulation stopped: {e}")))?;
+    let mut rows = Vec::new();
+    let res = kanegen_runtime::simulate::simulate_into(
+        model.get(),
+        r.x0,
+        r.duration,
+        &r.cfg,
+        &mut |row| rows.push(row),
+    );
+    let tr = match res {
+        Ok(mut tr) => {
+            tr.rows = rows;
+            tr
+        }
+        Err(e) => {
+            // the rows computed before the failure are kept, marked as such
+            return Err(stopped(a.out.as_deref(), &rows, &e.to_string()));
+        }
+    };
     let wall = t0.elapsed();
     let text = csv(&tr);
     // the figure first: if it fails, nothing has gone to standard output
