@@ -23,7 +23,7 @@ fn check(args: &[&str], file: &str) {
         let cells: Vec<&str> = l.split(',').collect();
         assert_eq!(cells.len(), width);
         assert!(
-            cells[..9]
+            cells[..width.min(9)]
                 .iter()
                 .all(|c| c.parse::<f64>().is_ok_and(f64::is_finite))
         );
