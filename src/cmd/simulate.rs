@@ -502,26 +502,7 @@ fn run_system(a: &Args) -> Result<(), CliError> {
     }
     let r = crate::systems::resolve(&a.system, a.tape)?;
     let info = r.info();
-    let x0 = match &a.x0 {
-        Some(s) => parse_numbers(s).map_err(|e| CliError::arg("--x0", e))?,
-        None => {
-            return Err(CliError::arg(
-                "--x0",
-                format!("required: the initial state {}", info.state.join(",")),
-            ));
-        }
-    };
-    if x0.len() != info.state.len() {
-        return Err(CliError::arg(
-            "--x0",
-            format!(
-                "expected {} numbers ({}), found {}",
-                info.state.len(),
-                info.state.join(","),
-                x0.len()
-            ),
-        ));
-    }
+    let x0 = super::system::x0(&info, a.x0.as_deref(), false)?;
     let duration = positive(
         "--duration",
         a.duration

@@ -725,21 +725,7 @@ fn run_system_sweep(a: &Args) -> Result<(), CliError> {
             ));
         }
     }
-    let x0 = match &a.x0 {
-        Some(s) => super::parse_numbers(s).map_err(|e| CliError::arg("--x0", e))?,
-        None => vec![0.0; info.state.len()],
-    };
-    if x0.len() != info.state.len() {
-        return Err(CliError::arg(
-            "--x0",
-            format!(
-                "expected {} numbers ({}), found {}",
-                info.state.len(),
-                info.state.join(","),
-                x0.len()
-            ),
-        ));
-    }
+    let x0 = super::system::x0(&info, a.x0.as_deref(), true)?;
     if !(a.duration.is_finite() && a.duration > 0.0) {
         return Err(CliError::arg(
             "--duration",

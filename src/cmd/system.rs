@@ -2,8 +2,6 @@
 //! and inputs by name (`--param name=value`), and the generic forms of
 //! `xdot`, `simulate`, `emit` and `sweep` on [`crate::systems`].
 
-use std::io::{BufRead, Write};
-
 use kanegen_runtime::driver::{DriveConfig, SystemRun, simulate_system};
 use kanegen_runtime::integrate::Output;
 use kanegen_runtime::{System, SystemInfo};
@@ -107,43 +105,46 @@ fn xdot_lines<const N: usize>(
     info: &SystemInfo,
     vals: &Values,
 ) -> Result<usize, CliError> {
-    let stdin = std::io::stdin();
-    let stdout = std::io::stdout();
-    let mut out = std::io::BufWriter::new(stdout.lock());
-    let mut failed = 0usize;
-    for (n, line) in stdin.lock().lines().enumerate() {
-        let line = line.map_err(|e| CliError(format!("standard input: {e}")))?;
-        let t = line.trim();
-        if t.is_empty() || t.starts_with('#') {
-            continue;
+    super::xdot::each_line(|t| {
+        let x = state::<N>(t, info)?;
+        let xd = s.xdot(&x, &vals.params, &vals.inputs);
+        if xd.iter().all(|v| v.is_finite()) {
+            Ok(xd.to_vec())
+        } else {
+            Err("the state derivative is not finite (is the mass matrix positive definite?)".into())
         }
-        let res = state::<N>(t, info).and_then(|x| {
-            let xd = s.xdot(&x, &vals.params, &vals.inputs);
-            if xd.iter().all(|v| v.is_finite()) {
-                Ok(xd)
-            } else {
-                Err(
-                    "the state derivative is not finite (is the mass matrix positive definite?)"
-                        .into(),
-                )
-            }
-        });
-        match res {
-            Ok(xd) => {
-                let v: Vec<String> = xd.iter().map(|v| fmt17(*v)).collect();
-                writeln!(out, "{}", v.join(" "))
-                    .map_err(|e| CliError(format!("standard output: {e}")))?;
-            }
-            Err(e) => {
-                failed += 1;
-                out.flush().ok();
-                eprintln!("kanegen: error: line {}: {e}", n + 1);
-            }
+    })
+}
+
+/// `--x0` for `info`: the state in the listed order, or all zeros when
+/// `zeros_by_default` and it is not given.
+pub fn x0(
+    info: &SystemInfo,
+    x0: Option<&str>,
+    zeros_by_default: bool,
+) -> Result<Vec<f64>, CliError> {
+    let v = match x0 {
+        Some(s) => parse_numbers(s).map_err(|e| CliError::arg("--x0", e))?,
+        None if zeros_by_default => vec![0.0; info.state.len()],
+        None => {
+            return Err(CliError::arg(
+                "--x0",
+                format!("required: the initial state {}", info.state.join(",")),
+            ));
         }
+    };
+    if v.len() != info.state.len() {
+        return Err(CliError::arg(
+            "--x0",
+            format!(
+                "expected {} numbers ({}), found {}",
+                info.state.len(),
+                info.state.join(","),
+                v.len()
+            ),
+        ));
     }
-    out.flush()
-        .map_err(|e| CliError(format!("standard output: {e}")))?;
-    Ok(failed)
+    Ok(v)
 }
 
 /// A generic run's settings.

@@ -56,6 +56,28 @@ pub fn run(a: &Args) -> Result<(), CliError> {
     let model = Model::new(&a.surface, a.tape)?;
     let m = model.get();
     let p = super::top_params(&a.params)?;
+    let failed = each_line(|t| {
+        let v = parse_numbers(t)?;
+        let x: [f64; 8] = v.try_into().map_err(|v: Vec<f64>| {
+            format!(
+                "expected 8 numbers (q1 q2 q3 q4 q5 u3 u4 u5), found {}",
+                v.len()
+            )
+        })?;
+        checked_xdot(m, &x, &p, a.tau)
+            .map(|xd| xd.to_vec())
+            .map_err(|e| e.to_string())
+    })?;
+    if failed > 0 {
+        return Err(CliError(format!("{failed} line(s) could not be evaluated")));
+    }
+    Ok(())
+}
+
+/// Reads standard input line by line (blank lines and `#` comments
+/// skipped), prints `f(line)` with 17 significant digits, or one error line
+/// on standard error naming the line; returns how many lines failed.
+pub fn each_line(mut f: impl FnMut(&str) -> Result<Vec<f64>, String>) -> Result<usize, CliError> {
     let stdin = std::io::stdin();
     let stdout = std::io::stdout();
     let mut out = std::io::BufWriter::new(stdout.lock());
@@ -66,16 +88,7 @@ pub fn run(a: &Args) -> Result<(), CliError> {
         if t.is_empty() || t.starts_with('#') {
             continue;
         }
-        let res = parse_numbers(t).and_then(|v| {
-            let x: [f64; 8] = v.try_into().map_err(|v: Vec<f64>| {
-                format!(
-                    "expected 8 numbers (q1 q2 q3 q4 q5 u3 u4 u5), found {}",
-                    v.len()
-                )
-            })?;
-            checked_xdot(m, &x, &p, a.tau).map_err(|e| e.to_string())
-        });
-        match res {
+        match f(t) {
             Ok(xd) => {
                 let s: Vec<String> = xd.iter().map(|v| fmt17(*v)).collect();
                 writeln!(out, "{}", s.join(" "))
@@ -90,8 +103,5 @@ pub fn run(a: &Args) -> Result<(), CliError> {
     }
     out.flush()
         .map_err(|e| CliError(format!("standard output: {e}")))?;
-    if failed > 0 {
-        return Err(CliError(format!("{failed} line(s) could not be evaluated")));
-    }
-    Ok(())
+    Ok(failed)
 }
