@@ -15,9 +15,39 @@ use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 
+#[cfg(not(clippy))]
 #[allow(dead_code, clippy::all)]
 mod generated {
     include!(concat!(env!("OUT_DIR"), "/solve_crossover.rs"));
+}
+
+/// Under clippy the generated solves are replaced by stubs of the same
+/// signatures: clippy spent over 20 minutes of CPU on the 3,000 generated
+/// lines here (the emitter that writes them is linted in kanegen-codegen).
+#[cfg(clippy)]
+mod generated {
+    macro_rules! stubs {
+        ($($n:literal => $u:ident, $l:ident;)*) => {
+            $(
+                pub fn $u(_: &[f64; $n * ($n + 1) / 2], f: &[f64; $n]) -> [f64; $n] {
+                    *f
+                }
+                pub fn $l(_: &[f64; $n * ($n + 1) / 2], f: &[f64; $n]) -> [f64; $n] {
+                    *f
+                }
+            )*
+            pub const SIZES: [usize; 7] = [$($n),*];
+        };
+    }
+    stubs! {
+        2 => ldlt_unrolled_2, ldlt_looped_2;
+        4 => ldlt_unrolled_4, ldlt_looped_4;
+        6 => ldlt_unrolled_6, ldlt_looped_6;
+        8 => ldlt_unrolled_8, ldlt_looped_8;
+        12 => ldlt_unrolled_12, ldlt_looped_12;
+        16 => ldlt_unrolled_16, ldlt_looped_16;
+        21 => ldlt_unrolled_21, ldlt_looped_21;
+    }
 }
 
 /// Matrices per iteration.
@@ -36,9 +66,14 @@ impl Rng {
     }
 }
 
-/// `BATCH` random SPD systems of size `n` (M = B Bᵀ + n I), as (packed
-/// upper triangle by rows, dense M, f).
-fn systems(n: usize, seed: u64) -> Vec<(Vec<f64>, Vec<Vec<f64>>, Vec<f64>)> {
+/// One system: packed upper triangle by rows, dense M, f.
+type System = (Vec<f64>, Vec<Vec<f64>>, Vec<f64>);
+
+/// One system with fixed sizes: packed M, f, dense M.
+type Fixed<const P: usize, const N: usize> = ([f64; P], [f64; N], Vec<Vec<f64>>);
+
+/// `BATCH` random SPD systems of size `n` (M = B Bᵀ + n I).
+fn systems(n: usize, seed: u64) -> Vec<System> {
     let mut rng = Rng(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1);
     (0..BATCH)
         .map(|_| {
@@ -82,7 +117,7 @@ fn bench_size<const N: usize, const P: usize>(
     unrolled: impl Fn(&[f64; P], &[f64; N]) -> [f64; N] + Copy,
     looped: impl Fn(&[f64; P], &[f64; N]) -> [f64; N] + Copy,
 ) {
-    let data: Vec<([f64; P], [f64; N], Vec<Vec<f64>>)> = systems(N, N as u64)
+    let data: Vec<Fixed<P, N>> = systems(N, N as u64)
         .into_iter()
         .map(|(a, m, f)| (a.try_into().unwrap(), f.try_into().unwrap(), m))
         .collect();
@@ -110,7 +145,7 @@ fn bench_size<const N: usize, const P: usize>(
 fn time<const N: usize, const P: usize, F: Fn(&[f64; P], &[f64; N]) -> [f64; N]>(
     group: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
     name: &str,
-    data: &[([f64; P], [f64; N], Vec<Vec<f64>>)],
+    data: &[Fixed<P, N>],
     solve: F,
 ) {
     group.bench_with_input(BenchmarkId::new(name, N), data, |b, data| {
