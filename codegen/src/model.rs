@@ -519,14 +519,13 @@ impl ModelTapes {
         Ok(v)
     }
 
-    /// ẋ from the evaluated dynamics outputs `d` (see [`Self::dynamics`]) and
-    /// the state, solving `M u̇ = f` by Cholesky into `out`.
-    pub fn assemble(&self, x: &[f64], d: &[f64], out: &mut [f64]) -> Result<(), EvalError> {
+    /// ẋ from the evaluated dynamics outputs `d` (q̇, the mass matrix's
+    /// upper triangle, f), solving `M u̇ = f` by Cholesky into `out`.
+    pub fn assemble(&self, d: &[f64], out: &mut [f64]) -> Result<(), EvalError> {
         let (nq, nu) = (self.n_coordinates, self.n_speeds());
         out[..nq].copy_from_slice(&d[..nq]);
         let upper = &d[nq..nq + nu * (nu + 1) / 2];
         let f = &d[nq + nu * (nu + 1) / 2..];
-        let _ = x;
         if !crate::linalg::solve_spd_upper(nu, upper, f, &mut out[nq..]) {
             return Err(EvalError::MassMatrix);
         }
@@ -537,7 +536,7 @@ impl ModelTapes {
     pub fn xdot(&self, x: &[f64], p: &[f64], inp: &[f64]) -> Result<Vec<f64>, EvalError> {
         let d = self.dynamics.eval(&self.pack(x, p, inp)?);
         let mut out = vec![0.0; self.n_state];
-        self.assemble(x, &d, &mut out)?;
+        self.assemble(&d, &mut out)?;
         Ok(out)
     }
 }
