@@ -367,6 +367,9 @@ pub struct SystemRun<'a, const N: usize, S: System<N> + ?Sized> {
     pub inputs: Inputs<'a, N>,
     /// Events, identified by their index here.
     pub events: Vec<UserEvent<'a, N>>,
+    /// The system's names and sizes, read once (`System::info` builds
+    /// strings: not for the right-hand side or every row).
+    info: crate::system::SystemInfo,
 }
 
 /// Largest input count [`SystemRun`] evaluates without allocating.
@@ -381,6 +384,7 @@ impl<'a, const N: usize, S: System<N> + ?Sized> SystemRun<'a, N, S> {
             params: info.defaults(),
             inputs: Inputs::Constant(info.input_defaults()),
             events: Vec::new(),
+            info,
         }
     }
 
@@ -404,7 +408,7 @@ impl<'a, const N: usize, S: System<N> + ?Sized> SystemRun<'a, N, S> {
     fn n_inputs(&self) -> usize {
         match &self.inputs {
             Inputs::Constant(v) => v.len(),
-            Inputs::Function(_) => self.system.info().inputs.len(),
+            Inputs::Function(_) => self.info.inputs.len(),
         }
     }
 
@@ -418,7 +422,7 @@ impl<'a, const N: usize, S: System<N> + ?Sized> SystemRun<'a, N, S> {
 
     /// Every output of the system at (t, x), flattened, into `out`.
     pub fn outputs(&self, t: f64, x: &[f64; N], out: &mut Vec<f64>) {
-        let info = self.system.info();
+        let info = &self.info;
         let mut buf = [0.0; MAX_INPUTS];
         let n = info.inputs.len().min(MAX_INPUTS);
         let inp = self.inputs_at(t, x, &mut buf, n);
@@ -432,7 +436,7 @@ impl<'a, const N: usize, S: System<N> + ?Sized> SystemRun<'a, N, S> {
     }
 
     fn check(&self) -> Result<(), DriveError> {
-        let info = self.system.info();
+        let info = &self.info;
         if self.params.len() != info.params.len() {
             return Err(DriveError::Invalid(format!(
                 "{} takes {} parameters, got {}",
