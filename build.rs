@@ -1,6 +1,7 @@
 //! Emits the in-tree systems' equations into OUT_DIR with the build-script
 //! path of `kanegen_codegen::emit::Config` (the top's surfaces are emitted
-//! by `#[derive(TopModel)]` in `src/builtin.rs` instead). Each file is
+//! by `#[derive(TopModel)]` in `src/builtin.rs` instead; the sliding top
+//! on them is emitted here). Each file is
 //! rewritten only when its content changes.
 
 use kanegen_codegen::emit::Config;
@@ -16,6 +17,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     config.compile(&systems::bicycle()?, "bicycle")?;
     for n in COMPILED_PENDULUMS {
         config.compile(&systems::pendulum(n)?, &format!("pendulum_{n}"))?;
+    }
+    // the sliding top on the built-in surfaces (src/builtin.rs compiles
+    // the rolling top on the same ones)
+    for (name, _) in kanegen_codegen::surface::BUILTINS {
+        config.compile(
+            &kanegen_codegen::sliding::model_on(name)?,
+            &format!("top_sliding_{name}"),
+        )?;
     }
     solve_crossover()?;
     Ok(())

@@ -36,6 +36,38 @@ pub mod generated {
     pub mod pendulum_4 {
         include!(concat!(env!("OUT_DIR"), "/pendulum_4.rs"));
     }
+    pub mod top_sliding_bowl {
+        include!(concat!(env!("OUT_DIR"), "/top_sliding_bowl.rs"));
+    }
+    pub mod top_sliding_flat {
+        include!(concat!(env!("OUT_DIR"), "/top_sliding_flat.rs"));
+    }
+    pub mod top_sliding_paraboloid {
+        include!(concat!(env!("OUT_DIR"), "/top_sliding_paraboloid.rs"));
+    }
+}
+
+/// The sliding top on a surface (`kanegen_codegen::sliding`): compiled for
+/// the built-in surfaces (unless `force_tape`), derived now and run on the
+/// tape for any other.
+pub fn sliding_top(
+    surface: &str,
+    force_tape: bool,
+) -> Result<Box<dyn System<10> + Send + Sync>, CliError> {
+    use generated::*;
+    if !force_tape {
+        match surface {
+            "bowl" => return Ok(Box::new(top_sliding_bowl::TopSliding)),
+            "flat" => return Ok(Box::new(top_sliding_flat::TopSliding)),
+            "paraboloid" => return Ok(Box::new(top_sliding_paraboloid::TopSliding)),
+            _ => {}
+        }
+    }
+    let m = kanegen_codegen::sliding::model_on(surface)
+        .map_err(|e| CliError::arg("--surface", e.to_string()))?;
+    Ok(Box::new(
+        TapeSystem::<10>::new(&m).map_err(|e| CliError::arg("--surface", e.to_string()))?,
+    ))
 }
 
 /// Largest pendulum the command line runs (its state, 2(N + 1), must be a
@@ -269,7 +301,7 @@ impl Resolved {
 }
 
 /// The built-in systems' names, for messages.
-pub const NAMES: &str = "top, rolling_disk, bicycle, pendulum:N (N = 1..20)";
+pub const NAMES: &str = "top, top_sliding, rolling_disk, bicycle, pendulum:N (N = 1..20)";
 
 /// The symbolic model of a built-in system other than the top.
 pub fn model(name: &str) -> Result<Model, CliError> {
@@ -278,6 +310,8 @@ pub fn model(name: &str) -> Result<Model, CliError> {
         systems::rolling_disk()
     } else if name == "bicycle" {
         systems::bicycle()
+    } else if name == "top_sliding" {
+        return kanegen_codegen::sliding::model_on("bowl").map_err(|e| bad(e.to_string()));
     } else if let Some(n) = name.strip_prefix("pendulum:") {
         let n: usize = n.parse().map_err(|_| {
             bad(format!(
@@ -343,6 +377,7 @@ pub fn compiled(name: &str) -> Option<DynSystem> {
     Some(match name {
         "rolling_disk" => DynSystem::S8(Box::new(rolling_disk::RollingDisk)),
         "bicycle" => DynSystem::S11(Box::new(bicycle::Bicycle)),
+        "top_sliding" => DynSystem::S10(Box::new(top_sliding_bowl::TopSliding)),
         "pendulum:1" => DynSystem::S4(Box::new(pendulum_1::Pendulum1)),
         "pendulum:2" => DynSystem::S6(Box::new(pendulum_2::Pendulum2)),
         "pendulum:3" => DynSystem::S8(Box::new(pendulum_3::Pendulum3)),

@@ -86,6 +86,16 @@ pub struct System {
     pub bodies: Vec<Body>,
     /// Applied loads.
     pub loads: Vec<Load>,
+    /// Auxiliary speeds (Kane and Levinson's device for constraint forces):
+    /// speeds written into the velocities of bodies and points of
+    /// application, whose value and rate are zero in the motion. Each gives
+    /// one extra row of Kane's equations, which the motion does not satisfy
+    /// by itself: its residual is the generalized constraint force along
+    /// that speed (for a speed along a contact normal added to the contact
+    /// point's velocity, the normal force). See
+    /// [`Equations::auxiliary_mass`]. They may not appear in the
+    /// constraints or the kinematic equations.
+    pub auxiliary_speeds: Vec<SymId>,
 }
 
 /// The equations of motion `M u̇ = f` for the independent speeds.
@@ -115,6 +125,17 @@ pub struct Equations {
     pub dependent_coordinates: Vec<SymId>,
     /// The configuration constraints `h(q) = 0`.
     pub configuration_constraints: Vec<Id>,
+    /// One row per auxiliary speed `k` ([`System::auxiliary_speeds`]): the
+    /// generalized constraint force along it is
+    /// `Rₖ = Σₛ auxiliary_mass[k][s] u̇ₛ − auxiliary_forcing[k]`, with
+    /// `auxiliary_mass[k][s] = Σ m vₖ·vₛ + ωₖ·I·ωₛ` (vₖ, ωₖ the partial
+    /// velocities for the auxiliary speed, vₛ, ωₛ for the independent
+    /// speed s) and `auxiliary_forcing[k]` the known generalized active
+    /// forces along it minus the remainder inertia forces, as in the
+    /// forcing vector.
+    pub auxiliary_mass: Vec<Vec<Id>>,
+    /// See [`Equations::auxiliary_mass`].
+    pub auxiliary_forcing: Vec<Id>,
 }
 
 /// What can go wrong in [`derive`].
@@ -154,6 +175,12 @@ pub enum KaneError {
         "configuration constraint {0} depends on a generalized speed (it must be a function of the coordinates)"
     )]
     ConfigurationSpeeds(usize),
+    /// An auxiliary speed appears in a constraint or kinematic equation,
+    /// or is also an independent or dependent speed.
+    #[error(
+        "auxiliary speed `{0}` appears in a constraint or kinematic equation, or is also a generalized speed"
+    )]
+    Auxiliary(String),
 }
 
 /// Solves `A x = b` symbolically by Gaussian elimination, pivoting on a
@@ -219,8 +246,116 @@ fn eliminate(g: &mut Graph, fr: &Frames, v: &Vector, dep: &[(SymId, Id)]) -> Vec
     }
 }
 
-/// Derives the equations of motion of `sys` by Kane's method.
+/// Derives the equations of motion of `sys` by Kane's method (with the
+/// constraint-force rows of its auxiliary speeds, if it has any).
 pub fn derive(g: &mut Graph, fr: &Frames, sys: &System) -> Result<Equations, KaneError> {
+    if sys.auxiliary_speeds.is_empty() {
+        return derive_motion(g, fr, sys);
+    }
+    let aux = &sys.auxiliary_speeds;
+    let speeds: Vec<SymId> = sys.speeds.iter().chain(&sys.dependent).copied().collect();
+    let mut roots: Vec<Id> = sys.constraints.clone();
+    roots.extend(sys.kinematics.iter().map(|(_, r)| *r));
+    let in_equations = g.free_symbols(&roots);
+    if let Some(&a) = aux
+        .iter()
+        .find(|a| in_equations.contains(a) || speeds.contains(a))
+    {
+        return Err(KaneError::Auxiliary(g.symbol_name(a).to_string()));
+    }
+    // the motion: every auxiliary speed zero
+    let zero = g.num(0.0);
+    let zero_aux: Vec<(SymId, Id)> = aux.iter().map(|&a| (a, zero)).collect();
+    let mut motion = sys.clone();
+    motion.auxiliary_speeds.clear();
+    for (b, b0) in motion.bodies.iter_mut().zip(&sys.bodies) {
+        b.velocity = fr.substitute(g, &b0.velocity, &zero_aux);
+        b.angular_velocity = fr.substitute(g, &b0.angular_velocity, &zero_aux);
+    }
+    for (l, l0) in motion.loads.iter_mut().zip(&sys.loads) {
+        match (l, l0) {
+            (Load::Force { velocity, .. }, Load::Force { velocity: v0, .. })
+            | (
+                Load::Torque {
+                    angular_velocity: velocity,
+                    ..
+                },
+                Load::Torque {
+                    angular_velocity: v0,
+                    ..
+                },
+            ) => *velocity = fr.substitute(g, v0, &zero_aux),
+            _ => unreachable!("the loads were cloned in order"),
+        }
+    }
+    let mut eq = derive_motion(g, fr, &motion)?;
+    // the partial velocities for each auxiliary speed (dependent speeds
+    // substituted first, then the auxiliary speeds zeroed)
+    let partial_aux = |g: &mut Graph, v: &Vector, a: SymId| {
+        let v = fr.substitute(g, v, &eq.dependent);
+        let p = fr.partial(g, &v, a);
+        fr.substitute(g, &p, &zero_aux)
+    };
+    let root = fr.root();
+    let n = eq.speeds.len();
+    for &a in aux {
+        let mut row = vec![zero; n];
+        let mut f = zero;
+        for (bi, bd) in sys.bodies.iter().enumerate() {
+            let va = partial_aux(g, &bd.velocity, a);
+            let wa = partial_aux(g, &bd.angular_velocity, a);
+            let pv = eq.partial_velocities[bi].clone();
+            let pw: Vec<Vector> = eq
+                .speeds
+                .iter()
+                .map(|&s| fr.partial(g, &eq.angular_velocities[bi], s))
+                .collect();
+            for s in 0..n {
+                let t = fr.dot(g, &va, &pv[s]);
+                let mut t = g.mul(bd.mass, t);
+                if let Some(d) = &bd.inertia {
+                    let iw = fr.dyadic_dot(g, d, &pw[s]);
+                    let rot = fr.dot_in(g, &wa, &iw, d.frame);
+                    t = g.add(t, rot);
+                }
+                row[s] = g.add(row[s], t);
+            }
+            let t = fr.dot(g, &eq.remainder_accelerations[bi], &va);
+            let t = g.mul(bd.mass, t);
+            f = g.sub(f, t);
+            if let Some(d) = &bd.inertia {
+                let w = &eq.angular_velocities[bi];
+                let alpha0 = fr.dt(g, w, root, &eq.kinematics);
+                let alpha0 = eliminate(g, fr, &alpha0, &eq.dependent);
+                let i_alpha = fr.dyadic_dot(g, d, &alpha0);
+                let i_w = fr.dyadic_dot(g, d, w);
+                let gyro = fr.cross_in(g, w, &i_w, d.frame);
+                let tot = fr.add(g, &i_alpha, &gyro);
+                let t = fr.dot_in(g, &tot, &wa, d.frame);
+                f = g.sub(f, t);
+            }
+        }
+        for load in &sys.loads {
+            let (vel, force) = match load {
+                Load::Force { velocity, force } => (velocity, force),
+                Load::Torque {
+                    angular_velocity,
+                    torque,
+                } => (angular_velocity, torque),
+            };
+            let p = partial_aux(g, vel, a);
+            let force = fr.substitute(g, force, &eq.dependent);
+            let t = fr.dot(g, &force, &p);
+            f = g.add(f, t);
+        }
+        eq.auxiliary_mass.push(row);
+        eq.auxiliary_forcing.push(f);
+    }
+    Ok(eq)
+}
+
+/// [`derive`] without auxiliary speeds.
+fn derive_motion(g: &mut Graph, fr: &Frames, sys: &System) -> Result<Equations, KaneError> {
     let all_speeds: Vec<SymId> = sys.speeds.iter().chain(&sys.dependent).copied().collect();
     for &q in &sys.coordinates {
         if !sys.kinematics.iter().any(|(k, _)| *k == q) {
@@ -394,6 +529,8 @@ pub fn derive(g: &mut Graph, fr: &Frames, sys: &System) -> Result<Equations, Kan
         angular_velocities: omegas,
         dependent_coordinates: sys.dependent_coordinates.clone(),
         configuration_constraints: sys.configuration_constraints.clone(),
+        auxiliary_mass: Vec::new(),
+        auxiliary_forcing: Vec::new(),
     })
 }
 
@@ -416,6 +553,75 @@ pub fn kinetic_energy(g: &mut Graph, fr: &Frames, sys: &System, eq: &Equations) 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A pendulum (a particle at distance l from a pivot, angle θ from the
+    /// downward vertical) with an auxiliary speed along the rod: the
+    /// constraint force along the rod is minus the tension,
+    /// `R = −(m g cos θ + m l θ̇²)`, whatever θ̈ is (the rod is
+    /// perpendicular to the motion).
+    #[test]
+    fn an_auxiliary_speed_gives_the_constraint_force() {
+        let mut g = Graph::new();
+        let (q, u, ua) = (g.symbol("th"), g.symbol("w"), g.symbol("ur"));
+        let (m, l, grav) = (g.var("m"), g.var("l"), g.var("g"));
+        let (qe, ue, uae) = (g.sym(q), g.sym(u), g.sym(ua));
+        let fr = Frames::new("N");
+        let n = fr.root();
+        // x right, y down: e_r = (sin θ, cos θ), e_θ = (cos θ, −sin θ)
+        let (s, c) = (g.sin(qe), g.cos(qe));
+        let lw = g.mul(l, ue);
+        let vx = {
+            let a = g.mul(lw, c);
+            let b = g.mul(uae, s);
+            g.add(a, b)
+        };
+        let vy = {
+            let a = g.mul(lw, s);
+            let a = g.neg(a);
+            let b = g.mul(uae, c);
+            g.add(a, b)
+        };
+        let zero = g.num(0.0);
+        let vel = Vector::new(n, [vx, vy, zero]);
+        let weight = Vector::new(n, [zero, g.mul(m, grav), zero]);
+        let sys = System {
+            coordinates: vec![q],
+            speeds: vec![u],
+            kinematics: vec![(q, ue)],
+            bodies: vec![Body {
+                name: "bob".into(),
+                mass: m,
+                velocity: vel.clone(),
+                angular_velocity: Vector::zero(),
+                inertia: None,
+            }],
+            loads: vec![Load::Force {
+                velocity: vel,
+                force: weight,
+            }],
+            auxiliary_speeds: vec![ua],
+            ..Default::default()
+        };
+        let eq = derive(&mut g, &fr, &sys).unwrap();
+        assert_eq!(eq.auxiliary_mass.len(), 1);
+        // env order: symbols in creation order th, w, ur, m, l, g
+        let (th, w, mm, ll, gg) = (0.7, -1.3, 2.0, 0.5, 9.81);
+        let env = [th, w, 0.0, mm, ll, gg];
+        let row = g.eval(&[eq.auxiliary_mass[0][0], eq.auxiliary_forcing[0]], &env);
+        let thdd = g.eval(&[eq.forcing[0], eq.mass[0][0]], &env);
+        let thdd = thdd[0] / thdd[1];
+        let r = row[0] * thdd - row[1];
+        let expect = -(mm * gg * f64::cos(th) + mm * ll * w * w);
+        assert!((r - expect).abs() < 1e-12, "{r} vs {expect}");
+        assert!(row[0].abs() < 1e-15);
+        // an auxiliary speed in the kinematics is refused
+        let mut bad = sys.clone();
+        bad.kinematics = vec![(q, uae)];
+        assert!(matches!(
+            derive(&mut g, &fr, &bad),
+            Err(KaneError::Auxiliary(_))
+        ));
+    }
 
     #[test]
     fn linear_solve() {

@@ -32,6 +32,7 @@ pub mod jacobian;
 pub mod constraint;
 pub mod linear;
 pub mod top;
+pub mod sliding;
 pub mod systems;
 pub mod linearize;
 pub mod paper;

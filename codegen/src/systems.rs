@@ -541,6 +541,7 @@ pub fn bicycle() -> Result<Model, SystemError> {
         configuration_constraints: vec![height],
         bodies,
         loads,
+        ..Default::default()
     };
     let eq = kane::derive(&mut g, &fr, &sys)?;
     let ke = kane::kinetic_energy(&mut g, &fr, &sys, &eq);

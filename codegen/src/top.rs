@@ -115,9 +115,38 @@ impl ModelOutputs {
     }
 }
 
-impl TopModel {
-    /// Builds the top and derives its equations.
-    pub fn derive() -> Result<TopModel, KaneError> {
+/// What the rolling and the sliding top share: the symbols, the surface
+/// symbols with their partial derivatives declared, the frames C, C′, D, E
+/// by 1-2-3 rotations, the velocity of R on the surface h (eqs. 4-5,
+/// without any rolling constraint) and the unit normal n (eq. 3). Built
+/// in one order, so both models' graphs begin with the same nodes.
+#[derive(Clone, Debug)]
+pub struct Geometry {
+    /// The expression arena.
+    pub graph: Graph,
+    /// Symbols.
+    pub sym: TopSymbols,
+    /// The frames.
+    pub fr: Frames,
+    /// Frame C (fixed, c3 up).
+    pub c: crate::frame::FrameId,
+    /// Frame D (d3 along the symmetry axis).
+    pub d: crate::frame::FrameId,
+    /// The top's angular velocity (of E in C).
+    pub omega: Vector,
+    /// q̇ᵢ = uᵢ for i = 1..5.
+    pub kin: Vec<(SymId, Id)>,
+    /// The velocity of R = (q1, q2, h) in C.
+    pub v_r: Vector,
+    /// The unit normal on C's basis.
+    pub n: [Id; 3],
+    /// The unit normal as a vector.
+    pub n_vec: Vector,
+}
+
+impl Geometry {
+    /// Builds the shared geometry.
+    pub fn new() -> Geometry {
         let mut g = Graph::new();
         let q: [SymId; 5] = std::array::from_fn(|i| g.symbol(&format!("q{}", i + 1)));
         let u: [SymId; 5] = std::array::from_fn(|i| g.symbol(&format!("u{}", i + 1)));
@@ -143,10 +172,12 @@ impl TopModel {
         }
         let qe: [Id; 5] = std::array::from_fn(|i| g.sym(q[i]));
         let ue: [Id; 5] = std::array::from_fn(|i| g.sym(u[i]));
-        let [m, grav, r1, r2, i1, i3] = std::array::from_fn(|i| g.sym(params[i]));
-        let taue = g.sym(tau);
+        for &p in &params {
+            g.sym(p);
+        }
+        g.sym(tau);
         let (he, hxe, hye) = (g.sym(h), g.sym(hx), g.sym(hy));
-        let zero = g.num(0.0);
+        g.num(0.0);
         let one = g.num(1.0);
 
         let mut fr = Frames::new("C");
@@ -167,6 +198,84 @@ impl TopModel {
         let inv_s = g.pow(s2, -0.5);
         let n = [g.neg(hxe), g.neg(hye), one].map(|x| g.mul(x, inv_s));
         let n_vec = Vector::new(c, n);
+        Geometry {
+            graph: g,
+            sym: TopSymbols {
+                q,
+                u,
+                params,
+                tau,
+                surface,
+                third,
+            },
+            fr,
+            c,
+            d,
+            omega,
+            kin,
+            v_r,
+            n,
+            n_vec,
+        }
+    }
+
+    /// h and its derivatives at (q1, q2) for a concrete surface `h`, an
+    /// expression in the symbols `x` and `y` of `g`: the substitution of
+    /// the abstract surface symbols, and the six values.
+    pub fn surface_map(g: &mut Graph, sym: &TopSymbols, h: Id) -> (Vec<(SymId, Id)>, [Id; 6]) {
+        let xs = g.symbol("x");
+        let ys = g.symbol("y");
+        let hx = g.diff(h, xs);
+        let hy = g.diff(h, ys);
+        let hxx = g.diff(hx, xs);
+        let hxy = g.diff(hx, ys);
+        let hyy = g.diff(hy, ys);
+        let q1 = g.sym(sym.q[0]);
+        let q2 = g.sym(sym.q[1]);
+        let at_q = g.substitute(&[h, hx, hy, hxx, hxy, hyy], &[(xs, q1), (ys, q2)]);
+        let map = sym
+            .surface
+            .iter()
+            .copied()
+            .zip(at_q.iter().copied())
+            .collect();
+        (map, std::array::from_fn(|i| at_q[i]))
+    }
+}
+
+impl Default for Geometry {
+    fn default() -> Self {
+        Geometry::new()
+    }
+}
+
+impl TopModel {
+    /// Builds the top and derives its equations.
+    pub fn derive() -> Result<TopModel, KaneError> {
+        let Geometry {
+            graph: mut g,
+            sym,
+            fr,
+            c,
+            d,
+            omega,
+            kin,
+            v_r,
+            n,
+            n_vec,
+        } = Geometry::new();
+        let TopSymbols {
+            q,
+            u,
+            params,
+            tau,
+            surface,
+            third,
+        } = sym;
+        let [m, grav, r1, r2, i1, i3] = std::array::from_fn(|i| g.sym(params[i]));
+        let taue = g.sym(tau);
+        let he = g.sym(surface[0]);
+        let zero = g.num(0.0);
         // rolling (eqs. 8-9): v_P = v_R + ω × (−r1 n) = 0 (two-point theorem)
         let minus_r1 = g.neg(r1);
         let r_rp = fr.scale(&mut g, &n_vec, minus_r1);
@@ -268,23 +377,7 @@ impl TopModel {
     pub fn bind_surface(&mut self, h: Id) -> ModelOutputs {
         let abs = self.abstract_outputs();
         let g = &mut self.graph;
-        let xs = g.symbol("x");
-        let ys = g.symbol("y");
-        let hx = g.diff(h, xs);
-        let hy = g.diff(h, ys);
-        let hxx = g.diff(hx, xs);
-        let hxy = g.diff(hx, ys);
-        let hyy = g.diff(hy, ys);
-        let q1 = g.sym(self.sym.q[0]);
-        let q2 = g.sym(self.sym.q[1]);
-        let at_q = g.substitute(&[h, hx, hy, hxx, hxy, hyy], &[(xs, q1), (ys, q2)]);
-        let map: Vec<(SymId, Id)> = self
-            .sym
-            .surface
-            .iter()
-            .copied()
-            .zip(at_q.iter().copied())
-            .collect();
+        let (map, at_q) = Geometry::surface_map(g, &self.sym, h);
         let mut flat = abs.dynamics();
         flat.extend(abs.contact());
         flat.push(abs.energy);

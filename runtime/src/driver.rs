@@ -59,6 +59,12 @@ pub trait Problem<const N: usize> {
     fn events(&self, mode: Self::Mode) -> Vec<EventDef<Self::Event>>;
     /// The value of event `id` at (t, x) in `mode`.
     fn event_value(&self, mode: Self::Mode, id: Self::Event, t: f64, x: &[f64; N]) -> f64;
+    /// Maps the state at a switch from mode `from` to mode `to` (called
+    /// after [`Problem::transition`] chose `to`, before the next segment):
+    /// where the modes read the state differently, e.g. a contact that
+    /// turns from rolling to sliding fills speeds the rolling mode derived.
+    /// The default leaves the state as it is.
+    fn remap(&self, _from: Self::Mode, _to: Self::Mode, _t: f64, _x: &mut [f64; N]) {}
     /// What a terminal event `id` at (t, x) does.
     fn transition(
         &self,
@@ -313,6 +319,7 @@ pub fn drive<const N: usize, P: Problem<N>>(
                 match problem.transition(mode, id, t, &x) {
                     Transition::Stop => break DriveEnd::Stopped(id),
                     Transition::Switch(m) => {
+                        problem.remap(mode, m, t, &mut x);
                         mode = m;
                         if t >= duration {
                             break DriveEnd::Finished;

@@ -15,6 +15,7 @@ pub mod contact;
 pub mod eq40;
 pub mod driver;
 pub mod simulate;
+pub mod coulomb;
 pub mod cases;
 pub mod math;
 pub mod linear;

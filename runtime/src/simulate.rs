@@ -138,6 +138,11 @@ pub enum EventKind {
     LostContact,
     /// Ff/Fn exceeded μs (terminal only if asked).
     Slip,
+    /// With Coulomb friction: rolling needed more than μs Fn, the tip
+    /// slides from here ([`crate::coulomb`]).
+    SlideStart,
+    /// With Coulomb friction: the slip speed reached zero.
+    Stick,
 }
 
 impl EventKind {
@@ -149,6 +154,8 @@ impl EventKind {
             EventKind::Fell => "fell",
             EventKind::LostContact => "lost_contact",
             EventKind::Slip => "slip",
+            EventKind::SlideStart => "slide",
+            EventKind::Stick => "stick",
         }
     }
 }
@@ -373,22 +380,61 @@ impl<'a, M: TopModel + ?Sized> TopProblem<'a, M> {
         Some(contact_force(self.model, x, p, [xd[5], xd[6], xd[7]]))
     }
 
-    /// Band edges of a segment: (r3 edge, its direction, r4 edge, its
-    /// direction). A segment inside leaves through r3 - δ downwards or
-    /// r4 + δ upwards; one outside enters through r4 - δ downwards or
-    /// r3 + δ upwards.
     fn band_edges(&self, inside: bool) -> (f64, Direction, f64, Direction) {
-        let (r3, r4) = self
-            .cfg
-            .powered
-            .map_or((f64::NAN, f64::NAN), |pw| (pw.r3, pw.r4));
-        let dl = BAND_HYSTERESIS_CM;
-        if inside {
-            (r3 - dl, Direction::Falling, r4 + dl, Direction::Rising)
-        } else {
-            (r3 + dl, Direction::Rising, r4 - dl, Direction::Falling)
-        }
+        band_edges(self.cfg.powered, inside)
     }
+}
+
+/// Band edges of a segment: (r3 edge, its direction, r4 edge, its
+/// direction). A segment inside leaves through r3 - δ downwards or r4 + δ
+/// upwards; one outside enters through r4 - δ downwards or r3 + δ upwards
+/// (δ = [`BAND_HYSTERESIS_CM`]).
+pub fn band_edges(powered: Option<Powered>, inside: bool) -> (f64, Direction, f64, Direction) {
+    let (r3, r4) = powered.map_or((f64::NAN, f64::NAN), |pw| (pw.r3, pw.r4));
+    let dl = BAND_HYSTERESIS_CM;
+    if inside {
+        (r3 - dl, Direction::Falling, r4 + dl, Direction::Rising)
+    } else {
+        (r3 + dl, Direction::Rising, r4 - dl, Direction::Falling)
+    }
+}
+
+/// Inside the torque band at the start of a run, from r (on an edge, from
+/// the direction r moves, `rate` = dr/dt up to a positive factor).
+pub fn starts_inside(powered: Option<Powered>, r: f64, rate: f64) -> bool {
+    powered.is_some_and(|pw| {
+        (r > pw.r3 || (r == pw.r3 && rate > 0.0)) && (r < pw.r4 || (r == pw.r4 && rate < 0.0))
+    })
+}
+
+/// Checks the settings every top run shares: duration, fall limit, band.
+pub fn check_run(x0: &[f64], duration: f64, cfg: &SimConfig) -> Result<(), SimError> {
+    if !x0.iter().all(|v| v.is_finite()) {
+        return Err(SimError::Invalid("the initial state is not finite".into()));
+    }
+    if !(duration.is_finite() && duration > 0.0) {
+        return Err(SimError::Invalid(format!(
+            "the duration must be positive, got {duration}"
+        )));
+    }
+    if !(cfg.fall_limit_deg > 0.0 && cfg.fall_limit_deg <= 180.0) {
+        return Err(SimError::Invalid(
+            "the fall limit must be in (0, 180] degrees".into(),
+        ));
+    }
+    if let Some(pw) = cfg.powered
+        && !(pw.r3 >= 0.0
+            && pw.r4 - pw.r3 > 2.0 * BAND_HYSTERESIS_CM
+            && pw.r4.is_finite()
+            && pw.torque.is_finite()
+            && pw.nu.is_finite()
+            && pw.nu >= 0.0)
+    {
+        return Err(SimError::Invalid(
+            "the torque band needs 0 <= r3 < r4 (wider than twice the 1e-9 cm edge hysteresis) and finite torque and nu >= 0".into(),
+        ));
+    }
+    Ok(())
 }
 
 impl<M: TopModel + ?Sized> Problem<8> for TopProblem<'_, M> {
@@ -399,11 +445,12 @@ impl<M: TopModel + ?Sized> Problem<8> for TopProblem<'_, M> {
     /// the direction r moves); afterwards only the band events change it,
     /// each crossing to the other side of the current state.
     fn initial_mode(&self, _t: f64, x: &[f64; 8]) -> bool {
-        self.cfg.powered.is_some_and(|pw| {
-            let r = radius(x);
-            let rate = radial_rate(self.model, self.cfg, x);
-            (r > pw.r3 || (r == pw.r3 && rate > 0.0)) && (r < pw.r4 || (r == pw.r4 && rate < 0.0))
-        })
+        self.cfg.powered.is_some()
+            && starts_inside(
+                self.cfg.powered,
+                radius(x),
+                radial_rate(self.model, self.cfg, x),
+            )
     }
 
     fn begin_segment(&self, inside: bool) {
@@ -497,31 +544,7 @@ pub fn simulate_into<M: TopModel + ?Sized>(
     cfg: &SimConfig,
     sink: &mut dyn FnMut(Row),
 ) -> Result<Trajectory, SimError> {
-    if !x0.iter().all(|v| v.is_finite()) {
-        return Err(SimError::Invalid("the initial state is not finite".into()));
-    }
-    if !(duration.is_finite() && duration > 0.0) {
-        return Err(SimError::Invalid(format!(
-            "the duration must be positive, got {duration}"
-        )));
-    }
-    if !(cfg.fall_limit_deg > 0.0 && cfg.fall_limit_deg <= 180.0) {
-        return Err(SimError::Invalid(
-            "the fall limit must be in (0, 180] degrees".into(),
-        ));
-    }
-    if let Some(pw) = cfg.powered
-        && !(pw.r3 >= 0.0
-            && pw.r4 - pw.r3 > 2.0 * BAND_HYSTERESIS_CM
-            && pw.r4.is_finite()
-            && pw.torque.is_finite()
-            && pw.nu.is_finite()
-            && pw.nu >= 0.0)
-    {
-        return Err(SimError::Invalid(
-            "the torque band needs 0 <= r3 < r4 (wider than twice the 1e-9 cm edge hysteresis) and finite torque and nu >= 0".into(),
-        ));
-    }
+    check_run(&x0, duration, cfg)?;
     let p = cfg.params;
     let problem = TopProblem::new(model, cfg, 0.0);
     let dcfg = DriveConfig {
@@ -567,6 +590,8 @@ pub fn simulate_into<M: TopModel + ?Sized>(
                     )
                 }
                 EventKind::BandEnter | EventKind::BandExit => format!("r = {:.6} cm", radius(x)),
+                // rolling only: the top's events map to the kinds above
+                EventKind::SlideStart | EventKind::Stick => String::new(),
             };
             events.push(Event { t, kind, detail });
         }

@@ -102,7 +102,15 @@ pub fn top_params(specs: &[String]) -> Result<kanegen_runtime::TopParams, CliErr
                 ));
             }
         };
-        if name != "g" && v <= 0.0 {
+        // r2 = 0: the mass centre at the tip's centre (a ball, or a top
+        // whose tip is centred on its mass centre)
+        if name == "r2" && v < 0.0 {
+            return Err(CliError::arg(
+                "--param",
+                format!("`{spec}`: r2 must be zero or positive"),
+            ));
+        }
+        if name != "g" && name != "r2" && v <= 0.0 {
             return Err(CliError::arg(
                 "--param",
                 format!("`{spec}`: {name} must be positive"),

@@ -77,7 +77,12 @@ impl Outcome {
             End::Stopped(EventKind::LostContact) => Outcome::LostContact,
             End::Stopped(EventKind::Slip) => Outcome::Slipped,
             // band events are never terminal
-            End::Stopped(EventKind::BandEnter | EventKind::BandExit) => Outcome::Error,
+            End::Stopped(
+                EventKind::BandEnter
+                | EventKind::BandExit
+                | EventKind::SlideStart
+                | EventKind::Stick,
+            ) => Outcome::Error,
         }
     }
 }
@@ -298,7 +303,7 @@ fn summarize(
                 s.first_slip_time = s.first_slip_time.or(Some(e.t));
             }
             EventKind::BandEnter => s.band_entries += 1,
-            EventKind::BandExit => {}
+            EventKind::BandExit | EventKind::SlideStart | EventKind::Stick => {}
         }
     }
     let finite = |v: f64| v.is_finite().then_some(v);

@@ -13,7 +13,9 @@ pub struct Args {
     /// Table 2 case 1..4 (initial state and duration).
     #[arg(long, conflicts_with = "x0", allow_hyphen_values = true)]
     pub case: Option<usize>,
-    /// Initial state q1,q2,q3,q4,q5,u3,u4,u5 (cm, rad, rad/s).
+    /// Initial state q1,q2,q3,q4,q5,u3,u4,u5 (cm, rad, rad/s); with
+    /// `--contact coulomb` also 10 numbers q1..q5,u1..u5 (u1 = q1', u2 = q2'),
+    /// which may be sliding.
     #[arg(long, allow_hyphen_values = true)]
     pub x0: Option<String>,
     /// Duration, s (default: the case's, required with --x0).
@@ -75,9 +77,18 @@ pub struct Args {
     /// Fall limit on the tilt acos(cos q3 cos q4), degrees.
     #[arg(long, default_value_t = 60.0, allow_hyphen_values = true)]
     pub fall_limit: f64,
-    /// Static friction coefficient for the slip check.
+    /// Static friction coefficient: the slip check (rolling), or where
+    /// sliding starts (coulomb).
     #[arg(long, default_value_t = 0.3, allow_hyphen_values = true)]
     pub mu_s: f64,
+    /// The contact: rolling (no slip, the paper's model; slip is only
+    /// reported) or coulomb (rolling while the friction needed is within
+    /// mu_s Fn, sliding with friction mu_k Fn otherwise, exact switches).
+    #[arg(long, default_value = "rolling", allow_hyphen_values = true)]
+    pub contact: String,
+    /// Kinetic friction coefficient of sliding (with --contact coulomb).
+    #[arg(long, default_value_t = DEFAULT_MU_K, allow_hyphen_values = true)]
+    pub mu_k: f64,
     /// End the run when the top would slip.
     #[arg(long)]
     pub stop_on_slip: bool,
@@ -101,10 +112,18 @@ pub struct Args {
     pub params: Vec<String>,
 }
 
+/// The kinetic friction coefficient `--mu-k` defaults to (docs/sliding.md
+/// says where the value comes from).
+pub const DEFAULT_MU_K: f64 = 0.25;
+
 /// Resolved inputs of a run.
 pub struct Run {
     /// Initial state.
     pub x0: [f64; 8],
+    /// With `--contact coulomb`: the coefficients and the 10-number
+    /// initial state (u1, u2 from the rolling constraint when `--x0` had 8
+    /// numbers or `--case` was given).
+    pub coulomb: Option<(kanegen_runtime::coulomb::Friction, Option<[f64; 10]>)>,
     /// Duration.
     pub duration: f64,
     /// Settings.
@@ -226,6 +245,17 @@ pub fn method(
 impl Args {
     /// Checks and resolves the arguments.
     pub fn resolve(&self) -> Result<Run, CliError> {
+        let coulomb = match self.contact.as_str() {
+            "rolling" => false,
+            "coulomb" => true,
+            other => {
+                return Err(CliError::arg(
+                    "--contact",
+                    format!("unknown contact `{other}` (rolling, coulomb)"),
+                ));
+            }
+        };
+        let mut x10: Option<[f64; 10]> = None;
         let (x0, dur) = match (&self.case, &self.x0) {
             (Some(n), _) => {
                 let c = cases::case(*n).ok_or_else(|| {
@@ -235,13 +265,26 @@ impl Args {
             }
             (None, Some(s)) => {
                 let v = parse_numbers(s).map_err(|e| CliError::arg("--x0", e))?;
+                let v = if v.len() == 10 && coulomb {
+                    x10 = Some(std::array::from_fn(|i| v[i]));
+                    vec![v[0], v[1], v[2], v[3], v[4], v[7], v[8], v[9]]
+                } else {
+                    v
+                };
                 let x: [f64; 8] = v.try_into().map_err(|v: Vec<f64>| {
                     CliError::arg(
                         "--x0",
-                        format!(
-                            "expected 8 numbers q1,q2,q3,q4,q5,u3,u4,u5, found {}",
-                            v.len()
-                        ),
+                        if coulomb {
+                            format!(
+                                "expected 8 numbers q1,q2,q3,q4,q5,u3,u4,u5 or 10 numbers q1..q5,u1..u5, found {}",
+                                v.len()
+                            )
+                        } else {
+                            format!(
+                                "expected 8 numbers q1,q2,q3,q4,q5,u3,u4,u5, found {} (10 numbers q1..q5,u1..u5 need --contact coulomb)",
+                                v.len()
+                            )
+                        },
                     )
                 })?;
                 let d = self
@@ -318,6 +361,38 @@ impl Args {
         }
         let mu_s = positive("--mu-s", self.mu_s)?;
         let params = super::top_params(&self.params)?;
+        let coulomb = if coulomb {
+            if !(self.mu_k >= 0.0 && self.mu_k.is_finite()) {
+                return Err(CliError::arg(
+                    "--mu-k",
+                    format!("expected a finite number >= 0, got {}", self.mu_k),
+                ));
+            }
+            if model != ModelKind::Full {
+                return Err(CliError::arg(
+                    "--contact",
+                    "coulomb runs the full model only (not --model eq40 or eq40-corrected)",
+                ));
+            }
+            if self.stop_on_slip {
+                return Err(CliError::arg(
+                    "--stop-on-slip",
+                    "not with --contact coulomb (the top slides instead)",
+                ));
+            }
+            Some((
+                kanegen_runtime::coulomb::Friction {
+                    mu_s,
+                    mu_k: self.mu_k,
+                },
+                x10,
+            ))
+        } else {
+            if self.mu_k != DEFAULT_MU_K {
+                return Err(CliError::arg("--mu-k", "only with --contact coulomb"));
+            }
+            None
+        };
         let powered = if self.powered {
             let min_width = 2.0 * kanegen_runtime::simulate::BAND_HYSTERESIS_CM;
             if !(self.r3 >= 0.0 && self.r4 - self.r3 > min_width && self.r4.is_finite()) {
@@ -345,6 +420,7 @@ impl Args {
         };
         Ok(Run {
             x0,
+            coulomb,
             duration,
             cfg: SimConfig {
                 model,
@@ -467,6 +543,8 @@ fn top_only_option(a: &Args) -> Option<&'static str> {
         (a.fall_limit != d.4, "--fall-limit"),
         (a.mu_s != d.5, "--mu-s"),
         (a.stop_on_slip, "--stop-on-slip"),
+        (a.contact != "rolling", "--contact"),
+        (a.mu_k != DEFAULT_MU_K, "--mu-k"),
         (a.plot.is_some(), "--plot"),
     ]
     .into_iter()
@@ -696,6 +774,9 @@ pub fn run(a: &Args) -> Result<(), CliError> {
     check_outputs(a.out.as_deref(), a.plot.as_deref())?;
     let view = check_view(a)?;
     let model = Model::new(&a.surface, a.tape)?;
+    if let Some((friction, x10)) = r.coulomb {
+        return run_coulomb(a, &r, &model, friction, x10, view);
+    }
     let out = open_stream(a.out.as_deref())?;
     out.write(TOP_HEADER.as_bytes());
     // with --view, a copy of the CSV for the page (the same bytes)
@@ -780,6 +861,136 @@ pub fn run(a: &Args) -> Result<(), CliError> {
         tr.stats.accepted,
         tr.stats.rejected,
         tr.stats.evaluations,
+        tr.segments,
+        wall.as_secs_f64()
+    );
+    Ok(())
+}
+
+/// The CSV header of a run with `--contact coulomb`: the 10-number state,
+/// `sliding` (1 while sliding, 0 while rolling), the slip speed |v_P|, the
+/// normal and friction forces, the energy, the work of the motor torque
+/// and drag, and the work sliding friction dissipated.
+pub const COULOMB_HEADER: &str =
+    "t,q1,q2,q3,q4,q5,u1,u2,u3,u4,u5,sliding,slip_speed,fn,ff,energy,work_drive,work_friction\n";
+
+/// Appends one row of a Coulomb run's CSV.
+pub fn push_coulomb_row(buf: &mut Vec<u8>, r: &kanegen_runtime::coulomb::CoulombRow) {
+    let values = std::iter::once(r.t).chain(r.x.iter().copied()).chain([
+        if r.sliding { 1.0 } else { 0.0 },
+        r.slip_speed,
+        r.fn_,
+        r.ff,
+        r.energy,
+        r.work_drive,
+        r.work_friction,
+    ]);
+    crate::output::push_record(buf, values);
+}
+
+/// `simulate --contact coulomb`.
+fn run_coulomb(
+    a: &Args,
+    r: &Run,
+    model: &Model,
+    friction: kanegen_runtime::coulomb::Friction,
+    x10: Option<[f64; 10]>,
+    view: Option<std::path::PathBuf>,
+) -> Result<(), CliError> {
+    use kanegen_runtime::coulomb;
+    let sliding = crate::systems::sliding_top(&a.surface, a.tape)?;
+    let x0 =
+        x10.unwrap_or_else(|| coulomb::rolling_to_sliding_state(model.get(), &r.x0, &r.cfg.params));
+    let out = open_stream(a.out.as_deref())?;
+    out.write(COULOMB_HEADER.as_bytes());
+    let mut copy = view.as_ref().map(|_| COULOMB_HEADER.as_bytes().to_vec());
+    let t0 = std::time::Instant::now();
+    let (mut block, mut rows) = (Vec::with_capacity(2 * BLOCK), 0usize);
+    let mut path = Vec::new();
+    let res = coulomb::simulate_coulomb(
+        model.get(),
+        sliding.as_ref(),
+        x0,
+        r.duration,
+        &r.cfg,
+        friction,
+        &mut |row| {
+            push_coulomb_row(&mut block, &row);
+            rows += 1;
+            if block.len() >= BLOCK {
+                out.write(&block);
+                block.clear();
+            }
+            if a.plot.is_some() {
+                path.push((row.x[0], row.x[1]));
+            }
+            if let Some(c) = &mut copy {
+                push_coulomb_row(c, &row);
+            }
+        },
+    );
+    out.write(&block);
+    let tr = match res {
+        Ok(tr) => tr,
+        Err(e) => return Err(stopped(&out, a.out.as_deref(), rows, &e.to_string())),
+    };
+    let wall = t0.elapsed();
+    block.clear();
+    push_events(&mut block, &tr.events);
+    out.write(&block);
+    out.commit()?;
+    if let (Some(v), Some(mut c)) = (&view, copy) {
+        push_events(&mut c, &tr.events);
+        let src = crate::view::Source::Top {
+            model: model.get(),
+            surface: &a.surface,
+            params: r.cfg.params,
+            band: r.cfg.powered.map(|p| (p.r3, p.r4)),
+            mu_s: friction.mu_s,
+        };
+        super::view::write(v, "--view", &String::from_utf8_lossy(&c), &src)?;
+    }
+    if let Some(p) = &a.plot {
+        let p = &output_path(p, "--plot")?;
+        let title = format!(
+            "Coulomb contact (mu_s {}, mu_k {}){}, surface {}, {:.1} s",
+            friction.mu_s,
+            friction.mu_k,
+            if r.cfg.powered.is_some() {
+                ", powered"
+            } else {
+                ""
+            },
+            a.surface.chars().take(40).collect::<String>(),
+            tr.t_end
+        );
+        let series = [crate::plot::Series {
+            label: "R",
+            points: &path,
+            kind: crate::plot::SeriesKind::Line,
+        }];
+        let band = r.cfg.powered.map(|p| (p.r3, p.r4));
+        crate::plot::trajectory(p, &title, &series, band)
+            .map_err(|e| CliError::arg("--plot", e))?;
+    }
+    let end = match tr.end {
+        End::Finished => "finished".to_string(),
+        End::Stopped(k) => format!("stopped: {}", k.name()),
+    };
+    let (wd, wf) = (tr.x_end[10], tr.x_end[11]);
+    eprintln!(
+        "kanegen simulate: coulomb contact (mu_s {}, mu_k {}), {} at t = {:.6} s; sliding {:.6} s in {} intervals; drive work {:.6e} erg, friction work {:.6e} erg; {} events; {} steps ({} rejected), {} segments; wall {:.3} s",
+        friction.mu_s,
+        friction.mu_k,
+        end,
+        tr.t_end,
+        tr.time_sliding,
+        tr.sliding_intervals.len(),
+        wd,
+        wf,
+        tr.events.len(),
+        tr.stats.accepted,
+        tr.stats.rejected,
         tr.segments,
         wall.as_secs_f64()
     );
