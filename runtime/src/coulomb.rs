@@ -200,9 +200,10 @@ fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
     ]
 }
 
-/// The sliding top's u̇ and Fn at `x10` with friction `Fn k` (see the module
-/// documentation), and ω·d3.
-fn solve_sliding<S: System<10> + ?Sized>(
+/// The sliding top's u̇1..u̇5 and Fn at `x10` with the friction force
+/// `Fn k` at the contact (k on C's basis; see the module documentation),
+/// and ω·d3: `(u̇, Fn, ω·d3)`.
+pub fn solve_sliding<S: System<10> + ?Sized>(
     s: &S,
     x10: &[f64; 10],
     p: &[f64],
@@ -227,8 +228,13 @@ fn solve_sliding<S: System<10> + ?Sized>(
     (ud, fnorm, spin[0])
 }
 
-/// The rate of the slip velocity at `x10` for u̇ = `ud`.
-fn slip_rate<S: System<10> + ?Sized>(s: &S, x10: &[f64; 10], p: &[f64], ud: &[f64; 5]) -> [f64; 3] {
+/// The rate of the slip velocity v_P at `x10` for u̇ = `ud`, on C's basis.
+pub fn slip_rate<S: System<10> + ?Sized>(
+    s: &S,
+    x10: &[f64; 10],
+    p: &[f64],
+    ud: &[f64; 5],
+) -> [f64; 3] {
     let mut sr = [0.0; 18];
     s.output(out::SLIP_RATE, x10, p, &[0.0; 4], &mut sr);
     std::array::from_fn(|c| sr[c] + (0..5).map(|r| sr[3 + 3 * r + c] * ud[r]).sum::<f64>())
@@ -239,6 +245,15 @@ fn slip_rate<S: System<10> + ?Sized>(s: &S, x10: &[f64; 10], p: &[f64], ud: &[f6
 /// −μk Fn ŝ makes the slip accelerate along +ŝ. Returns ŝ on C's basis
 /// and the number of consistent directions found, or `None` when there is
 /// none (or the state cannot be evaluated).
+///
+/// With the slip's rate affine in the friction force F, `a = W (F − F_d)`
+/// (W = J M⁻¹ Jᵀ positive definite, F_d the friction rolling demands),
+/// `a = λ ŝ` with `F = −μk Fn ŝ` means `ŝ = −(μk Fn I + λ W⁻¹)⁻¹ F_d`, whose
+/// length falls monotonically in λ from |F_d|/(μk Fn) at λ = 0: there is
+/// one consistent direction when rolling needs more than μk Fn, none when
+/// it needs less (the contact then sticks), which the tests check. (The
+/// normal force's own dependence on F perturbs this picture only through
+/// the slope; the scan does not assume it.)
 pub fn slip_onset<S: System<10> + ?Sized>(
     s: &S,
     x10: &[f64; 10],
@@ -264,24 +279,26 @@ pub fn slip_onset<S: System<10> + ?Sized>(
         let (sn, cs) = th.sin_cos();
         std::array::from_fn(|i| cs * t1[i] + sn * t2[i])
     };
-    // g(θ) = a·(n × ŝ): zero where the slip rate is along ±ŝ; along: a·ŝ
-    let eval = |th: f64| -> Option<(f64, f64)> {
+    // g(θ) = a·(n × ŝ): zero where the slip rate is along ±ŝ; along: a·ŝ;
+    // and |a|
+    let eval = |th: f64| -> Option<(f64, f64, f64)> {
         let sh = dir(th);
         let k = sh.map(|v| -mu_k * v);
         let (ud, fnorm, _) = solve_sliding(s, x10, p, tau, k);
         let a = slip_rate(s, x10, p, &ud);
         let perp = cross(&n, &sh);
         let (g, along) = (dot(&a, &perp), dot(&a, &sh));
-        (g.is_finite() && along.is_finite() && fnorm.is_finite()).then_some((g, along))
+        (g.is_finite() && along.is_finite() && fnorm.is_finite()).then_some((g, along, norm(&a)))
     };
     const SAMPLES: usize = 360;
     let step = std::f64::consts::TAU / SAMPLES as f64;
-    let mut best: Option<(f64, f64)> = None;
-    let mut count = 0;
+    let mut roots: Vec<(f64, f64)> = Vec::new();
     let mut prev = eval(0.0)?;
+    let mut amax = prev.2;
     for i in 1..=SAMPLES {
         let th = i as f64 * step;
         let cur = eval(th)?;
+        amax = amax.max(cur.2);
         if (prev.0 <= 0.0) != (cur.0 <= 0.0) {
             // bisect the sign change of g
             let (mut lo, mut hi, mut glo) = (th - step, th, prev.0);
@@ -296,17 +313,24 @@ pub fn slip_onset<S: System<10> + ?Sized>(
                 }
             }
             let root = 0.5 * (lo + hi);
-            let along = eval(root)?.1;
-            if along > 0.0 {
-                count += 1;
-                if best.is_none_or(|(_, b)| along > b) {
-                    best = Some((root, along));
-                }
-            }
+            roots.push((root, eval(root)?.1));
         }
         prev = cur;
     }
-    best.map(|(th, _)| (dir(th), count))
+    // along > 0 strictly where rolling needs more than μk Fn; where it needs
+    // exactly μk Fn (μk = μs at the onset) the slip starts with zero rate
+    // along the friction rolling needed, which rounding puts either side
+    // of zero
+    let floor = -1e-9 * amax;
+    let ok: Vec<(f64, f64)> = roots.into_iter().filter(|r| r.1 > floor).collect();
+    let best = ok
+        .iter()
+        .copied()
+        .fold(None, |b: Option<(f64, f64)>, r| match b {
+            Some(b) if b.1 >= r.1 => Some(b),
+            _ => Some(r),
+        });
+    best.map(|(th, _)| (dir(th), ok.len()))
 }
 
 /// The Coulomb top as a [`Problem`] of the driver.
