@@ -299,6 +299,8 @@ fn top_scene(
         .to_vec();
     let ks = need(table, &state)?;
     let (kfn, kff, ke) = (table.col("fn"), table.col("ff"), table.col("energy"));
+    // a run with `--contact coulomb` says where it slides
+    let ksl = table.col("sliding");
     let mut frames = Vec::with_capacity(keep.len());
     let mut phase = Vec::with_capacity(keep.len());
     for &i in keep {
@@ -307,8 +309,11 @@ fn top_scene(
         if x.iter().any(|v| !v.is_finite()) {
             return Err(format!("CSV row {}: the state is not finite", i + 1));
         }
+        let sliding = ksl.is_some_and(|k| row[k] == 1.0);
+        // while sliding, u1 and u2 are free: the rolling energy is not it
         if let Some(ke) = ke
             && row[ke].is_finite()
+            && !sliding
         {
             let e = model.energy(&x, p);
             if !agrees(e, row[ke]) {
@@ -328,7 +333,10 @@ fn top_scene(
             kff.map_or(f64::NAN, |k| row[k]),
         );
         let ratio = if fnv > 0.0 { ffv / fnv } else { f64::NAN };
-        let slip = fnv.is_finite() && (fnv <= 0.0 || ratio > mu_s);
+        let slip = match ksl {
+            Some(_) => sliding || fnv <= 0.0,
+            None => fnv.is_finite() && (fnv <= 0.0 || ratio > mu_s),
+        };
         let r = x[0].hypot(x[1]);
         let in_band = band.is_some_and(|(r3, r4)| r > r3 && r < r4);
         phase.push(if slip {
@@ -385,7 +393,12 @@ fn top_scene(
         legend.push(serde_json::json!({"color": "#ffa229", "label": format!("torque band {r3} < r < {r4} cm (path; tinted on the surface)")}));
     }
     if phase.contains(&2) {
-        legend.push(serde_json::json!({"color": "#ff3b3b", "label": format!("Ff/Fn > mu_s = {mu_s} or Fn <= 0 (slip)")}));
+        let label = if ksl.is_some() {
+            "sliding (Coulomb friction) or Fn <= 0".to_string()
+        } else {
+            format!("Ff/Fn > mu_s = {mu_s} or Fn <= 0 (slip)")
+        };
+        legend.push(serde_json::json!({"color": "#ff3b3b", "label": label}));
     }
     let deg = 180.0 / std::f64::consts::PI;
     let mut extra = serde_json::Map::new();

@@ -681,6 +681,16 @@ pub fn simulate_coulomb<M: TopModel + ?Sized, S: System<10> + ?Sized>(
             "the friction coefficients need mu_s > 0 and mu_k >= 0, finite".into(),
         ));
     }
+    // kinetic friction above static: where rolling needs just over μs Fn,
+    // sliding friction μk Fn would exceed what rolling needs, and no slip
+    // direction is consistent (slip_onset finds none): no motion satisfies
+    // both laws
+    if friction.mu_k > friction.mu_s {
+        return Err(SimError::Invalid(format!(
+            "mu_k = {} exceeds mu_s = {}: with kinetic friction above static no slip can start consistently (mu_k <= mu_s)",
+            friction.mu_k, friction.mu_s
+        )));
+    }
     let problem = CoulombProblem {
         rolling,
         sliding,

@@ -24,9 +24,9 @@ use crate::output::fmt_f64;
 /// What a sweep of the top can vary: initial state, torque band, friction,
 /// and the physical parameters (appended last, so the random streams of
 /// the others keep their indices).
-pub const NAMES: [&str; 16] = [
+pub const NAMES: [&str; 17] = [
     "q1", "q2", "q3", "q4", "u3", "u4", "u5", "torque", "nu", "mu_s", "m", "g", "r1", "r2", "I1",
-    "I3",
+    "I3", "mu_k",
 ];
 
 /// Arguments of `kanegen sweep`.
@@ -98,6 +98,14 @@ pub struct Args {
     /// End a run when the top would slip (outcome `slipped`).
     #[arg(long)]
     pub stop_on_slip: bool,
+    /// The contact: rolling (slip only reported) or coulomb (the top
+    /// slides where rolling needs more than mu_s Fn; the rows gain
+    /// `time_sliding` and `work_friction`, and `slip_events` counts slides).
+    #[arg(long, default_value = "rolling", allow_hyphen_values = true)]
+    pub contact: String,
+    /// Kinetic friction coefficient with --contact coulomb (or sweep `mu_k`).
+    #[arg(long, default_value_t = super::simulate::DEFAULT_MU_K, allow_hyphen_values = true)]
+    pub mu_k: f64,
     /// Continue an interrupted sweep: the runs kept in `<out>.partial` are
     /// not run again (the same options are required).
     #[arg(long)]
@@ -355,6 +363,18 @@ pub struct RunResult {
     pub slip_events: usize,
     /// Time of the first slip, s.
     pub first_slip_t: Option<f64>,
+    /// With Coulomb friction: the time spent sliding, s, and the work
+    /// sliding friction dissipated, erg (None for a rolling sweep).
+    pub sliding: Option<(f64, f64)>,
+}
+
+/// The sliding top and the friction of a `--contact coulomb` sweep.
+#[derive(Clone, Copy)]
+pub struct CoulombSweep<'a> {
+    /// The sliding top on the sweep's surface.
+    pub sliding: &'a (dyn kanegen_runtime::System<10> + Sync),
+    /// μs, μk (either may be swept).
+    pub friction: kanegen_runtime::coulomb::Friction,
 }
 
 /// Runs one point of the sweep.
@@ -366,9 +386,24 @@ pub fn run_one(
     duration: f64,
     base: &SimConfig,
 ) -> RunResult {
+    run_one_with(model, None, plan, k, x_base, duration, base)
+}
+
+/// Runs one point of the sweep, rolling or (with `coulomb`) with Coulomb
+/// friction.
+pub fn run_one_with(
+    model: &dyn TopModel,
+    coulomb: Option<CoulombSweep<'_>>,
+    plan: &Plan,
+    k: usize,
+    x_base: [f64; 8],
+    duration: f64,
+    base: &SimConfig,
+) -> RunResult {
     let values = plan.values(k);
     let mut x0 = x_base;
     let mut cfg = base.clone();
+    let mut friction = coulomb.map(|c| c.friction);
     for (a, v) in plan.axes.iter().zip(&values) {
         match NAMES[a.which()] {
             "q1" => x0[0] = *v,
@@ -380,7 +415,11 @@ pub fn run_one(
             "u5" => x0[7] = *v,
             "torque" => cfg.powered.iter_mut().for_each(|p| p.torque = *v),
             "nu" => cfg.powered.iter_mut().for_each(|p| p.nu = *v),
-            "mu_s" => cfg.mu_s = *v,
+            "mu_s" => {
+                cfg.mu_s = *v;
+                friction.iter_mut().for_each(|f| f.mu_s = *v);
+            }
+            "mu_k" => friction.iter_mut().for_each(|f| f.mu_k = *v),
             "m" => cfg.params.m = *v,
             "g" => cfg.params.g = *v,
             "r1" => cfg.params.r1 = *v,
@@ -401,6 +440,9 @@ pub fn run_one(
         rmax = rmax.max(rr);
         tmax = tmax.max(tilt(&r.x));
     };
+    if let (Some(c), Some(friction)) = (coulomb, friction) {
+        return run_coulomb(model, c.sliding, friction, values, x0, duration, &cfg);
+    }
     let res = simulate_into(model, x0, duration, &cfg, &mut sink);
     let mut out = RunResult {
         values,
@@ -415,6 +457,7 @@ pub fn run_one(
         detail: String::new(),
         slip_events: 0,
         first_slip_t: None,
+        sliding: None,
     };
     match res {
         Ok(tr) => {
@@ -429,6 +472,73 @@ pub fn run_one(
                     EventKind::Fell => "fell",
                     EventKind::LostContact => "lost_contact",
                     _ => "slipped",
+                };
+                out.t_event = Some(tr.t_end);
+            }
+        }
+        Err(e) => {
+            out.outcome = "error";
+            out.detail = e.to_string();
+        }
+    }
+    out
+}
+
+/// One run with Coulomb friction: as [`run_one_with`]'s rolling run, with
+/// `slip_events` and `first_slip_t` counting the slides.
+fn run_coulomb(
+    model: &dyn TopModel,
+    sliding: &(dyn kanegen_runtime::System<10> + Sync),
+    friction: kanegen_runtime::coulomb::Friction,
+    values: Vec<f64>,
+    x0: [f64; 8],
+    duration: f64,
+    cfg: &SimConfig,
+) -> RunResult {
+    use kanegen_runtime::coulomb;
+    let (mut peak, mut rmin, mut rmax, mut tmax) = (f64::NAN, f64::NAN, f64::NAN, f64::NAN);
+    let mut sink = |r: coulomb::CoulombRow| {
+        if r.fn_ > 0.0 {
+            peak = peak.max(r.ff / r.fn_);
+        }
+        let x8 = [
+            r.x[0], r.x[1], r.x[2], r.x[3], r.x[4], r.x[7], r.x[8], r.x[9],
+        ];
+        let rr = radius(&x8);
+        rmin = rmin.min(rr);
+        rmax = rmax.max(rr);
+        tmax = tmax.max(tilt(&x8));
+    };
+    let x10 = coulomb::rolling_to_sliding_state(model, &x0, &cfg.params);
+    let res = coulomb::simulate_coulomb(model, sliding, x10, duration, cfg, friction, &mut sink);
+    let mut out = RunResult {
+        values,
+        outcome: "ran",
+        t_event: None,
+        steps: 0,
+        peak_ratio: peak,
+        r_min: rmin,
+        r_max: rmax,
+        max_tilt_deg: tmax.to_degrees(),
+        final_spin: f64::NAN,
+        detail: String::new(),
+        slip_events: 0,
+        first_slip_t: None,
+        sliding: Some((f64::NAN, f64::NAN)),
+    };
+    match res {
+        Ok(tr) => {
+            out.steps = tr.stats.accepted;
+            out.final_spin = tr.x_end[9];
+            for e in tr.events.iter().filter(|e| e.kind == EventKind::SlideStart) {
+                out.slip_events += 1;
+                out.first_slip_t = out.first_slip_t.or(Some(e.t));
+            }
+            out.sliding = Some((tr.time_sliding, tr.x_end[11]));
+            if let End::Stopped(kind) = tr.end {
+                out.outcome = match kind {
+                    EventKind::Fell => "fell",
+                    _ => "lost_contact",
                 };
                 out.t_event = Some(tr.t_end);
             }
@@ -458,6 +568,13 @@ fn prefix(plan: &Plan, k: usize) -> String {
 
 /// The CSV header for these axes.
 pub fn header(plan: &Plan) -> String {
+    header_for(plan, false)
+}
+
+/// The CSV header for these axes, with the sliding columns of a
+/// `--contact coulomb` sweep (`time_sliding`, `work_friction`, before
+/// `detail`) when `coulomb`.
+pub fn header_for(plan: &Plan, coulomb: bool) -> String {
     let mut h: Vec<&str> = plan.axes.iter().map(|a| NAMES[a.which()]).collect();
     h.extend([
         "outcome",
@@ -470,8 +587,11 @@ pub fn header(plan: &Plan) -> String {
         "final_spin",
         "slip_events",
         "first_slip_t",
-        "detail",
     ]);
+    if coulomb {
+        h.extend(["time_sliding", "work_friction"]);
+    }
+    h.push("detail");
     csv_record(h)
 }
 
@@ -486,6 +606,10 @@ pub fn row(r: &RunResult) -> String {
     }
     f.push(r.slip_events.to_string());
     f.push(r.first_slip_t.map_or(String::new(), fmt_f64));
+    if let Some((t, w)) = r.sliding {
+        f.push(csv_field(t));
+        f.push(csv_field(w));
+    }
     // one row, one line (a multi-line message would break --resume's reading)
     f.push(r.detail.replace(['\n', '\r'], " "));
     csv_record(f)
@@ -517,9 +641,9 @@ fn check_axis(a: &Axis) -> Result<(), CliError> {
             "--param",
             format!("`mu_s` must be positive, the range starts at {lo:?}"),
         )),
-        "nu" if lo < 0.0 => Err(CliError::arg(
+        "nu" | "mu_k" if lo < 0.0 => Err(CliError::arg(
             "--param",
-            format!("`nu` must be >= 0, the range starts at {lo:?}"),
+            format!("`{name}` must be >= 0, the range starts at {lo:?}"),
         )),
         _ => Ok(()),
     }
@@ -642,6 +766,47 @@ pub fn sweep(a: &Args) -> Result<(Plan, Vec<Cell>), CliError> {
             format!("expected a positive number, got {}", a.mu_s),
         ));
     }
+    let coulomb = match a.contact.as_str() {
+        "rolling" => {
+            if axes_named(&plan, "mu_k") || a.mu_k != super::simulate::DEFAULT_MU_K {
+                return Err(CliError::arg("--mu-k", "only with --contact coulomb"));
+            }
+            false
+        }
+        "coulomb" => {
+            if !(a.mu_k.is_finite() && a.mu_k >= 0.0) {
+                return Err(CliError::arg(
+                    "--mu-k",
+                    format!("expected a finite number >= 0, got {}", a.mu_k),
+                ));
+            }
+            if model_kind != ModelKind::Full || a.stop_on_slip {
+                return Err(CliError::arg(
+                    "--contact",
+                    "coulomb runs the full model and does not stop on slip (not with --model eq40*, --stop-on-slip)",
+                ));
+            }
+            true
+        }
+        other => {
+            return Err(CliError::arg(
+                "--contact",
+                format!("unknown contact `{other}` (rolling, coulomb)"),
+            ));
+        }
+    };
+    let sliding = if coulomb {
+        Some(crate::systems::sliding_top(&a.surface, false)?)
+    } else {
+        None
+    };
+    let csweep = sliding.as_ref().map(|s| CoulombSweep {
+        sliding: s.as_ref(),
+        friction: kanegen_runtime::coulomb::Friction {
+            mu_s: a.mu_s,
+            mu_k: a.mu_k,
+        },
+    });
     let model = Model::new(&a.surface, false)?;
     let model = model.get();
     let base = SimConfig {
@@ -656,14 +821,14 @@ pub fn sweep(a: &Args) -> Result<(Plan, Vec<Cell>), CliError> {
         slip_terminal: a.stop_on_slip,
         ..SimConfig::default()
     };
-    let spec = a.spec(lo, hi, header(&plan));
+    let spec = a.spec(lo, hi, header_for(&plan, coulomb));
     let axes = plan.axes.len();
     let mut cells = Vec::with_capacity(hi - lo);
     super::runs::run_all(
         &spec,
         &|k| prefix(&plan, k),
         &|k| {
-            let r = run_one(model, &plan, k, c.x0, a.duration, &base);
+            let r = run_one_with(model, csweep, &plan, k, c.x0, a.duration, &base);
             (row(&r), Cell::of(&r))
         },
         &mut |seen| {
@@ -674,6 +839,11 @@ pub fn sweep(a: &Args) -> Result<(Plan, Vec<Cell>), CliError> {
         },
     )?;
     Ok((plan, cells))
+}
+
+/// True when the plan sweeps the parameter `name`.
+fn axes_named(plan: &Plan, name: &str) -> bool {
+    plan.axes.iter().any(|a| NAMES[a.which()] == name)
 }
 
 /// The plan of `axes` with the sweep's `--samples` and `--seed`, and the
@@ -743,6 +913,8 @@ fn run_system_sweep(a: &Args) -> Result<(), CliError> {
         (a.surface != "bowl", "--surface"),
         (a.stop_on_slip, "--stop-on-slip"),
         (a.mu_s != 0.3, "--mu-s"),
+        (a.contact != "rolling", "--contact"),
+        (a.mu_k != super::simulate::DEFAULT_MU_K, "--mu-k"),
         (a.plot.is_some(), "--plot"),
     ];
     if let Some((_, opt)) = only_top.iter().find(|(set, _)| *set) {
