@@ -368,6 +368,15 @@ impl Args {
                     format!("expected a finite number >= 0, got {}", self.mu_k),
                 ));
             }
+            if self.mu_k > mu_s {
+                return Err(CliError::arg(
+                    "--mu-k",
+                    format!(
+                        "{} exceeds --mu-s {mu_s}: kinetic friction above static lets no slip start consistently",
+                        self.mu_k
+                    ),
+                ));
+            }
             if model != ModelKind::Full {
                 return Err(CliError::arg(
                     "--contact",
