@@ -40,14 +40,35 @@
 //! - **Sliding → rolling** where the slip speed reaches zero. |v_P| does not
 //!   change sign, so the event is `v_P·ŝ_ref` (falling), ŝ_ref the slip
 //!   direction at the segment's start; a segment also ends (and restarts
-//!   with the current direction) if v_P turns more than 60° from ŝ_ref, so
-//!   in a segment `v_P·ŝ_ref = 0` only where v_P = 0. For the step that
+//!   with the current direction) if v_P turns more than [`TURN_DEG`] from
+//!   ŝ_ref, so in a segment `v_P·ŝ_ref = 0` only where v_P = 0. For the step that
 //!   crosses the stop, the friction direction is continued analytically
 //!   (`−v_P/(|v_P| sgn(v_P·ŝ_ref))`, smooth through v_P = 0 along its
 //!   line), so the integrator sees no kink and locates the zero on its
 //!   dense output. There the rolling demand is checked: within μs Fn
 //!   (strictly), rolling; beyond it, sliding goes on in the direction
 //!   [`slip_onset`] gives. No regularization (no tanh, no stiction band).
+//! - A slip that starts from rest takes its friction direction from the
+//!   onset condition, solved again at every evaluation near the previous
+//!   direction ([`slip_onset_near`]), until its speed passes the
+//!   integration's own error level in v_P (100 times what the tolerances
+//!   allow, about 2e-7 cm/s for Case 3 at 1e-10; the `Resolve` event, which
+//!   restarts the segment with v_P's direction): below that level v_P's
+//!   direction is noise. With v_P's direction there, a slip that starts
+//!   with almost no rate (rolling needing just over μs Fn with μk = μs)
+//!   made the friction jitter with the integration error and the step
+//!   size collapse; with the onset direction held fixed instead, the slip
+//!   grew in another direction (under the change of the rolling demand,
+//!   not the vanishing first-order rate) and the friction, turned to it at
+//!   the level, stopped it again at once, over and over. The onset
+//!   condition is the consistent direction at every instant of that
+//!   start; the friction's magnitude is μk Fn always. Likewise a
+//!   slip that dies away asymptotically instead of crossing zero (where
+//!   rolling needs exactly μk Fn, friction saturated: v_P decays like an
+//!   exponential) is taken to have stopped where its speed falls to that
+//!   level (the `Settle` event, treated as a stop); a slip that stops at a
+//!   finite rate crosses that level 2e-9 s or so before zero, and either
+//!   way the rolling demand decides what follows.
 //! - Loss of contact (Fn < 0) and falling end the run in either mode;
 //!   the torque band switches as in [`crate::simulate`].
 //!
@@ -75,6 +96,20 @@ use crate::system::System;
 /// Length of the integrated state: q1..q5, u1..u5, W_drive, W_friction.
 pub const CARRIER: usize = 12;
 
+/// Relative hysteresis of the static limit: rolling turns to sliding where
+/// the friction it needs passes μs (1 + δ) Fn, and a stopped slip rolls
+/// again if rolling needs less than that. Without it, with μk = μs a slip
+/// that dies away leaves rolling needing exactly μs Fn, which rounding puts
+/// either side of the limit: the contact switched 50 times in 1e-9 s
+/// (powered Case 1 with μs = μk = 0.15). Like the torque band's 1e-9 cm, far
+/// below anything a friction coefficient means.
+pub const FRICTION_HYSTERESIS: f64 = 1e-6;
+
+/// A sliding segment ends (and the next starts from the current slip
+/// direction) where v_P has turned this far from the segment's reference
+/// direction, degrees.
+pub const TURN_DEG: f64 = 30.0;
+
 /// Coulomb's friction coefficients.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Friction {
@@ -94,6 +129,10 @@ pub enum Contact {
     Sliding {
         /// ŝ_ref.
         slip_dir: [f64; 3],
+        /// The slip started from rest and its speed is still below the
+        /// integration's error level: friction keeps `slip_dir` (see the
+        /// module documentation) until the `Resolve` event.
+        from_rest: bool,
     },
 }
 
@@ -165,6 +204,8 @@ enum Ev {
     Slip,
     Stick,
     Turn,
+    Resolve,
+    Settle,
     BandR3,
     BandR4,
 }
@@ -261,6 +302,31 @@ pub fn slip_onset<S: System<10> + ?Sized>(
     tau: f64,
     mu_k: f64,
 ) -> Option<([f64; 3], usize)> {
+    onset_search(s, x10, p, tau, mu_k, None)
+}
+
+/// [`slip_onset`] near a known direction: the consistent direction within
+/// 20° of `near` (16 samples, then bisection), or `None`. A slip that has
+/// just started is tracked with it (see the module documentation).
+pub fn slip_onset_near<S: System<10> + ?Sized>(
+    s: &S,
+    x10: &[f64; 10],
+    p: &[f64],
+    tau: f64,
+    mu_k: f64,
+    near: [f64; 3],
+) -> Option<[f64; 3]> {
+    onset_search(s, x10, p, tau, mu_k, Some(near)).map(|(d, _)| d)
+}
+
+fn onset_search<S: System<10> + ?Sized>(
+    s: &S,
+    x10: &[f64; 10],
+    p: &[f64],
+    tau: f64,
+    mu_k: f64,
+    near: Option<[f64; 3]>,
+) -> Option<([f64; 3], usize)> {
     let mut n = [0.0; 3];
     s.output(out::NORMAL, x10, p, &[0.0; 4], &mut n);
     // a tangent basis t1, t2 = n × t1
@@ -290,13 +356,20 @@ pub fn slip_onset<S: System<10> + ?Sized>(
         let (g, along) = (dot(&a, &perp), dot(&a, &sh));
         (g.is_finite() && along.is_finite() && fnorm.is_finite()).then_some((g, along, norm(&a)))
     };
-    const SAMPLES: usize = 360;
-    let step = std::f64::consts::TAU / SAMPLES as f64;
+    // the whole circle in 360 samples, or 40° about `near` in 16
+    let (start, span, samples) = match near {
+        None => (0.0, std::f64::consts::TAU, 360),
+        Some(c) => {
+            let w = 20f64.to_radians();
+            (dot(&c, &t2).atan2(dot(&c, &t1)) - w, 2.0 * w, 16)
+        }
+    };
+    let step = span / samples as f64;
     let mut roots: Vec<(f64, f64)> = Vec::new();
-    let mut prev = eval(0.0)?;
+    let mut prev = eval(start)?;
     let mut amax = prev.2;
-    for i in 1..=SAMPLES {
-        let th = i as f64 * step;
+    for i in 1..=samples {
+        let th = start + i as f64 * step;
         let cur = eval(th)?;
         amax = amax.max(cur.2);
         if (prev.0 <= 0.0) != (cur.0 <= 0.0) {
@@ -395,7 +468,7 @@ impl<M: TopModel + ?Sized, S: System<10> + ?Sized> CoulombProblem<'_, M, S> {
 
     /// The sliding model at `x` with the friction direction continued
     /// through v_P = 0 along `slip_dir`.
-    fn slide(&self, x: &[f64; CARRIER], slip_dir: [f64; 3]) -> Slide {
+    fn slide(&self, x: &[f64; CARRIER], slip_dir: [f64; 3], from_rest: bool) -> Slide {
         if let Some((cx, d, s)) = self.slide_cache.get()
             && cx == *x
             && d == slip_dir
@@ -408,7 +481,13 @@ impl<M: TopModel + ?Sized, S: System<10> + ?Sized> CoulombProblem<'_, M, S> {
             .output(out::SLIP_VELOCITY, &x10, &self.p, &[0.0; 4], &mut vp);
         let speed = norm(&vp);
         let mu = self.friction.mu_k;
-        let k = if speed > 0.0 {
+        let k = if from_rest {
+            // the consistent direction of a slip starting at this state,
+            // tracked from the onset's
+            let d = slip_onset_near(self.sliding, &x10, &self.p, self.tau(x), mu, slip_dir)
+                .unwrap_or(slip_dir);
+            d.map(|v| -mu * v)
+        } else if speed > 0.0 {
             let sg = if dot(&vp, &slip_dir) < 0.0 { -1.0 } else { 1.0 };
             vp.map(|v| -mu * v / (speed * sg))
         } else {
@@ -426,6 +505,22 @@ impl<M: TopModel + ?Sized, S: System<10> + ?Sized> CoulombProblem<'_, M, S> {
         s
     }
 
+    /// The slip speed below which v_P's direction is the integration's
+    /// error, not the motion's: 100 times the error the tolerances allow in
+    /// v_P = v_R + ω × (−r1 n) (atol and rtol on u1, u2 and, through r1,
+    /// on u3..u5). A slip that starts from rest keeps its onset direction
+    /// until its speed passes this (the `Resolve` event).
+    fn slip_floor(&self, x: &[f64; CARRIER]) -> f64 {
+        let r1 = self.cfg.params.r1;
+        let scale = x[5].abs() + x[6].abs() + r1 * (x[7].abs() + x[8].abs() + x[9].abs());
+        100.0 * (self.cfg.atol * (2.0 + 3.0 * r1) + self.cfg.rtol * scale)
+    }
+
+    /// μs with its hysteresis, as the switches use it.
+    fn mu_s_limit(&self) -> f64 {
+        self.friction.mu_s * (1.0 + FRICTION_HYSTERESIS)
+    }
+
     fn spin(&self, x: &[f64; CARRIER]) -> f64 {
         let mut spin = [0.0];
         self.sliding
@@ -440,7 +535,7 @@ impl<M: TopModel + ?Sized, S: System<10> + ?Sized> CoulombProblem<'_, M, S> {
         let xr = self.with_rolling_speeds(x);
         let c = self.rolling_contact(&xr);
         if let Some(c) = c
-            && c.friction < self.friction.mu_s * c.normal
+            && c.friction < self.mu_s_limit() * c.normal
         {
             return Ok(Contact::Rolling);
         }
@@ -450,7 +545,10 @@ impl<M: TopModel + ?Sized, S: System<10> + ?Sized> CoulombProblem<'_, M, S> {
     fn onset(&self, x: &[f64; CARRIER]) -> Result<Contact, String> {
         let x10 = x10_of(&self.with_rolling_speeds(x));
         match slip_onset(self.sliding, &x10, &self.p, self.tau(x), self.friction.mu_k) {
-            Some((slip_dir, _)) => Ok(Contact::Sliding { slip_dir }),
+            Some((slip_dir, _)) => Ok(Contact::Sliding {
+                slip_dir,
+                from_rest: true,
+            }),
             None => Err(format!(
                 "no slip direction is consistent with kinetic friction at q = ({:.6}, {:.6}, {:.6}, {:.6}, {:.6})",
                 x[0], x[1], x[2], x[3], x[4]
@@ -480,6 +578,7 @@ impl<M: TopModel + ?Sized, S: System<10> + ?Sized> Problem<CARRIER> for CoulombP
             x[5].abs() + x[6].abs() + self.cfg.params.r1 * (x[7].abs() + x[8].abs() + x[9].abs());
         let slipping = (speed > 1e-12 * scale).then(|| Contact::Sliding {
             slip_dir: vp.map(|v| v / speed),
+            from_rest: false,
         });
         // the band first (dr/dt from the rates of the contact as it starts,
         // rolling unless already slipping), then, at rest, the contact with
@@ -529,8 +628,11 @@ impl<M: TopModel + ?Sized, S: System<10> + ?Sized> Problem<CARRIER> for CoulombP
                 d[7..10].copy_from_slice(&xd[5..8]);
                 d[10] = tau * self.spin(x);
             }
-            Contact::Sliding { slip_dir } => {
-                let s = self.slide(x, slip_dir);
+            Contact::Sliding {
+                slip_dir,
+                from_rest,
+            } => {
+                let s = self.slide(x, slip_dir, from_rest);
                 d[..5].copy_from_slice(&x[5..10]);
                 d[5..10].copy_from_slice(&s.ud);
                 d[10] = tau * s.spin;
@@ -556,9 +658,14 @@ impl<M: TopModel + ?Sized, S: System<10> + ?Sized> Problem<CARRIER> for CoulombP
         ];
         match mode.contact {
             Contact::Rolling => v.push(ev(Ev::Slip, Direction::Rising)),
-            Contact::Sliding { .. } => {
+            Contact::Sliding { from_rest, .. } => {
                 v.push(ev(Ev::Stick, Direction::Falling));
-                v.push(ev(Ev::Turn, Direction::Falling));
+                if from_rest {
+                    v.push(ev(Ev::Resolve, Direction::Rising));
+                } else {
+                    v.push(ev(Ev::Turn, Direction::Falling));
+                    v.push(ev(Ev::Settle, Direction::Falling));
+                }
             }
         }
         if self.cfg.powered.is_some() {
@@ -575,23 +682,65 @@ impl<M: TopModel + ?Sized, S: System<10> + ?Sized> Problem<CARRIER> for CoulombP
             (Ev::LostContact, Contact::Rolling) => {
                 self.rolling_contact(x).map_or(f64::NAN, |c| c.normal)
             }
-            (Ev::LostContact, Contact::Sliding { slip_dir }) => self.slide(x, slip_dir).fn_,
+            (
+                Ev::LostContact,
+                Contact::Sliding {
+                    slip_dir,
+                    from_rest,
+                },
+            ) => self.slide(x, slip_dir, from_rest).fn_,
             (Ev::Slip, _) => self
                 .rolling_contact(x)
-                .map_or(f64::NAN, |c| c.friction - self.friction.mu_s * c.normal),
-            (Ev::Stick, Contact::Sliding { slip_dir }) => {
-                dot(&self.slide(x, slip_dir).vp, &slip_dir)
-            }
-            (Ev::Turn, Contact::Sliding { slip_dir }) => {
-                let vp = self.slide(x, slip_dir).vp;
-                let speed = norm(&vp);
-                if speed > 0.0 {
-                    dot(&vp, &slip_dir).abs() / speed - 0.5
+                .map_or(f64::NAN, |c| c.friction - self.mu_s_limit() * c.normal),
+            (
+                Ev::Stick,
+                Contact::Sliding {
+                    slip_dir,
+                    from_rest,
+                },
+            ) => {
+                // a slip that starts from rest is stopped only by a reversal
+                // beyond the noise in v_P (1% of the level below which v_P's
+                // direction is noise), not by rounding at its very start
+                let margin = if from_rest {
+                    0.01 * self.slip_floor(x)
                 } else {
-                    0.5
+                    0.0
+                };
+                dot(&self.slide(x, slip_dir, from_rest).vp, &slip_dir) + margin
+            }
+            (
+                Ev::Turn,
+                Contact::Sliding {
+                    slip_dir,
+                    from_rest,
+                },
+            ) => {
+                let vp = self.slide(x, slip_dir, from_rest).vp;
+                let speed = norm(&vp);
+                // where v_P is at the error level its direction is noise:
+                // no turn is seen there
+                if speed > self.slip_floor(x) {
+                    dot(&vp, &slip_dir).abs() / speed - TURN_DEG.to_radians().cos()
+                } else {
+                    1.0 - TURN_DEG.to_radians().cos()
                 }
             }
-            (Ev::Stick | Ev::Turn, Contact::Rolling) => f64::NAN,
+            (
+                Ev::Resolve,
+                Contact::Sliding {
+                    slip_dir,
+                    from_rest,
+                },
+            ) => norm(&self.slide(x, slip_dir, from_rest).vp) - self.slip_floor(x),
+            (
+                Ev::Settle,
+                Contact::Sliding {
+                    slip_dir,
+                    from_rest,
+                },
+            ) => norm(&self.slide(x, slip_dir, from_rest).vp) - self.slip_floor(x),
+            (Ev::Stick | Ev::Turn | Ev::Resolve | Ev::Settle, Contact::Rolling) => f64::NAN,
             (Ev::BandR3, _) => radius(&x8_of(x)) - band_edges(self.cfg.powered, mode.inside).0,
             (Ev::BandR4, _) => radius(&x8_of(x)) - band_edges(self.cfg.powered, mode.inside).2,
         }
@@ -607,20 +756,33 @@ impl<M: TopModel + ?Sized, S: System<10> + ?Sized> Problem<CARRIER> for CoulombP
                 });
             }
             (Ev::Slip, _) => self.onset(x),
-            (Ev::Stick, Contact::Sliding { slip_dir }) => {
-                let vp = self.slide(x, slip_dir).vp;
+            (
+                Ev::Stick | Ev::Settle,
+                Contact::Sliding {
+                    slip_dir,
+                    from_rest,
+                },
+            ) => {
+                let vp = self.slide(x, slip_dir, from_rest).vp;
                 self.stick_residual
                     .set(self.stick_residual.get().max(norm(&vp)));
                 self.contact_at_rest(x)
             }
-            (Ev::Turn, Contact::Sliding { slip_dir }) => {
-                let vp = self.slide(x, slip_dir).vp;
+            (
+                Ev::Turn | Ev::Resolve,
+                Contact::Sliding {
+                    slip_dir,
+                    from_rest,
+                },
+            ) => {
+                let vp = self.slide(x, slip_dir, from_rest).vp;
                 let speed = norm(&vp);
                 Ok(Contact::Sliding {
                     slip_dir: vp.map(|v| v / speed),
+                    from_rest: false,
                 })
             }
-            (Ev::Stick | Ev::Turn, Contact::Rolling) => {
+            (Ev::Stick | Ev::Turn | Ev::Resolve | Ev::Settle, Contact::Rolling) => {
                 Err("internal: a slip event while rolling".into())
             }
         };
@@ -628,7 +790,9 @@ impl<M: TopModel + ?Sized, S: System<10> + ?Sized> Problem<CARRIER> for CoulombP
             Ok(contact) => {
                 let was = matches!(mode.contact, Contact::Sliding { .. });
                 let now = matches!(contact, Contact::Sliding { .. });
-                if (was != now || id == Ev::Stick) && self.record_switch(t, now) {
+                if (was != now || matches!(id, Ev::Stick | Ev::Settle))
+                    && self.record_switch(t, now)
+                {
                     *self.fault.borrow_mut() = Some(format!(
                         "the contact switches between rolling and sliding more than 50 times within 1e-9 s at t = {t}"
                     ));
@@ -735,8 +899,11 @@ pub fn simulate_coulomb<M: TopModel + ?Sized, S: System<10> + ?Sized>(
                         c.map_or(f64::NAN, |c| c.friction),
                     )
                 }
-                Contact::Sliding { slip_dir } => {
-                    let s = problem.slide(x, slip_dir);
+                Contact::Sliding {
+                    slip_dir,
+                    from_rest,
+                } => {
+                    let s = problem.slide(x, slip_dir, from_rest);
                     (*x, true, norm(&s.vp), s.fn_, s.fn_ * norm(&s.k))
                 }
             };
@@ -776,23 +943,28 @@ pub fn simulate_coulomb<M: TopModel + ?Sized, S: System<10> + ?Sized>(
                     (
                         EventKind::SlideStart,
                         format!(
-                            "rolling needs Ff/Fn = {:.4} > mu_s = {}",
+                            "rolling needs Ff/Fn = {:.6} > mu_s = {}",
                             c.map_or(f64::NAN, |c| c.ratio()),
                             friction.mu_s
                         ),
                     )
                 }
-                Ev::Stick => {
+                Ev::Stick | Ev::Settle => {
                     let c = problem.rolling_contact(&problem.with_rolling_speeds(x));
                     let r = c.map_or(f64::NAN, |c| c.ratio());
-                    let detail = if r < friction.mu_s {
-                        format!("slip speed 0; rolling needs Ff/Fn = {r:.4} <= mu_s: rolls")
+                    let how = if id == Ev::Settle {
+                        "slip speed down to the integration's error level"
                     } else {
-                        format!("slip speed 0; rolling would need Ff/Fn = {r:.4} > mu_s: slides on")
+                        "slip speed 0"
+                    };
+                    let detail = if r < friction.mu_s {
+                        format!("{how}; rolling needs Ff/Fn = {r:.4} <= mu_s: rolls")
+                    } else {
+                        format!("{how}; rolling would need Ff/Fn = {r:.4} >= mu_s: slides on")
                     };
                     (EventKind::Stick, detail)
                 }
-                Ev::Turn => return,
+                Ev::Turn | Ev::Resolve => return,
                 Ev::BandR3 | Ev::BandR4 => (
                     if mode.inside {
                         EventKind::BandExit

@@ -392,3 +392,26 @@ fn the_initial_contact_follows_the_initial_slip() {
     );
     assert!(e.is_err());
 }
+
+/// Case 1 starts with rolling needing Ff/Fn = 0.15002; with μs = μk = 0.15
+/// it slides with almost no slip rate, where v_P is at the integration's
+/// error level: the run still finishes in a normal number of steps.
+#[test]
+fn a_slip_at_the_friction_limit_does_not_stall_the_integrator() {
+    let m = models("bowl");
+    let c = cases::case(1).unwrap();
+    let x0 = coulomb::rolling_to_sliding_state(&m.0, &c.x0, &TopParams::paper());
+    let tr = run(
+        &m,
+        x0,
+        10.0,
+        &powered_case3(),
+        Friction {
+            mu_s: 0.15,
+            mu_k: 0.15,
+        },
+    );
+    assert!(tr.rows[0].sliding);
+    assert!(tr.stats.accepted < 200_000, "{} steps", tr.stats.accepted);
+    assert!(tr.t_end > 9.99 || tr.end != End::Finished, "{}", tr.t_end);
+}

@@ -6,6 +6,7 @@ pub mod eig;
 pub mod emit;
 pub mod eq40;
 pub mod paper;
+pub mod paper_sliding;
 pub mod runs;
 pub mod simulate;
 pub mod stability;

@@ -88,7 +88,7 @@ impl Outcome {
 }
 
 /// The version of the results.json layout (`docs/results-json.md`).
-pub const SCHEMA_VERSION: u32 = 2;
+pub const SCHEMA_VERSION: u32 = 3;
 
 /// One run's summary, as in the report and results.json. A number that
 /// could not be computed (a run that failed before its first row) is
@@ -227,6 +227,9 @@ pub struct Results {
     pub runs: Vec<RunSummary>,
     /// Extended powered runs.
     pub extended: Vec<RunSummary>,
+    /// The top with Coulomb friction beside the rolling runs
+    /// ([`super::paper_sliding`]).
+    pub sliding: super::paper_sliding::SlidingResults,
     /// Figure files written.
     pub figures: Vec<String>,
 }
@@ -587,6 +590,7 @@ pub fn figure_names() -> Vec<String> {
         }
     }
     stems.push("fig13_friction_ratio_powered_case3".into());
+    stems.extend(super::paper_sliding::FIGURES.map(String::from));
     stems
         .iter()
         .flat_map(|s| [format!("{s}.svg"), format!("{s}.png")])
@@ -786,6 +790,9 @@ pub fn run(a: &Args) -> Result<(), CliError> {
         ));
         bar.inc(1);
     }
+    bar.set_message("rolling or sliding: Coulomb friction");
+    let sliding_top = crate::systems::sliding_top("bowl", false)?;
+    let sliding = super::paper_sliding::compute(model, sliding_top.as_ref(), &base, a.extended);
     bar.set_message("figures");
     let pw = Powered::paper();
     // a figure that fails does not lose the runs: results.json and
@@ -796,6 +803,14 @@ pub fn run(a: &Args) -> Result<(), CliError> {
         .filter_map(|r| Some((r.summary.case, r.summary.powered, r.full.as_ref()?)))
         .collect();
     let (figs, views, fig_err) = match figures(&a.out, &runs, model, (pw.r3, pw.r4))
+        .and_then(|mut f| {
+            f.extend(super::paper_sliding::figures(
+                &a.out,
+                &sliding,
+                (pw.r3, pw.r4),
+            )?);
+            Ok(f)
+        })
         .and_then(|f| Ok((f, super::view::paper_views(&a.out, &traced, model, a.mu_s)?)))
     {
         Ok((f, v)) => {
@@ -840,6 +855,7 @@ pub fn run(a: &Args) -> Result<(), CliError> {
         eq40_disagree: cmp.disagree.clone(),
         runs: runs.iter().map(|r| r.summary.clone()).collect(),
         extended,
+        sliding: sliding.results,
         figures: figs,
     };
     let json = serde_json::to_string_pretty(&results)
@@ -1102,6 +1118,11 @@ fn report(r: &Results, eq40_summary: &str, method: Method, wall: f64) -> String 
             paper
         );
     }
+    let _ = writeln!(
+        s,
+        "\n{}",
+        super::paper_sliding::report(&r.sliding, r.extended.first().map_or(0.0, |e| e.duration))
+    );
     let _ = writeln!(s, "\n## Figures\n");
     for f in r.figures.iter().filter(|f| f.ends_with(".png")) {
         let _ = writeln!(s, "![{f}]({f})\n");
