@@ -13,65 +13,45 @@
 use kanegen::builtin::Bowl;
 use kanegen_runtime::System;
 use kanegen_runtime::cases::CASES;
-use kanegen_runtime::lyapunov::{LyapunovConfig, lyapunov};
-use kanegen_runtime::simulate::{End, Powered, SimConfig, simulate};
+use kanegen_runtime::lyapunov::{
+    LyapunovConfig, TwoTrajectoryConfig, lyapunov, top_two_trajectory,
+};
+use kanegen_runtime::simulate::{Powered, SimConfig};
+
+/// The start direction of the neighbour (generic: not along an ignorable
+/// coordinate), the separation 1e-6 and the 0.1 s segments used here and by
+/// `kanegen paper`.
+const DIRECTION: [f64; 8] = [0.3, -0.5, 0.2, 0.4, -0.1, 0.35, -0.45, 0.3];
 
 /// The two-trajectory estimate of the largest exponent over `duration`
-/// after 1 s, with the running estimates at 1/4, 1/2, 3/4 of it; an error
-/// when a run stops (a fall, a lost contact) or fails.
+/// after 1 s (`kanegen_runtime::lyapunov::top_two_trajectory`, DOP853 at
+/// rtol = atol = 1e-12), with the running estimates at 1/4, 1/2, 3/4 of it;
+/// an error when a run stops (a fall, a lost contact) or fails.
 fn two_trajectory(
     x0: [f64; 8],
     duration: f64,
     powered: bool,
     history: &mut Vec<(f64, f64)>,
 ) -> Result<(f64, [f64; 3]), String> {
-    let cfg = SimConfig {
+    let sim = SimConfig {
         powered: powered.then(Powered::paper),
         rtol: 1e-12,
         atol: 1e-12,
-        energy: false,
-        output: kanegen_runtime::integrate::Output::At(vec![]),
         ..SimConfig::default()
     };
-    let seg = 0.1;
-    let d0 = 1e-6;
-    let advance = |x: [f64; 8], t: f64| -> Result<[f64; 8], String> {
-        let tr = simulate(&Bowl, x, t, &cfg).map_err(|e| e.to_string())?;
-        if tr.end != End::Finished {
-            return Err(format!(
-                "{:?} at t = {:.3} s of a segment",
-                tr.end, tr.t_end
-            ));
-        }
-        Ok(tr.x_end)
+    let cfg = TwoTrajectoryConfig {
+        separation: 1e-6,
+        segment: 0.1,
+        transient: 1.0,
+        duration,
     };
-    let mut x = advance(x0, 1.0)?;
-    let dir = [0.3, -0.5, 0.2, 0.4, -0.1, 0.35, -0.45, 0.3];
-    let norm = dir.iter().map(|v: &f64| v * v).sum::<f64>().sqrt();
-    let mut y: [f64; 8] = std::array::from_fn(|i| x[i] + d0 * dir[i] / norm);
-    let n = (duration / seg).round() as usize;
-    let mut sum = 0.0;
-    let mut marks = [f64::NAN; 3];
-    for k in 1..=n {
-        let at = |e: String| {
-            format!(
-                "{e}, in the segment from t = {:.1} s",
-                1.0 + (k - 1) as f64 * seg
-            )
-        };
-        x = advance(x, seg).map_err(at)?;
-        y = advance(y, seg).map_err(at)?;
-        let d = (0..8).map(|i| (y[i] - x[i]).powi(2)).sum::<f64>().sqrt();
-        sum += (d / d0).ln();
-        y = std::array::from_fn(|i| x[i] + (y[i] - x[i]) * d0 / d);
-        history.push((k as f64 * seg, sum / (k as f64 * seg)));
-        for (m, frac) in marks.iter_mut().zip([0.25, 0.5, 0.75]) {
-            if k == (frac * n as f64).round() as usize {
-                *m = sum / (k as f64 * seg);
-            }
-        }
+    let l = top_two_trajectory(&Bowl, x0, &DIRECTION, &sim, &cfg).map_err(|e| e.to_string())?;
+    if let Some((t, why)) = &l.stopped {
+        return Err(format!("{why}, in the segment from t = {t:.1} s"));
     }
-    Ok((sum / (n as f64 * seg), marks))
+    history.extend_from_slice(&l.history);
+    let marks = [0.25, 0.5, 0.75].map(|f| l.at(f * duration).unwrap_or(f64::NAN));
+    Ok((l.exponent.unwrap_or(f64::NAN), marks))
 }
 
 fn main() {

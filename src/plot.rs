@@ -1929,3 +1929,229 @@ impl Figure for ScalingFig<'_> {
         Ok(())
     }
 }
+
+// ------------------------------------------------------- log-log time series
+
+/// Series against time on log-log axes (e.g. running estimates of a
+/// Lyapunov exponent: a zero exponent's estimate falls like 1/t, a slope
+/// of −1), with an optional labelled reference line `y = c / x`
+/// (`reference = Some((c, label))`, dashed). Points with a non-positive or
+/// non-finite coordinate are skipped (lines break there). Decades are
+/// labelled on both axes, with light lines at 2-9 times each. A legend is
+/// drawn when there is more than one series or a reference line.
+/// 1000x600 px for PNG.
+pub fn loglog(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+    reference: Option<(f64, &str)>,
+) -> Result<(), PlotError> {
+    let format = format_of(path)?;
+    let positive: Vec<Vec<(f64, f64)>> = series
+        .iter()
+        .map(|s| {
+            s.points
+                .iter()
+                .map(|&(x, y)| {
+                    if x > 0.0 && y > 0.0 {
+                        (x, y)
+                    } else {
+                        (f64::NAN, f64::NAN)
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    let series: Vec<Series> = series
+        .iter()
+        .zip(&positive)
+        .map(|(s, pts)| Series { points: pts, ..*s })
+        .collect();
+    let series = clean_all(path, &series)?;
+    if let Some((c, _)) = reference
+        && !(c.is_finite() && c > 0.0)
+    {
+        return Err(PlotError::InvalidInput {
+            path: path.to_path_buf(),
+            reason: format!("reference line constant {c} is not finite and positive"),
+        });
+    }
+    let fig = LogLogFig {
+        title,
+        x_label,
+        y_label,
+        series,
+        reference,
+    };
+    render(path, format, TIME_SERIES_SIZE, &fig)
+}
+
+struct LogLogFig<'a> {
+    title: &'a str,
+    x_label: &'a str,
+    y_label: &'a str,
+    series: Vec<Clean>,
+    reference: Option<(f64, &'a str)>,
+}
+
+/// Decades (bold) and 2-9 times each (light) inside `r`, in log10 units.
+fn log_ticks(r: &Range<f64>) -> (Vec<f64>, Vec<f64>) {
+    let (d0, d1) = (r.start.floor() as i32, r.end.ceil() as i32);
+    let bold = (d0..=d1).map(f64::from).filter(|v| r.contains(v)).collect();
+    let light = (d0..=d1)
+        .flat_map(|d| (2..10).map(move |m| f64::from(d) + f64::from(m).log10()))
+        .filter(|v| r.contains(v))
+        .collect();
+    (bold, light)
+}
+
+impl Figure for LogLogFig<'_> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        _raster: bool,
+    ) -> Result<(), String> {
+        let area = titled(root, self.title)?;
+        let log = |(x, y): (f64, f64)| (x.log10(), y.log10());
+        let logged: Vec<Vec<Vec<(f64, f64)>>> = self
+            .series
+            .iter()
+            .map(|s| {
+                s.segments
+                    .iter()
+                    .map(|seg| seg.iter().copied().map(log).collect())
+                    .collect()
+            })
+            .collect();
+        let all = logged.iter().flatten().flatten().copied();
+        let (x0, x1, y0, y1) = bbox(all).ok_or("no finite points")?;
+        let xr = padded(x0, x1, 0.02);
+        let mut yr = padded(y0, y1, 0.06);
+        let legend = self.series.len() > 1 || self.reference.is_some();
+        let mut labels: Vec<&str> = self.reference.iter().map(|(_, t)| *t).collect();
+        labels.extend(self.series.iter().map(|s| s.label.as_str()));
+        labels.retain(|l| !l.trim().is_empty());
+        let (x_area, y_area, margin) = (70, 100, 16);
+        let mut corner = None;
+        if legend && !labels.is_empty() {
+            let (_, lh) = legend_size(&area, &labels);
+            let ph = f64::from(area.dim_in_pixel().1) - f64::from(x_area + 2 * margin);
+            let f = (lh + 16.0) / ph.max(1.0);
+            if f < 0.4 {
+                yr.end = yr.start + (yr.end - yr.start) / (1.0 - f);
+                corner = Some(SeriesLabelPosition::UpperRight);
+            }
+        }
+        let (xb, xl) = log_ticks(&xr);
+        let (yb, yl) = log_ticks(&yr);
+        let mut chart = ChartBuilder::on(&area)
+            .margin(margin)
+            .margin_right(36)
+            .x_label_area_size(x_area)
+            .y_label_area_size(y_area)
+            .build_cartesian_2d(
+                LogAxis {
+                    inner: xr.clone().into(),
+                    bold: xb,
+                    light: xl,
+                },
+                LogAxis {
+                    inner: yr.clone().into(),
+                    bold: yb,
+                    light: yl,
+                },
+            )
+            .msg()?;
+        chart
+            .configure_mesh()
+            .x_desc(self.x_label)
+            .y_desc(self.y_label)
+            .x_label_formatter(&|v| pow10_label(*v))
+            .y_label_formatter(&|v| pow10_label(*v))
+            .label_style(font(TICK_SIZE))
+            .axis_desc_style(font(AXIS_DESC_SIZE))
+            .bold_line_style(MESH_BOLD)
+            .light_line_style(MESH_LIGHT)
+            .axis_style(AXIS_COLOR)
+            .draw()
+            .msg()?;
+        let mut pts: Vec<(f64, f64)> = Vec::new();
+        if let Some((c, text)) = self.reference {
+            // log10 y = log10 c − log10 x
+            let line = [
+                (xr.start, c.log10() - xr.start),
+                (xr.end, c.log10() - xr.end),
+            ];
+            let anno = chart
+                .draw_series(DashedLineSeries::new(
+                    line,
+                    12,
+                    7,
+                    HLINE_COLOR.stroke_width(2),
+                ))
+                .msg()?;
+            if !text.trim().is_empty() {
+                add_legend(anno, text, LegendMark::Dashed(HLINE_COLOR, 2));
+            }
+            let n = 50;
+            pts.extend((0..=n).map(|k| {
+                let x = xr.start + (xr.end - xr.start) * f64::from(k) / f64::from(n);
+                (x, c.log10() - x)
+            }));
+        }
+        for (i, (s, segs)) in self.series.iter().zip(&logged).enumerate() {
+            let c = series_style(i);
+            let legend = legend && !s.label.trim().is_empty();
+            for (k, seg) in segs.iter().enumerate() {
+                let anno = match s.kind {
+                    SeriesKind::DashedLine => chart
+                        .draw_series(DashedLineSeries::new(
+                            seg.iter().copied(),
+                            9,
+                            6,
+                            c.stroke_width(2),
+                        ))
+                        .msg()?,
+                    SeriesKind::Line => chart
+                        .draw_series(LineSeries::new(seg.iter().copied(), c.stroke_width(2)))
+                        .msg()?,
+                    SeriesKind::Points => chart
+                        .draw_series(seg.iter().map(|&p| Circle::new(p, 2, c.filled())))
+                        .msg()?,
+                };
+                if legend && k == 0 {
+                    let mark = match s.kind {
+                        SeriesKind::Line => LegendMark::Line(c, 2),
+                        SeriesKind::DashedLine => LegendMark::Dashed(c, 2),
+                        SeriesKind::Points => LegendMark::Dot(c),
+                    };
+                    add_legend(anno, &s.label, mark);
+                }
+                pts.extend(seg.iter().copied());
+            }
+        }
+        if legend && !labels.is_empty() {
+            let pos = match corner {
+                Some(pos) => pos,
+                None => {
+                    let (lw, lh) = legend_size(&area, &labels);
+                    let (pw, ph) = chart.plotting_area().dim_in_pixel();
+                    legend_corner(&pts, &xr, &yr, lw / f64::from(pw), lh / f64::from(ph))
+                }
+            };
+            chart
+                .configure_series_labels()
+                .position(pos)
+                .margin(12)
+                .legend_area_size(30)
+                .label_font(font(LEGEND_SIZE))
+                .background_style(WHITE.mix(0.88))
+                .border_style(AXIS_COLOR)
+                .draw()
+                .msg()?;
+        }
+        Ok(())
+    }
+}

@@ -19,6 +19,8 @@ use super::simulate::{IntegratorArgs, write_atomic};
 use super::{CliError, Model};
 use crate::plot::{self, Series, SeriesKind};
 
+mod lyapunov;
+
 /// Arguments of `kanegen paper`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -34,6 +36,9 @@ pub struct Args {
     /// Static friction coefficient for the slip check.
     #[arg(long, default_value_t = 0.3, allow_hyphen_values = true)]
     pub mu_s: f64,
+    /// Averaging time of the largest-Lyapunov-exponent estimates, s.
+    #[arg(long, default_value_t = 120.0, allow_hyphen_values = true)]
+    pub lyapunov: f64,
     /// Hide the progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -83,7 +88,7 @@ impl Outcome {
 }
 
 /// The version of the results.json layout (`docs/results-json.md`).
-pub const SCHEMA_VERSION: u32 = 2;
+pub const SCHEMA_VERSION: u32 = 3;
 
 /// One run's summary, as in the report and results.json. A number that
 /// could not be computed (a run that failed before its first row) is
@@ -222,6 +227,8 @@ pub struct Results {
     pub runs: Vec<RunSummary>,
     /// Extended powered runs.
     pub extended: Vec<RunSummary>,
+    /// The largest Lyapunov exponents ("Are the powered motions chaotic?").
+    pub lyapunov: lyapunov::LyapunovSection,
     /// Figure files written.
     pub figures: Vec<String>,
 }
@@ -582,6 +589,7 @@ pub fn figure_names() -> Vec<String> {
         }
     }
     stems.push("fig13_friction_ratio_powered_case3".into());
+    stems.push(lyapunov::FIGURE.into());
     stems
         .iter()
         .flat_map(|s| [format!("{s}.svg"), format!("{s}.png")])
@@ -702,6 +710,12 @@ pub fn run(a: &Args) -> Result<(), CliError> {
     if !(a.mu_s.is_finite() && a.mu_s > 0.0) {
         return Err(CliError::arg("--mu-s", "expected a positive number"));
     }
+    if !(a.lyapunov.is_finite() && a.lyapunov > 0.0) {
+        return Err(CliError::arg(
+            "--lyapunov",
+            "expected a positive number of seconds",
+        ));
+    }
     let out_s = a.out.to_string_lossy();
     if out_s.is_empty() || out_s == "-" || out_s.starts_with("--") {
         return Err(CliError::arg(
@@ -733,7 +747,7 @@ pub fn run(a: &Args) -> Result<(), CliError> {
         mu_s: a.mu_s,
         ..SimConfig::default()
     };
-    let total = (CASES.len() * 3 + 3) as u64;
+    let total = (CASES.len() * 3 + 4) as u64;
     let bar = if a.quiet {
         ProgressBar::hidden()
     } else {
@@ -781,6 +795,9 @@ pub fn run(a: &Args) -> Result<(), CliError> {
         ));
         bar.inc(1);
     }
+    bar.set_message(format!("largest Lyapunov exponents ({} s)", a.lyapunov));
+    let lyap = lyapunov::compute(model, a.lyapunov, &base);
+    bar.inc(1);
     bar.set_message("figures");
     let pw = Powered::paper();
     // a figure that fails does not lose the runs: results.json and
@@ -791,6 +808,7 @@ pub fn run(a: &Args) -> Result<(), CliError> {
         .filter_map(|r| Some((r.summary.case, r.summary.powered, r.full.as_ref()?)))
         .collect();
     let (figs, views, fig_err) = match figures(&a.out, &runs, model, (pw.r3, pw.r4))
+        .and_then(|f| Ok([f, lyapunov::figure(&a.out, &lyap)?].concat()))
         .and_then(|f| Ok((f, super::view::paper_views(&a.out, &traced, model, a.mu_s)?)))
     {
         Ok((f, v)) => {
@@ -835,6 +853,7 @@ pub fn run(a: &Args) -> Result<(), CliError> {
         eq40_disagree: cmp.disagree.clone(),
         runs: runs.iter().map(|r| r.summary.clone()).collect(),
         extended,
+        lyapunov: lyap,
         figures: figs,
     };
     let json = serde_json::to_string_pretty(&results)
@@ -880,6 +899,7 @@ pub fn run(a: &Args) -> Result<(), CliError> {
             r.outcome.name()
         );
     }
+    println!("{}", lyapunov::summary_line(&results.lyapunov));
     for r in results
         .runs
         .iter()
@@ -1097,7 +1117,9 @@ fn report(r: &Results, eq40_summary: &str, method: Method, wall: f64) -> String 
             paper
         );
     }
-    let _ = writeln!(s, "\n## Figures\n");
+    let _ = writeln!(s);
+    s.push_str(&lyapunov::section(&r.lyapunov));
+    let _ = writeln!(s, "## Figures\n");
     for f in r.figures.iter().filter(|f| f.ends_with(".png")) {
         let _ = writeln!(s, "![{f}]({f})\n");
     }
@@ -1191,11 +1213,12 @@ mod tests {
             }],
             runs,
             extended,
+            lyapunov: lyapunov::failed_section(120.0, "stopped | at t = 1\nsecond line"),
             figures: vec![],
         };
         let md = report(&r, "summary", Method::Dop853, 1.0);
         let shapes = table_shapes(&md);
-        assert_eq!(shapes.len(), 5, "{md}");
+        assert_eq!(shapes.len(), 6, "{md}");
         for t in &shapes {
             assert!(t.iter().all(|w| *w == t[0]), "ragged table {t:?} in\n{md}");
         }
@@ -1213,7 +1236,7 @@ mod tests {
     #[test]
     fn figure_names_are_recognised_as_figures() {
         let names = figure_names();
-        assert_eq!(names.len(), 20);
+        assert_eq!(names.len(), 22);
         assert!(names.iter().all(|n| is_figure_name(n)));
         assert!(!is_figure_name("report.md") && !is_figure_name("figure.png"));
     }
