@@ -1938,17 +1938,21 @@ impl Figure for ScalingFig<'_> {
 /// (`reference = Some((c, label))`, dashed). Points with a non-positive or
 /// non-finite coordinate are skipped (lines break there). Decades are
 /// labelled on both axes, with light lines at 2-9 times each. A legend is
-/// drawn when there is more than one series or a reference line.
+/// drawn when there is more than one series or a reference line (a series
+/// with an empty label has no entry). Each series is given with its colour,
+/// an index into the palette (so that two series can share one).
 /// 1000x600 px for PNG.
 pub fn loglog(
     path: &Path,
     title: &str,
     x_label: &str,
     y_label: &str,
-    series: &[Series],
+    series: &[(Series, usize)],
     reference: Option<(f64, &str)>,
 ) -> Result<(), PlotError> {
     let format = format_of(path)?;
+    let colors: Vec<usize> = series.iter().map(|(_, c)| *c).collect();
+    let series: Vec<Series> = series.iter().map(|(s, _)| *s).collect();
     let positive: Vec<Vec<(f64, f64)>> = series
         .iter()
         .map(|s| {
@@ -1969,6 +1973,13 @@ pub fn loglog(
         .zip(&positive)
         .map(|(s, pts)| Series { points: pts, ..*s })
         .collect();
+    // clean_all drops series without a finite point: keep the colours in step
+    let colors: Vec<usize> = series
+        .iter()
+        .zip(&colors)
+        .filter(|(s, _)| clean(s).is_some())
+        .map(|(_, c)| *c)
+        .collect();
     let series = clean_all(path, &series)?;
     if let Some((c, _)) = reference
         && !(c.is_finite() && c > 0.0)
@@ -1983,6 +1994,7 @@ pub fn loglog(
         x_label,
         y_label,
         series,
+        colors,
         reference,
     };
     render(path, format, TIME_SERIES_SIZE, &fig)
@@ -1993,6 +2005,7 @@ struct LogLogFig<'a> {
     x_label: &'a str,
     y_label: &'a str,
     series: Vec<Clean>,
+    colors: Vec<usize>,
     reference: Option<(f64, &'a str)>,
 }
 
@@ -2101,8 +2114,8 @@ impl Figure for LogLogFig<'_> {
                 (x, c.log10() - x)
             }));
         }
-        for (i, (s, segs)) in self.series.iter().zip(&logged).enumerate() {
-            let c = series_style(i);
+        for ((s, segs), &ci) in self.series.iter().zip(&logged).zip(&self.colors) {
+            let c = series_style(ci);
             let legend = legend && !s.label.trim().is_empty();
             for (k, seg) in segs.iter().enumerate() {
                 let anno = match s.kind {

@@ -449,11 +449,9 @@ fn answer(l: &LyapunovSection) -> String {
 /// Writes the figure (SVG and PNG): the running estimates from 1 s on, on
 /// log-log axes, with the 1/t line of a zero exponent. Returns the file names.
 pub fn figure(out: &Path, l: &LyapunovSection) -> Result<Vec<String>, CliError> {
-    let labels: Vec<String> = l
-        .runs
-        .iter()
-        .map(|r| format!("Case {} {}", r.case, power(r.powered)))
-        .collect();
+    // a colour per case, solid powered and dashed unpowered; the legend
+    // names the cases once (on the powered series)
+    let labels: Vec<String> = l.runs.iter().map(|r| format!("Case {}", r.case)).collect();
     // from 1 s of averaging on: the first estimates, over a few segments,
     // say nothing and would crowd the frame
     let curves: Vec<Vec<(f64, f64)>> = l
@@ -466,19 +464,24 @@ pub fn figure(out: &Path, l: &LyapunovSection) -> Result<Vec<String>, CliError> 
                 .collect()
         })
         .collect();
-    let series: Vec<Series> = l
+    let series: Vec<(Series, usize)> = l
         .runs
         .iter()
         .zip(&curves)
         .zip(&labels)
-        .map(|((r, c), label)| Series {
-            label,
-            points: c,
-            kind: if r.powered {
-                SeriesKind::Line
-            } else {
-                SeriesKind::DashedLine
-            },
+        .map(|((r, c), label)| {
+            (
+                Series {
+                    label: if r.powered { label } else { "" },
+                    points: c,
+                    kind: if r.powered {
+                        SeriesKind::Line
+                    } else {
+                        SeriesKind::DashedLine
+                    },
+                },
+                r.case.saturating_sub(1),
+            )
         })
         .collect();
     // the zero exponent's 1/t through the typical S at the end
@@ -496,7 +499,7 @@ pub fn figure(out: &Path, l: &LyapunovSection) -> Result<Vec<String>, CliError> 
         plot::loglog(
             &out.join(&file),
             "Fig. 14: largest Lyapunov exponent, running estimate λ(t) = S(t)/t",
-            "averaging time t (s)",
+            "averaging time t (s); solid: powered, dashed: unpowered",
             "λ(t) (1/s)",
             &series,
             Some((c, "S constant: λ ∝ 1/t (zero exponent)")),
