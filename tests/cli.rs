@@ -212,6 +212,17 @@ fn bad_input_exits_2_with_one_clear_line() {
             "",
             "--extended",
         ),
+        (
+            &[
+                "paper",
+                "--lyapunov",
+                "-1",
+                "--out",
+                &dir.join("p").display().to_string(),
+            ],
+            "",
+            "--lyapunov",
+        ),
         (&["bogus"], "", "unrecognized subcommand"),
         // class 1: input deep or long enough to overflow a recursive parser
         (&["xdot", "--surface", &deep_parens], "", "levels deep"),

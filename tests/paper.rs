@@ -13,7 +13,15 @@ fn paper_writes_report_results_and_every_figure() {
     std::fs::write(dir.join("fig99_stale_case9.html"), "old").unwrap();
     std::fs::write(dir.join("notes.txt"), "mine").unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_kanegen"))
-        .args(["paper", "--quiet", "--extended", "20", "--out"])
+        .args([
+            "paper",
+            "--quiet",
+            "--extended",
+            "20",
+            "--lyapunov",
+            "30",
+            "--out",
+        ])
         .arg(&dir)
         .output()
         .expect("kanegen paper runs");
@@ -40,7 +48,7 @@ fn paper_writes_report_results_and_every_figure() {
         dir.join("notes.txt").exists(),
         "a file that is not a figure was removed"
     );
-    assert_eq!(json["schema_version"], 2);
+    assert_eq!(json["schema_version"], 3);
     for key in ["m", "g", "r1", "r2", "i1", "i3"] {
         assert!(json["params"][key].as_f64().is_some(), "params.{key}");
     }
@@ -77,6 +85,60 @@ fn paper_writes_report_results_and_every_figure() {
         }
     }
     assert_eq!(json["extended"].as_array().unwrap().len(), 4);
+    // the largest Lyapunov exponents: every case, unpowered and powered, with
+    // finite numbers; the runs that do not fall average over all 30 s
+    let ly = &json["lyapunov"];
+    assert_eq!(ly["method"], "two_trajectory");
+    assert_eq!(ly["duration"], 30.0);
+    for key in ["separation", "segment", "transient", "tolerance"] {
+        assert!(
+            ly[key].as_f64().is_some_and(f64::is_finite),
+            "lyapunov.{key}"
+        );
+    }
+    let lruns = ly["runs"].as_array().unwrap();
+    assert_eq!(lruns.len(), 8);
+    let verdicts = [
+        "no_exponential_growth",
+        "exponential_growth",
+        "undecided",
+        "too_short",
+    ];
+    for r in lruns {
+        let finite = |k: &str| r[k].as_f64().is_some_and(f64::is_finite);
+        for key in [
+            "span",
+            "exponent",
+            "at_10",
+            "growth_end",
+            "fit_from",
+            "growth_rate",
+            "loglog_slope",
+        ] {
+            assert!(finite(key), "lyapunov run {r}: {key}");
+        }
+        assert!(verdicts.contains(&r["verdict"].as_str().unwrap()), "{r}");
+        let h = r["history"].as_array().unwrap();
+        assert!(!h.is_empty());
+        for p in h {
+            assert!(
+                p[0].as_f64().is_some_and(f64::is_finite)
+                    && p[1].as_f64().is_some_and(f64::is_finite)
+            );
+        }
+        // powered Cases 1 and 2 fall at about 12 s; the others run 30 s
+        if r["powered"] == true && (r["case"] == 1 || r["case"] == 2) {
+            assert!(
+                r["stopped"].is_string() && r["span"].as_f64().unwrap() < 30.0,
+                "{r}"
+            );
+            assert_eq!(r["verdict"], "too_short");
+        } else {
+            assert!(r["stopped"].is_null(), "{r}");
+            assert!((r["span"].as_f64().unwrap() - 30.0).abs() < 1e-6, "{r}");
+            assert!(finite("at_20") && finite("at_30"), "{r}");
+        }
+    }
     assert!((json["fixed_tip_rad_s"].as_f64().unwrap() - 146.67).abs() < 0.01);
     assert!((json["finite_tip_rad_s"].as_f64().unwrap() - 134.25).abs() < 0.01);
     let figures: Vec<String> = json["figures"]
@@ -85,8 +147,10 @@ fn paper_writes_report_results_and_every_figure() {
         .iter()
         .map(|f| f.as_str().unwrap().to_string())
         .collect();
-    // Figs. 4-13: the bowl, eight trajectories, the friction ratio; SVG and PNG each
-    assert_eq!(figures.len(), 20, "{figures:?}");
+    // Figs. 4-14: the bowl, eight trajectories, the friction ratio, the
+    // Lyapunov estimates; SVG and PNG each
+    assert_eq!(figures.len(), 22, "{figures:?}");
+    assert!(figures.iter().any(|f| f == "fig14_lyapunov.png"));
     for f in &figures {
         let bytes = std::fs::read(dir.join(f)).unwrap();
         if f.ends_with(".png") {
@@ -111,6 +175,9 @@ fn paper_writes_report_results_and_every_figure() {
         "## Critical spin rates",
         "## Eq. (40)",
         "## Extended powered runs",
+        "## Are the powered motions chaotic?",
+        "**Answer.**",
+        "(fig14_lyapunov.png)",
         "## Figures",
         "DOP853",
     ] {
@@ -118,7 +185,7 @@ fn paper_writes_report_results_and_every_figure() {
     }
     // every table: as many cells in each row as in its header
     let shapes = table_shapes(&report);
-    assert_eq!(shapes.len(), 5, "{shapes:?}");
+    assert_eq!(shapes.len(), 6, "{shapes:?}");
     for t in &shapes {
         assert!(t.iter().all(|w| *w == t[0]), "ragged table {t:?}");
     }

@@ -289,6 +289,86 @@ fn time_series_peak_with_reference_line_svg_and_png() {
     check_png(&path, 1000, 600);
 }
 
+/// Running estimates on log-log axes: a 1/t fall with its reference line,
+/// one levelling off, a series sharing its colour, points with a
+/// non-positive value skipped; a bad reference and no positive point are
+/// errors.
+#[test]
+fn loglog_running_estimates_svg_and_png() {
+    let dir = TestDir::new("loglog");
+    let falling: Vec<(f64, f64)> = (1..=1200)
+        .map(|k| {
+            let t = 0.1 * k as f64;
+            (t, (3.0 + 0.3 * (t * 2.0).sin()) / t)
+        })
+        .collect();
+    let level: Vec<(f64, f64)> = (1..=1200)
+        .map(|k| {
+            let t = 0.1 * k as f64;
+            (t, 1.3 + 2.0 / t - if k == 5 { 10.0 } else { 0.0 })
+        })
+        .collect();
+    let series = [
+        (
+            Series {
+                label: "regular",
+                points: &falling,
+                kind: SeriesKind::Line,
+            },
+            0,
+        ),
+        (
+            Series {
+                label: "",
+                points: &falling[600..],
+                kind: SeriesKind::DashedLine,
+            },
+            0,
+        ),
+        (
+            Series {
+                label: "chaotic",
+                points: &level,
+                kind: SeriesKind::Line,
+            },
+            1,
+        ),
+    ];
+    let title = "Running estimate";
+    for ext in ["svg", "png"] {
+        let path = dir.path(&format!("l.{ext}"));
+        loglog(
+            &path,
+            title,
+            "t (s)",
+            "estimate (1/s)",
+            &series,
+            Some((3.0, "1/t")),
+        )
+        .unwrap();
+        if ext == "png" {
+            check_png(&path, 1000, 600);
+        } else {
+            check_svg(&path, &[title, "t (s)", "estimate (1/s)", "1/t", "chaotic"]);
+        }
+    }
+    let dir = TestDir::new("loglog-bad");
+    let bad = dir.path("bad.png");
+    let r = loglog(&bad, "x", "t", "y", &series, Some((-1.0, "ref")));
+    assert_fails(&dir, &bad, r, "reference line");
+    let negative: Vec<(f64, f64)> = falling.iter().map(|&(t, y)| (t, -y)).collect();
+    let none = [(
+        Series {
+            label: "n",
+            points: &negative,
+            kind: SeriesKind::Line,
+        },
+        0,
+    )];
+    let r = loglog(&bad, "x", "t", "y", &none, None);
+    assert_fails(&dir, &bad, r, "no finite points");
+}
+
 #[test]
 fn profile_of_eq_46_svg_and_png() {
     let dir = TestDir::new("profile");
