@@ -8,7 +8,11 @@
 //! time, the separation's logarithm summed and the neighbour pulled back.
 //! Run with `cargo run --release --example top_lyapunov [DURATION [PLOT]]`
 //! (default 30 s; PLOT, a .png or .svg path, gets the running estimates
-//! of the largest exponent against time, from 5 s on).
+//! of the largest exponent against time, from 5 s on), or
+//! `... top_lyapunov robustness [DURATION]` (default 120 s) for the powered
+//! estimates' dependence on the separation, start direction and tolerance.
+//! `kanegen paper` computes the same two-trajectory estimates (section "Are
+//! the powered motions chaotic?", Fig. 14).
 
 use kanegen::builtin::Bowl;
 use kanegen_runtime::System;
@@ -54,7 +58,66 @@ fn two_trajectory(
     Ok((l.exponent.unwrap_or(f64::NAN), marks))
 }
 
+/// `top_lyapunov robustness [DURATION]`: the two-trajectory estimate for
+/// powered Cases 3 and 4 with other separations (1e-8, 1e-6, 1e-4), start
+/// directions (the generic one, along q1 + q2, along u5) and tolerances
+/// (1e-12, 1e-10): the running estimate at 30 s and at the end, S = λ t
+/// at both, and the slope of S over the second half.
+fn robustness(duration: f64) {
+    let dirs = [
+        ("generic", DIRECTION),
+        ("q1 + q2", [1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+        ("u5", [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]),
+    ];
+    for c in &CASES[2..] {
+        for (name, d) in &dirs {
+            for separation in [1e-8, 1e-6, 1e-4] {
+                for tol in [1e-12, 1e-10] {
+                    let sim = SimConfig {
+                        powered: Some(Powered::paper()),
+                        rtol: tol,
+                        atol: tol,
+                        ..SimConfig::default()
+                    };
+                    let cfg = TwoTrajectoryConfig {
+                        separation,
+                        segment: 0.1,
+                        transient: 1.0,
+                        duration,
+                    };
+                    match top_two_trajectory(&Bowl, c.x0, d, &sim, &cfg) {
+                        Ok(l) => {
+                            let f = l.fits(0.5);
+                            let g = |v: Option<f64>| v.map_or("–".into(), |v| format!("{v:.4}"));
+                            println!(
+                                "powered case {}, direction {name}, separation {separation:e}, tolerance {tol:e}: λ at 30 s {}, at {:.0} s {}; S at 30 s {}, at the end {}; slope of S over the second half {}, log-log slope {}",
+                                c.number,
+                                g(l.at(30.0)),
+                                l.span,
+                                g(l.exponent),
+                                g(l.growth_at(30.0)),
+                                g(l.growth_at(l.span)),
+                                g(f.map(|f| f.growth_rate)),
+                                g(f.and_then(|f| f.loglog_slope)),
+                            );
+                        }
+                        Err(e) => println!("powered case {}: {e}", c.number),
+                    }
+                }
+            }
+        }
+    }
+}
+
 fn main() {
+    if std::env::args().nth(1).as_deref() == Some("robustness") {
+        let duration = std::env::args()
+            .nth(2)
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(120.0);
+        robustness(duration);
+        return;
+    }
     let duration: f64 = std::env::args()
         .nth(1)
         .and_then(|s| s.parse().ok())
