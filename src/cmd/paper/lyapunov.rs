@@ -397,6 +397,18 @@ fn answer(l: &LyapunovSection) -> String {
                 .collect::<Vec<_>>()
                 .join(", "),
         );
+        let _ = write!(
+            a,
+            " S = λ t is {} at 30 s and {} at the end.",
+            long.iter()
+                .map(|r| opt(r.at_30.map(|e| 30.0 * e), 2))
+                .collect::<Vec<_>>()
+                .join(", "),
+            long.iter()
+                .map(|r| opt(r.growth_end, 2))
+                .collect::<Vec<_>>()
+                .join(", "),
+        );
     } else if long.is_empty() {
         a.push_str("Not decided: no powered run lasted long enough.");
     } else {
