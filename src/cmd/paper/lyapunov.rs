@@ -459,8 +459,17 @@ fn answer(l: &LyapunovSection) -> String {
 }
 
 /// Writes the figure (SVG and PNG): the running estimates from 1 s on, on
-/// log-log axes, with the 1/t line of a zero exponent. Returns the file names.
+/// log-log axes, with the 1/t line of a zero exponent. Returns the file
+/// names (none when no estimate reached 1 s).
 pub fn figure(out: &Path, l: &LyapunovSection) -> Result<Vec<String>, CliError> {
+    // every estimate failed (recorded in the table): no figure rather than
+    // losing the others
+    if l.curves
+        .iter()
+        .all(|c| c.iter().all(|&(t, _)| t < 1.0 - 1e-9))
+    {
+        return Ok(Vec::new());
+    }
     // a colour per case, solid powered and dashed unpowered; the legend
     // names the cases once (on the powered series)
     let labels: Vec<String> = l.runs.iter().map(|r| format!("Case {}", r.case)).collect();
@@ -520,4 +529,72 @@ pub fn figure(out: &Path, l: &LyapunovSection) -> Result<Vec<String>, CliError> 
         names.push(file);
     }
     Ok(names)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An estimate with S(t) = `s(t)` every 0.1 s up to `span`.
+    fn estimate(span: f64, s: impl Fn(f64) -> f64, stopped: bool) -> LargestExponent {
+        let history: Vec<(f64, f64)> = (1..=(span / 0.1).round() as usize)
+            .map(|k| {
+                let t = k as f64 * 0.1;
+                (t, s(t) / t)
+            })
+            .collect();
+        LargestExponent {
+            exponent: history.last().map(|h| h.1),
+            span,
+            history,
+            stopped: stopped.then(|| (span + 1.0, "fell at t = 0.01 s of the segment".into())),
+        }
+    }
+
+    #[test]
+    fn verdicts_follow_the_growth_of_s() {
+        // S constant after a jump: zero exponent
+        let flat = summarize(
+            3,
+            true,
+            120.0,
+            &Ok(estimate(120.0, |t| 9.0 + (-t).exp(), false)),
+        );
+        assert_eq!(flat.verdict, Verdict::NoExponentialGrowth, "{flat:?}");
+        assert!((flat.at_30.unwrap() - 9.0 / 30.0).abs() < 1e-9);
+        assert_eq!(flat.history.len(), 120);
+        // S growing like ln t: zero exponent too
+        let log = summarize(
+            1,
+            false,
+            120.0,
+            &Ok(estimate(120.0, |t| 2.0 + t.ln(), false)),
+        );
+        assert_eq!(log.verdict, Verdict::NoExponentialGrowth, "{log:?}");
+        // S growing at 0.3 1/s: a positive exponent
+        let growing = summarize(
+            4,
+            true,
+            120.0,
+            &Ok(estimate(120.0, |t| 2.0 + 0.3 * t, false)),
+        );
+        assert_eq!(growing.verdict, Verdict::ExponentialGrowth, "{growing:?}");
+        assert!((growing.growth_rate.unwrap() - 0.3).abs() < 1e-9);
+        // a fall after 11 s
+        let short = summarize(1, true, 120.0, &Ok(estimate(11.0, |t| 0.5 * t, true)));
+        assert_eq!(short.verdict, Verdict::TooShort);
+        assert!(short.at_20.is_none() && short.stopped.is_some() && short.stopped_t == Some(12.0));
+        // the answer says so
+        let mut l = failed_section(120.0, "x");
+        l.runs = vec![flat.clone(), growing.clone(), short.clone()];
+        assert!(
+            answer(&l).starts_with("**Answer.** Yes for powered Case 4"),
+            "{}",
+            answer(&l)
+        );
+        l.runs = vec![flat, short];
+        let a = answer(&l);
+        assert!(a.starts_with("**Answer.** No evidence of chaos"), "{a}");
+        assert!(a.contains("Powered Case 1 stops after 11.0 s"), "{a}");
+    }
 }
