@@ -8,73 +8,116 @@
 //! time, the separation's logarithm summed and the neighbour pulled back.
 //! Run with `cargo run --release --example top_lyapunov [DURATION [PLOT]]`
 //! (default 30 s; PLOT, a .png or .svg path, gets the running estimates
-//! of the largest exponent against time, from 5 s on).
+//! of the largest exponent against time, from 5 s on), or
+//! `... top_lyapunov robustness [DURATION]` (default 120 s) for the powered
+//! estimates' dependence on the separation, start direction and tolerance.
+//! `kanegen paper` computes the same two-trajectory estimates (section "Are
+//! the powered motions chaotic?", Fig. 14).
 
 use kanegen::builtin::Bowl;
 use kanegen_runtime::System;
 use kanegen_runtime::cases::CASES;
-use kanegen_runtime::lyapunov::{LyapunovConfig, lyapunov};
-use kanegen_runtime::simulate::{End, Powered, SimConfig, simulate};
+use kanegen_runtime::lyapunov::{
+    LyapunovConfig, TwoTrajectoryConfig, lyapunov, top_two_trajectory,
+};
+use kanegen_runtime::simulate::{Powered, SimConfig};
+
+/// The start direction of the neighbour (generic: not along an ignorable
+/// coordinate), the separation 1e-6 and the 0.1 s segments used here and by
+/// `kanegen paper`.
+const DIRECTION: [f64; 8] = [0.3, -0.5, 0.2, 0.4, -0.1, 0.35, -0.45, 0.3];
 
 /// The two-trajectory estimate of the largest exponent over `duration`
-/// after 1 s, with the running estimates at 1/4, 1/2, 3/4 of it; an error
-/// when a run stops (a fall, a lost contact) or fails.
+/// after 1 s (`kanegen_runtime::lyapunov::top_two_trajectory`, DOP853 at
+/// rtol = atol = 1e-12), with the running estimates at 1/4, 1/2, 3/4 of it;
+/// an error when a run stops (a fall, a lost contact) or fails.
 fn two_trajectory(
     x0: [f64; 8],
     duration: f64,
     powered: bool,
     history: &mut Vec<(f64, f64)>,
 ) -> Result<(f64, [f64; 3]), String> {
-    let cfg = SimConfig {
+    let sim = SimConfig {
         powered: powered.then(Powered::paper),
         rtol: 1e-12,
         atol: 1e-12,
-        energy: false,
-        output: kanegen_runtime::integrate::Output::At(vec![]),
         ..SimConfig::default()
     };
-    let seg = 0.1;
-    let d0 = 1e-6;
-    let advance = |x: [f64; 8], t: f64| -> Result<[f64; 8], String> {
-        let tr = simulate(&Bowl, x, t, &cfg).map_err(|e| e.to_string())?;
-        if tr.end != End::Finished {
-            return Err(format!(
-                "{:?} at t = {:.3} s of a segment",
-                tr.end, tr.t_end
-            ));
-        }
-        Ok(tr.x_end)
+    let cfg = TwoTrajectoryConfig {
+        separation: 1e-6,
+        segment: 0.1,
+        transient: 1.0,
+        duration,
     };
-    let mut x = advance(x0, 1.0)?;
-    let dir = [0.3, -0.5, 0.2, 0.4, -0.1, 0.35, -0.45, 0.3];
-    let norm = dir.iter().map(|v: &f64| v * v).sum::<f64>().sqrt();
-    let mut y: [f64; 8] = std::array::from_fn(|i| x[i] + d0 * dir[i] / norm);
-    let n = (duration / seg).round() as usize;
-    let mut sum = 0.0;
-    let mut marks = [f64::NAN; 3];
-    for k in 1..=n {
-        let at = |e: String| {
-            format!(
-                "{e}, in the segment from t = {:.1} s",
-                1.0 + (k - 1) as f64 * seg
-            )
-        };
-        x = advance(x, seg).map_err(at)?;
-        y = advance(y, seg).map_err(at)?;
-        let d = (0..8).map(|i| (y[i] - x[i]).powi(2)).sum::<f64>().sqrt();
-        sum += (d / d0).ln();
-        y = std::array::from_fn(|i| x[i] + (y[i] - x[i]) * d0 / d);
-        history.push((k as f64 * seg, sum / (k as f64 * seg)));
-        for (m, frac) in marks.iter_mut().zip([0.25, 0.5, 0.75]) {
-            if k == (frac * n as f64).round() as usize {
-                *m = sum / (k as f64 * seg);
+    let l = top_two_trajectory(&Bowl, x0, &DIRECTION, &sim, &cfg).map_err(|e| e.to_string())?;
+    if let Some((t, why)) = &l.stopped {
+        return Err(format!("{why}, in the segment from t = {t:.1} s"));
+    }
+    history.extend_from_slice(&l.history);
+    let marks = [0.25, 0.5, 0.75].map(|f| l.at(f * duration).unwrap_or(f64::NAN));
+    Ok((l.exponent.unwrap_or(f64::NAN), marks))
+}
+
+/// `top_lyapunov robustness [DURATION]`: the two-trajectory estimate for
+/// powered Cases 3 and 4 with other separations (1e-8, 1e-6, 1e-4), start
+/// directions (the generic one, along q1 + q2, along u5) and tolerances
+/// (1e-12, 1e-10): the running estimate at 30 s and at the end, S = λ t
+/// at both, and the slope of S over the second half.
+fn robustness(duration: f64) {
+    let dirs = [
+        ("generic", DIRECTION),
+        ("q1 + q2", [1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+        ("u5", [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]),
+    ];
+    for c in &CASES[2..] {
+        for (name, d) in &dirs {
+            for separation in [1e-8, 1e-6, 1e-4] {
+                for tol in [1e-12, 1e-10] {
+                    let sim = SimConfig {
+                        powered: Some(Powered::paper()),
+                        rtol: tol,
+                        atol: tol,
+                        ..SimConfig::default()
+                    };
+                    let cfg = TwoTrajectoryConfig {
+                        separation,
+                        segment: 0.1,
+                        transient: 1.0,
+                        duration,
+                    };
+                    match top_two_trajectory(&Bowl, c.x0, d, &sim, &cfg) {
+                        Ok(l) => {
+                            let f = l.fits(0.5);
+                            let g = |v: Option<f64>| v.map_or("–".into(), |v| format!("{v:.4}"));
+                            println!(
+                                "powered case {}, direction {name}, separation {separation:e}, tolerance {tol:e}: λ at 30 s {}, at {:.0} s {}; S at 30 s {}, at the end {}; slope of S over the second half {}, log-log slope {}",
+                                c.number,
+                                g(l.at(30.0)),
+                                l.span,
+                                g(l.exponent),
+                                g(l.growth_at(30.0)),
+                                g(l.growth_at(l.span)),
+                                g(f.map(|f| f.growth_rate)),
+                                g(f.and_then(|f| f.loglog_slope)),
+                            );
+                        }
+                        Err(e) => println!("powered case {}: {e}", c.number),
+                    }
+                }
             }
         }
     }
-    Ok((sum / (n as f64 * seg), marks))
 }
 
 fn main() {
+    if std::env::args().nth(1).as_deref() == Some("robustness") {
+        let duration = std::env::args()
+            .nth(2)
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(120.0);
+        robustness(duration);
+        return;
+    }
     let duration: f64 = std::env::args()
         .nth(1)
         .and_then(|s| s.parse().ok())

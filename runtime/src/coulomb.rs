@@ -406,6 +406,9 @@ fn onset_search<S: System<10> + ?Sized>(
     best.map(|(th, _)| (dir(th), ok.len()))
 }
 
+/// A cached sliding evaluation: state, slip reference, from rest, result.
+type SlideKey = ([f64; CARRIER], [f64; 3], bool, Slide);
+
 /// The Coulomb top as a [`Problem`] of the driver.
 struct CoulombProblem<'a, M: TopModel + ?Sized, S: System<10> + ?Sized> {
     rolling: &'a M,
@@ -417,8 +420,8 @@ struct CoulombProblem<'a, M: TopModel + ?Sized, S: System<10> + ?Sized> {
     band_torque: Cell<f64>,
     /// The last rolling contact force (state, force).
     roll_cache: Cell<Option<([f64; CARRIER], Option<ContactForce>)>>,
-    /// The last sliding evaluation (state, slip reference, result).
-    slide_cache: Cell<Option<([f64; CARRIER], [f64; 3], Slide)>>,
+    /// The last sliding evaluation.
+    slide_cache: Cell<Option<SlideKey>>,
     /// Why a transition could not be made.
     fault: RefCell<Option<String>>,
     /// (time, sliding) at the start and at every contact switch.
@@ -469,9 +472,10 @@ impl<M: TopModel + ?Sized, S: System<10> + ?Sized> CoulombProblem<'_, M, S> {
     /// The sliding model at `x` with the friction direction continued
     /// through v_P = 0 along `slip_dir`.
     fn slide(&self, x: &[f64; CARRIER], slip_dir: [f64; 3], from_rest: bool) -> Slide {
-        if let Some((cx, d, s)) = self.slide_cache.get()
+        if let Some((cx, d, fr, s)) = self.slide_cache.get()
             && cx == *x
             && d == slip_dir
+            && fr == from_rest
         {
             return s;
         }
@@ -501,7 +505,7 @@ impl<M: TopModel + ?Sized, S: System<10> + ?Sized> CoulombProblem<'_, M, S> {
             vp,
             spin,
         };
-        self.slide_cache.set(Some((*x, slip_dir, s)));
+        self.slide_cache.set(Some((*x, slip_dir, from_rest, s)));
         s
     }
 

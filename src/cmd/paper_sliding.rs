@@ -530,6 +530,56 @@ pub fn figures(out: &Path, c: &Computed, band: (f64, f64)) -> Result<Vec<String>
     Ok(names)
 }
 
+/// Results where every run failed with `why` (for the report's tests).
+pub fn failed_results(why: &str) -> SlidingResults {
+    let failed = |case: usize, powered: bool, duration: f64| SlidingRun {
+        case,
+        powered,
+        duration,
+        outcome: "error".into(),
+        error: Some(why.into()),
+        t_end: None,
+        slides: 0,
+        first_slide_t: None,
+        first_slide_r: None,
+        time_sliding: 0.0,
+        longest_slide: 0.0,
+        max_slip_speed: 0.0,
+        work_friction: 0.0,
+        work_drive: 0.0,
+        final_spin: None,
+        rolling_final_spin: None,
+        rolling_outcome: "error".into(),
+        rolling_peak_ratio: None,
+        max_gap_cm: None,
+        gap_over_0_1cm_t: None,
+        energy_balance_error: 0.0,
+    };
+    SlidingResults {
+        mu_s: MU_S,
+        mu_k: MU_K,
+        balance_spin: 1102.7,
+        runs: [false, true]
+            .iter()
+            .flat_map(|&p| CASES.iter().map(move |c| failed(c.number, p, c.duration)))
+            .collect(),
+        extended: CASES
+            .iter()
+            .map(|c| failed(c.number, true, 120.0))
+            .collect(),
+        sweep: vec![SweepPoint {
+            case: 3,
+            mu_s: 0.3,
+            mu_k: 0.25,
+            outcome: "error".into(),
+            slides: 0,
+            time_sliding: f64::NAN,
+            work_friction: f64::NAN,
+            final_spin: None,
+        }],
+    }
+}
+
 fn opt(v: Option<f64>, d: usize) -> String {
     v.map_or("–".into(), |v| format!("{v:.d$}"))
 }
@@ -561,10 +611,11 @@ pub fn report(r: &SlidingResults, extended: f64) -> String {
             } else {
                 String::new()
             },
-            x.error.as_deref().map_or(x.outcome.clone(), |e| format!(
-                "error: {}",
-                e.replace('|', "\\|")
-            )),
+            x.error
+                .as_deref()
+                .map_or(x.outcome.clone(), |e| super::paper::cell(&format!(
+                    "error: {e}"
+                ))),
             x.rolling_outcome,
             x.slides,
             match (x.first_slide_t, x.first_slide_r) {
@@ -744,9 +795,9 @@ fn verdict(r: &SlidingResults, extended: f64) -> String {
         .filter_map(|x| x.final_spin)
         .collect::<Vec<_>>();
     let all_rise = !rising.is_empty() && rising.iter().all(|&w| w > 2.0 * 314.0);
-    let _ = write!(
+    let _ = writeln!(
         s,
-        "{} toward the torque/drag balance T/(ν I3) = {:.1} rad/s: after {extended} s, {}. {}The paper's rolling model and the Coulomb model are both kept as derived; they differ where the numbers above say.\n",
+        "{} toward the torque/drag balance T/(ν I3) = {:.1} rad/s: after {extended} s, {}. {}The paper's rolling model and the Coulomb model are both kept as derived; they differ where the numbers above say.",
         if all_rise {
             "The spin still rises"
         } else {
