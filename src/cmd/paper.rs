@@ -934,6 +934,7 @@ pub fn run(a: &Args) -> Result<(), CliError> {
             fmt_opt(r.paper_peak_friction_ratio, 3)
         );
     }
+    println!("{}", super::paper_sliding::summary_line(&results.sliding));
     // a run that failed (a numerical failure, a step limit) is in the
     // report as an error, and the command says so: exit status 2
     let all: Vec<&RunSummary> = results.runs.iter().chain(&results.extended).collect();

@@ -420,6 +420,7 @@ pub fn figures(out: &Path, c: &Computed, band: (f64, f64)) -> Result<Vec<String>
             .map(|(r, _)| (r[1], r[2]))
             .collect();
         let mut series = vec![
+            // (a run that failed before its first row leaves no figure)
             Series {
                 label: "rolling (the paper's model)",
                 points: &roll,
@@ -438,14 +439,17 @@ pub fn figures(out: &Path, c: &Computed, band: (f64, f64)) -> Result<Vec<String>
                 kind: SeriesKind::Points,
             });
         }
-        save(FIGURES[0], &|p| {
-            plot::trajectory(
-                p,
-                "Fig. 15: powered Case 3, rolling and with Coulomb friction (path of R)",
-                &series,
-                Some(band),
-            )
-        })?;
+        let drawable = !roll.is_empty() || !coul.is_empty();
+        if drawable {
+            save(FIGURES[0], &|p| {
+                plot::trajectory(
+                    p,
+                    "Fig. 15: powered Case 3, rolling and with Coulomb friction (path of R)",
+                    &series,
+                    Some(band),
+                )
+            })?;
+        }
     }
     let spin = |case: usize, coulomb: bool| -> Vec<(f64, f64)> {
         c.traces
@@ -485,16 +489,22 @@ pub fn figures(out: &Path, c: &Computed, band: (f64, f64)) -> Result<Vec<String>
     ];
     let balance = c.results.balance_spin;
     let hl = format!("torque/drag balance T/(nu I3) = {balance:.1} rad/s");
-    save(FIGURES[1], &|p| {
-        plot::time_series(
-            p,
-            "Fig. 16: spin u5 of the powered top, rolling and with Coulomb friction",
-            "t (s)",
-            "u5 (rad/s)",
-            &series,
-            Some((balance, &hl)),
-        )
-    })?;
+    let drawn = |v: &[Series]| {
+        v.iter()
+            .any(|s| s.points.iter().any(|(x, y)| x.is_finite() && y.is_finite()))
+    };
+    if drawn(&series) {
+        save(FIGURES[1], &|p| {
+            plot::time_series(
+                p,
+                "Fig. 16: spin u5 of the powered top, rolling and with Coulomb friction",
+                "t (s)",
+                "u5 (rad/s)",
+                &series,
+                Some((balance, &hl)),
+            )
+        })?;
+    }
     let per_mu_s: Vec<(String, Vec<(f64, f64)>)> = SWEEP_MU_S
         .iter()
         .map(|&ms| {
@@ -517,6 +527,9 @@ pub fn figures(out: &Path, c: &Computed, band: (f64, f64)) -> Result<Vec<String>
             kind: SeriesKind::Line,
         })
         .collect();
+    if !drawn(&series) {
+        return Ok(names);
+    }
     save(FIGURES[2], &|p| {
         plot::time_series(
             p,
@@ -578,6 +591,42 @@ pub fn failed_results(why: &str) -> SlidingResults {
             final_spin: None,
         }],
     }
+}
+
+/// One line for `kanegen paper`'s summary: which Table 2 runs slide, when
+/// and for how long, and what it costs.
+pub fn summary_line(r: &SlidingResults) -> String {
+    let slid: Vec<String> = r
+        .runs
+        .iter()
+        .filter(|x| x.slides > 0)
+        .map(|x| {
+            format!(
+                "{} Case {} slides {:.3} s from t = {} s ({:.3e} erg)",
+                if x.powered { "powered" } else { "unpowered" },
+                x.case,
+                x.time_sliding,
+                opt(x.first_slide_t, 2),
+                x.work_friction
+            )
+        })
+        .collect();
+    let failed = r.runs.iter().filter(|x| x.error.is_some()).count();
+    format!(
+        "  with Coulomb friction (mu_s {}, mu_k {}): {}{}",
+        r.mu_s,
+        r.mu_k,
+        if slid.is_empty() {
+            "no Table 2 run slides".to_string()
+        } else {
+            slid.join("; ")
+        },
+        if failed > 0 {
+            format!("; {failed} runs failed")
+        } else {
+            String::new()
+        }
+    )
 }
 
 fn opt(v: Option<f64>, d: usize) -> String {
