@@ -150,7 +150,9 @@ fn a_coulomb_run_writes_its_modes_forces_and_works() {
             assert!((r[kff] - 0.25 * r[kfn]).abs() < 1e-9 * r[kfn]);
         } else {
             assert_eq!(r[kv], 0.0);
-            assert!(r[kff] <= 0.3 * r[kfn] * (1.0 + 1e-9));
+            // rolling holds up to mu_s (1 + its hysteresis)
+            let limit = 0.3 * (1.0 + kanegen_runtime::coulomb::FRICTION_HYSTERESIS);
+            assert!(r[kff] <= limit * r[kfn] * (1.0 + 1e-12), "t = {}", r[0]);
         }
         let balance = r[ke] - (e0 + r[kwd] - r[kwf]);
         assert!(balance.abs() < 1e-10 * emax, "t = {}: {balance}", r[0]);

@@ -21,10 +21,22 @@ Modes:
                                 the accelerations against `kanegen xdot
                                 --system bicycle` ($KANEGEN or
                                 target/release/kanegen) at a consistent state.
+  linearize [--speed V] [--solver LU] [--timeout S] [--json]
+                                SymPy's own KanesMethod.linearize(A_and_B=True,
+                                linear_solver=...) at upright straight running
+                                (every angle and rate 0 but v; pitch 0, which
+                                the configuration constraint confirms), timed
+                                under a wall-clock limit; then the benchmark
+                                parameters, A reduced to lean, steer and their
+                                rates, numpy's eigenvalues against Table 2 and
+                                against `kanegen eig --system bicycle`.
 """
 
 import argparse
+import cmath
 import ctypes
+import math
+import signal
 import json
 import os
 import subprocess
@@ -251,12 +263,175 @@ def c_bench(src, state, pvals):
     return gcc_s, ns, list(out)
 
 
+# Table 2 of Meijaard et al. (2007) at v = 5 m/s (as runtime/tests/bicycle.rs)
+TABLE2 = {5.0: [complex(-14.07838969279822, 0), complex(-0.77534188219585, -4.46486771378823),
+                complex(-0.77534188219585, 4.46486771378823), complex(-0.32286642900409, 0)]}
+
+
+class Timeout(Exception):
+    pass
+
+
+def _alarm(signum, frame):
+    raise Timeout()
+
+
+def match_eigs(ours, ref):
+    """Largest |difference| over a best pairing (greedy on the sorted lists
+    is enough for 4 well-separated values; a NaN makes it NaN)."""
+    ours, ref = list(ours), list(ref)
+    if any(cmath.isnan(z) or cmath.isinf(z) for z in ours):
+        return float('nan')
+    worst = 0.0
+    for r in ref:
+        j = min(range(len(ours)), key=lambda k: abs(ours[k] - r))
+        worst = max(worst, abs(ours.pop(j) - r))
+    return worst
+
+
+def kanegen_eig(speed):
+    exe = os.environ.get('KANEGEN', 'target/release/kanegen')
+    if not os.path.exists(exe):
+        return None
+    t0 = time.perf_counter()
+    run = subprocess.run([exe, 'eig', '--system', 'bicycle', '--speeds', repr(speed), '--json'],
+                         capture_output=True, text=True, check=True)
+    wall = time.perf_counter() - t0
+    e = json.loads(run.stdout)['eigenvalues'][0]
+    return wall, [complex(re, im) for re, im in e]
+
+
+def linearize_mode(a):
+    import numpy as np
+    out = {'sympy': sm.__version__, 'speed': a.speed, 'solver': a.solver, 'A_and_B': not a.implicit,
+           'timeout_s': a.timeout}
+    t0 = time.perf_counter()
+    km, q, u, p, height, vc = derive()
+    out['derive_s'] = time.perf_counter() - t0
+    x, y, yaw, lean, pitch, steer, rsp, fsp = q
+    ul, us, v, uy, up, uf = u
+    rF, rR = p['rF'], p['rR']
+    # the operating point: upright, straight, at speed V; the dependent
+    # speeds from the velocity constraints (front_rate = -V/rF)
+    qop = {qi: 0 for qi in q}
+    uop = {ul: 0, us: 0, v: a.speed, uy: 0, up: 0, uf: -a.speed / rF}
+    qdop = {x.diff(): a.speed, y.diff(): 0, yaw.diff(): 0, lean.diff(): 0, pitch.diff(): 0,
+            steer.diff(): 0, rsp.diff(): -a.speed / rR, fsp.diff(): -a.speed / rF}
+    udop = {ui.diff(): 0 for ui in u}
+    h0 = sm.simplify(height.xreplace(qop))
+    out['height_at_op'] = str(h0)
+    out['vc_at_op'] = [str(sm.simplify(e.xreplace({**qop, **uop}).doit())) for e in vc]
+    signal.signal(signal.SIGALRM, _alarm)
+    signal.alarm(int(a.timeout))
+    t0 = time.perf_counter()
+    try:
+        if a.implicit:
+            # what KanesMethod.linearize does, with A_and_B=False: M, A
+            # symbolic, M^-1 A (and perm_mat.T) numerically below
+            lz = km.to_linearizer(linear_solver=a.solver)
+            Mi, A, B = lz.linearize(op_point=[qop, uop, qdop, udop], A_and_B=False, simplify=False)
+            r = lz.r
+        else:
+            A, B, r = km.linearize(A_and_B=True, op_point=[qop, uop, qdop, udop],
+                                   linear_solver=a.solver, simplify=False)
+    except Timeout:
+        out['linearize_s'] = time.perf_counter() - t0
+        out['finished'] = False
+        out['result'] = 'did not finish in %d s' % a.timeout
+        return out
+    finally:
+        signal.alarm(0)
+    out['linearize_s'] = time.perf_counter() - t0
+    out['finished'] = True
+    out['A_shape'] = list(A.shape)
+    out['inputs'] = [str(ri) for ri in r]
+    states = list(km.q[:7]) + list(km.u[:3])  # x = [q_ind, u_ind]
+    out['states'] = [str(s_) for s_ in states]
+    keep = [states.index(s_) for s_ in (lean, steer, ul, us)]
+    # the benchmark parameters, exactly (lam = pi/10), then 30-digit evalf
+    t0 = time.perf_counter()
+    exact = {p[k]: (val if not isinstance(val, float) else sm.Rational(repr(val))) for k, val in PARAMS.items()}
+    An = A.xreplace(exact)
+    out['free_symbols_after_params'] = sorted(str(s_) for s_ in An.free_symbols)
+    bad = []
+    out['nonfinite_entries'] = 0
+    Af = np.zeros(A.shape, dtype=complex)
+    for i in range(A.shape[0]):
+        for j in range(A.shape[1]):
+            e = An[i, j]
+            try:
+                val = complex(e.evalf(30)) if e.is_number else complex('nan')
+            except (TypeError, ValueError):
+                val = complex('nan')
+            if e.has(sm.zoo, sm.nan, sm.oo, -sm.oo) or not cmath.isfinite(val):
+                bad.append([i, j, str(e)[:80]])
+            Af[i, j] = val
+    out['nonfinite_entries'] = len(bad)
+    if a.implicit:
+        Mn = Mi.xreplace(exact)
+        Mf = np.array([[complex(e.evalf(30)) if e.is_number else complex('nan') for e in Mn.row(i)]
+                       for i in range(Mn.shape[0])])
+        P = np.array(lz.perm_mat.tolist(), dtype=float)
+        out['implicit_M_shape'] = list(Mn.shape)
+        out['implicit_M_nonfinite'] = int(np.sum(~np.isfinite(Mf)))
+        out['implicit_M_nan_examples'] = [[i, j, str(Mi[i, j])[:80]] for i in range(Mf.shape[0])
+                                          for j in range(Mf.shape[1]) if not np.isfinite(Mf[i, j])][:6]
+        out['implicit_A_nan_examples'] = bad[:6]
+        out['implicit_A_nonfinite'] = len(bad)
+        bad = []
+        if np.all(np.isfinite(Mf)) and np.all(np.isfinite(Af)):
+            Af = P.T @ np.linalg.solve(Mf.real, Af.real)
+        else:
+            Af = np.full((P.shape[1], P.shape[1]), np.nan)
+            bad.append('M or A non-finite')
+        out['nonfinite_entries'] = len(bad)
+    out['params_evalf_s'] = time.perf_counter() - t0
+    out['nonfinite_examples'] = bad[:6]
+    sub = Af[np.ix_(keep, keep)]
+    out['A_lean_steer'] = [[z.real for z in row] for row in sub]
+    # coupling of the set-aside states into lean/steer rows (should be 0)
+    others = [k for k in range(Af.shape[0]) if k not in keep]
+    out['max_abs_coupling_from_other_states'] = float(np.max(np.abs(Af[np.ix_(keep, others)]))) \
+        if np.all(np.isfinite(Af)) else float('nan')
+    if np.all(np.isfinite(sub)):
+        ev = sorted(np.linalg.eigvals(sub.real).tolist(), key=lambda z: (z.real, z.imag))
+        out['eigenvalues'] = [[z.real, z.imag] for z in ev]
+        if a.speed in TABLE2:
+            out['max_abs_diff_vs_table2'] = match_eigs(ev, TABLE2[a.speed])
+    else:
+        out['eigenvalues'] = None
+        out['result'] = 'A has non-finite entries at the benchmark parameters'
+    ke = kanegen_eig(a.speed)
+    if ke is not None:
+        wall, kev = ke
+        out['kanegen_eig_wall_s'] = wall
+        out['kanegen_eigenvalues'] = [[z.real, z.imag] for z in kev]
+        if a.speed in TABLE2:
+            out['kanegen_max_abs_diff_vs_table2'] = match_eigs(kev, TABLE2[a.speed])
+        if out.get('eigenvalues'):
+            out['max_abs_diff_vs_kanegen'] = match_eigs([complex(*z) for z in out['eigenvalues']], kev)
+    return out
+
+
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument('mode', choices=['bench'])
+    ap.add_argument('mode', choices=['bench', 'linearize'])
     ap.add_argument('--repeat', type=int, default=3)
     ap.add_argument('--json', action='store_true')
+    ap.add_argument('--speed', type=float, default=5.0)
+    ap.add_argument('--solver', default='LU', help="linear_solver for KanesMethod.linearize ('LU', 'CRAMER', ...)")
+    ap.add_argument('--implicit', action='store_true',
+                    help='A_and_B=False (M, A symbolic; M^-1 A numerically at the parameters)')
+    ap.add_argument('--timeout', type=float, default=900, help='wall-clock limit on linearize, s')
     a = ap.parse_args()
+    if a.mode == 'linearize':
+        out = linearize_mode(a)
+        if a.json:
+            print(json.dumps(out))
+        else:
+            for k, val in out.items():
+                print(f'{k}: {val}')
+        return 0
     times = []
     for _ in range(a.repeat):
         clear_cache()

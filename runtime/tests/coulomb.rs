@@ -184,7 +184,9 @@ fn energy_equals_the_work_of_the_motor_minus_what_sliding_dissipates() {
     for w in tr.rows.windows(2) {
         let r = &w[1];
         let balance = r.energy - (tr.energy0 + r.work_drive - r.work_friction);
-        assert!(balance.abs() < 1e-11 * emax, "t = {}: {balance}", r.t);
+        // to integration tolerance; a stop at the error level (`Settle`)
+        // drops a slip of at most ~2e-7 cm/s, a jump of ~1e-11 of emax
+        assert!(balance.abs() < 1e-10 * emax, "t = {}: {balance}", r.t);
         assert!(r.work_friction >= prev_w);
         if !r.sliding && !w[0].sliding {
             assert_eq!(r.work_friction, prev_w);
