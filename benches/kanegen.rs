@@ -81,6 +81,12 @@ fn simulate(c: &mut Criterion) {
     g.bench_function("simulate_case3", |b| {
         b.iter(|| black_box(workload::simulate_case3()))
     });
+    g.bench_function("powered_case3_rolling", |b| {
+        b.iter(|| black_box(workload::powered_case3_rolling()))
+    });
+    g.bench_function("powered_case3_coulomb", |b| {
+        b.iter(|| black_box(workload::powered_case3_coulomb()))
+    });
     g.finish();
     let mut g = c.benchmark_group("sweep_64");
     g.sample_size(10);

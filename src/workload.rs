@@ -78,6 +78,42 @@ pub fn simulate_case3() -> usize {
     tr.stats.accepted
 }
 
+/// Powered Case 3 over 30 s, rolling (the paper's contact), steps taken.
+pub fn powered_case3_rolling() -> usize {
+    let c = case(3).expect("case 3");
+    let cfg = SimConfig {
+        powered: Some(Powered::paper()),
+        ..SimConfig::default()
+    };
+    simulate(&Bowl, c.x0, 30.0, &cfg)
+        .expect("powered case 3 runs")
+        .stats
+        .accepted
+}
+
+/// Powered Case 3 over 30 s with Coulomb friction (μs 0.3, μk 0.25; it
+/// slides for 0.1 s), the compiled rolling and sliding tops, steps taken.
+pub fn powered_case3_coulomb() -> usize {
+    use kanegen_runtime::coulomb::{self, Friction};
+    let c = case(3).expect("case 3");
+    let cfg = SimConfig {
+        powered: Some(Powered::paper()),
+        ..SimConfig::default()
+    };
+    let sliding = crate::systems::generated::top_sliding_bowl::TopSliding;
+    let x0 = coulomb::rolling_to_sliding_state(&Bowl, &c.x0, &cfg.params);
+    let friction = Friction {
+        mu_s: 0.3,
+        mu_k: 0.25,
+    };
+    coulomb::simulate_coulomb(&Bowl, &sliding, x0, 30.0, &cfg, friction, &mut |r| {
+        black_box(r);
+    })
+    .expect("powered case 3 with Coulomb friction runs")
+    .stats
+    .accepted
+}
+
 /// The settings of the `sweep_64` runs: powered, no energy column.
 pub fn sweep_64_config() -> SimConfig {
     SimConfig {

@@ -55,7 +55,15 @@ PARAMS = dict(w=1.02, c=0.08, lam=sm.pi / 10, g=9.81, rR=0.3, mR=2.0, IRxx=0.060
               IHxz=-0.00756, rF=0.35, mF=3.0, IFxx=0.1405, IFyy=0.28)
 
 
-def derive():
+def derive(vc_order='xyz'):
+    """The bicycle with KanesMethod. vc_order: the order of the front
+    contact's velocity constraints (its yawed x, y, z components) against
+    the dependent speeds (yaw_rate, pitch_rate, front_rate); 'yzx' puts
+    each constraint against the speed it determines at upright (lateral
+    rolling against yaw rate, height rate against pitch rate, longitudinal
+    rolling against front wheel rate), as kanegen orders them, so SymPy's
+    symbolic LU (which pivots only on structural zeros) has no pivot that
+    vanishes there."""
     q = me.dynamicsymbols('x y yaw lean pitch steer rear_spin front_spin')
     x, y, yaw, lean, pitch, steer, rsp, fsp = q
     ul, us, v, uy, up, uf = me.dynamicsymbols('lean_rate steer_rate v yaw_rate pitch_rate front_rate')
@@ -104,6 +112,7 @@ def derive():
     Fc.v2pt_theory(Fo, N, F)
     height = Fc.pos_from(P).dot(Y.z)
     vc = [Fc.vel(N).dot(Y.x), Fc.vel(N).dot(Y.y), Fc.vel(N).dot(Y.z)]
+    vc = [vc['xyz'.index(ax)] for ax in vc_order]
     kd = [x.diff() - v * sm.cos(yaw), y.diff() - v * sm.sin(yaw), yaw.diff() - uy,
           lean.diff() - ul, pitch.diff() - up, steer.diff() - us, rsp.diff() + v / rR,
           fsp.diff() - uf]
@@ -304,9 +313,10 @@ def kanegen_eig(speed):
 def linearize_mode(a):
     import numpy as np
     out = {'sympy': sm.__version__, 'speed': a.speed, 'solver': a.solver, 'A_and_B': not a.implicit,
+           'vc_order': a.vc_order,
            'timeout_s': a.timeout}
     t0 = time.perf_counter()
-    km, q, u, p, height, vc = derive()
+    km, q, u, p, height, vc = derive(a.vc_order)
     out['derive_s'] = time.perf_counter() - t0
     x, y, yaw, lean, pitch, steer, rsp, fsp = q
     ul, us, v, uy, up, uf = u
@@ -420,6 +430,8 @@ def main():
     ap.add_argument('--json', action='store_true')
     ap.add_argument('--speed', type=float, default=5.0)
     ap.add_argument('--solver', default='LU', help="linear_solver for KanesMethod.linearize ('LU', 'CRAMER', ...)")
+    ap.add_argument('--vc-order', default='xyz', choices=['xyz', 'yzx'],
+                    help="order of the front contact's velocity constraints (see derive)")
     ap.add_argument('--implicit', action='store_true',
                     help='A_and_B=False (M, A symbolic; M^-1 A numerically at the parameters)')
     ap.add_argument('--timeout', type=float, default=900, help='wall-clock limit on linearize, s')

@@ -65,6 +65,12 @@ pub fn run(a: &Args) -> Result<(), CliError> {
         spin2 = spin2.min(best(1, || workload::spin(2)));
     }
     let ceiling = spin1 / spin2 * 2.0;
+    // the contact models alternated, best of five each
+    let (mut roll_ms, mut coul_ms) = (f64::INFINITY, f64::INFINITY);
+    for _ in 0..5 {
+        roll_ms = roll_ms.min(best(1, workload::powered_case3_rolling) * 1e3);
+        coul_ms = coul_ms.min(best(1, workload::powered_case3_coulomb) * 1e3);
+    }
     let j = serde_json::json!({
         "derive_ms": s.derive_ms,
         "cse_ms": s.cse_ms,
@@ -75,6 +81,9 @@ pub fn run(a: &Args) -> Result<(), CliError> {
         "tape_ns": tape_ns,
         "eq40_ns": eq40_ns,
         "simulate_case3_ms": sim_ms,
+        "powered_case3_rolling_ms": roll_ms,
+        "powered_case3_coulomb_ms": coul_ms,
+        "coulomb_over_rolling": coul_ms / roll_ms,
         "sweep_1thread_s": sweep1,
         "sweep_2thread_s": sweep2,
         "sweep_speedup": sweep1 / sweep2,
