@@ -321,6 +321,12 @@ pub fn catalogue() -> Result<Vec<(String, SystemInfo, String)>, CliError> {
         "--surface EXPR|bowl|flat|paraboloid; compiled for the built-in surfaces, tape otherwise"
             .to_string(),
     )];
+    let sliding = crate::systems::resolve("top_sliding", false)?.info();
+    v.push((
+        "top_sliding".to_string(),
+        sliding,
+        "the top with no rolling constraint, friction at the contact an input (compiled on the bowl; `simulate --contact coulomb` runs it with Coulomb friction on any --surface)".to_string(),
+    ));
     let disk = crate::systems::resolve("rolling_disk", false)?.info();
     v.push(("rolling_disk".into(), disk, "compiled".into()));
     let bike = crate::systems::resolve("bicycle", false)?.info();
