@@ -21,15 +21,21 @@ Modes:
                                 the accelerations against `kanegen xdot
                                 --system bicycle` ($KANEGEN or
                                 target/release/kanegen) at a consistent state.
-  linearize [--speed V] [--solver LU] [--timeout S] [--json]
+  linearize [--speed V] [--solver LU] [--timeout S] [--implicit]
+            [--vc-order xyz|yzx] [--json]
                                 SymPy's own KanesMethod.linearize(A_and_B=True,
-                                linear_solver=...) at upright straight running
-                                (every angle and rate 0 but v; pitch 0, which
-                                the configuration constraint confirms), timed
-                                under a wall-clock limit; then the benchmark
-                                parameters, A reduced to lean, steer and their
-                                rates, numpy's eigenvalues against Table 2 and
-                                against `kanegen eig --system bicycle`.
+                                op_point=..., linear_solver=..., simplify=False)
+                                at upright straight running (every angle and
+                                rate 0 but v; pitch 0, which the configuration
+                                constraint confirms), timed under a wall-clock
+                                limit (SIGALRM: "did not finish in S s"); then
+                                the benchmark parameters (exact, lam = pi/10,
+                                evalf to 30 digits), A reduced to lean, steer
+                                and their rates, numpy's eigenvalues against
+                                Table 2 and `kanegen eig --system bicycle`.
+                                --implicit: A_and_B=False (M, A symbolic, M^-1 A
+                                numerically); --vc-order yzx: the velocity
+                                constraints reordered (see derive).
 """
 
 import argparse
