@@ -30,7 +30,7 @@ use crate::expr::{Id, SymId};
 use crate::frame::{Dyadic, Vector};
 use crate::kane::{self, Body, Load, System};
 use crate::model::{Model, ModelBuilder};
-use crate::top::{Geometry, ModelError, PAPER_PARAMS, PARAM_NAMES};
+use crate::top::{Geometry, ModelError};
 
 /// State names of the sliding top, in order.
 pub const STATE_NAMES: [&str; 10] = ["q1", "q2", "q3", "q4", "q5", "u1", "u2", "u3", "u4", "u5"];
@@ -198,17 +198,7 @@ pub fn model_on(surface: &str) -> Result<Model, ModelError> {
     let mut mb = ModelBuilder::from_parts("top_sliding", g, state, 5, kinematics, mass, forcing).doc(
         "the paper's top with a spherical tip sliding on a surface h(x, y), friction at the contact an input (g, cm, s)",
     );
-    let docs = [
-        ("g", "mass"),
-        ("cm/s^2", "gravitational acceleration"),
-        ("cm", "tip radius"),
-        ("cm", "distance from the tip centre R to the mass centre M"),
-        ("g cm^2", "transverse central moment of inertia"),
-        ("g cm^2", "axial moment of inertia"),
-    ];
-    for ((name, v), (unit, doc)) in PARAM_NAMES.iter().zip(PAPER_PARAMS).zip(docs) {
-        mb = mb.param(name, v, unit, doc);
-    }
+    mb = crate::top::declare_params(mb);
     mb.input("tau", 0.0, "dyne cm", "applied torque about the symmetry axis d3")
         .input("fx", 0.0, "dyne", "friction force at the contact point, c1 component")
         .input("fy", 0.0, "dyne", "friction force at the contact point, c2 component")

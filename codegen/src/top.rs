@@ -426,17 +426,7 @@ impl TopModel {
             out.forcing.to_vec(),
         )
         .doc("the paper's top with a spherical tip rolling on a surface h(x, y) (g, cm, s)");
-        let docs = [
-            ("g", "mass"),
-            ("cm/s^2", "gravitational acceleration"),
-            ("cm", "tip radius"),
-            ("cm", "distance from the tip centre R to the mass centre M"),
-            ("g cm^2", "transverse central moment of inertia"),
-            ("g cm^2", "axial moment of inertia"),
-        ];
-        for ((name, v), (unit, doc)) in PARAM_NAMES.iter().zip(PAPER_PARAMS).zip(docs) {
-            b = b.param(name, v, unit, doc);
-        }
+        b = declare_params(b);
         b.input("tau", 0.0, "dyne cm", "applied torque about the symmetry axis d3")
             .output("dependent_speeds", "u1 = q̇1 and u2 = q̇2 from the rolling constraints", &out.dependent)
             .output(
@@ -463,6 +453,24 @@ impl TopModel {
         v.extend(self.sym.surface);
         v
     }
+}
+
+/// Declares the top's parameters m, g, r1, r2, I1, I3 on `b`, Table 1's
+/// values as defaults, with units and docs (the rolling and the sliding top
+/// share them).
+pub fn declare_params(mut b: ModelBuilder) -> ModelBuilder {
+    let docs = [
+        ("g", "mass"),
+        ("cm/s^2", "gravitational acceleration"),
+        ("cm", "tip radius"),
+        ("cm", "distance from the tip centre R to the mass centre M"),
+        ("g cm^2", "transverse central moment of inertia"),
+        ("g cm^2", "axial moment of inertia"),
+    ];
+    for ((name, v), (unit, doc)) in PARAM_NAMES.iter().zip(PAPER_PARAMS).zip(docs) {
+        b = b.param(name, v, unit, doc);
+    }
+    b
 }
 
 /// Solves `M x = f` for a symmetric positive definite 3×3 `M` given by its

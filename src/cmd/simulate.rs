@@ -824,39 +824,27 @@ pub fn run(a: &Args) -> Result<(), CliError> {
     push_events(&mut block, &tr.events);
     out.write(&block);
     out.commit()?;
-    if let (Some(v), Some(mut c)) = (&view, copy) {
-        push_events(&mut c, &tr.events);
-        let src = crate::view::Source::Top {
-            model: model.get(),
-            surface: &a.surface,
-            params: r.cfg.params,
-            band: r.cfg.powered.map(|p| (p.r3, p.r4)),
-            mu_s: r.cfg.mu_s,
-        };
-        super::view::write(v, "--view", &String::from_utf8_lossy(&c), &src)?;
-    }
-    if let Some(p) = &a.plot {
-        let p = &output_path(p, "--plot")?;
-        let title = format!(
-            "{} model{}, surface {}, {:.1} s",
-            r.cfg.model.name(),
-            if r.cfg.powered.is_some() {
-                ", powered"
-            } else {
-                ""
-            },
-            a.surface.chars().take(40).collect::<String>(),
-            tr.t_end
-        );
-        let series = [crate::plot::Series {
-            label: "R",
-            points: &path,
-            kind: crate::plot::SeriesKind::Line,
-        }];
-        let band = r.cfg.powered.map(|p| (p.r3, p.r4));
-        crate::plot::trajectory(p, &title, &series, band)
-            .map_err(|e| CliError::arg("--plot", e))?;
-    }
+    let title = format!(
+        "{} model{}, surface {}, {:.1} s",
+        r.cfg.model.name(),
+        if r.cfg.powered.is_some() {
+            ", powered"
+        } else {
+            ""
+        },
+        a.surface.chars().take(40).collect::<String>(),
+        tr.t_end
+    );
+    view_and_plot(
+        a,
+        &r,
+        &model,
+        r.cfg.mu_s,
+        (view, copy),
+        &tr.events,
+        &title,
+        &path,
+    )?;
     let end = match tr.end {
         End::Finished => "finished".to_string(),
         End::Stopped(k) => format!("stopped: {}", k.name()),
@@ -873,6 +861,43 @@ pub fn run(a: &Args) -> Result<(), CliError> {
         tr.segments,
         wall.as_secs_f64()
     );
+    Ok(())
+}
+
+/// After a top's run: the 3D view (`--view`, from the copy of the CSV and
+/// the events) and the plot of R's path (`--plot`), when asked.
+#[allow(clippy::too_many_arguments)]
+fn view_and_plot(
+    a: &Args,
+    r: &Run,
+    model: &Model,
+    mu_s: f64,
+    (view, copy): (Option<std::path::PathBuf>, Option<Vec<u8>>),
+    events: &[kanegen_runtime::simulate::Event],
+    title: &str,
+    path: &[(f64, f64)],
+) -> Result<(), CliError> {
+    let band = r.cfg.powered.map(|p| (p.r3, p.r4));
+    if let (Some(v), Some(mut c)) = (&view, copy) {
+        push_events(&mut c, events);
+        let src = crate::view::Source::Top {
+            model: model.get(),
+            surface: &a.surface,
+            params: r.cfg.params,
+            band,
+            mu_s,
+        };
+        super::view::write(v, "--view", &String::from_utf8_lossy(&c), &src)?;
+    }
+    if let Some(p) = &a.plot {
+        let p = &output_path(p, "--plot")?;
+        let series = [crate::plot::Series {
+            label: "R",
+            points: path,
+            kind: crate::plot::SeriesKind::Line,
+        }];
+        crate::plot::trajectory(p, title, &series, band).map_err(|e| CliError::arg("--plot", e))?;
+    }
     Ok(())
 }
 
@@ -948,40 +973,28 @@ fn run_coulomb(
     push_events(&mut block, &tr.events);
     out.write(&block);
     out.commit()?;
-    if let (Some(v), Some(mut c)) = (&view, copy) {
-        push_events(&mut c, &tr.events);
-        let src = crate::view::Source::Top {
-            model: model.get(),
-            surface: &a.surface,
-            params: r.cfg.params,
-            band: r.cfg.powered.map(|p| (p.r3, p.r4)),
-            mu_s: friction.mu_s,
-        };
-        super::view::write(v, "--view", &String::from_utf8_lossy(&c), &src)?;
-    }
-    if let Some(p) = &a.plot {
-        let p = &output_path(p, "--plot")?;
-        let title = format!(
-            "Coulomb contact (mu_s {}, mu_k {}){}, surface {}, {:.1} s",
-            friction.mu_s,
-            friction.mu_k,
-            if r.cfg.powered.is_some() {
-                ", powered"
-            } else {
-                ""
-            },
-            a.surface.chars().take(40).collect::<String>(),
-            tr.t_end
-        );
-        let series = [crate::plot::Series {
-            label: "R",
-            points: &path,
-            kind: crate::plot::SeriesKind::Line,
-        }];
-        let band = r.cfg.powered.map(|p| (p.r3, p.r4));
-        crate::plot::trajectory(p, &title, &series, band)
-            .map_err(|e| CliError::arg("--plot", e))?;
-    }
+    let title = format!(
+        "Coulomb contact (mu_s {}, mu_k {}){}, surface {}, {:.1} s",
+        friction.mu_s,
+        friction.mu_k,
+        if r.cfg.powered.is_some() {
+            ", powered"
+        } else {
+            ""
+        },
+        a.surface.chars().take(40).collect::<String>(),
+        tr.t_end
+    );
+    view_and_plot(
+        a,
+        r,
+        model,
+        friction.mu_s,
+        (view, copy),
+        &tr.events,
+        &title,
+        &path,
+    )?;
     let end = match tr.end {
         End::Finished => "finished".to_string(),
         End::Stopped(k) => format!("stopped: {}", k.name()),

@@ -428,37 +428,14 @@ pub fn run_one_with(
             _ => cfg.params.i3 = *v,
         }
     }
-    // NaN until a row is seen (f64::max and min ignore NaN): a run that
-    // fails before its first row leaves these fields empty
-    let (mut peak, mut rmin, mut rmax, mut tmax) = (f64::NAN, f64::NAN, f64::NAN, f64::NAN);
-    let mut sink = |r: kanegen_runtime::simulate::Row| {
-        if r.fn_ > 0.0 {
-            peak = peak.max(r.ff / r.fn_);
-        }
-        let rr = radius(&r.x);
-        rmin = rmin.min(rr);
-        rmax = rmax.max(rr);
-        tmax = tmax.max(tilt(&r.x));
-    };
     if let (Some(c), Some(friction)) = (coulomb, friction) {
         return run_coulomb(model, c.sliding, friction, values, x0, duration, &cfg);
     }
-    let res = simulate_into(model, x0, duration, &cfg, &mut sink);
-    let mut out = RunResult {
-        values,
-        outcome: "ran",
-        t_event: None,
-        steps: 0,
-        peak_ratio: peak,
-        r_min: rmin,
-        r_max: rmax,
-        max_tilt_deg: tmax.to_degrees(),
-        final_spin: f64::NAN,
-        detail: String::new(),
-        slip_events: 0,
-        first_slip_t: None,
-        sliding: None,
-    };
+    let mut ext = Extent::new();
+    let res = simulate_into(model, x0, duration, &cfg, &mut |r| {
+        ext.add(r.fn_, r.ff, &r.x)
+    });
+    let mut out = ext.result(values, None);
     match res {
         Ok(tr) => {
             out.steps = tr.stats.accepted;
@@ -484,6 +461,56 @@ pub fn run_one_with(
     out
 }
 
+/// What a sweep row reports of a run's rows: peak Ff/Fn, the range of r,
+/// the largest tilt. NaN until a row is seen (f64::max and min ignore
+/// NaN): a run that fails before its first row leaves these fields empty.
+struct Extent {
+    peak: f64,
+    rmin: f64,
+    rmax: f64,
+    tmax: f64,
+}
+
+impl Extent {
+    fn new() -> Extent {
+        Extent {
+            peak: f64::NAN,
+            rmin: f64::NAN,
+            rmax: f64::NAN,
+            tmax: f64::NAN,
+        }
+    }
+
+    fn add(&mut self, fnorm: f64, ff: f64, x8: &[f64; 8]) {
+        if fnorm > 0.0 {
+            self.peak = self.peak.max(ff / fnorm);
+        }
+        let rr = radius(x8);
+        self.rmin = self.rmin.min(rr);
+        self.rmax = self.rmax.max(rr);
+        self.tmax = self.tmax.max(tilt(x8));
+    }
+
+    /// A row for `values` that ran (the outcome and counts to be filled).
+    fn result(&self, values: Vec<f64>, sliding: Option<(f64, f64)>) -> RunResult {
+        RunResult {
+            values,
+            outcome: "ran",
+            t_event: None,
+            steps: 0,
+            peak_ratio: self.peak,
+            r_min: self.rmin,
+            r_max: self.rmax,
+            max_tilt_deg: self.tmax.to_degrees(),
+            final_spin: f64::NAN,
+            detail: String::new(),
+            slip_events: 0,
+            first_slip_t: None,
+            sliding,
+        }
+    }
+}
+
 /// One run with Coulomb friction: as [`run_one_with`]'s rolling run, with
 /// `slip_events` and `first_slip_t` counting the slides.
 fn run_coulomb(
@@ -496,36 +523,16 @@ fn run_coulomb(
     cfg: &SimConfig,
 ) -> RunResult {
     use kanegen_runtime::coulomb;
-    let (mut peak, mut rmin, mut rmax, mut tmax) = (f64::NAN, f64::NAN, f64::NAN, f64::NAN);
+    let mut ext = Extent::new();
     let mut sink = |r: coulomb::CoulombRow| {
-        if r.fn_ > 0.0 {
-            peak = peak.max(r.ff / r.fn_);
-        }
         let x8 = [
             r.x[0], r.x[1], r.x[2], r.x[3], r.x[4], r.x[7], r.x[8], r.x[9],
         ];
-        let rr = radius(&x8);
-        rmin = rmin.min(rr);
-        rmax = rmax.max(rr);
-        tmax = tmax.max(tilt(&x8));
+        ext.add(r.fn_, r.ff, &x8);
     };
     let x10 = coulomb::rolling_to_sliding_state(model, &x0, &cfg.params);
     let res = coulomb::simulate_coulomb(model, sliding, x10, duration, cfg, friction, &mut sink);
-    let mut out = RunResult {
-        values,
-        outcome: "ran",
-        t_event: None,
-        steps: 0,
-        peak_ratio: peak,
-        r_min: rmin,
-        r_max: rmax,
-        max_tilt_deg: tmax.to_degrees(),
-        final_spin: f64::NAN,
-        detail: String::new(),
-        slip_events: 0,
-        first_slip_t: None,
-        sliding: Some((f64::NAN, f64::NAN)),
-    };
+    let mut out = ext.result(values, Some((f64::NAN, f64::NAN)));
     match res {
         Ok(tr) => {
             out.steps = tr.stats.accepted;
