@@ -787,43 +787,19 @@ pub fn run(a: &Args) -> Result<(), CliError> {
         return run_coulomb(a, &r, &model, friction, x10, view);
     }
     let out = open_stream(a.out.as_deref())?;
-    out.write(TOP_HEADER.as_bytes());
-    // with --view, a copy of the CSV for the page (the same bytes)
-    let mut copy = view.as_ref().map(|_| TOP_HEADER.as_bytes().to_vec());
+    let mut w = RowWriter::new(&out, TOP_HEADER, a.plot.is_some(), view.is_some());
     let t0 = std::time::Instant::now();
-    let (mut block, mut rows) = (Vec::with_capacity(2 * BLOCK), 0usize);
-    let mut path = Vec::new();
     let res = kanegen_runtime::simulate::simulate_into(
         model.get(),
         r.x0,
         r.duration,
         &r.cfg,
-        &mut |row| {
-            push_top_row(&mut block, &row);
-            rows += 1;
-            if block.len() >= BLOCK {
-                out.write(&block);
-                block.clear();
-            }
-            if a.plot.is_some() {
-                path.push((row.x[0], row.x[1]));
-            }
-            if let Some(c) = &mut copy {
-                push_top_row(c, &row);
-            }
-        },
+        &mut |row| w.row((row.x[0], row.x[1]), |b| push_top_row(b, &row)),
     );
-    out.write(&block);
-    let tr = match res {
-        Ok(tr) => tr,
-        // the rows computed before the failure are kept, marked as such
-        Err(e) => return Err(stopped(&out, a.out.as_deref(), rows, &e.to_string())),
-    };
+    // the rows computed before a failure are kept, marked as such
+    let tr = res.map_err(|e| w.stopped(a.out.as_deref(), &e.to_string()))?;
     let wall = t0.elapsed();
-    block.clear();
-    push_events(&mut block, &tr.events);
-    out.write(&block);
-    out.commit()?;
+    let (path, copy) = w.finish(&tr.events)?;
     let title = format!(
         "{} model{}, surface {}, {:.1} s",
         r.cfg.model.name(),
@@ -835,16 +811,7 @@ pub fn run(a: &Args) -> Result<(), CliError> {
         a.surface.chars().take(40).collect::<String>(),
         tr.t_end
     );
-    view_and_plot(
-        a,
-        &r,
-        &model,
-        r.cfg.mu_s,
-        (view, copy),
-        &tr.events,
-        &title,
-        &path,
-    )?;
+    view_and_plot(a, &r, &model, r.cfg.mu_s, (view, copy), &title, &path)?;
     let end = match tr.end {
         End::Finished => "finished".to_string(),
         End::Stopped(k) => format!("stopped: {}", k.name()),
@@ -864,8 +831,73 @@ pub fn run(a: &Args) -> Result<(), CliError> {
     Ok(())
 }
 
-/// After a top's run: the 3D view (`--view`, from the copy of the CSV and
-/// the events) and the plot of R's path (`--plot`), when asked.
+/// The rows of a top's run on their way out: written in blocks of about
+/// [`BLOCK`] bytes, counted, and, when asked, the path of R kept for
+/// `--plot` and a copy of the CSV for `--view` (the same bytes).
+struct RowWriter<'a> {
+    out: &'a OutStream,
+    block: Vec<u8>,
+    rows: usize,
+    path: Option<Vec<(f64, f64)>>,
+    copy: Option<Vec<u8>>,
+}
+
+impl<'a> RowWriter<'a> {
+    fn new(out: &'a OutStream, header: &str, path: bool, copy: bool) -> RowWriter<'a> {
+        out.write(header.as_bytes());
+        RowWriter {
+            out,
+            block: Vec::with_capacity(2 * BLOCK),
+            rows: 0,
+            path: path.then(Vec::new),
+            copy: copy.then(|| header.as_bytes().to_vec()),
+        }
+    }
+
+    /// One row, `write` appending its CSV line; `r` is (q1, q2).
+    #[inline]
+    fn row(&mut self, r: (f64, f64), write: impl Fn(&mut Vec<u8>)) {
+        write(&mut self.block);
+        self.rows += 1;
+        if self.block.len() >= BLOCK {
+            self.out.write(&self.block);
+            self.block.clear();
+        }
+        if let Some(p) = &mut self.path {
+            p.push(r);
+        }
+        if let Some(c) = &mut self.copy {
+            write(c);
+        }
+    }
+
+    /// The run failed: the rows so far are written, ending in `# stopped:`.
+    fn stopped(&mut self, out: Option<&std::path::Path>, cause: &str) -> CliError {
+        self.out.write(&self.block);
+        self.block.clear();
+        stopped(self.out, out, self.rows, cause)
+    }
+
+    /// The run finished: the last rows and the events are written and the
+    /// output committed; returns the path and the copy with its events.
+    fn finish(
+        mut self,
+        events: &[kanegen_runtime::simulate::Event],
+    ) -> Result<(Vec<(f64, f64)>, Option<Vec<u8>>), CliError> {
+        self.out.write(&self.block);
+        self.block.clear();
+        push_events(&mut self.block, events);
+        self.out.write(&self.block);
+        self.out.commit()?;
+        if let Some(c) = &mut self.copy {
+            push_events(c, events);
+        }
+        Ok((self.path.unwrap_or_default(), self.copy))
+    }
+}
+
+/// After a top's run: the 3D view (`--view`, from the copy of the CSV with
+/// its events) and the plot of R's path (`--plot`), when asked.
 #[allow(clippy::too_many_arguments)]
 fn view_and_plot(
     a: &Args,
@@ -873,13 +905,11 @@ fn view_and_plot(
     model: &Model,
     mu_s: f64,
     (view, copy): (Option<std::path::PathBuf>, Option<Vec<u8>>),
-    events: &[kanegen_runtime::simulate::Event],
     title: &str,
     path: &[(f64, f64)],
 ) -> Result<(), CliError> {
     let band = r.cfg.powered.map(|p| (p.r3, p.r4));
-    if let (Some(v), Some(mut c)) = (&view, copy) {
-        push_events(&mut c, events);
+    if let (Some(v), Some(c)) = (&view, copy) {
         let src = crate::view::Source::Top {
             model: model.get(),
             surface: &a.surface,
@@ -936,11 +966,8 @@ fn run_coulomb(
     let x0 =
         x10.unwrap_or_else(|| coulomb::rolling_to_sliding_state(model.get(), &r.x0, &r.cfg.params));
     let out = open_stream(a.out.as_deref())?;
-    out.write(COULOMB_HEADER.as_bytes());
-    let mut copy = view.as_ref().map(|_| COULOMB_HEADER.as_bytes().to_vec());
+    let mut w = RowWriter::new(&out, COULOMB_HEADER, a.plot.is_some(), view.is_some());
     let t0 = std::time::Instant::now();
-    let (mut block, mut rows) = (Vec::with_capacity(2 * BLOCK), 0usize);
-    let mut path = Vec::new();
     let res = coulomb::simulate_coulomb(
         model.get(),
         sliding.as_ref(),
@@ -948,31 +975,11 @@ fn run_coulomb(
         r.duration,
         &r.cfg,
         friction,
-        &mut |row| {
-            push_coulomb_row(&mut block, &row);
-            rows += 1;
-            if block.len() >= BLOCK {
-                out.write(&block);
-                block.clear();
-            }
-            if a.plot.is_some() {
-                path.push((row.x[0], row.x[1]));
-            }
-            if let Some(c) = &mut copy {
-                push_coulomb_row(c, &row);
-            }
-        },
+        &mut |row| w.row((row.x[0], row.x[1]), |b| push_coulomb_row(b, &row)),
     );
-    out.write(&block);
-    let tr = match res {
-        Ok(tr) => tr,
-        Err(e) => return Err(stopped(&out, a.out.as_deref(), rows, &e.to_string())),
-    };
+    let tr = res.map_err(|e| w.stopped(a.out.as_deref(), &e.to_string()))?;
     let wall = t0.elapsed();
-    block.clear();
-    push_events(&mut block, &tr.events);
-    out.write(&block);
-    out.commit()?;
+    let (path, copy) = w.finish(&tr.events)?;
     let title = format!(
         "Coulomb contact (mu_s {}, mu_k {}){}, surface {}, {:.1} s",
         friction.mu_s,
@@ -985,16 +992,7 @@ fn run_coulomb(
         a.surface.chars().take(40).collect::<String>(),
         tr.t_end
     );
-    view_and_plot(
-        a,
-        r,
-        model,
-        friction.mu_s,
-        (view, copy),
-        &tr.events,
-        &title,
-        &path,
-    )?;
+    view_and_plot(a, r, model, friction.mu_s, (view, copy), &title, &path)?;
     let end = match tr.end {
         End::Finished => "finished".to_string(),
         End::Stopped(k) => format!("stopped: {}", k.name()),
