@@ -831,6 +831,10 @@ pub fn run(a: &Args) -> Result<(), CliError> {
     Ok(())
 }
 
+/// What [`RowWriter::finish`] hands back: the path of R (empty unless
+/// `--plot`) and the CSV copy for `--view`.
+type Finished = (Vec<(f64, f64)>, Option<Vec<u8>>);
+
 /// The rows of a top's run on their way out: written in blocks of about
 /// [`BLOCK`] bytes, counted, and, when asked, the path of R kept for
 /// `--plot` and a copy of the CSV for `--view` (the same bytes).
@@ -880,10 +884,7 @@ impl<'a> RowWriter<'a> {
 
     /// The run finished: the last rows and the events are written and the
     /// output committed; returns the path and the copy with its events.
-    fn finish(
-        mut self,
-        events: &[kanegen_runtime::simulate::Event],
-    ) -> Result<(Vec<(f64, f64)>, Option<Vec<u8>>), CliError> {
+    fn finish(mut self, events: &[kanegen_runtime::simulate::Event]) -> Result<Finished, CliError> {
         self.out.write(&self.block);
         self.block.clear();
         push_events(&mut self.block, events);
