@@ -81,6 +81,36 @@ pub struct SlidingRun {
     pub energy_balance_error: f64,
 }
 
+impl SlidingRun {
+    /// A run that has not produced anything (yet): outcome `error`, with
+    /// `why` as its error if given.
+    fn failed(case: usize, powered: bool, duration: f64, why: Option<&str>) -> SlidingRun {
+        SlidingRun {
+            case,
+            powered,
+            duration,
+            outcome: "error".into(),
+            error: why.map(String::from),
+            t_end: None,
+            slides: 0,
+            first_slide_t: None,
+            first_slide_r: None,
+            time_sliding: 0.0,
+            longest_slide: 0.0,
+            max_slip_speed: 0.0,
+            work_friction: 0.0,
+            work_drive: 0.0,
+            final_spin: None,
+            rolling_final_spin: None,
+            rolling_outcome: "error".into(),
+            rolling_peak_ratio: None,
+            max_gap_cm: None,
+            gap_over_0_1cm_t: None,
+            energy_balance_error: 0.0,
+        }
+    }
+}
+
 /// One point of the μs, μk sweep.
 #[derive(Serialize, Debug, Clone, PartialEq)]
 pub struct SweepPoint {
@@ -185,29 +215,7 @@ fn compare(
             mu_k: MU_K,
         },
     );
-    let mut run = SlidingRun {
-        case: c.number,
-        powered,
-        duration,
-        outcome: "error".into(),
-        error: None,
-        t_end: None,
-        slides: 0,
-        first_slide_t: None,
-        first_slide_r: None,
-        time_sliding: 0.0,
-        longest_slide: 0.0,
-        max_slip_speed: 0.0,
-        work_friction: 0.0,
-        work_drive: 0.0,
-        final_spin: None,
-        rolling_final_spin: None,
-        rolling_outcome: "error".into(),
-        rolling_peak_ratio: None,
-        max_gap_cm: None,
-        gap_over_0_1cm_t: None,
-        energy_balance_error: 0.0,
-    };
+    let mut run = SlidingRun::failed(c.number, powered, duration, None);
     let mut trace = Trace {
         case: c.number,
         extended,
@@ -545,29 +553,7 @@ pub fn figures(out: &Path, c: &Computed, band: (f64, f64)) -> Result<Vec<String>
 
 /// Results where every run failed with `why` (for the report's tests).
 pub fn failed_results(why: &str) -> SlidingResults {
-    let failed = |case: usize, powered: bool, duration: f64| SlidingRun {
-        case,
-        powered,
-        duration,
-        outcome: "error".into(),
-        error: Some(why.into()),
-        t_end: None,
-        slides: 0,
-        first_slide_t: None,
-        first_slide_r: None,
-        time_sliding: 0.0,
-        longest_slide: 0.0,
-        max_slip_speed: 0.0,
-        work_friction: 0.0,
-        work_drive: 0.0,
-        final_spin: None,
-        rolling_final_spin: None,
-        rolling_outcome: "error".into(),
-        rolling_peak_ratio: None,
-        max_gap_cm: None,
-        gap_over_0_1cm_t: None,
-        energy_balance_error: 0.0,
-    };
+    let failed = |case, powered, duration| SlidingRun::failed(case, powered, duration, Some(why));
     SlidingResults {
         mu_s: MU_S,
         mu_k: MU_K,
