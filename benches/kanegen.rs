@@ -14,6 +14,22 @@ fn derive(c: &mut Criterion) {
     c.bench_function("emit_bowl", |b| b.iter(|| black_box(workload::emit_bowl())));
 }
 
+/// The build-script path (derive, CSE, emit, pretty-print) for the systems
+/// of the scaling table, with and without the state Jacobian.
+fn generation(c: &mut Criterion) {
+    let mut g = c.benchmark_group("generation");
+    g.sample_size(10);
+    for name in ["pendulum:12", "pendulum:20", "bicycle"] {
+        for jac in [false, true] {
+            let id = format!("{name}{}", if jac { "+jacobian" } else { "" });
+            g.bench_function(id, |b| {
+                b.iter(|| black_box(workload::generate_system(name, jac)))
+            });
+        }
+    }
+    g.finish();
+}
+
 fn xdot(c: &mut Criterion) {
     let states = workload::states();
     let p = TopParams::paper();
@@ -99,6 +115,6 @@ criterion_group! {
     name = benches;
     // no plots: criterion's plotters backend needs system fonts
     config = Criterion::default().without_plots();
-    targets = derive, xdot, solve3, simulate
+    targets = derive, generation, xdot, solve3, simulate
 }
 criterion_main!(benches);

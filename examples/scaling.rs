@@ -20,9 +20,13 @@
 //!   exponents over N >= --fit-from; prints the exponents as JSON.
 //! ```
 //!
-//! Times: `derive_ms`, `cse_ms`, `emit_ms` (tokens and op count),
-//! `pretty_ms` are each the minimum over the repetitions; `total_ms` is the
-//! minimum over repetitions of their sum (derive + CSE + emit + pretty).
+//! Times: `derive_ms`, `cse_ms` (the equations' lowering), `jacobian_ms`
+//! (the state Jacobian's derivation, lowering and emission), `emit_ms`
+//! (tokens and op count, without the Jacobian's), `pretty_ms` are each the
+//! minimum over the repetitions; `equations_ms` is the minimum over
+//! repetitions of derive + CSE + emit (the equations of motion, what SymPy's
+//! `KanesMethod` derives) and `total_ms` of derive + CSE + Jacobian + emit
+//! + pretty (all a build script does).
 
 use std::hint::black_box;
 use std::path::PathBuf;
@@ -108,6 +112,7 @@ fn measure(n: usize, min_reps: usize, min_secs: f64) -> Result<Value, String> {
     let opts = EmitOptions::runtime();
     let inf = f64::INFINITY;
     let (mut derive, mut cse, mut emit_ms, mut pretty, mut total) = (inf, inf, inf, inf, inf);
+    let (mut jacobian, mut equations) = (inf, inf);
     let (mut ops, mut temps, mut bytes, mut reps) = (0, 0, 0, 0);
     let start = Instant::now();
     while reps < min_reps || start.elapsed().as_secs_f64() < min_secs {
@@ -122,8 +127,10 @@ fn measure(n: usize, min_reps: usize, min_secs: f64) -> Result<Value, String> {
         derive = derive.min(d);
         cse = f64::min(cse, st.cse_ms);
         emit_ms = f64::min(emit_ms, st.emit_ms);
+        jacobian = f64::min(jacobian, st.jacobian_ms);
         pretty = f64::min(pretty, p);
-        total = f64::min(total, d + st.cse_ms + st.emit_ms + p);
+        equations = f64::min(equations, d + st.cse_ms + st.emit_ms);
+        total = f64::min(total, d + st.cse_ms + st.jacobian_ms + st.emit_ms + p);
         (ops, temps, bytes) = (st.ops, st.temporaries, text.len());
         reps += 1;
     }
@@ -131,6 +138,7 @@ fn measure(n: usize, min_reps: usize, min_secs: f64) -> Result<Value, String> {
     Ok(json!({
         "n": n, "speeds": speeds, "reps": reps,
         "derive_ms": derive, "cse_ms": cse, "emit_ms": emit_ms, "pretty_ms": pretty,
+        "jacobian_ms": jacobian, "equations_ms": equations,
         "total_ms": total, "ops": ops, "temporaries": temps, "pretty_bytes": bytes,
         "solve": if speeds <= UNROLL_MAX { "unrolled" } else { "looped" },
     }))
@@ -141,11 +149,13 @@ fn measure_all(a: &Args) -> Result<Value, String> {
     for &n in &a.ns {
         let r = measure(n, a.min_reps, a.min_secs)?;
         eprintln!(
-            "kanegen N={n}: derive {:.3} ms, cse {:.3} ms, emit {:.3} ms, pretty {:.3} ms, \
-             total {:.3} ms, ops {} ({} reps)",
+            "kanegen N={n}: derive {:.3} ms, cse {:.3} ms, emit {:.3} ms, equations {:.3} ms, \
+             jacobian {:.3} ms, pretty {:.3} ms, total {:.3} ms, ops {} ({} reps)",
             r["derive_ms"].as_f64().unwrap_or(f64::NAN),
             r["cse_ms"].as_f64().unwrap_or(f64::NAN),
             r["emit_ms"].as_f64().unwrap_or(f64::NAN),
+            r["equations_ms"].as_f64().unwrap_or(f64::NAN),
+            r["jacobian_ms"].as_f64().unwrap_or(f64::NAN),
             r["pretty_ms"].as_f64().unwrap_or(f64::NAN),
             r["total_ms"].as_f64().unwrap_or(f64::NAN),
             r["ops"],

@@ -27,6 +27,24 @@ pub fn emit_bowl() -> usize {
     kanegen_codegen::emit::generate("bowl").map_or(0, |g| g.stats.ops)
 }
 
+/// What a build script does for a built-in system (`pendulum:N`,
+/// `bicycle`, `rolling_disk`): derive, lower, emit (the Jacobian too unless
+/// `jacobian` is false) and pretty-print; returns the module's length.
+pub fn generate_system(name: &str, jacobian: bool) -> usize {
+    use kanegen_codegen::emit::{self, EmitOptions};
+    let model = match crate::systems::model(name) {
+        Ok(m) => m,
+        Err(_) => return 0,
+    };
+    let opts = EmitOptions {
+        jacobian_max_ops: if jacobian { None } else { Some(0) },
+        ..EmitOptions::runtime()
+    };
+    emit::model_module(&model, &opts).map_or(0, |(tokens, _)| {
+        emit::pretty_items(&tokens, &format!("model: {}", model.name)).len()
+    })
+}
+
 /// 64 states on the bowl, spread over the region the top visits.
 pub fn states() -> Vec<[f64; 8]> {
     (0..64)

@@ -15,11 +15,31 @@ impl Graph {
         if let Some(&d) = self.diff_memo.get(&(e, s)) {
             return d;
         }
-        let order = self.reachable(&[e]);
-        for id in order {
-            if self.diff_memo.contains_key(&(id, s)) {
+        // The nodes below `e` not yet differentiated by `s`: a memoised
+        // node's descendants are all memoised, so the walk stops there. Its
+        // scratch is sized by the walk, not by the graph: a Jacobian calls
+        // this once per output and symbol (11,424 times for the 20-link
+        // pendulum, on a graph of ~100k nodes), and a `seen` vector over
+        // the whole graph per call (`Graph::reachable`) cost more than the
+        // differentiation itself.
+        let mut todo = Vec::new();
+        let mut seen = rustc_hash::FxHashSet::default();
+        let mut stack = vec![e];
+        while let Some(id) = stack.pop() {
+            self.diff_visits += 1;
+            if self.diff_memo.contains_key(&(id, s)) || !seen.insert(id) {
                 continue;
             }
+            todo.push(id);
+            match self.node(id) {
+                Node::Add(_, t) | Node::Mul(t) => stack.extend(t.iter().map(|(c, _)| *c)),
+                Node::Call(_, a) => stack.push(*a),
+                _ => {}
+            }
+        }
+        // children have smaller ids than their parents
+        todo.sort_unstable();
+        for id in todo {
             let d = self.diff_node(id, s);
             self.diff_memo.insert((id, s), d);
         }
@@ -108,8 +128,8 @@ impl Graph {
     /// the top. The result is the same function.
     pub fn time_derivative(&mut self, e: Id, rates: &[(SymId, Id)]) -> Id {
         let order = self.reachable(&[e]);
-        let mut d: std::collections::HashMap<Id, Id> =
-            std::collections::HashMap::with_capacity(order.len());
+        let mut d: rustc_hash::FxHashMap<Id, Id> =
+            rustc_hash::FxHashMap::with_capacity_and_hasher(order.len(), Default::default());
         let zero = self.num(0.0);
         for id in order {
             let r = match self.node(id).clone() {

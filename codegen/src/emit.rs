@@ -74,7 +74,9 @@ pub struct EmitOptions {
     pub unroll_max: Option<usize>,
     /// Largest Jacobian tape (in operations) emitted as `jacobian` (`None`:
     /// [`JACOBIAN_MAX_OPS`]); a larger one is left out, and the system's
-    /// `jacobian` then reports none (the tape has it).
+    /// `jacobian` then reports none (the tape has it). `Some(0)`: no
+    /// Jacobian at all, not even derived (it costs several times the
+    /// equations' own lowering: `Stats::jacobian_ms`).
     pub jacobian_max_ops: Option<usize>,
 }
 
@@ -577,6 +579,9 @@ pub struct ModelCode {
     /// The `xdot` function written out loop-free whatever the size (what
     /// [`count_ops`] counts: the operations `xdot` performs).
     pub xdot_unrolled: TokenStream,
+    /// Time spent writing the `jacobian` function, ms (part of
+    /// [`Stats::jacobian_ms`], not of [`Stats::emit_ms`]).
+    pub jacobian_ms: f64,
 }
 
 fn array_type(n: usize) -> TokenStream {
@@ -698,11 +703,14 @@ pub fn emit_model(model: &Model, tapes: &ModelTapes, opts: &EmitOptions) -> Mode
             pub fn #id(#sig) -> #ot { #(#bs)* [#(#bo),*] }
         });
     }
+    let tj = std::time::Instant::now();
     let jac = emitted_jacobian(tapes, opts).map(|jt| jacobian_fn(jt, &names, &binds, &sig, opts));
+    let jacobian_ms = tj.elapsed().as_secs_f64() * 1e3;
     let consts = model_consts(model);
     ModelCode {
         items: quote! { #consts #xdot_fn #mass #forcing #jac #(#outs)* },
         xdot_unrolled,
+        jacobian_ms,
     }
 }
 
@@ -967,8 +975,10 @@ pub fn system_impl(
 /// `kanegen_runtime::System` impl.
 pub fn model_module(model: &Model, opts: &EmitOptions) -> Result<(TokenStream, Stats), TapeError> {
     let t1 = std::time::Instant::now();
-    let tapes = model.tapes_with_jacobian()?;
+    let mut tapes = model.tapes()?;
     let cse_ms = t1.elapsed().as_secs_f64() * 1e3;
+    let (tj, derive_jacobian_ms) = timed_jacobian(model, opts)?;
+    tapes.jacobian = tj;
     let t2 = std::time::Instant::now();
     let code = emit_model(model, &tapes, opts);
     let ty = Ident::new(&camel_case(&model.name), Span::call_site());
@@ -995,17 +1005,33 @@ pub fn model_module(model: &Model, opts: &EmitOptions) -> Result<(TokenStream, S
         #imp
     };
     let (ops, temporaries) = count_ops(&code.xdot_unrolled);
-    let emit_ms = t2.elapsed().as_secs_f64() * 1e3;
+    let emit_ms = t2.elapsed().as_secs_f64() * 1e3 - code.jacobian_ms;
     Ok((
         tokens,
         Stats {
             derive_ms: 0.0,
             cse_ms,
             emit_ms,
+            jacobian_ms: derive_jacobian_ms + code.jacobian_ms,
             ops,
             temporaries,
         },
     ))
+}
+
+/// The state Jacobian's tape for emission, and the time its derivation and
+/// lowering took (ms). `jacobian_max_ops: Some(0)` asks for no Jacobian:
+/// none is derived.
+fn timed_jacobian(
+    model: &Model,
+    opts: &EmitOptions,
+) -> Result<(Option<crate::jacobian::JacobianTape>, f64), TapeError> {
+    if opts.jacobian_max_ops == Some(0) {
+        return Ok((None, 0.0));
+    }
+    let t = std::time::Instant::now();
+    let jt = JacobianTape::state(model)?;
+    Ok((Some(jt), t.elapsed().as_secs_f64() * 1e3))
 }
 
 /// `pendulum_3` → `Pendulum3`.
@@ -1078,10 +1104,15 @@ impl Config {
 pub struct Stats {
     /// Kane derivation (and, for the top, surface binding), ms.
     pub derive_ms: f64,
-    /// Lowering with CSE, ms.
+    /// Lowering of the equations (and outputs) with CSE, ms.
     pub cse_ms: f64,
-    /// Token generation (and pretty-printing where it applies), ms.
+    /// Token generation of everything but `jacobian` (and pretty-printing
+    /// where it applies), ms.
     pub emit_ms: f64,
+    /// The state Jacobian ∂ẋ/∂x: its symbolic derivation, lowering and the
+    /// writing of `jacobian`, ms. A product beside the equations of motion
+    /// (what SymPy's `KanesMethod` derives), so timed on its own.
+    pub jacobian_ms: f64,
     /// Operations in the emitted `xdot`, the solve included.
     pub ops: usize,
     /// `let` temporaries `tN` in the emitted `xdot`.
@@ -1157,10 +1188,12 @@ fn generate_from(
 
     let t1 = std::time::Instant::now();
     let model_err = ModelError::from;
-    let tapes = model.tapes_with_jacobian().map_err(model_err)?;
+    let mut tapes = model.tapes().map_err(model_err)?;
     let surface =
         Tape::build(&model.graph, &model.tape_inputs(), &out.surface).map_err(model_err)?;
     let cse_ms = t1.elapsed().as_secs_f64() * 1e3;
+    let (tj, derive_jacobian_ms) = timed_jacobian(&model, opts).map_err(model_err)?;
+    tapes.jacobian = tj;
 
     let t2 = std::time::Instant::now();
     let code = emit_model(&model, &tapes, opts);
@@ -1178,7 +1211,7 @@ fn generate_from(
         pub fn surface(x: f64, y: f64) -> [f64; 6] { #(#ss)* [#(#so),*] }
     };
     let (ops, temporaries) = count_ops(&code.xdot_unrolled);
-    let emit_ms = t2.elapsed().as_secs_f64() * 1e3;
+    let emit_ms = t2.elapsed().as_secs_f64() * 1e3 - code.jacobian_ms;
     let jacobian = emitted_jacobian(&tapes, opts).is_some();
     Ok(Generated {
         tokens,
@@ -1188,6 +1221,7 @@ fn generate_from(
             derive_ms,
             cse_ms,
             emit_ms,
+            jacobian_ms: derive_jacobian_ms + code.jacobian_ms,
             ops,
             temporaries,
         },

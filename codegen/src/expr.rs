@@ -30,7 +30,11 @@
 //! assert_eq!(g.sub(xy, yx), g.num(0.0));
 //! ```
 
-use std::collections::HashMap;
+// Fx hashing (rustc-hash) for the interning and memo tables: their keys
+// are small integers and short node slices, for which SipHash was a fifth of
+// the Jacobian's generation time; none of these maps is ever iterated to
+// order an output.
+use rustc_hash::FxHashMap as HashMap;
 
 /// Index of a node in a [`Graph`]. Smaller ids were inserted earlier.
 #[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Debug)]
@@ -143,6 +147,9 @@ pub struct Graph {
     symbols: Vec<Symbol>,
     symbol_lookup: HashMap<String, SymId>,
     pub(crate) diff_memo: HashMap<(Id, SymId), Id>,
+    /// Nodes the differentiation has looked at (memo hits included): a
+    /// deterministic measure of its work, for tests ([`Graph::diff_work`]).
+    pub(crate) diff_visits: u64,
 }
 
 impl Graph {
@@ -164,6 +171,12 @@ impl Graph {
     /// The node behind an id.
     pub fn node(&self, id: Id) -> &Node {
         &self.nodes[id.index()]
+    }
+
+    /// Nodes looked at by [`Graph::diff`] so far, memoised ones included:
+    /// its work, deterministic, for tests of its growth.
+    pub fn diff_work(&self) -> u64 {
+        self.diff_visits
     }
 
     /// Number of symbols.
@@ -513,7 +526,8 @@ impl Graph {
     /// the DAG: shared subexpressions are rebuilt once).
     pub fn substitute(&mut self, roots: &[Id], map: &[(SymId, Id)]) -> Vec<Id> {
         let order = self.reachable(roots);
-        let mut new: HashMap<Id, Id> = HashMap::with_capacity(order.len());
+        let mut new: HashMap<Id, Id> =
+            HashMap::with_capacity_and_hasher(order.len(), Default::default());
         for &id in &order {
             let n = self.node(id).clone();
             let r = match n {
@@ -541,7 +555,8 @@ impl Graph {
     /// Symbols beyond `env`'s length evaluate to NaN.
     pub fn eval(&self, roots: &[Id], env: &[f64]) -> Vec<f64> {
         let order = self.reachable(roots);
-        let mut val: HashMap<Id, f64> = HashMap::with_capacity(order.len());
+        let mut val: HashMap<Id, f64> =
+            HashMap::with_capacity_and_hasher(order.len(), Default::default());
         for &id in &order {
             let v = match self.node(id) {
                 Node::Num(n) => n.get(),

@@ -19,7 +19,7 @@
 //! q3, q4, u3, u4 and the slopes hx, hy; kept the curvatures hxx, hxy, hyy
 //! and the spin u5, renamed `w` (ω).
 
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 
 use crate::expr::{Graph, Id, Node, SymId};
 use crate::kane::{KaneError, solve_linear};
@@ -236,7 +236,8 @@ const MAX_EXPANDED_POWER: f64 = 12.0;
 /// cancelled between numerator and denominator.
 pub fn expand(g: &mut Graph, roots: &[Id]) -> Vec<Id> {
     let order = g.reachable(roots);
-    let mut memo: HashMap<Id, Id> = HashMap::with_capacity(order.len());
+    let mut memo: HashMap<Id, Id> =
+        HashMap::with_capacity_and_hasher(order.len(), Default::default());
     for id in order {
         let r = match g.node(id).clone() {
             Node::Num(_) | Node::Sym(_) => id,

@@ -265,8 +265,8 @@ pub const MAX_CALL_DEPTH: usize = 64;
 /// DAG, children before parents, no recursion).
 fn check_call_depth(g: &Graph, h: Id, e: &Expr) -> syn::Result<Id> {
     let order = g.reachable(&[h]);
-    let mut depth: std::collections::HashMap<Id, usize> =
-        std::collections::HashMap::with_capacity(order.len());
+    let mut depth: rustc_hash::FxHashMap<Id, usize> =
+        rustc_hash::FxHashMap::with_capacity_and_hasher(order.len(), Default::default());
     let mut deepest = 0;
     for id in order {
         let below = g

@@ -38,8 +38,7 @@
 //! ([`crate::emit`]) prints a tape as Rust; [`Tape::eval`] interprets it, so
 //! equations derived at run time are evaluated without compiling anything.
 
-use std::collections::{BTreeMap, BTreeSet, BinaryHeap, HashMap};
-use std::hash::{BuildHasherDefault, Hasher};
+use std::collections::{BTreeMap, BTreeSet, BinaryHeap};
 
 use crate::expr::{Func, Graph, Id, Node, Num, SymId};
 
@@ -170,43 +169,10 @@ pub struct Tape {
     pub outputs: Vec<u32>,
 }
 
-/// A fast hasher for the lowering's private tables (the Fx hash of rustc):
-/// their keys are small integers, none is iterated to order any output.
-#[derive(Default, Clone, Copy)]
-struct FxHasher(u64);
-
-impl FxHasher {
-    fn add(&mut self, w: u64) {
-        self.0 = (self.0.rotate_left(5) ^ w).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
-    }
-}
-
-impl Hasher for FxHasher {
-    fn write(&mut self, bytes: &[u8]) {
-        for c in bytes.chunks(8) {
-            let mut b = [0u8; 8];
-            b[..c.len()].copy_from_slice(c);
-            self.add(u64::from_le_bytes(b));
-        }
-    }
-    fn write_u8(&mut self, i: u8) {
-        self.add(i.into());
-    }
-    fn write_u32(&mut self, i: u32) {
-        self.add(i.into());
-    }
-    fn write_u64(&mut self, i: u64) {
-        self.add(i);
-    }
-    fn write_usize(&mut self, i: usize) {
-        self.add(i as u64);
-    }
-    fn finish(&self) -> u64 {
-        self.0
-    }
-}
-
-type FxMap<K, V> = HashMap<K, V, BuildHasherDefault<FxHasher>>;
+/// The lowering's private tables hash with Fx (rustc-hash): their keys are
+/// small integers; none is iterated to order any output (counts go through
+/// ordered sets and heaps first).
+type FxMap<K, V> = rustc_hash::FxHashMap<K, V>;
 
 /// Registers of instructions are numbered after inputs and constants; while
 /// building we do not know how many constants there will be, so instruction

@@ -43,8 +43,19 @@ pub fn run(a: &Args) -> Result<(), CliError> {
             s.derive_ms = s.derive_ms.min(g.stats.derive_ms);
             s.cse_ms = s.cse_ms.min(g.stats.cse_ms);
             s.emit_ms = s.emit_ms.min(g.stats.emit_ms);
+            s.jacobian_ms = s.jacobian_ms.min(g.stats.jacobian_ms);
         }
     }
+    // the build-script path of the scaling table's largest pendulum and of
+    // the bicycle (derive, CSE, emit, pretty-print), without and with the
+    // Jacobian, best of 5
+    let gen_ms = |name: &str, jac: bool| best(5, || workload::generate_system(name, jac)) * 1e3;
+    let gen12 = gen_ms("pendulum:12", false);
+    let gen12j = gen_ms("pendulum:12", true);
+    let gen20 = gen_ms("pendulum:20", false);
+    let gen20j = gen_ms("pendulum:20", true);
+    let genb = gen_ms("bicycle", false);
+    let genbj = gen_ms("bicycle", true);
     let states = workload::states();
     let p = TopParams::paper();
     let tape = TapeTop::new("bowl").map_err(|e| CliError(e.to_string()))?;
@@ -75,6 +86,13 @@ pub fn run(a: &Args) -> Result<(), CliError> {
         "derive_ms": s.derive_ms,
         "cse_ms": s.cse_ms,
         "emit_ms": s.emit_ms,
+        "jacobian_ms": s.jacobian_ms,
+        "generate_pendulum12_ms": gen12,
+        "generate_pendulum12_jacobian_ms": gen12j,
+        "generate_pendulum20_ms": gen20,
+        "generate_pendulum20_jacobian_ms": gen20j,
+        "generate_bicycle_ms": genb,
+        "generate_bicycle_jacobian_ms": genbj,
         "ops": s.ops,
         "temporaries": s.temporaries,
         "xdot_ns": xdot_ns,

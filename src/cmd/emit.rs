@@ -35,6 +35,7 @@ pub fn run(a: &Args) -> Result<(), CliError> {
                 "derive_ms": derive_ms,
                 "cse_ms": s.cse_ms,
                 "emit_ms": s.emit_ms,
+                "jacobian_ms": s.jacobian_ms,
                 "ops": s.ops,
                 "temporaries": s.temporaries,
             });
@@ -55,6 +56,7 @@ pub fn run(a: &Args) -> Result<(), CliError> {
             "derive_ms": s.derive_ms,
             "cse_ms": s.cse_ms,
             "emit_ms": s.emit_ms,
+            "jacobian_ms": s.jacobian_ms,
             "ops": s.ops,
             "temporaries": s.temporaries,
         });
