@@ -400,8 +400,11 @@ fn minus_products(base: &Entry, products: &[(Entry, Entry)]) -> Entry {
 /// `e_ij = a_ij − Σ_{k<j} l_ik e_jk`, `d_j = a_jj − Σ_{k<j} l_jk e_jk`,
 /// `l_ij = e_ij / d_j` (by the reciprocal), forward `y_i = f_i − Σ l_ik y_k`,
 /// back `w_i = y_i / d_i − Σ_{k>i} l_ki w_k`; the last pivot divides, and
-/// adding `0 · √min(d)` makes every result NaN unless all pivots are
-/// positive (M positive definite).
+/// adding `0 / √min(d)` makes every result NaN unless all pivots are
+/// positive (M positive definite): NaN for a negative pivot (the root) and
+/// for a zero one (0 / 0), as the tape's Cholesky refuses both. (It was
+/// `0 · √min(d)`, which let a zero pivot through: a speed that carries no
+/// inertia gave finite, meaningless accelerations.)
 fn unrolled_ldlt(upper: &[Vec<Entry>], f: &[Entry]) -> (Vec<TokenStream>, Vec<TokenStream>) {
     let n = f.len();
     let mut st = Vec::new();
@@ -460,7 +463,7 @@ fn unrolled_ldlt(upper: &[Vec<Entry>], f: &[Entry]) -> (Vec<TokenStream>, Vec<To
     for dk in &d[1..] {
         min_chain = quote!(#min_chain.min(#dk));
     }
-    st.push(quote!(let #last = #dl + 0.0 * #min_chain.sqrt();));
+    st.push(quote!(let #last = #dl + 0.0 / #min_chain.sqrt();));
     // forward
     let mut y: Vec<Entry> = Vec::new();
     for i in 0..n {
@@ -476,7 +479,9 @@ fn unrolled_ldlt(upper: &[Vec<Entry>], f: &[Entry]) -> (Vec<TokenStream>, Vec<To
         };
         y.push(yi);
     }
-    // back
+    // back; a w_i that does not depend on the last pivot (which carries
+    // the NaN guard), where M's structure decouples it, gets the guard
+    // added: `+ 0 · d_last`
     let mut w: Vec<Entry> = vec![Entry::Zero; n];
     for i in (0..n).rev() {
         let scaled = match &y[i] {
@@ -491,8 +496,12 @@ fn unrolled_ldlt(upper: &[Vec<Entry>], f: &[Entry]) -> (Vec<TokenStream>, Vec<To
             .map(|k| (l[k][i].clone(), w[k].clone()))
             .collect();
         let id = name(format!("w{i}"));
+        // w_(n-1) divides by the last pivot; every later one is guarded
+        // once written, so w_i is if some l_ki is not zero
+        let guarded = i + 1 == n || (i + 1..n).any(|k| matches!(l[k][i], Entry::Code(_)));
         let wi = match minus_products(&scaled, &prods) {
-            Entry::Code(c) => c,
+            Entry::Code(c) if guarded => c,
+            Entry::Code(c) => quote!(#c + 0.0 * #last),
             // a zero solution component still carries the NaN guard
             Entry::Zero => quote!(0.0 * #last),
         };
@@ -554,7 +563,7 @@ fn looped_ldlt(upper: &[Vec<Entry>], f: &[Entry]) -> (Vec<TokenStream>, Vec<Toke
                 b[i] -= l[i][k] * b[k];
             }
         }
-        let guard = 0.0 * min_d.sqrt();
+        let guard = 0.0 / min_d.sqrt();
         for i in (0..#nl).rev() {
             let mut w = b[i] / dd[i] + guard;
             for k in i + 1..#nl {

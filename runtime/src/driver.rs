@@ -442,6 +442,15 @@ impl<'a, const N: usize, S: System<N> + ?Sized> SystemRun<'a, N, S> {
         }
     }
 
+    /// Whether the mass matrix at (t, x) is positive definite: only asked
+    /// once a derivative came out not finite, to name the cause.
+    fn mass_matrix_positive_definite(&self, t: f64, x: &[f64; N]) -> bool {
+        let mut buf = [0.0; MAX_INPUTS];
+        let n = self.n_inputs().min(MAX_INPUTS);
+        let inp = self.inputs_at(t, x, &mut buf, n);
+        crate::system::mass_matrix_positive_definite(self.system, x, &self.params, inp)
+    }
+
     fn check(&self) -> Result<(), DriveError> {
         let info = &self.info;
         if self.params.len() != info.params.len() {
@@ -480,8 +489,10 @@ impl<const N: usize, S: System<N> + ?Sized> Problem<N> for SystemRun<'_, N, S> {
             Ok(xd)
         } else if !x.iter().all(|v| v.is_finite()) {
             Err("the state is not finite".into())
+        } else if !self.mass_matrix_positive_definite(t, x) {
+            Err("the mass matrix is not positive definite".into())
         } else {
-            Err("the state derivative is not finite (is the mass matrix positive definite?)".into())
+            Err("the state derivative is not finite".into())
         }
     }
     fn events(&self, _mode: ()) -> Vec<EventDef<usize>> {

@@ -184,6 +184,27 @@ pub fn copy_into(dst: &mut [f64], src: &[f64]) {
     }
 }
 
+/// Whether `s`'s mass matrix at `(x, p, inp)` is positive definite (all
+/// Cholesky pivots positive and finite, the test the tape's solve and the
+/// emitted LDLᵀ's guard apply): to name the cause when `xdot` came out NaN.
+/// Allocates; not for a hot path.
+pub fn mass_matrix_positive_definite<const N: usize, S: System<N> + ?Sized>(
+    s: &S,
+    x: &[f64; N],
+    p: &[f64],
+    inp: &[f64],
+) -> bool {
+    let nu = s.info().n_speeds();
+    let mut m = vec![f64::NAN; nu * nu];
+    s.mass_matrix(x, p, inp, &mut m);
+    let m = &m;
+    let mut packed: Vec<f64> = (0..nu)
+        .flat_map(|r| (r..nu).map(move |c| m[r * nu + c]))
+        .collect();
+    let mut b = vec![0.0; nu];
+    kanegen_codegen::linalg::cholesky_solve_in_place(nu, &mut packed, &mut b)
+}
+
 /// Any mechanical system with `N` states. See the module documentation.
 ///
 /// `p` and `inp` must have the lengths [`SystemInfo`] gives; the driver

@@ -114,8 +114,15 @@ fn xdot_lines<const N: usize>(
         let xd = s.xdot(&x, &vals.params, &vals.inputs);
         if xd.iter().all(|v| v.is_finite()) {
             Ok(xd.to_vec())
+        } else if !kanegen_runtime::system::mass_matrix_positive_definite(
+            s,
+            &x,
+            &vals.params,
+            &vals.inputs,
+        ) {
+            Err("the mass matrix is not positive definite".into())
         } else {
-            Err("the state derivative is not finite (is the mass matrix positive definite?)".into())
+            Err("the state derivative is not finite".into())
         }
     })
 }

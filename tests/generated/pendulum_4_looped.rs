@@ -158,7 +158,7 @@ pub fn xdot(x: &[f64; 10], p: &[f64; 10], inp: &[f64; 1]) -> [f64; 10] {
             b[i] -= l[i][k] * b[k];
         }
     }
-    let guard = 0.0 * min_d.sqrt();
+    let guard = 0.0 / min_d.sqrt();
     for i in (0..5).rev() {
         let mut w = b[i] / dd[i] + guard;
         for k in i + 1..5 {
