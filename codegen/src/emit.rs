@@ -312,6 +312,8 @@ fn is_local_name(s: &str) -> bool {
 /// The Rust name a state, parameter or input is bound to in emitted code:
 /// its own name where that is a usable identifier, else `in_<k>`.
 fn binding_name(name: &str, k: usize, taken: &mut std::collections::BTreeSet<String>) -> Ident {
+    // `taken` starts with the module's own items (its consts and struct): a
+    // `let N = p[0];` would be a pattern against the const N
     let usable =
         syn::parse_str::<Ident>(name).is_ok() && !is_local_name(name) && !taken.contains(name);
     let s = if usable {
@@ -326,7 +328,11 @@ fn binding_name(name: &str, k: usize, taken: &mut std::collections::BTreeSet<Str
 /// Input names and their bindings for a model's functions: the state from
 /// `x`, the parameters from `p`, the inputs from `inp`.
 fn model_inputs(model: &Model) -> (Vec<Ident>, Vec<TokenStream>) {
-    let mut taken = std::collections::BTreeSet::new();
+    let mut taken: std::collections::BTreeSet<String> = crate::model::MODULE_CONSTS
+        .iter()
+        .map(|s| s.to_string())
+        .chain([camel_case(&model.name)])
+        .collect();
     let mut names = Vec::new();
     let mut binds = Vec::new();
     let groups: [(Vec<String>, TokenStream); 3] = [

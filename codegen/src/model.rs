@@ -173,10 +173,12 @@ pub struct ModelBuilder {
 }
 
 /// Names used by the emitted code itself.
-const RESERVED: [&str; 12] = [
+const RESERVED: [&str; 14] = [
     "xdot",
     "mass_matrix",
     "forcing",
+    "jacobian",
+    "surface",
     "info",
     "output",
     "x",
@@ -187,6 +189,28 @@ const RESERVED: [&str; 12] = [
     "NU",
     "NP",
 ];
+
+/// The items of an emitted module besides its functions: a model's unit
+/// struct ([`crate::emit::camel_case`] of its name) must differ from these,
+/// and the emitter binds no state, parameter or input to these names.
+pub const MODULE_CONSTS: [&str; 12] = [
+    "NAME", "DOC", "N", "NQ", "NU", "NP", "NI", "NO", "STATE", "PARAMS", "INPUTS", "OUTPUTS",
+];
+
+/// Whether the model name's struct (CamelCase) is a usable, distinct item.
+fn struct_name_usable(name: &str) -> Result<(), &'static str> {
+    let s = crate::emit::camel_case(name);
+    if s.is_empty() || !s.starts_with(|c: char| c.is_ascii_alphabetic()) {
+        return Err("its CamelCase struct name would not start with a letter");
+    }
+    if syn::parse_str::<syn::Ident>(&s).is_err() {
+        return Err("its CamelCase struct name is a Rust keyword");
+    }
+    if MODULE_CONSTS.contains(&s.as_str()) {
+        return Err("its CamelCase struct name is one of the emitted module's consts");
+    }
+    Ok(())
+}
 
 fn is_identifier(s: &str) -> bool {
     let mut c = s.chars();
@@ -355,6 +379,12 @@ impl ModelBuilder {
                 name: name.into(),
                 what: "a model",
                 why: "expected a snake-case Rust identifier",
+            })
+        } else if let Err(why) = struct_name_usable(name) {
+            Some(BuildError::BadName {
+                name: name.into(),
+                what: "a model",
+                why,
             })
         } else if n_coordinates > state.len() || kinematics.len() != n_coordinates {
             Some(BuildError::Shape(format!(
