@@ -81,7 +81,8 @@ for r in k["rows"]:
                      sympy_derive_s=sd,
                      sympy_cse_s=s["cse_s"][i] if i is not None else None,
                      sympy_cse_ops=s["cse_ops"][i] if i is not None else None,
-                     ratio_sympy_derive_over_kanegen_total=(sd * 1e3 / r["total_ms"]) if sd else None))
+                     ratio_sympy_derive_over_kanegen_total=(sd * 1e3 / r["total_ms"]) if sd else None,
+                     ratio_sympy_derive_over_kanegen_equations=(sd * 1e3 / r["equations_ms"]) if sd else None))
 merged = dict(date=date, revision=rev, nproc=int(nproc), cpu=cpu, rows=rows,
               exponents=fit["exponents"], fit_from=fit["fit_from"],
               kanegen=k, sympy=s)
@@ -89,15 +90,18 @@ json.dump(merged, open(out, "w"), indent=1)
 
 def f(v, nd):
     return "n/a" if v is None else ("%%.%df" % nd) % v
-print("| N | speeds | kanegen derive ms | kanegen CSE ms | kanegen emit ms | kanegen pretty-print ms "
+print("| N | speeds | kanegen derive ms | kanegen CSE ms | kanegen emit ms | kanegen equations ms "
+      "(derive + CSE + emit) | kanegen Jacobian ms | kanegen pretty-print ms "
       "| kanegen total ms | kanegen xdot ops (solve incl.) | of which solve | SymPy derive s | SymPy CSE s "
-      "| SymPy cse ops (M, f; no solve) | SymPy derive / kanegen total |")
-print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+      "| SymPy cse ops (M, f; no solve) | SymPy derive / kanegen equations | SymPy derive / kanegen total |")
+print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
 for r in rows:
-    print("| %d | %d | %s | %s | %s | %s | %s | %d | %d | %s | %s | %s | %s |" % (
+    print("| %d | %d | %s | %s | %s | %s | %s | %s | %s | %d | %d | %s | %s | %s | %s | %s |" % (
         r["n"], r["speeds"], f(r["derive_ms"], 3), f(r["cse_ms"], 3), f(r["emit_ms"], 3),
+        f(r["equations_ms"], 3), f(r["jacobian_ms"], 3),
         f(r["pretty_ms"], 3), f(r["total_ms"], 3), r["ops"], r["solve_ops"], f(r["sympy_derive_s"], 3),
         f(r["sympy_cse_s"], 3), "n/a" if r["sympy_cse_ops"] is None else "%d" % r["sympy_cse_ops"],
+        f(r["ratio_sympy_derive_over_kanegen_equations"], 0),
         f(r["ratio_sympy_derive_over_kanegen_total"], 0)))
 e = fit["exponents"]
 
@@ -119,6 +123,8 @@ print("| quantity | exponent |")
 print("|---|---:|")
 for key, name in [("kanegen_derive_ms", "kanegen derive"), ("kanegen_cse_ms", "kanegen CSE"),
                   ("kanegen_emit_ms", "kanegen emit (tokens + op count)"),
+                  ("kanegen_equations_ms", "kanegen equations (derive + CSE + emit)"),
+                  ("kanegen_jacobian_ms", "kanegen Jacobian"),
                   ("kanegen_pretty_ms", "kanegen pretty-print"),
                   ("kanegen_total_ms", "kanegen total"), ("kanegen_ops", "kanegen xdot ops"),
                   ("kanegen_ops_without_solve", "kanegen xdot ops minus the solve"),

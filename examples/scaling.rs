@@ -206,13 +206,19 @@ fn sympy_series(s: &Value, key: &str, scale: f64) -> Vec<(f64, f64)> {
 
 fn draw(a: &Args, k: &Value, s: &Value) -> Result<Value, String> {
     let k_total = kanegen_series(k, "total_ms");
+    let k_eq = kanegen_series(k, "equations_ms");
     let s_derive = sympy_series(s, "derive_s", 1e3);
     let k_ops = kanegen_series(k, "ops");
     let s_ops = sympy_series(s, "cse_ops", 1.0);
     let time = [
         Series {
-            label: "kanegen derive + CSE + emit + pretty-print",
+            label: "kanegen all a build script does (with the Jacobian and pretty-print)",
             points: &k_total,
+            kind: SeriesKind::Line,
+        },
+        Series {
+            label: "kanegen equations of motion (derive + CSE + emit)",
+            points: &k_eq,
             kind: SeriesKind::Line,
         },
         Series {
@@ -259,6 +265,8 @@ fn draw(a: &Args, k: &Value, s: &Value) -> Result<Value, String> {
         "derive_ms",
         "cse_ms",
         "emit_ms",
+        "equations_ms",
+        "jacobian_ms",
         "pretty_ms",
         "total_ms",
         "ops",

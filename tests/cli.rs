@@ -223,6 +223,18 @@ fn bad_input_exits_2_with_one_clear_line() {
             "",
             "--lyapunov",
         ),
+        // more than the estimator's 1e8 segments: refused before any run
+        (
+            &[
+                "paper",
+                "--lyapunov",
+                "1e12",
+                "--out",
+                &dir.join("p").display().to_string(),
+            ],
+            "",
+            "more than the estimator's",
+        ),
         (&["bogus"], "", "unrecognized subcommand"),
         // class 1: input deep or long enough to overflow a recursive parser
         (&["xdot", "--surface", &deep_parens], "", "levels deep"),

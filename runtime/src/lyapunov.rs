@@ -12,6 +12,10 @@
 
 use crate::system::System;
 
+/// Most segments (renormalizations) a two-trajectory estimate runs: its
+/// history keeps one point per segment.
+pub const MAX_SEGMENTS: f64 = 1e8;
+
 /// How to compute the exponents.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LyapunovConfig {
@@ -392,8 +396,11 @@ pub fn two_trajectory<const N: usize, E: std::fmt::Display>(
         ));
     }
     let n = (cfg.duration / cfg.segment).round().max(1.0);
-    if n > 1e8 {
-        return Err(TwoTrajectoryError::Config("more than 1e8 segments".into()));
+    if n > MAX_SEGMENTS {
+        return Err(TwoTrajectoryError::Config(format!(
+            "{n:e} segments of {} s asked, at most {MAX_SEGMENTS:e}",
+            cfg.segment
+        )));
     }
     let n = n as usize;
     let d0 = cfg.separation;

@@ -725,6 +725,18 @@ pub fn run(a: &Args) -> Result<(), CliError> {
             "expected a positive number of seconds",
         ));
     }
+    let most = lyapunov::SEGMENT * kanegen_runtime::lyapunov::MAX_SEGMENTS;
+    if a.lyapunov > most {
+        return Err(CliError::arg(
+            "--lyapunov",
+            format!(
+                "{} s is more than the estimator's {most:e} s ({:e} segments of {} s)",
+                a.lyapunov,
+                kanegen_runtime::lyapunov::MAX_SEGMENTS,
+                lyapunov::SEGMENT
+            ),
+        ));
+    }
     let out_s = a.out.to_string_lossy();
     if out_s.is_empty() || out_s == "-" || out_s.starts_with("--") {
         return Err(CliError::arg(
@@ -939,6 +951,17 @@ pub fn run(a: &Args) -> Result<(), CliError> {
     // report as an error, and the command says so: exit status 2
     let all: Vec<&RunSummary> = results.runs.iter().chain(&results.extended).collect();
     let failed: Vec<&&RunSummary> = all.iter().filter(|r| r.outcome == Outcome::Error).collect();
+    let estimates = &results.lyapunov.runs;
+    if !estimates.is_empty()
+        && estimates
+            .iter()
+            .all(|r| r.verdict == lyapunov::Verdict::Failed)
+    {
+        return Err(CliError(format!(
+            "no Lyapunov exponent could be estimated (the first: {}); report.md and results.json record it",
+            estimates[0].stopped.as_deref().unwrap_or("error")
+        )));
+    }
     if let Some(first) = failed.first() {
         return Err(CliError(format!(
             "{} of {} runs failed (the first, Case {}{}: {}); report.md and results.json record them",

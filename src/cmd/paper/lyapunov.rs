@@ -28,7 +28,7 @@ const DIRECTION: [f64; 8] = [0.3, -0.5, 0.2, 0.4, -0.1, 0.35, -0.45, 0.3];
 /// Separation after each renormalization.
 const SEPARATION: f64 = 1e-6;
 /// Time between renormalizations, s.
-const SEGMENT: f64 = 0.1;
+pub const SEGMENT: f64 = 0.1;
 /// Time before the averages start, s.
 const TRANSIENT: f64 = 1.0;
 /// DOP853 tolerances of both trajectories.
@@ -51,8 +51,12 @@ pub enum Verdict {
     ExponentialGrowth,
     /// Neither.
     Undecided,
-    /// The run stopped (a fall) before 30 s of averaging, or failed.
+    /// Less than 30 s of averaging: the run stopped (a fall) before, or the
+    /// span asked (`--lyapunov`) is shorter. No verdict is given from so
+    /// short a span.
     TooShort,
+    /// The estimate could not be computed (its error is in `stopped`).
+    Failed,
 }
 
 impl Verdict {
@@ -62,6 +66,7 @@ impl Verdict {
             Verdict::ExponentialGrowth => "levels off: exponential growth",
             Verdict::Undecided => "undecided",
             Verdict::TooShort => "too short to say",
+            Verdict::Failed => "failed",
         }
     }
 }
@@ -158,6 +163,7 @@ pub fn summarize(
         Ok(l) => l,
         Err(e) => {
             run.stopped = Some(e.clone());
+            run.verdict = Verdict::Failed;
             return run;
         }
     };
@@ -175,7 +181,8 @@ pub fn summarize(
     run.growth_rate = fit.map(|f| f.growth_rate).filter(|g| g.is_finite());
     run.loglog_slope = fit.and_then(|f| f.loglog_slope).filter(|k| k.is_finite());
     run.verdict = match (run.exponent, run.growth_rate, run.loglog_slope) {
-        _ if l.span < SHORTEST.min(duration) - 1e-9 => Verdict::TooShort,
+        // a verdict needs SHORTEST s of averaging, whatever span was asked
+        _ if l.span < SHORTEST - 1e-9 => Verdict::TooShort,
         (Some(e), Some(g), Some(k)) if e > 0.0 && g >= 0.7 * e && k > -0.3 => {
             Verdict::ExponentialGrowth
         }
@@ -354,11 +361,17 @@ fn answer(l: &LyapunovSection) -> String {
     let long: Vec<&LyapunovRun> = powered
         .iter()
         .copied()
-        .filter(|r| r.verdict != Verdict::TooShort)
+        .filter(|r| !matches!(r.verdict, Verdict::TooShort | Verdict::Failed))
         .collect();
+    let failed = of(true, Verdict::Failed);
     let regular = of(true, Verdict::NoExponentialGrowth);
     let chaotic = of(true, Verdict::ExponentialGrowth);
-    let short = of(true, Verdict::TooShort);
+    // runs that stopped (fell) before a verdict's span; a short span asked
+    // is said above
+    let short: Vec<&LyapunovRun> = of(true, Verdict::TooShort)
+        .into_iter()
+        .filter(|r| r.stopped.is_some())
+        .collect();
     let span = long.iter().map(|r| r.span).fold(f64::INFINITY, f64::min);
     let bound = long.iter().filter_map(|r| r.exponent).fold(0.0, f64::max);
     let flat = long
@@ -409,12 +422,28 @@ fn answer(l: &LyapunovSection) -> String {
                 .collect::<Vec<_>>()
                 .join(", "),
         );
+    } else if long.is_empty() && failed.len() == powered.len() {
+        a.push_str("Not decided: no powered estimate could be computed (see the ended column).");
+    } else if long.is_empty() && l.duration < SHORTEST {
+        let _ = write!(
+            a,
+            "Not decided: a verdict needs at least {SHORTEST:.0} s of averaging, and {} s was asked (`--lyapunov`).",
+            l.duration
+        );
     } else if long.is_empty() {
         a.push_str("Not decided: no powered run lasted long enough.");
     } else {
         let _ = write!(
             a,
             "Not decided over {span:.0} s: the powered estimates neither fall like 1/t throughout nor level off (see the convergence column); a longer `--lyapunov` span is needed."
+        );
+    }
+    if !failed.is_empty() && failed.len() < powered.len() {
+        let _ = write!(
+            a,
+            " Powered Case{} {} failed (see the ended column).",
+            if failed.len() > 1 { "s" } else { "" },
+            list(&failed),
         );
     }
     if !short.is_empty() {
@@ -444,7 +473,7 @@ fn answer(l: &LyapunovSection) -> String {
     let unp: Vec<&LyapunovRun> = l
         .runs
         .iter()
-        .filter(|r| !r.powered && r.verdict != Verdict::TooShort)
+        .filter(|r| !r.powered && !matches!(r.verdict, Verdict::TooShort | Verdict::Failed))
         .collect();
     let unp_regular = of(false, Verdict::NoExponentialGrowth);
     if !unp.is_empty() {
@@ -596,5 +625,34 @@ mod tests {
         let a = answer(&l);
         assert!(a.starts_with("**Answer.** No evidence of chaos"), "{a}");
         assert!(a.contains("Powered Case 1 stops after 11.0 s"), "{a}");
+    }
+
+    #[test]
+    fn no_verdict_from_a_short_span_and_failures_are_failures() {
+        // 0.5 s of averaging asked and reached: S grows like ln t, but no
+        // verdict is given from so short a span
+        let brief = summarize(1, true, 0.5, &Ok(estimate(0.5, |t| 2.0 + t.ln(), false)));
+        assert_eq!(brief.verdict, Verdict::TooShort, "{brief:?}");
+        let mut l = failed_section(0.5, "x");
+        for r in l.runs.iter_mut().filter(|r| r.powered) {
+            *r = brief.clone();
+        }
+        let a = answer(&l);
+        assert!(
+            a.contains("a verdict needs at least 30 s of averaging"),
+            "{a}"
+        );
+        assert!(!a.contains("slows toward its fall"), "{a}");
+        // every estimate failed: the answer says so, not a fall
+        let l = failed_section(1e12, "more than 1e8 segments");
+        assert!(l.runs.iter().all(|r| r.verdict == Verdict::Failed));
+        let a = answer(&l);
+        assert!(a.contains("no powered estimate could be computed"), "{a}");
+        assert!(!a.contains("slows toward its fall"), "{a}");
+        assert!(
+            summary_line(&l).contains("(failed)"),
+            "{}",
+            summary_line(&l)
+        );
     }
 }
