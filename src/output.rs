@@ -10,7 +10,14 @@
 //!   onto it by [`OutStream::commit`], so a reader never sees a half-written
 //!   file; or a named partial file ([`Target::Partial`], for `sweep`), which
 //!   survives an interruption and is renamed onto `--out` when the sweep
-//!   completes.
+//!   completes; or `F.partial` for `simulate` ([`Target::Marked`]),
+//!   renamed onto `--out` at the end and, when a write fails (a full disk),
+//!   cut to its complete lines, ended with `# stopped: <cause>` and renamed
+//!   all the same, so what fitted is kept.
+//!
+//! A partial file is written by one process at a time: [`OutLock`] holds an
+//! exclusive lock on `F.lock` from before the partial file is looked at
+//! until it has been renamed onto `F`; a second writer is refused.
 //!
 //! Ctrl-C or SIGTERM (what Slurm sends at a time limit or `scancel`;
 //! [`OutStream::on_interrupt`]): the rows already written stay, either
@@ -65,12 +72,21 @@ pub enum Target {
     /// A temporary file beside the path, renamed onto it at the end.
     Atomic,
     /// This partial file (created, or appended to when `append`), renamed
-    /// onto the path at the end.
+    /// onto the path at the end; kept as it is when a write fails.
     Partial {
         /// The partial file.
         path: PathBuf,
         /// Keep its contents and write after them (`sweep --resume`).
         append: bool,
+    },
+    /// This partial file (`simulate`'s `F.partial`), created afresh and
+    /// renamed onto the path at the end. When a write fails (the disk is
+    /// full) it is cut to its complete lines, ended with `# stopped: <the
+    /// error>` and renamed onto the path too; dropped before any commit (an
+    /// error before the run) it is removed.
+    Marked {
+        /// The partial file.
+        path: PathBuf,
     },
 }
 
@@ -86,6 +102,9 @@ enum Sink {
         perms: Option<std::fs::Permissions>,
         /// Whether `work` is a temporary file (removed on failure).
         temporary: bool,
+        /// Whether a write error is marked and committed
+        /// ([`Target::Marked`]).
+        marked: bool,
     },
     Device(BufWriter<std::fs::File>, PathBuf),
     Closed,
@@ -98,6 +117,11 @@ struct Inner {
     /// Bytes written.
     bytes: u64,
     arg: String,
+    /// The lock on the partial file, released after the rename (or on an
+    /// interruption).
+    lock: Option<OutLock>,
+    /// Files removed once the output is in place (`F.partial.args`).
+    companions: Vec<PathBuf>,
 }
 
 /// A buffered output shared with the Ctrl-C handler. Cloning shares it.
@@ -126,22 +150,28 @@ impl OutStream {
                     }
                     meta => {
                         let perms = meta.ok().map(|m| m.permissions());
-                        let (work, f, temporary) = match target {
+                        let (work, f, temporary) = match &target {
                             Target::Atomic => {
                                 let work = sibling(&dest, "tmp", arg)?;
                                 let f = std::fs::File::create_new(&work)
                                     .map_err(|e| cannot(e, &work))?;
                                 (work, f, true)
                             }
+                            Target::Marked { path } => {
+                                // a dead run's partial file is replaced:
+                                // `simulate` has no resume
+                                let f = std::fs::File::create(path).map_err(|e| cannot(e, path))?;
+                                (path.clone(), f, true)
+                            }
                             Target::Partial { path, append } => {
                                 let f = std::fs::OpenOptions::new()
                                     .create(true)
                                     .write(true)
-                                    .append(append)
+                                    .append(*append)
                                     .truncate(!append)
-                                    .open(&path)
-                                    .map_err(|e| cannot(e, &path))?;
-                                (path, f, false)
+                                    .open(path)
+                                    .map_err(|e| cannot(e, path))?;
+                                (path.clone(), f, false)
                             }
                         };
                         Sink::File {
@@ -150,6 +180,7 @@ impl OutStream {
                             dest,
                             perms,
                             temporary,
+                            marked: matches!(target, Target::Marked { .. }),
                         }
                     }
                 }
@@ -160,7 +191,17 @@ impl OutStream {
             error: None,
             bytes: 0,
             arg: arg.to_string(),
+            lock: None,
+            companions: Vec::new(),
         }))))
+    }
+
+    /// Keeps `lock` until the output is in place (or the process is
+    /// interrupted), and removes `companions` after the rename.
+    pub fn hold(&self, lock: OutLock, companions: Vec<PathBuf>) {
+        let mut g = self.lock();
+        g.lock = Some(lock);
+        g.companions = companions;
     }
 
     fn lock(&self) -> MutexGuard<'_, Inner> {
@@ -227,6 +268,7 @@ impl OutStream {
             }
             Sink::Closed => {}
         }
+        drop(g.lock.take());
     }
 
     /// The path being written (partial or temporary file), if a file.
@@ -258,6 +300,9 @@ impl OutStream {
                         Sink::File { w, .. } | Sink::Device(w, _) => w.flush(),
                         Sink::Closed => Ok(()),
                     };
+                    // the process exits without running destructors: the
+                    // lock file goes now (the kernel drops the lock itself)
+                    drop(g.lock.take());
                     match r {
                         Ok(()) => message(),
                         Err(e) => format!("{} (flush failed: {e})", message()),
@@ -304,6 +349,8 @@ impl Inner {
 
     fn commit(&mut self) -> Result<(), CliError> {
         clear_interrupt();
+        // released when this returns: after the rename, whatever happened
+        let _held = self.lock.take();
         let sink = std::mem::replace(&mut self.sink, Sink::Closed);
         let arg = self.arg.clone();
         let err = self.error.take();
@@ -323,13 +370,18 @@ impl Inner {
                 None => w.flush().map_err(|e| fail(&p, e)),
             },
             Sink::File {
-                w,
+                mut w,
                 work,
                 dest,
                 perms,
                 temporary,
+                marked,
             } => {
+                // the write error, or the last flush's (a full disk shows
+                // here first when the rows fit in the buffer)
+                let err = err.or_else(|| w.flush().err());
                 let res = match err {
+                    Some(e) if marked => return Err(salvage(w, &work, &dest, &arg, &e)),
                     Some(e) => Err(e),
                     // no fsync: the rename makes the file appear whole to
                     // every reader and whatever moment the process ends, which
@@ -344,14 +396,202 @@ impl Inner {
                         std::fs::rename(&work, &dest)
                     }),
                 };
-                res.map_err(|e| {
-                    if temporary {
-                        let _ = std::fs::remove_file(&work);
+                match res {
+                    Ok(()) => {
+                        for c in std::mem::take(&mut self.companions) {
+                            let _ = std::fs::remove_file(c);
+                        }
+                        Ok(())
                     }
-                    fail(&dest, e)
-                })
+                    Err(e) if temporary && !marked => {
+                        let _ = std::fs::remove_file(&work);
+                        Err(fail(&dest, e))
+                    }
+                    // a partial file is kept (for --resume)
+                    Err(e) => Err(CliError::arg(
+                        &arg,
+                        format!(
+                            "cannot write `{}`: {e}; the rows written so far are kept in `{}`",
+                            dest.display(),
+                            work.display()
+                        ),
+                    )),
+                }
             }
         }
+    }
+}
+
+/// A write to `simulate`'s partial file `work` failed with `e` (the disk
+/// is full): the rows that reached the file are kept, cut to complete lines
+/// and ended with `# stopped: <e>`, and the file is renamed onto `dest`. If
+/// the marker does not fit after the last row, rows are dropped from the
+/// end until it does (a little more than its length); if it still cannot be
+/// written, the complete rows are kept unmarked in `work`. The error returned
+/// says which.
+fn salvage(
+    w: BufWriter<std::fs::File>,
+    work: &Path,
+    dest: &Path,
+    arg: &str,
+    e: &std::io::Error,
+) -> CliError {
+    use std::io::{Read, Seek, SeekFrom};
+    let cause = if e.kind() == std::io::ErrorKind::StorageFull {
+        "no space left on device".to_string()
+    } else {
+        format!("write error: {e}")
+    };
+    let marker = format!("# stopped: {cause}\n");
+    // what was buffered and not written is dropped (no second write)
+    let (mut f, _) = w.into_parts();
+    let len = f.metadata().map(|m| m.len()).unwrap_or(0);
+    // the end of the last complete line at or before `at`
+    let line_end = |at: u64| -> std::io::Result<u64> {
+        let mut r = std::fs::File::open(work)?;
+        let mut end = at;
+        let mut buf = vec![0u8; 1 << 16];
+        while end > 0 {
+            let start = end.saturating_sub(buf.len() as u64);
+            let n = (end - start) as usize;
+            r.seek(SeekFrom::Start(start))?;
+            r.read_exact(&mut buf[..n])?;
+            if let Some(i) = buf[..n].iter().rposition(|b| *b == b'\n') {
+                return Ok(start + i as u64 + 1);
+            }
+            end = start;
+        }
+        Ok(0)
+    };
+    let mut mark_at = |at: u64| -> std::io::Result<u64> {
+        let cut = line_end(at)?;
+        f.set_len(cut)?;
+        f.seek(SeekFrom::Start(cut))?;
+        match f.write_all(marker.as_bytes()) {
+            Ok(()) => Ok(cut),
+            Err(e) => {
+                let _ = f.set_len(cut);
+                Err(e)
+            }
+        }
+    };
+    let marked = mark_at(len).or_else(|_| {
+        // room for the marker: the last rows go
+        let kept = line_end(len).unwrap_or(0);
+        mark_at(kept.saturating_sub(marker.len() as u64))
+    });
+    let shown = dest.display();
+    match marked {
+        Ok(cut) => match std::fs::rename(work, dest) {
+            Ok(()) => CliError::arg(
+                arg,
+                format!(
+                    "cannot write `{shown}`: {e}; the {cut} bytes of rows that fitted are kept in `{shown}`, ending in `# stopped: {cause}`"
+                ),
+            ),
+            Err(r) => CliError::arg(
+                arg,
+                format!(
+                    "cannot write `{shown}`: {e}; the rows that fitted are kept in `{}`, ending in `# stopped: {cause}` (renaming it failed: {r})",
+                    work.display()
+                ),
+            ),
+        },
+        Err(m) => CliError::arg(
+            arg,
+            format!(
+                "cannot write `{shown}`: {e}; the complete rows that fitted are kept in `{}`, without a `# stopped:` line (writing it failed too: {m})",
+                work.display()
+            ),
+        ),
+    }
+}
+
+/// An exclusive lock on writing `F` through its partial file: `F.lock`,
+/// locked with [`std::fs::File::try_lock`] (flock on Linux; std since Rust
+/// 1.89, so no file-lock crate), holding the pid of its owner. It is taken
+/// before the partial file is looked at (so two fresh runs on one `--out`
+/// cannot both find none and create it) and kept until the partial file
+/// has been renamed onto `F`. Dropped, the lock file is removed and then
+/// unlocked; a process that locked a lock file that was removed meanwhile
+/// sees that it is no longer at its path and takes the new one. A killed
+/// process leaves `F.lock` behind, unlocked by the kernel: the next run
+/// takes it over.
+pub struct OutLock {
+    file: std::fs::File,
+    path: PathBuf,
+}
+
+impl OutLock {
+    /// Locks writing `dest` (a regular file path, after
+    /// [`crate::cmd::simulate::output_path`]) through `partial`, or says
+    /// that another process holds it (exit status 2).
+    pub fn acquire(dest: &Path, partial: &Path, arg: &str) -> Result<OutLock, CliError> {
+        use std::os::unix::fs::MetadataExt;
+        let mut p = dest.as_os_str().to_owned();
+        p.push(".lock");
+        let path = PathBuf::from(p);
+        let cannot = |e: std::io::Error| {
+            CliError::arg(arg, format!("cannot lock `{}`: {e}", path.display()))
+        };
+        // a few tries: each miss means another process removed the file
+        // between our open and our lock, i.e. it just finished
+        for _ in 0..100 {
+            let file = std::fs::OpenOptions::new()
+                .read(true)
+                .write(true)
+                .create(true)
+                .truncate(false)
+                .open(&path)
+                .map_err(cannot)?;
+            match file.try_lock() {
+                Ok(()) => {}
+                Err(std::fs::TryLockError::WouldBlock) => {
+                    let pid = std::fs::read_to_string(&path)
+                        .ok()
+                        .and_then(|s| s.trim().parse::<u32>().ok())
+                        .map_or("pid unknown".to_string(), |p| format!("pid {p}"));
+                    return Err(CliError::arg(
+                        arg,
+                        format!(
+                            "`{}` is being written by another kanegen process ({pid}, holding `{}`): wait for it to finish or stop it",
+                            partial.display(),
+                            path.display()
+                        ),
+                    ));
+                }
+                Err(std::fs::TryLockError::Error(e)) => return Err(cannot(e)),
+            }
+            let same = match (file.metadata(), std::fs::metadata(&path)) {
+                (Ok(a), Ok(b)) => a.dev() == b.dev() && a.ino() == b.ino(),
+                _ => false,
+            };
+            if !same {
+                continue;
+            }
+            let mut w = &file;
+            file.set_len(0)
+                .and_then(|_| w.write_all(format!("{}\n", std::process::id()).as_bytes()))
+                .map_err(cannot)?;
+            return Ok(OutLock { file, path });
+        }
+        Err(cannot(std::io::Error::other(
+            "the lock file keeps being replaced",
+        )))
+    }
+}
+
+impl Drop for OutLock {
+    fn drop(&mut self) {
+        use std::os::unix::fs::MetadataExt;
+        // removed only if it is still ours (not replaced by hand)
+        if let (Ok(a), Ok(b)) = (self.file.metadata(), std::fs::metadata(&self.path))
+            && a.dev() == b.dev()
+            && a.ino() == b.ino()
+        {
+            let _ = std::fs::remove_file(&self.path);
+        }
+        let _ = self.file.unlock();
     }
 }
 

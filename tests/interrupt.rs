@@ -157,23 +157,15 @@ fn an_interrupted_simulation_keeps_its_rows_marked() {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    // the temporary file beside --out exists once the run has started
-    let t0 = Instant::now();
-    let tmp = loop {
-        let found = std::fs::read_dir(&d)
-            .unwrap()
-            .filter_map(Result::ok)
-            .map(|e| e.path())
-            .find(|p| p.to_string_lossy().contains(".long.csv.tmp"));
-        if let Some(p) = found {
-            break p;
-        }
-        assert!(t0.elapsed() < Duration::from_secs(60));
-        std::thread::sleep(Duration::from_millis(5));
-    };
+    // the rows go to `long.csv.partial` beside --out while it runs
+    let tmp = d.join("long.csv.partial");
     let o = interrupt(child, &tmp, Duration::from_millis(300));
     assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
-    assert!(!tmp.exists(), "the temporary file became the output");
+    assert!(!tmp.exists(), "the partial file became the output");
+    assert!(
+        !d.join("long.csv.lock").exists(),
+        "the lock file is removed"
+    );
     let text = std::fs::read_to_string(&out).unwrap();
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(*lines.last().unwrap(), "# stopped: interrupted");

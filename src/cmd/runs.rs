@@ -11,7 +11,23 @@
 //! this sweep would write (same options; each row begins with the values of
 //! its run), and computes only the rest: the final file has the same bytes
 //! as an uninterrupted run. Without `--resume` an existing `F.partial` is
-//! an error, so finished work is never replaced by accident.
+//! an error, so finished work is never replaced by accident. `--resume`
+//! when there is no `F.partial` but `F` is this sweep's finished output
+//! (its header, its number of rows and each row's swept values are the
+//! sweep's) says so and computes nothing; the options that are not in the
+//! rows (`--duration`, tolerances) are not recorded in `F`, so such a file
+//! counts as finished: run without `--resume` to compute it again.
+//!
+//! One process at a time writes `F.partial`: an exclusive lock on `F.lock`
+//! ([`OutLock`]) is taken before `F.partial` is looked at and held until it
+//! has been renamed onto `F`, so a second sweep (or `--resume`, or two fresh
+//! sweeps started at once) on the same `--out` is refused with exit status 2
+//! instead of writing the same rows twice.
+//!
+//! `--shard i/N`: shard 0 writes the header (even when it has no runs),
+//! the others never do, and a shard without runs writes an empty file, so
+//! `cat` of the N shards is the whole sweep for every N, also N larger than
+//! the number of runs (where several shards begin at run 0).
 //!
 //! Rows are written in index order whatever order the threads finish in:
 //! each worker takes the next index from a shared counter (so runs finish
@@ -27,7 +43,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use super::CliError;
-use crate::output::{Interrupt, OutStream, Target};
+use crate::output::{Interrupt, OutLock, OutStream, Target};
 
 /// Most worker threads.
 pub const MAX_THREADS: usize = 1024;
@@ -39,8 +55,12 @@ pub struct Spec<'a> {
     pub lo: usize,
     /// One past the last index.
     pub hi: usize,
-    /// The header line (with its newline), written when `lo == 0`.
+    /// The header line (with its newline), written when `writes_header`.
     pub header: String,
+    /// Whether this process writes the header: shard 0 (or the whole
+    /// sweep), even when it has no runs; no other shard, even one that
+    /// begins at run 0.
+    pub writes_header: bool,
     /// `--out`; standard output without it.
     pub out: Option<&'a Path>,
     /// `--resume`.
@@ -117,7 +137,7 @@ fn read_finished(
         .and_then(|_| f.seek(std::io::SeekFrom::End(0)).map(|_| ()))
         .map_err(|e| bad(format!("cannot be truncated to its complete rows ({e})")))?;
     let mut rows = lines.into_iter();
-    if spec.lo == 0 {
+    if spec.writes_header {
         match rows.next() {
             Some(h) if format!("{h}\n") == spec.header => {}
             Some(_) => return Err(bad("has another header".into())),
@@ -165,7 +185,10 @@ pub fn run_all<C: Send>(
         .map_err(|e| CliError::arg("--threads", e))?;
     let total = spec.hi - spec.lo;
     let written = Arc::new(AtomicUsize::new(0));
-    let (out, resumed) = open(spec, prefix, &written, seen)?;
+    let (out, resumed) = match open(spec, prefix, &written, seen)? {
+        Opened::Stream(out, resumed) => (out, resumed),
+        Opened::Complete(n) => return Ok(n),
+    };
     let start = spec.lo + resumed;
 
     let bar = if spec.quiet {
@@ -219,11 +242,15 @@ pub fn run_all<C: Send>(
         }
     });
     bar.finish_and_clear();
-    out.commit()?;
-    if let Some(o) = spec.out {
-        let (_, args) = partial_paths(&super::simulate::output_path(o, "--out")?);
-        let _ = std::fs::remove_file(args);
-    }
+    // renames F.partial onto F, removes F.partial.args, then unlocks
+    let partial = out.work_path().is_some();
+    out.commit().map_err(|e| match partial {
+        true => CliError(format!(
+            "{}; the same command with --resume continues it",
+            e.0
+        )),
+        false => e,
+    })?;
     Ok(resumed)
 }
 
@@ -235,15 +262,72 @@ pub enum Seen<C> {
     New(C),
 }
 
+/// What [`open`] found.
+enum Opened {
+    /// The stream to write, and the number of runs already done.
+    Stream(OutStream, usize),
+    /// `--resume` on a finished output: its rows (this many) were handed to
+    /// `seen`; nothing is to be done.
+    Complete(usize),
+}
+
+/// The rows of a finished output `dest` of this sweep, or why it is not
+/// one: complete lines only, the header if this process writes it, exactly
+/// the sweep's number of rows, each beginning with its run's values. Read
+/// line by line and left at the first difference (a large foreign file is
+/// not read whole).
+fn read_complete(
+    dest: &Path,
+    spec: &Spec,
+    prefix: &dyn Fn(usize) -> String,
+) -> Result<Vec<String>, String> {
+    let f = std::fs::File::open(dest).map_err(|e| format!("cannot be read: {e}"))?;
+    let mut r = std::io::BufReader::new(f);
+    let mut line = String::new();
+    let mut next = |line: &mut String| -> Result<bool, String> {
+        line.clear();
+        let n = r
+            .read_line(line)
+            .map_err(|e| format!("cannot be read: {e}"))?;
+        if n > 0 && !line.ends_with('\n') {
+            return Err("its last line is cut short".into());
+        }
+        Ok(n > 0)
+    };
+    if spec.writes_header && (!next(&mut line)? || line != spec.header) {
+        return Err("it has another header".into());
+    }
+    let want = spec.hi - spec.lo;
+    let mut rows = Vec::new();
+    while next(&mut line)? {
+        let k = spec.lo + rows.len();
+        if rows.len() == want {
+            return Err(format!("it has more than the {want} rows of this sweep"));
+        }
+        if !line.starts_with(&prefix(k)) {
+            return Err(format!("its row {} is not run {k}'s", rows.len() + 1));
+        }
+        rows.push(line.trim_end_matches('\n').to_string());
+    }
+    if rows.len() < want {
+        return Err(format!(
+            "it has {} of the {want} rows of this sweep",
+            rows.len()
+        ));
+    }
+    Ok(rows)
+}
+
 /// Opens the output for `spec`, reading back an interrupted run's rows on
-/// `--resume`, and sets what Ctrl-C does. Returns the stream and the number
-/// of runs already done.
+/// `--resume`, and sets what Ctrl-C does. For a file, takes the lock on
+/// its partial file first (held by the stream until it is renamed into
+/// place).
 fn open<C>(
     spec: &Spec,
     prefix: &dyn Fn(usize) -> String,
     written: &Arc<AtomicUsize>,
     seen: &mut dyn FnMut(Seen<C>),
-) -> Result<(OutStream, usize), CliError> {
+) -> Result<Opened, CliError> {
     let total = spec.hi - spec.lo;
     let Some(out) = spec.out else {
         if spec.resume {
@@ -253,7 +337,7 @@ fn open<C>(
             ));
         }
         let s = OutStream::open(None, "--out", Target::Atomic)?;
-        if spec.lo == 0 {
+        if spec.writes_header {
             s.write(spec.header.as_bytes());
         }
         let w = written.clone();
@@ -265,7 +349,7 @@ fn open<C>(
                 )
             }),
         });
-        return Ok((s, 0));
+        return Ok(Opened::Stream(s, 0));
     };
     let dest = super::simulate::output_path(out, "--out")?;
     if std::fs::metadata(&dest).is_ok_and(|m| !m.is_file()) {
@@ -278,13 +362,36 @@ fn open<C>(
             ));
         }
         let s = OutStream::open(Some(&dest), "--out", Target::Atomic)?;
-        if spec.lo == 0 {
+        if spec.writes_header {
             s.write(spec.header.as_bytes());
         }
-        return Ok((s, 0));
+        return Ok(Opened::Stream(s, 0));
     }
     let (partial, args) = partial_paths(&dest);
+    // before looking at the partial file: two processes must not both find
+    // none (or the same one) and write it
+    let lock = OutLock::acquire(&dest, &partial, "--out")?;
     let exists = std::fs::symlink_metadata(&partial).is_ok();
+    if !exists && spec.resume && std::fs::metadata(&dest).is_ok_and(|m| m.is_file()) {
+        match read_complete(&dest, spec, prefix) {
+            Ok(rows) => {
+                let n = rows.len();
+                for r in rows {
+                    seen(Seen::Resumed(r));
+                }
+                eprintln!(
+                    "kanegen sweep: `{}` is complete (its header and {n} rows are this sweep's runs): nothing to run; without --resume the sweep runs again",
+                    dest.display()
+                );
+                return Ok(Opened::Complete(n));
+            }
+            Err(why) => eprintln!(
+                "kanegen sweep: no `{}` to resume, and `{}` is not this sweep's finished output ({why}): running the whole sweep",
+                partial.display(),
+                dest.display()
+            ),
+        }
+    }
     let mut resumed = 0;
     let append = if exists {
         if !spec.resume {
@@ -313,12 +420,14 @@ fn open<C>(
             seen(Seen::Resumed(r));
         }
         // a partial file that lost even its header starts over
-        resumed > 0 || spec.lo != 0
+        resumed > 0 || !spec.writes_header
     } else {
         false
     };
     if !append {
         std::fs::write(&args, &spec.fingerprint).map_err(|e| {
+            // a cut-short options file would refuse a later --resume
+            let _ = std::fs::remove_file(&args);
             CliError::arg("--out", format!("cannot write `{}`: {e}", args.display()))
         })?;
     }
@@ -330,7 +439,8 @@ fn open<C>(
             append,
         },
     )?;
-    if !append && spec.lo == 0 {
+    s.hold(lock, vec![args]);
+    if !append && spec.writes_header {
         s.write(spec.header.as_bytes());
     }
     written.store(resumed, Ordering::Relaxed);
@@ -344,5 +454,5 @@ fn open<C>(
             )
         }),
     });
-    Ok((s, resumed))
+    Ok(Opened::Stream(s, resumed))
 }

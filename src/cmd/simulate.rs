@@ -5,7 +5,7 @@ use kanegen_runtime::integrate::{Method, Output};
 use kanegen_runtime::simulate::{End, ModelKind, Powered, SimConfig, Trajectory};
 
 use super::{CliError, Model, parse_numbers};
-use crate::output::{Interrupt, OutStream, Target};
+use crate::output::{Interrupt, OutLock, OutStream, Target};
 
 /// Arguments of `kanegen simulate`.
 #[derive(clap::Args, Debug, Clone)]
@@ -491,8 +491,30 @@ fn dest(out: Option<&std::path::Path>) -> String {
 
 /// The output stream of a `simulate` run: opened before the run, finished
 /// with `# stopped: interrupted (Ctrl-C)` on Ctrl-C.
+///
+/// `--out F` (a regular file) is written as `F.partial`, where a killed
+/// run's rows stay visible, renamed onto `F` at the end (or when the run
+/// stops or the disk fills up, ending in `# stopped:`). One process writes
+/// it at a time ([`OutLock`]): a second `simulate` or `sweep` on the same
+/// `--out` is refused while it runs.
 fn open_stream(out: Option<&std::path::Path>) -> Result<OutStream, CliError> {
-    let s = OutStream::open(out, "--out", Target::Atomic)?;
+    let regular = match out {
+        Some(p) => {
+            let d = output_path(p, "--out")?;
+            (!std::fs::metadata(&d).is_ok_and(|m| !m.is_file())).then_some(d)
+        }
+        None => None,
+    };
+    let s = match regular {
+        Some(d) => {
+            let (partial, _) = super::runs::partial_paths(&d);
+            let lock = OutLock::acquire(&d, &partial, "--out")?;
+            let s = OutStream::open(Some(&d), "--out", Target::Marked { path: partial })?;
+            s.hold(lock, Vec::new());
+            s
+        }
+        None => OutStream::open(out, "--out", Target::Atomic)?,
+    };
     let shown = dest(out);
     s.on_interrupt(Interrupt::Stopped {
         message: Box::new(move || {

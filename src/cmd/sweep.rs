@@ -6,7 +6,9 @@
 //! computed in parallel with rayon, and written in index order, so the CSV is
 //! byte-identical whatever the thread count or the order in which runs
 //! finish. `--shard i/N` computes the i-th of N contiguous slices (i from 0):
-//! shard 0 writes the header, so the shards' CSVs concatenate into the whole.
+//! shard 0 writes the header (even when it has no runs) and a shard with
+//! no runs writes nothing else, so the shards' CSVs concatenate into the
+//! whole for any N.
 
 use std::path::PathBuf;
 
@@ -131,6 +133,11 @@ impl Args {
             lo,
             hi,
             header,
+            // shard 0 only (checked by `plan_and_range` already)
+            writes_header: self
+                .shard
+                .as_deref()
+                .is_none_or(|s| parse_shard(s).is_ok_and(|(i, _)| i == 0)),
             out: self.out.as_deref(),
             resume: self.resume,
             fingerprint: self.fingerprint(),
