@@ -83,6 +83,10 @@ fn an_interrupted_sweep_resumes_to_the_same_bytes() {
         !part.exists(),
         "no complete file before the sweep completes"
     );
+    assert!(
+        !d.join("part.csv.lock").exists(),
+        "the lock is released on Ctrl-C"
+    );
     let kept = std::fs::read(&partial).unwrap();
     assert!(kept.len() < whole.len(), "interrupted before the end");
     assert_eq!(

@@ -54,6 +54,35 @@ fn spawn(args: &[&str], out: &Path, extra: &[&str]) -> Child {
         .unwrap()
 }
 
+/// A long `simulate` child, killed when dropped (also when a check
+/// fails, so no run is left writing gigabytes).
+struct Running(Child);
+
+impl Running {
+    fn simulate(out: &Path) -> Running {
+        Running(
+            Command::new(BIN)
+                .args(["simulate", "--case", "3", "--duration", "100000"])
+                .args(["--max-steps", "1000000000", "--out"])
+                .arg(out)
+                .stderr(Stdio::null())
+                .spawn()
+                .unwrap(),
+        )
+    }
+
+    fn kill(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+impl Drop for Running {
+    fn drop(&mut self) {
+        self.kill();
+    }
+}
+
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
@@ -228,21 +257,14 @@ fn a_killed_simulation_leaves_its_rows_in_out_partial() {
     let d = dir("killed");
     let out = d.join("s.csv");
     let partial = d.join("s.csv.partial");
-    let mut child = Command::new(BIN)
-        .args(["simulate", "--case", "3", "--duration", "100000"])
-        .args(["--max-steps", "1000000000", "--out"])
-        .arg(&out)
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut child = Running::simulate(&out);
     wait_for(&partial);
     let t0 = Instant::now();
     while std::fs::metadata(&partial).unwrap().len() < 200_000 {
         assert!(t0.elapsed() < Duration::from_secs(60));
         std::thread::sleep(Duration::from_millis(5));
     }
-    child.kill().unwrap();
-    child.wait().unwrap();
+    child.kill();
     assert!(!out.exists());
     let text = std::fs::read_to_string(&partial).unwrap();
     let rows: Vec<&str> = text.lines().collect();
@@ -266,17 +288,10 @@ fn a_killed_simulation_leaves_its_rows_in_out_partial() {
 fn a_second_simulation_on_the_same_out_is_refused() {
     let d = dir("sim2");
     let out = d.join("s.csv");
-    let mut child = Command::new(BIN)
-        .args(["simulate", "--case", "3", "--duration", "100000"])
-        .args(["--max-steps", "1000000000", "--out"])
-        .arg(&out)
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut child = Running::simulate(&out);
     wait_for(&d.join("s.csv.partial"));
     let o = run(&["simulate", "--case", "3", "--duration", "1"], &out, &[]);
-    child.kill().unwrap();
-    child.wait().unwrap();
+    child.kill();
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(
         stderr(&o).contains("s.csv.partial` is being written by another kanegen process"),
