@@ -40,13 +40,32 @@ die() { echo "scaling.sh: ERROR: $*" >&2; exit 1; }
 
 if [[ "${SKIP_BUILD:-0}" != 1 ]]; then
   echo "== cargo build --release --example scaling" >&2
-  cargo build --release --example scaling >&2 || die "cargo build --release --example scaling failed"
+  cargo build --release --example scaling --bin kanegen >&2 || die "cargo build --release --example scaling --bin kanegen failed"
 fi
 [[ -x "$EXAMPLE" ]] || die "example binary not found at $EXAMPLE"
 
 echo "== kanegen: examples/scaling --json --n $NS" >&2
 "$EXAMPLE" --json --n "$NS" --min-reps "$MIN_REPS" --min-secs "$MIN_SECS" >"$TMP/kanegen.json" \
   || die "kanegen measurement failed"
+
+# As a user meets it: the first call in a fresh process, `kanegen emit
+# --system pendulum:N --stats` (its own derive, CSE, emit and Jacobian
+# timings), FRESH times per N, the median taken.
+FRESH="${FRESH:-5}"
+echo "== kanegen: emit --system pendulum:N --stats, $FRESH fresh processes per N" >&2
+"$PY" - "$ROOT/target/release/kanegen" "$NS" "$FRESH" >"$TMP/fresh.json" <<'EOF'
+import json, subprocess, sys, statistics
+exe, ns, reps = sys.argv[1], [int(n) for n in sys.argv[2].split(",")], int(sys.argv[3])
+rows = {}
+for n in ns:
+    runs = [json.loads(subprocess.run([exe, "emit", "--system", "pendulum:%d" % n, "--stats"],
+                                      check=True, capture_output=True, text=True).stdout)
+            for _ in range(reps)]
+    eq = [r["derive_ms"] + r["cse_ms"] + r["emit_ms"] for r in runs]
+    rows[n] = dict(equations_ms=statistics.median(eq),
+                   jacobian_ms=statistics.median([r["jacobian_ms"] for r in runs]))
+json.dump(rows, sys.stdout)
+EOF
 
 echo "== SymPy: bench/sympy/pendulum_sympy.py bench --json --n $NS --repeat $REPEAT" >&2
 "$PY" bench/sympy/pendulum_sympy.py bench --json --n "$NS" --repeat "$REPEAT" --no-ref-ops \
@@ -57,14 +76,15 @@ echo "== plot: $PLOT.png, $PLOT.svg" >&2
   --sympy "$TMP/sympy.json" --fit-from "$FIT_FROM" >"$TMP/fit.json" || die "plotting failed"
 
 CPU="$(grep -m1 'model name' /proc/cpuinfo 2>/dev/null | sed 's/.*: *//')"
-"$PY" - "$TMP/kanegen.json" "$TMP/sympy.json" "$TMP/fit.json" "$OUT_JSON" "$(nproc)" "$CPU" \
+"$PY" - "$TMP/kanegen.json" "$TMP/sympy.json" "$TMP/fit.json" "$TMP/fresh.json" "$OUT_JSON" "$(nproc)" "$CPU" \
   "$(date -u '+%Y-%m-%d %H:%M UTC')" "$(git rev-parse --short HEAD 2>/dev/null || echo unknown)" \
   >"$OUT_MD" <<'EOF'
 import json, sys
 def last_obj(p):
     return json.loads([l for l in open(p).read().splitlines() if l.strip().startswith("{")][-1])
 k, s, fit = (last_obj(p) for p in sys.argv[1:4])
-out, nproc, cpu, date, rev = sys.argv[4:9]
+fresh = {int(n): v for n, v in json.load(open(sys.argv[4])).items()}
+out, nproc, cpu, date, rev = sys.argv[5:10]
 sy = {n: i for i, n in enumerate(s["n"])}
 
 def ldlt_ops(n):
@@ -82,7 +102,11 @@ for r in k["rows"]:
                      sympy_cse_s=s["cse_s"][i] if i is not None else None,
                      sympy_cse_ops=s["cse_ops"][i] if i is not None else None,
                      ratio_sympy_derive_over_kanegen_total=(sd * 1e3 / r["total_ms"]) if sd else None,
-                     ratio_sympy_derive_over_kanegen_equations=(sd * 1e3 / r["equations_ms"]) if sd else None))
+                     ratio_sympy_derive_over_kanegen_equations=(sd * 1e3 / r["equations_ms"]) if sd else None,
+                     fresh_equations_ms=fresh.get(r["n"], {}).get("equations_ms"),
+                     fresh_jacobian_ms=fresh.get(r["n"], {}).get("jacobian_ms"),
+                     ratio_sympy_derive_over_fresh_equations=(sd * 1e3 / fresh[r["n"]]["equations_ms"])
+                     if sd and r["n"] in fresh else None))
 merged = dict(date=date, revision=rev, nproc=int(nproc), cpu=cpu, rows=rows,
               exponents=fit["exponents"], fit_from=fit["fit_from"],
               kanegen=k, sympy=s)
@@ -93,16 +117,19 @@ def f(v, nd):
 print("| N | speeds | kanegen derive ms | kanegen CSE ms | kanegen emit ms | kanegen equations ms "
       "(derive + CSE + emit) | kanegen Jacobian ms | kanegen pretty-print ms "
       "| kanegen total ms | kanegen xdot ops (solve incl.) | of which solve | SymPy derive s | SymPy CSE s "
-      "| SymPy cse ops (M, f; no solve) | SymPy derive / kanegen equations | SymPy derive / kanegen total |")
-print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+      "| SymPy cse ops (M, f; no solve) | SymPy derive / kanegen equations | SymPy derive / kanegen total "
+      "| fresh process: equations ms | fresh process: Jacobian ms | SymPy derive / fresh equations |")
+print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
 for r in rows:
-    print("| %d | %d | %s | %s | %s | %s | %s | %s | %s | %d | %d | %s | %s | %s | %s | %s |" % (
+    print("| %d | %d | %s | %s | %s | %s | %s | %s | %s | %d | %d | %s | %s | %s | %s | %s | %s | %s | %s |" % (
         r["n"], r["speeds"], f(r["derive_ms"], 3), f(r["cse_ms"], 3), f(r["emit_ms"], 3),
         f(r["equations_ms"], 3), f(r["jacobian_ms"], 3),
         f(r["pretty_ms"], 3), f(r["total_ms"], 3), r["ops"], r["solve_ops"], f(r["sympy_derive_s"], 3),
         f(r["sympy_cse_s"], 3), "n/a" if r["sympy_cse_ops"] is None else "%d" % r["sympy_cse_ops"],
         f(r["ratio_sympy_derive_over_kanegen_equations"], 0),
-        f(r["ratio_sympy_derive_over_kanegen_total"], 0)))
+        f(r["ratio_sympy_derive_over_kanegen_total"], 0),
+        f(r["fresh_equations_ms"], 2), f(r["fresh_jacobian_ms"], 2),
+        f(r["ratio_sympy_derive_over_fresh_equations"], 0)))
 e = fit["exponents"]
 
 def slope(pts, x_min):

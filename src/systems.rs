@@ -389,7 +389,12 @@ pub fn compiled(name: &str) -> Option<DynSystem> {
 /// Resolves `--system NAME` (not `top`): the compiled system unless
 /// `force_tape` or there is none, else derived now and run on the tape.
 pub fn resolve(name: &str, force_tape: bool) -> Result<Resolved, CliError> {
-    if !force_tape && let Some(system) = compiled(name) {
+    // `pendulum:01` and `pendulum:+1` are pendulum:1, compiled
+    let canonical = match name.strip_prefix("pendulum:").map(str::parse::<usize>) {
+        Some(Ok(n)) => format!("pendulum:{n}"),
+        _ => name.to_string(),
+    };
+    if !force_tape && let Some(system) = compiled(&canonical) {
         return Ok(Resolved {
             name: name.into(),
             compiled: true,

@@ -223,6 +223,18 @@ fn bad_input_exits_2_with_one_clear_line() {
             "",
             "--lyapunov",
         ),
+        // more rows of 0.01 s than simulate allows: refused before any run
+        (
+            &[
+                "paper",
+                "--extended",
+                "1e12",
+                "--out",
+                &dir.join("p").display().to_string(),
+            ],
+            "",
+            "rows of 0.01 s; the limit is",
+        ),
         // more than the estimator's 1e8 segments: refused before any run
         (
             &[

@@ -271,3 +271,29 @@ fn a_sweep_as_a_job_array_equals_the_single_process_sweep() {
     drop(c);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `stop.sh` signals a recorded pid only while it is still the daemon
+/// `start.sh` started: a pid reused by another process (here a `sleep`
+/// recorded as if it were slurmctld and slurmd) is left alone. Needs no
+/// Slurm.
+#[test]
+fn stop_sh_leaves_a_reused_pid_alone() {
+    let dir = std::env::temp_dir().join(format!("kanegen-stop-sh-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut other = Command::new("sleep").arg("30").spawn().unwrap();
+    let pid = other.id();
+    std::fs::write(dir.join("pids"), format!("slurmctld {pid}\nslurmd {pid}\n")).unwrap();
+    let o = Command::new(format!("{ROOT}/deploy/slurm/stop.sh"))
+        .arg(&dir)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    let alive = other.try_wait().unwrap().is_none();
+    let _ = other.kill();
+    let _ = other.wait();
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(o.status.success(), "stop.sh: {stderr}");
+    assert!(alive, "stop.sh killed an unrelated process (pid {pid})");
+    assert!(stderr.contains("not signalled"), "{stderr}");
+    assert!(!dir.join("pids").exists());
+}

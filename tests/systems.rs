@@ -292,3 +292,18 @@ fn checked_in_looped_module_is_current() {
         "{LOOPED_FILE} is stale: regenerate with KANEGEN_BLESS=1 cargo test --test systems"
     );
 }
+
+/// `pendulum:01` and `pendulum:+1` name the compiled pendulum:1, not a tape
+/// derived anew (issue 25.12).
+#[test]
+fn pendulum_names_with_leading_zeros_resolve_to_the_compiled_system() {
+    for name in ["pendulum:1", "pendulum:01", "pendulum:+1", "pendulum:004"] {
+        let r = kanegen::systems::resolve(name, false).unwrap();
+        assert!(r.compiled, "{name} ran on the tape");
+    }
+    assert!(
+        !kanegen::systems::resolve("pendulum:05", false)
+            .unwrap()
+            .compiled
+    );
+}

@@ -837,3 +837,26 @@ fn other_systems_get_the_generic_scene() {
     assert!(s.html().contains("\"kind\":\"generic\""));
     let _ = std::fs::remove_dir_all(d);
 }
+
+/// `--view` (or `--plot`) without `--out` writes the page and prints no CSV:
+/// the README's own pendulum example filled the terminal (issue 25.12).
+#[test]
+fn view_without_out_prints_no_rows() {
+    let d = dir("view-no-out");
+    let html = d.join("p.html");
+    let o = kanegen(&[
+        "simulate",
+        "--system",
+        "pendulum:3",
+        "--x0",
+        "0,1.2,0.5,-0.3,0,0,0,0",
+        "--duration",
+        "2",
+        "--view",
+        html.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(o.stdout.is_empty(), "{} bytes on stdout", o.stdout.len());
+    assert!(std::fs::metadata(&html).unwrap().len() > 10_000);
+    let _ = std::fs::remove_dir_all(d);
+}

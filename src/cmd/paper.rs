@@ -716,6 +716,19 @@ pub fn run(a: &Args) -> Result<(), CliError> {
             "expected a positive number of seconds",
         ));
     }
+    // the extended runs keep a row every 0.01 s, as `simulate --grid 0.01`:
+    // the same row limit (it aborted allocating 8e14 bytes for 1e12 s)
+    let rows = a.extended / 0.01;
+    if rows > super::simulate::MAX_ROWS {
+        return Err(CliError::arg(
+            "--extended",
+            format!(
+                "{} s is {rows:.3e} rows of 0.01 s; the limit is {:e}",
+                a.extended,
+                super::simulate::MAX_ROWS
+            ),
+        ));
+    }
     if !(a.mu_s.is_finite() && a.mu_s > 0.0) {
         return Err(CliError::arg("--mu-s", "expected a positive number"));
     }

@@ -497,6 +497,16 @@ fn dest(out: Option<&std::path::Path>) -> String {
 /// stops or the disk fills up, ending in `# stopped:`). One process writes
 /// it at a time ([`OutLock`]): a second `simulate` or `sweep` on the same
 /// `--out` is refused while it runs.
+/// Where the CSV goes: `--out`, else standard output, except when the run
+/// is asked only for a `--view` or `--plot` (then the rows are not printed:
+/// the README's own `--view pendulum.html` example filled the terminal).
+fn csv_destination(a: &Args) -> Option<&std::path::Path> {
+    match a.out.as_deref() {
+        None if a.view.is_some() || a.plot.is_some() => Some(std::path::Path::new("/dev/null")),
+        out => out,
+    }
+}
+
 fn open_stream(out: Option<&std::path::Path>) -> Result<OutStream, CliError> {
     let regular = match out {
         Some(p) => {
@@ -613,7 +623,7 @@ fn run_system(a: &Args) -> Result<(), CliError> {
             output,
         },
     };
-    let out = open_stream(a.out.as_deref())?;
+    let out = open_stream(csv_destination(a))?;
     let header = super::system::header(&info);
     out.write(header.as_bytes());
     // with --view, a copy of the CSV for the page (the same bytes)
@@ -808,7 +818,7 @@ pub fn run(a: &Args) -> Result<(), CliError> {
     if let Some((friction, x10)) = r.coulomb {
         return run_coulomb(a, &r, &model, friction, x10, view);
     }
-    let out = open_stream(a.out.as_deref())?;
+    let out = open_stream(csv_destination(a))?;
     let mut w = RowWriter::new(&out, TOP_HEADER, a.plot.is_some(), view.is_some());
     let t0 = std::time::Instant::now();
     let res = kanegen_runtime::simulate::simulate_into(
@@ -988,7 +998,7 @@ fn run_coulomb(
     let sliding = crate::systems::sliding_top(&a.surface, a.tape)?;
     let x0 =
         x10.unwrap_or_else(|| coulomb::rolling_to_sliding_state(model.get(), &r.x0, &r.cfg.params));
-    let out = open_stream(a.out.as_deref())?;
+    let out = open_stream(csv_destination(a))?;
     let mut w = RowWriter::new(&out, COULOMB_HEADER, a.plot.is_some(), view.is_some());
     let t0 = std::time::Instant::now();
     let res = coulomb::simulate_coulomb(
