@@ -339,7 +339,7 @@ fn bad_input_exits_2_with_one_clear_line() {
                 "0.5",
             ],
             "",
-            "exceeds --mu-s",
+            "--mu-k: mu_k = 0.5 is outside its domain (within [0, 0.3])",
         ),
         (
             &[
@@ -406,7 +406,7 @@ fn bad_input_exits_2_with_one_clear_line() {
         (
             &["simulate", "--case", "3", "--param", "r2=-1"],
             "",
-            "r2 must be zero or positive",
+            "--param: r2 = -1 is outside its domain (zero or positive)",
         ),
         (
             &[
@@ -615,6 +615,254 @@ fn bad_input_exits_2_with_one_clear_line() {
         "{leftovers:?}"
     );
     assert_eq!(std::fs::read_to_string(&readonly).unwrap(), "keep");
+}
+
+/// Issue 25, class 3: a parameter outside the domain its model declares
+/// is refused on every path (simulate, sweep, eig, view, xdot) with exit
+/// status 2 and one line naming the parameter, its value and its domain;
+/// a sweep refuses before the first run (nothing on standard output, no
+/// row written).
+#[test]
+fn parameters_outside_their_domain_exit_2_naming_value_and_domain() {
+    let dir = tmpdir("domain");
+    let out = dir.join("sweep.csv");
+    let out_s = out.display().to_string();
+    let csv = dir.join("run.csv");
+    std::fs::write(&csv, "t,q0,q1,q2,u0,u1,u2\n0,0,0.1,0,0,0,0\n").unwrap();
+    let csv_s = csv.display().to_string();
+    let html = dir.join("view.html").display().to_string();
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &[
+                "sweep",
+                "--param",
+                "m=0:1:3",
+                "--duration",
+                "1",
+                "--out",
+                &out_s,
+            ],
+            "--param: m = 0 is outside its domain (positive)",
+        ),
+        (
+            &[
+                "sweep",
+                "--param",
+                "I1=-1..1",
+                "--samples",
+                "3",
+                "--duration",
+                "1",
+            ],
+            "--param: I1 = -1 is outside its domain (positive)",
+        ),
+        (
+            // the first bad end: the grid's start is fine, its stop is not
+            &["sweep", "--param", "I3=1:-1:3", "--duration", "1"],
+            "--param: I3 = -1 is outside its domain (positive)",
+        ),
+        (
+            &["sweep", "--param", "r1=-0.064", "--duration", "1"],
+            "--param: r1 = -0.064 is outside its domain (positive)",
+        ),
+        (
+            &["sweep", "--param", "r2=-1", "--duration", "1"],
+            "--param: r2 = -1 is outside its domain (zero or positive)",
+        ),
+        (
+            &[
+                "sweep",
+                "--param",
+                "r2=-1",
+                "--contact",
+                "coulomb",
+                "--duration",
+                "1",
+            ],
+            "--param: r2 = -1 is outside its domain (zero or positive)",
+        ),
+        (
+            &[
+                "sweep",
+                "--param",
+                "mu_k=0:0.5:2",
+                "--contact",
+                "coulomb",
+                "--duration",
+                "1",
+            ],
+            "--param: mu_k = 0.5 is outside its domain (within [0, 0.3])",
+        ),
+        (
+            &[
+                "sweep",
+                "--system",
+                "bicycle",
+                "--param",
+                "rR=-0.3",
+                "--duration",
+                "1",
+            ],
+            "--param: rR = -0.3 is outside its domain (positive)",
+        ),
+        (
+            &[
+                "sweep",
+                "--system",
+                "bicycle",
+                "--param",
+                "w=-1.02",
+                "--duration",
+                "1",
+            ],
+            "--param: w = -1.02 is outside its domain (positive)",
+        ),
+        (
+            &[
+                "sweep",
+                "--system",
+                "bicycle",
+                "--param",
+                "lambda=0:2:3",
+                "--duration",
+                "1",
+            ],
+            "--param: lambda = 2 is outside its domain (within (-1.5707963267948966, 1.5707963267948966))",
+        ),
+        (
+            &[
+                "sweep",
+                "--system",
+                "pendulum:2",
+                "--param",
+                "m1=0..1",
+                "--samples",
+                "2",
+                "--duration",
+                "1",
+            ],
+            "--param: m1 = 0 is outside its domain (positive)",
+        ),
+        (
+            &[
+                "simulate",
+                "--system",
+                "pendulum:2",
+                "--param",
+                "l1=-1",
+                "--x0",
+                "0,0.1,0,0,0,0",
+                "--duration",
+                "1",
+            ],
+            "--param: l1 = -1 is outside its domain (positive)",
+        ),
+        (
+            &[
+                "eig",
+                "--system",
+                "pendulum:2",
+                "--param",
+                "l1=-1",
+                "--speed-state",
+                "u0",
+                "--speeds",
+                "0,1",
+            ],
+            "--param: l1 = -1 is outside its domain (positive)",
+        ),
+        (
+            &[
+                "eig",
+                "--system",
+                "rolling_disk",
+                "--param",
+                "r=-0.1",
+                "--speed-state",
+                "u3",
+                "--speeds",
+                "1,2",
+            ],
+            "--param: r = -0.1 is outside its domain (positive)",
+        ),
+        (
+            &[
+                "simulate",
+                "--system",
+                "bicycle",
+                "--param",
+                "mF=0",
+                "--x0",
+                "0,0,0,0,0,0,0,0,0,0,4",
+                "--duration",
+                "1",
+            ],
+            "--param: mF = 0 is outside its domain (positive)",
+        ),
+        (
+            &["simulate", "--case", "3", "--param", "m=0"],
+            "--param: m = 0 is outside its domain (positive)",
+        ),
+        (
+            &[
+                "simulate",
+                "--case",
+                "3",
+                "--contact",
+                "coulomb",
+                "--param",
+                "I3=-2",
+            ],
+            "--param: I3 = -2 is outside its domain (positive)",
+        ),
+        (
+            &["simulate", "--case", "3", "--mu-s", "-1"],
+            "--mu-s: mu_s = -1 is outside its domain (positive)",
+        ),
+        (
+            &["xdot", "--system", "rolling_disk", "--param", "m=-0.5"],
+            "--param: m = -0.5 is outside its domain (positive)",
+        ),
+        (
+            &[
+                "view",
+                &csv_s,
+                "--system",
+                "pendulum:2",
+                "--param",
+                "l2=0",
+                "--out",
+                &html,
+            ],
+            "--param: l2 = 0 is outside its domain (positive)",
+        ),
+    ];
+    for (args, want) in cases {
+        let (code, stdout, err) = kanegen(args, "");
+        assert_eq!(code, 2, "{args:?}: exit status {code}, stderr: {err}");
+        assert_eq!(
+            err.trim_end(),
+            format!("kanegen: error: {want}"),
+            "{args:?}: {err}"
+        );
+        assert!(stdout.is_empty(), "{args:?}: {stdout}");
+    }
+    assert!(!out.exists(), "a refused sweep wrote {}", out.display());
+    // in the domain, at its edge: r2 = 0 (the mass centre at the tip's
+    // centre) and g any sign run
+    let (code, _, err) = kanegen(
+        &[
+            "sweep",
+            "--param",
+            "r2=0:0.7:2",
+            "--param",
+            "g=-981",
+            "--duration",
+            "0.01",
+        ],
+        "",
+    );
+    assert_eq!(code, 0, "{err}");
 }
 
 #[test]

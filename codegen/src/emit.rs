@@ -18,7 +18,7 @@ use quote::{format_ident, quote};
 
 use crate::expr::{Func, Id};
 use crate::jacobian::JacobianTape;
-use crate::model::{Model, ModelTapes};
+use crate::model::{Domain, Model, ModelTapes};
 use crate::tape::{Op, Tape, TapeError};
 use crate::top::{ModelError, TopModel};
 
@@ -844,6 +844,7 @@ fn model_consts(model: &Model) -> TokenStream {
             .collect()
     };
     let params = quantities(&model.params);
+    let domains: Vec<String> = model.params.iter().map(|q| q.domain.to_string()).collect();
     let inputs = quantities(&model.inputs);
     let outputs: Vec<TokenStream> = model
         .outputs
@@ -875,10 +876,31 @@ fn model_consts(model: &Model) -> TokenStream {
         pub const STATE: [&str; N] = [#(#state),*];
         /// Parameters: (name, default, unit, doc).
         pub const PARAMS: [(&str, f64, &str, &str); NP] = [#(#params),*];
+        /// The values each parameter may take, in the order of `PARAMS`
+        /// (what `kanegen` prints when a value is outside).
+        pub const PARAM_DOMAINS: [&str; NP] = [#(#domains),*];
         /// Inputs: (name, default, unit, doc).
         pub const INPUTS: [(&str, f64, &str, &str); NI] = [#(#inputs),*];
         /// Outputs: (name, length, doc).
         pub const OUTPUTS: [(&str, usize, &str); NO] = [#(#outputs),*];
+    }
+}
+
+/// A domain as the runtime's value (`::kanegen_runtime::Domain`, the
+/// re-export of [`crate::model::Domain`]).
+fn domain_tokens(d: Domain, rt: &TokenStream) -> TokenStream {
+    match d {
+        Domain::Any => quote!(#rt::Domain::Any),
+        Domain::Positive => quote!(#rt::Domain::Positive),
+        Domain::NonNegative => quote!(#rt::Domain::NonNegative),
+        Domain::Open(lo, hi) => {
+            let (lo, hi) = (float(lo).ts, float(hi).ts);
+            quote!(#rt::Domain::Open(#lo, #hi))
+        }
+        Domain::Closed(lo, hi) => {
+            let (lo, hi) = (float(lo).ts, float(hi).ts);
+            quote!(#rt::Domain::Closed(#lo, #hi))
+        }
     }
 }
 
@@ -898,6 +920,11 @@ pub fn system_impl(
         Literal::usize_unsuffixed(model.params.len()),
         Literal::usize_unsuffixed(model.inputs.len()),
     );
+    let domains: Vec<TokenStream> = model
+        .params
+        .iter()
+        .map(|q| domain_tokens(q.domain, &rt))
+        .collect();
     let arms: Vec<TokenStream> = model
         .outputs
         .iter()
@@ -930,6 +957,7 @@ pub fn system_impl(
                     #module::NAME, #module::DOC, &#module::STATE, #module::NQ,
                     &#module::PARAMS, &#module::INPUTS, &#module::OUTPUTS,
                 )
+                .with_param_domains(&[#(#domains),*])
             }
             #[inline]
             fn xdot(&self, x: &[f64; #n], p: &[f64], inp: &[f64]) -> [f64; #n] {

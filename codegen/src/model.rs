@@ -66,6 +66,87 @@ use crate::expr::{Graph, Id, SymId};
 use crate::kane::{Equations, System};
 use crate::tape::{Tape, TapeError};
 
+/// The values a parameter may take, declared with the parameter
+/// ([`ModelBuilder::param_in`]) and checked by every path that runs the
+/// model (the runtime's `SystemInfo::check_params`): a mass or a length
+/// is [`Domain::Positive`], gravity [`Domain::Any`]. Every domain holds
+/// finite numbers only.
+///
+/// ```
+/// use kanegen_codegen::model::Domain;
+/// assert!(Domain::Positive.contains(1e-9) && !Domain::Positive.contains(0.0));
+/// assert!(Domain::NonNegative.contains(0.0) && !Domain::NonNegative.contains(-1e-9));
+/// assert!(Domain::Open(-1.0, 1.0).contains(0.5) && !Domain::Open(-1.0, 1.0).contains(1.0));
+/// assert_eq!(Domain::NonNegative.to_string(), "zero or positive");
+/// ```
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum Domain {
+    /// Any finite number (the default of [`ModelBuilder::param`]).
+    #[default]
+    Any,
+    /// Greater than zero.
+    Positive,
+    /// Zero or greater.
+    NonNegative,
+    /// Strictly between two finite bounds, `lo < hi`.
+    Open(f64, f64),
+    /// From `lo` to `hi`, both included (finite, `lo <= hi`).
+    Closed(f64, f64),
+}
+
+impl Domain {
+    /// True when `v` is in the domain (never for NaN or an infinity).
+    pub fn contains(&self, v: f64) -> bool {
+        v.is_finite()
+            && match *self {
+                Domain::Any => true,
+                Domain::Positive => v > 0.0,
+                Domain::NonNegative => v >= 0.0,
+                Domain::Open(lo, hi) => lo < v && v < hi,
+                Domain::Closed(lo, hi) => lo <= v && v <= hi,
+            }
+    }
+
+    /// True when every number of the half-open range `[lo, hi)` is in the
+    /// domain (`lo < hi`): what a uniformly sampled range needs. The
+    /// domains are intervals, so the ends decide; `hi` itself is not
+    /// sampled and may be an open upper bound.
+    pub fn contains_sampled(&self, lo: f64, hi: f64) -> bool {
+        self.contains(lo)
+            && hi.is_finite()
+            && match *self {
+                Domain::Open(_, top) | Domain::Closed(_, top) => lo < hi && hi <= top,
+                // unbounded above
+                _ => lo < hi,
+            }
+    }
+
+    /// True when the declaration is usable: an interval needs finite
+    /// bounds with `lo < hi` (open) or `lo <= hi` (closed).
+    pub fn is_valid(&self) -> bool {
+        match *self {
+            Domain::Open(lo, hi) => lo.is_finite() && hi.is_finite() && lo < hi,
+            Domain::Closed(lo, hi) => lo.is_finite() && hi.is_finite() && lo <= hi,
+            _ => true,
+        }
+    }
+}
+
+impl std::fmt::Display for Domain {
+    /// `any finite number`, `positive`, `zero or positive`,
+    /// `within (lo, hi)`, `within [lo, hi]` (bounds as shortest
+    /// round-trip numbers).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            Domain::Any => f.write_str("any finite number"),
+            Domain::Positive => f.write_str("positive"),
+            Domain::NonNegative => f.write_str("zero or positive"),
+            Domain::Open(lo, hi) => write!(f, "within ({lo}, {hi})"),
+            Domain::Closed(lo, hi) => write!(f, "within [{lo}, {hi}]"),
+        }
+    }
+}
+
 /// A named parameter or input: a symbol of the model's graph with a default.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Quantity {
@@ -79,6 +160,8 @@ pub struct Quantity {
     pub unit: String,
     /// One line of documentation.
     pub doc: String,
+    /// The values it may take ([`Domain::Any`] for inputs).
+    pub domain: Domain,
 }
 
 /// A named output: one or more expressions evaluated together.
@@ -150,6 +233,27 @@ pub enum BuildError {
     /// A default value is not finite.
     #[error("the default of `{0}` is not a finite number")]
     NonFiniteDefault(String),
+    /// A default value is outside the parameter's declared domain.
+    #[error("the default of `{name}`, {default}, is outside its domain ({domain})")]
+    DefaultOutsideDomain {
+        /// The parameter.
+        name: String,
+        /// Its default.
+        default: f64,
+        /// Its domain.
+        domain: Domain,
+    },
+    /// A domain that holds no number (an interval with `lo > hi`, an open
+    /// one with `lo = hi`) or has a bound that is not finite.
+    #[error(
+        "the domain of `{name}` ({domain}) is empty or unbounded: an interval needs finite bounds, lo < hi (open) or lo <= hi (closed)"
+    )]
+    BadDomain {
+        /// The parameter.
+        name: String,
+        /// The domain.
+        domain: Domain,
+    },
     /// An expression uses a symbol that is neither state, parameter nor input.
     #[error(
         "{place} uses `{symbol}`, which is not a state, parameter or input (declare it with .param or .input)"
@@ -408,13 +512,43 @@ impl ModelBuilder {
             default,
             unit: unit.into(),
             doc: doc.into(),
+            domain: Domain::Any,
         })
     }
 
-    /// Declares the symbol `name` a parameter (a constant of the run).
-    pub fn param(mut self, name: &str, default: f64, unit: &str, doc: &str) -> Self {
-        if let Some(q) = self.declare(name, default, unit, doc) {
-            self.model.params.push(q);
+    /// Declares the symbol `name` a parameter (a constant of the run) that
+    /// may take any finite value ([`Domain::Any`]; see [`Self::param_in`]).
+    pub fn param(self, name: &str, default: f64, unit: &str, doc: &str) -> Self {
+        self.param_in(name, default, unit, doc, Domain::Any)
+    }
+
+    /// Declares the symbol `name` a parameter whose values must lie in
+    /// `domain` (every path that runs the model refuses others); the
+    /// default must lie in it too ([`BuildError::DefaultOutsideDomain`]).
+    pub fn param_in(
+        mut self,
+        name: &str,
+        default: f64,
+        unit: &str,
+        doc: &str,
+        domain: Domain,
+    ) -> Self {
+        if let Some(mut q) = self.declare(name, default, unit, doc) {
+            if !domain.is_valid() {
+                self.error = Some(BuildError::BadDomain {
+                    name: name.into(),
+                    domain,
+                });
+            } else if !domain.contains(default) {
+                self.error = Some(BuildError::DefaultOutsideDomain {
+                    name: name.into(),
+                    default,
+                    domain,
+                });
+            } else {
+                q.domain = domain;
+                self.model.params.push(q);
+            }
         }
         self
     }
@@ -605,5 +739,129 @@ impl ModelTapes {
         let mut out = vec![0.0; self.n_state];
         self.assemble(&d, &mut out)?;
         Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod domain_tests {
+    use super::*;
+    use crate::frame::{Frames, Vector};
+    use crate::kane::{self, Body, Load};
+
+    #[test]
+    fn domains_hold_what_they_say_and_print_it() {
+        let cases: [(Domain, &[f64], &[f64], &str); 4] = [
+            (
+                Domain::Any,
+                &[-1e300, 0.0, 5.0],
+                &[f64::NAN, f64::INFINITY],
+                "any finite number",
+            ),
+            (
+                Domain::Positive,
+                &[1e-300, 1.0],
+                &[0.0, -0.0, -1.0, f64::INFINITY, f64::NAN],
+                "positive",
+            ),
+            (
+                Domain::NonNegative,
+                &[0.0, -0.0, 2.0],
+                &[-1e-300, f64::NAN],
+                "zero or positive",
+            ),
+            (
+                Domain::Open(-1.5, 2.0),
+                &[-1.4999, 0.0, 1.9999],
+                &[-1.5, 2.0, 3.0, f64::NAN],
+                "within (-1.5, 2)",
+            ),
+        ];
+        for (d, inside, outside, text) in cases {
+            for &v in inside {
+                assert!(d.contains(v), "{d} should contain {v}");
+            }
+            for &v in outside {
+                assert!(!d.contains(v), "{d} should not contain {v}");
+            }
+            assert_eq!(d.to_string(), text);
+        }
+        // sampled ranges [lo, hi): the open upper bound itself is never drawn
+        assert!(Domain::Open(-1.0, 1.0).contains_sampled(-0.5, 1.0));
+        assert!(!Domain::Open(-1.0, 1.0).contains_sampled(-1.0, 0.5));
+        assert!(!Domain::Open(-1.0, 1.0).contains_sampled(0.0, 1.5));
+        assert!(Domain::Positive.contains_sampled(0.1, 5.0));
+        assert!(!Domain::Positive.contains_sampled(0.0, 5.0));
+        assert!(!Domain::Positive.contains_sampled(1.0, f64::INFINITY));
+        assert!(Domain::Open(0.0, 1.0).is_valid());
+        assert!(!Domain::Open(1.0, 1.0).is_valid());
+        assert!(!Domain::Open(0.0, f64::INFINITY).is_valid());
+        assert!(!Domain::Open(f64::NAN, 1.0).is_valid());
+        assert!(Domain::Closed(0.0, 0.3).contains(0.3) && Domain::Closed(0.0, 0.3).contains(0.0));
+        assert!(!Domain::Closed(0.0, 0.3).contains(0.30001));
+        assert_eq!(Domain::Closed(0.0, 0.3).to_string(), "within [0, 0.3]");
+        assert!(Domain::Closed(1.0, 1.0).is_valid() && !Domain::Closed(1.0, 0.0).is_valid());
+    }
+
+    /// A mass on a spring, with `m` declared in `dm` at `m0`.
+    fn spring(dm: Domain, m0: f64) -> Result<Model, BuildError> {
+        let mut g = Graph::new();
+        let (q, u) = (g.symbol("x"), g.symbol("v"));
+        let (m, k) = (g.var("m"), g.var("k"));
+        let (qe, ue, zero) = (g.sym(q), g.sym(u), g.num(0.0));
+        let fr = Frames::new("N");
+        let n = fr.root();
+        let vel = Vector::new(n, [ue, zero, zero]);
+        let kx = g.mul(k, qe);
+        let spring = g.neg(kx);
+        let sys = System {
+            coordinates: vec![q],
+            speeds: vec![u],
+            kinematics: vec![(q, ue)],
+            bodies: vec![Body {
+                name: "mass".into(),
+                mass: m,
+                velocity: vel.clone(),
+                angular_velocity: Vector::zero(),
+                inertia: None,
+            }],
+            loads: vec![Load::Force {
+                velocity: vel,
+                force: Vector::new(n, [spring, zero, zero]),
+            }],
+            ..Default::default()
+        };
+        let eq = kane::derive(&mut g, &fr, &sys).expect("derives");
+        Model::builder("spring", g, &sys, &eq)
+            .param_in("m", m0, "kg", "mass", dm)
+            .param("k", -8.0, "N/m", "stiffness (any sign)")
+            .build()
+    }
+
+    #[test]
+    fn the_builder_keeps_domains_and_refuses_a_default_outside_its_own() {
+        let m = spring(Domain::Positive, 2.0).expect("builds");
+        assert_eq!(m.params[0].domain, Domain::Positive);
+        assert_eq!(m.params[1].domain, Domain::Any);
+        let e = spring(Domain::Positive, 0.0).unwrap_err();
+        assert_eq!(
+            e,
+            BuildError::DefaultOutsideDomain {
+                name: "m".into(),
+                default: 0.0,
+                domain: Domain::Positive
+            }
+        );
+        assert_eq!(
+            e.to_string(),
+            "the default of `m`, 0, is outside its domain (positive)"
+        );
+        assert!(matches!(
+            spring(Domain::Open(3.0, 1.0), 2.0),
+            Err(BuildError::BadDomain { .. })
+        ));
+        assert!(matches!(
+            spring(Domain::Open(1.0, 3.0), 3.0),
+            Err(BuildError::DefaultOutsideDomain { .. })
+        ));
     }
 }

@@ -29,7 +29,7 @@
 use crate::expr::{Id, SymId};
 use crate::frame::{Dyadic, Vector};
 use crate::kane::{self, Body, Load, System};
-use crate::model::{Model, ModelBuilder};
+use crate::model::{Domain, Model, ModelBuilder};
 use crate::top::{Geometry, ModelError};
 
 /// State names of the sliding top, in order.
@@ -55,9 +55,17 @@ pub mod outputs {
     pub const ENERGY: usize = 5;
 }
 
+/// The sliding top's parameter domains, in [`crate::top::PARAM_NAMES`]
+/// order: today the rolling top's ([`crate::top::PARAM_DOMAINS`]: m, r1,
+/// I1, I3 positive, g any, r2 zero or positive). Declared here, apart from
+/// the rolling top's, so that this model can admit what only sliding
+/// allows (a negative r2, the mass centre below the tip's centre, for a
+/// tippe top) without touching the rolling top.
+pub const PARAM_DOMAINS: [Domain; 6] = crate::top::PARAM_DOMAINS;
+
 /// The sliding top on a surface (expression text in `x`, `y`, or a built-in
 /// name) as a generic [`Model`] named `top_sliding`: state q1..q5, u1..u5;
-/// parameters m, g, r1, r2, I1, I3 (Table 1); inputs τ, fx, fy, fz;
+/// parameters m, g, r1, r2, I1, I3 (Table 1; domains [`PARAM_DOMAINS`]); inputs τ, fx, fy, fz;
 /// outputs (see [`outputs`]): `normal_force_row`, `slip_velocity` (v_P on
 /// C's basis), `slip_rate` (d v_P/dt with every u̇ = 0 (3), then ∂v_P/∂uᵣ
 /// for r = 1..5 (5 × 3): the slip's rate is their sum with u̇), `normal`
@@ -198,7 +206,7 @@ pub fn model_on(surface: &str) -> Result<Model, ModelError> {
     let mut mb = ModelBuilder::from_parts("top_sliding", g, state, 5, kinematics, mass, forcing).doc(
         "the paper's top with a spherical tip sliding on a surface h(x, y), friction at the contact an input (g, cm, s)",
     );
-    mb = crate::top::declare_params(mb);
+    mb = crate::top::declare_params_in(mb, PARAM_DOMAINS);
     mb.input("tau", 0.0, "dyne cm", "applied torque about the symmetry axis d3")
         .input("fx", 0.0, "dyne", "friction force at the contact point, c1 component")
         .input("fy", 0.0, "dyne", "friction force at the contact point, c2 component")

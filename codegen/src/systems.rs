@@ -7,7 +7,7 @@
 use crate::expr::{Graph, Id, SymId};
 use crate::frame::{Dyadic, Frames, Vector};
 use crate::kane::{self, Body, KaneError, Load, System};
-use crate::model::{BuildError, Model};
+use crate::model::{BuildError, Domain, Model};
 
 /// Why a built-in system could not be made.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -31,7 +31,8 @@ pub const PENDULUM_MAX: usize = 64;
 /// angles q_i from the downward vertical (counter-clockwise; x to the right,
 /// y up); point masses m_i at the link ends; gravity g down; a horizontal
 /// force F on the cart (an input). State (q0..qn, u0..un), u = q̇.
-/// Defaults m = 1 kg, l = 1 m, g = 9.81 m/s². Outputs: `energy`.
+/// Defaults m = 1 kg, l = 1 m, g = 9.81 m/s². Domains: the masses m0..mn
+/// and the lengths l1..ln positive, g any sign (or zero). Outputs: `energy`.
 pub fn pendulum(n: usize) -> Result<Model, SystemError> {
     if !(1..=PENDULUM_MAX).contains(&n) {
         return Err(SystemError::Size(format!(
@@ -111,17 +112,24 @@ pub fn pendulum(n: usize) -> Result<Model, SystemError> {
     let mut b = Model::builder(&format!("pendulum_{n}"), g, &sys, &eq).doc(&format!(
         "{n}-link pendulum on a sliding cart (PyDy's example; SI units)"
     ));
-    b = b.param("m0", 1.0, "kg", "mass of the cart");
+    b = b.param_in("m0", 1.0, "kg", "mass of the cart", Domain::Positive);
     for i in 1..=n {
-        b = b.param(
+        b = b.param_in(
             &format!("m{i}"),
             1.0,
             "kg",
             &format!("mass at the end of link {i}"),
+            Domain::Positive,
         );
     }
     for i in 1..=n {
-        b = b.param(&format!("l{i}"), 1.0, "m", &format!("length of link {i}"));
+        b = b.param_in(
+            &format!("l{i}"),
+            1.0,
+            "m",
+            &format!("length of link {i}"),
+            Domain::Positive,
+        );
     }
     Ok(b.param("g", 9.81, "m/s^2", "gravitational acceleration")
         .input("F", 0.0, "N", "horizontal force on the cart")
@@ -137,7 +145,8 @@ pub fn pendulum(n: usize) -> Result<Model, SystemError> {
 /// (Kane and Levinson's classic nonholonomic example): yaw q1 about n3,
 /// lean q2 about a1, spin q3 about b2 (the disk's axis), contact point at
 /// (q4, q5); speeds u_i = q̇_i with u4, u5 dependent (rolling). Parameters m,
-/// g, r (0.5 kg, 9.81 m/s², 0.1 m). Outputs: `energy` and
+/// g, r (0.5 kg, 9.81 m/s², 0.1 m); m and r positive, g any sign (or
+/// zero). Outputs: `energy` and
 /// `contact_velocity` (u4, u5).
 pub fn rolling_disk() -> Result<Model, SystemError> {
     let mut g = Graph::new();
@@ -205,9 +214,9 @@ pub fn rolling_disk() -> Result<Model, SystemError> {
     let dependent: Vec<Id> = eq.dependent.iter().map(|(_, e)| *e).collect();
     Ok(Model::builder("rolling_disk", g, &sys, &eq)
         .doc("a thin uniform disk rolling without slipping on a horizontal plane (SI units)")
-        .param("m", 0.5, "kg", "mass")
+        .param_in("m", 0.5, "kg", "mass", Domain::Positive)
         .param("g", 9.81, "m/s^2", "gravitational acceleration")
-        .param("r", 0.1, "m", "radius")
+        .param_in("r", 0.1, "m", "radius", Domain::Positive)
         .output(
             "energy",
             "kinetic plus gravitational potential energy",
@@ -274,31 +283,44 @@ pub const BICYCLE_PARAMS: [(&str, f64, &str, &str); 26] = [
     ),
 ];
 
-/// Checks a parameter list of [`bicycle`] (in [`BICYCLE_PARAMS`] order):
-/// the wheel base, radii, masses and moments of inertia must be positive
-/// and the steer axis tilt within (−π/2, π/2); otherwise the constraint
-/// elimination divides by (nearly) zero and every number is meaningless.
-pub fn check_bicycle_params(p: &[f64]) -> Result<(), String> {
-    if p.len() != BICYCLE_PARAMS.len() {
-        return Err(format!(
-            "the bicycle takes {} parameters, got {}",
-            BICYCLE_PARAMS.len(),
-            p.len()
-        ));
-    }
-    for ((name, ..), &v) in BICYCLE_PARAMS.iter().zip(p) {
-        let positive = matches!(*name, "w" | "rR" | "rF")
-            || name.starts_with('m')
-            || (name.starts_with('I') && !name.ends_with("xz"));
-        if positive && v <= 0.0 {
-            return Err(format!("{name} must be positive, got {v}"));
-        }
-        if *name == "lambda" && v.abs() >= std::f64::consts::FRAC_PI_2 {
-            return Err(format!("lambda must be within (-pi/2, pi/2), got {v}"));
-        }
-    }
-    Ok(())
-}
+/// The domains of [`bicycle`]'s parameters, in [`BICYCLE_PARAMS`] order:
+/// the wheel base `w`, the wheel radii, the masses and the moments of
+/// inertia positive; the steer axis tilt `lambda` within (−π/2, π/2) (at
+/// ±π/2 the steer axis is horizontal and the constraint elimination divides
+/// by zero); the trail `c`, gravity `g`, the mass centres' `x` and `z`
+/// coordinates and the products of inertia `IBxz`, `IHxz` any sign.
+pub const BICYCLE_DOMAINS: [Domain; 26] = {
+    use Domain::{Any, Open, Positive};
+    let half_pi = std::f64::consts::FRAC_PI_2;
+    [
+        Positive,                // w
+        Any,                     // c
+        Open(-half_pi, half_pi), // lambda
+        Any,                     // g
+        Positive,                // rR
+        Positive,                // mR
+        Positive,                // IRxx
+        Positive,                // IRyy
+        Any,                     // xB
+        Any,                     // zB
+        Positive,                // mB
+        Positive,                // IBxx
+        Positive,                // IByy
+        Positive,                // IBzz
+        Any,                     // IBxz
+        Any,                     // xH
+        Any,                     // zH
+        Positive,                // mH
+        Positive,                // IHxx
+        Positive,                // IHyy
+        Positive,                // IHzz
+        Any,                     // IHxz
+        Positive,                // rF
+        Positive,                // mF
+        Positive,                // IFxx
+        Positive,                // IFyy
+    ]
+};
 
 /// The Whipple bicycle of the benchmark (Meijaard, Papadopoulos, Ruina and
 /// Schwab, Proc. R. Soc. A 463 (2007) 1955): a rear wheel R, a rear frame
@@ -307,7 +329,8 @@ pub fn check_bicycle_params(p: &[f64]) -> Result<(), String> {
 /// the steer axis; the benchmark's axes (x forward, y right, z down, origin
 /// at the rear contact in the reference configuration), angles and Table 1
 /// parameters ([`BICYCLE_PARAMS`], the defaults; inertias about the mass
-/// centres on the global axes in the upright reference configuration).
+/// centres on the global axes in the upright reference configuration;
+/// domains [`BICYCLE_DOMAINS`]).
 ///
 /// Coordinates: the rear contact point `x`, `y`; the rear frame's `yaw` ψ
 /// about z, `lean` φ about the yawed x, `pitch` θ about the leaned y (0 in
@@ -561,8 +584,8 @@ pub fn bicycle() -> Result<Model, SystemError> {
     let mut bld = Model::builder("bicycle", g, &sys, &eq).doc(
         "the Whipple bicycle of the Meijaard et al. (2007) benchmark (x forward, y right, z down; SI units)",
     );
-    for (name, value, unit, doc) in BICYCLE_PARAMS {
-        bld = bld.param(name, value, unit, doc);
+    for ((name, value, unit, doc), domain) in BICYCLE_PARAMS.into_iter().zip(BICYCLE_DOMAINS) {
+        bld = bld.param_in(name, value, unit, doc, domain);
     }
     Ok(bld
         .input("T_phi", 0.0, "N m", "lean torque on the rear frame about the yawed x axis")

@@ -16,7 +16,7 @@
 use crate::expr::{Graph, Id, SymId};
 use crate::frame::{Dyadic, Frames, Vector};
 use crate::kane::{self, Body, Equations, KaneError, Load, System};
-use crate::model::{BuildError, Model, ModelBuilder};
+use crate::model::{BuildError, Domain, Model, ModelBuilder};
 use crate::tape::Tape;
 
 /// Names of the state components, in state order.
@@ -455,10 +455,32 @@ impl TopModel {
     }
 }
 
+/// The rolling top's parameter domains, in [`PARAM_NAMES`] order: the mass
+/// m, the tip radius r1 and the moments of inertia I1, I3 positive; gravity
+/// g any sign (or zero: no gravity); r2, the distance from the tip centre R
+/// up the axis to the mass centre M, zero or positive (zero: the mass
+/// centre at the tip's centre, a ball). Every path that runs the top checks
+/// these (`kanegen_runtime::TopParams::check`).
+pub const PARAM_DOMAINS: [Domain; 6] = [
+    Domain::Positive,
+    Domain::Any,
+    Domain::Positive,
+    Domain::NonNegative,
+    Domain::Positive,
+    Domain::Positive,
+];
+
 /// Declares the top's parameters m, g, r1, r2, I1, I3 on `b`, Table 1's
-/// values as defaults, with units and docs (the rolling and the sliding top
-/// share them).
-pub fn declare_params(mut b: ModelBuilder) -> ModelBuilder {
+/// values as defaults, with units, docs and the rolling top's domains
+/// ([`PARAM_DOMAINS`]).
+pub fn declare_params(b: ModelBuilder) -> ModelBuilder {
+    declare_params_in(b, PARAM_DOMAINS)
+}
+
+/// [`declare_params`] with the given domains (in [`PARAM_NAMES`] order):
+/// each model of the top declares its own (the sliding top's are
+/// `crate::sliding::PARAM_DOMAINS`).
+pub fn declare_params_in(mut b: ModelBuilder, domains: [Domain; 6]) -> ModelBuilder {
     let docs = [
         ("g", "mass"),
         ("cm/s^2", "gravitational acceleration"),
@@ -467,8 +489,9 @@ pub fn declare_params(mut b: ModelBuilder) -> ModelBuilder {
         ("g cm^2", "transverse central moment of inertia"),
         ("g cm^2", "axial moment of inertia"),
     ];
-    for ((name, v), (unit, doc)) in PARAM_NAMES.iter().zip(PAPER_PARAMS).zip(docs) {
-        b = b.param(name, v, unit, doc);
+    for (((name, v), (unit, doc)), d) in PARAM_NAMES.iter().zip(PAPER_PARAMS).zip(docs).zip(domains)
+    {
+        b = b.param_in(name, v, unit, doc, d);
     }
     b
 }

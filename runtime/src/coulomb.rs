@@ -119,6 +119,31 @@ pub struct Friction {
     pub mu_k: f64,
 }
 
+/// The static coefficient's domain: positive.
+pub const MU_S_DOMAIN: crate::Domain = crate::Domain::Positive;
+
+/// The kinetic coefficient's domain for the static coefficient `mu_s`:
+/// from 0 to `mu_s` (kinetic friction above static lets no slip start
+/// consistently).
+pub fn mu_k_domain(mu_s: f64) -> crate::Domain {
+    crate::Domain::Closed(0.0, mu_s)
+}
+
+/// Checks `mu_s` alone (a run that never slides takes no `mu_k`).
+pub fn check_mu_s(mu_s: f64) -> Result<(), crate::ParamError> {
+    crate::system::check_value("mu_s", MU_S_DOMAIN, mu_s)
+}
+
+impl Friction {
+    /// Checks the coefficients: `mu_s` positive, `mu_k` from 0 to `mu_s`;
+    /// the first one outside, by name (`mu_s = -1 is outside its domain
+    /// (positive)`).
+    pub fn check(&self) -> Result<(), crate::ParamError> {
+        check_mu_s(self.mu_s)?;
+        crate::system::check_value("mu_k", mu_k_domain(self.mu_s), self.mu_k)
+    }
+}
+
 /// The contact's state during a segment.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Contact {
@@ -840,25 +865,13 @@ pub fn simulate_coulomb<M: TopModel + ?Sized, S: System<10> + ?Sized>(
             "Coulomb friction runs the full model only".into(),
         ));
     }
-    if !(friction.mu_s.is_finite()
-        && friction.mu_k.is_finite()
-        && friction.mu_s > 0.0
-        && friction.mu_k >= 0.0)
-    {
-        return Err(SimError::Invalid(
-            "the friction coefficients need mu_s > 0 and mu_k >= 0, finite".into(),
-        ));
-    }
-    // kinetic friction above static: where rolling needs just over μs Fn,
-    // sliding friction μk Fn would exceed what rolling needs, and no slip
-    // direction is consistent (slip_onset finds none): no motion satisfies
-    // both laws
-    if friction.mu_k > friction.mu_s {
-        return Err(SimError::Invalid(format!(
-            "mu_k = {} exceeds mu_s = {}: with kinetic friction above static no slip can start consistently (mu_k <= mu_s)",
-            friction.mu_k, friction.mu_s
-        )));
-    }
+    // mu_s positive, mu_k from 0 to mu_s: kinetic friction above static
+    // means that where rolling needs just over μs Fn, sliding friction
+    // μk Fn would exceed what rolling needs, and no slip direction is
+    // consistent (slip_onset finds none): no motion satisfies both laws
+    friction
+        .check()
+        .map_err(|e| SimError::Invalid(e.to_string()))?;
     let problem = CoulombProblem {
         rolling,
         sliding,

@@ -22,7 +22,8 @@ pub mod linear;
 pub mod eig;
 pub mod lyapunov;
 
+pub use kanegen_codegen::model::Domain;
 pub use models::{
     ContactKinematics, EvalError, SurfacePoint, TapeTop, TopModel, TopParams, checked_xdot,
 };
-pub use system::{OutputInfo, QuantityInfo, System, SystemInfo, TapeSystem};
+pub use system::{OutputInfo, ParamError, QuantityInfo, System, SystemInfo, TapeSystem};

@@ -40,6 +40,25 @@ impl TopParams {
     pub fn as_array(&self) -> [f64; 6] {
         [self.m, self.g, self.r1, self.r2, self.i1, self.i3]
     }
+
+    /// Checks the values against the rolling top's declared domains
+    /// (`kanegen_codegen::top::PARAM_DOMAINS`: m, r1, I1, I3 positive, g
+    /// any, r2 zero or positive); the first one outside, by name.
+    pub fn check(&self) -> Result<(), crate::ParamError> {
+        self.check_in(&kanegen_codegen::top::PARAM_DOMAINS)
+    }
+
+    /// Checks the values against `domains` (in `[m, g, r1, r2, I1, I3]`
+    /// order: another model of the top, e.g. the sliding one, declares
+    /// its own).
+    pub fn check_in(&self, domains: &[crate::Domain; 6]) -> Result<(), crate::ParamError> {
+        let names = kanegen_codegen::top::PARAM_NAMES;
+        names
+            .iter()
+            .zip(domains)
+            .zip(self.as_array())
+            .try_for_each(|((n, d), v)| crate::system::check_value(n, *d, v))
+    }
 }
 
 impl Default for TopParams {

@@ -13,9 +13,10 @@ use std::cell::RefCell;
 use std::sync::OnceLock;
 
 use kanegen_codegen::jacobian::JacobianTape;
-use kanegen_codegen::model::{Model, ModelTapes};
+use kanegen_codegen::model::{Domain, Model, ModelTapes};
 
-/// A parameter or input: name, default, unit, one line of documentation.
+/// A parameter or input: name, default, unit, one line of documentation,
+/// and the values it may take.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct QuantityInfo {
     /// Name.
@@ -26,6 +27,70 @@ pub struct QuantityInfo {
     pub unit: String,
     /// Documentation.
     pub doc: String,
+    /// The values it may take (JSON: the domain as text, `"positive"`;
+    /// inputs are `"any finite number"`).
+    #[serde(serialize_with = "domain_text")]
+    pub domain: Domain,
+}
+
+fn domain_text<S: serde::Serializer>(d: &Domain, s: S) -> Result<S::Ok, S::Error> {
+    s.collect_str(d)
+}
+
+/// A value outside the domain its parameter declares: names the
+/// parameter, the value and the domain
+/// (`m = 0 is outside its domain (positive)`).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{name} = {value} is outside its domain ({domain})")]
+pub struct ParamError {
+    /// The parameter (or run option, `mu_s`).
+    pub name: String,
+    /// The value.
+    pub value: f64,
+    /// Its domain.
+    pub domain: Domain,
+}
+
+/// Checks one value against its domain: the one check every path uses
+/// ([`SystemInfo::check_params`], [`crate::TopParams::check`], the sweeps'
+/// ranges, the friction coefficients).
+pub fn check_value(name: &str, domain: Domain, value: f64) -> Result<(), ParamError> {
+    if domain.contains(value) {
+        Ok(())
+    } else {
+        Err(ParamError {
+            name: name.into(),
+            value,
+            domain,
+        })
+    }
+}
+
+/// Checks the values a sweep takes for `name`: a grid from `start` to
+/// `stop` (both ends, and so every value between: the domains are
+/// intervals) or, `sampled`, the uniform range `[start, stop)`. Reports
+/// the first end that is outside.
+pub fn check_range(
+    name: &str,
+    domain: Domain,
+    start: f64,
+    stop: f64,
+    sampled: bool,
+) -> Result<(), ParamError> {
+    check_value(name, domain, start)?;
+    if sampled {
+        if domain.contains_sampled(start, stop) {
+            Ok(())
+        } else {
+            Err(ParamError {
+                name: name.into(),
+                value: stop,
+                domain,
+            })
+        }
+    } else {
+        check_value(name, domain, stop)
+    }
 }
 
 /// A named output and its length.
@@ -62,7 +127,8 @@ pub struct SystemInfo {
 type QuantityConst<'a> = (&'a str, f64, &'a str, &'a str);
 
 impl SystemInfo {
-    /// From the consts of an emitted module.
+    /// From the consts of an emitted module (every domain [`Domain::Any`];
+    /// see [`Self::with_param_domains`]).
     pub fn from_consts(
         name: &str,
         doc: &str,
@@ -79,6 +145,7 @@ impl SystemInfo {
                     default,
                     unit: unit.into(),
                     doc: doc.into(),
+                    domain: Domain::Any,
                 })
                 .collect()
         };
@@ -109,6 +176,7 @@ impl SystemInfo {
                     default: q.default,
                     unit: q.unit.clone(),
                     doc: q.doc.clone(),
+                    domain: q.domain,
                 })
                 .collect()
         };
@@ -129,6 +197,33 @@ impl SystemInfo {
                 })
                 .collect(),
         }
+    }
+
+    /// With the parameters' domains, in order (the emitted `System` impl
+    /// gives them, from the model's declaration); extra domains are
+    /// ignored, missing ones stay [`Domain::Any`].
+    pub fn with_param_domains(mut self, domains: &[Domain]) -> SystemInfo {
+        for (q, d) in self.params.iter_mut().zip(domains) {
+            q.domain = *d;
+        }
+        self
+    }
+
+    /// Checks parameter values (in the order of [`Self::params`]) against
+    /// their declared domains: the first one outside, by name.
+    pub fn check_params(&self, p: &[f64]) -> Result<(), ParamError> {
+        self.params
+            .iter()
+            .zip(p)
+            .try_for_each(|(q, &v)| check_value(&q.name, q.domain, v))
+    }
+
+    /// The declared domain of the parameter `name`.
+    pub fn param_domain(&self, name: &str) -> Option<Domain> {
+        self.params
+            .iter()
+            .find(|q| q.name == name)
+            .map(|q| q.domain)
     }
 
     /// Number of independent speeds.

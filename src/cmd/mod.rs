@@ -74,7 +74,8 @@ impl Model {
 }
 
 /// The top's parameters: Table 1 with `--param name=value` applied (names
-/// m g r1 r2 I1 I3).
+/// m g r1 r2 I1 I3), checked against the rolling top's declared domains
+/// (`kanegen_codegen::top::PARAM_DOMAINS`).
 pub fn top_params(specs: &[String]) -> Result<kanegen_runtime::TopParams, CliError> {
     let mut p = kanegen_runtime::TopParams::paper();
     let mut seen = std::collections::BTreeSet::new();
@@ -103,23 +104,23 @@ pub fn top_params(specs: &[String]) -> Result<kanegen_runtime::TopParams, CliErr
                 ));
             }
         };
-        // r2 = 0: the mass centre at the tip's centre (a ball, or a top
-        // whose tip is centred on its mass centre)
-        if name == "r2" && v < 0.0 {
-            return Err(CliError::arg(
-                "--param",
-                format!("`{spec}`: r2 must be zero or positive"),
-            ));
-        }
-        if name != "g" && name != "r2" && v <= 0.0 {
-            return Err(CliError::arg(
-                "--param",
-                format!("`{spec}`: {name} must be positive"),
-            ));
-        }
         *slot = v;
     }
+    p.check().map_err(param_error)?;
     Ok(p)
+}
+
+/// A parameter outside its declared domain, as the command line reports
+/// it: `--param: m = 0 is outside its domain (positive)`.
+pub fn param_error(e: kanegen_runtime::ParamError) -> CliError {
+    CliError::arg("--param", e)
+}
+
+/// A friction coefficient outside its domain, named by its option
+/// (`--mu-s: mu_s = -1 is outside its domain (positive)`).
+pub fn friction_error(e: kanegen_runtime::ParamError) -> CliError {
+    let opt = if e.name == "mu_k" { "--mu-k" } else { "--mu-s" };
+    CliError::arg(opt, e)
 }
 
 /// Parses a list of numbers separated by commas and/or spaces.

@@ -359,24 +359,19 @@ impl Args {
                 format!("expected degrees in (0, 180], got {fall}"),
             ));
         }
-        let mu_s = positive("--mu-s", self.mu_s)?;
+        kanegen_runtime::coulomb::check_mu_s(self.mu_s).map_err(super::friction_error)?;
+        let mu_s = self.mu_s;
         let params = super::top_params(&self.params)?;
         let coulomb = if coulomb {
-            if !(self.mu_k >= 0.0 && self.mu_k.is_finite()) {
-                return Err(CliError::arg(
-                    "--mu-k",
-                    format!("expected a finite number >= 0, got {}", self.mu_k),
-                ));
-            }
-            if self.mu_k > mu_s {
-                return Err(CliError::arg(
-                    "--mu-k",
-                    format!(
-                        "{} exceeds --mu-s {mu_s}: kinetic friction above static lets no slip start consistently",
-                        self.mu_k
-                    ),
-                ));
-            }
+            let friction = kanegen_runtime::coulomb::Friction {
+                mu_s,
+                mu_k: self.mu_k,
+            };
+            friction.check().map_err(super::friction_error)?;
+            // the sliding top declares its own domains
+            params
+                .check_in(&kanegen_codegen::sliding::PARAM_DOMAINS)
+                .map_err(super::param_error)?;
             if model != ModelKind::Full {
                 return Err(CliError::arg(
                     "--contact",
@@ -389,13 +384,7 @@ impl Args {
                     "not with --contact coulomb (the top slides instead)",
                 ));
             }
-            Some((
-                kanegen_runtime::coulomb::Friction {
-                    mu_s,
-                    mu_k: self.mu_k,
-                },
-                x10,
-            ))
+            Some((friction, x10))
         } else {
             if self.mu_k != DEFAULT_MU_K {
                 return Err(CliError::arg("--mu-k", "only with --contact coulomb"));

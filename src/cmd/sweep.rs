@@ -629,31 +629,88 @@ pub fn shard_range(i: usize, n: usize, len: usize) -> (usize, usize) {
     (at(i), at(i + 1))
 }
 
-/// Checks a swept parameter's values against what the model accepts:
-/// finite spans, `mu_s` > 0, `nu` >= 0.
-fn check_axis(a: &Axis) -> Result<(), CliError> {
-    let name = NAMES[a.which()];
-    let (lo, hi) = match *a {
+/// The smallest and largest value of an axis.
+fn span(a: &Axis) -> (f64, f64) {
+    match *a {
         Axis::Grid { start, stop, .. } => (start.min(stop), start.max(stop)),
         Axis::Random { lo, hi, .. } => (lo, hi),
-    };
-    if !(hi - lo).is_finite() {
-        return Err(CliError::arg(
-            "--param",
-            format!("`{name}`: the range {lo:?} to {hi:?} is too wide to step through"),
-        ));
     }
-    match name {
-        "mu_s" if lo <= 0.0 => Err(CliError::arg(
-            "--param",
-            format!("`mu_s` must be positive, the range starts at {lo:?}"),
-        )),
-        "nu" | "mu_k" if lo < 0.0 => Err(CliError::arg(
-            "--param",
-            format!("`{name}` must be >= 0, the range starts at {lo:?}"),
-        )),
-        _ => Ok(()),
+}
+
+/// Checks the values of `a`, named `name`, against `domain`: a grid's two
+/// ends, a random range's `[lo, hi)` ([`kanegen_runtime::system::check_range`]).
+pub fn check_axis_domain(
+    a: &Axis,
+    name: &str,
+    domain: kanegen_runtime::Domain,
+) -> Result<(), kanegen_runtime::ParamError> {
+    match *a {
+        Axis::Grid { start, stop, .. } => {
+            kanegen_runtime::system::check_range(name, domain, start, stop, false)
+        }
+        Axis::Random { lo, hi, .. } => {
+            kanegen_runtime::system::check_range(name, domain, lo, hi, true)
+        }
     }
+}
+
+/// The largest static friction coefficient of a sweep: the swept
+/// `mu_s`'s highest value, or the fixed `mu_s`. `mu_k` may not exceed it;
+/// when both are swept, a pair with `mu_k` above its run's `mu_s` is that
+/// run's error (`Friction::check`), the other runs go on.
+fn mu_s_max(axes: &[Axis], mu_s: f64) -> f64 {
+    axes.iter()
+        .find(|a| NAMES[a.which()] == "mu_s")
+        .map_or(mu_s, |a| span(a).1)
+}
+
+/// Checks the top's swept values before the first run, each against what
+/// the model declares: finite spans, `nu` >= 0, the top's parameters in
+/// their domains (the rolling top's, and with `sliding` the sliding top's
+/// too), `mu_s` positive and `mu_k` from 0 to the fixed `mu_s` (to the
+/// largest swept `mu_s` when both are swept: see [`mu_s_max`]). The first
+/// bad value is reported.
+pub fn check_axes(axes: &[Axis], mu_s: f64, sliding: bool) -> Result<(), CliError> {
+    for a in axes {
+        let name = NAMES[a.which()];
+        let (lo, hi) = span(a);
+        if !(hi - lo).is_finite() {
+            return Err(CliError::arg(
+                "--param",
+                format!("`{name}`: the range {lo:?} to {hi:?} is too wide to step through"),
+            ));
+        }
+    }
+    axes_in_domains(axes, mu_s, sliding).map_err(super::param_error)
+}
+
+/// The domain part of [`check_axes`] (for callers that name the argument
+/// themselves, as the Python binding does).
+pub fn axes_in_domains(
+    axes: &[Axis],
+    mu_s: f64,
+    sliding: bool,
+) -> Result<(), kanegen_runtime::ParamError> {
+    use kanegen_codegen::top::{PARAM_DOMAINS, PARAM_NAMES};
+    for a in axes {
+        let name = NAMES[a.which()];
+        if let Some(k) = PARAM_NAMES.iter().position(|n| *n == name) {
+            check_axis_domain(a, name, PARAM_DOMAINS[k])?;
+            if sliding {
+                check_axis_domain(a, name, kanegen_codegen::sliding::PARAM_DOMAINS[k])?;
+            }
+        }
+        match name {
+            "mu_s" => check_axis_domain(a, name, kanegen_runtime::coulomb::MU_S_DOMAIN)?,
+            "mu_k" => {
+                let top = mu_s_max(axes, mu_s);
+                check_axis_domain(a, name, kanegen_runtime::coulomb::mu_k_domain(top))?
+            }
+            "nu" => check_axis_domain(a, name, kanegen_runtime::Domain::NonNegative)?,
+            _ => {}
+        }
+    }
+    Ok(())
 }
 
 fn parse_shard(s: &str) -> Result<(usize, usize), CliError> {
@@ -737,9 +794,9 @@ pub fn sweep(a: &Args) -> Result<(Plan, Vec<Cell>), CliError> {
             ));
         }
     }
-    for ax in &axes {
-        check_axis(ax)?;
-    }
+    // every swept value checked before the first run
+    kanegen_runtime::coulomb::check_mu_s(a.mu_s).map_err(super::friction_error)?;
+    check_axes(&axes, a.mu_s, a.contact == "coulomb")?;
     if !a.powered
         && axes
             .iter()
@@ -767,12 +824,6 @@ pub fn sweep(a: &Args) -> Result<(Plan, Vec<Cell>), CliError> {
         )
     })?;
     let method = a.integ.method()?;
-    if !(a.mu_s.is_finite() && a.mu_s > 0.0) {
-        return Err(CliError::arg(
-            "--mu-s",
-            format!("expected a positive number, got {}", a.mu_s),
-        ));
-    }
     let coulomb = match a.contact.as_str() {
         "rolling" => {
             if axes_named(&plan, "mu_k") || a.mu_k != super::simulate::DEFAULT_MU_K {
@@ -781,11 +832,14 @@ pub fn sweep(a: &Args) -> Result<(Plan, Vec<Cell>), CliError> {
             false
         }
         "coulomb" => {
-            if !(a.mu_k.is_finite() && a.mu_k >= 0.0) {
-                return Err(CliError::arg(
-                    "--mu-k",
-                    format!("expected a finite number >= 0, got {}", a.mu_k),
-                ));
+            if !axes_named(&plan, "mu_k") {
+                let top = mu_s_max(&plan.axes, a.mu_s);
+                kanegen_runtime::system::check_value(
+                    "mu_k",
+                    kanegen_runtime::coulomb::mu_k_domain(top),
+                    a.mu_k,
+                )
+                .map_err(super::friction_error)?;
             }
             if model_kind != ModelKind::Full || a.stop_on_slip {
                 return Err(CliError::arg(
@@ -946,6 +1000,16 @@ fn run_system_sweep(a: &Args) -> Result<(), CliError> {
                 "--param",
                 format!("`{}` is given twice", names[ax.which()]),
             ));
+        }
+    }
+    // the swept parameters in their declared domains, before the first run
+    for ax in &axes {
+        let i = ax.which();
+        if let Some(q) = i
+            .checked_sub(info.state.len())
+            .and_then(|k| info.params.get(k))
+        {
+            check_axis_domain(ax, &q.name, q.domain).map_err(super::param_error)?;
         }
     }
     let x0 = super::system::x0(&info, a.x0.as_deref(), true)?;

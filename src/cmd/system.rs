@@ -50,7 +50,8 @@ pub fn param_names(info: &SystemInfo) -> String {
 }
 
 /// The defaults of `info` with `--param` assignments applied (a parameter
-/// or an input held constant).
+/// or an input held constant), the parameters checked against their
+/// declared domains ([`SystemInfo::check_params`]).
 pub fn values(info: &SystemInfo, specs: &[String]) -> Result<Values, CliError> {
     let mut v = Values {
         params: info.defaults(),
@@ -77,10 +78,7 @@ pub fn values(info: &SystemInfo, specs: &[String]) -> Result<Values, CliError> {
             ));
         }
     }
-    if info.name == "bicycle" {
-        kanegen_codegen::systems::check_bicycle_params(&v.params)
-            .map_err(|e| CliError::arg("--param", e))?;
-    }
+    info.check_params(&v.params).map_err(super::param_error)?;
     Ok(v)
 }
 

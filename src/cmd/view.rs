@@ -106,12 +106,7 @@ pub fn write(path: &Path, arg: &str, csv_text: &str, src: &Source) -> Result<Str
 /// Runs the command.
 pub fn run(a: &Args) -> Result<(), CliError> {
     let out = check_path(&a.out, "--out", &[(a.csv.as_path(), "the CSV")])?;
-    if !(a.mu_s.is_finite() && a.mu_s > 0.0) {
-        return Err(CliError::arg(
-            "--mu-s",
-            format!("expected a positive number, got {}", a.mu_s),
-        ));
-    }
+    kanegen_runtime::coulomb::check_mu_s(a.mu_s).map_err(super::friction_error)?;
     let band = band(a.powered, a.r3, a.r4)?;
     let text = std::fs::read_to_string(&a.csv)
         .map_err(|e| CliError(format!("cannot read `{}`: {e}", a.csv.display())))?;

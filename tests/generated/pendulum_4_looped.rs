@@ -43,6 +43,20 @@ pub const PARAMS: [(&str, f64, &str, &str); NP] = [
     ("l4", 1.0, "m", "length of link 4"),
     ("g", 9.81, "m/s^2", "gravitational acceleration"),
 ];
+/// The values each parameter may take, in the order of `PARAMS`
+/// (what `kanegen` prints when a value is outside).
+pub const PARAM_DOMAINS: [&str; NP] = [
+    "positive",
+    "positive",
+    "positive",
+    "positive",
+    "positive",
+    "positive",
+    "positive",
+    "positive",
+    "positive",
+    "any finite number",
+];
 /// Inputs: (name, default, unit, doc).
 pub const INPUTS: [(&str, f64, &str, &str); NI] = [
     ("F", 0.0, "N", "horizontal force on the cart"),
@@ -913,14 +927,28 @@ pub struct Pendulum4;
 impl ::kanegen_runtime::System<10> for Pendulum4 {
     fn info(&self) -> ::kanegen_runtime::SystemInfo {
         ::kanegen_runtime::SystemInfo::from_consts(
-            self::NAME,
-            self::DOC,
-            &self::STATE,
-            self::NQ,
-            &self::PARAMS,
-            &self::INPUTS,
-            &self::OUTPUTS,
-        )
+                self::NAME,
+                self::DOC,
+                &self::STATE,
+                self::NQ,
+                &self::PARAMS,
+                &self::INPUTS,
+                &self::OUTPUTS,
+            )
+            .with_param_domains(
+                &[
+                    ::kanegen_runtime::Domain::Positive,
+                    ::kanegen_runtime::Domain::Positive,
+                    ::kanegen_runtime::Domain::Positive,
+                    ::kanegen_runtime::Domain::Positive,
+                    ::kanegen_runtime::Domain::Positive,
+                    ::kanegen_runtime::Domain::Positive,
+                    ::kanegen_runtime::Domain::Positive,
+                    ::kanegen_runtime::Domain::Positive,
+                    ::kanegen_runtime::Domain::Positive,
+                    ::kanegen_runtime::Domain::Any,
+                ],
+            )
     }
     #[inline]
     fn xdot(&self, x: &[f64; 10], p: &[f64], inp: &[f64]) -> [f64; 10] {
