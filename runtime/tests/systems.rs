@@ -748,3 +748,99 @@ fn bad_declarations_give_typed_errors() {
         }
     );
 }
+
+/// The domains declared with the model reach the runtime's one check:
+/// `SystemInfo::check_params` on the tape and compiled systems, the sweep
+/// ranges (`check_range`), the top (`TopParams::check`) and the friction
+/// coefficients, all with the same message.
+#[test]
+fn declared_domains_are_checked_with_one_message() {
+    use kanegen_codegen::model::Domain;
+    use kanegen_runtime::system::{check_range, check_value};
+    let m = spring()
+        .param_in("m", 2.0, "kg", "mass", Domain::Positive)
+        .param("k", 8.0, "N/m", "stiffness")
+        .input("F", 0.0, "N", "force")
+        .build()
+        .unwrap();
+    let info = TapeSystem::<2>::new(&m).unwrap().info();
+    assert_eq!(info.param_domain("m"), Some(Domain::Positive));
+    assert_eq!(info.param_domain("k"), Some(Domain::Any));
+    assert_eq!(info.inputs[0].domain, Domain::Any);
+    assert!(info.check_params(&[1.0, -8.0]).is_ok());
+    let e = info.check_params(&[0.0, 8.0]).unwrap_err();
+    assert_eq!(e.to_string(), "m = 0 is outside its domain (positive)");
+
+    // ranges: a grid's ends, a sampled range [lo, hi)
+    let half_pi = std::f64::consts::FRAC_PI_2;
+    let tilt = Domain::Open(-half_pi, half_pi);
+    assert!(check_range("lambda", tilt, 0.0, half_pi, true).is_ok());
+    assert_eq!(
+        check_range("lambda", tilt, 0.0, half_pi, false)
+            .unwrap_err()
+            .value,
+        half_pi
+    );
+    assert_eq!(
+        check_range("I1", Domain::Positive, -1.0, 1.0, true)
+            .unwrap_err()
+            .to_string(),
+        "I1 = -1 is outside its domain (positive)"
+    );
+    assert!(check_value("g", Domain::Any, -981.0).is_ok());
+
+    // a built-in model's declaration (its compiled info equals the tape's:
+    // tests/systems.rs compares them)
+    let disk = systems::rolling_disk().unwrap();
+    let on_tape = TapeSystem::<8>::new(&disk).unwrap().info();
+    assert_eq!(
+        on_tape
+            .check_params(&[0.5, 9.81, -0.1])
+            .unwrap_err()
+            .to_string(),
+        "r = -0.1 is outside its domain (positive)"
+    );
+
+    // the top and the friction coefficients
+    let mut p = kanegen_runtime::TopParams::paper();
+    assert!(p.check().is_ok());
+    p.r2 = 0.0;
+    assert!(
+        p.check().is_ok(),
+        "r2 = 0: the mass centre at the tip's centre"
+    );
+    p.r2 = -1.0;
+    assert_eq!(
+        p.check().unwrap_err().to_string(),
+        "r2 = -1 is outside its domain (zero or positive)"
+    );
+    use kanegen_runtime::coulomb::Friction;
+    assert!(
+        Friction {
+            mu_s: 0.3,
+            mu_k: 0.3
+        }
+        .check()
+        .is_ok()
+    );
+    assert_eq!(
+        Friction {
+            mu_s: -1.0,
+            mu_k: 0.0
+        }
+        .check()
+        .unwrap_err()
+        .to_string(),
+        "mu_s = -1 is outside its domain (positive)"
+    );
+    assert_eq!(
+        Friction {
+            mu_s: 0.3,
+            mu_k: 0.5
+        }
+        .check()
+        .unwrap_err()
+        .to_string(),
+        "mu_k = 0.5 is outside its domain (within [0, 0.3])"
+    );
+}
