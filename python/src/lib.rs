@@ -370,6 +370,10 @@ impl PySystem {
             (None, Some(dt)) => Output::Grid(dt),
             (None, None) => Output::Steps,
         };
+        if matches!(self.kind, Kind::Top { .. }) {
+            // `mu_s = -1 is outside its domain (positive)`: the keyword's name
+            kanegen_runtime::coulomb::check_mu_s(mu_s).map_err(value_error)?;
+        }
         let top_only =
             !powered && model == "full" && fall_limit == 60.0 && mu_s == 0.3 && !stop_on_slip;
         let res = py.detach(|| match &self.kind {
@@ -612,6 +616,11 @@ fn sweep_csv(
         .map(|p| sweep::parse_axis(p))
         .collect::<Result<Vec<_>, _>>()
         .map_err(cli)?;
+    // every swept value in its domain before the first run (the same
+    // check as `kanegen sweep`; the message names the keyword)
+    kanegen_runtime::coulomb::check_mu_s(mu_s).map_err(value_error)?;
+    sweep::axes_in_domains(&axes, mu_s, false).map_err(|e| value_error(format!("params: {e}")))?;
+    sweep::check_axes(&axes, mu_s, false).map_err(cli)?;
     let random = axes.iter().any(|a| matches!(a, sweep::Axis::Random { .. }));
     let samples = match (random, samples) {
         (true, Some(n)) if n >= 1 => n,

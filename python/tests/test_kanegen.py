@@ -125,7 +125,7 @@ def test_eq40_comparison_as_data():
     [
         (lambda: kanegen.System("no_such_system"), "unknown system"),
         (lambda: kanegen.System("top", surface="x +* y"), "--surface"),
-        (lambda: kanegen.System("top", params={"m": -1.0}), "must be positive"),
+        (lambda: kanegen.System("top", params={"m": -1.0}), r"m = -1 is outside its domain \(positive\)"),
         (lambda: kanegen.System("pendulum:2", params={"zz": 1.0}), "zz"),
         (lambda: kanegen.System("top").xdot(np.zeros(7)), "shape"),
         (lambda: kanegen.System("top").xdot([1.0, 0, 0, 0, 0, 0, 0, math.nan]), "not finite"),
@@ -135,6 +135,10 @@ def test_eq40_comparison_as_data():
         (lambda: kanegen.System("top").simulate(CASE3, 1.0, rtol=1.0), "--rtol"),
         (lambda: kanegen.System("pendulum:1").simulate([0, 1, 0, 0], 1.0, powered=True), "options of the top"),
         (lambda: kanegen.sweep(["q9=1:2:3"]), "unknown parameter"),
+        (lambda: kanegen.System("top").simulate(CASE3, 1.0, mu_s=-1), r"mu_s = -1 is outside its domain \(positive\)"),
+        (lambda: kanegen.sweep(["m=0"], duration=1.0), r"params: m = 0 is outside its domain \(positive\)"),
+        (lambda: kanegen.sweep(["I1=-1..1"], samples=2), r"params: I1 = -1 is outside its domain \(positive\)"),
+        (lambda: kanegen.System("pendulum:2", params={"l1": -1.0}), r"l1 = -1 is outside its domain \(positive\)"),
     ],
 )
 def test_bad_input_is_a_value_error_with_the_cli_message(make, want):
