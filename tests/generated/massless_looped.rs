@@ -23,6 +23,9 @@ pub const STATE: [&str; N] = ["q1", "q2", "u1", "u2"];
 pub const PARAMS: [(&str, f64, &str, &str); NP] = [
     ("m", 1.0, "kg", "mass of the first body"),
 ];
+/// The values each parameter may take, in the order of `PARAMS`
+/// (what `kanegen` prints when a value is outside).
+pub const PARAM_DOMAINS: [&str; NP] = ["any finite number"];
 /// Inputs: (name, default, unit, doc).
 pub const INPUTS: [(&str, f64, &str, &str); NI] = [
     ("F", 1.0, "N", "force on the first body"),
@@ -222,14 +225,15 @@ pub struct Massless;
 impl ::kanegen_runtime::System<4> for Massless {
     fn info(&self) -> ::kanegen_runtime::SystemInfo {
         ::kanegen_runtime::SystemInfo::from_consts(
-            self::NAME,
-            self::DOC,
-            &self::STATE,
-            self::NQ,
-            &self::PARAMS,
-            &self::INPUTS,
-            &self::OUTPUTS,
-        )
+                self::NAME,
+                self::DOC,
+                &self::STATE,
+                self::NQ,
+                &self::PARAMS,
+                &self::INPUTS,
+                &self::OUTPUTS,
+            )
+            .with_param_domains(&[::kanegen_runtime::Domain::Any])
     }
     #[inline]
     fn xdot(&self, x: &[f64; 4], p: &[f64], inp: &[f64]) -> [f64; 4] {
