@@ -223,6 +223,25 @@ fn bad_input_exits_2_with_one_clear_line() {
             "",
             "--lyapunov",
         ),
+        // a swept coefficient beside its fixed option
+        (
+            &["sweep", "--param", "mu_s=0.1:0.3:3", "--mu-s", "0.5"],
+            "",
+            "mu_s is also swept",
+        ),
+        (
+            &[
+                "sweep",
+                "--contact",
+                "coulomb",
+                "--param",
+                "mu_k=0.05:0.2:3",
+                "--mu-k",
+                "0.1",
+            ],
+            "",
+            "mu_k is also swept",
+        ),
         // more rows of 0.01 s than simulate allows: refused before any run
         (
             &[

@@ -127,6 +127,11 @@ fn bad_input_is_one_line_and_status_2() {
         assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
         assert!(o.stdout.is_empty(), "{args:?}");
     }
+    // a span that overflows is named as such, not "not increasing"
+    let o = kanegen(&["eig", "--speeds", "-1e308:1e308:100"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("overflows"), "{err}");
 }
 
 /// `simulate --system bicycle` makes the start consistent: the pitch is

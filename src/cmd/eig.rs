@@ -72,6 +72,11 @@ pub fn parse_speeds(s: &str) -> Result<Vec<f64>, CliError> {
         if to <= from {
             return Err(bad(format!("`{s}`: TO must be greater than FROM")));
         }
+        if !(to - from).is_finite() {
+            return Err(bad(format!(
+                "`{s}`: TO - FROM overflows (is not a finite number)"
+            )));
+        }
         (0..count)
             .map(|i| from + (to - from) * i as f64 / (count - 1) as f64)
             .collect()
@@ -83,7 +88,9 @@ pub fn parse_speeds(s: &str) -> Result<Vec<f64>, CliError> {
         v
     };
     if v.windows(2).any(|w| w[1] <= w[0]) {
-        return Err(bad("speeds must be in increasing order".into()));
+        return Err(bad(
+            "speeds must be in increasing order (steps too small to tell apart count as not increasing)".into(),
+        ));
     }
     Ok(v)
 }

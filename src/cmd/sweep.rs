@@ -801,6 +801,19 @@ pub fn sweep(a: &Args) -> Result<(Plan, Vec<Cell>), CliError> {
             ));
         }
     }
+    // a swept coefficient and its fixed option: which one was meant? (the
+    // sweep used to override the option silently)
+    for (name, flag, given) in [
+        ("mu_s", "--mu-s", a.mu_s != 0.3),
+        ("mu_k", "--mu-k", a.mu_k != super::simulate::DEFAULT_MU_K),
+    ] {
+        if given && axes.iter().any(|x| NAMES[x.which()] == name) {
+            return Err(CliError::arg(
+                flag,
+                format!("{name} is also swept (--param {name}=...): give one of them"),
+            ));
+        }
+    }
     // every swept value checked before the first run
     kanegen_runtime::coulomb::check_mu_s(a.mu_s).map_err(super::friction_error)?;
     check_axes(&axes, a.mu_s, a.contact == "coulomb")?;
