@@ -1274,6 +1274,89 @@ fn generate_from(
 /// Counts `+ - * /`, unary minus and f64 method calls (`sin_cos` counts 2)
 /// in emitted code, and its `let` temporaries `tN`.
 pub fn count_ops(tokens: &TokenStream) -> (usize, usize) {
+    // Walks the tokens instead of parsing them with syn: the parse was an
+    // eighth of the whole build-script path of the bicycle (issue 26), and
+    // emitted code has a small, known grammar. `count_ops_parsed` (tests)
+    // is the syn count it must equal.
+    let mut c = (0, 0);
+    count_tokens(tokens.clone(), &mut c);
+    c
+}
+
+fn count_tokens(tokens: TokenStream, c: &mut (usize, usize)) {
+    use proc_macro2::{Delimiter, Spacing, TokenTree as T};
+    let toks: Vec<T> = tokens.into_iter().collect();
+    let punct = |i: usize| match toks.get(i) {
+        Some(T::Punct(p)) => Some((p.as_char(), p.spacing())),
+        _ => None,
+    };
+    let is_temp =
+        |s: &str| s.len() > 1 && s.starts_with('t') && s[1..].chars().all(|c| c.is_ascii_digit());
+    for (i, t) in toks.iter().enumerate() {
+        match t {
+            T::Group(g) => count_tokens(g.stream(), c),
+            T::Punct(p) => {
+                let joint = p.spacing() == Spacing::Joint;
+                let next = punct(i + 1).map(|(ch, _)| ch);
+                // the first of a compound (`->`, `+=`, `..`, `::`) is not an
+                // operation of its own
+                let compound = joint && matches!(next, Some('>' | '=' | '.' | ':' | '-' | '+'));
+                let after_compound = i > 0
+                    && matches!(punct(i - 1), Some((_, Spacing::Joint)))
+                    && matches!(p.as_char(), '>' | '=' | '.' | ':');
+                match p.as_char() {
+                    '+' | '*' | '/' if !compound && !after_compound => c.0 += 1,
+                    '-' if !compound => {
+                        // a unary minus on a literal is a constant
+                        let unary = i == 0 || matches!(toks[i - 1], T::Punct(_));
+                        let literal_next = matches!(toks.get(i + 1), Some(T::Literal(_)));
+                        if !(unary && literal_next) {
+                            c.0 += 1;
+                        }
+                    }
+                    '.' if !compound && !after_compound => {
+                        // a method call: `.name(...)`
+                        if let (Some(T::Ident(m)), Some(T::Group(g))) =
+                            (toks.get(i + 1), toks.get(i + 2))
+                            && g.delimiter() == Delimiter::Parenthesis
+                        {
+                            c.0 += if m == "sin_cos" { 2 } else { 1 };
+                        }
+                    }
+                    _ => {}
+                }
+            }
+            T::Ident(id) => {
+                // `path::sin_cos(x)` (EmitOptions::sin_cos) is two operations
+                let called = matches!(toks.get(i + 1), Some(T::Group(g)) if g.delimiter() == Delimiter::Parenthesis);
+                let pathed = i > 0 && matches!(punct(i - 1), Some((':', _)));
+                if id == "sin_cos" && called && pathed {
+                    c.0 += 2;
+                }
+                // `let tN = ...` and `let (tN, tM) = ...`
+                if id == "let" {
+                    match toks.get(i + 1) {
+                        Some(T::Ident(n)) if is_temp(&n.to_string()) => c.1 += 1,
+                        Some(T::Group(g)) if g.delimiter() == Delimiter::Parenthesis => {
+                            c.1 += g
+                                .stream()
+                                .into_iter()
+                                .filter(|t| matches!(t, T::Ident(n) if is_temp(&n.to_string())))
+                                .count();
+                        }
+                        _ => {}
+                    }
+                }
+            }
+            T::Literal(_) => {}
+        }
+    }
+}
+
+/// [`count_ops`] by parsing with syn (the reference the token walk is
+/// tested against).
+#[cfg(test)]
+pub(crate) fn count_ops_parsed(tokens: &TokenStream) -> (usize, usize) {
     use syn::visit::Visit;
     struct Counter {
         ops: usize,
@@ -1457,6 +1540,45 @@ pub fn solve_fn(name: &str, n: usize, unrolled: bool) -> TokenStream {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The token walk counts what the syn parse counts, on the `xdot` of
+    /// every built-in system (unrolled and looped solves, both sin_cos
+    /// forms) and on whole modules.
+    #[test]
+    fn token_count_of_operations_equals_the_parsed_count() {
+        let mut models = vec![
+            crate::systems::rolling_disk().unwrap(),
+            crate::systems::bicycle().unwrap(),
+            crate::systems::pendulum(3).unwrap(),
+            crate::systems::pendulum(12).unwrap(),
+            crate::sliding::model_on("bowl").unwrap(),
+        ];
+        for src in [
+            "bowl",
+            "paraboloid",
+            "flat",
+            "x.sin() * y.cos() - (0.1 * x).exp()",
+        ] {
+            models.push(generate(src).unwrap().model);
+        }
+        for m in &models {
+            let tapes = m.tapes_with_jacobian().unwrap();
+            for opts in [
+                EmitOptions::default(),
+                EmitOptions::runtime(),
+                EmitOptions {
+                    unroll_max: Some(0),
+                    ..EmitOptions::runtime()
+                },
+            ] {
+                let code = emit_model(m, &tapes, &opts);
+                for t in [&code.xdot_unrolled, &code.items] {
+                    assert_eq!(count_ops(t), count_ops_parsed(t), "{}", m.name);
+                }
+                assert!(count_ops(&code.xdot_unrolled).0 > 10, "{}", m.name);
+            }
+        }
+    }
 
     #[test]
     fn options_choose_where_sine_and_cosine_come_from() {
