@@ -303,6 +303,8 @@ fn top_scene(
     let ksl = table.col("sliding");
     let mut frames = Vec::with_capacity(keep.len());
     let mut phase = Vec::with_capacity(keep.len());
+    // rows whose energy was checked, and rows where it could be
+    let (mut checked, mut rolling) = (0usize, 0usize);
     for &i in keep {
         let row = &table.rows[i];
         let x: [f64; 8] = std::array::from_fn(|k| row[ks[k]]);
@@ -310,11 +312,13 @@ fn top_scene(
             return Err(format!("CSV row {}: the state is not finite", i + 1));
         }
         let sliding = ksl.is_some_and(|k| row[k] == 1.0);
+        rolling += usize::from(!sliding);
         // while sliding, u1 and u2 are free: the rolling energy is not it
         if let Some(ke) = ke
             && row[ke].is_finite()
             && !sliding
         {
+            checked += 1;
             let e = model.energy(&x, p);
             if !agrees(e, row[ke]) {
                 return Err(format!(
@@ -353,6 +357,12 @@ fn top_scene(
             ]
             .map(|v| v as f32)
             .to_vec(),
+        );
+    }
+    // without a single energy to compare, any --surface would be drawn
+    if checked == 0 && rolling > 0 {
+        return Err(
+            "the CSV has no energy values (its `energy` column is missing or empty): the run's --surface and --param cannot be checked against it".into(),
         );
     }
     let channels = [

@@ -919,6 +919,29 @@ fn xdot_reports_a_bad_line_and_carries_on() {
     assert!(err.contains("line 2"), "{err}");
 }
 
+/// A line that is not UTF-8 is an error for that line, named; the lines
+/// after it are still read (issue 25.12: it ended all input).
+#[test]
+fn xdot_names_a_line_that_is_not_utf8_and_reads_on() {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_kanegen"))
+        .args(["xdot", "--surface", "bowl"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("kanegen runs");
+    let input: &[u8] = b"1.5 0 0.05 0 0 0 0 314\n\xff\xfe 0 0\n0.5,1,0,0,0,0,0,314\n";
+    child.stdin.take().unwrap().write_all(input).unwrap();
+    let o = child.wait_with_output().unwrap();
+    let (out, err) = (
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr),
+    );
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert_eq!(out.lines().count(), 2, "{out}");
+    assert!(err.contains("line 2: not valid UTF-8"), "{err}");
+}
+
 #[test]
 fn xdot_compiled_and_tape_agree() {
     let states = "1.5 0 0.05 0 0 0 0 314\n0.5,1.0,-0.01,0.033,0.2,0.025,-0.011,314\n2.0 -0.7 0.3 -0.2 1.0 1.5 -2.0 150\n";

@@ -860,3 +860,51 @@ fn view_without_out_prints_no_rows() {
     assert!(std::fs::metadata(&html).unwrap().len() > 10_000);
     let _ = std::fs::remove_dir_all(d);
 }
+
+/// A top's CSV whose `energy` column is blanked cannot vouch for its
+/// surface: `view` refuses it instead of drawing any --surface (25.12).
+#[test]
+fn view_refuses_a_csv_without_energy_values() {
+    let d = dir("no-energy");
+    let csv = d.join("run.csv");
+    let o = kanegen(&[
+        "simulate",
+        "--case",
+        "3",
+        "--duration",
+        "0.5",
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut k = None;
+    let blanked: String = text
+        .lines()
+        .map(|l| {
+            if l.starts_with('#') {
+                return format!("{l}\n");
+            }
+            let mut f: Vec<&str> = l.split(',').collect();
+            match k {
+                None => k = f.iter().position(|c| *c == "energy"),
+                Some(k) => f[k] = "",
+            }
+            format!("{}\n", f.join(","))
+        })
+        .collect();
+    assert!(k.is_some(), "no energy column");
+    std::fs::write(&csv, blanked).unwrap();
+    let html = d.join("v.html");
+    let o = kanegen(&[
+        "view",
+        csv.to_str().unwrap(),
+        "--surface",
+        "flat",
+        "--out",
+        html.to_str().unwrap(),
+    ]);
+    assert_refused(&o, "no energy values");
+    assert!(!html.exists());
+    let _ = std::fs::remove_dir_all(d);
+}

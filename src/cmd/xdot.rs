@@ -82,8 +82,16 @@ pub fn each_line(mut f: impl FnMut(&str) -> Result<Vec<f64>, String>) -> Result<
     let stdout = std::io::stdout();
     let mut out = std::io::BufWriter::new(stdout.lock());
     let mut failed = 0usize;
-    for (n, line) in stdin.lock().lines().enumerate() {
+    // lines as bytes: a line that is not UTF-8 is an error for that line
+    // (named), not the end of all input
+    for (n, line) in stdin.lock().split(b'\n').enumerate() {
         let line = line.map_err(|e| CliError(format!("standard input: {e}")))?;
+        let Ok(line) = String::from_utf8(line) else {
+            failed += 1;
+            out.flush().ok();
+            eprintln!("kanegen: error: line {}: not valid UTF-8", n + 1);
+            continue;
+        };
         let t = line.trim();
         if t.is_empty() || t.starts_with('#') {
             continue;
