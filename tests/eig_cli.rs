@@ -89,6 +89,38 @@ fn comma_lists_text_and_plot() {
     let text = stdout_ok(&["eig", "--speeds", "5,7"]);
     assert!(text.contains("-14.07838969279"), "{text}");
     assert!(text.contains("capsize speed: 6.0242620153"), "{text}");
+    // a header names the columns, and each column follows one mode: from
+    // one speed to the next (0.25 m/s) no column's eigenvalue moves more
+    // than 2 in the complex plane (sorted by real part, a column jumped
+    // 7.8 where the weave pair appears: 0.90 at most when followed)
+    let text = stdout_ok(&["eig", "--speeds", "0:10:41"]);
+    let lines: Vec<&str> = text.lines().collect();
+    assert!(
+        lines[1].contains("speed") && lines[1].contains("mode 4"),
+        "{text}"
+    );
+    let complex = |z: &str| -> (f64, f64) {
+        // `re`, `re+imi` or `re-imi`
+        match z[1..].find(['+', '-']).map(|k| k + 1) {
+            Some(cut) => (
+                z[..cut].parse().unwrap(),
+                z[cut..].trim_end_matches('i').parse().unwrap(),
+            ),
+            None => (z.parse().unwrap(), 0.0),
+        }
+    };
+    let rows: Vec<Vec<(f64, f64)>> = lines[2..]
+        .iter()
+        .take_while(|l| l.starts_with("  "))
+        .map(|l| l.split_whitespace().skip(1).map(complex).collect())
+        .collect();
+    assert_eq!(rows.len(), 41, "{text}");
+    for w in rows.windows(2) {
+        for k in 0..4 {
+            let d = (w[1][k].0 - w[0][k].0).hypot(w[1][k].1 - w[0][k].1);
+            assert!(d < 2.0, "mode {} jumps by {d}: {text}", k + 1);
+        }
+    }
     let dir = std::env::temp_dir().join(format!("kanegen-eig-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let png = dir.join("eig.png");

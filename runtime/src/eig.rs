@@ -233,6 +233,79 @@ impl SpeedAnalysis {
     }
 }
 
+/// The eigenvalues of consecutive spectra arranged so that each column
+/// follows one mode across the speeds: each row is the permutation of its
+/// eigenvalues nearest (least total distance) to the rows before,
+/// extrapolated linearly from the last two (so that crossing modes keep
+/// their columns); the first row keeps its sorted order. Every permutation is tried up to 8
+/// eigenvalues; beyond that each previous value takes its nearest free
+/// one, in order. Rows of another length start afresh.
+pub fn follow_modes(spectra: &[Spectrum]) -> Vec<Vec<Complex<f64>>> {
+    let mut out: Vec<Vec<Complex<f64>>> = Vec::with_capacity(spectra.len());
+    for s in spectra {
+        let n = s.eigenvalues.len();
+        let row = match out.as_slice() {
+            // each mode extrapolated linearly from its last two values, so
+            // that two modes that cross are told apart
+            [.., a, b] if a.len() == n && b.len() == n => {
+                let guess: Vec<Complex<f64>> = a.iter().zip(b).map(|(a, b)| b * 2.0 - a).collect();
+                nearest(&guess, &s.eigenvalues)
+            }
+            [.., b] if b.len() == n => nearest(b, &s.eigenvalues),
+            _ => s.eigenvalues.clone(),
+        };
+        out.push(row);
+    }
+    out
+}
+
+fn nearest(prev: &[Complex<f64>], next: &[Complex<f64>]) -> Vec<Complex<f64>> {
+    let n = next.len();
+    let cost = |perm: &[usize]| -> f64 {
+        perm.iter()
+            .enumerate()
+            .map(|(i, &j)| (prev[i] - next[j]).norm())
+            .sum()
+    };
+    if n <= 8 {
+        // Heap's algorithm over the index permutations; ties keep the first
+        let mut perm: Vec<usize> = (0..n).collect();
+        let (mut best, mut best_cost) = (perm.clone(), cost(&perm));
+        let mut c = vec![0usize; n];
+        let mut i = 0;
+        while i < n {
+            if c[i] < i {
+                if i % 2 == 0 {
+                    perm.swap(0, i);
+                } else {
+                    perm.swap(c[i], i);
+                }
+                let k = cost(&perm);
+                if k < best_cost {
+                    (best, best_cost) = (perm.clone(), k);
+                }
+                c[i] += 1;
+                i = 0;
+            } else {
+                c[i] = 0;
+                i += 1;
+            }
+        }
+        return best.iter().map(|&j| next[j]).collect();
+    }
+    let mut free: Vec<bool> = vec![true; n];
+    prev.iter()
+        .map(|p| {
+            let j = (0..n)
+                .filter(|&j| free[j])
+                .min_by(|&a, &b| (p - next[a]).norm().total_cmp(&(p - next[b]).norm()))
+                .unwrap_or(0);
+            free[j] = false;
+            next[j]
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -251,5 +324,26 @@ mod tests {
         assert_eq!(coupled_states(4, &a), [2, 3]);
         let b = [0.0, 1.0, -1.0, 0.0];
         assert_eq!(coupled_states(2, &b), [0, 1]);
+    }
+    #[test]
+    fn modes_are_followed_by_continuity() {
+        let c = |re: f64, im: f64| Complex::new(re, im);
+        let sp = |speed: f64, ev: Vec<Complex<f64>>| Spectrum {
+            speed,
+            states: vec![],
+            eigenvalues: ev,
+        };
+        // two real modes crossing: sorted rows swap them, followed rows do not
+        let spectra = vec![
+            sp(0.0, vec![c(-2.0, 0.0), c(-1.0, 0.0), c(3.0, 1.0)]),
+            sp(1.0, vec![c(-1.6, 0.0), c(-1.4, 0.0), c(3.0, 1.1)]),
+            sp(2.0, vec![c(-1.8, 0.0), c(-1.2, 0.0), c(3.0, 1.2)]),
+        ];
+        let f = follow_modes(&spectra);
+        assert_eq!(f[0], spectra[0].eigenvalues);
+        // mode 0 went -2 -> -1.6 -> -1.2 (the sorted row has it second)
+        assert_eq!(f[2][0], c(-1.2, 0.0));
+        assert_eq!(f[2][1], c(-1.8, 0.0));
+        assert_eq!(f[2][2], c(3.0, 1.2));
     }
 }

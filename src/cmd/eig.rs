@@ -223,9 +223,20 @@ pub fn run(a: &Args) -> Result<(), CliError> {
         "{}: eigenvalues of the exact linearization about {} = speed, every other state 0 (coupled states: {states})",
         a.system, a.speed_state
     );
-    for x in &s.spectra {
-        let ev: Vec<String> = x
-            .eigenvalues
+    let followed = kanegen_runtime::eig::follow_modes(&s.spectra);
+    let n_modes = followed.first().map_or(0, Vec::len);
+    let width = 34;
+    println!(
+        "  {:<8} {}   (each column follows one mode by continuity from the first speed; --json sorts each row)",
+        "speed",
+        (1..=n_modes)
+            .map(|k| format!("{:<width$}", format!("mode {k}")))
+            .collect::<Vec<_>>()
+            .join("  ")
+            .trim_end()
+    );
+    for (x, row) in s.spectra.iter().zip(&followed) {
+        let ev: Vec<String> = row
             .iter()
             .map(|z| {
                 if z.im == 0.0 {
@@ -234,8 +245,13 @@ pub fn run(a: &Args) -> Result<(), CliError> {
                     format!("{:.14}{:+.14}i", z.re, z.im)
                 }
             })
+            .map(|v| format!("{v:<width$}"))
             .collect();
-        println!("  {:<8} {}", format!("{:.4}", x.speed), ev.join("  "));
+        println!(
+            "  {:<8} {}",
+            format!("{:.4}", x.speed),
+            ev.join("  ").trim_end()
+        );
     }
     let show =
         |v: Option<f64>| v.map_or("none in the speed range".into(), |v| format!("{v:.14} m/s"));
