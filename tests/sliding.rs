@@ -240,3 +240,66 @@ fn a_coulomb_sweep_is_deterministic() {
         assert!(w > 10.0, "{r}");
     }
 }
+
+/// Issue 25.5 from the command line: `--mu-k 0` (frictionless sliding)
+/// closes E = E0 + work_drive − work_friction in the file to the
+/// integration's level (the slide is not snapped to rolling where the slip
+/// has not stopped; before, 0.307 erg went missing), work_friction stays 0,
+/// every `stick` line gives its row's slip speed; a start at the bowl's
+/// centre names the surface, as the rolling run does, with t and x.
+#[test]
+fn a_frictionless_coulomb_run_keeps_its_energy_and_the_centre_is_named() {
+    let (code, out, err) = kanegen(&[
+        "simulate",
+        "--case",
+        "3",
+        "--powered",
+        "--contact",
+        "coulomb",
+        "--mu-k",
+        "0",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let (h, rows, events) = table(&out);
+    let col = |n: &str| h.iter().position(|c| c == n).unwrap();
+    let (t, e, wd, wf, sp) = (
+        col("t"),
+        col("energy"),
+        col("work_drive"),
+        col("work_friction"),
+        col("slip_speed"),
+    );
+    let e0 = rows[0][e];
+    for r in &rows {
+        let balance = r[e] - (e0 + r[wd] - r[wf]);
+        assert!(balance.abs() < 1e-10 * e0, "t = {}: {balance}", r[t]);
+        assert_eq!(r[wf], 0.0);
+    }
+    for ev in events.iter().filter(|e| e.contains(",stick,")) {
+        let te: f64 = ev.split(',').next().unwrap().parse().unwrap();
+        let said: f64 = ev
+            .split("slip speed ")
+            .nth(1)
+            .and_then(|s| s.split(' ').next())
+            .and_then(|s| s.parse().ok())
+            .unwrap_or_else(|| panic!("{ev}"));
+        let row = rows.iter().find(|r| r[t] == te).unwrap();
+        assert!((said - row[sp]).abs() <= 1e-3 * row[sp] + 1e-300, "{ev}");
+    }
+    let (code, _, err) = kanegen(&[
+        "simulate",
+        "--powered",
+        "--contact",
+        "coulomb",
+        "--x0",
+        "0,0,0.05,0,0,0,0,0,0,314",
+        "--duration",
+        "1",
+    ]);
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("not differentiable at (q1, q2) = (0, 0)"),
+        "{err}"
+    );
+    assert!(err.contains("t = 0,") && !err.contains("NaN"), "{err}");
+}

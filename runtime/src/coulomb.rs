@@ -219,6 +219,10 @@ pub struct CoulombTrajectory {
     /// The largest slip speed left at a re-stick (the event tolerance's
     /// trace), cm/s.
     pub max_stick_residual: f64,
+    /// Searches for a slip direction ([`slip_onset`] at a switch,
+    /// [`slip_onset_near`] per evaluation while a slip starts from rest):
+    /// the work the sliding mode adds beyond its two model evaluations.
+    pub onset_searches: usize,
 }
 
 /// The events of a Coulomb run.
@@ -277,18 +281,25 @@ pub fn solve_sliding<S: System<10> + ?Sized>(
     k: [f64; 3],
 ) -> ([f64; 5], f64, f64) {
     let inp0 = [tau, 0.0, 0.0, 0.0];
-    let inp1 = [tau, k[0], k[1], k[2]];
-    let xd0 = s.xdot(x10, p, &inp0);
-    let xd1 = s.xdot(x10, p, &inp1);
-    let mut row0 = [0.0; 6];
-    let mut row1 = [0.0; 6];
-    s.output(out::NORMAL_FORCE_ROW, x10, p, &inp0, &mut row0);
-    s.output(out::NORMAL_FORCE_ROW, x10, p, &inp1, &mut row1);
     let r =
         |row: &[f64; 6], xd: &[f64; 10]| (0..5).map(|i| row[i] * xd[5 + i]).sum::<f64>() - row[5];
-    let (r0, r1) = (r(&row0, &xd0), r(&row1, &xd1));
-    let fnorm = r0 / (1.0 - (r1 - r0));
-    let ud = std::array::from_fn(|i| xd0[5 + i] + fnorm * (xd1[5 + i] - xd0[5 + i]));
+    let xd0 = s.xdot(x10, p, &inp0);
+    let mut row0 = [0.0; 6];
+    s.output(out::NORMAL_FORCE_ROW, x10, p, &inp0, &mut row0);
+    let r0 = r(&row0, &xd0);
+    let (fnorm, ud) = if k == [0.0; 3] {
+        // frictionless: the second evaluation would repeat the first
+        (r0, std::array::from_fn(|i| xd0[5 + i]))
+    } else {
+        let inp1 = [tau, k[0], k[1], k[2]];
+        let xd1 = s.xdot(x10, p, &inp1);
+        let mut row1 = [0.0; 6];
+        s.output(out::NORMAL_FORCE_ROW, x10, p, &inp1, &mut row1);
+        let r1 = r(&row1, &xd1);
+        let fnorm = r0 / (1.0 - (r1 - r0));
+        let ud = std::array::from_fn(|i| xd0[5 + i] + fnorm * (xd1[5 + i] - xd0[5 + i]));
+        (fnorm, ud)
+    };
     let mut spin = [0.0];
     s.output(out::SPIN, x10, p, &inp0, &mut spin);
     (ud, fnorm, spin[0])
@@ -434,6 +445,9 @@ fn onset_search<S: System<10> + ?Sized>(
 /// A cached sliding evaluation: state, slip reference, from rest, result.
 type SlideKey = ([f64; CARRIER], [f64; 3], bool, Slide);
 
+/// A transition that could not be made: time, q1..q5 u1..u5, cause.
+type Fault = (f64, [f64; 10], String);
+
 /// The Coulomb top as a [`Problem`] of the driver.
 struct CoulombProblem<'a, M: TopModel + ?Sized, S: System<10> + ?Sized> {
     rolling: &'a M,
@@ -447,12 +461,15 @@ struct CoulombProblem<'a, M: TopModel + ?Sized, S: System<10> + ?Sized> {
     roll_cache: Cell<Option<([f64; CARRIER], Option<ContactForce>)>>,
     /// The last sliding evaluation.
     slide_cache: Cell<Option<SlideKey>>,
-    /// Why a transition could not be made.
-    fault: RefCell<Option<String>>,
+    /// Why a transition could not be made, and where: (t, q1..q5 u1..u5,
+    /// cause).
+    fault: RefCell<Option<Fault>>,
     /// (time, sliding) at the start and at every contact switch.
     switches: RefCell<Vec<(f64, bool)>>,
     /// The largest slip speed at a re-stick.
     stick_residual: Cell<f64>,
+    /// Onset searches made.
+    onset_searches: Cell<usize>,
 }
 
 fn x8_of(x: &[f64; CARRIER]) -> [f64; 8] {
@@ -510,9 +527,14 @@ impl<M: TopModel + ?Sized, S: System<10> + ?Sized> CoulombProblem<'_, M, S> {
             .output(out::SLIP_VELOCITY, &x10, &self.p, &[0.0; 4], &mut vp);
         let speed = norm(&vp);
         let mu = self.friction.mu_k;
-        let k = if from_rest {
+        let k = if mu == 0.0 {
+            // frictionless: no direction to find (the onset search per
+            // evaluation cost 140x the rolling run with mu_k = 0)
+            [0.0; 3]
+        } else if from_rest {
             // the consistent direction of a slip starting at this state,
             // tracked from the onset's
+            self.onset_searches.set(self.onset_searches.get() + 1);
             let d = slip_onset_near(self.sliding, &x10, &self.p, self.tau(x), mu, slip_dir)
                 .unwrap_or(slip_dir);
             d.map(|v| -mu * v)
@@ -545,6 +567,19 @@ impl<M: TopModel + ?Sized, S: System<10> + ?Sized> CoulombProblem<'_, M, S> {
         100.0 * (self.cfg.atol * (2.0 + 3.0 * r1) + self.cfg.rtol * scale)
     }
 
+    /// Whether the slip has stopped at a `Stick` located at `x`: its speed
+    /// is at most the integration's error level ([`Self::slip_floor`]).
+    /// A `Stick` with more slip left is v_P passing *beside* zero within one
+    /// step (v_P nearly reversed, so |cos| of its turn came back above
+    /// cos 30° and the `Turn` event saw no crossing): not a stop, and
+    /// snapping it to rolling would discard its kinetic energy (0.307 erg
+    /// at 0.0286 cm/s in powered Case 3 with μk = 0). The slide goes on
+    /// with v_P's direction, as after a turn. A slip that started from rest
+    /// is below that level by construction (`Resolve` ends it there).
+    fn stopped(&self, x: &[f64; CARRIER], slip_dir: [f64; 3], from_rest: bool) -> bool {
+        from_rest || norm(&self.slide(x, slip_dir, from_rest).vp) <= self.slip_floor(x)
+    }
+
     /// μs with its hysteresis, as the switches use it.
     fn mu_s_limit(&self) -> f64 {
         self.friction.mu_s * (1.0 + FRICTION_HYSTERESIS)
@@ -562,17 +597,19 @@ impl<M: TopModel + ?Sized, S: System<10> + ?Sized> CoulombProblem<'_, M, S> {
     /// in the onset direction. Err: no consistent slip direction.
     fn contact_at_rest(&self, x: &[f64; CARRIER]) -> Result<Contact, String> {
         let xr = self.with_rolling_speeds(x);
-        let c = self.rolling_contact(&xr);
-        if let Some(c) = c
-            && c.friction < self.mu_s_limit() * c.normal
-        {
-            return Ok(Contact::Rolling);
+        match self.rolling_contact(&xr) {
+            // the rolling model cannot be evaluated (the bowl's centre, where
+            // the surface is not differentiable; a state outside its range):
+            // its own cause, not a missing slip direction
+            None => Err(diagnose(self.rolling, &x8_of(&xr), &self.cfg.params).to_string()),
+            Some(c) if c.friction < self.mu_s_limit() * c.normal => Ok(Contact::Rolling),
+            Some(_) => self.onset(x),
         }
-        self.onset(x)
     }
 
     fn onset(&self, x: &[f64; CARRIER]) -> Result<Contact, String> {
         let x10 = x10_of(&self.with_rolling_speeds(x));
+        self.onset_searches.set(self.onset_searches.get() + 1);
         match slip_onset(self.sliding, &x10, &self.p, self.tau(x), self.friction.mu_k) {
             Some((slip_dir, _)) => Ok(Contact::Sliding {
                 slip_dir,
@@ -628,7 +665,7 @@ impl<M: TopModel + ?Sized, S: System<10> + ?Sized> Problem<CARRIER> for CoulombP
         });
         let contact = slipping.unwrap_or_else(|| {
             self.contact_at_rest(x).unwrap_or_else(|e| {
-                *self.fault.borrow_mut() = Some(e);
+                *self.fault.borrow_mut() = Some((t, x10_of(x), e));
                 Contact::Rolling
             })
         });
@@ -648,6 +685,10 @@ impl<M: TopModel + ?Sized, S: System<10> + ?Sized> Problem<CARRIER> for CoulombP
     }
 
     fn rhs(&self, mode: Mode, _t: f64, x: &[f64; CARRIER]) -> Result<[f64; CARRIER], String> {
+        // a start whose contact could not be decided runs no further
+        if let Some((_, _, cause)) = self.fault.borrow().as_ref() {
+            return Err(cause.clone());
+        }
         let tau = self.tau(x);
         let mut d = [0.0; CARRIER];
         match mode.contact {
@@ -692,7 +733,12 @@ impl<M: TopModel + ?Sized, S: System<10> + ?Sized> Problem<CARRIER> for CoulombP
                 if from_rest {
                     v.push(ev(Ev::Resolve, Direction::Rising));
                 } else {
-                    v.push(ev(Ev::Turn, Direction::Falling));
+                    // without friction its direction is of no account: no
+                    // restart every 30° of turn (a reversal still ends at
+                    // `Stick`, which goes on sliding unless v_P stopped)
+                    if self.friction.mu_k > 0.0 {
+                        v.push(ev(Ev::Turn, Direction::Falling));
+                    }
                     v.push(ev(Ev::Settle, Direction::Falling));
                 }
             }
@@ -776,6 +822,18 @@ impl<M: TopModel + ?Sized, S: System<10> + ?Sized> Problem<CARRIER> for CoulombP
     }
 
     fn transition(&self, mode: Mode, id: Ev, t: f64, x: &[f64; CARRIER]) -> Transition<Mode> {
+        // a stop of the slip (not v_P passing beside zero; see `stopped`)
+        let stop = match (id, mode.contact) {
+            (Ev::Settle, _) => true,
+            (
+                Ev::Stick,
+                Contact::Sliding {
+                    slip_dir,
+                    from_rest,
+                },
+            ) => self.stopped(x, slip_dir, from_rest),
+            _ => false,
+        };
         let next = match (id, mode.contact) {
             (Ev::Fell | Ev::LostContact, _) => return Transition::Stop,
             (Ev::BandR3 | Ev::BandR4, contact) => {
@@ -785,6 +843,20 @@ impl<M: TopModel + ?Sized, S: System<10> + ?Sized> Problem<CARRIER> for CoulombP
                 });
             }
             (Ev::Slip, _) => self.onset(x),
+            (
+                Ev::Stick,
+                Contact::Sliding {
+                    slip_dir,
+                    from_rest,
+                },
+            ) if !self.stopped(x, slip_dir, from_rest) => {
+                let vp = self.slide(x, slip_dir, from_rest).vp;
+                let speed = norm(&vp);
+                Ok(Contact::Sliding {
+                    slip_dir: vp.map(|v| v / speed),
+                    from_rest: false,
+                })
+            }
             (
                 Ev::Stick | Ev::Settle,
                 Contact::Sliding {
@@ -819,11 +891,13 @@ impl<M: TopModel + ?Sized, S: System<10> + ?Sized> Problem<CARRIER> for CoulombP
             Ok(contact) => {
                 let was = matches!(mode.contact, Contact::Sliding { .. });
                 let now = matches!(contact, Contact::Sliding { .. });
-                if (was != now || matches!(id, Ev::Stick | Ev::Settle))
-                    && self.record_switch(t, now)
-                {
-                    *self.fault.borrow_mut() = Some(format!(
-                        "the contact switches between rolling and sliding more than 50 times within 1e-9 s at t = {t}"
+                if (was != now || stop) && self.record_switch(t, now) {
+                    *self.fault.borrow_mut() = Some((
+                        t,
+                        x10_of(x),
+                        format!(
+                            "the contact switches between rolling and sliding more than 50 times within 1e-9 s at t = {t}"
+                        ),
                     ));
                     return Transition::Stop;
                 }
@@ -833,7 +907,7 @@ impl<M: TopModel + ?Sized, S: System<10> + ?Sized> Problem<CARRIER> for CoulombP
                 })
             }
             Err(e) => {
-                *self.fault.borrow_mut() = Some(e);
+                *self.fault.borrow_mut() = Some((t, x10_of(x), e));
                 Transition::Stop
             }
         }
@@ -885,6 +959,7 @@ pub fn simulate_coulomb<M: TopModel + ?Sized, S: System<10> + ?Sized>(
         fault: RefCell::new(None),
         switches: RefCell::new(Vec::new()),
         stick_residual: Cell::new(0.0),
+        onset_searches: Cell::new(0),
     };
     let mut xc = [0.0; CARRIER];
     xc[..10].copy_from_slice(&x0);
@@ -967,12 +1042,27 @@ pub fn simulate_coulomb<M: TopModel + ?Sized, S: System<10> + ?Sized>(
                     )
                 }
                 Ev::Stick | Ev::Settle => {
+                    let (slip_dir, from_rest) = match mode.contact {
+                        Contact::Sliding {
+                            slip_dir,
+                            from_rest,
+                        } => (slip_dir, from_rest),
+                        Contact::Rolling => return,
+                    };
+                    // v_P passing beside zero: the slide goes on (a turn)
+                    if id == Ev::Stick && !problem.stopped(x, slip_dir, from_rest) {
+                        return;
+                    }
+                    let speed = norm(&problem.slide(x, slip_dir, from_rest).vp);
                     let c = problem.rolling_contact(&problem.with_rolling_speeds(x));
                     let r = c.map_or(f64::NAN, |c| c.ratio());
+                    // the speed left, as the event's row shows it
                     let how = if id == Ev::Settle {
-                        "slip speed down to the integration's error level"
+                        format!(
+                            "slip speed {speed:.3e} cm/s, down to the integration's error level"
+                        )
                     } else {
-                        "slip speed 0"
+                        format!("slip speed {speed:.3e} cm/s (stopped)")
                     };
                     let detail = if r < friction.mu_s {
                         format!("{how}; rolling needs Ff/Fn = {r:.4} <= mu_s: rolls")
@@ -994,15 +1084,13 @@ pub fn simulate_coulomb<M: TopModel + ?Sized, S: System<10> + ?Sized>(
             events.push(Event { t, kind, detail });
         }
     });
-    if let Some(f) = problem.fault.take() {
-        let (t, x) = match &res {
-            Ok(o) => (o.t, o.x.to_vec()),
-            Err(_) => (f64::NAN, Vec::new()),
-        };
+    // where the transition failed (at the start: the initial state), not
+    // where the driver stopped (it never ran, when the start failed)
+    if let Some((t, x, cause)) = problem.fault.take() {
         return Err(SimError::Integrate(IntegrateError::Model {
             t,
-            x,
-            cause: f,
+            x: x.to_vec(),
+            cause,
         }));
     }
     let out = res.map_err(|e| match e {
@@ -1044,6 +1132,7 @@ pub fn simulate_coulomb<M: TopModel + ?Sized, S: System<10> + ?Sized>(
         sliding_intervals: intervals,
         energy0,
         max_stick_residual: problem.stick_residual.get(),
+        onset_searches: problem.onset_searches.get(),
     })
 }
 

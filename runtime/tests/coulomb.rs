@@ -362,6 +362,7 @@ fn repeated_stick_slip_is_recorded_switch_by_switch() {
         }
     }
     assert!(tr.max_stick_residual < 1e-6, "{}", tr.max_stick_residual);
+    check_sticks(&tr);
 }
 
 /// A state given sliding starts sliding; one with no slip starts rolling.
@@ -416,4 +417,164 @@ fn a_slip_at_the_friction_limit_does_not_stall_the_integrator() {
     assert!(tr.rows[0].sliding);
     assert!(tr.stats.accepted < 200_000, "{} steps", tr.stats.accepted);
     assert!(tr.t_end > 9.99 || tr.end != End::Finished, "{}", tr.t_end);
+}
+
+/// The slip speed a `stick` event's detail gives (`slip speed 1.234e-9
+/// cm/s ...`).
+fn stick_speed(detail: &str) -> f64 {
+    let rest = detail.strip_prefix("slip speed ").expect(detail);
+    rest.split(' ').next().unwrap().parse().expect(detail)
+}
+
+/// Every `stick` event says the slip speed its row shows (the row at the
+/// event's time, in the sliding segment that ends there), and that speed
+/// is a stop: at most the integration's error level in v_P.
+fn check_sticks(tr: &CoulombTrajectory) {
+    for e in tr.events.iter().filter(|e| e.kind == EventKind::Stick) {
+        let said = stick_speed(&e.detail);
+        let row = tr
+            .rows
+            .iter()
+            .find(|r| r.t == e.t && r.sliding)
+            .unwrap_or_else(|| panic!("no sliding row at the stick {e:?}"));
+        assert!(
+            (said - row.slip_speed).abs() <= 1e-3 * row.slip_speed + 1e-300,
+            "{e:?}: row says {}",
+            row.slip_speed
+        );
+        // the error level at these tolerances is ~2e-7 cm/s (slip_floor)
+        assert!(said < 1e-6, "{e:?}");
+    }
+}
+
+/// With μk = 0 the slide is frictionless: nothing drives the slip to zero,
+/// and a return to rolling where it has not (the issue: a `stick` at
+/// 0.0286 cm/s, v_P nearly reversing within one step) would discard its
+/// kinetic energy (0.307 erg). So the balance E = E0 + W_drive − W_friction
+/// closes to the integration's level for μk = 0 and for μk = 1e-9 (here
+/// 3e-13 of the energy; bound 1e-10 of it, rtol's level, as for μk > 0),
+/// W_friction never decreases, and every stick is a stop.
+#[test]
+fn frictionless_and_nearly_frictionless_slides_keep_the_energy_balance() {
+    let m = models("bowl");
+    let c = cases::case(3).unwrap();
+    let x0 = coulomb::rolling_to_sliding_state(&m.0, &c.x0, &TopParams::paper());
+    for mu_k in [0.0, 1e-9] {
+        let tr = run(&m, x0, 30.0, &powered_case3(), Friction { mu_s: 0.3, mu_k });
+        assert_eq!(tr.end, End::Finished, "mu_k {mu_k}");
+        assert!(tr.time_sliding > 1.0, "mu_k {mu_k}: {}", tr.time_sliding);
+        let emax = tr.rows.iter().map(|r| r.energy.abs()).fold(0.0, f64::max);
+        let mut prev_w = 0.0;
+        for r in &tr.rows {
+            let balance = r.energy - (tr.energy0 + r.work_drive - r.work_friction);
+            assert!(
+                balance.abs() < 1e-10 * emax,
+                "mu_k {mu_k}, t = {}: {balance} erg",
+                r.t
+            );
+            assert!(r.work_friction >= prev_w, "mu_k {mu_k}, t = {}", r.t);
+            prev_w = r.work_friction;
+        }
+        if mu_k == 0.0 {
+            assert_eq!(prev_w, 0.0);
+        }
+        check_sticks(&tr);
+    }
+}
+
+/// μs = 0.02, μk = 0: the top slides throughout. Frictionless sliding needs
+/// no slip direction, so no onset search runs per evaluation (before, one
+/// ran at every evaluation: 11.5 s against rolling's 0.08 s); the
+/// direction is searched at most at the switches, and the integrator's
+/// evaluations stay within a small multiple of the rolling run's (the
+/// sliding motion is another one, with its own step sizes). With
+/// μk = 1e-9 the friction work still never decreases (it went negative:
+/// friction along the onset direction of a slip that had not stopped).
+#[test]
+fn frictionless_sliding_costs_about_what_rolling_does() {
+    let m = models("bowl");
+    let c = cases::case(3).unwrap();
+    let x0 = coulomb::rolling_to_sliding_state(&m.0, &c.x0, &TopParams::paper());
+    let rolling = kanegen_runtime::simulate::simulate(&m.0, c.x0, 30.0, &powered_case3()).unwrap();
+    let tr = run(
+        &m,
+        x0,
+        30.0,
+        &powered_case3(),
+        Friction {
+            mu_s: 0.02,
+            mu_k: 0.0,
+        },
+    );
+    assert_eq!(tr.end, End::Finished);
+    assert!(tr.time_sliding > 29.0, "{}", tr.time_sliding);
+    let switches = tr
+        .events
+        .iter()
+        .filter(|e| matches!(e.kind, EventKind::SlideStart | EventKind::Stick))
+        .count();
+    assert!(
+        tr.onset_searches <= switches + 1,
+        "{} onset searches, {switches} switches",
+        tr.onset_searches
+    );
+    assert!(
+        tr.stats.evaluations <= 4 * rolling.stats.evaluations,
+        "{} evaluations against rolling's {}",
+        tr.stats.evaluations,
+        rolling.stats.evaluations
+    );
+    check_sticks(&tr);
+    let tr = run(
+        &m,
+        x0,
+        30.0,
+        &powered_case3(),
+        Friction {
+            mu_s: 0.02,
+            mu_k: 1e-9,
+        },
+    );
+    let mut prev_w = 0.0;
+    for r in &tr.rows {
+        assert!(r.work_friction >= prev_w, "t = {}", r.t);
+        prev_w = r.work_friction;
+    }
+    check_sticks(&tr);
+}
+
+/// At the bowl's centre (r = 0, the cone's point) the surface is not
+/// differentiable: the Coulomb run says so, as the rolling run does, with
+/// the time and state (before: "t = NaN, x = []: no slip direction is
+/// consistent").
+#[test]
+fn a_start_at_the_bowls_centre_names_the_real_cause() {
+    let m = models("bowl");
+    let x0 = [0.0, 0.0, 0.05, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 314.0];
+    let e = coulomb::simulate_coulomb_rows(
+        &m.0,
+        &m.1,
+        x0,
+        1.0,
+        &powered_case3(),
+        Friction {
+            mu_s: 0.3,
+            mu_k: 0.25,
+        },
+    )
+    .unwrap_err();
+    let rolling = kanegen_runtime::simulate::simulate(
+        &m.0,
+        [0.0, 0.0, 0.05, 0.0, 0.0, 0.0, 0.0, 314.0],
+        1.0,
+        &powered_case3(),
+    )
+    .unwrap_err();
+    let s = e.to_string();
+    assert!(s.contains("not differentiable"), "{s}");
+    assert!(s.contains("t = 0,"), "{s}");
+    assert!(s.contains("314"), "{s}");
+    assert!(!s.contains("NaN") && !s.contains("slip direction"), "{s}");
+    let cause = |s: &str| s.rsplit_once("]: ").map(|(_, c)| c.to_string());
+    assert_eq!(cause(&s), cause(&rolling.to_string()), "{s} / {rolling}");
 }
