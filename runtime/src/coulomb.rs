@@ -13,7 +13,11 @@
 //! slots of u1, u2 are not integrated (their rate is 0; every row reports
 //! the rolling constraint's values), and at a switch to sliding they are
 //! set from the constraint, so nothing is lost; at a switch back the slip
-//! speed is zero to the event tolerance and the rolling form drops u1, u2.
+//! speed is zero to the event tolerance and the rolling form drops u1, u2
+//! (a `Stick` located with more slip than the integration's error level is
+//! v_P passing beside zero, not a stop: the slide goes on; see
+//! `CoulombProblem::stopped`). With μk = 0 no slip direction is searched
+//! and no 30° turns are watched: frictionless friction has no direction.
 //! `W_drive` integrates the power τ (ω·d3) of the motor torque with its
 //! drag, `W_friction` the power μk Fn |v_P| that sliding friction
 //! dissipates, so that at any time `E = E0 + W_drive − W_friction`.
