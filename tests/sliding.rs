@@ -303,3 +303,34 @@ fn a_frictionless_coulomb_run_keeps_its_energy_and_the_centre_is_named() {
     );
     assert!(err.contains("t = 0,") && !err.contains("NaN"), "{err}");
 }
+
+/// Issue 25.6: `--system top_sliding` watches no events, and says so: the
+/// CSV has a `# note:` line after the header, `kanegen systems` the same
+/// statement.
+#[test]
+fn a_generic_top_sliding_run_says_it_watches_no_events() {
+    let (code, out, err) = kanegen(&[
+        "simulate",
+        "--system",
+        "top_sliding",
+        "--x0",
+        "1.5,0,1.5,0,0,0,0,0,0,0",
+        "--duration",
+        "0.1",
+        "--at",
+        "0,0.1",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let lines: Vec<&str> = out.lines().collect();
+    assert!(lines[0].starts_with("t,q1,"), "{}", lines[0]);
+    assert!(
+        lines[1].starts_with("# note: --system top_sliding"),
+        "{}",
+        lines[1]
+    );
+    assert!(lines[1].contains("no fall") && lines[1].contains("no loss of contact"));
+    let (code, out, err) = kanegen(&["systems"]);
+    assert_eq!(code, 0, "{err}");
+    let entry = out.split("top_sliding:").nth(1).unwrap();
+    assert!(entry.contains("watches no events"), "{entry}");
+}

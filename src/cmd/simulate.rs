@@ -613,7 +613,10 @@ fn run_system(a: &Args) -> Result<(), CliError> {
         },
     };
     let out = open_stream(csv_destination(a))?;
-    let header = super::system::header(&info);
+    let mut header = super::system::header(&info);
+    if let Some(note) = super::system::csv_note(&r.name) {
+        header.push_str(note);
+    }
     out.write(header.as_bytes());
     // with --view, a copy of the CSV for the page (the same bytes)
     let mut copy = view.as_ref().map(|_| header.clone().into_bytes());

@@ -330,7 +330,7 @@ pub fn catalogue() -> Result<Vec<(String, SystemInfo, String)>, CliError> {
     v.push((
         "top_sliding".to_string(),
         sliding,
-        "the top with no rolling constraint, friction at the contact an input (compiled on the bowl; `simulate --contact coulomb` runs it with Coulomb friction on any --surface)".to_string(),
+        "the top with no rolling constraint, friction at the contact an input (compiled on the bowl; `simulate --contact coulomb` runs it with Coulomb friction on any --surface, with the top's fall and loss-of-contact events); `simulate --system top_sliding` watches no events (no fall, no loss of contact: the CSV says so in a `# note:` line)".to_string(),
     ));
     let disk = crate::systems::resolve("rolling_disk", false)?.info();
     v.push(("rolling_disk".into(), disk, "compiled".into()));
@@ -350,6 +350,20 @@ pub fn catalogue() -> Result<Vec<(String, SystemInfo, String)>, CliError> {
         ),
     ));
     Ok(v)
+}
+
+/// What a generic run of system `name` does not check although the
+/// system's physics has such limits, as the `# note:` line its CSV carries
+/// after the header (issue 25.6): the generic `--system` path watches no
+/// events, and `top_sliding` is the top, which falls and loses contact.
+pub fn csv_note(name: &str) -> Option<&'static str> {
+    (name == "top_sliding").then_some(
+        "# note: --system top_sliding integrates the model as it is and watches no events: \
+         no fall (tilt past the fall limit) and no loss of contact (normal force below 0) \
+         ends the run, and the friction is the input fx, fy, fz (0 unless given), not \
+         Coulomb's law; `kanegen simulate --contact coulomb` runs this model with both \
+         events and Coulomb friction\n",
+    )
 }
 
 /// `compiled` or `tape`.
