@@ -223,6 +223,38 @@ fn bad_input_exits_2_with_one_clear_line() {
             "",
             "--lyapunov",
         ),
+        // issue 25.9: numbers so large that their squares overflow
+        (
+            &[
+                "simulate",
+                "--system",
+                "pendulum:3",
+                "--x0",
+                "0,1e300,0,0,0,0,0,0",
+                "--duration",
+                "1",
+            ],
+            "",
+            "beyond 1e150 in magnitude",
+        ),
+        (
+            &[
+                "simulate",
+                "--case",
+                "3",
+                "--param",
+                "r2=1e154",
+                "--duration",
+                "1",
+            ],
+            "",
+            "beyond 1e150 in magnitude",
+        ),
+        (
+            &["sweep", "--param", "m=1:1e200:3", "--duration", "1"],
+            "",
+            "beyond 1e150 in magnitude",
+        ),
         // a swept coefficient beside its fixed option
         (
             &["sweep", "--param", "mu_s=0.1:0.3:3", "--mu-s", "0.5"],

@@ -101,14 +101,16 @@ fn one(kind: &str, n: usize) {
                 Err(e) => return println!("error: {e}"),
             };
             let st = &out.stats;
-            let derive = t0.elapsed().as_secs_f64() * 1e3 - st.cse_ms - st.emit_ms;
+            // the Jacobian (its derivatives and lowering) counts as lowering
+            let lowering_ms = st.cse_ms + st.jacobian_ms + st.emit_ms;
+            let derive = t0.elapsed().as_secs_f64() * 1e3 - lowering_ms;
             print!("{derive:.1} ");
             let m = &out.model;
             let mut all = m.dynamics();
             for o in &m.outputs {
                 all.extend(&o.values);
             }
-            let lower = std::time::Duration::from_secs_f64((st.cse_ms + st.emit_ms) / 1e3);
+            let lower = std::time::Duration::from_secs_f64(lowering_ms / 1e3);
             (lower, st.ops, dag_size(&m.graph, &all))
         }
         _ => {

@@ -1069,13 +1069,21 @@ fn timed_jacobian(
     model: &Model,
     opts: &EmitOptions,
 ) -> Result<(Option<crate::jacobian::JacobianTape>, f64), TapeError> {
-    if opts.jacobian_max_ops == Some(0) {
+    let max_ops = opts.jacobian_max_ops.unwrap_or(JACOBIAN_MAX_OPS);
+    if max_ops == 0 {
         return Ok((None, 0.0));
     }
     let t = std::time::Instant::now();
-    let jt = JacobianTape::state(model)?;
-    Ok((Some(jt), t.elapsed().as_secs_f64() * 1e3))
+    let jt = JacobianTape::state_within(model, max_ops.saturating_mul(JACOBIAN_DAG_PER_OP))?;
+    Ok((jt, t.elapsed().as_secs_f64() * 1e3))
 }
+
+/// A Jacobian whose DAG is more than this many times the largest emitted
+/// tape ([`JACOBIAN_MAX_OPS`]) is not lowered for emission. Measured
+/// DAG-to-operations ratios: 11 (pendulum, N = 20), 19 and 41 (the top on
+/// 50 and 100 nested `sin`); a DAG over 25 times the limit has, in every
+/// case measured, lowered to more operations than the limit.
+pub const JACOBIAN_DAG_PER_OP: usize = 25;
 
 /// `pendulum_3` → `Pendulum3`.
 pub fn camel_case(name: &str) -> String {

@@ -155,6 +155,43 @@ impl JacobianTape {
         JacobianTape::new(model, &model.state)
     }
 
+    /// [`JacobianTape::state`], or `None` without lowering when the
+    /// derivatives' DAG ([`crate::tape::dag_size`]) exceeds `max_dag`: the
+    /// lowering is the expensive part, and a DAG that large lowers to more
+    /// operations than anyone emits (the top on 200 nested `sin`: a DAG of
+    /// 4.3 million, 5.8 s to lower to 48,575 operations).
+    pub fn state_within(model: &Model, max_dag: usize) -> Result<Option<JacobianTape>, TapeError> {
+        let mut g = model.graph.clone();
+        // as `jacobian_exprs`, stopping as soon as the derivatives alone
+        // have made more new nodes than the bound (their DAG is larger)
+        let base = g.len();
+        let dynamics = model.dynamics();
+        let mut outs = dynamics.clone();
+        for &e in &dynamics {
+            for &w in &model.state {
+                outs.push(g.diff(e, w));
+            }
+            if g.len() - base > max_dag {
+                return Ok(None);
+            }
+        }
+        if crate::tape::dag_size(&g, &outs) > max_dag {
+            return Ok(None);
+        }
+        let tape = Tape::build(&g, &model.tape_inputs(), &outs)?;
+        Ok(Some(JacobianTape {
+            layout: Layout {
+                nq: model.n_coordinates,
+                nu: model.n_speeds(),
+                nw: model.state.len(),
+            },
+            n_state: model.n_state(),
+            n_params: model.params.len(),
+            n_inputs: model.inputs.len(),
+            tape,
+        }))
+    }
+
     /// `(ẋ, ∂ẋ/∂w)` at `(x, p, inp)`; the Jacobian is row-major,
     /// `n_state × nw`.
     pub fn eval(

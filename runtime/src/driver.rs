@@ -364,6 +364,13 @@ pub struct UserEvent<'a, const N: usize> {
     pub f: Box<EventValue<'a, N>>,
 }
 
+/// Largest magnitude of a state value of a [`SystemRun`]: beyond it
+/// squares overflow and the run's numbers are noise (`pendulum:3` started
+/// at q1 = 1e300 kept finite numbers while its energy went from -10 to
+/// 1722). A start beyond it is refused; a state that passes it ends the
+/// run as a numerical failure.
+pub const MAX_STATE: f64 = 1e150;
+
 /// A run of any [`System`]: the system, its parameters and inputs, events.
 pub struct SystemRun<'a, const N: usize, S: System<N> + ?Sized> {
     /// The system.
@@ -485,6 +492,13 @@ impl<const N: usize, S: System<N> + ?Sized> Problem<N> for SystemRun<'_, N, S> {
     fn initial_mode(&self, _t: f64, _x: &[f64; N]) {}
     fn rhs(&self, _mode: (), t: f64, x: &[f64; N]) -> Result<[f64; N], String> {
         let xd = self.xdot(t, x);
+        if let Some(k) = x.iter().position(|v| v.abs() > MAX_STATE) {
+            // finite, but its square is not: every number after it is noise
+            return Err(format!(
+                "numerical failure: state {} = {:e} is beyond {MAX_STATE:e} in magnitude",
+                self.info.state[k], x[k]
+            ));
+        }
         if xd.iter().all(|v| v.is_finite()) {
             Ok(xd)
         } else if !x.iter().all(|v| v.is_finite()) {
@@ -555,6 +569,12 @@ pub fn simulate_system<const N: usize, S: System<N> + ?Sized>(
     sink: &mut dyn FnMut(SystemRow<N>),
 ) -> Result<SystemTrajectory<N>, DriveError> {
     run.check()?;
+    if let Some(k) = x0.iter().position(|v| v.abs() > MAX_STATE) {
+        return Err(DriveError::Invalid(format!(
+            "the start's {} = {:e} is beyond {MAX_STATE:e} in magnitude",
+            run.info.state[k], x0[k]
+        )));
+    }
     let mut events = Vec::new();
     let mut outs = Vec::new();
     let outcome = drive(run, x0, duration, cfg, &mut |_, e| match e {

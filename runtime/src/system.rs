@@ -37,11 +37,17 @@ fn domain_text<S: serde::Serializer>(d: &Domain, s: S) -> Result<S::Ok, S::Error
     s.collect_str(d)
 }
 
+/// Largest magnitude a parameter may have, whatever its domain: beyond it
+/// a square overflows (`--param r2=1e154` gave energies of 8e278 and 3e157
+/// in one run, exit 0).
+pub const MAX_MAGNITUDE: f64 = 1e150;
+
 /// A value outside the domain its parameter declares: names the
 /// parameter, the value and the domain
-/// (`m = 0 is outside its domain (positive)`).
+/// (`m = 0 is outside its domain (positive)`), or says it is beyond
+/// [`MAX_MAGNITUDE`].
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
-#[error("{name} = {value} is outside its domain ({domain})")]
+#[error("{name} = {value} is {}", why(.value, .domain))]
 pub struct ParamError {
     /// The parameter (or run option, `mu_s`).
     pub name: String,
@@ -51,11 +57,19 @@ pub struct ParamError {
     pub domain: Domain,
 }
 
+fn why(value: &f64, domain: &Domain) -> String {
+    if value.is_finite() && value.abs() > MAX_MAGNITUDE {
+        format!("beyond {MAX_MAGNITUDE:e} in magnitude, where its square overflows")
+    } else {
+        format!("outside its domain ({domain})")
+    }
+}
+
 /// Checks one value against its domain: the one check every path uses
 /// ([`SystemInfo::check_params`], [`crate::TopParams::check`], the sweeps'
 /// ranges, the friction coefficients).
 pub fn check_value(name: &str, domain: Domain, value: f64) -> Result<(), ParamError> {
-    if domain.contains(value) {
+    if domain.contains(value) && value.abs() <= MAX_MAGNITUDE {
         Ok(())
     } else {
         Err(ParamError {
@@ -79,7 +93,7 @@ pub fn check_range(
 ) -> Result<(), ParamError> {
     check_value(name, domain, start)?;
     if sampled {
-        if domain.contains_sampled(start, stop) {
+        if domain.contains_sampled(start, stop) && stop.abs() <= MAX_MAGNITUDE {
             Ok(())
         } else {
             Err(ParamError {
