@@ -15,12 +15,44 @@
 //! inputs as a function of time and state, user events by index, rows of
 //! the state followed by the system's outputs. The top's
 //! [`crate::simulate`] is another client, with its torque band as modes.
+//!
+//! Cancellation: every [`drive`] inside [`with_cancel`] checks a shared flag
+//! before each evaluation of the right-hand side and ends with
+//! [`IntegrateError::Interrupted`] once it is set, the rows before it
+//! already handed to the sink (what an interactive caller needs for Ctrl-C:
+//! the Python package sets the flag from its signal check).
 
 use crate::events::{ClosureEvent, Direction, EventFn};
 use crate::integrate::{
     Config, IntegrateError, Method, Output, Stats, Stop, Tolerances, integrate,
 };
 use crate::system::System;
+use std::cell::RefCell;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+thread_local! {
+    /// The cancellation flag of the runs on this thread ([`with_cancel`]).
+    static CANCEL: RefCell<Option<Arc<AtomicBool>>> = const { RefCell::new(None) };
+}
+
+/// Runs `f` with `flag` as the cancellation flag of every [`drive`] (and so
+/// every simulation built on it: [`simulate_system`], the top's
+/// [`crate::simulate`], the Coulomb top) that `f` starts on this thread:
+/// once `flag` is set, a run stops at its next evaluation of the right-hand
+/// side with [`IntegrateError::Interrupted`]. The previous flag (if any) is
+/// restored afterwards, also when `f` panics.
+pub fn with_cancel<R>(flag: &Arc<AtomicBool>, f: impl FnOnce() -> R) -> R {
+    struct Restore(Option<Arc<AtomicBool>>);
+    impl Drop for Restore {
+        fn drop(&mut self) {
+            let prev = self.0.take();
+            CANCEL.with(|c| *c.borrow_mut() = prev);
+        }
+    }
+    let _restore = Restore(CANCEL.with(|c| c.replace(Some(flag.clone()))));
+    f()
+}
 
 /// What follows a terminal event.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -222,6 +254,9 @@ fn already_past<const N: usize, P: Problem<N>>(
         .map(|d| d.id)
 }
 
+/// The cause the right-hand side reports once the run is cancelled.
+const INTERRUPTED: &str = "interrupted";
+
 /// Runs `problem` from `x0` over `[0, duration]`; see the module
 /// documentation. A restarted segment's first row (which repeats the last
 /// row before the restart) is not emitted again.
@@ -243,6 +278,9 @@ pub fn drive<const N: usize, P: Problem<N>>(
         )));
     }
     let requested = requested_times(&cfg.output, duration)?;
+    // read once: the check per evaluation is one relaxed load
+    let cancel = CANCEL.with(|c| c.borrow().clone());
+    let cancelled = || cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
     let mut icfg = Config::new(cfg.method, Tolerances::scalar(cfg.rtol, cfg.atol));
     icfg.max_steps = cfg.max_steps;
     let mut stats = Stats::default();
@@ -262,7 +300,12 @@ pub fn drive<const N: usize, P: Problem<N>>(
                 x: x.to_vec(),
                 cause,
             })?;
-        let mut sys = |tt: f64, xx: &[f64; N]| problem.rhs(mode, tt, xx);
+        let mut sys = |tt: f64, xx: &[f64; N]| {
+            if cancelled() {
+                return Err(INTERRUPTED.to_string());
+            }
+            problem.rhs(mode, tt, xx)
+        };
         let defs = problem.events(mode);
         // a terminal condition that already holds at the start of the
         // segment (a start past the fall limit, with a negative normal
@@ -296,7 +339,12 @@ pub fn drive<const N: usize, P: Problem<N>>(
             }
             sink(mode, Emit::Row { t: tt, x: xx });
         };
-        let out = integrate(&mut sys, t, x, duration, &icfg, &evs, &mut observer)?;
+        let out = match integrate(&mut sys, t, x, duration, &icfg, &evs, &mut observer) {
+            Err(IntegrateError::Model { t, .. }) if cancelled() => {
+                return Err(IntegrateError::Interrupted { t }.into());
+            }
+            r => r?,
+        };
         stats.accepted += out.stats.accepted;
         stats.rejected += out.stats.rejected;
         stats.evaluations += out.stats.evaluations;
@@ -573,4 +621,84 @@ pub fn simulate_system<const N: usize, S: System<N> + ?Sized>(
         }),
     })?;
     Ok(SystemTrajectory { events, outcome })
+}
+
+#[cfg(test)]
+mod cancel_tests {
+    use super::*;
+
+    /// x'' = -x, no events, one mode.
+    struct Oscillator;
+
+    impl Problem<2> for Oscillator {
+        type Mode = ();
+        type Event = usize;
+        fn initial_mode(&self, _t: f64, _x: &[f64; 2]) {}
+        fn rhs(&self, _m: (), _t: f64, x: &[f64; 2]) -> Result<[f64; 2], String> {
+            Ok([x[1], -x[0]])
+        }
+        fn events(&self, _m: ()) -> Vec<EventDef<usize>> {
+            Vec::new()
+        }
+        fn event_value(&self, _m: (), _id: usize, _t: f64, _x: &[f64; 2]) -> f64 {
+            1.0
+        }
+        fn transition(&self, _m: (), _id: usize, _t: f64, _x: &[f64; 2]) -> Transition<()> {
+            Transition::Stop
+        }
+    }
+
+    fn rk4() -> DriveConfig {
+        DriveConfig {
+            method: Method::Rk4 { step: 0.01 },
+            ..DriveConfig::default()
+        }
+    }
+
+    #[test]
+    fn a_flag_set_during_the_run_stops_it_with_the_rows_so_far() {
+        let flag = Arc::new(AtomicBool::new(false));
+        let mut rows = 0usize;
+        let res = with_cancel(&flag, || {
+            drive(&Oscillator, [1.0, 0.0], 100.0, &rk4(), &mut |_, e| {
+                if let Emit::Row { .. } = e {
+                    rows += 1;
+                    if rows == 10 {
+                        flag.store(true, Ordering::Relaxed);
+                    }
+                }
+            })
+        });
+        match res {
+            Err(DriveError::Integrate(IntegrateError::Interrupted { t })) => {
+                assert!((0.08..0.11).contains(&t), "t = {t}");
+            }
+            other => panic!("expected an interruption, got {other:?}"),
+        }
+        assert_eq!(rows, 10);
+        // outside with_cancel the flag is not seen
+        let done = drive(&Oscillator, [1.0, 0.0], 1.0, &rk4(), &mut |_, _| {});
+        assert!(matches!(done, Ok(DriveOutcome { end: DriveEnd::Finished, .. })));
+    }
+
+    #[test]
+    fn an_unset_flag_changes_nothing() {
+        let flag = Arc::new(AtomicBool::new(false));
+        let mut a = Vec::new();
+        let mut b = Vec::new();
+        let ra = with_cancel(&flag, || {
+            drive(&Oscillator, [1.0, 0.0], 2.0, &rk4(), &mut |_, e| {
+                if let Emit::Row { t, x } = e {
+                    a.push((t, *x));
+                }
+            })
+        });
+        let rb = drive(&Oscillator, [1.0, 0.0], 2.0, &rk4(), &mut |_, e| {
+            if let Emit::Row { t, x } = e {
+                b.push((t, *x));
+            }
+        });
+        assert_eq!(ra, rb);
+        assert_eq!(a, b);
+    }
 }

@@ -237,6 +237,13 @@ pub enum IntegrateError {
         /// Error estimate over the component's size.
         ratio: f64,
     },
+    /// The run was cancelled through [`crate::driver::with_cancel`] (the
+    /// rows before it were handed to the observer).
+    #[error("interrupted at t = {t}")]
+    Interrupted {
+        /// Time of the evaluation that saw the cancellation.
+        t: f64,
+    },
     /// Bad input.
     #[error("invalid integrator configuration: {0}")]
     InvalidConfig(String),
