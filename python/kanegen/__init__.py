@@ -8,7 +8,13 @@ compiled in Rust, with numpy arrays in and out.
 [0.0, 0.5, 1.0]
 
 Everything runs the same code as the `kanegen` command line: the same
-numbers, the same error messages (raised as ``ValueError``).
+numbers, the same error messages (raised as ``ValueError``, in Python
+terms: ``params``, not ``--param``).
+
+Ctrl-C during :meth:`System.simulate` or :func:`sweep` stops the run
+within about 20 ms and raises ``KeyboardInterrupt`` as usual; the rows
+computed before it are the exception's ``partial`` attribute (a
+:class:`Trajectory` with ``status == -2``, or the sweep's finished runs).
 """
 
 from __future__ import annotations
@@ -41,8 +47,9 @@ class Trajectory:
     """A run: ``t`` (k,), ``x`` (k, n) with ``state_names``, ``outputs``
     (k, m) with ``output_names``, ``events`` [(t, kind, detail)],
     ``status`` (0 finished, 1 stopped by a terminal event, -1 failed: the
-    rows before the failure are kept, as ``solve_ivp`` keeps them) and
-    ``message``."""
+    rows before the failure are kept, as ``solve_ivp`` keeps them; -2
+    interrupted: only in the ``partial`` attribute of the
+    ``KeyboardInterrupt``) and ``message``."""
 
     def __init__(self, d, state_names, output_names):
         self.t = d["t"]
@@ -72,8 +79,8 @@ class Trajectory:
 
     def to_pandas(self):
         """A pandas DataFrame indexed by t with a column per state and
-        output (pandas is optional: imported here)."""
-        import pandas as pd
+        output. pandas is optional: ``pip install './python[pandas]'``."""
+        pd = _pandas()
 
         cols = {n: self.x[:, i] for i, n in enumerate(self.state_names)}
         cols.update({n: self.outputs[:, i] for i, n in enumerate(self.output_names)})
@@ -87,6 +94,17 @@ class Trajectory:
             self.status,
             self.message,
         )
+
+
+def _pandas():
+    try:
+        import pandas as pd
+    except ImportError as e:
+        raise ImportError(
+            "kanegen: DataFrames need pandas, which is optional: "
+            "pip install 'kanegen[pandas]' (from a checkout: pip install './python[pandas]')"
+        ) from e
+    return pd
 
 
 class System:
@@ -110,8 +128,8 @@ class System:
     def xdot(self, x, tau=0.0, inputs=None):
         """The state derivative for one state, shape (n,), or many, shape
         (k, n) (vectorized in Rust, the GIL released). The top takes the
-        torque ``tau``; other systems take ``inputs`` (default: their
-        constant inputs)."""
+        torque ``tau`` (or ``inputs=[tau]``); other systems take ``inputs``
+        (default: their constant inputs) and refuse ``tau``."""
         return self._s.xdot(np.ascontiguousarray(x, dtype=float), tau, inputs)
 
     def mass_matrix(self, x):
@@ -129,11 +147,21 @@ class System:
         (spacing), ``max_steps``; for the top also ``powered``, ``model``
         (full, eq40, eq40-corrected), ``fall_limit``, ``mu_s``,
         ``stop_on_slip``. A run that fails part-way returns the rows before
-        the failure with ``status == -1`` and the reason in ``message``."""
+        the failure with ``status == -1`` and the reason in ``message``.
+        ``t_eval`` and ``grid`` may ask for at most 2e6 rows (``ValueError``
+        otherwise, before the run). Ctrl-C raises ``KeyboardInterrupt``
+        within about 20 ms; its ``partial`` attribute is the
+        :class:`Trajectory` so far (``status == -2``)."""
         if kw.get("t_eval") is not None:
             kw["t_eval"] = [float(v) for v in np.asarray(kw["t_eval"], dtype=float).ravel()]
         x0 = [float(v) for v in np.asarray(x0, dtype=float).ravel()]
-        d = self._s.simulate(x0, float(duration), **kw)
+        try:
+            d = self._s.simulate(x0, float(duration), **kw)
+        except BaseException as e:
+            # Ctrl-C: the rows so far, as a Trajectory
+            if isinstance(getattr(e, "partial", None), dict):
+                e.partial = Trajectory(e.partial, self.state_names, self.output_names)
+            raise
         return Trajectory(d, self.state_names, self.output_names)
 
     def __repr__(self):
@@ -147,11 +175,24 @@ def sweep(params, *, as_frame=True, **kw):
     ``case``, ``powered``, ``duration``, ``surface``, ``seed``,
     ``threads``, ``mu_s``, ``stop_on_slip``, ``rtol``, ``atol``,
     ``model``. Returns a pandas DataFrame (``as_frame=False``: a dict of
-    numpy arrays and lists); the CSV text is the command line's, byte for
-    byte (``sweep_csv``)."""
+    numpy arrays and lists; pandas is optional: ``pip install
+    './python[pandas]'``); the CSV text is the command line's, byte for
+    byte (``sweep_csv``). Ctrl-C raises ``KeyboardInterrupt`` within about
+    20 ms; its ``partial`` attribute holds the runs finished before it, in
+    the same form (a DataFrame or a dict)."""
+    try:
+        text = sweep_csv(list(params), **kw)
+    except BaseException as e:
+        if isinstance(getattr(e, "partial", None), str):
+            e.partial = _columns(e.partial, as_frame)
+        raise
+    return _columns(text, as_frame)
+
+
+def _columns(text, as_frame):
+    """The sweep's CSV text as a DataFrame or a dict of columns."""
     import csv
 
-    text = sweep_csv(list(params), **kw)
     rows = list(csv.reader(io.StringIO(text)))
     header, body = rows[0], rows[1:]
     cols = {}
@@ -163,6 +204,4 @@ def sweep(params, *, as_frame=True, **kw):
             cols[name] = np.array([float(v) if v != "" else np.nan for v in vals])
     if not as_frame:
         return cols
-    import pandas as pd
-
-    return pd.DataFrame(cols)
+    return _pandas().DataFrame(cols, columns=header)

@@ -10,12 +10,17 @@ ArrayLike = Union[npt.ArrayLike, Sequence[float]]
 def systems() -> list[dict[str, Any]]: ...
 def eq40() -> dict[str, Any]: ...
 
+# Ctrl-C during System.simulate or sweep raises KeyboardInterrupt with the
+# rows so far as its attribute `partial`: a Trajectory (status -2) from
+# simulate, the finished runs (a DataFrame, or a dict with as_frame=False)
+# from sweep.
+
 class Trajectory:
     t: npt.NDArray[np.float64]
     x: npt.NDArray[np.float64]
     outputs: npt.NDArray[np.float64]
     events: list[tuple[float, str, str]]
-    status: int
+    status: int  # 0 finished, 1 terminal event, -1 failed, -2 interrupted
     message: str
     steps: int
     state_names: list[str]

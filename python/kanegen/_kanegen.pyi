@@ -6,6 +6,10 @@ from typing import Optional, Sequence
 import numpy as np
 import numpy.typing as npt
 
+# simulate and sweep_csv: Ctrl-C raises KeyboardInterrupt with the rows so
+# far as its attribute `partial` (simulate's dict with status -2; the CSV
+# text of the finished runs).
+
 def systems_json() -> str: ...
 def eq40_json() -> str: ...
 def sweep_csv(

@@ -4,16 +4,27 @@
 //! (`kanegen/__init__.py`) adds the `Trajectory` wrapper and pandas.
 //!
 //! Errors: bad input and failed evaluations raise `ValueError` with the
-//! CLI's message; nothing panics across the boundary (a panic would still
-//! become a Python exception, `pyo3_runtime.PanicException`, not a crash).
+//! CLI's message in Python terms (the keyword `params`, not `--param`; the
+//! system as the user named it); nothing panics across the boundary (a
+//! panic would still become a Python exception,
+//! `pyo3_runtime.PanicException`, not a crash).
+//!
+//! Ctrl-C: `simulate` and `sweep` run on a worker thread while the calling
+//! thread checks Python's signals every 20 ms ([`interruptible`]); a signal
+//! handler's exception (KeyboardInterrupt) sets the runs' cancellation flag
+//! (`kanegen_runtime::driver::with_cancel`) and is raised with the rows so
+//! far attached as its `partial` attribute.
 
 use std::collections::BTreeMap;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
 
 use kanegen::cmd::{CliError, Model};
 use kanegen::systems::Resolved;
-use kanegen_runtime::driver::{DriveConfig, Inputs, SystemRun, simulate_system};
-use kanegen_runtime::integrate::Output;
-use kanegen_runtime::simulate::{End, ModelKind, Powered, SimConfig, simulate_into};
+use kanegen_runtime::driver::{DriveConfig, DriveError, Inputs, SystemRun, simulate_system};
+use kanegen_runtime::integrate::{IntegrateError, Output};
+use kanegen_runtime::simulate::{End, ModelKind, Powered, SimConfig, SimError, simulate_into};
 use kanegen_runtime::{TopModel, TopParams, checked_xdot};
 use numpy::ndarray::{Array1, Array2, ArrayViewD, Axis};
 use numpy::{
@@ -21,13 +32,102 @@ use numpy::{
 };
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use pyo3::types::PyAny;
 
 fn value_error(e: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(e.to_string())
 }
 
 fn cli(e: CliError) -> PyErr {
-    value_error(e.0)
+    value_error(python_terms(&e.0))
+}
+
+/// A command-line message in Python terms: every option `--name` becomes the
+/// keyword (`--param` is `params`, `--mu-s` is `mu_s`, `--at` is `t_eval`,
+/// `--integrator` is `method`, the flag `--powered` is `powered=True`).
+fn python_terms(msg: &str) -> String {
+    let mut out = String::with_capacity(msg.len());
+    let b = msg.as_bytes();
+    let mut i = 0;
+    while i < msg.len() {
+        let starts_option = msg[i..].starts_with("--")
+            && (i == 0 || !(b[i - 1].is_ascii_alphanumeric() || b[i - 1] == b'-'))
+            && b.get(i + 2).is_some_and(|c| c.is_ascii_lowercase());
+        if !starts_option {
+            let c = msg[i..].chars().next().unwrap_or(' ');
+            out.push(c);
+            i += c.len_utf8();
+            continue;
+        }
+        let end = msg[i + 2..]
+            .find(|c: char| !(c.is_ascii_alphanumeric() || c == '-'))
+            .map_or(msg.len(), |k| i + 2 + k);
+        let name = &msg[i + 2..end];
+        out.push_str(&match name {
+            "param" => "params".to_string(),
+            "at" => "t_eval".to_string(),
+            "integrator" => "method".to_string(),
+            "powered" => "powered=True".to_string(),
+            "stop-on-slip" => "stop_on_slip=True".to_string(),
+            other => other.replace('-', "_"),
+        });
+        i = end;
+    }
+    out
+}
+
+/// Runs `f` on a worker thread while this thread, the GIL released between
+/// checks, runs Python's signal handlers every 20 ms. The first exception
+/// a handler raises (KeyboardInterrupt for Ctrl-C) sets `stop` (which the
+/// runs in `f` watch through `with_cancel`) and is returned beside `f`'s
+/// result once `f` has ended.
+fn interruptible<T: Send>(
+    py: Python<'_>,
+    stop: &AtomicBool,
+    f: impl FnOnce() -> T + Send,
+) -> (T, Option<PyErr>) {
+    use std::sync::mpsc::{RecvTimeoutError, channel};
+    let (tx, rx) = channel::<()>();
+    std::thread::scope(|scope| {
+        let worker = scope.spawn(move || {
+            let r = f();
+            drop(tx);
+            r
+        });
+        let mut rx = rx;
+        let mut pending: Option<PyErr> = None;
+        loop {
+            // the sender is dropped when `f` returns (or unwinds)
+            let (done, back) = py.detach(move || {
+                let d = !matches!(
+                    rx.recv_timeout(Duration::from_millis(20)),
+                    Err(RecvTimeoutError::Timeout)
+                );
+                (d, rx)
+            });
+            rx = back;
+            if done {
+                break;
+            }
+            if pending.is_none()
+                && let Err(e) = py.check_signals()
+            {
+                stop.store(true, Ordering::Relaxed);
+                pending = Some(e);
+            }
+        }
+        match worker.join() {
+            Ok(r) => (r, pending),
+            Err(panic) => std::panic::resume_unwind(panic),
+        }
+    })
+}
+
+/// `err` with `partial` as its attribute `partial`.
+fn with_partial<'py>(py: Python<'py>, err: PyErr, partial: Bound<'py, PyAny>) -> PyErr {
+    // an exception that takes no attributes is raised as it is
+    let _ = err.value(py).setattr("partial", partial);
+    err
 }
 
 /// The built-in systems as JSON text (`kanegen systems --json`).
@@ -155,7 +255,9 @@ impl PySystem {
             return Err(value_error("surface: only for the top"));
         }
         let r = kanegen::systems::resolve(name, tape).map_err(cli)?;
-        let info = r.info();
+        let mut info = r.info();
+        // messages name the system as the user did (`pendulum:3`)
+        info.name = name.to_string();
         let v = kanegen::cmd::system::values(&info, &specs).map_err(cli)?;
         Ok(PySystem {
             name: r.name.clone(),
@@ -207,8 +309,9 @@ impl PySystem {
     }
 
     /// ẋ for one state (shape (n,)) or many (shape (k, n)), vectorized in
-    /// Rust with the GIL released. For the top, `tau` is the torque; for
-    /// other systems `inputs` overrides the constant inputs.
+    /// Rust with the GIL released. For the top, the torque is `tau` or
+    /// `inputs=[tau]`; for other systems `inputs` overrides the constant
+    /// inputs (and `tau` is refused).
     #[pyo3(signature = (x, tau = 0.0, inputs = None))]
     fn xdot<'py>(
         &self,
@@ -218,6 +321,38 @@ impl PySystem {
         inputs: Option<Vec<f64>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let n = self.state.len();
+        let (tau, inputs) = match (&self.kind, inputs) {
+            (Kind::Top { .. }, None) => (tau, None),
+            (Kind::Top { .. }, Some(v)) => {
+                if tau != 0.0 {
+                    return Err(value_error(
+                        "give tau or inputs=[tau], not both (the top's one input is tau)",
+                    ));
+                }
+                match v.as_slice() {
+                    [t] => (*t, None),
+                    _ => {
+                        return Err(value_error(format!(
+                            "inputs: expected 1 value (the top's input tau), found {}",
+                            v.len()
+                        )));
+                    }
+                }
+            }
+            (Kind::Other { .. }, inputs) => {
+                if tau != 0.0 {
+                    return Err(value_error(format!(
+                        "tau: only for the top; {} takes inputs=[{}]",
+                        self.name,
+                        self.inputs.join(", ")
+                    )));
+                }
+                (tau, inputs)
+            }
+        };
+        if !tau.is_finite() {
+            return Err(value_error(format!("tau: not finite ({tau})")));
+        }
         let view = x.as_array();
         let (two_d, states) = rows(&view, n)?;
         let shape = x.shape().to_vec();
@@ -317,10 +452,16 @@ impl PySystem {
     /// Integrates from `x0` over `[0, duration]` and returns a dict of
     /// arrays (wrapped by `kanegen.Trajectory`): `t`, `x` (rows of the
     /// state), `outputs`, `output_names`, `events` (t, kind, detail),
-    /// `status` (0 finished, 1 a terminal event, -1 failure), `message`.
+    /// `status` (0 finished, 1 a terminal event, -1 failure, -2 interrupted),
+    /// `message`.
     ///
     /// `method`: dop853, dopri5 or rk4 (with `step`). `t_eval`: output only
-    /// at these times; `grid`: every `grid` s; otherwise every accepted step.
+    /// at these times (increasing, in `[0, duration]`); `grid`: every `grid`
+    /// s; otherwise every accepted step. Either at most 2e6 rows (as the
+    /// command line's `--at` and `--grid`), checked before anything is
+    /// allocated. Ctrl-C (any exception of a signal handler) stops the run
+    /// within about 20 ms and is raised with the rows so far, as this dict
+    /// with status -2, in its attribute `partial`.
     /// The top only: `powered` (the paper's torque band and drag),
     /// `model` (full, eq40, eq40-corrected), `fall_limit` (degrees),
     /// `mu_s`, `stop_on_slip`.
@@ -364,19 +505,109 @@ impl PySystem {
             return Err(value_error("max_steps: expected at least 1"));
         }
         let method = kanegen::cmd::simulate::method(method, step, rtol, atol).map_err(cli)?;
-        let output = match (t_eval, grid) {
-            (Some(_), Some(_)) => return Err(value_error("give t_eval or grid, not both")),
-            (Some(ts), None) => Output::At(ts),
-            (None, Some(dt)) => Output::Grid(dt),
-            (None, None) => Output::Steps,
-        };
+        let output = output(t_eval, grid, duration)?;
         if matches!(self.kind, Kind::Top { .. }) {
             // `mu_s = -1 is outside its domain (positive)`: the keyword's name
             kanegen_runtime::coulomb::check_mu_s(mu_s).map_err(value_error)?;
         }
+        let stop = Arc::new(AtomicBool::new(false));
+        let (res, pending) = interruptible(py, &stop, || {
+            kanegen_runtime::driver::with_cancel(&stop, || {
+                self.run(
+                    &x0,
+                    duration,
+                    method,
+                    rtol,
+                    atol,
+                    output,
+                    max_steps,
+                    powered,
+                    model,
+                    fall_limit,
+                    mu_s,
+                    stop_on_slip,
+                )
+            })
+        });
+        if let Some(e) = pending {
+            let partial = match res {
+                Ok(run) => run.into_dict(py, n, self.outputs.len())?.into_any(),
+                Err(_) => py.None().into_bound(py),
+            };
+            return Err(with_partial(py, e, partial));
+        }
+        let run = res.map_err(value_error)?;
+        run.into_dict(py, n, self.outputs.len())
+    }
+}
+
+/// The rows `t_eval` or `grid` ask for, checked as the command line checks
+/// `--at` and `--grid` (at most [`kanegen::cmd::simulate::MAX_ROWS`] rows,
+/// before anything is allocated).
+fn output(t_eval: Option<Vec<f64>>, grid: Option<f64>, duration: f64) -> PyResult<Output> {
+    use kanegen::cmd::simulate::MAX_ROWS;
+    match (t_eval, grid) {
+        (Some(_), Some(_)) => Err(value_error("give t_eval or grid, not both")),
+        (Some(ts), None) => {
+            if ts.is_empty() {
+                return Err(value_error("t_eval: expected at least one time"));
+            }
+            if ts.len() as f64 > MAX_ROWS {
+                return Err(value_error(format!(
+                    "t_eval: {} times; the limit is {MAX_ROWS:e}",
+                    ts.len()
+                )));
+            }
+            if let Some(t) = ts.iter().find(|t| !(**t >= 0.0 && **t <= duration)) {
+                return Err(value_error(format!(
+                    "t_eval: time {t} is outside the run [0, {duration}]"
+                )));
+            }
+            if ts.windows(2).any(|w| w[1] < w[0]) {
+                return Err(value_error("t_eval: times must be in increasing order"));
+            }
+            // + 0.0: -0.0 is the time 0
+            Ok(Output::At(ts.into_iter().map(|t| t + 0.0).collect()))
+        }
+        (None, Some(dt)) => {
+            if !(dt.is_finite() && dt > 0.0) {
+                return Err(value_error(format!(
+                    "grid: expected a positive number, got {dt}"
+                )));
+            }
+            if duration / dt > MAX_ROWS {
+                return Err(value_error(format!(
+                    "grid: {dt:?} s over {duration:?} s is {:.3e} rows; the limit is {MAX_ROWS:e}",
+                    duration / dt
+                )));
+            }
+            Ok(Output::Grid(dt))
+        }
+        (None, None) => Ok(Output::Steps),
+    }
+}
+
+impl PySystem {
+    /// One run of `simulate` (on the worker thread).
+    #[allow(clippy::too_many_arguments)]
+    fn run(
+        &self,
+        x0: &[f64],
+        duration: f64,
+        method: kanegen_runtime::integrate::Method,
+        rtol: f64,
+        atol: f64,
+        output: Output,
+        max_steps: usize,
+        powered: bool,
+        model: &str,
+        fall_limit: f64,
+        mu_s: f64,
+        stop_on_slip: bool,
+    ) -> Result<Run, String> {
         let top_only =
             !powered && model == "full" && fall_limit == 60.0 && mu_s == 0.3 && !stop_on_slip;
-        let res = py.detach(|| match &self.kind {
+        match &self.kind {
             Kind::Top {
                 model: m,
                 params,
@@ -399,7 +630,7 @@ impl PySystem {
                     max_steps,
                     energy: true,
                 };
-                let s: [f64; 8] = x0.clone().try_into().map_err(|_| "x0".to_string())?;
+                let s: [f64; 8] = x0.try_into().map_err(|_| "x0".to_string())?;
                 // the compiled built-ins monomorphized (the integrator then
                 // inlines their xdot; through `dyn TopModel` a run of Case 3
                 // took about 5% longer), any other surface through the tape
@@ -428,16 +659,12 @@ impl PySystem {
                     output,
                 };
                 Ok(kanegen::with_system!(&r.system, sys, N => {
-                    run_other::<N>(sys.as_ref(), &x0, duration, params, inputs, &drive)
+                    run_other::<N>(sys.as_ref(), x0, duration, params, inputs, &drive)
                 }))
             }
-        });
-        let run = res.map_err(value_error)?;
-        run.into_dict(py, n, self.outputs.len())
+        }
     }
-}
 
-impl PySystem {
     fn xdot_one(&self, s: &[f64], tau: f64, inputs: Option<&[f64]>) -> Result<Vec<f64>, String> {
         if let Some(i) = s.iter().position(|v| !v.is_finite()) {
             return Err(format!("x[{i}] is not finite ({})", s[i]));
@@ -543,7 +770,11 @@ fn run_top<M: TopModel + ?Sized>(model: &M, x0: [f64; 8], duration: f64, cfg: &S
             }
         }
         Err(e) => {
-            run.status = -1;
+            run.status = if matches!(e, SimError::Integrate(IntegrateError::Interrupted { .. })) {
+                -2
+            } else {
+                -1
+            };
             run.message = e.to_string();
         }
     }
@@ -578,7 +809,11 @@ fn run_other<const N: usize>(
             run.message = "finished".into();
         }
         Err(e) => {
-            run.status = -1;
+            run.status = if matches!(e, DriveError::Integrate(IntegrateError::Interrupted { .. })) {
+                -2
+            } else {
+                -1
+            };
             run.message = e.to_string();
         }
     }
@@ -588,7 +823,10 @@ fn run_other<const N: usize>(
 /// A sweep of the top (`kanegen sweep`): `params` as on the command line
 /// (`q1=0.5:2.5:11`, `u5=150..320` with `samples`), run on `threads`
 /// threads with the GIL released. Returns the CSV text the command line
-/// writes (the same bytes); `kanegen.sweep` turns it into columns.
+/// writes (the same bytes); `kanegen.sweep` turns it into columns. Ctrl-C
+/// stops the runs under way and raises KeyboardInterrupt with the CSV text
+/// of the runs finished before it (header first) as its attribute
+/// `partial`.
 #[pyfunction]
 #[pyo3(signature = (params, case = 3, powered = false, duration = 30.0, surface = "bowl",
     samples = None, seed = 1, threads = None, mu_s = 0.3, stop_on_slip = false,
@@ -621,6 +859,21 @@ fn sweep_csv(
     kanegen_runtime::coulomb::check_mu_s(mu_s).map_err(value_error)?;
     sweep::axes_in_domains(&axes, mu_s, false).map_err(|e| value_error(format!("params: {e}")))?;
     sweep::check_axes(&axes, mu_s, false).map_err(cli)?;
+    // every parameter used or refused (the command line refuses these too)
+    let swept = |names: &[&str]| {
+        axes.iter()
+            .any(|a| names.contains(&sweep::NAMES[a.which()]))
+    };
+    if swept(&["mu_k"]) {
+        return Err(value_error(
+            "params: mu_k is the kinetic friction of the sliding top, which kanegen.sweep does not run (it sweeps the rolling top, which has no mu_k; the command line's sweep runs the sliding one with its option contact coulomb)",
+        ));
+    }
+    if !powered && swept(&["torque", "nu"]) {
+        return Err(value_error(
+            "params: torque and nu are parameters of the powered model: add powered=True",
+        ));
+    }
     let random = axes.iter().any(|a| matches!(a, sweep::Axis::Random { .. }));
     let samples = match (random, samples) {
         (true, Some(n)) if n >= 1 => n,
@@ -672,19 +925,34 @@ fn sweep_csv(
         .num_threads(nthreads)
         .build()
         .map_err(value_error)?;
-    let rows: Vec<String> = py.detach(|| {
+    let stop = Arc::new(AtomicBool::new(false));
+    let (rows, pending): (Vec<Option<String>>, _) = interruptible(py, &stop, || {
         use rayon::prelude::*;
         pool.install(|| {
             (0..total)
                 .into_par_iter()
                 .with_max_len(1)
-                .map(|k| sweep::row(&sweep::run_one(m.get(), &plan, k, c.x0, duration, &base)))
+                .map(|k| {
+                    if stop.load(Ordering::Relaxed) {
+                        return None;
+                    }
+                    let r = kanegen_runtime::driver::with_cancel(&stop, || {
+                        sweep::run_one(m.get(), &plan, k, c.x0, duration, &base)
+                    });
+                    // a run the interruption cut short is no result
+                    let cut = r.outcome == "error" && r.detail.starts_with("interrupted at t");
+                    (!(cut && stop.load(Ordering::Relaxed))).then(|| sweep::row(&r))
+                })
                 .collect()
         })
     });
     let mut text = sweep::header(&plan);
-    for r in rows {
-        text.push_str(&r);
+    for r in rows.iter().flatten() {
+        text.push_str(r);
+    }
+    if let Some(e) = pending {
+        let partial = pyo3::types::PyString::new(py, &text).into_any();
+        return Err(with_partial(py, e, partial));
     }
     Ok(text)
 }

@@ -178,7 +178,8 @@ pub enum Axis {
 }
 
 impl Axis {
-    fn which(&self) -> usize {
+    /// The swept parameter, an index into [`NAMES`].
+    pub fn which(&self) -> usize {
         match self {
             Axis::Grid { which, .. } | Axis::Random { which, .. } => *which,
         }
