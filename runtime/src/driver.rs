@@ -678,7 +678,13 @@ mod cancel_tests {
         assert_eq!(rows, 10);
         // outside with_cancel the flag is not seen
         let done = drive(&Oscillator, [1.0, 0.0], 1.0, &rk4(), &mut |_, _| {});
-        assert!(matches!(done, Ok(DriveOutcome { end: DriveEnd::Finished, .. })));
+        assert!(matches!(
+            done,
+            Ok(DriveOutcome {
+                end: DriveEnd::Finished,
+                ..
+            })
+        ));
     }
 
     #[test]
