@@ -116,8 +116,9 @@ fn comma_lists_text_and_plot() {
         .collect();
     assert_eq!(rows.len(), 41, "{text}");
     for w in rows.windows(2) {
-        for k in 0..4 {
-            let d = (w[1][k].0 - w[0][k].0).hypot(w[1][k].1 - w[0][k].1);
+        assert_eq!(w[0].len(), 4, "{text}");
+        for (k, (a, b)) in w[0].iter().zip(&w[1]).enumerate() {
+            let d = (b.0 - a.0).hypot(b.1 - a.1);
             assert!(d < 2.0, "mode {} jumps by {d}: {text}", k + 1);
         }
     }
