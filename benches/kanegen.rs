@@ -5,7 +5,7 @@ use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use kanegen::workload;
-use kanegen_runtime::{TapeTop, TopModel, TopParams};
+use kanegen_runtime::{Top, TopModel, TopParams};
 
 fn derive(c: &mut Criterion) {
     c.bench_function("derive_bowl", |b| {
@@ -33,7 +33,7 @@ fn generation(c: &mut Criterion) {
 fn xdot(c: &mut Criterion) {
     let states = workload::states();
     let p = TopParams::paper();
-    let tape = TapeTop::new("bowl").expect("the bowl tape");
+    let tape = Top::on_tape("bowl").expect("the bowl tape");
     let mut g = c.benchmark_group("xdot_bowl");
     g.throughput(criterion::Throughput::Elements(states.len() as u64));
     g.bench_function("compiled", |b| {

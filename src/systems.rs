@@ -306,7 +306,9 @@ pub const NAMES: &str = "top, top_sliding, rolling_disk, bicycle, pendulum:N (N 
 /// The symbolic model of a built-in system other than the top.
 pub fn model(name: &str) -> Result<Model, CliError> {
     let bad = |why: String| CliError::arg("--system", why);
-    let m = if name == "rolling_disk" {
+    let m = if name == "top" {
+        return kanegen_codegen::top::model_on("bowl").map_err(|e| bad(e.to_string()));
+    } else if name == "rolling_disk" {
         systems::rolling_disk()
     } else if name == "bicycle" {
         systems::bicycle()
@@ -328,6 +330,22 @@ pub fn model(name: &str) -> Result<Model, CliError> {
         return Err(bad(format!("unknown system `{name}` (built-ins: {NAMES})")));
     };
     m.map_err(|e| bad(e.to_string()))
+}
+
+/// The symbolic model of a built-in system, the top and the sliding top on
+/// `surface` (expression text or built-in name; every other system takes
+/// only the default, `bowl`).
+pub fn model_on(name: &str, surface: &str) -> Result<Model, CliError> {
+    let surface_error = |e: &dyn std::fmt::Display| CliError::arg("--surface", e);
+    match name {
+        "top" => kanegen_codegen::top::model_on(surface).map_err(|e| surface_error(&e)),
+        "top_sliding" => kanegen_codegen::sliding::model_on(surface).map_err(|e| surface_error(&e)),
+        _ if surface != "bowl" => Err(CliError::arg(
+            "--surface",
+            "only for --system top or top_sliding",
+        )),
+        _ => model(name),
+    }
 }
 
 /// Lowers `model` to a tape system of its size.

@@ -5,7 +5,7 @@ use std::hint::black_box;
 
 use kanegen_runtime::cases::case;
 use kanegen_runtime::simulate::{Powered, SimConfig, simulate};
-use kanegen_runtime::{TapeTop, TopModel, TopParams, eq40};
+use kanegen_runtime::{Top, TopModel, TopParams, eq40};
 use rayon::prelude::*;
 
 use crate::builtin::Bowl;
@@ -24,7 +24,13 @@ pub fn derive_bowl() -> usize {
 
 /// Derive, lower and emit the bowl's module.
 pub fn emit_bowl() -> usize {
-    kanegen_codegen::emit::generate("bowl").map_or(0, |g| g.stats.ops)
+    kanegen_codegen::top::model_on("bowl")
+        .ok()
+        .and_then(|m| {
+            kanegen_codegen::emit::model_items(&m, &kanegen_codegen::emit::EmitOptions::runtime())
+                .ok()
+        })
+        .map_or(0, |g| g.stats.ops)
 }
 
 /// What a build script does for a built-in system (`pendulum:N`,
@@ -74,7 +80,7 @@ pub fn xdot_compiled(states: &[[f64; 8]], p: &TopParams) -> f64 {
 }
 
 /// One pass of tape xdot over `states`.
-pub fn xdot_tape(tape: &TapeTop, states: &[[f64; 8]], p: &TopParams) -> f64 {
+pub fn xdot_tape(tape: &Top, states: &[[f64; 8]], p: &TopParams) -> f64 {
     states
         .iter()
         .map(|x| black_box(tape.xdot(black_box(x), p, 0.0))[5])

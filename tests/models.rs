@@ -2,7 +2,7 @@
 //! the derive macro in this test (so that editing the attribute regenerates it).
 
 use kanegen::builtin::{Bowl, Flat, Paraboloid};
-use kanegen_runtime::{TapeTop, TopModel, TopParams};
+use kanegen_runtime::{Top, TopModel, TopParams};
 
 use kanegen_codegen::sample::Rng;
 
@@ -70,7 +70,7 @@ fn compiled_builtins_agree_with_the_tape() {
         ("flat", &Flat),
         ("paraboloid", &Paraboloid),
     ] {
-        let tape = TapeTop::new(name).unwrap();
+        let tape = Top::on_tape(name).unwrap();
         let w = compare(compiled, &tape, 200);
         assert!(w < 1e-13, "{name}: compiled and tape differ by {w:e}");
     }
@@ -86,14 +86,14 @@ struct Bump;
 
 #[test]
 fn a_new_surface_from_the_derive_macro_matches_the_tape() {
-    let tape = TapeTop::new(
+    let tape = Top::on_tape(
         "{ let bump = (-(x * x + 0.5 * y * y)).exp(); 0.02 * x - 0.01 * y + 0.3 * bump + 0.01 * (x * y).sin() }",
     )
     .unwrap();
     let w = compare(&Bump, &tape, 200);
     assert!(w < 1e-13, "derived Bump and tape differ by {w:e}");
     // and it is not some other surface
-    let flat = TapeTop::new("flat").unwrap();
+    let flat = Top::on_tape("flat").unwrap();
     assert!(compare(&Bump, &flat, 20) > 1e-6);
 }
 
@@ -107,7 +107,7 @@ fn a_new_surface_from_the_derive_macro_matches_the_tape() {
 #[allow(clippy::excessive_precision)] // the starts as the sweep's CSV wrote them
 fn compiled_and_tape_runs_agree_across_the_band_edge() {
     use kanegen_runtime::simulate::{Powered, SimConfig, simulate};
-    let tape = TapeTop::new("bowl").unwrap();
+    let tape = Top::on_tape("bowl").unwrap();
     let cfg = SimConfig {
         powered: Some(Powered::paper()),
         energy: false,

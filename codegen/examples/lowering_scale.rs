@@ -9,10 +9,10 @@
 //! resident memory, VmHWM from /proc/self/status, belongs to that size
 //! alone). Kinds:
 //! - `sin`: the top on the surface `sin(sin(…sin(x)))` (n nested), lowered
-//!   like `TopTape::from_model` does (dynamics, surface, contact, energy);
+//!   like the top's `Model::tapes` does (dynamics, contact, energy, surface);
 //!   `derive` is the time to derive and bind, `lower` the four lowerings;
 //! - `full`: the same top and surface through the whole code generator
-//!   ([`kanegen_codegen::emit::generate_bound`], what `kanegen emit` does
+//!   ([`kanegen_codegen::top::model_bound`] and `emit::model_items`, what `kanegen emit` does
 //!   after parsing): `derive` is its derivation and binding, `lower` the
 //!   lowering of all its tapes plus the emission of the Rust code, `instrs`
 //!   the operations of the emitted `xdot`;
@@ -96,7 +96,11 @@ fn one(kind: &str, n: usize) {
             let h = nested_sin(&mut top.graph, n);
             print!("{} ", status_kib("VmRSS:"));
             let opts = kanegen_codegen::emit::EmitOptions::default();
-            let out = match kanegen_codegen::emit::generate_bound(top, h, &opts) {
+            let m = match kanegen_codegen::top::model_bound(top, h) {
+                Ok(m) => m,
+                Err(e) => return println!("error: {e}"),
+            };
+            let out = match kanegen_codegen::emit::model_items(&m, &opts) {
                 Ok(out) => out,
                 Err(e) => return println!("error: {e}"),
             };
@@ -105,7 +109,6 @@ fn one(kind: &str, n: usize) {
             let lowering_ms = st.cse_ms + st.jacobian_ms + st.emit_ms;
             let derive = t0.elapsed().as_secs_f64() * 1e3 - lowering_ms;
             print!("{derive:.1} ");
-            let m = &out.model;
             let mut all = m.dynamics();
             for o in &m.outputs {
                 all.extend(&o.values);

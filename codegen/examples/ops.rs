@@ -34,13 +34,16 @@ fn main() {
     let mass = Tape::build(g, &inputs, &out.dynamics()[..8]).unwrap();
     println!("dependent + mass: {} ops", mass.op_count());
     println!("dynamics tape: {} ops", dynamics.op_count());
-    let generated = kanegen_codegen::emit::generate(&surface).unwrap();
+    let model = model_on(&surface).unwrap();
+    let generated =
+        kanegen_codegen::emit::model_items(&model, &kanegen_codegen::emit::EmitOptions::default())
+            .unwrap();
     println!(
         "emitted xdot: {} ops, {} temporaries",
         generated.stats.ops, generated.stats.temporaries
     );
     if std::env::args().any(|a| a == "--print") {
-        let text = kanegen_codegen::emit::pretty(&generated.tokens, src);
+        let text = kanegen_codegen::emit::pretty_items(&generated.tokens, src);
         let start = text.find("pub fn xdot").unwrap();
         let end = start + text[start..].find("\n}\n").unwrap();
         println!("{}", &text[start..end + 2]);
@@ -50,11 +53,11 @@ fn main() {
         [0.5, 1.0, -0.01, 0.033, 0.2, 0.025, -0.011, 314.0],
         [2.0, -0.7, 0.3, -0.2, 1.0, 1.5, -2.0, 150.0],
     ] {
-        let d: [f64; 11] = dynamics
-            .eval(&tape_inputs(&x, &PAPER_PARAMS, 0.0))
-            .try_into()
+        let xd = model
+            .tapes()
+            .unwrap()
+            .xdot(&x, &PAPER_PARAMS, &[0.0])
             .unwrap();
-        let xd = assemble_xdot(&x, &d).unwrap();
         println!(
             "{}",
             xd.iter()

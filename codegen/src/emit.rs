@@ -16,11 +16,11 @@ use std::path::{Path, PathBuf};
 use proc_macro2::{Ident, Literal, Span, TokenStream};
 use quote::{format_ident, quote};
 
-use crate::expr::{Func, Id};
+use crate::expr::Func;
 use crate::jacobian::JacobianTape;
 use crate::model::{Domain, Model, ModelTapes};
 use crate::tape::{Op, Tape, TapeError};
-use crate::top::{ModelError, TopModel};
+use crate::top::ModelError;
 
 /// A Rust expression with its precedence: 0 additive, 1 multiplicative,
 /// 2 unary minus, 3 atom (literal, name, method call, parenthesised).
@@ -1017,13 +1017,8 @@ pub fn system_impl(
 /// a unit struct named after the model (CamelCase), and its
 /// `kanegen_runtime::System` impl.
 pub fn model_module(model: &Model, opts: &EmitOptions) -> Result<(TokenStream, Stats), TapeError> {
-    let t1 = std::time::Instant::now();
-    let mut tapes = model.tapes()?;
-    let cse_ms = t1.elapsed().as_secs_f64() * 1e3;
-    let (tj, derive_jacobian_ms) = timed_jacobian(model, opts)?;
-    tapes.jacobian = tj;
-    let t2 = std::time::Instant::now();
-    let code = emit_model(model, &tapes, opts);
+    let items = model_items(model, opts)?;
+    let t = std::time::Instant::now();
     let ty = Ident::new(&camel_case(&model.name), Span::call_site());
     let doc = format!(
         " {}",
@@ -1033,33 +1028,18 @@ pub fn model_module(model: &Model, opts: &EmitOptions) -> Result<(TokenStream, S
             &model.doc
         }
     );
-    let imp = system_impl(
-        model,
-        &quote!(#ty),
-        &quote!(self),
-        emitted_jacobian(&tapes, opts).is_some(),
-    );
-    let items = &code.items;
+    let imp = system_impl(model, &quote!(#ty), &quote!(self), items.jacobian);
+    let body = &items.tokens;
     let tokens = quote! {
-        #items
+        #body
         #[doc = #doc]
         #[derive(Clone, Copy, Debug, Default)]
         pub struct #ty;
         #imp
     };
-    let (ops, temporaries) = count_ops(&code.xdot_unrolled);
-    let emit_ms = t2.elapsed().as_secs_f64() * 1e3 - code.jacobian_ms;
-    Ok((
-        tokens,
-        Stats {
-            derive_ms: 0.0,
-            cse_ms,
-            emit_ms,
-            jacobian_ms: derive_jacobian_ms + code.jacobian_ms,
-            ops,
-            temporaries,
-        },
-    ))
+    let mut stats = items.stats;
+    stats.emit_ms += t.elapsed().as_secs_f64() * 1e3;
+    Ok((tokens, stats))
 }
 
 /// The state Jacobian's tape for emission, and the time its derivation and
@@ -1147,7 +1127,8 @@ impl Config {
 }
 
 // ---------------------------------------------------------------------------
-// The paper's top as a client: its model, plus the surface h(x, y) itself
+// A model's items, for a build script (`Config`), the derive macro and
+// `kanegen emit`
 // ---------------------------------------------------------------------------
 
 /// Timings and sizes of one generation, for `kanegen emit --stats`.
@@ -1170,106 +1151,35 @@ pub struct Stats {
     pub temporaries: usize,
 }
 
-/// The generated module of one top model.
-pub struct Generated {
-    /// The items (consts and functions, plus `surface(x, y)`).
+/// The emitted items of one model (consts and functions, no type and no
+/// impl), with what [`system_impl`] needs and the measurements.
+pub struct ModelItems {
+    /// The consts and functions.
     pub tokens: TokenStream,
-    /// The model they were emitted from (for [`system_impl`]).
-    pub model: Model,
     /// Whether `jacobian` was emitted (for [`system_impl`]).
     pub jacobian: bool,
-    /// Measurements.
+    /// Measurements (`derive_ms` is the caller's to fill).
     pub stats: Stats,
 }
 
-/// Derives the top on the surface `src` (expression text or built-in name)
-/// and emits its functions.
-pub fn generate(src: &str) -> Result<Generated, ModelError> {
-    let source = crate::surface::builtin(src).unwrap_or(src);
-    let e: syn::Expr =
-        crate::surface::parse_syn(source).map_err(|e| ModelError::Surface(e.to_string()))?;
-    generate_expr(&e)
-}
-
-/// Derives and emits for a parsed surface expression (closure, block or
-/// expression).
-pub fn generate_expr(e: &syn::Expr) -> Result<Generated, ModelError> {
-    generate_expr_spanned(e, &EmitOptions::default()).map_err(|e| match e {
-        GenError::Syn(s) => ModelError::Surface(s.to_string()),
-        GenError::Model(m) => m,
-    })
-}
-
-/// Error of [`generate_expr_spanned`].
-#[derive(Debug)]
-pub enum GenError {
-    /// A surface error at a span.
-    Syn(syn::Error),
-    /// Any other failure.
-    Model(ModelError),
-}
-
-/// Like [`generate_expr`] but keeps syn errors with their spans, and emits
-/// with `opts` (for the macro: [`EmitOptions::runtime`]).
-pub fn generate_expr_spanned(e: &syn::Expr, opts: &EmitOptions) -> Result<Generated, GenError> {
-    let t0 = std::time::Instant::now();
-    let mut top = TopModel::derive().map_err(|k| GenError::Model(k.into()))?;
-    let h = crate::surface::parse_expr(&mut top.graph, e).map_err(GenError::Syn)?;
-    generate_from(top, h, opts, t0).map_err(GenError::Model)
-}
-
-/// Emits the top on a surface `h` already built in `top.graph` (an
-/// expression in its symbols `x` and `y`), bypassing the parser and its
-/// limits: for measuring inputs larger than a surface text may be.
-pub fn generate_bound(top: TopModel, h: Id, opts: &EmitOptions) -> Result<Generated, ModelError> {
-    generate_from(top, h, opts, std::time::Instant::now())
-}
-
-fn generate_from(
-    mut top: TopModel,
-    h: Id,
-    opts: &EmitOptions,
-    t0: std::time::Instant,
-) -> Result<Generated, ModelError> {
-    let out = top.bind_surface(h);
-    let model = top
-        .into_model("top", &out)
-        .map_err(|b| ModelError::Surface(b.to_string()))?;
-    let derive_ms = t0.elapsed().as_secs_f64() * 1e3;
-
+/// Lowers `model` (CSE) and emits its consts and functions with `opts`:
+/// what [`model_module`] wraps in a type, and what the derive macro puts
+/// beside the user's type.
+pub fn model_items(model: &Model, opts: &EmitOptions) -> Result<ModelItems, TapeError> {
     let t1 = std::time::Instant::now();
-    let model_err = ModelError::from;
-    let mut tapes = model.tapes().map_err(model_err)?;
-    let surface =
-        Tape::build(&model.graph, &model.tape_inputs(), &out.surface).map_err(model_err)?;
+    let mut tapes = model.tapes()?;
     let cse_ms = t1.elapsed().as_secs_f64() * 1e3;
-    let (tj, derive_jacobian_ms) = timed_jacobian(&model, opts).map_err(model_err)?;
+    let (tj, derive_jacobian_ms) = timed_jacobian(model, opts)?;
     tapes.jacobian = tj;
-
     let t2 = std::time::Instant::now();
-    let code = emit_model(&model, &tapes, opts);
-    // the surface function takes (x, y): q1 and q2 stand for them
-    let (names, mut binds) = model_inputs(&model);
-    binds[0] = quote!(let q1 = x;);
-    binds[1] = quote!(let q2 = y;);
-    let s = emit_body(&surface, &names, &binds, opts);
-    let (ss, so) = (&s.stmts, &s.outputs);
-    let items = &code.items;
-    let tokens = quote! {
-        #items
-        /// h, ∂h/∂x, ∂h/∂y, ∂²h/∂x², ∂²h/∂x∂y, ∂²h/∂y² at (x, y).
-        #[inline]
-        pub fn surface(x: f64, y: f64) -> [f64; 6] { #(#ss)* [#(#so),*] }
-    };
+    let code = emit_model(model, &tapes, opts);
     let (ops, temporaries) = count_ops(&code.xdot_unrolled);
     let emit_ms = t2.elapsed().as_secs_f64() * 1e3 - code.jacobian_ms;
-    let jacobian = emitted_jacobian(&tapes, opts).is_some();
-    Ok(Generated {
-        tokens,
-        model,
-        jacobian,
+    Ok(ModelItems {
+        tokens: code.items,
+        jacobian: emitted_jacobian(&tapes, opts).is_some(),
         stats: Stats {
-            derive_ms,
+            derive_ms: 0.0,
             cse_ms,
             emit_ms,
             jacobian_ms: derive_jacobian_ms + code.jacobian_ms,
@@ -1433,13 +1343,6 @@ pub(crate) fn count_ops_parsed(tokens: &TokenStream) -> (usize, usize) {
 /// The header line of generated files.
 pub const HEADER: &str = "// @generated by kanegen: do not edit; regenerate with `kanegen emit`.";
 
-/// Pretty-prints generated items with prettyplease under the `@generated`
-/// header, naming the surface they came from.
-pub fn pretty(tokens: &TokenStream, surface: &str) -> String {
-    let surface_line = surface.split_whitespace().collect::<Vec<_>>().join(" ");
-    pretty_items(tokens, &format!("surface: {surface_line}"))
-}
-
 /// Pretty-prints generated items under the `@generated` header and a second
 /// comment line `what`. Plain `//` comments only, so the text can be
 /// `include!`d.
@@ -1451,7 +1354,7 @@ pub fn pretty_items(tokens: &TokenStream, what: &str) -> String {
     format!("{HEADER}\n// {what}\n\n{}", prettyplease::unparse(&file))
 }
 
-/// Why [`generate_to`] or [`Config::compile`] failed.
+/// Why [`Config::compile`] failed.
 #[derive(Debug, thiserror::Error)]
 pub enum GenerateToError {
     /// Derivation or emission failed.
@@ -1486,18 +1389,6 @@ pub fn write_if_changed(dir: &Path, name: &str, text: &str) -> Result<PathBuf, G
     std::fs::write(&tmp, text).map_err(io)?;
     std::fs::rename(&tmp, &path).map_err(io)?;
     Ok(path)
-}
-
-/// Build-script path for the top: derives it on `surface`, writes the
-/// pretty-printed module to `out_dir/<name>.rs` only if its content changed.
-/// Include it with `include!(concat!(env!("OUT_DIR"), "/<name>.rs"))`.
-pub fn generate_to(out_dir: &Path, name: &str, surface: &str) -> Result<PathBuf, GenerateToError> {
-    let g = generate(surface)?;
-    let text = pretty(
-        &g.tokens,
-        crate::surface::builtin(surface).unwrap_or(surface),
-    );
-    write_if_changed(out_dir, name, &text)
 }
 
 /// A stand-alone `M w = f` solve of size `n` with the same LDLᵀ the emitted
@@ -1567,7 +1458,7 @@ mod tests {
             "flat",
             "x.sin() * y.cos() - (0.1 * x).exp()",
         ] {
-            models.push(generate(src).unwrap().model);
+            models.push(crate::top::model_on(src).unwrap());
         }
         for m in &models {
             let tapes = m.tapes_with_jacobian().unwrap();
@@ -1590,12 +1481,12 @@ mod tests {
 
     #[test]
     fn options_choose_where_sine_and_cosine_come_from() {
-        let e: syn::Expr = syn::parse_str(crate::surface::builtin("bowl").unwrap()).unwrap();
-        let std = generate_expr_spanned(&e, &EmitOptions::default())
+        let m = crate::top::model_on("bowl").unwrap();
+        let std = model_items(&m, &EmitOptions::default())
             .unwrap()
             .tokens
             .to_string();
-        let rt = generate_expr_spanned(&e, &EmitOptions::runtime())
+        let rt = model_items(&m, &EmitOptions::runtime())
             .unwrap()
             .tokens
             .to_string();
@@ -1608,23 +1499,31 @@ mod tests {
 
     #[test]
     fn emits_parseable_deterministic_code() {
-        let a = generate("paraboloid").unwrap();
-        let b = generate("paraboloid").unwrap();
+        let gen_ = || {
+            model_items(
+                &crate::top::model_on("paraboloid").unwrap(),
+                &EmitOptions::default(),
+            )
+            .unwrap()
+        };
+        let (a, b) = (gen_(), gen_());
         assert_eq!(a.tokens.to_string(), b.tokens.to_string());
-        let text = pretty(&a.tokens, "paraboloid");
+        let text = pretty_items(&a.tokens, "surface: paraboloid");
         assert!(text.starts_with(HEADER));
         assert!(text.contains("pub fn xdot("));
         assert!(a.stats.ops > 50);
     }
 
     #[test]
-    fn generate_to_writes_only_on_change() {
+    fn config_writes_only_on_change() {
         let dir = std::env::temp_dir().join(format!("kanegen-gen-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        let p = generate_to(&dir, "flat", "flat").unwrap();
+        let config = Config::new().out_dir(&dir);
+        let model = crate::top::model_on("flat").unwrap();
+        let p = config.compile(&model, "flat").unwrap();
         let t1 = std::fs::metadata(&p).unwrap().modified().unwrap();
         std::thread::sleep(std::time::Duration::from_millis(20));
-        generate_to(&dir, "flat", "flat").unwrap();
+        config.compile(&model, "flat").unwrap();
         let t2 = std::fs::metadata(&p).unwrap().modified().unwrap();
         assert_eq!(t1, t2);
         std::fs::remove_dir_all(&dir).unwrap();

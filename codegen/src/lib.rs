@@ -11,12 +11,13 @@
 //! stream of the sampled checks.
 //!
 //! ```
-//! use kanegen_codegen::top::{PAPER_PARAMS, TopTape, assemble_xdot, tape_inputs};
-//! // derive the top by Kane's method on a surface typed at run time
-//! let model = TopTape::new("0.05 * (x * x + y * y)").unwrap();
+//! use kanegen_codegen::top::{PAPER_PARAMS, model_on};
+//! // derive the top by Kane's method on a surface typed at run time: an
+//! // ordinary model, lowered with CSE to tapes and evaluated
+//! let model = model_on("0.05 * (x * x + y * y)").unwrap();
+//! let tapes = model.tapes().unwrap();
 //! let x = [1.0, 0.0, 0.05, 0.0, 0.0, 0.0, 0.0, 314.0]; // q1..q5, u3, u4, u5
-//! let out: [f64; 11] = model.dynamics.eval(&tape_inputs(&x, &PAPER_PARAMS, 0.0)).try_into().unwrap();
-//! let xdot = assemble_xdot(&x, &out).unwrap();
+//! let xdot = tapes.xdot(&x, &PAPER_PARAMS, &[0.0]).unwrap(); // τ = 0
 //! assert!(xdot.iter().all(|v| v.is_finite()));
 //! // tilted by q3 = 0.05 rad, the top accelerates about c1
 //! assert!(xdot[5].abs() > 0.0);

@@ -277,12 +277,11 @@ pub struct ModelBuilder {
 }
 
 /// Names used by the emitted code itself.
-const RESERVED: [&str; 14] = [
+const RESERVED: [&str; 13] = [
     "xdot",
     "mass_matrix",
     "forcing",
     "jacobian",
-    "surface",
     "info",
     "output",
     "x",

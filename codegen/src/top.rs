@@ -17,7 +17,6 @@ use crate::expr::{Graph, Id, SymId};
 use crate::frame::{Dyadic, Frames, Vector};
 use crate::kane::{self, Body, Equations, KaneError, Load, System};
 use crate::model::{BuildError, Domain, Model, ModelBuilder};
-use crate::tape::Tape;
 
 /// Names of the state components, in state order.
 pub const STATE_NAMES: [&str; 8] = ["q1", "q2", "q3", "q4", "q5", "u3", "u4", "u5"];
@@ -398,7 +397,9 @@ impl TopModel {
     /// q1..q5, u3, u4, u5; parameters m, g, r1, r2, I1, I3 (Table 1's values
     /// as defaults); input τ; outputs `dependent_speeds` (u1, u2),
     /// `contact` (remainder acceleration of M, partial velocities of M,
-    /// normal, on C's basis: 15 values) and `energy`. Takes the graph.
+    /// normal, on C's basis: 15 values), `energy` and `surface` (h and its
+    /// derivatives at (q1, q2): 6 values), in that order
+    /// ([`OUTPUT_NAMES`]). Takes the graph.
     pub fn into_model(&mut self, name: &str, out: &ModelOutputs) -> Result<Model, BuildError> {
         let graph = std::mem::take(&mut self.graph);
         let [u3, u4, u5] = [self.sym.u[2], self.sym.u[3], self.sym.u[4]];
@@ -435,6 +436,11 @@ impl TopModel {
                 &out.contact(),
             )
             .output("energy", "total energy: kinetic plus gravitational potential (datum z = 0)", &[out.energy])
+            .output(
+                "surface",
+                "the surface under the tip's centre: h, ∂h/∂x, ∂h/∂y, ∂²h/∂x², ∂²h/∂x∂y, ∂²h/∂y² at (x, y) = (q1, q2)",
+                &out.surface,
+            )
             .build()
     }
 
@@ -546,20 +552,6 @@ pub fn solve_ldlt3(mu: &[f64; 6], f: &[f64; 3]) -> [f64; 3] {
     [w3, w4, w5]
 }
 
-/// The top on a concrete surface, lowered to tapes: evaluates the generated
-/// equations for any surface typed at run time, without compiling.
-#[derive(Clone, Debug)]
-pub struct TopTape {
-    /// Dependent speeds (2), mass upper triangle (6), forcing (3).
-    pub dynamics: Tape,
-    /// h, hx, hy, hxx, hxy, hyy from (x, y).
-    pub surface: Tape,
-    /// Remainder acceleration (3), partial velocities (9), normal (3).
-    pub contact: Tape,
-    /// Total energy.
-    pub energy: Tape,
-}
-
 /// Why a surface could not be made into a model.
 #[derive(Debug, thiserror::Error)]
 pub enum ModelError {
@@ -582,71 +574,29 @@ pub fn model_on(surface: &str) -> Result<Model, ModelError> {
     let src = crate::surface::builtin(surface).unwrap_or(surface);
     let h = crate::surface::parse_str(&mut top.graph, src)
         .map_err(|e| ModelError::Surface(e.to_string()))?;
+    model_bound(top, h)
+}
+
+/// The top on the surface `h`, an expression in the symbols `x` and `y`
+/// already built in `top.graph` (by [`crate::surface::parse_str`], the
+/// derive macro's [`crate::surface::parse_expr`], or directly, bypassing
+/// the parser's limits), as the generic [`Model`] named `top`.
+pub fn model_bound(mut top: TopModel, h: Id) -> Result<Model, ModelError> {
     let out = top.bind_surface(h);
     top.into_model("top", &out)
         .map_err(|b| ModelError::Surface(b.to_string()))
 }
 
-impl TopTape {
-    /// Derives the top and binds the surface given as expression text (or a
-    /// built-in name: `bowl`, `flat`, `paraboloid`).
-    pub fn new(surface: &str) -> Result<TopTape, ModelError> {
-        let mut top = TopModel::derive()?;
-        let src = crate::surface::builtin(surface).unwrap_or(surface);
-        let h = crate::surface::parse_str(&mut top.graph, src)
-            .map_err(|e| ModelError::Surface(e.to_string()))?;
-        TopTape::from_model(&mut top, h)
-    }
+/// The outputs of the top's [`Model`], in order: what the contact force,
+/// the Coulomb switch, the energy check and the view read from any
+/// `System<8>` that is a top (`kanegen_runtime::TopSystem`).
+pub const OUTPUT_NAMES: [&str; 4] = ["dependent_speeds", "contact", "energy", "surface"];
 
-    /// Binds surface `h` (an expression in `x`, `y` of `top.graph`).
-    pub fn from_model(top: &mut TopModel, h: Id) -> Result<TopTape, ModelError> {
-        let out = top.bind_surface(h);
-        let inputs = top.inputs();
-        let g = &top.graph;
-        let xs = g.find_symbol("x").expect("x exists after bind_surface");
-        let ys = g.find_symbol("y").expect("y exists after bind_surface");
-        // the surface tape works on (x, y): rebuild h's derivatives there
-        let mut g2 = top.graph.clone();
-        let hx = g2.diff(h, xs);
-        let hy = g2.diff(h, ys);
-        let hxx = g2.diff(hx, xs);
-        let hxy = g2.diff(hx, ys);
-        let hyy = g2.diff(hy, ys);
-        Ok(TopTape {
-            dynamics: Tape::build(g, &inputs, &out.dynamics())?,
-            surface: Tape::build(&g2, &[xs, ys], &[h, hx, hy, hxx, hxy, hyy])?,
-            contact: Tape::build(g, &inputs, &out.contact())?,
-            energy: Tape::build(g, &inputs, &[out.energy])?,
-        })
-    }
-}
+/// The number of values of each of [`OUTPUT_NAMES`].
+pub const OUTPUT_SIZES: [usize; 4] = [2, 15, 1, 6];
 
-/// Packs the tape inputs: state, parameters, τ.
-pub fn tape_inputs(x: &[f64; 8], params: &[f64; 6], tau: f64) -> [f64; 15] {
-    let mut v = [0.0; 15];
-    v[..8].copy_from_slice(x);
-    v[8..14].copy_from_slice(params);
-    v[14] = tau;
-    v
-}
-
-/// xdot from the dynamics outputs (u1, u2, mass upper triangle, forcing) and
-/// the state; `None` if the mass matrix is not positive definite.
-pub fn assemble_xdot(x: &[f64; 8], dynamics: &[f64; 11]) -> Option<[f64; 8]> {
-    let mu: [f64; 6] = std::array::from_fn(|i| dynamics[2 + i]);
-    let f = [dynamics[8], dynamics[9], dynamics[10]];
-    let ud = solve_spd3(&mu, &f)?;
-    Some([
-        dynamics[0],
-        dynamics[1],
-        x[5],
-        x[6],
-        x[7],
-        ud[0],
-        ud[1],
-        ud[2],
-    ])
-}
+/// The input of the top's [`Model`]: the torque τ about the symmetry axis.
+pub const INPUT_NAMES: [&str; 1] = ["tau"];
 
 /// Table 1 of the paper: m, g, r1, r2, I1, I3 (g, cm, s).
 pub const PAPER_PARAMS: [f64; 6] = [2.81, 981.0, 0.064, 0.71234, 0.583271, 0.856495];

@@ -5,7 +5,7 @@
 // the SymPy values are kept digit for digit as printed (17 significant digits)
 #![allow(clippy::excessive_precision)]
 
-use kanegen_codegen::top::{PAPER_PARAMS, TopTape, assemble_xdot, tape_inputs};
+use kanegen_codegen::top::{PAPER_PARAMS, model_on};
 
 /// (state, xdot) pairs computed with SymPy.
 const SYMPY: [([f64; 8], [f64; 8]); 3] = [
@@ -52,14 +52,9 @@ const SYMPY: [([f64; 8], [f64; 8]); 3] = [
 
 #[test]
 fn bowl_xdot_matches_sympy() {
-    let model = TopTape::new("bowl").unwrap();
+    let model = model_on("bowl").unwrap().tapes().unwrap();
     for (x, want) in SYMPY {
-        let d: [f64; 11] = model
-            .dynamics
-            .eval(&tape_inputs(&x, &PAPER_PARAMS, 0.0))
-            .try_into()
-            .unwrap();
-        let got = assemble_xdot(&x, &d).unwrap();
+        let got = model.xdot(&x, &PAPER_PARAMS, &[0.0]).unwrap();
         for k in 0..8 {
             let err = (got[k] - want[k]).abs();
             assert!(
@@ -75,7 +70,11 @@ fn bowl_xdot_matches_sympy() {
 
 #[test]
 fn bowl_emitted_xdot_is_small() {
-    let g = kanegen_codegen::emit::generate("bowl").unwrap();
+    let g = kanegen_codegen::emit::model_items(
+        &model_on("bowl").unwrap(),
+        &kanegen_codegen::emit::EmitOptions::runtime(),
+    )
+    .unwrap();
     eprintln!(
         "bowl xdot: {} ops, {} temporaries",
         g.stats.ops, g.stats.temporaries

@@ -1,7 +1,7 @@
 //! The generated equations for h = 0 against the paper's printed flat-surface
 //! equations (24)-(28), at 100 random states.
 
-use kanegen_codegen::top::{PAPER_PARAMS, TopTape, assemble_xdot, tape_inputs};
+use kanegen_codegen::top::{PAPER_PARAMS, model_on};
 
 use kanegen_codegen::sample::Rng;
 
@@ -58,7 +58,7 @@ fn paper_flat(p: &[f64; 6], x: &[f64; 8], ud: &[f64; 3]) -> [(f64, f64); 3] {
 
 #[test]
 fn flat_surface_matches_eqs_24_to_28() {
-    let model = TopTape::new("flat").unwrap();
+    let model = model_on("flat").unwrap().tapes().unwrap();
     let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
     let p = PAPER_PARAMS;
     let mut worst = [0.0f64; 5];
@@ -73,12 +73,7 @@ fn flat_surface_matches_eqs_24_to_28() {
             rng.uniform(-20.0, 20.0),
             rng.uniform(-300.0, 300.0),
         ];
-        let dyn_out: [f64; 11] = model
-            .dynamics
-            .eval(&tape_inputs(&x, &p, 0.0))
-            .try_into()
-            .unwrap();
-        let xd = assemble_xdot(&x, &dyn_out).unwrap();
+        let xd = model.xdot(&x, &p, &[0.0]).unwrap();
         // (24), (25)
         let (r1, q3, q4, u3, u4, u5) = (p[2], x[2], x[3], x[5], x[6], x[7]);
         let q1d = r1 * u4 * q3.cos() - r1 * u5 * q4.cos() * q3.sin();

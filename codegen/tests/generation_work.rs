@@ -12,7 +12,6 @@
 //! falls below half of it fails too, so that an improvement re-pins the
 //! baseline (update the table below with the printed counts).
 
-use kanegen_codegen::emit;
 use kanegen_codegen::expr::Graph;
 use kanegen_codegen::jacobian::jacobian_exprs;
 use kanegen_codegen::model::Model;
@@ -98,7 +97,7 @@ fn pendulum_generation_work_is_pinned() {
 
 #[test]
 fn bowl_top_and_bicycle_generation_work_is_pinned() {
-    let top = emit::generate("bowl").unwrap().model;
+    let top = kanegen_codegen::top::model_on("bowl").unwrap();
     let w = work(&top);
     println!("top on the bowl: {w:?}");
     check("top on the bowl", w, TOP_BOWL);

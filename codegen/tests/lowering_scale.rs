@@ -126,7 +126,7 @@ fn too_large_is_a_typed_error() {
 }
 
 /// The work of lowering the top's equations (dynamics, contact, energy, as
-/// `TopTape::from_model` lowers them) on the surface sin(sin(…sin(x))) of
+/// `Model::tapes` of the top lowers them) on the surface sin(sin(…sin(x))) of
 /// n levels, built directly in the graph (the parser takes 64).
 fn top_work(n: usize) -> Vec<LoweringWork> {
     let mut top = TopModel::derive().unwrap();

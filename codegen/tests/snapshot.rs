@@ -4,10 +4,10 @@
 
 #[test]
 fn bowl_module_snapshot() {
-    let g = kanegen_codegen::emit::generate("bowl").expect("the bowl generates");
-    let text = kanegen_codegen::emit::pretty(
-        &g.tokens,
-        kanegen_codegen::surface::builtin("bowl").unwrap_or("bowl"),
-    );
+    let model = kanegen_codegen::top::model_on("bowl").expect("the bowl derives");
+    let (tokens, _) =
+        kanegen_codegen::emit::model_module(&model, &kanegen_codegen::emit::EmitOptions::default())
+            .expect("the bowl emits");
+    let text = kanegen_codegen::emit::pretty_items(&tokens, "model: top on the bowl");
     insta::assert_snapshot!("bowl_module", text);
 }

@@ -18,7 +18,8 @@ use proc_macro2::TokenStream as TokenStream2;
 use quote::{ToTokens, format_ident, quote};
 use syn::{DeriveInput, Expr, parse_macro_input};
 
-/// Derives `kanegen_runtime::TopModel`; see the crate documentation.
+/// Derives `kanegen_runtime::System<8>` and `kanegen_runtime::TopSystem`
+/// (hence `kanegen_runtime::TopModel`); see the crate documentation.
 #[proc_macro_derive(TopModel, attributes(top))]
 pub fn derive_top_model(input: TokenStream) -> TokenStream {
     let input = parse_macro_input!(input as DeriveInput);
@@ -27,7 +28,7 @@ pub fn derive_top_model(input: TokenStream) -> TokenStream {
         Ok(ts) => ts.into(),
         Err(e) => {
             let err = e.to_compile_error();
-            let fallback = model_impl(name, &format_ident!("__kanegen_unavailable"), "", false);
+            let fallback = top_system_impl(name, "");
             let system = fallback_system_impl(name);
             quote!(#err #fallback #system).into()
         }
@@ -65,69 +66,45 @@ fn expand(input: &DeriveInput) -> syn::Result<TokenStream2> {
         ));
     }
     let surface = surface_attr(input)?;
-    let generated = kanegen_codegen::emit::generate_expr_spanned(
-        &surface,
-        &kanegen_codegen::emit::EmitOptions::runtime(),
-    )
-    .map_err(|e| match e {
-        kanegen_codegen::emit::GenError::Syn(s) => s,
-        kanegen_codegen::emit::GenError::Model(m) => {
-            syn::Error::new_spanned(&surface, m.to_string())
-        }
-    })?;
+    // the top is an ordinary model: derive it, bind the surface, emit it
+    // with the generic emitter (what `Config::compile` writes)
+    let model_error = |m: &dyn std::fmt::Display| syn::Error::new_spanned(&surface, m.to_string());
+    let mut top = kanegen_codegen::top::TopModel::derive().map_err(|e| model_error(&e))?;
+    let h = kanegen_codegen::surface::parse_expr(&mut top.graph, &surface)?;
+    let model = kanegen_codegen::top::model_bound(top, h).map_err(|e| model_error(&e))?;
+    let items =
+        kanegen_codegen::emit::model_items(&model, &kanegen_codegen::emit::EmitOptions::runtime())
+            .map_err(|e| model_error(&e))?;
     let name = &input.ident;
     let module = format_ident!("__kanegen_{}", name.to_string().to_lowercase());
     let src = surface.to_token_stream().to_string();
-    let imp = model_impl(name, &module, &src, true);
-    let items = &generated.tokens;
+    let imp = top_system_impl(name, &src);
+    let tokens = &items.tokens;
     let system = kanegen_codegen::emit::system_impl(
-        &generated.model,
+        &model,
         &quote!(#name),
         &quote!(#module),
-        true,
+        items.jacobian,
     );
     Ok(quote! {
         #[doc(hidden)]
         #[allow(clippy::all, clippy::pedantic, unused_parens, unused_variables, non_snake_case)]
         mod #module {
-            #items
+            #tokens
         }
         #imp
         #system
     })
 }
 
-/// The trait impl, delegating to the generated module (or, on error, with
-/// bodies that are never compiled into anything that runs).
-fn model_impl(name: &syn::Ident, module: &syn::Ident, src: &str, ok: bool) -> TokenStream2 {
+/// `impl TopSystem`: the surface the type was derived for (the rest of the
+/// top's interface, `TopModel`, comes with it from the runtime's blanket
+/// impl over its `System<8>`).
+fn top_system_impl(name: &syn::Ident, src: &str) -> TokenStream2 {
     let rt = quote!(::kanegen_runtime);
-    let body = |call: TokenStream2| {
-        if ok {
-            call
-        } else {
-            quote!(::core::unimplemented!())
-        }
-    };
-    let xdot = body(quote!(#module::xdot(x, &p.as_array(), &[tau])));
-    let mass = body(quote!(#module::mass_matrix(x, &p.as_array(), &[0.0])));
-    let forcing = body(quote!(#module::forcing(x, &p.as_array(), &[tau])));
-    let dep = body(quote!(#module::dependent_speeds(x, &p.as_array(), &[0.0])));
-    let surf = body(quote!(#rt::SurfacePoint::from_array(#module::surface(x, y))));
-    let contact = body(quote!(#rt::ContactKinematics::from_array(
-        #module::contact(x, &p.as_array(), &[0.0])
-    )));
-    let energy = body(quote!(#module::energy(x, &p.as_array(), &[0.0])[0]));
     quote! {
-        #[allow(unused_variables)]
-        impl #rt::TopModel for #name {
+        impl #rt::TopSystem for #name {
             fn surface_source(&self) -> &str { #src }
-            fn xdot(&self, x: &[f64; 8], p: &#rt::TopParams, tau: f64) -> [f64; 8] { #xdot }
-            fn mass_matrix(&self, x: &[f64; 8], p: &#rt::TopParams) -> [[f64; 3]; 3] { #mass }
-            fn forcing(&self, x: &[f64; 8], p: &#rt::TopParams, tau: f64) -> [f64; 3] { #forcing }
-            fn dependent_speeds(&self, x: &[f64; 8], p: &#rt::TopParams) -> [f64; 2] { #dep }
-            fn surface(&self, x: f64, y: f64) -> #rt::SurfacePoint { #surf }
-            fn contact(&self, x: &[f64; 8], p: &#rt::TopParams) -> #rt::ContactKinematics { #contact }
-            fn energy(&self, x: &[f64; 8], p: &#rt::TopParams) -> f64 { #energy }
         }
     }
 }

@@ -1,7 +1,8 @@
 //! kanegen-runtime: what users run with the generated equations.
 //!
-//! The data flow: a [`models::TopModel`] (compiled by the derive macro, or
-//! [`models::TapeTop`] for a surface given at run time) is integrated by
+//! The data flow: a [`System`] (emitted by a build script or the derive
+//! macro, or a [`TapeSystem`] derived at run time; the paper's top is one,
+//! a [`models::TopSystem`], read through [`models::TopModel`]) is integrated by
 //! [`integrate`] (RK4, DOPRI5, DOP853 with dense output) with [`events`]
 //! located on the dense output; [`contact`] gives the contact force and the
 //! rolling check; [`eq40`] is the paper's hand-derived model; [`simulate`]
@@ -24,6 +25,7 @@ pub mod lyapunov;
 
 pub use kanegen_codegen::model::Domain;
 pub use models::{
-    ContactKinematics, EvalError, SurfacePoint, TapeTop, TopModel, TopParams, checked_xdot,
+    ContactKinematics, EvalError, SurfacePoint, Top, TopError, TopModel, TopParams, TopSystem,
+    checked_xdot,
 };
 pub use system::{OutputInfo, ParamError, QuantityInfo, System, SystemInfo, TapeSystem};

@@ -1,9 +1,12 @@
-//! Top models: the trait the generated code implements, the parameters, and
-//! a tape-backed model for surfaces given at run time.
+//! The top as a system: its parameters, the view of a top-shaped
+//! [`System<8>`] its scenario reads ([`TopModel`] over [`TopSystem`]), and
+//! [`Top`], a top on the tape or any system checked to be one.
 
 use std::cell::RefCell;
 
-use kanegen_codegen::top::{ModelError, TopTape, assemble_xdot, tape_inputs};
+use kanegen_codegen::top::ModelError;
+
+use crate::system::{QuantityInfo, System, SystemInfo, TapeSystem};
 
 /// The top's physical parameters (Table 1 of the paper by default; g, cm, s).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -142,11 +145,15 @@ impl ContactKinematics {
     }
 }
 
-/// A top on a surface with generated equations of motion. State order
+/// The paper's top as seen by its scenario (the contact force, the Coulomb
+/// switch, eq. (40), the view): ẋ with a torque, the mass matrix, the
+/// rolling constraints' speeds, the surface, the contact kinematics and
+/// the energy, with the parameters as [`TopParams`]. State order
 /// everywhere: x = (q1, q2, q3, q4, q5, u3, u4, u5).
 ///
-/// Implemented by `#[derive(kanegen_derive::TopModel)]` with compiled code,
-/// and by [`TapeTop`] for surfaces given at run time.
+/// Nothing implements it but the blanket impl over [`TopSystem`]: every top
+/// is an ordinary [`System<8>`] (compiled by `#[derive(TopModel)]` or on
+/// the tape as [`Top`]), and these methods read its equations and outputs.
 pub trait TopModel: Sync {
     /// The surface's source text (or built-in name).
     fn surface_source(&self) -> &str;
@@ -167,40 +174,184 @@ pub trait TopModel: Sync {
     fn energy(&self, x: &[f64; 8], p: &TopParams) -> f64;
 }
 
-impl<T: TopModel + ?Sized> TopModel for &T {
+/// A [`System<8>`] that is the paper's top: the model of
+/// `kanegen_codegen::top::model_on` (states q1..q5, u3, u4, u5; parameters
+/// m, g, r1, r2, I1, I3; the input τ; the outputs
+/// `kanegen_codegen::top::OUTPUT_NAMES` in that order) on some surface.
+/// `#[derive(TopModel)]` implements it for the compiled surface; [`Top`]
+/// for a top on the tape or any other system checked to have that shape.
+pub trait TopSystem: System<8> {
+    /// The surface's source text (or built-in name).
+    fn surface_source(&self) -> &str;
+}
+
+/// Output indices of the top's model (`kanegen_codegen::top::OUTPUT_NAMES`).
+const DEPENDENT_SPEEDS: usize = 0;
+const CONTACT: usize = 1;
+const ENERGY: usize = 2;
+const SURFACE: usize = 3;
+
+impl<T: TopSystem + ?Sized> TopModel for T {
     fn surface_source(&self) -> &str {
-        (**self).surface_source()
+        TopSystem::surface_source(self)
     }
+    #[inline]
     fn xdot(&self, x: &[f64; 8], p: &TopParams, tau: f64) -> [f64; 8] {
-        (**self).xdot(x, p, tau)
+        System::xdot(self, x, &p.as_array(), &[tau])
     }
     fn mass_matrix(&self, x: &[f64; 8], p: &TopParams) -> [[f64; 3]; 3] {
-        (**self).mass_matrix(x, p)
+        let mut m = [f64::NAN; 9];
+        System::mass_matrix(self, x, &p.as_array(), &[0.0], &mut m);
+        [[m[0], m[1], m[2]], [m[3], m[4], m[5]], [m[6], m[7], m[8]]]
     }
     fn forcing(&self, x: &[f64; 8], p: &TopParams, tau: f64) -> [f64; 3] {
-        (**self).forcing(x, p, tau)
+        let mut f = [f64::NAN; 3];
+        System::forcing(self, x, &p.as_array(), &[tau], &mut f);
+        f
     }
+    #[inline]
     fn dependent_speeds(&self, x: &[f64; 8], p: &TopParams) -> [f64; 2] {
-        (**self).dependent_speeds(x, p)
+        let mut o = [f64::NAN; 2];
+        self.output(DEPENDENT_SPEEDS, x, &p.as_array(), &[0.0], &mut o);
+        o
     }
+    #[inline]
     fn surface(&self, x: f64, y: f64) -> SurfacePoint {
-        (**self).surface(x, y)
+        // the surface depends on q1, q2 only
+        let at = [x, y, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        let mut o = [f64::NAN; 6];
+        self.output(SURFACE, &at, &TopParams::paper().as_array(), &[0.0], &mut o);
+        SurfacePoint::from_array(o)
     }
+    #[inline]
     fn contact(&self, x: &[f64; 8], p: &TopParams) -> ContactKinematics {
-        (**self).contact(x, p)
+        let mut o = [f64::NAN; 15];
+        self.output(CONTACT, x, &p.as_array(), &[0.0], &mut o);
+        ContactKinematics::from_array(o)
     }
+    #[inline]
     fn energy(&self, x: &[f64; 8], p: &TopParams) -> f64 {
-        (**self).energy(x, p)
+        let mut o = [f64::NAN; 1];
+        self.output(ENERGY, x, &p.as_array(), &[0.0], &mut o);
+        o[0]
     }
 }
 
-/// A top whose equations are derived at run time and evaluated on tapes.
+/// A top as a [`System<8>`] with the surface it stands on: the top derived
+/// now and run on the tape ([`Top::on_tape`]), or any system of eight
+/// states checked to be the top's model ([`Top::new`]).
 #[derive(Debug)]
-pub struct TapeTop {
-    /// Unique per instance: keys the thread-local scratch.
-    uid: u64,
+pub struct Top<S = TapeSystem<8>> {
     source: String,
-    tapes: TopTape,
+    system: S,
+}
+
+/// Why a system is not a top ([`Top::new`]) or a surface not a model
+/// ([`Top::on_tape`]).
+#[derive(Debug, thiserror::Error)]
+pub enum TopError {
+    /// Derivation or lowering failed.
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    /// Lowering failed.
+    #[error(transparent)]
+    Tape(#[from] crate::system::TapeSystemError),
+    /// The system's states, parameters, inputs or outputs are not the top's.
+    #[error("`{system}` is not the top's model: {why}")]
+    Shape {
+        /// The system's name.
+        system: String,
+        /// What differs.
+        why: String,
+    },
+}
+
+impl Top<TapeSystem<8>> {
+    /// Derives the top on `surface` (expression text or built-in name) and
+    /// lowers it to tapes.
+    pub fn on_tape(surface: &str) -> Result<Top<TapeSystem<8>>, TopError> {
+        let model = kanegen_codegen::top::model_on(surface)?;
+        Top::new(surface, TapeSystem::<8>::new(&model)?)
+    }
+}
+
+impl<S: System<8>> Top<S> {
+    /// `system` as the top on `surface`, after checking that its states,
+    /// parameters, input and outputs are the top model's, in order.
+    pub fn new(surface: &str, system: S) -> Result<Top<S>, TopError> {
+        use kanegen_codegen::top::{
+            INPUT_NAMES, OUTPUT_NAMES, OUTPUT_SIZES, PARAM_NAMES, STATE_NAMES,
+        };
+        let info = system.info();
+        let shape = |why: String| TopError::Shape {
+            system: info.name.clone(),
+            why,
+        };
+        let names = |v: &[QuantityInfo]| v.iter().map(|q| q.name.clone()).collect::<Vec<_>>();
+        let check = |what: &str, got: Vec<String>, want: &[&str]| {
+            if got.iter().map(String::as_str).eq(want.iter().copied()) {
+                Ok(())
+            } else {
+                Err(shape(format!("its {what} are {got:?}, the top's {want:?}")))
+            }
+        };
+        check("states", info.state.clone(), &STATE_NAMES)?;
+        check("parameters", names(&info.params), &PARAM_NAMES)?;
+        check("inputs", names(&info.inputs), &INPUT_NAMES)?;
+        let outs: Vec<(String, usize)> = info
+            .outputs
+            .iter()
+            .map(|o| (o.name.clone(), o.len))
+            .collect();
+        let want: Vec<(String, usize)> = OUTPUT_NAMES
+            .iter()
+            .zip(OUTPUT_SIZES)
+            .map(|(n, k)| (n.to_string(), k))
+            .collect();
+        if outs.len() < want.len() || outs[..want.len()] != want[..] {
+            return Err(shape(format!(
+                "its outputs are {outs:?}, the top's begin {want:?}"
+            )));
+        }
+        Ok(Top {
+            source: surface.to_string(),
+            system,
+        })
+    }
+
+    /// The system.
+    pub fn system(&self) -> &S {
+        &self.system
+    }
+}
+
+impl<S: System<8>> System<8> for Top<S> {
+    fn info(&self) -> SystemInfo {
+        self.system.info()
+    }
+    #[inline]
+    fn xdot(&self, x: &[f64; 8], p: &[f64], inp: &[f64]) -> [f64; 8] {
+        self.system.xdot(x, p, inp)
+    }
+    fn mass_matrix(&self, x: &[f64; 8], p: &[f64], inp: &[f64], out: &mut [f64]) {
+        self.system.mass_matrix(x, p, inp, out)
+    }
+    fn forcing(&self, x: &[f64; 8], p: &[f64], inp: &[f64], out: &mut [f64]) {
+        self.system.forcing(x, p, inp, out)
+    }
+    #[inline]
+    fn output(&self, k: usize, x: &[f64; 8], p: &[f64], inp: &[f64], out: &mut [f64]) {
+        self.system.output(k, x, p, inp, out)
+    }
+    fn jacobian(&self, x: &[f64; 8], p: &[f64], inp: &[f64], out: &mut [f64]) -> bool {
+        self.system.jacobian(x, p, inp, out)
+    }
+}
+
+impl<S: System<8>> TopSystem for Top<S> {
+    fn surface_source(&self) -> &str {
+        &self.source
+    }
 }
 
 /// A scratch register file and its key (model uid, tape kind).
@@ -239,67 +390,6 @@ pub fn eval_tape<const N: usize>(
         tape.eval_with(inputs, &mut s[k].1, &mut out);
     });
     out
-}
-
-impl TapeTop {
-    /// Derives the top on `surface` (expression text or built-in name).
-    pub fn new(surface: &str) -> Result<TapeTop, ModelError> {
-        Ok(TapeTop {
-            uid: next_tape_uid(),
-            source: surface.to_string(),
-            tapes: TopTape::new(surface)?,
-        })
-    }
-
-    /// The tapes.
-    pub fn tapes(&self) -> &TopTape {
-        &self.tapes
-    }
-
-    fn run<const N: usize>(&self, which: usize, inputs: &[f64]) -> [f64; N] {
-        let tape = match which {
-            0 => &self.tapes.dynamics,
-            1 => &self.tapes.surface,
-            2 => &self.tapes.contact,
-            _ => &self.tapes.energy,
-        };
-        eval_tape(tape, (self.uid, which), inputs)
-    }
-
-    fn dynamics(&self, x: &[f64; 8], p: &TopParams, tau: f64) -> [f64; 11] {
-        self.run(0, &tape_inputs(x, &p.as_array(), tau))
-    }
-}
-
-impl TopModel for TapeTop {
-    fn surface_source(&self) -> &str {
-        &self.source
-    }
-    fn xdot(&self, x: &[f64; 8], p: &TopParams, tau: f64) -> [f64; 8] {
-        let d = self.dynamics(x, p, tau);
-        assemble_xdot(x, &d).unwrap_or([f64::NAN; 8])
-    }
-    fn mass_matrix(&self, x: &[f64; 8], p: &TopParams) -> [[f64; 3]; 3] {
-        let d = self.dynamics(x, p, 0.0);
-        [[d[2], d[3], d[4]], [d[3], d[5], d[6]], [d[4], d[6], d[7]]]
-    }
-    fn forcing(&self, x: &[f64; 8], p: &TopParams, tau: f64) -> [f64; 3] {
-        let d = self.dynamics(x, p, tau);
-        [d[8], d[9], d[10]]
-    }
-    fn dependent_speeds(&self, x: &[f64; 8], p: &TopParams) -> [f64; 2] {
-        let d = self.dynamics(x, p, 0.0);
-        [d[0], d[1]]
-    }
-    fn surface(&self, x: f64, y: f64) -> SurfacePoint {
-        SurfacePoint::from_array(self.run(1, &[x, y]))
-    }
-    fn contact(&self, x: &[f64; 8], p: &TopParams) -> ContactKinematics {
-        ContactKinematics::from_array(self.run(2, &tape_inputs(x, &p.as_array(), 0.0)))
-    }
-    fn energy(&self, x: &[f64; 8], p: &TopParams) -> f64 {
-        self.run::<1>(3, &tape_inputs(x, &p.as_array(), 0.0))[0]
-    }
 }
 
 /// Why ẋ could not be evaluated at a state.

@@ -11,10 +11,10 @@ use kanegen_runtime::coulomb::{
 };
 use kanegen_runtime::integrate::{self, Method, Output, Tolerances};
 use kanegen_runtime::simulate::{End, EventKind, Powered, SimConfig};
-use kanegen_runtime::{System, TapeSystem, TapeTop, TopModel, TopParams};
+use kanegen_runtime::{System, TapeSystem, Top, TopModel, TopParams};
 
-fn models(surface: &str) -> (TapeTop, TapeSystem<10>) {
-    let rolling = TapeTop::new(surface).unwrap();
+fn models(surface: &str) -> (Top, TapeSystem<10>) {
+    let rolling = Top::on_tape(surface).unwrap();
     let sliding = TapeSystem::<10>::new(&sliding::model_on(surface).unwrap()).unwrap();
     (rolling, sliding)
 }
@@ -34,7 +34,7 @@ fn ball() -> TopParams {
 }
 
 fn run(
-    surface_models: &(TapeTop, TapeSystem<10>),
+    surface_models: &(Top, TapeSystem<10>),
     x0: [f64; 10],
     duration: f64,
     cfg: &SimConfig,
@@ -207,7 +207,7 @@ fn the_sliding_model_under_the_rolling_friction_rolls() {
     let c = cases::case(1).unwrap();
     let friction_demanded = |x: &[f64; 10]| -> [f64; 3] {
         let x8 = [x[0], x[1], x[2], x[3], x[4], x[7], x[8], x[9]];
-        let xd = roll.xdot(&x8, &p, 0.0);
+        let xd = TopModel::xdot(&roll, &x8, &p, 0.0);
         let cf = kanegen_runtime::contact::contact_force(&roll, &x8, &p, [xd[5], xd[6], xd[7]]);
         let n = roll.contact(&x8, &p).normal;
         std::array::from_fn(|i| cf.z[i] - cf.normal * n[i])
@@ -216,8 +216,9 @@ fn the_sliding_model_under_the_rolling_friction_rolls() {
         let f = friction_demanded(x);
         Ok(s.xdot(x, &pa, &[0.0, f[0], f[1], f[2]]))
     };
-    let mut roll_rhs =
-        |_t: f64, x: &[f64; 8]| -> Result<[f64; 8], String> { Ok(roll.xdot(x, &p, 0.0)) };
+    let mut roll_rhs = |_t: f64, x: &[f64; 8]| -> Result<[f64; 8], String> {
+        Ok(TopModel::xdot(&roll, x, &p, 0.0))
+    };
     let cfg10 = integrate::Config::new(Method::Dop853, Tolerances::scalar(1e-12, 1e-12));
     let mut cfg8 = integrate::Config::new(Method::Dop853, Tolerances::scalar(1e-12, 1e-12));
     cfg8.output = Output::Steps;
@@ -284,7 +285,7 @@ fn slip_starts_in_the_one_consistent_direction() {
             20.0 * rnd(),
             300.0 + 100.0 * rnd(),
         ];
-        let xd = roll.xdot(&x8, &p, 0.0);
+        let xd = TopModel::xdot(&roll, &x8, &p, 0.0);
         let demand =
             kanegen_runtime::contact::contact_force(&roll, &x8, &p, [xd[5], xd[6], xd[7]]).ratio();
         let x10 = coulomb::rolling_to_sliding_state(&roll, &x8, &p);

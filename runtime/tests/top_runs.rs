@@ -5,21 +5,14 @@
 use kanegen_runtime::cases::case;
 use kanegen_runtime::integrate::{Config, Method, Output, Tolerances, integrate};
 use kanegen_runtime::simulate::{End, EventKind, ModelKind, Powered, SimConfig, simulate};
-use kanegen_runtime::{TapeTop, TopModel, TopParams};
+use kanegen_runtime::{Top, TopModel, TopParams};
 
-fn bowl() -> TapeTop {
-    TapeTop::new("bowl").unwrap()
+fn bowl() -> Top {
+    Top::on_tape("bowl").unwrap()
 }
 
 /// Integrates the unpowered top to `t_end` and returns the final state.
-fn run(
-    m: &TapeTop,
-    x0: [f64; 8],
-    t_end: f64,
-    method: Method,
-    rtol: f64,
-    h: Option<f64>,
-) -> [f64; 8] {
+fn run(m: &Top, x0: [f64; 8], t_end: f64, method: Method, rtol: f64, h: Option<f64>) -> [f64; 8] {
     let p = TopParams::paper();
     let mut sys = |_t: f64, x: &[f64; 8]| -> Result<[f64; 8], String> { Ok(m.xdot(x, &p, 0.0)) };
     let mut cfg = Config::new(method, Tolerances::scalar(rtol, rtol));
@@ -223,7 +216,7 @@ fn contact_force_matches_finite_differences_of_the_mass_centre_velocity() {
         let z2: f64 = c.z.iter().map(|v| v * v).sum();
         assert!((c.normal.powi(2) + c.friction.powi(2) - z2).abs() < 1e-9 * z2);
     }
-    let flat = TapeTop::new("flat").unwrap();
+    let flat = Top::on_tape("flat").unwrap();
     let x = [0.3, -0.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
     let c = contact_force(&flat, &x, &p, [0.0; 3]);
     assert!((c.normal - p.m * p.g).abs() < 1e-9 && c.friction.abs() < 1e-9);
@@ -340,7 +333,7 @@ fn band_state_follows_r_through_a_grazing_crossing() {
     }
 }
 
-fn band_state_follows_r(m: &TapeTop, x0: [f64; 8]) {
+fn band_state_follows_r(m: &Top, x0: [f64; 8]) {
     let pw = Powered::paper();
     let cfg = SimConfig {
         powered: Some(pw),
@@ -442,7 +435,7 @@ fn a_start_on_the_edge_takes_its_side_from_the_motion() {
 
 #[test]
 fn a_terminal_condition_that_holds_at_the_start_ends_the_run_there() {
-    let model = kanegen_runtime::TapeTop::new("bowl").unwrap();
+    let model = kanegen_runtime::Top::on_tape("bowl").unwrap();
     let cfg = kanegen_runtime::simulate::SimConfig::default();
     // tilted 68.75 degrees: past the 60-degree fall limit before any step
     let x0 = [1.0, 0.0, 1.2, 0.0, 0.0, 0.0, 0.0, 300.0];

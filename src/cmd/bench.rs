@@ -4,7 +4,7 @@
 
 use std::time::Instant;
 
-use kanegen_runtime::{TapeTop, TopParams};
+use kanegen_runtime::{Top, TopParams};
 
 use super::CliError;
 use crate::workload;
@@ -35,15 +35,26 @@ fn per_call(n: usize, f: impl FnMut() -> f64) -> f64 {
 
 /// Runs the command.
 pub fn run(a: &Args) -> Result<(), CliError> {
-    let g = kanegen_codegen::emit::generate("bowl").map_err(|e| CliError(e.to_string()))?;
+    let generate = || -> Result<kanegen_codegen::emit::Stats, CliError> {
+        let t0 = std::time::Instant::now();
+        let m = kanegen_codegen::top::model_on("bowl").map_err(|e| CliError(e.to_string()))?;
+        let derive_ms = t0.elapsed().as_secs_f64() * 1e3;
+        let items =
+            kanegen_codegen::emit::model_items(&m, &kanegen_codegen::emit::EmitOptions::runtime())
+                .map_err(|e| CliError(e.to_string()))?;
+        Ok(kanegen_codegen::emit::Stats {
+            derive_ms,
+            ..items.stats
+        })
+    };
     // generation timings: best of 20
-    let mut s = g.stats.clone();
+    let mut s = generate()?;
     for _ in 0..20 {
-        if let Ok(g) = kanegen_codegen::emit::generate("bowl") {
-            s.derive_ms = s.derive_ms.min(g.stats.derive_ms);
-            s.cse_ms = s.cse_ms.min(g.stats.cse_ms);
-            s.emit_ms = s.emit_ms.min(g.stats.emit_ms);
-            s.jacobian_ms = s.jacobian_ms.min(g.stats.jacobian_ms);
+        if let Ok(g) = generate() {
+            s.derive_ms = s.derive_ms.min(g.derive_ms);
+            s.cse_ms = s.cse_ms.min(g.cse_ms);
+            s.emit_ms = s.emit_ms.min(g.emit_ms);
+            s.jacobian_ms = s.jacobian_ms.min(g.jacobian_ms);
         }
     }
     // the build-script path of the scaling table's largest pendulum and of
@@ -58,7 +69,7 @@ pub fn run(a: &Args) -> Result<(), CliError> {
     let genbj = gen_ms("bicycle", true);
     let states = workload::states();
     let p = TopParams::paper();
-    let tape = TapeTop::new("bowl").map_err(|e| CliError(e.to_string()))?;
+    let tape = Top::on_tape("bowl").map_err(|e| CliError(e.to_string()))?;
     let xdot_ns = per_call(states.len(), || workload::xdot_compiled(&states, &p));
     let tape_ns = per_call(states.len(), || workload::xdot_tape(&tape, &states, &p));
     let eq40_ns = per_call(states.len(), || workload::xdot_eq40(&states, &p));

@@ -18,42 +18,15 @@ pub struct Args {
 
 /// Runs the command.
 pub fn run(a: &Args) -> Result<(), CliError> {
-    if a.system != "top" {
-        if a.surface != "bowl" {
-            return Err(CliError::arg("--surface", "only for --system top"));
-        }
-        let t0 = std::time::Instant::now();
-        let model = crate::systems::model(&a.system)?;
-        let derive_ms = t0.elapsed().as_secs_f64() * 1e3;
-        let (tokens, s) = kanegen_codegen::emit::model_module(
-            &model,
-            &kanegen_codegen::emit::EmitOptions::runtime(),
-        )
-        .map_err(|e| CliError::arg("--system", e))?;
-        if a.stats {
-            let j = serde_json::json!({
-                "derive_ms": derive_ms,
-                "cse_ms": s.cse_ms,
-                "emit_ms": s.emit_ms,
-                "jacobian_ms": s.jacobian_ms,
-                "ops": s.ops,
-                "temporaries": s.temporaries,
-            });
-            println!("{j}");
-        } else {
-            print!(
-                "{}",
-                kanegen_codegen::emit::pretty_items(&tokens, &format!("model: {}", model.name))
-            );
-        }
-        return Ok(());
-    }
-    let g =
-        kanegen_codegen::emit::generate(&a.surface).map_err(|e| CliError::arg("--surface", e))?;
+    let t0 = std::time::Instant::now();
+    let model = crate::systems::model_on(&a.system, &a.surface)?;
+    let derive_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let (tokens, s) =
+        kanegen_codegen::emit::model_module(&model, &kanegen_codegen::emit::EmitOptions::runtime())
+            .map_err(|e| CliError::arg("--system", e))?;
     if a.stats {
-        let s = &g.stats;
         let j = serde_json::json!({
-            "derive_ms": s.derive_ms,
+            "derive_ms": derive_ms,
             "cse_ms": s.cse_ms,
             "emit_ms": s.emit_ms,
             "jacobian_ms": s.jacobian_ms,
@@ -62,8 +35,14 @@ pub fn run(a: &Args) -> Result<(), CliError> {
         });
         println!("{j}");
     } else {
-        let src = kanegen_codegen::surface::builtin(&a.surface).unwrap_or(&a.surface);
-        print!("{}", kanegen_codegen::emit::pretty(&g.tokens, src));
+        let what = if a.system == "top" || a.system == "top_sliding" {
+            let src = kanegen_codegen::surface::builtin(&a.surface).unwrap_or(&a.surface);
+            let src = src.split_whitespace().collect::<Vec<_>>().join(" ");
+            format!("model: {}, surface: {src}", model.name)
+        } else {
+            format!("model: {}", model.name)
+        };
+        print!("{}", kanegen_codegen::emit::pretty_items(&tokens, &what));
     }
     Ok(())
 }

@@ -16,7 +16,7 @@ pub mod systems;
 pub mod view;
 pub mod xdot;
 
-use kanegen_runtime::{TapeTop, TopModel};
+use kanegen_runtime::{Top, TopModel};
 
 /// A command-line error: printed as one line, exit status 2.
 #[derive(Debug)]
@@ -40,8 +40,8 @@ impl CliError {
 pub enum Model {
     /// Compiled built-in.
     Compiled(&'static dyn TopModel),
-    /// Derived at run time.
-    Tape(Box<TapeTop>),
+    /// Derived at run time and run on the tape.
+    Tape(Box<Top>),
 }
 
 impl Model {
@@ -50,7 +50,7 @@ impl Model {
         if !force_tape && let Some(m) = crate::builtin::compiled(surface) {
             return Ok(Model::Compiled(m));
         }
-        let t = TapeTop::new(surface).map_err(|e| {
+        let t = Top::on_tape(surface).map_err(|e| {
             let hint = if surface
                 .chars()
                 .all(|c| c.is_ascii_alphanumeric() || c == '_')
