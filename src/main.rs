@@ -3,9 +3,10 @@
 use clap::{Parser, Subcommand};
 use kanegen::cmd;
 
-/// Kane's-method equations of motion, generated, compiled and integrated: the
-/// paper's top with a spherical tip on a curved surface, and any other
-/// built-in system (`kanegen systems`).
+/// Kane's-method equations of motion for systems of rigid bodies, generated as
+/// Rust or a tape and integrated: the powered top on a curved surface, the
+/// rolling disk, the Whipple bicycle, n-link pendulums (`kanegen systems`).
+/// The about text is the package description in Cargo.toml.
 #[derive(Parser, Debug)]
 #[command(name = "kanegen", version, about)]
 struct Cli {
@@ -19,7 +20,7 @@ enum Command {
     Systems(cmd::systems::Args),
     /// Print ẋ for states read from standard input (one per line).
     Xdot(cmd::xdot::Args),
-    /// Print the generated Rust module for a surface.
+    /// Print the generated Rust module of a system (the top on a surface by default).
     Emit(cmd::emit::Args),
     /// Compare the paper's eqs. (40)-(45) with the generated partial linearization.
     Eq40(cmd::eq40::Args),
@@ -27,7 +28,7 @@ enum Command {
     Stability(cmd::stability::Args),
     /// Eigenvalues of a system's exact linearization against speed (the bicycle's Table 2).
     Eig(cmd::eig::Args),
-    /// Integrate the top and write its trajectory as CSV.
+    /// Integrate a system (the top by default) and write its trajectory as CSV.
     Simulate(cmd::simulate::Args),
     /// Reproduce the paper's results: report, results.json and figures.
     Paper(cmd::paper::Args),

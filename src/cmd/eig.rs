@@ -23,8 +23,16 @@ use super::CliError;
 /// Arguments of `kanegen eig`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// The system (`kanegen systems`); not the top (see `kanegen stability`).
-    #[arg(long, default_value = "bicycle", allow_hyphen_values = true)]
+    // The system; its help lists `crate::systems::NAMES`.
+    #[arg(
+        long,
+        default_value = "bicycle",
+        allow_hyphen_values = true,
+        help = format!(
+            "The system: {} (`kanegen systems`), not the top (see `kanegen stability`)",
+            crate::systems::NAMES
+        )
+    )]
     pub system: String,
     /// Speeds: FROM:TO:COUNT (COUNT evenly spaced values, both ends
     /// included) or a comma-separated increasing list.

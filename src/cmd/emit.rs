@@ -1,4 +1,4 @@
-//! `kanegen emit`: print the generated module for a surface.
+//! `kanegen emit`: print the generated module of a system (the top on a surface, or any built-in).
 
 use super::CliError;
 
@@ -11,8 +11,16 @@ pub struct Args {
     /// Print one JSON object of timings and sizes instead of the code.
     #[arg(long)]
     pub stats: bool,
-    /// The system: top (default; its surface from --surface), rolling_disk, pendulum:N.
-    #[arg(long, default_value = "top", allow_hyphen_values = true)]
+    // The system; its help lists `crate::systems::NAMES`.
+    #[arg(
+        long,
+        default_value = "top",
+        allow_hyphen_values = true,
+        help = format!(
+            "The system: {} (`kanegen systems`); the top's surface from --surface",
+            crate::systems::NAMES
+        )
+    )]
     pub system: String,
 }
 

@@ -1,4 +1,4 @@
-//! `kanegen simulate`: integrate the top and write its trajectory as CSV.
+//! `kanegen simulate`: integrate a system (the top by default) and write its trajectory as CSV.
 
 use kanegen_runtime::cases;
 use kanegen_runtime::integrate::{Method, Output};
@@ -102,9 +102,16 @@ pub struct Args {
     /// (the same page as `kanegen view` makes from the CSV).
     #[arg(long, allow_hyphen_values = true)]
     pub view: Option<std::path::PathBuf>,
-    /// The system: top (default), rolling_disk, pendulum:N (`kanegen systems`).
-    /// Other systems take --x0 in their listed state order and --duration.
-    #[arg(long, default_value = "top", allow_hyphen_values = true)]
+    // The system; its help lists `crate::systems::NAMES`.
+    #[arg(
+        long,
+        default_value = "top",
+        allow_hyphen_values = true,
+        help = format!(
+            "The system: {} (`kanegen systems`). Systems other than the top take --x0 in their listed state order and --duration",
+            crate::systems::NAMES
+        )
+    )]
     pub system: String,
     /// Set a parameter (or, for systems other than the top, a constant
     /// input): name=value, repeatable. The top's: m g r1 r2 I1 I3.
@@ -150,7 +157,7 @@ pub struct IntegratorArgs {
     /// Relative tolerance (adaptive integrators), 1e-15 to 0.1.
     #[arg(
         long,
-        default_value_t = 1e-10,
+        default_value = "1e-10",
         allow_hyphen_values = true,
         conflicts_with = "step"
     )]
@@ -158,7 +165,7 @@ pub struct IntegratorArgs {
     /// Absolute tolerance (adaptive integrators), above 0 and at most 1.
     #[arg(
         long,
-        default_value_t = 1e-10,
+        default_value = "1e-10",
         allow_hyphen_values = true,
         conflicts_with = "step"
     )]

@@ -84,8 +84,13 @@ pub struct Args {
     /// Hide the progress bar.
     #[arg(long)]
     pub quiet: bool,
-    /// The system: top (default), rolling_disk, pendulum:N (`kanegen systems`).
-    #[arg(long, default_value = "top", allow_hyphen_values = true)]
+    // The system; its help lists `crate::systems::NAMES`.
+    #[arg(
+        long,
+        default_value = "top",
+        allow_hyphen_values = true,
+        help = format!("The system: {} (`kanegen systems`)", crate::systems::NAMES)
+    )]
     pub system: String,
     /// Base initial state for a system other than the top, in its listed
     /// order (default all zeros); the top's comes from --case.

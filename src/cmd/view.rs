@@ -19,8 +19,16 @@ pub struct Args {
     /// Write the HTML page here.
     #[arg(long, allow_hyphen_values = true)]
     pub out: PathBuf,
-    /// The system the run is of: top (default), rolling_disk, pendulum:N.
-    #[arg(long, default_value = "top", allow_hyphen_values = true)]
+    // The system the run is of; its help lists `crate::systems::NAMES`.
+    #[arg(
+        long,
+        default_value = "top",
+        allow_hyphen_values = true,
+        help = format!(
+            "The system the run is of: {} (`kanegen systems`)",
+            crate::systems::NAMES
+        )
+    )]
     pub system: String,
     /// The top's surface, as given to simulate (built-in or expression).
     #[arg(long, default_value = "bowl", allow_hyphen_values = true)]

@@ -18,8 +18,13 @@ pub struct Args {
     /// Evaluate built-ins on the tape instead of the compiled code.
     #[arg(long)]
     pub tape: bool,
-    /// The system: top (default), rolling_disk, pendulum:N (`kanegen systems`).
-    #[arg(long, default_value = "top", allow_hyphen_values = true)]
+    // The system; its help lists `crate::systems::NAMES`.
+    #[arg(
+        long,
+        default_value = "top",
+        allow_hyphen_values = true,
+        help = format!("The system: {} (`kanegen systems`)", crate::systems::NAMES)
+    )]
     pub system: String,
     /// Set a parameter (or, for systems other than the top, a constant
     /// input): name=value, repeatable. The top's: m g r1 r2 I1 I3.
