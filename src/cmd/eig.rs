@@ -29,7 +29,7 @@ pub struct Args {
         default_value = "bicycle",
         allow_hyphen_values = true,
         help = format!(
-            "The system: {} (`kanegen systems`), not the top (see `kanegen stability`)",
+            "The system (`kanegen systems`: {}); not the top (see `kanegen stability`)",
             crate::systems::NAMES
         )
     )]
