@@ -8,7 +8,7 @@
 //! (upper triangle, row by row, as the tapes produce them), are small, and
 //! the order of operations here is the one the 3×3 unrolled solver always
 //! had, so results do not move by a bit (nalgebra benchmarked 8x slower on a
-//! stack `Matrix3`, README).
+//! stack `Matrix3`, docs/benchmarks.md).
 
 /// Index of `(r, c)`, `r <= c`, in an `n`×`n` packed upper triangle (row
 /// by row: rows before `r` hold `n + (n - 1) + … + (n - r + 1)` entries).
