@@ -41,7 +41,13 @@ fn bicycle_json_is_the_benchmark() {
     keys.sort();
     assert_eq!(
         keys,
-        ["capsize_speed", "eigenvalues", "speeds", "weave_speed"]
+        [
+            "capsize_speed",
+            "eigenvalues",
+            "speeds",
+            "stable_intervals",
+            "weave_speed"
+        ]
     );
     let speeds = v["speeds"].as_array().unwrap();
     assert_eq!(speeds.len(), 201);
@@ -74,6 +80,58 @@ fn bicycle_json_is_the_benchmark() {
     let c = v["capsize_speed"].as_f64().unwrap();
     assert!((w - 4.29238253634111).abs() < 1e-12, "weave {w}");
     assert!((c - 6.02426201538837).abs() < 1e-12, "capsize {c}");
+    // self-stable exactly between the weave and the capsize speeds
+    let iv = v["stable_intervals"].as_array().unwrap();
+    assert_eq!(iv.len(), 1, "{iv:?}");
+    let (from, to) = (iv[0][0].as_f64().unwrap(), iv[0][1].as_f64().unwrap());
+    assert!((from - w).abs() < 1e-10 && (to - c).abs() < 1e-10, "{iv:?}");
+}
+
+/// The critical spins of the paper's top upright on the flat surface after
+/// eq. (33) (fixed tip) and eq. (39) (finite tip), in closed form: what
+/// `kanegen eig` of the top's generic model must find as the start of its
+/// one stable interval of u5.
+fn closed_form_critical_spin(p: [f64; 6]) -> f64 {
+    let [m, g, r1, r2, i1, i3] = p;
+    let i1hat = i1 + m * (r1 + r2).powi(2);
+    (4.0 * m * g * r2 * i1hat).sqrt() / (i3 + m * r1 * (r1 + r2))
+}
+
+#[test]
+fn the_top_is_stable_from_its_critical_spin_on() {
+    let table1 = [2.81, 981.0, 0.064, 0.71234, 0.583271, 0.856495];
+    for (r1, paper) in [("0.064", 134.25), ("1e-9", 146.67)] {
+        let out = stdout_ok(&[
+            "eig",
+            "--system",
+            "top",
+            "--surface",
+            "flat",
+            "--speed-state",
+            "u5",
+            "--speeds",
+            "50:300:26",
+            "--param",
+            &format!("r1={r1}"),
+            "--json",
+        ]);
+        let v: serde_json::Value = serde_json::from_str(&out).expect("one JSON object");
+        let iv = v["stable_intervals"].as_array().unwrap();
+        assert_eq!(iv.len(), 1, "r1 = {r1}: {iv:?}");
+        let (from, to) = (iv[0][0].as_f64().unwrap(), iv[0][1].as_f64().unwrap());
+        let mut p = table1;
+        p[2] = r1.parse().unwrap();
+        let want = closed_form_critical_spin(p);
+        assert!(
+            (from - want).abs() < 1e-9 * want,
+            "r1 = {r1}: stable from {from}, closed form {want}"
+        );
+        assert!(
+            (from - paper).abs() < 0.005,
+            "r1 = {r1}: {from} vs the paper's {paper}"
+        );
+        assert_eq!(to, 300.0);
+    }
 }
 
 #[test]

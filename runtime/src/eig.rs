@@ -207,6 +207,90 @@ impl SpeedAnalysis {
         Ok(None)
     }
 
+    /// Whether every eigenvalue at `v` has real part at most `tol` times
+    /// (1 + the spectral radius): a marginal mode's rounding, as in a
+    /// conservative system, counts as stable.
+    fn stable_at(&self, v: f64, tol: f64) -> Result<bool, EigError> {
+        let s = self.at(v)?;
+        let rho = s.eigenvalues.iter().fold(0.0f64, |m, z| m.max(z.norm()));
+        let re = s
+            .eigenvalues
+            .iter()
+            .map(|z| z.re)
+            .fold(f64::NEG_INFINITY, f64::max);
+        Ok(re <= tol * (1.0 + rho))
+    }
+
+    /// The intervals of speed within `speeds` (ascending) where every
+    /// eigenvalue has real part <= 0: runs of stable speeds of the list
+    /// (real parts within 1e-10 of the spectral radius count as zero, as
+    /// [`SpeedAnalysis::weave_speed`]'s scan does), each end between a
+    /// stable and an unstable neighbour refined by bisection to 1e-13
+    /// relative (see the comments in the body for the allowance; an end of
+    /// the list stays where it is). For the top spinning upright on
+    /// the flat surface: one interval, from the critical spin on.
+    pub fn stable_intervals(&self, speeds: &[f64]) -> Result<Vec<[f64; 2]>, EigError> {
+        let flags = speeds
+            .iter()
+            .map(|&v| self.stable_at(v, 1e-10))
+            .collect::<Result<Vec<bool>, _>>()?;
+        // the boundary between speeds a (stable == sa) and b, by bisection
+        // with the allowance `tol`
+        let bisect = |a: f64, b: f64, sa: bool, tol: f64| -> Result<f64, EigError> {
+            let (mut lo, mut hi) = (a, b);
+            while hi - lo > 1e-13 * (1.0 + lo.abs().max(hi.abs())) {
+                let mid = 0.5 * (lo + hi);
+                if mid <= lo || mid >= hi {
+                    break;
+                }
+                if self.stable_at(mid, tol)? == sa {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            Ok(0.5 * (lo + hi))
+        };
+        // first with the list's allowance (a conservative system's marginal
+        // modes have real parts of 1e-10 from rounding near a collision of
+        // two pairs, where the top turns stable); then, where the largest
+        // real part changes sign within 1e-6 of that end (a mode crossing
+        // the axis, as the bicycle's weave and capsize modes do), the exact
+        // crossing, as weave_speed and capsize_speed give it
+        let refine = |a: f64, b: f64, sa: bool| -> Result<f64, EigError> {
+            let end = bisect(a, b, sa, 1e-10)?;
+            let d = 1e-6 * (1.0 + end.abs());
+            let (lo, hi) = ((end - d).max(a), (end + d).min(b));
+            if self.stable_at(lo, 0.0)? == sa && self.stable_at(hi, 0.0)? != sa {
+                bisect(lo, hi, sa, 0.0)
+            } else {
+                Ok(end)
+            }
+        };
+        let mut out = Vec::new();
+        let mut start: Option<f64> = None;
+        for (k, (&v, &st)) in speeds.iter().zip(&flags).enumerate() {
+            match (st, start) {
+                (true, None) => {
+                    start = Some(if k == 0 {
+                        v
+                    } else {
+                        refine(speeds[k - 1], v, false)?
+                    });
+                }
+                (false, Some(from)) => {
+                    out.push([from, refine(speeds[k - 1], v, true)?]);
+                    start = None;
+                }
+                _ => {}
+            }
+        }
+        if let (Some(from), Some(&last)) = (start, speeds.last()) {
+            out.push([from, last]);
+        }
+        Ok(out)
+    }
+
     /// The weave speed: the lowest speed of `speeds` (bracketing, then
     /// bisection) where the oscillatory modes (eigenvalues with imaginary
     /// part beyond 1e-9) turn from growing to decaying.

@@ -29,11 +29,17 @@ pub struct Args {
         default_value = "bicycle",
         allow_hyphen_values = true,
         help = format!(
-            "The system (`kanegen systems`: {}); not the top (see `kanegen stability`)",
+            "The system (`kanegen systems`: {}); the top with --speed-state u5 (and --surface)",
             crate::systems::NAMES
         )
     )]
     pub system: String,
+    /// Surface h(x, y) of the top and the sliding top: a Rust expression in
+    /// x and y, or a built-in (bowl, flat, paraboloid). The operating point
+    /// has q1 = q2 = 0, where the bowl is not differentiable: the top's
+    /// linear stability is that of the flat surface.
+    #[arg(long, default_value = "bowl", allow_hyphen_values = true)]
+    pub surface: String,
     /// Speeds: FROM:TO:COUNT (COUNT evenly spaced values, both ends
     /// included) or a comma-separated increasing list.
     #[arg(long, default_value = "0:10:201", allow_hyphen_values = true)]
@@ -44,7 +50,7 @@ pub struct Args {
     /// Set a parameter or a constant input: name=value, repeatable.
     #[arg(long = "param", allow_hyphen_values = true)]
     pub params: Vec<String>,
-    /// Print one JSON object {"speeds", "eigenvalues", "weave_speed", "capsize_speed"}.
+    /// Print one JSON object {"speeds", "eigenvalues", "stable_intervals", "weave_speed", "capsize_speed"}.
     #[arg(long)]
     pub json: bool,
     /// Also draw the real and imaginary parts against speed (.png or .svg).
@@ -111,18 +117,15 @@ pub struct Sweep {
     pub weave_speed: Option<f64>,
     /// The capsize speed, if the speeds bracket it.
     pub capsize_speed: Option<f64>,
+    /// The intervals of speed where every eigenvalue has real part <= 0
+    /// ([`SpeedAnalysis::stable_intervals`]).
+    pub stable_intervals: Vec<[f64; 2]>,
 }
 
 /// Computes everything for `a`.
 pub fn compute(a: &Args) -> Result<Sweep, CliError> {
-    if a.system == "top" {
-        return Err(CliError::arg(
-            "--system",
-            "the top's linear stability is `kanegen stability`",
-        ));
-    }
     let speeds = parse_speeds(&a.speeds)?;
-    let model = crate::systems::model(&a.system)?;
+    let model = crate::systems::model_on(&a.system, &a.surface)?;
     let info = kanegen_runtime::SystemInfo::of_model(&model);
     let vals = super::system::values(&info, &a.params)?;
     let an = SpeedAnalysis::new(
@@ -143,6 +146,7 @@ pub fn compute(a: &Args) -> Result<Sweep, CliError> {
         spectra,
         weave_speed: an.weave_speed(&speeds).map_err(err)?,
         capsize_speed: an.capsize_speed(&speeds).map_err(err)?,
+        stable_intervals: an.stable_intervals(&speeds).map_err(err)?,
     })
 }
 
@@ -157,12 +161,18 @@ pub fn json(s: &Sweep) -> serde_json::Value {
     serde_json::json!({
         "speeds": speeds,
         "eigenvalues": ev,
+        "stable_intervals": s.stable_intervals,
         "weave_speed": s.weave_speed,
         "capsize_speed": s.capsize_speed,
     })
 }
 
-fn plot(path: &std::path::Path, system: &str, s: &Sweep) -> Result<(), CliError> {
+fn plot(
+    path: &std::path::Path,
+    system: &str,
+    speed_state: &str,
+    s: &Sweep,
+) -> Result<(), CliError> {
     use crate::plot::{Series, SeriesKind, time_series};
     let re: Vec<(f64, f64)> = s
         .spectra
@@ -183,7 +193,7 @@ fn plot(path: &std::path::Path, system: &str, s: &Sweep) -> Result<(), CliError>
     time_series(
         path,
         &title,
-        "speed (m/s)",
+        &format!("speed: the state {speed_state}"),
         "eigenvalue (1/s)",
         &[
             Series {
@@ -216,7 +226,7 @@ pub fn run(a: &Args) -> Result<(), CliError> {
     }
     let s = compute(a)?;
     if let Some(p) = &a.plot {
-        plot(p, &a.system, &s)?;
+        plot(p, &a.system, &a.speed_state, &s)?;
     }
     if a.json {
         println!("{}", json(&s));
@@ -261,8 +271,22 @@ pub fn run(a: &Args) -> Result<(), CliError> {
             ev.join("  ").trim_end()
         );
     }
-    let show =
-        |v: Option<f64>| v.map_or("none in the speed range".into(), |v| format!("{v:.14} m/s"));
+    let v = &a.speed_state;
+    let show = |x: Option<f64>| {
+        x.map_or("none in the speed range".into(), |x| {
+            format!("{x:.14} (the state {v})")
+        })
+    };
+    let intervals = if s.stable_intervals.is_empty() {
+        "none in the speed range".to_string()
+    } else {
+        s.stable_intervals
+            .iter()
+            .map(|[f, t]| format!("{v} in [{f:.14}, {t:.14}]"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    println!("stable (every real part <= 0): {intervals}");
     println!("weave speed:   {}", show(s.weave_speed));
     println!("capsize speed: {}", show(s.capsize_speed));
     Ok(())
