@@ -12,7 +12,7 @@ use crate::builtin::Bowl;
 
 /// Derive the top's Kane equations and bind the bowl (no lowering).
 pub fn derive_bowl() -> usize {
-    let mut top = kanegen_codegen::top::TopModel::derive().expect("the top derives");
+    let mut top = kanegen_codegen::top::TopDerivation::derive().expect("the top derives");
     let h = kanegen_codegen::surface::parse_str(
         &mut top.graph,
         kanegen_codegen::surface::builtin("bowl").unwrap_or("0"),

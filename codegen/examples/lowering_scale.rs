@@ -31,7 +31,7 @@ use std::time::Instant;
 
 use kanegen_codegen::expr::{Graph, Id, SymId};
 use kanegen_codegen::tape::{Tape, dag_size};
-use kanegen_codegen::top::TopModel;
+use kanegen_codegen::top::TopDerivation;
 
 const KINDS: [&str; 6] = ["sin", "full", "sin-surface", "sum", "prod", "wide"];
 const SIZES: [usize; 7] = [50, 100, 200, 400, 800, 1600, 3200];
@@ -65,7 +65,7 @@ fn one(kind: &str, n: usize) {
     let t0 = Instant::now();
     let (lower, instrs, nodes) = match kind {
         "sin" => {
-            let mut top = TopModel::derive().unwrap();
+            let mut top = TopDerivation::derive().unwrap();
             let h = nested_sin(&mut top.graph, n);
             let out = top.bind_surface(h);
             let inputs = top.inputs();
@@ -92,7 +92,7 @@ fn one(kind: &str, n: usize) {
             (lower, instrs, dag_size(g, &all))
         }
         "full" => {
-            let mut top = TopModel::derive().unwrap();
+            let mut top = TopDerivation::derive().unwrap();
             let h = nested_sin(&mut top.graph, n);
             print!("{} ", status_kib("VmRSS:"));
             let opts = kanegen_codegen::emit::EmitOptions::default();

@@ -5,7 +5,7 @@ use kanegen_codegen::top::*;
 fn main() {
     let surface = std::env::args().nth(1).unwrap_or_else(|| "bowl".into());
     let t0 = std::time::Instant::now();
-    let mut top = TopModel::derive().unwrap();
+    let mut top = TopDerivation::derive().unwrap();
     let t1 = t0.elapsed();
     let src = kanegen_codegen::surface::builtin(&surface).unwrap_or(&surface);
     let h = kanegen_codegen::surface::parse_str(&mut top.graph, src).unwrap();

@@ -274,7 +274,7 @@ mod tests {
     /// The paper's top on its bowl (eq. 46), away from the bowl's apex
     /// where h is not differentiable, tilted and spinning.
     fn top_on_the_bowl() -> Model {
-        let mut top = crate::top::TopModel::derive().unwrap();
+        let mut top = crate::top::TopDerivation::derive().unwrap();
         let src = crate::surface::builtin("bowl").unwrap();
         let h = crate::surface::parse_str(&mut top.graph, src).unwrap();
         let out = top.bind_surface(h);

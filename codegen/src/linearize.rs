@@ -23,7 +23,7 @@ use rustc_hash::FxHashMap as HashMap;
 
 use crate::expr::{Graph, Id, Node, SymId};
 use crate::kane::{KaneError, solve_linear};
-use crate::top::TopModel;
+use crate::top::TopDerivation;
 
 /// The first-order expansion of one output.
 #[derive(Clone, Debug, PartialEq)]
@@ -414,7 +414,7 @@ impl TopLinearization {
 /// `M u̇ = f` by [`linearize_implicit`]. Flat cases substitute h ≡ 0 (and
 /// r1 = 0) first.
 pub fn top_partial_linearization(
-    top: &mut TopModel,
+    top: &mut TopDerivation,
     case: TopCase,
 ) -> Result<TopLinearization, KaneError> {
     let out = top.abstract_outputs();

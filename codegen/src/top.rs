@@ -8,7 +8,7 @@
 //!
 //! The surface enters only through abstract symbols: `h` with ∂h/∂q₁ = `hx`,
 //! ∂h/∂q₂ = `hy`, and so on to second order (`hxx`, `hxy`, `hyy`), so the
-//! equations are derived once for any surface; [`TopModel::bind_surface`]
+//! equations are derived once for any surface; [`TopDerivation::bind_surface`]
 //! replaces the symbols by the engine's derivatives of a concrete h(x, y).
 //! Third derivatives have symbols too, so that a test can prove they never
 //! appear. The parameters m, g, r₁, r₂, I₁, I₃ and τ stay symbols.
@@ -53,7 +53,7 @@ impl TopSymbols {
 
 /// The derived top: graph, frames, symbols and Kane equations.
 #[derive(Clone, Debug)]
-pub struct TopModel {
+pub struct TopDerivation {
     /// The expression arena.
     pub graph: Graph,
     /// The frames C, C′, D, E.
@@ -248,9 +248,9 @@ impl Default for Geometry {
     }
 }
 
-impl TopModel {
+impl TopDerivation {
     /// Builds the top and derives its equations.
-    pub fn derive() -> Result<TopModel, KaneError> {
+    pub fn derive() -> Result<TopDerivation, KaneError> {
         let Geometry {
             graph: mut g,
             sym,
@@ -330,7 +330,7 @@ impl TopModel {
         };
         let pe = g.product(&[m, grav, z_m]);
         let energy = g.add(ke, pe);
-        Ok(TopModel {
+        Ok(TopDerivation {
             graph: g,
             frames: fr,
             sym: TopSymbols {
@@ -570,7 +570,7 @@ pub enum ModelError {
 /// [`Model`], named `top`: for what works on any model (the Jacobian, the
 /// linearization).
 pub fn model_on(surface: &str) -> Result<Model, ModelError> {
-    let mut top = TopModel::derive()?;
+    let mut top = TopDerivation::derive()?;
     let src = crate::surface::builtin(surface).unwrap_or(surface);
     let h = crate::surface::parse_str(&mut top.graph, src)
         .map_err(|e| ModelError::Surface(e.to_string()))?;
@@ -581,7 +581,7 @@ pub fn model_on(surface: &str) -> Result<Model, ModelError> {
 /// already built in `top.graph` (by [`crate::surface::parse_str`], the
 /// derive macro's [`crate::surface::parse_expr`], or directly, bypassing
 /// the parser's limits), as the generic [`Model`] named `top`.
-pub fn model_bound(mut top: TopModel, h: Id) -> Result<Model, ModelError> {
+pub fn model_bound(mut top: TopDerivation, h: Id) -> Result<Model, ModelError> {
     let out = top.bind_surface(h);
     top.into_model("top", &out)
         .map_err(|b| ModelError::Surface(b.to_string()))

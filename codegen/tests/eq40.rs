@@ -9,10 +9,10 @@ use kanegen_codegen::linearize::{
     COLUMNS, ROWS, TopCase, TopLinearization, expand, top_partial_linearization,
 };
 use kanegen_codegen::paper::{self, SAMPLES, Samples, Verdict, compare_table};
-use kanegen_codegen::top::{PAPER_PARAMS, PARAM_NAMES, TopModel};
+use kanegen_codegen::top::{PAPER_PARAMS, PARAM_NAMES, TopDerivation};
 
-fn linearized(case: TopCase) -> (TopModel, TopLinearization) {
-    let mut top = TopModel::derive().unwrap();
+fn linearized(case: TopCase) -> (TopDerivation, TopLinearization) {
+    let mut top = TopDerivation::derive().unwrap();
     let lin = top_partial_linearization(&mut top, case).unwrap();
     (top, lin)
 }

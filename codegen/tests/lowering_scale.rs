@@ -4,7 +4,7 @@
 
 use kanegen_codegen::expr::{Graph, Id, SymId};
 use kanegen_codegen::tape::{LoweringWork, Tape, TapeError};
-use kanegen_codegen::top::TopModel;
+use kanegen_codegen::top::TopDerivation;
 
 fn nested_sin(g: &mut Graph, n: usize) -> Id {
     let mut e = g.var("x");
@@ -129,7 +129,7 @@ fn too_large_is_a_typed_error() {
 /// `Model::tapes` of the top lowers them) on the surface sin(sin(…sin(x))) of
 /// n levels, built directly in the graph (the parser takes 64).
 fn top_work(n: usize) -> Vec<LoweringWork> {
-    let mut top = TopModel::derive().unwrap();
+    let mut top = TopDerivation::derive().unwrap();
     let h = nested_sin(&mut top.graph, n);
     let out = top.bind_surface(h);
     let inputs = top.inputs();

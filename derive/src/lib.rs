@@ -69,7 +69,7 @@ fn expand(input: &DeriveInput) -> syn::Result<TokenStream2> {
     // the top is an ordinary model: derive it, bind the surface, emit it
     // with the generic emitter (what `Config::compile` writes)
     let model_error = |m: &dyn std::fmt::Display| syn::Error::new_spanned(&surface, m.to_string());
-    let mut top = kanegen_codegen::top::TopModel::derive().map_err(|e| model_error(&e))?;
+    let mut top = kanegen_codegen::top::TopDerivation::derive().map_err(|e| model_error(&e))?;
     let h = kanegen_codegen::surface::parse_expr(&mut top.graph, &surface)?;
     let model = kanegen_codegen::top::model_bound(top, h).map_err(|e| model_error(&e))?;
     let items =

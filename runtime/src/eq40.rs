@@ -83,7 +83,7 @@ impl Corrected {
     /// Derives the top, linearizes it and lowers the coefficients.
     pub fn new() -> Result<Corrected, String> {
         use kanegen_codegen::linearize::{TopCase, top_partial_linearization};
-        let mut top = kanegen_codegen::top::TopModel::derive().map_err(|e| e.to_string())?;
+        let mut top = kanegen_codegen::top::TopDerivation::derive().map_err(|e| e.to_string())?;
         let lin =
             top_partial_linearization(&mut top, TopCase::Curved).map_err(|e| e.to_string())?;
         let mut outs = Vec::new();

@@ -17,7 +17,7 @@ use kanegen_codegen::linearize::{TopCase, top_partial_linearization};
 use kanegen_codegen::paper::{
     self, ABS_FLOOR, PaperTable, REL_TOL, SAMPLES, Samples, TermComparison, Verdict, compare_table,
 };
-use kanegen_codegen::top::TopModel;
+use kanegen_codegen::top::TopDerivation;
 
 use super::CliError;
 use super::stability::{self, PAPER_FINITE_TIP, PAPER_FIXED_TIP, Stability, rpm};
@@ -65,7 +65,7 @@ fn err(e: impl std::fmt::Display) -> CliError {
 /// Derives the top, linearizes it for the three cases, builds the printed
 /// tables in the same graph and compares.
 pub fn report() -> Result<Report, CliError> {
-    let mut top = TopModel::derive().map_err(err)?;
+    let mut top = TopDerivation::derive().map_err(err)?;
     let stability = stability::compute(&top)?;
     let curved = top_partial_linearization(&mut top, TopCase::Curved).map_err(err)?;
     let flat = top_partial_linearization(&mut top, TopCase::Flat).map_err(err)?;

@@ -16,7 +16,7 @@
 use kanegen_codegen::expr::{Graph, Id, SymId};
 use kanegen_codegen::linear::{Linear, Linearizer};
 use kanegen_codegen::linearize::{TopCase, top_partial_linearization};
-use kanegen_codegen::top::{PAPER_PARAMS, PARAM_NAMES, TopModel};
+use kanegen_codegen::top::{PAPER_PARAMS, PARAM_NAMES, TopDerivation};
 use nalgebra::{Complex, Matrix4};
 
 use super::CliError;
@@ -47,7 +47,7 @@ pub struct FlatSystem {
 
 impl FlatSystem {
     /// Linearizes the derived top for `case` (`Flat` or `FlatFixedTip`).
-    pub fn new(top: &TopModel, case: TopCase) -> Result<FlatSystem, CliError> {
+    pub fn new(top: &TopDerivation, case: TopCase) -> Result<FlatSystem, CliError> {
         let mut top = top.clone();
         let lin = top_partial_linearization(&mut top, case)
             .map_err(|e| CliError(format!("linearization: {e}")))?;
@@ -237,7 +237,7 @@ pub fn closed_forms(p: &[f64; 6]) -> (f64, f64) {
 }
 
 /// Computes everything from a derived top.
-pub fn compute(top: &TopModel) -> Result<Stability, CliError> {
+pub fn compute(top: &TopDerivation) -> Result<Stability, CliError> {
     let p = PAPER_PARAMS;
     let mut p0 = p;
     p0[2] = 0.0;
@@ -276,7 +276,7 @@ pub fn rpm(w: f64) -> f64 {
 
 /// Runs the command.
 pub fn run(a: &Args) -> Result<(), CliError> {
-    let top = TopModel::derive().map_err(|e| CliError(format!("derivation: {e}")))?;
+    let top = TopDerivation::derive().map_err(|e| CliError(format!("derivation: {e}")))?;
     let s = compute(&top)?;
     if a.json {
         let j = serde_json::json!({
@@ -353,7 +353,7 @@ mod tests {
     /// partial linearization are independent routes to the same 4×4 block.
     #[test]
     fn generic_linearization_agrees_with_the_partial_one() {
-        let top = TopModel::derive().unwrap();
+        let top = TopDerivation::derive().unwrap();
         let generic = GenericFlat::new().unwrap();
         let mut p0 = PAPER_PARAMS;
         p0[2] = 0.0;
