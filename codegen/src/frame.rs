@@ -123,6 +123,66 @@ impl Frames {
         id
     }
 
+    /// Like [`Frames::rotate`], with the angle given by its cosine and sine
+    /// (`c² + s² = 1`): for an angle that has no elementary function of its
+    /// own, such as `atan(z)` with `c = 1/√(1+z²)`, `s = z/√(1+z²)`.
+    ///
+    /// # Panics
+    /// If `axis` is not 1, 2 or 3 (a programming error, not user input).
+    #[allow(clippy::too_many_arguments)]
+    pub fn rotate_cos_sin(
+        &mut self,
+        g: &mut Graph,
+        name: &str,
+        parent: FrameId,
+        axis: usize,
+        cos: Id,
+        sin: Id,
+        rate: Id,
+    ) -> FrameId {
+        assert!((1..=3).contains(&axis), "rotation axis must be 1, 2 or 3");
+        let id = FrameId(self.frames.len());
+        let mut chain = self.frames[parent.0].chain.clone();
+        chain.push(id);
+        let zero = g.num(0.0);
+        let mut comps = [zero; 3];
+        comps[axis - 1] = rate;
+        let mut omega = self.frames[parent.0].omega.clone();
+        omega.terms.push((id, comps));
+        self.frames.push(FrameData {
+            name: name.to_string(),
+            parent: Some((parent, axis - 1, cos, sin)),
+            chain,
+            omega: Vector::zero(),
+        });
+        let omega = self.simplify(g, &omega);
+        self.frames[id.0].omega = omega;
+        id
+    }
+
+    /// Replaces the angular velocity of `f` in the root frame (a frame's
+    /// angular velocity defined otherwise than by its rotation's rate, as
+    /// an Autolev file may: `W_A_N> = U1*N3>`). Time derivatives in and
+    /// of `f` ([`Frames::dt`]) use it from then on.
+    pub fn set_omega(&mut self, f: FrameId, omega: Vector) {
+        self.frames[f.0].omega = omega;
+    }
+
+    /// The parent of `f` (None for the root).
+    pub fn parent(&self, f: FrameId) -> Option<FrameId> {
+        self.frames[f.0].parent.map(|p| p.0)
+    }
+
+    /// Number of frames (the root included).
+    pub fn len(&self) -> usize {
+        self.frames.len()
+    }
+
+    /// Always false: the root is always there.
+    pub fn is_empty(&self) -> bool {
+        self.frames.is_empty()
+    }
+
     /// Unit basis vector `k` (1, 2 or 3) of frame `f`.
     pub fn unit(&self, g: &mut Graph, f: FrameId, k: usize) -> Vector {
         let zero = g.num(0.0);

@@ -41,3 +41,4 @@ pub mod tape;
 pub mod linalg;
 pub mod emit;
 pub mod print;
+pub mod autolev;

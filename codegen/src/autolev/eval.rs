@@ -1,0 +1,2908 @@
+//! Runs the statements: declarations become symbols, frames, points and
+//! bodies; assignments build expressions in one [`Graph`]; `ZERO = FR() +
+//! FRSTAR()` (or `KANE()`) takes the system as it stands, and at the end of
+//! the file it goes through [`crate::kane::derive`] and the
+//! [`crate::model::ModelBuilder`], like the systems of [`crate::systems`].
+//!
+//! Time-varying names (`VARIABLES`, `MOTIONVARIABLES`, `SPECIFIED`) get one
+//! symbol per derivative (`q1`, `q1_d`, `q1_dd`, ...); a time derivative
+//! maps each to the next. The kinematic equations (`Q1' = U1`, or
+//! `OMEGA = THETA'`) replace the coordinates' derivatives at the end; a
+//! motion variable declared with two primes and no kinematic equation is a
+//! coordinate whose speed is its derivative (`q1_d`).
+
+use std::collections::BTreeMap;
+
+use super::error::{AutolevError, ErrorKind, Span, nearest};
+use super::parser::{BinOp, DeclItem, Expr, ExprKind, Name, Stmt, StmtKind, Target};
+use crate::expr::{Graph, Id, SymId};
+use crate::frame::{Dyadic, FrameId, Frames, Vector};
+use crate::kane::{self, Body, Load, System};
+use crate::model::{Domain, Model};
+
+/// A statement the reader accepted without acting on it, and why.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Ignored {
+    /// 1-based line of the statement.
+    pub line: usize,
+    /// The statement's text.
+    pub statement: String,
+    /// Why it changes nothing in the model.
+    pub reason: String,
+}
+
+/// A value of the language.
+#[derive(Clone, Debug)]
+pub enum Value {
+    /// A scalar expression.
+    Scalar(Id),
+    /// A vector.
+    Vector(Vector),
+    /// A matrix of scalars, row-major.
+    Matrix {
+        /// Rows.
+        rows: usize,
+        /// Columns.
+        cols: usize,
+        /// Entries, row-major.
+        data: Vec<Id>,
+    },
+    /// `FR() + FRSTAR()`: the equations of motion, derived at the end.
+    Kane,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum VarKind {
+    Motion,
+    Plain,
+    Specified,
+}
+
+#[derive(Clone, Debug)]
+enum Binding {
+    Frame,
+    Body,
+    Particle,
+    Point,
+    Constant {
+        sym: SymId,
+        sign: Option<char>,
+    },
+    /// A named constant with a value (`CONSTANTS F = 3`).
+    Known(Id),
+    Var {
+        kind: VarKind,
+        levels: Vec<SymId>,
+        declared: usize,
+    },
+    Value(Value),
+}
+
+/// Derivative levels created beyond those declared.
+const EXTRA_LEVELS: usize = 3;
+
+#[derive(Clone, Debug)]
+struct Snapshot {
+    bodies: Vec<Body>,
+    loads: Vec<Load>,
+    omegas: Vec<(FrameId, Vector)>,
+    constraints: Vec<Id>,
+    dependent: Vec<(String, usize, Span)>,
+    span: Span,
+}
+
+/// Run settings from `INPUT` and what the reader saw; see
+/// [`super::AutolevModel`].
+#[derive(Clone, Debug, Default)]
+pub(crate) struct RunInputs {
+    pub values: BTreeMap<String, f64>,
+    pub tfinal: Option<f64>,
+    pub integstp: Option<f64>,
+    pub abserr: Option<f64>,
+    pub relerr: Option<f64>,
+}
+
+/// The state of a reading: everything declared and computed so far.
+pub struct Session<'s> {
+    src: &'s str,
+    /// The expressions.
+    pub graph: Graph,
+    /// The frames, once the Newtonian frame is known.
+    pub frames: Option<Frames>,
+    root_name: Option<String>,
+    names: BTreeMap<String, Binding>,
+    order: Vec<String>,
+    display: BTreeMap<String, String>,
+    frame_ids: BTreeMap<String, FrameId>,
+    simprot_parent: BTreeMap<String, String>,
+    w_explicit: Vec<(String, String, Vector)>,
+    positions: Vec<(String, String, Vector)>,
+    velocities: Vec<(String, String, Vector)>,
+    accelerations: Vec<(String, String, Vector)>,
+    alf: Vec<(String, String, Vector)>,
+    masses: BTreeMap<String, Id>,
+    inertias: BTreeMap<String, [[Id; 3]; 3]>,
+    gravity: Option<Vector>,
+    forces: Vec<(String, Vector)>,
+    torques: Vec<(String, Vector)>,
+    rates: Vec<(SymId, Id)>,
+    kin: Vec<(String, Id, Span)>,
+    constrain: Option<(Vec<Id>, Vec<(String, usize, Span)>)>,
+    config: Vec<(Id, Span)>,
+    snapshot: Option<Snapshot>,
+    solutions: BTreeMap<(String, usize), Id>,
+    atans: Vec<(SymId, Id, Span)>,
+    time: Option<SymId>,
+    outputs: Vec<(String, Vec<Id>, Span)>,
+    pub(crate) run: RunInputs,
+    pub(crate) ignored: Vec<Ignored>,
+    stmt: Span,
+}
+
+type R<T> = Result<T, AutolevError>;
+
+/// The frames, borrowing only that field (so the graph can be borrowed
+/// mutably beside it); an error when there is no Newtonian frame.
+macro_rules! frames {
+    ($s:ident, $at:expr) => {
+        match $s.frames.as_ref() {
+            Some(f) => f,
+            None => {
+                return Err(AutolevError::new(
+                    ErrorKind::Semantic,
+                    "no Newtonian frame (declare one with NEWTONIAN)",
+                    $s.src,
+                    $at,
+                    $s.stmt,
+                ))
+            }
+        }
+    };
+}
+
+fn is_vector_prefix(p: &str) -> bool {
+    matches!(p, "P" | "V" | "A" | "W" | "ALF" | "FORCE" | "TORQUE")
+}
+
+/// The known functions, for suggestions.
+const FUNCTIONS: [&str; 29] = [
+    "SIN",
+    "COS",
+    "TAN",
+    "EXP",
+    "LOG",
+    "LN",
+    "ABS",
+    "SQRT",
+    "ATAN",
+    "DOT",
+    "CROSS",
+    "MAG",
+    "UNITVEC",
+    "EXPRESS",
+    "DT",
+    "D",
+    "EXPLICIT",
+    "TRANSPOSE",
+    "RHS",
+    "KE",
+    "MASS",
+    "SIMPROT",
+    "V2PTS",
+    "A2PTS",
+    "GRAVITY",
+    "KANE",
+    "CONSTRAIN",
+    "SOLVE",
+    "ANGVEL",
+];
+
+impl<'s> Session<'s> {
+    /// A fresh session over the source `src` of `stmts`.
+    pub(crate) fn new(src: &'s str, stmts: &[Stmt]) -> Session<'s> {
+        // the root frame: the Newtonian frame, or the first SIMPROT's parent
+        let mut root = None;
+        for s in stmts {
+            if let StmtKind::Decl(kw, _, items) = &s.kind {
+                if kw.key() == "NEWTONIAN" {
+                    root = items.first().map(|i| i.name.key());
+                    break;
+                }
+            }
+        }
+        if root.is_none() {
+            for s in stmts {
+                if let StmtKind::Call(Expr {
+                    kind: ExprKind::Call(f, args),
+                    ..
+                }) = &s.kind
+                {
+                    if f.key() == "SIMPROT" {
+                        if let Some(Expr {
+                            kind: ExprKind::Name(n, 0),
+                            ..
+                        }) = args.first()
+                        {
+                            root = Some(n.key());
+                            break;
+                        }
+                    }
+                }
+            }
+        }
+        let frames = root.as_ref().map(|r| Frames::new(&r.to_ascii_lowercase()));
+        let mut frame_ids = BTreeMap::new();
+        if let Some(r) = &root {
+            frame_ids.insert(r.clone(), FrameId(0));
+        }
+        Session {
+            src,
+            graph: Graph::new(),
+            frames,
+            root_name: root,
+            names: BTreeMap::new(),
+            order: Vec::new(),
+            display: BTreeMap::new(),
+            frame_ids,
+            simprot_parent: BTreeMap::new(),
+            w_explicit: Vec::new(),
+            positions: Vec::new(),
+            velocities: Vec::new(),
+            accelerations: Vec::new(),
+            alf: Vec::new(),
+            masses: BTreeMap::new(),
+            inertias: BTreeMap::new(),
+            gravity: None,
+            forces: Vec::new(),
+            torques: Vec::new(),
+            rates: Vec::new(),
+            kin: Vec::new(),
+            constrain: None,
+            config: Vec::new(),
+            snapshot: None,
+            solutions: BTreeMap::new(),
+            atans: Vec::new(),
+            time: None,
+            outputs: Vec::new(),
+            run: RunInputs::default(),
+            ignored: Vec::new(),
+            stmt: Span::default(),
+        }
+    }
+
+    fn err(&self, kind: ErrorKind, msg: impl Into<String>, at: Span) -> AutolevError {
+        AutolevError::new(kind, msg, self.src, at, self.stmt)
+    }
+
+    fn ignore(&mut self, reason: impl Into<String>) {
+        let s0 = self.stmt.start.min(self.src.len());
+        let s1 = self.stmt.end.clamp(s0, self.src.len());
+        self.ignored.push(Ignored {
+            line: self.stmt.line,
+            statement: self.src[s0..s1].trim().to_string(),
+            reason: reason.into(),
+        });
+    }
+
+    fn unknown(&self, name: &Name) -> AutolevError {
+        let sug = nearest(&name.key(), self.order.iter().map(String::as_str));
+        let msg = match &sug {
+            Some(s) => format!(
+                "unknown name `{}`; did you mean `{}`?",
+                name.text,
+                self.display.get(s).map_or(s.as_str(), String::as_str)
+            ),
+            None => format!("unknown name `{}`", name.text),
+        };
+        self.err(
+            ErrorKind::UnknownName {
+                name: name.text.clone(),
+                suggestion: sug,
+            },
+            msg,
+            name.span,
+        )
+    }
+
+    /// Runs every statement.
+    pub(crate) fn run(&mut self, stmts: &[Stmt]) -> R<()> {
+        for s in stmts {
+            self.stmt = s.span;
+            self.statement(s)?;
+        }
+        Ok(())
+    }
+
+    fn declare(&mut self, name: &Name, b: Binding) -> R<()> {
+        let k = name.key();
+        if self.names.contains_key(&k) {
+            return Err(self.err(
+                ErrorKind::Semantic,
+                format!("`{}` is already declared", name.text),
+                name.span,
+            ));
+        }
+        self.names.insert(k.clone(), b);
+        self.display.insert(k.clone(), name.text.clone());
+        self.order.push(k);
+        Ok(())
+    }
+
+    fn new_symbol(&mut self, name: &str, at: Span) -> R<SymId> {
+        let lower = name.to_ascii_lowercase();
+        if self.graph.find_symbol(&lower).is_some() {
+            return Err(self.err(
+                ErrorKind::Semantic,
+                format!("`{name}` collides with a name already used for a symbol (`{lower}`)"),
+                at,
+            ));
+        }
+        Ok(self.graph.symbol(&lower))
+    }
+
+    fn statement(&mut self, s: &Stmt) -> R<()> {
+        match &s.kind {
+            StmtKind::Decl(kw, primes, items) => self.decl(kw, *primes, items),
+            StmtKind::Mass(items) => {
+                for (n, e) in items {
+                    let k = n.key();
+                    match self.names.get(&k) {
+                        Some(Binding::Body | Binding::Particle) => {}
+                        Some(_) => {
+                            return Err(self.err(
+                                ErrorKind::Semantic,
+                                format!("MASS needs a body or particle; `{}` is neither", n.text),
+                                n.span,
+                            ));
+                        }
+                        None => return Err(self.unknown(n)),
+                    }
+                    let m = self.auto_constant(e)?;
+                    self.masses.insert(k, m);
+                }
+                Ok(())
+            }
+            StmtKind::Inertia(body, about, args) => {
+                let k = body.key();
+                match self.names.get(&k) {
+                    Some(Binding::Body) => {}
+                    Some(_) => {
+                        return Err(self.err(
+                            ErrorKind::Semantic,
+                            format!("INERTIA needs a body; `{}` is not one", body.text),
+                            body.span,
+                        ));
+                    }
+                    None => return Err(self.unknown(body)),
+                }
+                if let Some(a) = about {
+                    if a.key() != format!("{k}O") {
+                        return Err(self.err(
+                            ErrorKind::Unsupported,
+                            "INERTIA about a point other than the mass centre is not supported",
+                            a.span,
+                        ));
+                    }
+                }
+                if args.len() != 3 && args.len() != 6 {
+                    return Err(self.err(
+                        ErrorKind::Arity,
+                        format!(
+                            "INERTIA takes 3 or 6 moments and products of inertia, got {}",
+                            args.len()
+                        ),
+                        s.span,
+                    ));
+                }
+                let mut v = Vec::new();
+                for a in args {
+                    v.push(self.auto_constant(a)?);
+                }
+                let z = self.graph.num(0.0);
+                let (xy, yz, zx) = if v.len() == 6 {
+                    (v[3], v[4], v[5])
+                } else {
+                    (z, z, z)
+                };
+                let m = [[v[0], xy, zx], [xy, v[1], yz], [zx, yz, v[2]]];
+                self.inertias.insert(k, m);
+                Ok(())
+            }
+            StmtKind::Assign(t, op, e) => self.assign(t, op, e),
+            StmtKind::Call(e) => self.command(e),
+            StmtKind::Input(items) => self.input(items),
+            StmtKind::Output(items) => self.output(items),
+            StmtKind::UnitSystem(units) => {
+                let keys: Vec<String> = units.iter().map(Name::key).collect();
+                let si = keys.len() == 3
+                    && matches!(keys[0].as_str(), "KG")
+                    && matches!(keys[1].as_str(), "M" | "METER" | "METERS")
+                    && matches!(keys[2].as_str(), "S" | "SEC" | "SECOND" | "SECONDS");
+                if !si {
+                    return Err(self.err(
+                        ErrorKind::Unsupported,
+                        "only UNITSYSTEM KG, METER, SEC is supported",
+                        s.span,
+                    ));
+                }
+                self.ignore("SI units are what kanegen's models use already");
+                Ok(())
+            }
+            StmtKind::Word(w, _) => {
+                let reason = match w.key().as_str() {
+                    "AUTOZ" => {
+                        "a setting of Autolev's printed equations (intermediate z variables); kanegen's tape does its own common-subexpression elimination"
+                    }
+                    "AUTORHS" => {
+                        "a setting of Autolev's printed equations; the model is solved numerically"
+                    }
+                    "AUTOEPS" | "AUTOLEV" => "a setting of Autolev's display",
+                    "OVERWRITE" => "a setting for Autolev's output files",
+                    "BEEPSOUND" => "a setting of Autolev's user interface",
+                    "CODE" => {
+                        "code generation: kanegen emits code from the model itself (emit, tape)"
+                    }
+                    "SAVE" | "ENCODE" => "a command that writes files",
+                    "PAUSE" | "DISPLAY" => "a command of Autolev's interactive session",
+                    _ => {
+                        return Err(self.err(
+                            ErrorKind::Unsupported,
+                            format!("unsupported statement `{}`", w.text),
+                            w.span,
+                        ));
+                    }
+                };
+                self.ignore(reason);
+                Ok(())
+            }
+        }
+    }
+
+    /// The value of a MASS or INERTIA entry: a bare undeclared name
+    /// declares a constant (as Autolev does).
+    fn auto_constant(&mut self, e: &Expr) -> R<Id> {
+        if let ExprKind::Name(n, 0) = &e.kind {
+            if !self.names.contains_key(&n.key()) && !matches!(n.key().as_str(), "T" | "PI") {
+                let sym = self.new_symbol(&n.text, n.span)?;
+                self.declare(n, Binding::Constant { sym, sign: None })?;
+                return Ok(self.graph.sym(sym));
+            }
+        }
+        self.scalar(e)
+    }
+
+    fn expand(&self, item: &DeclItem) -> R<Vec<Name>> {
+        let n = &item.name;
+        match item.ranges.as_slice() {
+            [] => Ok(vec![n.clone()]),
+            [(a, b)] => {
+                if b < a || b - a > 1000 {
+                    return Err(self.err(ErrorKind::Semantic, "empty or huge index range", n.span));
+                }
+                Ok((*a..=*b)
+                    .map(|i| Name {
+                        text: format!("{}{i}", n.text),
+                        span: n.span,
+                    })
+                    .collect())
+            }
+            [(a, b), (c, d)] => {
+                if b < a || d < c || (b - a + 1) * (d - c + 1) > 1000 {
+                    return Err(self.err(ErrorKind::Semantic, "empty or huge index range", n.span));
+                }
+                let mut v = Vec::new();
+                for i in *a..=*b {
+                    for j in *c..=*d {
+                        v.push(Name {
+                            text: format!("{}{i}{j}", n.text),
+                            span: n.span,
+                        });
+                    }
+                }
+                Ok(v)
+            }
+            _ => Err(self.err(ErrorKind::Unsupported, "more than two index ranges", n.span)),
+        }
+    }
+
+    fn decl(&mut self, kw: &Name, kw_primes: usize, items: &[DeclItem]) -> R<()> {
+        let k = kw.key();
+        for item in items {
+            let names = self.expand(item)?;
+            for n in names {
+                match k.as_str() {
+                    "NEWTONIAN" | "FRAMES" | "FRAME" => {
+                        if k == "NEWTONIAN" && self.root_name.as_deref() != Some(&n.key()) {
+                            return Err(self.err(
+                                ErrorKind::Unsupported,
+                                "only one NEWTONIAN frame",
+                                n.span,
+                            ));
+                        }
+                        self.declare(&n, Binding::Frame)?;
+                    }
+                    "BODIES" | "BODY" => {
+                        self.declare(&n, Binding::Body)?;
+                        let o = Name {
+                            text: format!("{}O", n.text),
+                            span: n.span,
+                        };
+                        self.declare(&o, Binding::Point)?;
+                    }
+                    "PARTICLES" | "PARTICLE" => self.declare(&n, Binding::Particle)?,
+                    "POINTS" | "POINT" => self.declare(&n, Binding::Point)?,
+                    "CONSTANTS" | "CONSTANT" => {
+                        if let Some(v) = &item.value {
+                            let e = self.scalar(v)?;
+                            self.declare(&n, Binding::Known(e))?;
+                        } else {
+                            let sym = self.new_symbol(&n.text, n.span)?;
+                            if item.sign == Some('-') {
+                                self.ignore(format!(
+                                    "the sign declaration of `{}` (negative): kanegen's parameter domains have no negative half-line; the parameter takes any value",
+                                    n.text
+                                ));
+                            }
+                            self.declare(
+                                &n,
+                                Binding::Constant {
+                                    sym,
+                                    sign: item.sign,
+                                },
+                            )?;
+                        }
+                    }
+                    "IMAGINARY" => {
+                        return Err(self.err(
+                            ErrorKind::Unsupported,
+                            "IMAGINARY is not supported (the model is real)",
+                            kw.span,
+                        ));
+                    }
+                    "SPECIFIEDS" | "SPECIFIED" | "VARIABLES" | "VARIABLE" | "MOTIONVARIABLES"
+                    | "MOTIONVARIABLE" => {
+                        let kind = match k.as_str() {
+                            "SPECIFIEDS" | "SPECIFIED" => VarKind::Specified,
+                            "VARIABLES" | "VARIABLE" => VarKind::Plain,
+                            _ => VarKind::Motion,
+                        };
+                        let declared = item.primes.max(kw_primes);
+                        let mut levels = Vec::new();
+                        for l in 0..=declared + EXTRA_LEVELS {
+                            let nm = format!(
+                                "{}{}",
+                                n.text,
+                                if l == 0 {
+                                    String::new()
+                                } else {
+                                    format!("_{}", "d".repeat(l))
+                                }
+                            );
+                            levels.push(self.new_symbol(&nm, n.span)?);
+                        }
+                        for w in levels.windows(2) {
+                            let next = self.graph.sym(w[1]);
+                            self.rates.push((w[0], next));
+                        }
+                        if let Some(v) = &item.value {
+                            // SPECIFIED F = expr: the name stands for the expression
+                            let e = self.scalar(v)?;
+                            self.declare(&n, Binding::Value(Value::Scalar(e)))?;
+                        } else {
+                            self.declare(
+                                &n,
+                                Binding::Var {
+                                    kind,
+                                    levels,
+                                    declared,
+                                },
+                            )?;
+                        }
+                    }
+                    _ => {
+                        return Err(self.err(
+                            ErrorKind::Unsupported,
+                            format!("unsupported declaration `{}`", kw.text),
+                            kw.span,
+                        ));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    // ---------------------------------------------------------------- frames
+
+    fn is_frame(&self, k: &str) -> bool {
+        matches!(self.names.get(k), Some(Binding::Frame | Binding::Body))
+    }
+
+    /// A point's name, where a body stands for its mass centre.
+    fn point_key(&self, n: &Name) -> R<String> {
+        let k = n.key();
+        match self.names.get(&k) {
+            Some(Binding::Point | Binding::Particle) => Ok(k),
+            Some(Binding::Body) => Ok(format!("{k}O")),
+            Some(_) => Err(self.err(
+                ErrorKind::Semantic,
+                format!("`{}` is not a point", n.text),
+                n.span,
+            )),
+            None => Err(self.unknown(n)),
+        }
+    }
+
+    fn frame_key(&self, n: &Name) -> R<String> {
+        let k = n.key();
+        match self.names.get(&k) {
+            Some(Binding::Frame | Binding::Body) => Ok(k),
+            Some(_) => Err(self.err(
+                ErrorKind::Semantic,
+                format!("`{}` is not a frame", n.text),
+                n.span,
+            )),
+            None => Err(self.unknown(n)),
+        }
+    }
+
+    fn frame_id(&self, k: &str, at: Span) -> R<FrameId> {
+        self.frame_ids.get(k).copied().ok_or_else(|| {
+            self.err(
+                ErrorKind::Semantic,
+                format!(
+                    "frame `{}` is not oriented relative to the Newtonian frame{} (no SIMPROT defines it yet)",
+                    self.display.get(k).map_or(k, String::as_str),
+                    self.root_name
+                        .as_ref()
+                        .map_or(String::new(), |r| format!(" `{}`", self.display.get(r).map_or(r.as_str(), String::as_str)))
+                ),
+                at,
+            )
+        })
+    }
+
+    /// Angular velocity of frame `k` in the root, from the explicit
+    /// definitions (`W_A_B>`) where given, else from the SIMPROT rates.
+    fn abs_omega(&mut self, k: &str, at: Span, depth: usize) -> R<Vector> {
+        if Some(k) == self.root_name.as_deref() {
+            return Ok(Vector::zero());
+        }
+        if depth > self.names.len() + 2 {
+            return Err(self.err(
+                ErrorKind::Semantic,
+                "the angular velocity definitions form a cycle",
+                at,
+            ));
+        }
+        let fid = self.frame_id(k, at)?;
+        if let Some((_, rel, w)) = self.w_explicit.iter().find(|(a, _, _)| a == k).cloned() {
+            let base = self.abs_omega(&rel, at, depth + 1)?;
+            let fr = frames!(self, at);
+            return Ok(fr.add(&mut self.graph, &base, &w));
+        }
+        // from the rotation: the parent's plus the rate along the axis
+        let parent = self.simprot_parent.get(k).cloned();
+        let fr = frames!(self, at);
+        let own = fr.omega(fid).clone();
+        match (parent, fr.parent(fid)) {
+            (Some(p), Some(pid)) => {
+                let p_own = fr.omega(pid).clone();
+                let rel = fr.sub(&mut self.graph, &own, &p_own);
+                let base = self.abs_omega(&p, at, depth + 1)?;
+                let fr = frames!(self, at);
+                Ok(fr.add(&mut self.graph, &base, &rel))
+            }
+            _ => Ok(own),
+        }
+    }
+
+    /// Sets every oriented frame's angular velocity to the definitions.
+    fn sync_omegas(&mut self, at: Span) -> R<Vec<(FrameId, Vector)>> {
+        let keys: Vec<(String, FrameId)> = self
+            .frame_ids
+            .iter()
+            .map(|(k, f)| (k.clone(), *f))
+            .collect();
+        let mut out = Vec::new();
+        for (k, f) in &keys {
+            let w = self.abs_omega(k, at, 0)?;
+            out.push((*f, w));
+        }
+        if let Some(fr) = self.frames.as_mut() {
+            // sorted by frame id, so parents come first
+            let mut sorted = out.clone();
+            sorted.sort_by_key(|(f, _)| *f);
+            for (f, w) in sorted {
+                fr.set_omega(f, w);
+            }
+        }
+        Ok(out)
+    }
+
+    fn omega_in(&mut self, a: &str, b: &str, at: Span) -> R<Vector> {
+        let wa = self.abs_omega(a, at, 0)?;
+        let wb = self.abs_omega(b, at, 0)?;
+        let fr = frames!(self, at);
+        Ok(fr.sub(&mut self.graph, &wa, &wb))
+    }
+
+    /// Position of `to` from `from` through the declared positions.
+    fn position(&mut self, from: &str, to: &str, at: Span) -> R<Vector> {
+        if from == to {
+            return Ok(Vector::zero());
+        }
+        // breadth-first over the position edges (deterministic: edge order)
+        let mut prev: BTreeMap<String, (String, usize, bool)> = BTreeMap::new();
+        let mut queue = vec![from.to_string()];
+        let mut seen = vec![from.to_string()];
+        let mut head = 0;
+        while head < queue.len() {
+            let p = queue[head].clone();
+            head += 1;
+            for (i, (a, b, _)) in self.positions.iter().enumerate() {
+                let (next, fwd) = if *a == p {
+                    (b, true)
+                } else if *b == p {
+                    (a, false)
+                } else {
+                    continue;
+                };
+                if !seen.contains(next) {
+                    seen.push(next.clone());
+                    prev.insert(next.clone(), (p.clone(), i, fwd));
+                    queue.push(next.clone());
+                }
+            }
+        }
+        if !prev.contains_key(to) {
+            return Err(self.err(
+                ErrorKind::Semantic,
+                format!(
+                    "no position of `{}` from `{}` is defined (P_{}_{}>)",
+                    self.display.get(to).map_or(to, String::as_str),
+                    self.display.get(from).map_or(from, String::as_str),
+                    self.display.get(from).map_or(from, String::as_str),
+                    self.display.get(to).map_or(to, String::as_str),
+                ),
+                at,
+            ));
+        }
+        let mut parts = Vec::new();
+        let mut cur = to.to_string();
+        while cur != from {
+            let Some((p, i, fwd)) = prev.get(&cur).cloned() else {
+                break;
+            };
+            parts.push((i, fwd));
+            cur = p;
+        }
+        let mut v = Vector::zero();
+        for (i, fwd) in parts.into_iter().rev() {
+            let e = self.positions[i].2.clone();
+            let fr = frames!(self, at);
+            v = if fwd {
+                fr.add(&mut self.graph, &v, &e)
+            } else {
+                fr.sub(&mut self.graph, &v, &e)
+            };
+        }
+        Ok(v)
+    }
+
+    fn velocity(&self, p: &str, f: &str, at: Span) -> R<Vector> {
+        self.velocities
+            .iter()
+            .find(|(a, b, _)| a == p && b == f)
+            .map(|(_, _, v)| v.clone())
+            .ok_or_else(|| {
+                let (pd, fd) = (
+                    self.display.get(p).map_or(p, String::as_str),
+                    self.display.get(f).map_or(f, String::as_str),
+                );
+                self.err(
+                    ErrorKind::Semantic,
+                    format!("the velocity of `{pd}` in `{fd}` is not defined (V_{pd}_{fd}> = ..., V2PTS, or DT of a position)"),
+                    at,
+                )
+            })
+    }
+
+    fn acceleration(&self, p: &str, f: &str, at: Span) -> R<Vector> {
+        self.accelerations
+            .iter()
+            .find(|(a, b, _)| a == p && b == f)
+            .map(|(_, _, v)| v.clone())
+            .ok_or_else(|| {
+                self.err(
+                    ErrorKind::Semantic,
+                    format!("the acceleration of `{p}` in `{f}` is not defined (A_{p}_{f}> = ..., A2PTS)"),
+                    at,
+                )
+            })
+    }
+
+    fn set_in(list: &mut Vec<(String, String, Vector)>, a: String, b: String, v: Vector) {
+        if let Some(e) = list.iter_mut().find(|(x, y, _)| *x == a && *y == b) {
+            e.2 = v;
+        } else {
+            list.push((a, b, v));
+        }
+    }
+
+    /// Splits `rest` (after a prefix such as `P_`) into two declared
+    /// names at an underscore, the first satisfying `f1`, the second `f2`.
+    fn split2(
+        &self,
+        rest: &str,
+        f1: impl Fn(&Self, &str) -> bool,
+        f2: impl Fn(&Self, &str) -> bool,
+    ) -> Option<(String, String)> {
+        for (i, c) in rest.char_indices() {
+            if c == '_' {
+                let (a, b) = (&rest[..i], &rest[i + 1..]);
+                if f1(self, a) && f2(self, b) {
+                    return Some((a.to_string(), b.to_string()));
+                }
+            }
+        }
+        None
+    }
+
+    fn point_or_body(&self, k: &str) -> Option<String> {
+        match self.names.get(k) {
+            Some(Binding::Point | Binding::Particle) => Some(k.to_string()),
+            Some(Binding::Body) => Some(format!("{k}O")),
+            _ => None,
+        }
+    }
+
+    /// A vector name: unit vectors, positions, velocities, angular
+    /// velocities and accelerations, loads, or a user vector.
+    fn vector_name(&mut self, n: &Name) -> R<Vector> {
+        let k = n.key();
+        if let Some(Binding::Value(Value::Vector(v))) = self.names.get(&k) {
+            return Ok(v.clone());
+        }
+        // a unit vector: frame name then 1, 2 or 3
+        if let Some(d) = k.chars().last().and_then(|c| c.to_digit(10)) {
+            let f = &k[..k.len() - 1];
+            if (1..=3).contains(&d) && self.is_frame(f) {
+                let fid = self.frame_id(f, n.span)?;
+                let fr = frames!(self, n.span);
+                return Ok(fr.unit(&mut self.graph, fid, d as usize));
+            }
+        }
+        if let Some((prefix, rest)) = k.split_once('_') {
+            let any = |s: &Self, x: &str| s.names.contains_key(x);
+            match prefix {
+                "P" => {
+                    if let Some((a, b)) = self.split2(
+                        rest,
+                        |s, x| s.point_or_body(x).is_some(),
+                        |s, x| s.point_or_body(x).is_some(),
+                    ) {
+                        let (a, b) = (
+                            self.point_or_body(&a).unwrap_or(a),
+                            self.point_or_body(&b).unwrap_or(b),
+                        );
+                        return self.position(&a, &b, n.span);
+                    }
+                }
+                "V" | "A" => {
+                    if let Some((a, b)) = self.split2(
+                        rest,
+                        |s, x| s.point_or_body(x).is_some(),
+                        |s, x| s.is_frame(x),
+                    ) {
+                        let a = self.point_or_body(&a).unwrap_or(a);
+                        return if prefix == "V" {
+                            self.velocity(&a, &b, n.span)
+                        } else {
+                            self.acceleration(&a, &b, n.span)
+                        };
+                    }
+                }
+                "W" | "ALF" => {
+                    if let Some((a, b)) =
+                        self.split2(rest, |s, x| s.is_frame(x), |s, x| s.is_frame(x))
+                    {
+                        if prefix == "W" {
+                            return self.omega_in(&a, &b, n.span);
+                        }
+                        if let Some((_, _, v)) =
+                            self.alf.iter().find(|(x, y, _)| *x == a && *y == b)
+                        {
+                            return Ok(v.clone());
+                        }
+                        let w = self.omega_in(&a, &b, n.span)?;
+                        return self.dt_vector(&w, &b, n.span);
+                    }
+                }
+                "FORCE" | "TORQUE" => {
+                    let list = if prefix == "FORCE" {
+                        &self.forces
+                    } else {
+                        &self.torques
+                    };
+                    if let Some((_, v)) = list.iter().find(|(x, _)| x == rest) {
+                        return Ok(v.clone());
+                    }
+                }
+                _ => {}
+            }
+            if is_vector_prefix(prefix) && rest.split('_').count() == 2 {
+                // a name that looks like a kinematic vector with a wrong part
+                if let Some((a, b)) = rest.split_once('_') {
+                    if any(self, a) != any(self, b) {
+                        let bad = if any(self, a) { b } else { a };
+                        let off = n.text.to_ascii_uppercase().rfind(bad).unwrap_or(0);
+                        let part = Name {
+                            text: n.text[off..off + bad.len()].to_string(),
+                            span: Span {
+                                col: n.span.col + off,
+                                start: n.span.start + off,
+                                end: n.span.start + off + bad.len(),
+                                ..n.span
+                            },
+                        };
+                        return Err(self.unknown(&part));
+                    }
+                }
+            }
+        }
+        Err(self.unknown(n))
+    }
+
+    fn dt_vector(&mut self, v: &Vector, f: &str, at: Span) -> R<Vector> {
+        let fid = self.frame_id(f, at)?;
+        self.sync_omegas(at)?;
+        let fr = frames!(self, at);
+        Ok(fr.dt(&mut self.graph, v, fid, &self.rates))
+    }
+
+    // ------------------------------------------------------------ statements
+
+    fn assign(&mut self, t: &Target, op: &str, e: &Expr) -> R<()> {
+        match t {
+            Target::Name(n, primes) => self.assign_name(n, *primes, op, e),
+            Target::Index(n, idx) => {
+                let k = n.key();
+                if let Some(Binding::Value(Value::Kane)) = self.names.get(&k) {
+                    self.ignore("an extra row of the equations of motion: kanegen's model keeps Kane's equations as derived (a configuration constraint is its `configuration_residual` output)");
+                    return Ok(());
+                }
+                if op != "=" {
+                    return Err(self.err(
+                        ErrorKind::Unsupported,
+                        format!("`{op}` on a matrix entry"),
+                        n.span,
+                    ));
+                }
+                let mut ij = Vec::new();
+                for a in idx {
+                    ij.push(self.index_value(a)?);
+                }
+                let val = self.scalar(e)?;
+                if k == "CONFIG" {
+                    self.config.push((val, self.stmt));
+                }
+                let (mut rows, mut cols, mut data) = match self.names.get(&k) {
+                    Some(Binding::Value(Value::Matrix { rows, cols, data })) => {
+                        (*rows, *cols, data.clone())
+                    }
+                    None => (0, 1, Vec::new()),
+                    Some(_) => {
+                        return Err(self.err(
+                            ErrorKind::Semantic,
+                            format!("`{}` is not a matrix", n.text),
+                            n.span,
+                        ));
+                    }
+                };
+                let (i, j) = match ij.as_slice() {
+                    [i] if cols == 1 || rows == 1 => {
+                        if rows == 1 && cols > 1 {
+                            (1, *i)
+                        } else {
+                            (*i, 1)
+                        }
+                    }
+                    [i, j] => (*i, *j),
+                    _ => {
+                        return Err(self.err(
+                            ErrorKind::Arity,
+                            "a matrix takes one or two indices",
+                            n.span,
+                        ));
+                    }
+                };
+                let z = self.graph.num(0.0);
+                if i > rows || j > cols {
+                    let (nr, nc) = (rows.max(i), cols.max(j));
+                    let mut nd = vec![z; nr * nc];
+                    for r in 0..rows {
+                        for c in 0..cols {
+                            nd[r * nc + c] = data[r * cols + c];
+                        }
+                    }
+                    rows = nr;
+                    cols = nc;
+                    data = nd;
+                }
+                data[(i - 1) * cols + (j - 1)] = val;
+                if !self.names.contains_key(&k) {
+                    self.declare(n, Binding::Value(Value::Matrix { rows, cols, data }))?;
+                } else {
+                    self.names
+                        .insert(k, Binding::Value(Value::Matrix { rows, cols, data }));
+                }
+                Ok(())
+            }
+            Target::Vector(n, 2) => {
+                Err(self.err(ErrorKind::Unsupported, "dyadics are not supported", n.span))
+            }
+            Target::Vector(n, _) => self.assign_vector(n, op, e),
+        }
+    }
+
+    fn index_value(&mut self, a: &Expr) -> R<usize> {
+        let v = self.scalar(a)?;
+        match self.graph.as_num(v) {
+            Some(x) if x >= 1.0 && x.fract() == 0.0 && x <= 1e6 => Ok(x as usize),
+            _ => Err(self.err(
+                ErrorKind::Semantic,
+                "an index must be a whole number from 1",
+                a.span,
+            )),
+        }
+    }
+
+    fn combine(&mut self, op: &str, old: Value, new: Value, at: Span) -> R<Value> {
+        let b = match op {
+            "=" | ":=" => return Ok(new),
+            "+=" => BinOp::Add,
+            "-=" => BinOp::Sub,
+            "*=" => BinOp::Mul,
+            "/=" => BinOp::Div,
+            _ => BinOp::Pow,
+        };
+        self.binop(b, old, new, at)
+    }
+
+    fn assign_name(&mut self, n: &Name, primes: usize, op: &str, e: &Expr) -> R<()> {
+        let k = n.key();
+        // the equations of motion
+        if let ExprKind::Bin(BinOp::Add, a, b) = &e.kind {
+            let is = |x: &Expr, f: &str| matches!(&x.kind, ExprKind::Call(c, args) if c.key() == f && args.is_empty());
+            if (is(a, "FR") && is(b, "FRSTAR")) || (is(a, "FRSTAR") && is(b, "FR")) {
+                self.take_snapshot()?;
+                self.names.insert(k.clone(), Binding::Value(Value::Kane));
+                if !self.display.contains_key(&k) {
+                    self.display.insert(k.clone(), n.text.clone());
+                    self.order.push(k);
+                }
+                return Ok(());
+            }
+        }
+        match self.names.get(&k).cloned() {
+            Some(Binding::Var {
+                kind: VarKind::Motion,
+                levels,
+                ..
+            }) => {
+                if op != "=" {
+                    return Err(self.err(
+                        ErrorKind::Syntax,
+                        "a kinematic equation takes `=`",
+                        n.span,
+                    ));
+                }
+                if primes == 1 {
+                    let rate = self.scalar(e)?;
+                    return self.add_kinematics(&k, rate, n.span);
+                }
+                if primes == 0 {
+                    // U = expression in one coordinate's derivative: solve for it
+                    let rhs = self.scalar(e)?;
+                    let u = self.graph.sym(levels[0]);
+                    let free = self.graph.free_symbols(&[rhs]);
+                    let mut found = None;
+                    for (ok, b) in &self.names {
+                        if let Binding::Var {
+                            kind: VarKind::Motion,
+                            levels: l2,
+                            ..
+                        } = b
+                        {
+                            if free.contains(&l2[1]) {
+                                if found.is_some() {
+                                    return Err(self.err(ErrorKind::Unsupported, "a kinematic equation with more than one coordinate derivative (write Q' = ... instead)", e.span));
+                                }
+                                found = Some((ok.clone(), l2[1]));
+                            }
+                        }
+                    }
+                    let Some((qk, qd)) = found else {
+                        return Err(self.err(
+                            ErrorKind::Semantic,
+                            format!("`{}` is a motion variable: it can only be given by a kinematic equation in a coordinate's derivative", n.text),
+                            n.span,
+                        ));
+                    };
+                    let c = self.graph.diff(rhs, qd);
+                    let cc = self.graph.diff(c, qd);
+                    if !self.graph.is_num(cc, 0.0) || self.graph.is_num(c, 0.0) {
+                        return Err(self.err(
+                            ErrorKind::Semantic,
+                            "the kinematic equation is not linear in the derivative",
+                            e.span,
+                        ));
+                    }
+                    let z = self.graph.num(0.0);
+                    let r = self.graph.substitute(&[rhs], &[(qd, z)])[0];
+                    let num = self.graph.sub(u, r);
+                    let rate = self.graph.div(num, c);
+                    return self.add_kinematics(&qk, rate, n.span);
+                }
+                Err(self.err(
+                    ErrorKind::Unsupported,
+                    "only first-order kinematic equations (Q' = ...)",
+                    n.span,
+                ))
+            }
+            Some(Binding::Var { .. })
+            | Some(Binding::Constant { .. })
+            | Some(Binding::Known(_))
+                if primes == 0 =>
+            {
+                let v = self.value(e)?;
+                self.names.insert(k, Binding::Value(v));
+                Ok(())
+            }
+            Some(Binding::Value(old)) if primes == 0 => {
+                let v = self.value(e)?;
+                let v = self.combine(op, old, v, e.span)?;
+                self.names.insert(k, Binding::Value(v));
+                Ok(())
+            }
+            None if primes == 0 => {
+                if op != "=" && op != ":=" {
+                    return Err(self.unknown(n));
+                }
+                let v = self.value(e)?;
+                self.declare(n, Binding::Value(v))
+            }
+            None => Err(self.unknown(n)),
+            Some(_) => Err(self.err(
+                ErrorKind::Semantic,
+                format!("cannot assign to `{}`{}", n.text, "'".repeat(primes)),
+                n.span,
+            )),
+        }
+    }
+
+    fn add_kinematics(&mut self, q: &str, rate: Id, at: Span) -> R<()> {
+        if self.kin.iter().any(|(k, _, _)| k == q) {
+            return Err(self.err(
+                ErrorKind::Semantic,
+                "a second kinematic equation for this coordinate",
+                at,
+            ));
+        }
+        self.kin.push((q.to_string(), rate, at));
+        Ok(())
+    }
+
+    fn assign_vector(&mut self, n: &Name, op: &str, e: &Expr) -> R<()> {
+        let k = n.key();
+        let v = self.vector(e)?;
+        let accumulate = |s: &mut Self, list_force: bool, key: String, v: Vector| -> R<()> {
+            let fr = frames!(s, n.span);
+            let list = if list_force {
+                &mut s.forces
+            } else {
+                &mut s.torques
+            };
+            if let Some(x) = list.iter_mut().find(|(a, _)| *a == key) {
+                x.1 = fr.add(&mut s.graph, &x.1, &v);
+            } else {
+                list.push((key, v));
+            }
+            Ok(())
+        };
+        if let Some((prefix, rest)) = k.split_once('_') {
+            match prefix {
+                "P" => {
+                    if let Some((a, b)) = self.split2(
+                        rest,
+                        |s, x| s.point_or_body(x).is_some(),
+                        |s, x| s.point_or_body(x).is_some(),
+                    ) {
+                        let (a, b) = (
+                            self.point_or_body(&a).unwrap_or(a),
+                            self.point_or_body(&b).unwrap_or(b),
+                        );
+                        self.positions
+                            .retain(|(x, y, _)| !((*x == a && *y == b) || (*x == b && *y == a)));
+                        self.positions.push((a, b, v));
+                        return Ok(());
+                    }
+                }
+                "V" | "A" => {
+                    if let Some((a, b)) = self.split2(
+                        rest,
+                        |s, x| s.point_or_body(x).is_some(),
+                        |s, x| s.is_frame(x),
+                    ) {
+                        let a = self.point_or_body(&a).unwrap_or(a);
+                        let list = if prefix == "V" {
+                            &mut self.velocities
+                        } else {
+                            &mut self.accelerations
+                        };
+                        Self::set_in(list, a, b, v);
+                        return Ok(());
+                    }
+                }
+                "W" | "ALF" => {
+                    if let Some((a, b)) =
+                        self.split2(rest, |s, x| s.is_frame(x), |s, x| s.is_frame(x))
+                    {
+                        if prefix == "W" {
+                            if Some(a.as_str()) == self.root_name.as_deref() {
+                                return Err(self.err(
+                                    ErrorKind::Semantic,
+                                    "the Newtonian frame's angular velocity is zero",
+                                    n.span,
+                                ));
+                            }
+                            self.w_explicit.retain(|(x, _, _)| *x != a);
+                            self.w_explicit.push((a, b, v));
+                            self.sync_omegas(n.span)?;
+                        } else {
+                            Self::set_in(&mut self.alf, a, b, v);
+                        }
+                        return Ok(());
+                    }
+                }
+                "FORCE" => {
+                    if let Some(p) = self.point_or_body(rest) {
+                        return accumulate(self, true, p, v);
+                    }
+                    if let Some((a, b)) = self.split2(
+                        rest,
+                        |s, x| s.point_or_body(x).is_some(),
+                        |s, x| s.point_or_body(x).is_some(),
+                    ) {
+                        // on b from a: +F on b, -F on a
+                        let (a, b) = (
+                            self.point_or_body(&a).unwrap_or(a),
+                            self.point_or_body(&b).unwrap_or(b),
+                        );
+                        let m1 = self.graph.num(-1.0);
+                        let fr = frames!(self, n.span);
+                        let neg = fr.scale(&mut self.graph, &v, m1);
+                        accumulate(self, true, b, v)?;
+                        return accumulate(self, true, a, neg);
+                    }
+                }
+                "TORQUE" => {
+                    if self.is_frame(rest) {
+                        return accumulate(self, false, rest.to_string(), v);
+                    }
+                    if let Some((a, b)) =
+                        self.split2(rest, |s, x| s.is_frame(x), |s, x| s.is_frame(x))
+                    {
+                        let m1 = self.graph.num(-1.0);
+                        let fr = frames!(self, n.span);
+                        let neg = fr.scale(&mut self.graph, &v, m1);
+                        accumulate(self, false, b, v)?;
+                        return accumulate(self, false, a, neg);
+                    }
+                }
+                _ => {}
+            }
+            if is_vector_prefix(prefix)
+                && rest.split('_').count() <= 2
+                && (prefix != "A" && prefix != "P" || rest.contains('_'))
+            {
+                // the parts are not the declared points and frames
+                let bad = rest.split('_').find(|x| !self.names.contains_key(*x));
+                if let Some(bad) = bad {
+                    if rest.split('_').any(|x| self.names.contains_key(x)) {
+                        let off = k.rfind(bad).unwrap_or(0);
+                        let part = Name {
+                            text: n.text[off..off + bad.len()].to_string(),
+                            span: Span {
+                                col: n.span.col + off,
+                                start: n.span.start + off,
+                                end: n.span.start + off + bad.len(),
+                                ..n.span
+                            },
+                        };
+                        return Err(self.unknown(&part));
+                    }
+                }
+            }
+        }
+        // a user vector
+        match self.names.get(&k).cloned() {
+            Some(Binding::Value(old)) => {
+                let nv = self.combine(op, old, Value::Vector(v), e.span)?;
+                self.names.insert(k, Binding::Value(nv));
+                Ok(())
+            }
+            None => self.declare(n, Binding::Value(Value::Vector(v))),
+            Some(_) => Err(self.err(
+                ErrorKind::Semantic,
+                format!("cannot assign a vector to `{}`", n.text),
+                n.span,
+            )),
+        }
+    }
+
+    fn command(&mut self, e: &Expr) -> R<()> {
+        let ExprKind::Call(f, args) = &e.kind else {
+            return Err(self.err(ErrorKind::Syntax, "expected a command", e.span));
+        };
+        let arity = |s: &Self, n: usize| -> R<()> {
+            if args.len() != n {
+                Err(s.err(
+                    ErrorKind::Arity,
+                    format!(
+                        "{} takes {n} argument{}, got {}",
+                        f.text.to_ascii_uppercase(),
+                        if n == 1 { "" } else { "s" },
+                        args.len()
+                    ),
+                    f.span,
+                ))
+            } else {
+                Ok(())
+            }
+        };
+        let name_arg = |s: &Self, i: usize| -> R<Name> {
+            match &args[i].kind {
+                ExprKind::Name(n, 0) => Ok(n.clone()),
+                _ => Err(s.err(ErrorKind::Semantic, "expected a name", args[i].span)),
+            }
+        };
+        match f.key().as_str() {
+            "SIMPROT" => {
+                arity(self, 4)?;
+                let (pa, ch) = (name_arg(self, 0)?, name_arg(self, 1)?);
+                let (pk, ck) = (self.frame_key(&pa)?, self.frame_key(&ch)?);
+                let pid = self.frame_id(&pk, pa.span)?;
+                if self.frame_ids.contains_key(&ck) {
+                    return Err(self.err(
+                        ErrorKind::Unsupported,
+                        format!(
+                            "`{}` is already oriented (a frame is oriented once, from its parent)",
+                            ch.text
+                        ),
+                        ch.span,
+                    ));
+                }
+                let ax = self.scalar(&args[2])?;
+                let axis = match self.graph.as_num(ax) {
+                    Some(a) if [1.0, 2.0, 3.0, -1.0, -2.0, -3.0].contains(&a) => a,
+                    _ => {
+                        return Err(self.err(
+                            ErrorKind::Semantic,
+                            "the SIMPROT axis must be 1, 2 or 3 (or -1, -2, -3)",
+                            args[2].span,
+                        ));
+                    }
+                };
+                let mut angle = self.scalar(&args[3])?;
+                if axis < 0.0 {
+                    angle = self.graph.neg(angle);
+                }
+                let rate = self.graph.time_derivative(angle, &self.rates);
+                let fr_name = ck.to_ascii_lowercase();
+                let atan = self
+                    .atans
+                    .iter()
+                    .find(|(a, _, _)| matches!(self.graph.node(angle), crate::expr::Node::Sym(s) if s == a))
+                    .cloned();
+                let fid = if let Some((_, z, _)) = atan {
+                    let z2 = self.graph.pow(z, 2.0);
+                    let one_z2 = self.graph.add_terms(1.0, &[(z2, 1.0)]);
+                    let c = self.graph.pow(one_z2, -0.5);
+                    let s = self.graph.mul(z, c);
+                    let Some(fr) = self.frames.as_mut() else {
+                        return Err(self.err(ErrorKind::Semantic, "no Newtonian frame", f.span));
+                    };
+                    fr.rotate_cos_sin(
+                        &mut self.graph,
+                        &fr_name,
+                        pid,
+                        axis.abs() as usize,
+                        c,
+                        s,
+                        rate,
+                    )
+                } else {
+                    let free = self.graph.free_symbols(&[angle]);
+                    if let Some((_, _, sp)) = self.atans.iter().find(|(s, _, _)| free.contains(s)) {
+                        return Err(self.err(
+                            ErrorKind::Unsupported,
+                            "ATAN is supported only as a whole SIMPROT angle",
+                            *sp,
+                        ));
+                    }
+                    let Some(fr) = self.frames.as_mut() else {
+                        return Err(self.err(ErrorKind::Semantic, "no Newtonian frame", f.span));
+                    };
+                    fr.rotate(
+                        &mut self.graph,
+                        &fr_name,
+                        pid,
+                        axis.abs() as usize,
+                        angle,
+                        rate,
+                    )
+                };
+                self.frame_ids.insert(ck.clone(), fid);
+                self.simprot_parent.insert(ck, pk);
+                self.sync_omegas(f.span)?;
+                Ok(())
+            }
+            "V2PTS" | "A2PTS" | "V1PT" => {
+                arity(self, 4)?;
+                let (nn, an, on, pn) = (
+                    name_arg(self, 0)?,
+                    name_arg(self, 1)?,
+                    name_arg(self, 2)?,
+                    name_arg(self, 3)?,
+                );
+                let (nk, ak) = (self.frame_key(&nn)?, self.frame_key(&an)?);
+                let (ok, pk) = (self.point_key(&on)?, self.point_key(&pn)?);
+                let r = self.position(&ok, &pk, e.span)?;
+                let w = self.omega_in(&ak, &nk, e.span)?;
+                let nid = self.frame_id(&nk, nn.span)?;
+                match f.key().as_str() {
+                    "V2PTS" => {
+                        let vo = self.velocity(&ok, &nk, on.span)?;
+                        let fr = frames!(self, e.span);
+                        let v = fr.two_point(&mut self.graph, &vo, &w, &r, nid);
+                        Self::set_in(&mut self.velocities, pk, nk, v);
+                    }
+                    "V1PT" => {
+                        let vo = self.velocity(&ok, &nk, on.span)?;
+                        let vpa = self.velocity(&pk, &ak, pn.span)?;
+                        let fr = frames!(self, e.span);
+                        let v = fr.two_point(&mut self.graph, &vo, &w, &r, nid);
+                        let v = fr.add(&mut self.graph, &v, &vpa);
+                        Self::set_in(&mut self.velocities, pk, nk, v);
+                    }
+                    _ => {
+                        let ao = self.acceleration(&ok, &nk, on.span)?;
+                        let alf = self.dt_vector(&w, &nk, e.span)?;
+                        let fr = frames!(self, e.span);
+                        let a1 = fr.cross_in(&mut self.graph, &alf, &r, nid);
+                        let wr = fr.cross_in(&mut self.graph, &w, &r, nid);
+                        let a2 = fr.cross_in(&mut self.graph, &w, &wr, nid);
+                        let a = fr.add(&mut self.graph, &ao, &a1);
+                        let a = fr.add(&mut self.graph, &a, &a2);
+                        Self::set_in(&mut self.accelerations, pk, nk, a);
+                    }
+                }
+                Ok(())
+            }
+            "GRAVITY" => {
+                arity(self, 1)?;
+                let g = self.vector(&args[0])?;
+                self.gravity = Some(g);
+                Ok(())
+            }
+            "KANE" => {
+                if self.snapshot.is_none() {
+                    self.take_snapshot()?;
+                }
+                if !args.is_empty() {
+                    self.ignore("KANE's arguments (the speeds to solve for): the model's equations are M u' = f for the independent speeds");
+                }
+                Ok(())
+            }
+            "CONSTRAIN" => {
+                arity(self, 1)?;
+                let ExprKind::Index(m, speeds) = &args[0].kind else {
+                    return Err(self.err(ErrorKind::Syntax, "CONSTRAIN takes a list of constraints and the dependent speeds: CONSTRAIN(DEPENDENT[U1, U2'])", args[0].span));
+                };
+                let vals = match self.names.get(&m.key()) {
+                    Some(Binding::Value(Value::Matrix { data, .. })) => data.clone(),
+                    Some(Binding::Value(Value::Scalar(x))) => vec![*x],
+                    Some(_) => {
+                        return Err(self.err(
+                            ErrorKind::Semantic,
+                            format!("`{}` is not a list of constraints", m.text),
+                            m.span,
+                        ));
+                    }
+                    None => return Err(self.unknown(m)),
+                };
+                let mut deps = Vec::new();
+                for s in speeds {
+                    match &s.kind {
+                        ExprKind::Name(n, p) => {
+                            if !matches!(self.names.get(&n.key()), Some(Binding::Var { kind: VarKind::Motion, .. })) {
+                                return Err(self.err(ErrorKind::Semantic, format!("`{}` is not a motion variable", n.text), n.span));
+                            }
+                            deps.push((n.key(), *p, n.span));
+                        }
+                        _ => return Err(self.err(ErrorKind::Semantic, "a dependent speed is a motion variable (U1) or a coordinate's derivative (Q1')", s.span)),
+                    }
+                }
+                if self.constrain.is_some() {
+                    return Err(self.err(ErrorKind::Unsupported, "a second CONSTRAIN", f.span));
+                }
+                self.constrain = Some((vals, deps));
+                Ok(())
+            }
+            "SOLVE" => {
+                if args.len() < 2 {
+                    return Err(self.err(
+                        ErrorKind::Arity,
+                        "SOLVE takes the equations and at least one unknown",
+                        f.span,
+                    ));
+                }
+                if let ExprKind::Name(z, 0) = &args[0].kind {
+                    if let Some(Binding::Value(Value::Kane)) = self.names.get(&z.key()) {
+                        self.ignore("SOLVE of Kane's equations: the model is M u' = f, solved numerically at every evaluation");
+                        return Ok(());
+                    }
+                }
+                let eqs = match self.value(&args[0])? {
+                    Value::Scalar(x) => vec![x],
+                    Value::Matrix { data, .. } => data,
+                    _ => {
+                        return Err(self.err(
+                            ErrorKind::Semantic,
+                            "SOLVE needs scalar equations",
+                            args[0].span,
+                        ));
+                    }
+                };
+                let mut unknowns = Vec::new();
+                for a in &args[1..] {
+                    let ExprKind::Name(n, p) = &a.kind else {
+                        return Err(self.err(
+                            ErrorKind::Semantic,
+                            "an unknown of SOLVE is a name",
+                            a.span,
+                        ));
+                    };
+                    let s = self.symbol_of(n, *p)?;
+                    unknowns.push((n.key(), *p, s));
+                }
+                if eqs.len() != unknowns.len() {
+                    return Err(self.err(
+                        ErrorKind::Arity,
+                        format!(
+                            "SOLVE: {} equations for {} unknowns",
+                            eqs.len(),
+                            unknowns.len()
+                        ),
+                        f.span,
+                    ));
+                }
+                let z = self.graph.num(0.0);
+                let zero_map: Vec<(SymId, Id)> = unknowns.iter().map(|u| (u.2, z)).collect();
+                let mut a = Vec::new();
+                let mut b = Vec::new();
+                for &eq in &eqs {
+                    let mut row = Vec::new();
+                    for u in &unknowns {
+                        let c = self.graph.diff(eq, u.2);
+                        for w in &unknowns {
+                            let cc = self.graph.diff(c, w.2);
+                            if !self.graph.is_num(cc, 0.0) {
+                                return Err(self.err(
+                                    ErrorKind::Semantic,
+                                    "SOLVE: the equations are not linear in the unknowns",
+                                    args[0].span,
+                                ));
+                            }
+                        }
+                        row.push(c);
+                    }
+                    a.push(row);
+                    let r = self.graph.substitute(&[eq], &zero_map)[0];
+                    b.push(self.graph.neg(r));
+                }
+                let x = kane::solve_linear(&mut self.graph, &a, &b)
+                    .map_err(|e| self.err(ErrorKind::Semantic, format!("SOLVE: {e}"), f.span))?;
+                for (u, xi) in unknowns.iter().zip(x) {
+                    self.solutions.insert((u.0.clone(), u.1), xi);
+                }
+                Ok(())
+            }
+            _ => {
+                let k = f.key();
+                if FUNCTIONS.contains(&k.as_str())
+                    || matches!(k.as_str(), "FR" | "FRSTAR" | "INERTIA")
+                {
+                    Err(self.err(
+                        ErrorKind::Unsupported,
+                        format!(
+                            "`{}` is a function, not a command (assign its value)",
+                            f.text
+                        ),
+                        f.span,
+                    ))
+                } else {
+                    Err(self.err(
+                        ErrorKind::Unsupported,
+                        format!("unsupported command `{}`", f.text),
+                        f.span,
+                    ))
+                }
+            }
+        }
+    }
+
+    /// The symbol a name (with primes) stands for.
+    fn symbol_of(&self, n: &Name, primes: usize) -> R<SymId> {
+        match self.names.get(&n.key()) {
+            Some(Binding::Constant { sym, .. }) if primes == 0 => Ok(*sym),
+            Some(Binding::Var { levels, .. }) if primes < levels.len() => Ok(levels[primes]),
+            Some(_) => Err(self.err(
+                ErrorKind::Semantic,
+                format!("`{}` is not a symbol", n.text),
+                n.span,
+            )),
+            None => Err(self.unknown(n)),
+        }
+    }
+
+    fn input(&mut self, items: &[(Name, usize, Expr, Option<Name>)]) -> R<()> {
+        for (n, primes, e, unit) in items {
+            let v = self.scalar(e)?;
+            let Some(mut x) = self.graph.as_num(v) else {
+                return Err(self.err(
+                    ErrorKind::Semantic,
+                    "an INPUT value must be a number",
+                    e.span,
+                ));
+            };
+            if let Some(u) = unit {
+                let f = match u.key().as_str() {
+                    "DEG" | "DEGREE" | "DEGREES" => std::f64::consts::PI / 180.0,
+                    "RAD" | "RADIAN" | "RADIANS" | "M" | "METER" | "METERS" | "KG" | "S"
+                    | "SEC" | "SECOND" | "SECONDS" | "N" | "NEWTON" | "NEWTONS" | "UNITLESS" => 1.0,
+                    "CM" => 0.01,
+                    "MM" => 0.001,
+                    "KM" => 1000.0,
+                    "G" | "GRAM" | "GRAMS" => 0.001,
+                    "REV" => 2.0 * std::f64::consts::PI,
+                    "MIN" => 60.0,
+                    _ => {
+                        return Err(self.err(
+                            ErrorKind::Unsupported,
+                            format!("unknown unit `{}`", u.text),
+                            u.span,
+                        ));
+                    }
+                };
+                x *= f;
+            }
+            let k = n.key();
+            match k.as_str() {
+                "TFINAL" => self.run.tfinal = Some(x),
+                "INTEGSTP" => self.run.integstp = Some(x),
+                "ABSERR" => self.run.abserr = Some(x),
+                "RELERR" => self.run.relerr = Some(x),
+                _ => {
+                    match self.names.get(&k) {
+                        Some(Binding::Constant { sym, .. }) if *primes == 0 => {
+                            let name = self.graph.symbol_name(*sym).to_string();
+                            self.run.values.insert(name, x);
+                        }
+                        Some(Binding::Var { levels, .. }) if *primes < levels.len() => {
+                            let name = self.graph.symbol_name(levels[*primes]).to_string();
+                            self.run.values.insert(name, x);
+                        }
+                        Some(_) => {
+                            return Err(self.err(ErrorKind::Semantic, format!("INPUT takes a constant, a variable or a setting; `{}` is neither", n.text), n.span));
+                        }
+                        None => return Err(self.unknown(n)),
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn output(&mut self, items: &[(Expr, Option<Name>)]) -> R<()> {
+        for (e, unit) in items {
+            let name = match &e.kind {
+                ExprKind::Name(n, p) => {
+                    format!("{}{}", n.text.to_ascii_lowercase(), "_d".repeat(*p))
+                }
+                ExprKind::Vector(n) => n.text.to_ascii_lowercase(),
+                _ => {
+                    return Err(self.err(
+                        ErrorKind::Unsupported,
+                        "an OUTPUT is a name (assign an expression to a name first)",
+                        e.span,
+                    ));
+                }
+            };
+            let mut vals = match self.value(e)? {
+                Value::Scalar(x) => vec![x],
+                Value::Matrix { data, .. } => data,
+                Value::Vector(v) => {
+                    let fr = frames!(self, e.span);
+                    fr.express(&mut self.graph, &v, fr.root()).to_vec()
+                }
+                Value::Kane => {
+                    return Err(self.err(
+                        ErrorKind::Unsupported,
+                        "OUTPUT of the equations of motion",
+                        e.span,
+                    ));
+                }
+            };
+            if let Some(u) = unit {
+                let f = match u.key().as_str() {
+                    "DEG" | "DEGREE" | "DEGREES" => 180.0 / std::f64::consts::PI,
+                    "RAD" | "M" | "KG" | "S" | "SEC" | "N" | "J" | "UNITLESS" => 1.0,
+                    _ => {
+                        return Err(self.err(
+                            ErrorKind::Unsupported,
+                            format!("unknown unit `{}`", u.text),
+                            u.span,
+                        ));
+                    }
+                };
+                if f != 1.0 {
+                    vals = vals.into_iter().map(|v| self.graph.scale(f, v)).collect();
+                }
+            }
+            if self.outputs.iter().any(|(n, _, _)| *n == name) {
+                return Err(self.err(
+                    ErrorKind::Semantic,
+                    format!("a second output named `{name}`"),
+                    e.span,
+                ));
+            }
+            self.outputs.push((name, vals, e.span));
+        }
+        Ok(())
+    }
+
+    // ----------------------------------------------------------- the system
+
+    fn all_bodies(&mut self, at: Span) -> R<Vec<Body>> {
+        let root = self
+            .root_name
+            .clone()
+            .ok_or_else(|| self.err(ErrorKind::Semantic, "no Newtonian frame", at))?;
+        let mut out = Vec::new();
+        let keys: Vec<(String, Binding)> = self
+            .order
+            .iter()
+            .filter_map(|k| self.names.get(k).map(|b| (k.clone(), b.clone())))
+            .collect();
+        for (k, b) in keys {
+            let (point, body) = match b {
+                Binding::Body => (format!("{k}O"), true),
+                Binding::Particle => (k.clone(), false),
+                _ => continue,
+            };
+            let disp = self.display.get(&k).cloned().unwrap_or(k.clone());
+            let mass = *self.masses.get(&k).ok_or_else(|| {
+                self.err(
+                    ErrorKind::Semantic,
+                    format!("`{disp}` has no mass (MASS {disp} = ...)"),
+                    at,
+                )
+            })?;
+            let velocity = self.velocity(&point, &root, at)?;
+            let (angular_velocity, inertia) = if body {
+                let w = self.abs_omega(&k, at, 0)?;
+                let m = *self.inertias.get(&k).ok_or_else(|| {
+                    self.err(
+                        ErrorKind::Semantic,
+                        format!("body `{disp}` has no INERTIA"),
+                        at,
+                    )
+                })?;
+                let fid = self.frame_id(&k, at)?;
+                (w, Some(Dyadic { frame: fid, m }))
+            } else {
+                (Vector::zero(), None)
+            };
+            out.push(Body {
+                name: disp.to_ascii_lowercase(),
+                mass,
+                velocity,
+                angular_velocity,
+                inertia,
+            });
+        }
+        Ok(out)
+    }
+
+    fn take_snapshot(&mut self) -> R<()> {
+        let at = self.stmt;
+        if self.snapshot.is_some() {
+            return Err(self.err(
+                ErrorKind::Unsupported,
+                "the equations of motion are formed once (a second FR() + FRSTAR() or KANE())",
+                at,
+            ));
+        }
+        let omegas = self.sync_omegas(at)?;
+        let root = self
+            .root_name
+            .clone()
+            .ok_or_else(|| self.err(ErrorKind::Semantic, "no Newtonian frame", at))?;
+        let bodies = self.all_bodies(at)?;
+        let mut loads = Vec::new();
+        if let Some(gv) = self.gravity.clone() {
+            for b in &bodies {
+                let fr = frames!(self, at);
+                let f = fr.scale(&mut self.graph, &gv, b.mass);
+                loads.push(Load::Force {
+                    velocity: b.velocity.clone(),
+                    force: f,
+                });
+            }
+        }
+        for (p, f) in self.forces.clone() {
+            let velocity = self.velocity(&p, &root, at)?;
+            loads.push(Load::Force { velocity, force: f });
+        }
+        for (a, t) in self.torques.clone() {
+            let angular_velocity = self.abs_omega(&a, at, 0)?;
+            loads.push(Load::Torque {
+                angular_velocity,
+                torque: t,
+            });
+        }
+        let (constraints, dependent) = self.constrain.clone().unwrap_or_default();
+        self.snapshot = Some(Snapshot {
+            bodies,
+            loads,
+            omegas,
+            constraints,
+            dependent,
+            span: at,
+        });
+        Ok(())
+    }
+
+    /// Kinetic energy of every body and particle as they stand.
+    fn kinetic_energy(&mut self, at: Span) -> R<Id> {
+        self.sync_omegas(at)?;
+        let bodies = self.all_bodies(at)?;
+        let mut terms = Vec::new();
+        for b in &bodies {
+            let fr = frames!(self, at);
+            let v2 = fr.dot(&mut self.graph, &b.velocity, &b.velocity);
+            let t = self.graph.mul(b.mass, v2);
+            terms.push((t, 0.5));
+            if let Some(d) = &b.inertia {
+                let iw = fr.dyadic_dot(&mut self.graph, d, &b.angular_velocity);
+                let r = fr.dot_in(&mut self.graph, &b.angular_velocity, &iw, d.frame);
+                terms.push((r, 0.5));
+            }
+        }
+        Ok(self.graph.add_terms(0.0, &terms))
+    }
+
+    // ------------------------------------------------------------ expressions
+
+    fn scalar(&mut self, e: &Expr) -> R<Id> {
+        match self.value(e)? {
+            Value::Scalar(x) => Ok(x),
+            Value::Matrix {
+                rows: 1,
+                cols: 1,
+                data,
+            } => Ok(data[0]),
+            v => Err(self.err(
+                ErrorKind::Semantic,
+                format!("expected a scalar, found {}", kind_name(&v)),
+                e.span,
+            )),
+        }
+    }
+
+    fn vector(&mut self, e: &Expr) -> R<Vector> {
+        match self.value(e)? {
+            Value::Vector(v) => Ok(v),
+            v => Err(self.err(
+                ErrorKind::Semantic,
+                format!("expected a vector, found {}", kind_name(&v)),
+                e.span,
+            )),
+        }
+    }
+
+    fn name_value(&mut self, n: &Name, primes: usize) -> R<Value> {
+        let k = n.key();
+        if let Some(b) = self.names.get(&k).cloned() {
+            return match b {
+                Binding::Constant { sym, .. } => {
+                    if primes > 0 {
+                        Ok(Value::Scalar(self.graph.num(0.0)))
+                    } else {
+                        Ok(Value::Scalar(self.graph.sym(sym)))
+                    }
+                }
+                Binding::Known(x) => Ok(Value::Scalar(if primes > 0 {
+                    self.graph.num(0.0)
+                } else {
+                    x
+                })),
+                Binding::Var { levels, .. } => {
+                    if primes + 1 >= levels.len() {
+                        return Err(self.err(
+                            ErrorKind::Semantic,
+                            format!(
+                                "`{}` has derivatives declared to order {}",
+                                n.text,
+                                levels.len() - 1 - EXTRA_LEVELS
+                            ),
+                            n.span,
+                        ));
+                    }
+                    Ok(Value::Scalar(self.graph.sym(levels[primes])))
+                }
+                Binding::Value(v) => {
+                    let mut v = v;
+                    for _ in 0..primes {
+                        v = match v {
+                            Value::Scalar(x) => {
+                                Value::Scalar(self.graph.time_derivative(x, &self.rates))
+                            }
+                            Value::Matrix { rows, cols, data } => {
+                                let d = data
+                                    .iter()
+                                    .map(|&x| self.graph.time_derivative(x, &self.rates))
+                                    .collect();
+                                Value::Matrix {
+                                    rows,
+                                    cols,
+                                    data: d,
+                                }
+                            }
+                            _ => {
+                                return Err(self.err(
+                                    ErrorKind::Semantic,
+                                    "a vector's derivative needs a frame: DT(V>, N)",
+                                    n.span,
+                                ));
+                            }
+                        };
+                    }
+                    Ok(v)
+                }
+                _ => Err(self.err(
+                    ErrorKind::Semantic,
+                    format!(
+                        "`{}` is a frame, body, particle or point, not a value",
+                        n.text
+                    ),
+                    n.span,
+                )),
+            };
+        }
+        match k.as_str() {
+            "T" if primes == 0 => {
+                let s = match self.time {
+                    Some(s) => s,
+                    None => {
+                        let s = self.new_symbol("t", n.span)?;
+                        self.time = Some(s);
+                        s
+                    }
+                };
+                Ok(Value::Scalar(self.graph.sym(s)))
+            }
+            "PI" if primes == 0 => Ok(Value::Scalar(self.graph.num(std::f64::consts::PI))),
+            _ => Err(self.unknown(n)),
+        }
+    }
+
+    /// Evaluates an expression.
+    pub(crate) fn value(&mut self, e: &Expr) -> R<Value> {
+        match &e.kind {
+            ExprKind::Num(v) => Ok(Value::Scalar(self.graph.num(*v))),
+            ExprKind::Name(n, p) => self.name_value(n, *p),
+            ExprKind::Vector(n) => Ok(Value::Vector(self.vector_name(n)?)),
+            ExprKind::Dyadic(_) | ExprKind::UnitDyadic => {
+                Err(self.err(ErrorKind::Unsupported, "dyadics are not supported", e.span))
+            }
+            ExprKind::ZeroVec => Ok(Value::Vector(Vector::zero())),
+            ExprKind::Neg(a) => {
+                let v = self.value(a)?;
+                let m1 = Value::Scalar(self.graph.num(-1.0));
+                self.binop(BinOp::Mul, m1, v, e.span)
+            }
+            ExprKind::Bin(op, a, b) => {
+                if *op == BinOp::Pow {
+                    let base = self.value(a)?;
+                    let ex = self.scalar(b)?;
+                    let Some(x) = self.graph.as_num(ex) else {
+                        return Err(self.err(
+                            ErrorKind::Unsupported,
+                            "an exponent must be a number",
+                            b.span,
+                        ));
+                    };
+                    return match base {
+                        Value::Scalar(s) => Ok(Value::Scalar(self.graph.pow(s, x))),
+                        v => Err(self.err(
+                            ErrorKind::Semantic,
+                            format!("cannot raise {} to a power", kind_name(&v)),
+                            a.span,
+                        )),
+                    };
+                }
+                let x = self.value(a)?;
+                let y = self.value(b)?;
+                self.binop(*op, x, y, e.span)
+            }
+            ExprKind::Matrix(rows) => {
+                let cols = rows[0].len();
+                if rows.iter().any(|r| r.len() != cols) {
+                    return Err(self.err(
+                        ErrorKind::Semantic,
+                        "the rows of a matrix differ in length",
+                        e.span,
+                    ));
+                }
+                let mut data = Vec::new();
+                for r in rows {
+                    for x in r {
+                        data.push(self.scalar(x)?);
+                    }
+                }
+                Ok(Value::Matrix {
+                    rows: rows.len(),
+                    cols,
+                    data,
+                })
+            }
+            ExprKind::Index(n, args) => {
+                let v = self.name_value(n, 0)?;
+                let mut ij = Vec::new();
+                for a in args {
+                    ij.push(self.index_value(a)?);
+                }
+                let Value::Matrix { rows, cols, data } = v else {
+                    return Err(self.err(
+                        ErrorKind::Semantic,
+                        format!("`{}` is not a matrix", n.text),
+                        n.span,
+                    ));
+                };
+                let (i, j) = match ij.as_slice() {
+                    [i] if cols == 1 => (*i, 1),
+                    [j] if rows == 1 => (1, *j),
+                    [i, j] => (*i, *j),
+                    _ => {
+                        return Err(self.err(
+                            ErrorKind::Arity,
+                            "a matrix takes one index (a row or column) or two",
+                            n.span,
+                        ));
+                    }
+                };
+                if i > rows || j > cols {
+                    return Err(self.err(
+                        ErrorKind::Semantic,
+                        format!(
+                            "index ({i}, {j}) outside the {rows}×{cols} matrix `{}`",
+                            n.text
+                        ),
+                        e.span,
+                    ));
+                }
+                Ok(Value::Scalar(data[(i - 1) * cols + (j - 1)]))
+            }
+            ExprKind::Call(f, args) => self.call(f, args, e.span),
+        }
+    }
+
+    fn binop(&mut self, op: BinOp, x: Value, y: Value, at: Span) -> R<Value> {
+        use Value::*;
+        let g = &mut self.graph;
+        Ok(match (op, x, y) {
+            (BinOp::Add, Scalar(a), Scalar(b)) => Scalar(g.add(a, b)),
+            (BinOp::Sub, Scalar(a), Scalar(b)) => Scalar(g.sub(a, b)),
+            (BinOp::Mul, Scalar(a), Scalar(b)) => Scalar(g.mul(a, b)),
+            (BinOp::Div, Scalar(a), Scalar(b)) => Scalar(g.div(a, b)),
+            (BinOp::Add | BinOp::Sub, Vector(a), Vector(b)) => {
+                if a.terms.is_empty() && b.terms.is_empty() {
+                    Vector(a)
+                } else {
+                    let fr = self.frames.as_ref().ok_or_else(|| {
+                        AutolevError::new(
+                            ErrorKind::Semantic,
+                            "no Newtonian frame",
+                            self.src,
+                            at,
+                            self.stmt,
+                        )
+                    })?;
+                    Vector(if op == BinOp::Add {
+                        fr.add(&mut self.graph, &a, &b)
+                    } else {
+                        fr.sub(&mut self.graph, &a, &b)
+                    })
+                }
+            }
+            (BinOp::Mul, Scalar(k), Vector(v)) | (BinOp::Mul, Vector(v), Scalar(k)) => {
+                if v.terms.is_empty() {
+                    Vector(v)
+                } else {
+                    let fr = self.frames.as_ref().ok_or_else(|| {
+                        AutolevError::new(
+                            ErrorKind::Semantic,
+                            "no Newtonian frame",
+                            self.src,
+                            at,
+                            self.stmt,
+                        )
+                    })?;
+                    Vector(fr.scale(&mut self.graph, &v, k))
+                }
+            }
+            (BinOp::Div, Vector(v), Scalar(k)) => {
+                if v.terms.is_empty() {
+                    Vector(v)
+                } else {
+                    let inv = g.pow(k, -1.0);
+                    let fr = self.frames.as_ref().ok_or_else(|| {
+                        AutolevError::new(
+                            ErrorKind::Semantic,
+                            "no Newtonian frame",
+                            self.src,
+                            at,
+                            self.stmt,
+                        )
+                    })?;
+                    Vector(fr.scale(&mut self.graph, &v, inv))
+                }
+            }
+            (
+                BinOp::Add | BinOp::Sub,
+                Matrix {
+                    rows,
+                    cols,
+                    data: a,
+                },
+                Matrix {
+                    rows: r2,
+                    cols: c2,
+                    data: b,
+                },
+            ) => {
+                if rows != r2 || cols != c2 {
+                    return Err(self.err(
+                        ErrorKind::Semantic,
+                        format!("cannot add a {rows}×{cols} and a {r2}×{c2} matrix"),
+                        at,
+                    ));
+                }
+                let data = a
+                    .iter()
+                    .zip(&b)
+                    .map(|(&x, &y)| {
+                        if op == BinOp::Add {
+                            g.add(x, y)
+                        } else {
+                            g.sub(x, y)
+                        }
+                    })
+                    .collect();
+                Matrix { rows, cols, data }
+            }
+            (BinOp::Mul, Scalar(k), Matrix { rows, cols, data })
+            | (BinOp::Mul, Matrix { rows, cols, data }, Scalar(k)) => {
+                let data = data.iter().map(|&x| g.mul(k, x)).collect();
+                Matrix { rows, cols, data }
+            }
+            (BinOp::Div, Matrix { rows, cols, data }, Scalar(k)) => {
+                let data = data.iter().map(|&x| g.div(x, k)).collect();
+                Matrix { rows, cols, data }
+            }
+            (
+                BinOp::Mul,
+                Matrix {
+                    rows,
+                    cols,
+                    data: a,
+                },
+                Matrix {
+                    rows: r2,
+                    cols: c2,
+                    data: b,
+                },
+            ) => {
+                if cols != r2 {
+                    return Err(self.err(
+                        ErrorKind::Semantic,
+                        format!("cannot multiply a {rows}×{cols} by a {r2}×{c2} matrix"),
+                        at,
+                    ));
+                }
+                let mut data = Vec::with_capacity(rows * c2);
+                for i in 0..rows {
+                    for j in 0..c2 {
+                        let p: Vec<Id> = (0..cols)
+                            .map(|k| g.mul(a[i * cols + k], b[k * c2 + j]))
+                            .collect();
+                        data.push(g.sum(&p));
+                    }
+                }
+                Matrix {
+                    rows,
+                    cols: c2,
+                    data,
+                }
+            }
+            (_, a, b) => {
+                let opn = match op {
+                    BinOp::Add => "add",
+                    BinOp::Sub => "subtract",
+                    BinOp::Mul => "multiply",
+                    BinOp::Div => "divide",
+                    BinOp::Pow => "raise",
+                };
+                return Err(self.err(
+                    ErrorKind::Semantic,
+                    format!("cannot {opn} {} and {}", kind_name(&a), kind_name(&b)),
+                    at,
+                ));
+            }
+        })
+    }
+
+    fn call(&mut self, f: &Name, args: &[Expr], at: Span) -> R<Value> {
+        let k = f.key();
+        let arity = |s: &Self, lo: usize, hi: usize| -> R<()> {
+            if args.len() < lo || args.len() > hi {
+                let want = if lo == hi {
+                    format!("{lo}")
+                } else {
+                    format!("{lo} to {hi}")
+                };
+                Err(s.err(
+                    ErrorKind::Arity,
+                    format!(
+                        "{} takes {want} argument{}, got {}",
+                        k,
+                        if hi == 1 { "" } else { "s" },
+                        args.len()
+                    ),
+                    f.span,
+                ))
+            } else {
+                Ok(())
+            }
+        };
+        let func = match k.as_str() {
+            "SIN" => Some(crate::expr::Func::Sin),
+            "COS" => Some(crate::expr::Func::Cos),
+            "TAN" => Some(crate::expr::Func::Tan),
+            "EXP" => Some(crate::expr::Func::Exp),
+            "LOG" | "LN" => Some(crate::expr::Func::Ln),
+            "ABS" => Some(crate::expr::Func::Abs),
+            _ => None,
+        };
+        if let Some(func) = func {
+            arity(self, 1, 1)?;
+            let a = self.scalar(&args[0])?;
+            return Ok(Value::Scalar(self.graph.call(func, a)));
+        }
+        match k.as_str() {
+            "SQRT" => {
+                arity(self, 1, 1)?;
+                let a = self.scalar(&args[0])?;
+                Ok(Value::Scalar(self.graph.sqrt(a)))
+            }
+            "ATAN" => {
+                arity(self, 1, 1)?;
+                let z = self.scalar(&args[0])?;
+                // a symbol standing for atan(z), with its partial derivatives
+                let name = format!("atan_{}", self.atans.len() + 1);
+                if self.graph.find_symbol(&name).is_some() {
+                    return Err(self.err(
+                        ErrorKind::Semantic,
+                        format!("`{name}` is already a symbol"),
+                        f.span,
+                    ));
+                }
+                let s = self.graph.symbol(&name);
+                let z2 = self.graph.pow(z, 2.0);
+                let one_z2 = self.graph.add_terms(1.0, &[(z2, 1.0)]);
+                for w in self.graph.free_symbols(&[z]) {
+                    let dz = self.graph.diff(z, w);
+                    let d = self.graph.div(dz, one_z2);
+                    self.graph.set_partial(s, w, d);
+                }
+                self.atans.push((s, z, at));
+                Ok(Value::Scalar(self.graph.sym(s)))
+            }
+            "DOT" => {
+                arity(self, 2, 2)?;
+                let (a, b) = (self.vector(&args[0])?, self.vector(&args[1])?);
+                if a.terms.is_empty() || b.terms.is_empty() {
+                    return Ok(Value::Scalar(self.graph.num(0.0)));
+                }
+                let fr = frames!(self, at);
+                Ok(Value::Scalar(fr.dot(&mut self.graph, &a, &b)))
+            }
+            "CROSS" => {
+                arity(self, 2, 2)?;
+                let (a, b) = (self.vector(&args[0])?, self.vector(&args[1])?);
+                if a.terms.is_empty() || b.terms.is_empty() {
+                    return Ok(Value::Vector(Vector::zero()));
+                }
+                let fr = frames!(self, at);
+                Ok(Value::Vector(fr.cross(&mut self.graph, &a, &b)))
+            }
+            "MAG" | "UNITVEC" => {
+                arity(self, 1, 1)?;
+                let a = self.vector(&args[0])?;
+                if a.terms.is_empty() {
+                    return if k == "MAG" {
+                        Ok(Value::Scalar(self.graph.num(0.0)))
+                    } else {
+                        Err(self.err(
+                            ErrorKind::Semantic,
+                            "UNITVEC of the zero vector",
+                            args[0].span,
+                        ))
+                    };
+                }
+                let fr = frames!(self, at);
+                let d = fr.dot(&mut self.graph, &a, &a);
+                let m = self.graph.sqrt(d);
+                if k == "MAG" {
+                    Ok(Value::Scalar(m))
+                } else {
+                    let inv = self.graph.pow(m, -1.0);
+                    Ok(Value::Vector(fr.scale(&mut self.graph, &a, inv)))
+                }
+            }
+            "EXPRESS" => {
+                arity(self, 2, 2)?;
+                let v = self.value(&args[0])?;
+                let ExprKind::Name(fnm, 0) = &args[1].kind else {
+                    return Err(self.err(
+                        ErrorKind::Semantic,
+                        "EXPRESS's second argument is a frame",
+                        args[1].span,
+                    ));
+                };
+                let fk = self.frame_key(fnm)?;
+                let fid = self.frame_id(&fk, fnm.span)?;
+                match v {
+                    Value::Vector(v) if v.terms.is_empty() => Ok(Value::Vector(v)),
+                    Value::Vector(v) => {
+                        let fr = frames!(self, at);
+                        let c = fr.express(&mut self.graph, &v, fid);
+                        Ok(Value::Vector(
+                            fr.simplify(&mut self.graph, &Vector::new(fid, c)),
+                        ))
+                    }
+                    other => Ok(other),
+                }
+            }
+            "DT" => {
+                arity(self, 1, 2)?;
+                let v = self.value(&args[0])?;
+                match (v, args.len()) {
+                    (Value::Scalar(x), 1) => {
+                        Ok(Value::Scalar(self.graph.time_derivative(x, &self.rates)))
+                    }
+                    (Value::Matrix { rows, cols, data }, 1) => {
+                        let d = data
+                            .iter()
+                            .map(|&x| self.graph.time_derivative(x, &self.rates))
+                            .collect();
+                        Ok(Value::Matrix {
+                            rows,
+                            cols,
+                            data: d,
+                        })
+                    }
+                    (Value::Vector(v), 2) => {
+                        let ExprKind::Name(fnm, 0) = &args[1].kind else {
+                            return Err(self.err(
+                                ErrorKind::Semantic,
+                                "DT's second argument is a frame",
+                                args[1].span,
+                            ));
+                        };
+                        let fk = self.frame_key(fnm)?;
+                        Ok(Value::Vector(self.dt_vector(&v, &fk, at)?))
+                    }
+                    (Value::Vector(_), _) => Err(self.err(
+                        ErrorKind::Arity,
+                        "DT of a vector takes the frame: DT(V>, N)",
+                        f.span,
+                    )),
+                    (v, _) => Err(self.err(
+                        ErrorKind::Arity,
+                        format!("DT of {} takes one argument", kind_name(&v)),
+                        f.span,
+                    )),
+                }
+            }
+            "D" => {
+                arity(self, 2, 2)?;
+                let v = self.value(&args[0])?;
+                let ExprKind::Name(n, p) = &args[1].kind else {
+                    return Err(self.err(
+                        ErrorKind::Semantic,
+                        "D's second argument is a name",
+                        args[1].span,
+                    ));
+                };
+                let s = self.symbol_of(n, *p)?;
+                match v {
+                    Value::Scalar(x) => Ok(Value::Scalar(self.graph.diff(x, s))),
+                    Value::Matrix { rows, cols, data } => {
+                        let d = data.iter().map(|&x| self.graph.diff(x, s)).collect();
+                        Ok(Value::Matrix {
+                            rows,
+                            cols,
+                            data: d,
+                        })
+                    }
+                    Value::Vector(v) => {
+                        if v.terms.is_empty() {
+                            return Ok(Value::Vector(v));
+                        }
+                        let fr = frames!(self, at);
+                        Ok(Value::Vector(fr.partial(&mut self.graph, &v, s)))
+                    }
+                    Value::Kane => Err(self.err(
+                        ErrorKind::Unsupported,
+                        "D of the equations of motion",
+                        args[0].span,
+                    )),
+                }
+            }
+            "EXPLICIT" => {
+                arity(self, 1, 1)?;
+                // the coordinates' derivatives are replaced by the kinematic
+                // equations in the whole model at the end
+                self.value(&args[0])
+            }
+            "TRANSPOSE" => {
+                arity(self, 1, 1)?;
+                match self.value(&args[0])? {
+                    Value::Matrix { rows, cols, data } => {
+                        let mut d = Vec::with_capacity(data.len());
+                        for j in 0..cols {
+                            for i in 0..rows {
+                                d.push(data[i * cols + j]);
+                            }
+                        }
+                        Ok(Value::Matrix {
+                            rows: cols,
+                            cols: rows,
+                            data: d,
+                        })
+                    }
+                    Value::Scalar(x) => Ok(Value::Scalar(x)),
+                    v => Err(self.err(
+                        ErrorKind::Semantic,
+                        format!("TRANSPOSE of {}", kind_name(&v)),
+                        args[0].span,
+                    )),
+                }
+            }
+            "RHS" => {
+                arity(self, 1, 1)?;
+                let ExprKind::Name(n, p) = &args[0].kind else {
+                    return Err(self.err(
+                        ErrorKind::Semantic,
+                        "RHS takes a name that SOLVE solved for",
+                        args[0].span,
+                    ));
+                };
+                self.solutions
+                    .get(&(n.key(), *p))
+                    .map(|&x| Value::Scalar(x))
+                    .ok_or_else(|| {
+                        self.err(
+                            ErrorKind::Semantic,
+                            format!(
+                                "`{}{}` has not been solved for (SOLVE)",
+                                n.text,
+                                "'".repeat(*p)
+                            ),
+                            n.span,
+                        )
+                    })
+            }
+            "KE" => {
+                arity(self, 0, 0)?;
+                Ok(Value::Scalar(self.kinetic_energy(at)?))
+            }
+            "MASS" => {
+                let mut terms = Vec::new();
+                if args.is_empty() {
+                    terms = self.masses.values().copied().collect();
+                } else {
+                    for a in args {
+                        let ExprKind::Name(n, 0) = &a.kind else {
+                            return Err(self.err(
+                                ErrorKind::Semantic,
+                                "MASS takes bodies and particles",
+                                a.span,
+                            ));
+                        };
+                        let m = self.masses.get(&n.key()).copied().ok_or_else(|| {
+                            self.err(
+                                ErrorKind::Semantic,
+                                format!("`{}` has no mass", n.text),
+                                n.span,
+                            )
+                        })?;
+                        terms.push(m);
+                    }
+                }
+                Ok(Value::Scalar(self.graph.sum(&terms)))
+            }
+            "ANGVEL" => {
+                arity(self, 2, 2)?;
+                let (ExprKind::Name(a, 0), ExprKind::Name(b, 0)) = (&args[0].kind, &args[1].kind)
+                else {
+                    return Err(self.err(ErrorKind::Semantic, "ANGVEL takes two frames", at));
+                };
+                let (ak, bk) = (self.frame_key(a)?, self.frame_key(b)?);
+                Ok(Value::Vector(self.omega_in(&ak, &bk, at)?))
+            }
+            "FR" | "FRSTAR" => Err(self.err(
+                ErrorKind::Unsupported,
+                "FR() and FRSTAR() are supported only as `ZERO = FR() + FRSTAR()`",
+                f.span,
+            )),
+            _ => {
+                let sug = nearest(&k, FUNCTIONS.iter().copied());
+                Err(self.err(
+                    ErrorKind::Unsupported,
+                    match sug {
+                        Some(s) => {
+                            format!("unsupported function `{}`; did you mean `{s}`?", f.text)
+                        }
+                        None => format!("unsupported function `{}`", f.text),
+                    },
+                    f.span,
+                ))
+            }
+        }
+    }
+
+    // ----------------------------------------------------------- the model
+
+    /// Derives the equations and builds the model.
+    pub(crate) fn finish(mut self, name: &str) -> R<(Model, Vec<f64>, Vec<Ignored>, RunInputs)> {
+        let end = Span {
+            line: self.src.lines().count().max(1),
+            col: 1,
+            start: self.src.len(),
+            end: self.src.len(),
+        };
+        let Some(snap) = self.snapshot.clone() else {
+            self.stmt = end;
+            return Err(self.err(
+                ErrorKind::Semantic,
+                "no equations of motion: the file has no `ZERO = FR() + FRSTAR()` or `KANE()`",
+                end,
+            ));
+        };
+        self.stmt = snap.span;
+        let at = snap.span;
+        // classify the motion variables
+        let motion: Vec<(String, Vec<SymId>, usize)> = self
+            .order
+            .iter()
+            .filter_map(|k| match self.names.get(k) {
+                Some(Binding::Var {
+                    kind: VarKind::Motion,
+                    levels,
+                    declared,
+                }) => Some((k.clone(), levels.clone(), *declared)),
+                _ => None,
+            })
+            .collect();
+        let rate_syms: Vec<SymId> = {
+            let r: Vec<Id> = self.kin.iter().map(|(_, r, _)| *r).collect();
+            self.graph.free_symbols(&r)
+        };
+        let mut coords = Vec::new();
+        let mut speeds = Vec::new();
+        let mut kinematics = Vec::new();
+        let mut subst: Vec<(SymId, Id)> = Vec::new();
+        for (k, levels, declared) in &motion {
+            if let Some((_, r, _)) = self.kin.iter().find(|(q, _, _)| q == k) {
+                coords.push(levels[0]);
+                kinematics.push((levels[0], *r));
+                subst.push((levels[1], *r));
+            } else if rate_syms.contains(&levels[0]) {
+                speeds.push(levels[0]);
+            } else if *declared >= 2 {
+                coords.push(levels[0]);
+                let u = self.graph.sym(levels[1]);
+                kinematics.push((levels[0], u));
+                speeds.push(levels[1]);
+            } else {
+                let d = self.display.get(k).cloned().unwrap_or(k.clone());
+                return Err(self.err(ErrorKind::Semantic, format!("motion variable `{d}` is neither a coordinate (no kinematic equation {d}' = ...) nor a speed in one (declare it {d}'' to make its derivative the speed)"), at));
+            }
+        }
+        // no derivative of a motion variable may remain in a rate
+        for (q, r, sp) in &self.kin {
+            let free = self.graph.free_symbols(&[*r]);
+            if motion
+                .iter()
+                .any(|(_, l, _)| l[1..].iter().any(|s| free.contains(s)))
+            {
+                self.stmt = *sp;
+                return Err(self.err(
+                    ErrorKind::Semantic,
+                    format!(
+                        "the kinematic equation of `{q}` has a derivative on its right-hand side"
+                    ),
+                    *sp,
+                ));
+            }
+        }
+        // dependent speeds
+        let mut dependent = Vec::new();
+        for (k, p, sp) in &snap.dependent {
+            let Some((_, levels, _)) = motion.iter().find(|(m, _, _)| m == k) else {
+                return Err(self.err(ErrorKind::Semantic, "not a motion variable", *sp));
+            };
+            let s = levels.get(*p).copied().unwrap_or(levels[0]);
+            let Some(i) = speeds.iter().position(|&x| x == s) else {
+                return Err(self.err(
+                    ErrorKind::Semantic,
+                    "a dependent speed must be one of the generalized speeds",
+                    *sp,
+                ));
+            };
+            dependent.push(speeds.remove(i));
+        }
+        // q' replaced by the kinematic equations everywhere
+        let mut fr = self
+            .frames
+            .clone()
+            .ok_or_else(|| self.err(ErrorKind::Semantic, "no Newtonian frame", at))?;
+        let g = &mut self.graph;
+        let sub_v = |g: &mut Graph, fr: &Frames, v: &Vector| fr.substitute(g, v, &subst);
+        for (f, w) in &snap.omegas {
+            let w = sub_v(g, &fr, w);
+            fr.set_omega(*f, w);
+        }
+        let mut bodies = snap.bodies.clone();
+        for b in &mut bodies {
+            b.velocity = sub_v(g, &fr, &b.velocity);
+            b.angular_velocity = sub_v(g, &fr, &b.angular_velocity);
+        }
+        let mut loads = snap.loads.clone();
+        for l in &mut loads {
+            match l {
+                Load::Force { velocity, force } => {
+                    *velocity = sub_v(g, &fr, velocity);
+                    *force = sub_v(g, &fr, force);
+                }
+                Load::Torque {
+                    angular_velocity,
+                    torque,
+                } => {
+                    *angular_velocity = sub_v(g, &fr, angular_velocity);
+                    *torque = sub_v(g, &fr, torque);
+                }
+            }
+        }
+        let constraints = g.substitute(&snap.constraints, &subst);
+        let config: Vec<Id> = {
+            let c: Vec<Id> = self.config.iter().map(|(c, _)| *c).collect();
+            g.substitute(&c, &subst)
+        };
+        let sys = System {
+            coordinates: coords.clone(),
+            speeds: speeds.clone(),
+            dependent: dependent.clone(),
+            kinematics,
+            constraints,
+            bodies,
+            loads,
+            ..Default::default()
+        };
+        let eq = kane::derive(g, &fr, &sys).map_err(|e| {
+            AutolevError::new(
+                ErrorKind::Model,
+                format!("Kane's method: {e}"),
+                self.src,
+                at,
+                at,
+            )
+        })?;
+        // outputs, with q' and the dependent speeds replaced
+        let mut outputs = Vec::new();
+        for (n, vals, sp) in &self.outputs {
+            let v = g.substitute(vals, &subst);
+            let v = g.substitute(&v, &eq.dependent);
+            outputs.push((n.clone(), v, *sp));
+        }
+        // configuration constraints: one dependent coordinate each, the
+        // coordinates whose derivatives are the dependent speeds
+        let mut dep_coords = Vec::new();
+        if !config.is_empty() {
+            for (q, r) in &sys.kinematics {
+                if dependent.iter().any(|d| {
+                    let de = g.sym(*d);
+                    de == *r
+                }) {
+                    dep_coords.push(*q);
+                }
+            }
+            if dep_coords.len() < config.len() {
+                let sp = self.config[0].1;
+                return Err(AutolevError::new(
+                    ErrorKind::Semantic,
+                    "CONFIG: each configuration constraint needs a coordinate whose derivative is a dependent speed (CONSTRAIN(...[Q1']))",
+                    self.src,
+                    sp,
+                    sp,
+                ));
+            }
+            dep_coords.truncate(config.len());
+        }
+        // the model's symbols: state, parameters, inputs
+        let mut roots: Vec<Id> = eq.kinematics.iter().map(|(_, r)| *r).collect();
+        for row in &eq.mass {
+            roots.extend(row);
+        }
+        roots.extend(&eq.forcing);
+        roots.extend(&config);
+        for (_, v, _) in &outputs {
+            roots.extend(v);
+        }
+        let used = g.free_symbols(&roots);
+        let mut state = coords.clone();
+        state.extend(&eq.speeds);
+        let mut b =
+            Model::builder(name, self.graph.clone(), &sys, &eq).doc("read from an Autolev file");
+        let mut params = Vec::new();
+        let mut inputs = Vec::new();
+        for k in &self.order {
+            match self.names.get(k) {
+                Some(Binding::Constant { sym, sign }) if used.contains(sym) => {
+                    params.push((*sym, *sign))
+                }
+                Some(Binding::Var {
+                    kind: VarKind::Plain | VarKind::Specified,
+                    levels,
+                    ..
+                }) if used.contains(&levels[0]) => inputs.push(levels[0]),
+                _ => {}
+            }
+        }
+        if let Some(t) = self.time {
+            if used.contains(&t) {
+                inputs.push(t);
+            }
+        }
+        for s in &used {
+            if !state.contains(s) && !params.iter().any(|(p, _)| p == s) && !inputs.contains(s) {
+                let nm = self.graph.symbol_name(*s).to_string();
+                let why = if self.atans.iter().any(|(a, _, _)| a == s) {
+                    " (ATAN is supported only as a SIMPROT angle)"
+                } else if dependent.contains(s) {
+                    " (a dependent speed)"
+                } else {
+                    " (a derivative that no kinematic equation gives, or a variable with no value)"
+                };
+                return Err(AutolevError::new(
+                    ErrorKind::Model,
+                    format!("the model uses `{nm}`, which is not a state, constant or input{why}"),
+                    self.src,
+                    at,
+                    at,
+                ));
+            }
+        }
+        for (s, sign) in &params {
+            let nm = self.graph.symbol_name(*s).to_string();
+            let dom = if *sign == Some('+') {
+                Domain::Positive
+            } else {
+                Domain::Any
+            };
+            let def = self
+                .run
+                .values
+                .get(&nm)
+                .copied()
+                .unwrap_or(if dom == Domain::Positive { 1.0 } else { 0.0 });
+            b = b.param_in(&nm, def, "", "constant from the Autolev file", dom);
+        }
+        for s in &inputs {
+            let nm = self.graph.symbol_name(*s).to_string();
+            let def = self.run.values.get(&nm).copied().unwrap_or(0.0);
+            let doc = if Some(*s) == self.time {
+                "time (Autolev's T), supplied by the caller"
+            } else {
+                "specified quantity from the Autolev file"
+            };
+            b = b.input(&nm, def, "", doc);
+        }
+        for (n, v, _) in &outputs {
+            b = b.output(n, "output from the Autolev file", v);
+        }
+        if !config.is_empty() {
+            b = b.output(
+                crate::model::CONFIGURATION_RESIDUAL,
+                "the configuration constraints h(q) (CONFIG), zero on a consistent state",
+                &config,
+            );
+        }
+        let mut model = b.build().map_err(|e| {
+            AutolevError::new(
+                ErrorKind::Model,
+                format!("the model: {e}"),
+                self.src,
+                at,
+                at,
+            )
+        })?;
+        if !config.is_empty() {
+            model.dependent_coordinates = dep_coords
+                .iter()
+                .filter_map(|q| model.state.iter().position(|s| s == q))
+                .collect();
+            model.configuration = config;
+        }
+        // the initial state from INPUT
+        let x0: Vec<f64> = model
+            .state
+            .iter()
+            .map(|&s| {
+                self.run
+                    .values
+                    .get(model.graph.symbol_name(s))
+                    .copied()
+                    .unwrap_or(0.0)
+            })
+            .collect();
+        for d in &dependent {
+            let nm = self.graph.symbol_name(*d).to_string();
+            if self.run.values.contains_key(&nm) {
+                self.ignored.push(Ignored {
+                    line: at.line,
+                    statement: format!("INPUT {nm} = ..."),
+                    reason:
+                        "the initial value of a dependent speed: it follows from the constraints"
+                            .into(),
+                });
+            }
+        }
+        Ok((model, x0, self.ignored, self.run))
+    }
+}
+
+fn kind_name(v: &Value) -> &'static str {
+    match v {
+        Value::Scalar(_) => "a scalar",
+        Value::Vector(_) => "a vector",
+        Value::Matrix { .. } => "a matrix",
+        Value::Kane => "the equations of motion",
+    }
+}

@@ -1,0 +1,132 @@
+//! A reader of Autolev model files (issue 24): the same
+//! [`crate::kane::System`] and [`Model`] the Rust API builds, from the
+//! text of a `.al` file, so that everything downstream (emission, tapes,
+//! the runtime's `TapeSystem`) runs it unchanged.
+//!
+//! ```
+//! use kanegen_codegen::autolev;
+//! let src = "\
+//! NEWTONIAN N
+//! FRAMES A
+//! MOTIONVARIABLES' Q', U'
+//! CONSTANTS L, M, G
+//! SIMPROT(N, A, 3, Q)
+//! W_A_N> = U*N3>
+//! POINT O
+//! PARTICLES P
+//! P_O_P> = L*A1>
+//! V_O_N> = 0>
+//! V2PTS(N, A, O, P)
+//! MASS P = M
+//! Q' = U
+//! GRAVITY(G*N1>)
+//! ZERO = FR() + FRSTAR()
+//! KANE()
+//! INPUT M = 1, L = 2, G = 9.81, Q = 30 DEG
+//! ";
+//! let read = autolev::read(src).unwrap();
+//! let model = &read.model;
+//! assert_eq!(model.state_names(), ["q", "u"]);
+//! let xdot = model.tapes().unwrap().xdot(&read.initial_state, &model.defaults(), &[]).unwrap();
+//! // a pendulum: u' = -g/l sin q
+//! assert!((xdot[1] + 9.81 / 2.0 * (30f64).to_radians().sin()).abs() < 1e-12);
+//! ```
+//!
+//! The language supported, the commands accepted but ignored, and the
+//! differences from SymPy's translation are in `docs/autolev.md`.
+
+mod error;
+mod eval;
+mod lexer;
+mod parser;
+
+pub use error::{AutolevError, ErrorKind, Span};
+pub use eval::Ignored;
+
+use crate::model::Model;
+
+/// Largest input accepted, in bytes.
+pub const MAX_INPUT: usize = 4 << 20;
+
+/// A model read from an Autolev file, with the run settings of its
+/// `INPUT` statements.
+#[derive(Clone, Debug)]
+pub struct AutolevModel {
+    /// The model (parameter defaults from `INPUT`, else 0, or 1 for a
+    /// constant declared positive; input defaults likewise).
+    pub model: Model,
+    /// The initial state from `INPUT` (0 where not given), in the order of
+    /// [`Model::state`].
+    pub initial_state: Vec<f64>,
+    /// `TFINAL`, the end time.
+    pub tfinal: Option<f64>,
+    /// `INTEGSTP`, the integration (output) step.
+    pub integstp: Option<f64>,
+    /// `ABSERR`, the absolute error tolerance.
+    pub abserr: Option<f64>,
+    /// `RELERR`, the relative error tolerance.
+    pub relerr: Option<f64>,
+    /// Every `INPUT` value by symbol name (SI units, angles in radians).
+    pub inputs: Vec<(String, f64)>,
+    /// Statements accepted without effect on the model, with the reason.
+    pub ignored: Vec<Ignored>,
+}
+
+fn check_size(text: &str) -> Result<(), AutolevError> {
+    if text.len() > MAX_INPUT {
+        let at = Span {
+            line: 1,
+            col: 1,
+            start: 0,
+            end: 0,
+        };
+        return Err(AutolevError::new(
+            ErrorKind::Limit,
+            format!("the input is larger than {MAX_INPUT} bytes"),
+            "",
+            at,
+            at,
+        ));
+    }
+    Ok(())
+}
+
+/// Reads an Autolev file into a model named `autolev`; see [`read_named`].
+pub fn read(text: &str) -> Result<AutolevModel, AutolevError> {
+    read_named("autolev", text)
+}
+
+/// Reads an Autolev file into a model named `name` (a Rust identifier).
+pub fn read_named(name: &str, text: &str) -> Result<AutolevModel, AutolevError> {
+    check_size(text)?;
+    let toks = lexer::lex(text)?;
+    let stmts = parser::parse(text, &toks)?;
+    let mut s = eval::Session::new(text, &stmts);
+    s.run(&stmts)?;
+    let (model, initial_state, ignored, run) = s.finish(name)?;
+    Ok(AutolevModel {
+        model,
+        initial_state,
+        tfinal: run.tfinal,
+        integstp: run.integstp,
+        abserr: run.abserr,
+        relerr: run.relerr,
+        inputs: run.values.into_iter().collect(),
+        ignored,
+    })
+}
+
+/// Checks that `text` lexes and parses (no evaluation): for tools and the
+/// fuzz tests. Returns the number of statements.
+pub fn parse_only(text: &str) -> Result<usize, AutolevError> {
+    check_size(text)?;
+    let toks = lexer::lex(text)?;
+    Ok(parser::parse(text, &toks)?.len())
+}
+
+impl Model {
+    /// Reads an Autolev file into a model; see [`crate::autolev`].
+    pub fn from_autolev(text: &str) -> Result<Model, AutolevError> {
+        read(text).map(|r| r.model)
+    }
+}

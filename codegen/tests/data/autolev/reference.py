@@ -1,0 +1,144 @@
+"""Reference numbers for codegen/tests/autolev_pydy.rs, from SymPy's own
+translation of each Autolev file (the .py beside the .al, as SymPy 1.14
+ships it), run by hand:
+
+    cd codegen/tests/data/autolev && python3 reference.py
+
+It writes reference.json (committed). Needs sympy 1.14, numpy and mpmath;
+not pydy: two fixes are made to the translated scripts (docs/autolev.md lists
+them): (1) each is run up to (not including) its `from pydy.system
+import System` line, the simulation SymPy appends, which needs pydy and
+changes nothing in the equations; (2) see run_translation. The equations are then SymPy's
+KanesMethod's: xdot = mass_matrix_full^-1 forcing_full, evaluated at
+seeded random states and parameters with 30-digit arithmetic (mpmath), so
+the reference is exact to well below the 1e-12 the test asks of kanegen.
+"""
+
+import json
+import re
+import random
+
+import mpmath
+import sympy as sm
+from sympy.core.function import AppliedUndef
+import sympy.physics.mechanics as me
+
+mpmath.mp.dps = 30
+
+CASES = 5
+FILES = ["chaos_pendulum", "double_pendulum", "mass_spring_damper", "non_min_pendulum"]
+
+
+def run_translation(name):
+    src = open(name + ".py").read()
+    cut = src.find("from pydy.system import System")
+    if cut >= 0:
+        src = src[:cut]
+    # fix 2: `dynamicsymbols('q1_ q2_', 1)` names the derivatives of new
+    # functions q1_(t), q2_(t), not of q1(t), q2(t): the kinematic equations
+    # then do not contain q1', and KanesMethod raises
+    # NonInvertibleMatrixError. Dropping the trailing underscores makes them
+    # the derivatives of the coordinates, as the Autolev file means.
+    src = re.sub(
+        r"dynamicsymbols\('([^']*)', (\d)\)",
+        lambda m: "dynamicsymbols('"
+        + " ".join(w.rstrip("_") for w in m.group(1).split())
+        + "', "
+        + m.group(2)
+        + ")",
+        src,
+    )
+    env = {}
+    exec(compile(src, name + ".py", "exec"), env)
+    return env
+
+
+def plain(s):
+    """The kanegen name of a SymPy symbol or dynamic symbol: u_q1_d (the
+    speed SymPy makes for Q1'') is kanegen's q1_d."""
+    n = s.name if hasattr(s, "name") else str(s.func)
+    if n.startswith("u_") and n.endswith("_d"):
+        n = n[2:]
+    return n
+
+
+def ranges(name, sym):
+    n = plain(sym)
+    if name == "non_min_pendulum" and n == "q1":
+        return (0.5, 1.5)  # away from q1 = 0 (atan(q2/q1))
+    return (-1.0, 1.0)
+
+
+def main():
+    out = {}
+    for name in FILES:
+        env = run_translation(name)
+        kane = env["kane"]
+        q = list(kane.q)
+        u = list(kane.u)
+        n_ind = len(kane._u) - len(kane._udep) if hasattr(kane, "_udep") else len(u)
+        u_ind = [s for s in u if s not in list(getattr(kane, "_udep", []))]
+        M = kane.mass_matrix_full
+        F = kane.forcing_full
+        t = me.dynamicsymbols._t
+        free = (M.free_symbols | F.free_symbols) - {t}
+        funcs = set()
+        for e in list(M) + list(F):
+            funcs |= {f for f in e.atoms(AppliedUndef) if f.args == (t,)}
+        states = set(q) | set(u)
+        specified = sorted((f for f in funcs if f not in states), key=lambda f: str(f.func))
+        params = sorted(free, key=str)
+        dummies = {f: sm.Dummy() for f in funcs}
+        uses_t = any(t in e.xreplace(dummies).free_symbols for e in list(M) + list(F))
+        rng = random.Random(24 + FILES.index(name))
+        cases = []
+        for _ in range(CASES):
+            vals = {}
+            x = {}
+            for s in q + u_ind:
+                lo, hi = ranges(name, s)
+                v = rng.uniform(lo, hi)
+                vals[s] = v
+                x[plain(s)] = v
+            p = {}
+            for s in params:
+                v = rng.uniform(0.5, 2.0)
+                vals[s] = v
+                p[str(s)] = v
+            inp = {}
+            for f in specified:
+                v = rng.uniform(-1.0, 1.0)
+                vals[f] = v
+                inp[str(f.func)] = v
+            if uses_t:
+                v = rng.uniform(0.0, 3.0)
+                vals[t] = v
+                inp["t"] = v
+            # dependent speeds are not given: solve the constraints for them
+            sub = {k: sm.Float(repr(v), 30) for k, v in vals.items()}
+            udep = list(getattr(kane, "_udep", []))
+            if udep:
+                sol = kane._Ars  # u_dep = Ars u_ind
+                dep_vals = (sol.xreplace(sub) * sm.Matrix([sub[s] for s in u_ind])).evalf(30)
+                for s, v in zip(udep, dep_vals):
+                    sub[s] = v
+            Mn = mpmath.matrix(M.xreplace(sub).evalf(30).tolist())
+            Fn = mpmath.matrix(F.xreplace(sub).evalf(30).tolist())
+            xd = mpmath.lu_solve(Mn, Fn)
+            order = q + u
+            xdot = {plain(s): float(xd[i]) for i, s in enumerate(order) if s in q or s in u_ind}
+            cases.append({"x": x, "p": p, "inp": inp, "xdot": xdot})
+        out[name] = {
+            "state": [plain(s) for s in q + u_ind],
+            "params": [str(s) for s in params],
+            "inputs": [str(f.func) for f in specified] + (["t"] if uses_t else []),
+            "cases": cases,
+        }
+        print(name, out[name]["state"], out[name]["params"], out[name]["inputs"])
+    with open("reference.json", "w") as f:
+        json.dump(out, f, indent=1, sort_keys=True)
+        f.write("\n")
+
+
+if __name__ == "__main__":
+    main()
