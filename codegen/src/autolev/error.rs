@@ -54,10 +54,9 @@ pub enum ErrorKind {
     Limit,
 }
 
-/// An error reading an Autolev file: its [`Display`](fmt::Display) is
-/// `line:col: message`, then the source line and a caret under the place.
-#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-pub struct AutolevError {
+/// The details of an [`AutolevError`].
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ErrorData {
     /// What kind of error.
     pub kind: ErrorKind,
     /// The message (without the location).
@@ -70,6 +69,19 @@ pub struct AutolevError {
     pub source_line: String,
     /// The statement's text (possibly spanning continued lines).
     pub statement: String,
+}
+
+/// An error reading an Autolev file: its [`Display`](fmt::Display) is
+/// `line:col: message`, then the source line and a caret under the place.
+/// (Boxed, so that results stay small.)
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub struct AutolevError(pub Box<ErrorData>);
+
+impl std::ops::Deref for AutolevError {
+    type Target = ErrorData;
+    fn deref(&self) -> &ErrorData {
+        &self.0
+    }
 }
 
 impl fmt::Display for AutolevError {
@@ -96,23 +108,25 @@ impl AutolevError {
         at: Span,
         stmt: Span,
     ) -> AutolevError {
-        let line_start = src[..at.start.min(src.len())]
-            .rfind('\n')
-            .map_or(0, |i| i + 1);
+        let mut a = at.start.min(src.len());
+        while !src.is_char_boundary(a) {
+            a -= 1;
+        }
+        let line_start = src[..a].rfind('\n').map_or(0, |i| i + 1);
         let line_end = src[line_start..]
             .find('\n')
             .map_or(src.len(), |i| line_start + i);
         let source_line = src[line_start..line_end].trim_end_matches('\r').to_string();
         let s0 = stmt.start.min(src.len());
         let s1 = stmt.end.clamp(s0, src.len());
-        AutolevError {
+        AutolevError(Box::new(ErrorData {
             kind,
             message: message.into(),
             line: at.line.max(1),
             col: at.col.max(1),
             source_line,
             statement: src.get(s0..s1).unwrap_or("").trim().to_string(),
-        }
+        }))
     }
 }
 
@@ -137,7 +151,7 @@ pub(crate) fn edit_distance(a: &str, b: &str) -> usize {
 /// The nearest of `names` to `name` within a distance that makes sense for
 /// its length (ties: the first in `names`' order, which callers sort).
 pub(crate) fn nearest<'a>(name: &str, names: impl Iterator<Item = &'a str>) -> Option<String> {
-    let limit = (name.chars().count() / 3).max(1).min(3);
+    let limit = (name.chars().count() / 3).clamp(1, 3);
     let mut best: Option<(usize, &str)> = None;
     for n in names {
         let d = edit_distance(name, n);

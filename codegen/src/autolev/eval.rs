@@ -78,6 +78,9 @@ enum Binding {
     Value(Value),
 }
 
+/// The constraints of CONSTRAIN and the dependent speeds (name, primes).
+type Constrain = (Vec<Id>, Vec<(String, usize, Span)>);
+
 /// Derivative levels created beyond those declared.
 const EXTRA_LEVELS: usize = 3;
 
@@ -127,7 +130,7 @@ pub struct Session<'s> {
     torques: Vec<(String, Vector)>,
     rates: Vec<(SymId, Id)>,
     kin: Vec<(String, Id, Span)>,
-    constrain: Option<(Vec<Id>, Vec<(String, usize, Span)>)>,
+    constrain: Option<Constrain>,
     config: Vec<(Id, Span)>,
     snapshot: Option<Snapshot>,
     solutions: BTreeMap<(String, usize), Id>,
@@ -203,11 +206,11 @@ impl<'s> Session<'s> {
         // the root frame: the Newtonian frame, or the first SIMPROT's parent
         let mut root = None;
         for s in stmts {
-            if let StmtKind::Decl(kw, _, items) = &s.kind {
-                if kw.key() == "NEWTONIAN" {
-                    root = items.first().map(|i| i.name.key());
-                    break;
-                }
+            if let StmtKind::Decl(kw, _, items) = &s.kind
+                && kw.key() == "NEWTONIAN"
+            {
+                root = items.first().map(|i| i.name.key());
+                break;
             }
         }
         if root.is_none() {
@@ -216,19 +219,27 @@ impl<'s> Session<'s> {
                     kind: ExprKind::Call(f, args),
                     ..
                 }) = &s.kind
+                    && f.key() == "SIMPROT"
+                    && let Some(Expr {
+                        kind: ExprKind::Name(n, 0),
+                        ..
+                    }) = args.first()
                 {
-                    if f.key() == "SIMPROT" {
-                        if let Some(Expr {
-                            kind: ExprKind::Name(n, 0),
-                            ..
-                        }) = args.first()
-                        {
-                            root = Some(n.key());
-                            break;
-                        }
-                    }
+                    root = Some(n.key());
+                    break;
                 }
             }
+        }
+        if root.is_none() {
+            // no Newtonian frame and no rotation: the first frame declared
+            root = stmts.iter().find_map(|s| match &s.kind {
+                StmtKind::Decl(kw, _, items)
+                    if matches!(kw.key().as_str(), "FRAMES" | "FRAME" | "BODIES" | "BODY") =>
+                {
+                    items.first().map(|i| i.name.key())
+                }
+                _ => None,
+            });
         }
         let frames = root.as_ref().map(|r| Frames::new(&r.to_ascii_lowercase()));
         let mut frame_ids = BTreeMap::new();
@@ -375,14 +386,14 @@ impl<'s> Session<'s> {
                     }
                     None => return Err(self.unknown(body)),
                 }
-                if let Some(a) = about {
-                    if a.key() != format!("{k}O") {
-                        return Err(self.err(
-                            ErrorKind::Unsupported,
-                            "INERTIA about a point other than the mass centre is not supported",
-                            a.span,
-                        ));
-                    }
+                if let Some(a) = about
+                    && a.key() != format!("{k}O")
+                {
+                    return Err(self.err(
+                        ErrorKind::Unsupported,
+                        "INERTIA about a point other than the mass centre is not supported",
+                        a.span,
+                    ));
                 }
                 if args.len() != 3 && args.len() != 6 {
                     return Err(self.err(
@@ -461,12 +472,13 @@ impl<'s> Session<'s> {
     /// The value of a MASS or INERTIA entry: a bare undeclared name
     /// declares a constant (as Autolev does).
     fn auto_constant(&mut self, e: &Expr) -> R<Id> {
-        if let ExprKind::Name(n, 0) = &e.kind {
-            if !self.names.contains_key(&n.key()) && !matches!(n.key().as_str(), "T" | "PI") {
-                let sym = self.new_symbol(&n.text, n.span)?;
-                self.declare(n, Binding::Constant { sym, sign: None })?;
-                return Ok(self.graph.sym(sym));
-            }
+        if let ExprKind::Name(n, 0) = &e.kind
+            && !self.names.contains_key(&n.key())
+            && !matches!(n.key().as_str(), "T" | "PI")
+        {
+            let sym = self.new_symbol(&n.text, n.span)?;
+            self.declare(n, Binding::Constant { sym, sign: None })?;
+            return Ok(self.graph.sym(sym));
         }
         self.scalar(e)
     }
@@ -861,7 +873,7 @@ impl<'s> Session<'s> {
     /// velocities and accelerations, loads, or a user vector.
     fn vector_name(&mut self, n: &Name) -> R<Vector> {
         let k = n.key();
-        if let Some(Binding::Value(Value::Vector(v))) = self.names.get(&k) {
+        if let Some(Binding::Value(Value::Vector(v))) = self.names.get(&format!("{k}>")) {
             return Ok(v.clone());
         }
         // a unit vector: frame name then 1, 2 or 3
@@ -933,21 +945,21 @@ impl<'s> Session<'s> {
             }
             if is_vector_prefix(prefix) && rest.split('_').count() == 2 {
                 // a name that looks like a kinematic vector with a wrong part
-                if let Some((a, b)) = rest.split_once('_') {
-                    if any(self, a) != any(self, b) {
-                        let bad = if any(self, a) { b } else { a };
-                        let off = n.text.to_ascii_uppercase().rfind(bad).unwrap_or(0);
-                        let part = Name {
-                            text: n.text[off..off + bad.len()].to_string(),
-                            span: Span {
-                                col: n.span.col + off,
-                                start: n.span.start + off,
-                                end: n.span.start + off + bad.len(),
-                                ..n.span
-                            },
-                        };
-                        return Err(self.unknown(&part));
-                    }
+                if let Some((a, b)) = rest.split_once('_')
+                    && any(self, a) != any(self, b)
+                {
+                    let bad = if any(self, a) { b } else { a };
+                    let off = n.text.to_ascii_uppercase().rfind(bad).unwrap_or(0);
+                    let part = Name {
+                        text: n.text[off..off + bad.len()].to_string(),
+                        span: Span {
+                            col: n.span.col + off,
+                            start: n.span.start + off,
+                            end: n.span.start + off + bad.len(),
+                            ..n.span
+                        },
+                    };
+                    return Err(self.unknown(&part));
                 }
             }
         }
@@ -1031,11 +1043,10 @@ impl<'s> Session<'s> {
                     data = nd;
                 }
                 data[(i - 1) * cols + (j - 1)] = val;
-                if !self.names.contains_key(&k) {
-                    self.declare(n, Binding::Value(Value::Matrix { rows, cols, data }))?;
+                if let std::collections::btree_map::Entry::Occupied(mut e) = self.names.entry(k) {
+                    e.insert(Binding::Value(Value::Matrix { rows, cols, data }));
                 } else {
-                    self.names
-                        .insert(k, Binding::Value(Value::Matrix { rows, cols, data }));
+                    self.declare(n, Binding::Value(Value::Matrix { rows, cols, data }))?;
                 }
                 Ok(())
             }
@@ -1085,6 +1096,17 @@ impl<'s> Session<'s> {
                 return Ok(());
             }
         }
+        if !self.names.contains_key(&k)
+            && self
+                .split2(&k, |s, x| s.is_frame(x), |s, x| s.is_frame(x))
+                .is_some()
+        {
+            return Err(self.err(
+                ErrorKind::Unsupported,
+                "orienting a frame by its direction cosine matrix (A_B = [...]) is not supported; use SIMPROT",
+                n.span,
+            ));
+        }
         match self.names.get(&k).cloned() {
             Some(Binding::Var {
                 kind: VarKind::Motion,
@@ -1114,13 +1136,12 @@ impl<'s> Session<'s> {
                             levels: l2,
                             ..
                         } = b
+                            && free.contains(&l2[1])
                         {
-                            if free.contains(&l2[1]) {
-                                if found.is_some() {
-                                    return Err(self.err(ErrorKind::Unsupported, "a kinematic equation with more than one coordinate derivative (write Q' = ... instead)", e.span));
-                                }
-                                found = Some((ok.clone(), l2[1]));
+                            if found.is_some() {
+                                return Err(self.err(ErrorKind::Unsupported, "a kinematic equation with more than one coordinate derivative (write Q' = ... instead)", e.span));
                             }
+                            found = Some((ok.clone(), l2[1]));
                         }
                     }
                     let Some((qk, qd)) = found else {
@@ -1309,31 +1330,39 @@ impl<'s> Session<'s> {
             {
                 // the parts are not the declared points and frames
                 let bad = rest.split('_').find(|x| !self.names.contains_key(*x));
-                if let Some(bad) = bad {
-                    if rest.split('_').any(|x| self.names.contains_key(x)) {
-                        let off = k.rfind(bad).unwrap_or(0);
-                        let part = Name {
-                            text: n.text[off..off + bad.len()].to_string(),
-                            span: Span {
-                                col: n.span.col + off,
-                                start: n.span.start + off,
-                                end: n.span.start + off + bad.len(),
-                                ..n.span
-                            },
-                        };
-                        return Err(self.unknown(&part));
-                    }
+                if let Some(bad) = bad
+                    && rest.split('_').any(|x| self.names.contains_key(x))
+                {
+                    let off = k.rfind(bad).unwrap_or(0);
+                    let part = Name {
+                        text: n.text[off..off + bad.len()].to_string(),
+                        span: Span {
+                            col: n.span.col + off,
+                            start: n.span.start + off,
+                            end: n.span.start + off + bad.len(),
+                            ..n.span
+                        },
+                    };
+                    return Err(self.unknown(&part));
                 }
             }
         }
-        // a user vector
-        match self.names.get(&k).cloned() {
+        // a user vector (vectors are named apart from scalars and frames:
+        // `A>` and `A` are two names)
+        let vk = format!("{k}>");
+        match self.names.get(&vk).cloned() {
             Some(Binding::Value(old)) => {
                 let nv = self.combine(op, old, Value::Vector(v), e.span)?;
-                self.names.insert(k, Binding::Value(nv));
+                self.names.insert(vk, Binding::Value(nv));
                 Ok(())
             }
-            None => self.declare(n, Binding::Value(Value::Vector(v))),
+            None => {
+                let vn = Name {
+                    text: format!("{}>", n.text),
+                    span: n.span,
+                };
+                self.declare(&vn, Binding::Value(Value::Vector(v)))
+            }
             Some(_) => Err(self.err(
                 ErrorKind::Semantic,
                 format!("cannot assign a vector to `{}`", n.text),
@@ -1549,11 +1578,11 @@ impl<'s> Session<'s> {
                         f.span,
                     ));
                 }
-                if let ExprKind::Name(z, 0) = &args[0].kind {
-                    if let Some(Binding::Value(Value::Kane)) = self.names.get(&z.key()) {
-                        self.ignore("SOLVE of Kane's equations: the model is M u' = f, solved numerically at every evaluation");
-                        return Ok(());
-                    }
+                if let ExprKind::Name(z, 0) = &args[0].kind
+                    && let Some(Binding::Value(Value::Kane)) = self.names.get(&z.key())
+                {
+                    self.ignore("SOLVE of Kane's equations: the model is M u' = f, solved numerically at every evaluation");
+                    return Ok(());
                 }
                 let eqs = match self.value(&args[0])? {
                     Value::Scalar(x) => vec![x],
@@ -1992,6 +2021,26 @@ impl<'s> Session<'s> {
                     n.span,
                 )),
             };
+        }
+        if primes == 0
+            && let Some((a, b)) = self.split2(&k, |s, x| s.is_frame(x), |s, x| s.is_frame(x))
+        {
+            // a direction cosine matrix: entry (i, j) = a_i . b_j
+            let (fa, fb) = (self.frame_id(&a, n.span)?, self.frame_id(&b, n.span)?);
+            let fr = frames!(self, n.span);
+            let mut data = Vec::with_capacity(9);
+            for i in 1..=3 {
+                let ai = fr.unit(&mut self.graph, fa, i);
+                for j in 1..=3 {
+                    let bj = fr.unit(&mut self.graph, fb, j);
+                    data.push(fr.dot_in(&mut self.graph, &ai, &bj, fa));
+                }
+            }
+            return Ok(Value::Matrix {
+                rows: 3,
+                cols: 3,
+                data,
+            });
         }
         match k.as_str() {
             "T" if primes == 0 => {
@@ -2795,10 +2844,10 @@ impl<'s> Session<'s> {
                 _ => {}
             }
         }
-        if let Some(t) = self.time {
-            if used.contains(&t) {
-                inputs.push(t);
-            }
+        if let Some(t) = self.time
+            && used.contains(&t)
+        {
+            inputs.push(t);
         }
         for s in &used {
             if !state.contains(s) && !params.iter().any(|(p, _)| p == s) && !inputs.contains(s) {
@@ -2904,5 +2953,37 @@ fn kind_name(v: &Value) -> &'static str {
         Value::Vector(_) => "a vector",
         Value::Matrix { .. } => "a matrix",
         Value::Kane => "the equations of motion",
+    }
+}
+
+impl Session<'_> {
+    /// The named values and frames, for [`super::Workspace`].
+    pub(crate) fn into_parts(self) -> super::WorkspaceParts {
+        let mut values = Vec::new();
+        for (k, b) in &self.names {
+            let v = match b {
+                Binding::Value(Value::Scalar(x)) | Binding::Known(x) => super::Item::Scalar(*x),
+                Binding::Value(Value::Vector(v)) => super::Item::Vector(v.clone()),
+                Binding::Value(Value::Matrix { rows, cols, data }) => super::Item::Matrix {
+                    rows: *rows,
+                    cols: *cols,
+                    data: data.clone(),
+                },
+                _ => continue,
+            };
+            values.push((k.to_ascii_lowercase(), v));
+        }
+        let frame_ids = self
+            .frame_ids
+            .iter()
+            .map(|(k, f)| (k.to_ascii_lowercase(), *f))
+            .collect();
+        super::WorkspaceParts {
+            graph: self.graph,
+            frames: self.frames,
+            values,
+            frame_ids,
+            ignored: self.ignored,
+        }
     }
 }

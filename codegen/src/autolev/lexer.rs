@@ -87,7 +87,7 @@ pub fn lex(src: &str) -> Result<Vec<Token>, AutolevError> {
             b'0'..=b'9' | b'.' => {
                 if c == b'0'
                     && b.get(i + 1) == Some(&b'>')
-                    && !b.get(i + 2).is_some_and(|d| *d == b'>')
+                    && b.get(i + 2).is_none_or(|d| *d != b'>')
                 {
                     out.push(Token {
                         tok: Tok::ZeroVec,

@@ -40,9 +40,11 @@ mod eval;
 mod lexer;
 mod parser;
 
-pub use error::{AutolevError, ErrorKind, Span};
+pub use error::{AutolevError, ErrorData, ErrorKind, Span};
 pub use eval::Ignored;
 
+use crate::expr::{Graph, Id};
+use crate::frame::{FrameId, Frames, Vector};
 use crate::model::Model;
 
 /// Largest input accepted, in bytes.
@@ -122,6 +124,125 @@ pub fn parse_only(text: &str) -> Result<usize, AutolevError> {
     check_size(text)?;
     let toks = lexer::lex(text)?;
     Ok(parser::parse(text, &toks)?.len())
+}
+
+/// A named value of an Autolev session ([`evaluate`]).
+#[derive(Clone, Debug)]
+pub enum Item {
+    /// A scalar expression.
+    Scalar(Id),
+    /// A vector.
+    Vector(Vector),
+    /// A matrix, row-major.
+    Matrix {
+        /// Rows.
+        rows: usize,
+        /// Columns.
+        cols: usize,
+        /// Entries, row-major.
+        data: Vec<Id>,
+    },
+}
+
+pub(crate) struct WorkspaceParts {
+    pub graph: Graph,
+    pub frames: Option<Frames>,
+    pub values: Vec<(String, Item)>,
+    pub frame_ids: Vec<(String, FrameId)>,
+    pub ignored: Vec<Ignored>,
+}
+
+/// The values an Autolev file computes (its assignments), without forming
+/// the equations of motion: what [`evaluate`] returns, for checking a
+/// file's kinematics or expressions. Names are lower-case; a vector's name
+/// ends in `>` (`v>`), as vectors are named apart from scalars.
+#[derive(Clone, Debug)]
+pub struct Workspace {
+    /// The expressions.
+    pub graph: Graph,
+    /// The frames (None without any frame).
+    pub frames: Option<Frames>,
+    values: Vec<(String, Item)>,
+    frame_ids: Vec<(String, FrameId)>,
+    /// Statements accepted without effect, with the reason.
+    pub ignored: Vec<Ignored>,
+}
+
+impl Workspace {
+    /// The names assigned, sorted.
+    pub fn names(&self) -> Vec<&str> {
+        self.values.iter().map(|(n, _)| n.as_str()).collect()
+    }
+
+    /// The value named `name` (case-insensitive; `v>` for a vector).
+    pub fn get(&self, name: &str) -> Option<&Item> {
+        let k = name.to_ascii_lowercase();
+        self.values.iter().find(|(n, _)| *n == k).map(|(_, v)| v)
+    }
+
+    /// The frame named `name`, if it is oriented.
+    pub fn frame(&self, name: &str) -> Option<FrameId> {
+        let k = name.to_ascii_lowercase();
+        self.frame_ids
+            .iter()
+            .find(|(n, _)| *n == k)
+            .map(|(_, f)| *f)
+    }
+
+    /// The value named `name` as a list of scalars: a scalar, a vector's
+    /// components on the basis of `frame`, or a matrix's entries
+    /// (row-major).
+    pub fn components(&mut self, name: &str, frame: &str) -> Option<Vec<Id>> {
+        match self.get(name)?.clone() {
+            Item::Scalar(x) => Some(vec![x]),
+            Item::Matrix { data, .. } => Some(data),
+            Item::Vector(v) => {
+                let f = self.frame(frame)?;
+                if v.terms.is_empty() {
+                    let z = self.graph.num(0.0);
+                    return Some(vec![z; 3]);
+                }
+                let fr = self.frames.as_ref()?;
+                Some(fr.express(&mut self.graph, &v, f).to_vec())
+            }
+        }
+    }
+
+    /// Evaluates `ids` with symbols given by name (`q1`, `q1_d` for Q1',
+    /// `t` for time); a symbol they use that is not given is an error
+    /// naming it.
+    pub fn eval(&self, ids: &[Id], values: &[(&str, f64)]) -> Result<Vec<f64>, String> {
+        let mut env = vec![f64::NAN; self.graph.symbol_count()];
+        for (n, v) in values {
+            if let Some(s) = self.graph.find_symbol(n) {
+                env[s.0 as usize] = *v;
+            }
+        }
+        for s in self.graph.free_symbols(ids) {
+            if env[s.0 as usize].is_nan() {
+                return Err(format!("no value for `{}`", self.graph.symbol_name(s)));
+            }
+        }
+        Ok(self.graph.eval(ids, &env))
+    }
+}
+
+/// Runs an Autolev file's statements and returns what they computed,
+/// without forming equations of motion (a file need not have any).
+pub fn evaluate(text: &str) -> Result<Workspace, AutolevError> {
+    check_size(text)?;
+    let toks = lexer::lex(text)?;
+    let stmts = parser::parse(text, &toks)?;
+    let mut s = eval::Session::new(text, &stmts);
+    s.run(&stmts)?;
+    let p = s.into_parts();
+    Ok(Workspace {
+        graph: p.graph,
+        frames: p.frames,
+        values: p.values,
+        frame_ids: p.frame_ids,
+        ignored: p.ignored,
+    })
 }
 
 impl Model {

@@ -140,5 +140,80 @@ def main():
         f.write("\n")
 
 
+# The rule tests' quantities: name in SymPy's script -> the frame a vector
+# is expressed in (None for scalars and matrices).
+RULES = {
+    "ruletest1": {"e1": None, "e2": None},
+    "ruletest2": {"f1": None, "f2": None},
+    "ruletest4": {"dcm": None, "m": None, "circle_area": None, "expr2": None, "expr3": None},
+    "ruletest8": {"u": "frame_a", "m": None},
+    "ruletest9": {"a_b_c": None, "yy": None, "m": None, "f": "frame_n"},
+}
+
+
+def sym_name(e):
+    """kanegen's name of a symbol, dynamic symbol or derivative."""
+    t = me.dynamicsymbols._t
+    if e == t:
+        return "t"
+    if isinstance(e, sm.Derivative):
+        n = sum(c for v, c in e.variable_count)
+        return str(e.expr.func) + "_" + "d" * n
+    if isinstance(e, AppliedUndef):
+        return str(e.func)
+    return str(e)
+
+
+def rules():
+    out = {}
+    t = me.dynamicsymbols._t
+    for name, wanted in RULES.items():
+        env = run_translation(name)
+        rng = random.Random(124 + list(RULES).index(name))
+        exprs = {}
+        for k, frame in wanted.items():
+            v = env[k]
+            if frame is not None:
+                v = v.to_matrix(env[frame])
+            exprs[k] = sm.Matrix([v]) if not isinstance(v, sm.MatrixBase) else v
+        # every symbol, function of time and derivative, highest derivative first
+        atoms = set()
+        for m in exprs.values():
+            for e in m:
+                e = sm.sympify(e)
+                atoms |= e.atoms(sm.Derivative) | e.atoms(AppliedUndef) | e.free_symbols
+        atoms.discard(t)
+        uses_t = False
+        vals = {}
+        for a in sorted(atoms, key=lambda a: sym_name(a)):
+            vals[a] = rng.uniform(0.5, 2.0)
+        for m in exprs.values():
+            for e in m:
+                e = sm.sympify(e)
+                d = {a: sm.Dummy() for a in e.atoms(sm.Derivative) | e.atoms(AppliedUndef)}
+                uses_t |= t in e.xreplace(d).free_symbols
+        if uses_t:
+            vals[t] = rng.uniform(0.5, 2.0)
+        derivs = sorted((a for a in vals if isinstance(a, sm.Derivative)), key=lambda a: -len(sym_name(a)))
+        rest = [a for a in vals if not isinstance(a, sm.Derivative)]
+        q = {}
+        for k, m in exprs.items():
+            col = []
+            for e in m:
+                e = sm.sympify(e)
+                e = e.xreplace({a: sm.Float(repr(vals[a]), 30) for a in derivs})
+                e = e.xreplace({a: sm.Float(repr(vals[a]), 30) for a in rest if a != t})
+                if t in vals:
+                    e = e.xreplace({t: sm.Float(repr(vals[t]), 30)})
+                col.append(float(sm.N(e, 30)))
+            q[k] = col
+        out[name] = {"symbols": {sym_name(a): v for a, v in vals.items()}, "quantities": q}
+        print(name, out[name]["symbols"], {k: len(v) for k, v in q.items()})
+    with open("ruletest_reference.json", "w") as f:
+        json.dump(out, f, indent=1, sort_keys=True)
+        f.write("\n")
+
+
 if __name__ == "__main__":
     main()
+    rules()
