@@ -2875,13 +2875,13 @@ impl<'s> Session<'s> {
             } else {
                 Domain::Any
             };
-            let def = self
-                .run
-                .values
-                .get(&nm)
-                .copied()
-                .unwrap_or(if dom == Domain::Positive { 1.0 } else { 0.0 });
-            b = b.param_in(&nm, def, "", "constant from the Autolev file", dom);
+            let def = self.run.values.get(&nm).copied().unwrap_or(1.0);
+            let doc = if self.run.values.contains_key(&nm) {
+                "constant from the Autolev file (default from its INPUT)"
+            } else {
+                "constant from the Autolev file (no INPUT value: default 1)"
+            };
+            b = b.param_in(&nm, def, "", doc, dom);
         }
         for s in &inputs {
             let nm = self.graph.symbol_name(*s).to_string();

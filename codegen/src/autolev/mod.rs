@@ -54,8 +54,8 @@ pub const MAX_INPUT: usize = 4 << 20;
 /// `INPUT` statements.
 #[derive(Clone, Debug)]
 pub struct AutolevModel {
-    /// The model (parameter defaults from `INPUT`, else 0, or 1 for a
-    /// constant declared positive; input defaults likewise).
+    /// The model (parameter defaults from `INPUT`, else 1; input
+    /// defaults from `INPUT`, else 0).
     pub model: Model,
     /// The initial state from `INPUT` (0 where not given), in the order of
     /// [`Model::state`].
