@@ -2640,11 +2640,22 @@ impl<'s> Session<'s> {
 
     /// Derives the equations and builds the model.
     pub(crate) fn finish(mut self, name: &str) -> R<(Model, Vec<f64>, Vec<Ignored>, RunInputs)> {
-        let end = Span {
-            line: self.src.lines().count().max(1),
-            col: 1,
-            start: self.src.len(),
-            end: self.src.len(),
+        // the last line with something on it, for errors about the whole file
+        let end = {
+            let (mut start, mut line, mut offset) = (0, 1, 0);
+            for (k, l) in self.src.split('\n').enumerate() {
+                if !l.trim().is_empty() {
+                    line = k + 1;
+                    start = offset;
+                }
+                offset += l.len() + 1;
+            }
+            Span {
+                line,
+                col: 1,
+                start,
+                end: start,
+            }
         };
         let Some(snap) = self.snapshot.clone() else {
             self.stmt = end;

@@ -1,6 +1,7 @@
 //! The tokens of Autolev: names (case-insensitive, kept as written),
-//! numbers, punctuation, and the end of each statement (a newline outside
-//! brackets, unless the line is continued with `&`). `%` starts a comment
+//! numbers, punctuation, and the end of each statement (a newline, unless
+//! the line is continued with `&`: a statement never runs on silently, so
+//! an unclosed bracket is reported on its own line). `%` starts a comment
 //! that runs to the end of the line.
 
 use super::error::{AutolevError, ErrorKind, Span};
@@ -37,7 +38,6 @@ pub fn lex(src: &str) -> Result<Vec<Token>, AutolevError> {
     let b = src.as_bytes();
     let mut out: Vec<Token> = Vec::new();
     let (mut i, mut line, mut line_start) = (0usize, 1usize, 0usize);
-    let mut depth: i64 = 0;
     let col_of = |start: usize, line_start: usize| src[line_start..start].chars().count() + 1;
     while i < b.len() {
         let c = b[i];
@@ -50,8 +50,7 @@ pub fn lex(src: &str) -> Result<Vec<Token>, AutolevError> {
         };
         match c {
             b'\n' => {
-                depth = depth.max(0);
-                if depth == 0 && !matches!(out.last(), Some(Token { tok: Tok::End, .. }) | None) {
+                if !matches!(out.last(), Some(Token { tok: Tok::End, .. }) | None) {
                     out.push(Token {
                         tok: Tok::End,
                         span: span(i + 1),
@@ -182,11 +181,6 @@ pub fn lex(src: &str) -> Result<Vec<Token>, AutolevError> {
                 let s = ch.to_string();
                 match single.iter().find(|p| **p == s) {
                     Some(p) => {
-                        match *p {
-                            "(" | "[" | "{" => depth += 1,
-                            ")" | "]" | "}" => depth -= 1,
-                            _ => {}
-                        }
                         out.push(Token {
                             tok: Tok::Punct(p),
                             span: span(i + 1),
