@@ -199,3 +199,30 @@ fn continuation_and_comments() {
         [3.5]
     );
 }
+
+#[test]
+fn a_long_sum_is_flat_not_deep() {
+    // 100,000 terms on one line: no deep tree, no stack overflow
+    let src = format!(
+        "X = {}1\nY = {}2\n",
+        "1 + ".repeat(100_000),
+        "2 * ".repeat(1_000)
+    );
+    let mut ws = autolev::evaluate(&src).unwrap_or_else(|e| panic!("{e}"));
+    let ids = ws.components("x", "").expect("x");
+    assert_eq!(ws.eval(&ids, &[]).expect("eval"), [100_001.0]);
+    let ids = ws.components("y", "").expect("y");
+    assert_eq!(ws.eval(&ids, &[]).expect("eval"), [2f64.powi(1_001)]);
+}
+
+#[test]
+fn too_many_frames_is_an_error() {
+    let mut src = String::from("NEWTONIAN N\nFRAMES A{1000}, B{200}\nSIMPROT(N, A1, 3, 0.1)\n");
+    for i in 2..=1000 {
+        src.push_str(&format!("SIMPROT(A{}, A{i}, 3, 0.1)\n", i - 1));
+    }
+
+    let e = autolev::evaluate(&src).expect_err("refused");
+    assert_eq!(e.kind, ErrorKind::Limit);
+    assert_eq!(e.line, 1002);
+}

@@ -81,6 +81,10 @@ enum Binding {
 /// The constraints of CONSTRAIN and the dependent speeds (name, primes).
 type Constrain = (Vec<Id>, Vec<(String, usize, Span)>);
 
+/// Most frames a file may orient (the angular velocities are resolved
+/// along the chains of rotations, recursively).
+pub const MAX_FRAMES: usize = 1000;
+
 /// Derivative levels created beyond those declared.
 const EXTRA_LEVELS: usize = 3;
 
@@ -119,6 +123,9 @@ pub struct Session<'s> {
     frame_ids: BTreeMap<String, FrameId>,
     simprot_parent: BTreeMap<String, String>,
     w_explicit: Vec<(String, String, Vector)>,
+    /// Angular velocities resolved since the last change (cleared by
+    /// [`Session::sync_omegas`], which every change calls).
+    omega_cache: BTreeMap<String, Vector>,
     positions: Vec<(String, String, Vector)>,
     velocities: Vec<(String, String, Vector)>,
     accelerations: Vec<(String, String, Vector)>,
@@ -257,6 +264,7 @@ impl<'s> Session<'s> {
             frame_ids,
             simprot_parent: BTreeMap::new(),
             w_explicit: Vec::new(),
+            omega_cache: BTreeMap::new(),
             positions: Vec::new(),
             velocities: Vec::new(),
             accelerations: Vec::new(),
@@ -680,6 +688,15 @@ impl<'s> Session<'s> {
         if Some(k) == self.root_name.as_deref() {
             return Ok(Vector::zero());
         }
+        if let Some(w) = self.omega_cache.get(k) {
+            return Ok(w.clone());
+        }
+        let w = self.abs_omega_uncached(k, at, depth)?;
+        self.omega_cache.insert(k.to_string(), w.clone());
+        Ok(w)
+    }
+
+    fn abs_omega_uncached(&mut self, k: &str, at: Span, depth: usize) -> R<Vector> {
         if depth > self.names.len() + 2 {
             return Err(self.err(
                 ErrorKind::Semantic,
@@ -711,11 +728,14 @@ impl<'s> Session<'s> {
 
     /// Sets every oriented frame's angular velocity to the definitions.
     fn sync_omegas(&mut self, at: Span) -> R<Vec<(FrameId, Vector)>> {
-        let keys: Vec<(String, FrameId)> = self
+        self.omega_cache.clear();
+        // parents before children (frame ids grow down the tree)
+        let mut keys: Vec<(String, FrameId)> = self
             .frame_ids
             .iter()
             .map(|(k, f)| (k.clone(), *f))
             .collect();
+        keys.sort_by_key(|(_, f)| *f);
         let mut out = Vec::new();
         for (k, f) in &keys {
             let w = self.abs_omega(k, at, 0)?;
@@ -1084,7 +1104,9 @@ impl<'s> Session<'s> {
     fn assign_name(&mut self, n: &Name, primes: usize, op: &str, e: &Expr) -> R<()> {
         let k = n.key();
         // the equations of motion
-        if let ExprKind::Bin(BinOp::Add, a, b) = &e.kind {
+        if let ExprKind::Chain(a, rest) = &e.kind
+            && let [(BinOp::Add, b)] = rest.as_slice()
+        {
             let is = |x: &Expr, f: &str| matches!(&x.kind, ExprKind::Call(c, args) if c.key() == f && args.is_empty());
             if (is(a, "FR") && is(b, "FRSTAR")) || (is(a, "FRSTAR") && is(b, "FR")) {
                 self.take_snapshot()?;
@@ -1403,6 +1425,13 @@ impl<'s> Session<'s> {
                 let (pa, ch) = (name_arg(self, 0)?, name_arg(self, 1)?);
                 let (pk, ck) = (self.frame_key(&pa)?, self.frame_key(&ch)?);
                 let pid = self.frame_id(&pk, pa.span)?;
+                if self.frame_ids.len() >= MAX_FRAMES {
+                    return Err(self.err(
+                        ErrorKind::Limit,
+                        format!("more than {MAX_FRAMES} frames (the Newtonian frame included)"),
+                        f.span,
+                    ));
+                }
                 if self.frame_ids.contains_key(&ck) {
                     return Err(self.err(
                         ErrorKind::Unsupported,
@@ -2073,6 +2102,14 @@ impl<'s> Session<'s> {
                 let v = self.value(a)?;
                 let m1 = Value::Scalar(self.graph.num(-1.0));
                 self.binop(BinOp::Mul, m1, v, e.span)
+            }
+            ExprKind::Chain(first, rest) => {
+                let mut acc = self.value(first)?;
+                for (op, x) in rest {
+                    let y = self.value(x)?;
+                    acc = self.binop(*op, acc, y, e.span)?;
+                }
+                Ok(acc)
             }
             ExprKind::Bin(op, a, b) => {
                 if *op == BinOp::Pow {

@@ -38,7 +38,10 @@ pub fn lex(src: &str) -> Result<Vec<Token>, AutolevError> {
     let b = src.as_bytes();
     let mut out: Vec<Token> = Vec::new();
     let (mut i, mut line, mut line_start) = (0usize, 1usize, 0usize);
-    let col_of = |start: usize, line_start: usize| src[line_start..start].chars().count() + 1;
+    // every byte before a token on its line is ASCII (anything else is an
+    // error at once, and comments run to the end of the line), so the
+    // column in characters is the byte offset in the line
+    let col_of = |start: usize, line_start: usize| start - line_start + 1;
     while i < b.len() {
         let c = b[i];
         let start = i;

@@ -76,8 +76,12 @@ pub enum ExprKind {
     Matrix(Vec<Vec<Expr>>),
     /// `-a`.
     Neg(Box<Expr>),
-    /// `a op b`.
+    /// `a ^ b` (the only binary operator kept as a pair).
     Bin(BinOp, Box<Expr>, Box<Expr>),
+    /// `a op b op c ...`, left to right, all `+`/`-` or all `*`/`/`: kept
+    /// flat, so that a long sum is not a deep tree (the tree's height is
+    /// bounded by [`MAX_DEPTH`], and so is every recursion over it).
+    Chain(Box<Expr>, Vec<(BinOp, Expr)>),
 }
 
 /// A declared name: `Q{3}'`, `L{1:3}`, `S2+`, `F = 3`.
@@ -541,6 +545,7 @@ impl<'a> Parser<'a> {
     pub fn expr(&mut self) -> Result<Expr, AutolevError> {
         self.enter()?;
         let mut a = self.term()?;
+        let mut rest = Vec::new();
         loop {
             let op = if self.eat("+") {
                 BinOp::Add
@@ -549,10 +554,12 @@ impl<'a> Parser<'a> {
             } else {
                 break;
             };
-            let b = self.term()?;
-            let span = a.span.to(b.span);
+            rest.push((op, self.term()?));
+        }
+        if let Some((_, last)) = rest.last() {
+            let span = a.span.to(last.span);
             a = Expr {
-                kind: ExprKind::Bin(op, Box::new(a), Box::new(b)),
+                kind: ExprKind::Chain(Box::new(a), rest),
                 span,
             };
         }
@@ -562,6 +569,7 @@ impl<'a> Parser<'a> {
 
     fn term(&mut self) -> Result<Expr, AutolevError> {
         let mut a = self.unary()?;
+        let mut rest = Vec::new();
         loop {
             let op = if self.eat("*") {
                 BinOp::Mul
@@ -570,10 +578,12 @@ impl<'a> Parser<'a> {
             } else {
                 break;
             };
-            let b = self.unary()?;
-            let span = a.span.to(b.span);
+            rest.push((op, self.unary()?));
+        }
+        if let Some((_, last)) = rest.last() {
+            let span = a.span.to(last.span);
             a = Expr {
-                kind: ExprKind::Bin(op, Box::new(a), Box::new(b)),
+                kind: ExprKind::Chain(Box::new(a), rest),
                 span,
             };
         }
