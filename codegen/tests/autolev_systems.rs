@@ -1,0 +1,209 @@
+//! Autolev files of two in-tree systems (`systems::rolling_disk`, a
+//! nonholonomic body with dependent speeds, and `systems::pendulum(2)`, a
+//! cart with a specified force and two links), read by the reader and
+//! compared with the models the Rust API builds: xdot at seeded random
+//! states and parameters, to 1e-12 relative. These exercise what SymPy's
+//! examples do not: chains of SIMPROT with relative angular velocities,
+//! DT of a position, CONSTRAIN with named speeds, INERTIA expressions,
+//! SPECIFIED inputs and point forces.
+
+use kanegen_codegen::autolev;
+use kanegen_codegen::model::Model;
+use kanegen_codegen::sample::Rng;
+use kanegen_codegen::systems;
+
+const ROLLING_DISK: &str = "\
+% Kane and Levinson's rolling disk: yaw Q1, lean Q2, spin Q3, contact (Q4, Q5)
+NEWTONIAN N
+FRAMES A, B
+BODIES C
+POINTS O, CP
+MOTIONVARIABLES' Q{5}', U{5}'
+CONSTANTS M+, G, R+
+SIMPROT(N, A, 3, Q1)
+SIMPROT(A, B, 1, Q2)
+SIMPROT(B, C, 2, Q3)
+W_A_N> = U1*N3>
+W_B_A> = U2*A1>
+W_C_B> = U3*B2>
+Q1' = U1
+Q2' = U2
+Q3' = U3
+Q4' = U4
+Q5' = U5
+V_O_N> = 0>
+P_O_CO> = Q4*N1> + Q5*N2> + R*B3>
+V_CO_N> = DT(P_O_CO>, N)
+P_CO_CP> = -R*B3>
+V2PTS(N, C, CO, CP)
+ROLL[1] = DOT(V_CP_N>, N1>)
+ROLL[2] = DOT(V_CP_N>, N2>)
+CONSTRAIN(ROLL[U4, U5])
+MASS C = M
+INERTIA C, M*R^2/4, M*R^2/2, M*R^2/4
+GRAVITY(-G*N3>)
+ZERO = FR() + FRSTAR()
+KANE()
+INPUT M = 0.5, G = 9.81, R = 0.1
+";
+
+const CART_PENDULUM: &str = "\
+% PyDy's n-link pendulum on a cart, n = 2: angles from the downward vertical
+NEWTONIAN N
+FRAMES A1, A2
+POINTS O
+PARTICLES CART, P1, P2
+MOTIONVARIABLES' Q0', Q1', Q2', U0', U1', U2'
+CONSTANTS M0+, M1+, M2+, L1+, L2+, G
+SPECIFIED F
+SIMPROT(N, A1, 3, Q1)
+SIMPROT(N, A2, 3, Q2)
+W_A1_N> = U1*N3>
+W_A2_N> = U2*N3>
+Q0' = U0
+Q1' = U1
+Q2' = U2
+V_O_N> = 0>
+P_O_CART> = Q0*N1>
+V_CART_N> = DT(P_O_CART>, N)
+P_CART_P1> = -L1*A12>
+P_P1_P2> = -L2*A22>
+V2PTS(N, A1, CART, P1)
+V2PTS(N, A2, P1, P2)
+MASS CART = M0, P1 = M1, P2 = M2
+GRAVITY(-G*N2>)
+FORCE_CART> = F*N1>
+ZERO = FR() + FRSTAR()
+KANE()
+";
+
+fn compare(ours: &Model, theirs: &Model, seed: u64) -> f64 {
+    assert_eq!(ours.state_names(), theirs.state_names());
+    let (t1, t2) = (ours.tapes().expect("tapes"), theirs.tapes().expect("tapes"));
+    let mut rng = Rng(seed);
+    let mut worst = 0.0f64;
+    for _ in 0..20 {
+        let x: Vec<f64> = (0..ours.n_state())
+            .map(|_| rng.uniform(-1.0, 1.0))
+            .collect();
+        let p2: Vec<f64> = theirs
+            .params
+            .iter()
+            .map(|_| rng.uniform(0.5, 2.0))
+            .collect();
+        let i2: Vec<f64> = theirs
+            .inputs
+            .iter()
+            .map(|_| rng.uniform(-1.0, 1.0))
+            .collect();
+        // the same values by name
+        let p1: Vec<f64> = ours
+            .params
+            .iter()
+            .map(|q| {
+                let i = theirs
+                    .params
+                    .iter()
+                    .position(|t| t.name.eq_ignore_ascii_case(&q.name));
+                p2[i.unwrap_or_else(|| panic!("no parameter {}", q.name))]
+            })
+            .collect();
+        let i1: Vec<f64> = ours
+            .inputs
+            .iter()
+            .map(|q| {
+                let i = theirs
+                    .inputs
+                    .iter()
+                    .position(|t| t.name.eq_ignore_ascii_case(&q.name));
+                i2[i.unwrap_or_else(|| panic!("no input {}", q.name))]
+            })
+            .collect();
+        assert_eq!(p1.len(), p2.len());
+        assert_eq!(i1.len(), i2.len());
+        let a = t1.xdot(&x, &p1, &i1).expect("xdot");
+        let b = t2.xdot(&x, &p2, &i2).expect("xdot");
+        let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for (u, v) in a.iter().zip(&b) {
+            let err = (u - v).abs() / v.abs().max(1e-3 * scale);
+            worst = worst.max(err);
+            assert!(err < 1e-12, "{a:?} vs {b:?} at {x:?}");
+        }
+    }
+    worst
+}
+
+#[test]
+fn rolling_disk_matches_the_rust_model() {
+    let read = autolev::read_named("rolling_disk", ROLLING_DISK).unwrap_or_else(|e| panic!("{e}"));
+    let theirs = systems::rolling_disk().expect("disk");
+    let worst = compare(&read.model, &theirs, 0x5eed_0024);
+    eprintln!("rolling disk: max relative difference {worst:e}");
+    // the declared signs are the domains
+    let m = read.model.params.iter().find(|p| p.name == "m").expect("m");
+    assert_eq!(m.domain, kanegen_codegen::model::Domain::Positive);
+    assert_eq!(read.model.defaults(), [0.5, 9.81, 0.1]);
+}
+
+#[test]
+fn cart_pendulum_matches_the_rust_model() {
+    let read = autolev::read_named("cart", CART_PENDULUM).unwrap_or_else(|e| panic!("{e}"));
+    let theirs = systems::pendulum(2).expect("pendulum");
+    assert_eq!(read.model.inputs.len(), 1);
+    let worst = compare(&read.model, &theirs, 0x5eed_0025);
+    eprintln!("cart pendulum: max relative difference {worst:e}");
+}
+
+/// A2PTS agrees with the derivative of V2PTS's velocity; SOLVE and RHS
+/// solve linear equations; FORCE_O_P> puts equal and opposite forces.
+#[test]
+fn kinematics_commands_agree() {
+    let src = "\
+NEWTONIAN N
+FRAMES A
+POINTS O, P
+MOTIONVARIABLES' Q', U'
+CONSTANTS L, K
+SIMPROT(N, A, 3, Q)
+W_A_N> = U*N3>
+P_O_P> = L*A1> + K*A2>
+V_O_N> = 0>
+A_O_N> = 0>
+V2PTS(N, A, O, P)
+A2PTS(N, A, O, P)
+D> = DT(V_P_N>, N) - A_P_N>
+EQ = [2*X + Y - 3; X - Y]
+SOLVE(EQ, X, Y)
+SX = RHS(X)
+FORCE_O_P> = K*N1>
+FORCE_P> += L*A2>
+FP> = FORCE_P>
+FO> = FORCE_O>
+";
+    let src = format!("VARIABLES X, Y\n{src}");
+    let mut ws = autolev::evaluate(&src).unwrap_or_else(|e| panic!("{e}"));
+    let env = [
+        ("q", 0.4),
+        ("u", -1.3),
+        ("u_d", 0.7),
+        ("q_d", -1.3),
+        ("l", 1.2),
+        ("k", 0.3),
+    ];
+    let d = ws.components("d>", "n").expect("d>");
+    let d = ws.eval(&d, &env).expect("eval");
+    assert!(d.iter().all(|v| v.abs() < 1e-14), "{d:?}");
+    let sx = ws.components("sx", "n").expect("sx");
+    assert!((ws.eval(&sx, &env).expect("eval")[0] - 1.0).abs() < 1e-15);
+    // K N1 on P and its reaction on O; P's forces add up
+    let fp = ws.components("fp>", "n").expect("fp>");
+    let fo = ws.components("fo>", "n").expect("fo>");
+    let fp = ws.eval(&fp, &env).expect("eval");
+    let fo = ws.eval(&fo, &env).expect("eval");
+    let (s, c) = 0.4f64.sin_cos();
+    let want = [0.3 - 1.2 * s, 1.2 * c, 0.0];
+    for k in 0..3 {
+        assert!((fp[k] - want[k]).abs() < 1e-15, "{fp:?}");
+    }
+    assert!((fo[0] + 0.3).abs() < 1e-15 && fo[1].abs() < 1e-15, "{fo:?}");
+}
