@@ -8,7 +8,8 @@
 //! lowers equations with common-subexpression elimination, and the tape is
 //! evaluated directly or printed as Rust by [`emit`]. [`print`] writes
 //! expressions as text and LaTeX; [`sample`] is the deterministic random
-//! stream of the sampled checks.
+//! stream of the sampled checks. [`autolev`] reads Autolev model files into
+//! models.
 //!
 //! ```
 //! use kanegen_codegen::top::{PAPER_PARAMS, TopTape, assemble_xdot, tape_inputs};

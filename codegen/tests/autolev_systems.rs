@@ -207,3 +207,64 @@ FO> = FORCE_O>
     }
     assert!((fo[0] + 0.3).abs() < 1e-15 && fo[1].abs() < 1e-15, "{fo:?}");
 }
+
+#[test]
+fn units_convert_on_input_and_output() {
+    let src = "\
+NEWTONIAN N
+FRAMES A
+MOTIONVARIABLES' Q', U'
+CONSTANTS L, M, G
+SIMPROT(N, A, 3, Q)
+W_A_N> = U*N3>
+POINT O
+PARTICLES P
+P_O_P> = L*A1>
+V_O_N> = 0>
+V2PTS(N, A, O, P)
+MASS P = M
+Q' = U
+GRAVITY(G*N1>)
+ZERO = FR() + FRSTAR()
+OUTPUT Q DEG, U DEG/SEC, L CM
+INPUT L = 50 CM, M = 200 G, G = 9.81 M/SEC^2, Q = 30 DEG, U = 90 DEG/SEC
+INPUT TINITIAL = 0, TFINAL = 2, INTEGSTP = 0.01, PRINTINT = 5, ABSERR = 1E-8, RELERR = 1E-7
+";
+    let read = autolev::read(src).unwrap_or_else(|e| panic!("{e}"));
+    let m = &read.model;
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-15 * b.abs().max(1.0);
+    assert!(
+        close(m.defaults()[0], 0.5) && close(m.defaults()[1], 0.2),
+        "{:?}",
+        m.defaults()
+    );
+    assert!(close(read.initial_state[0], std::f64::consts::PI / 6.0));
+    assert!(close(read.initial_state[1], std::f64::consts::FRAC_PI_2));
+    assert_eq!(
+        (
+            read.tinitial,
+            read.tfinal,
+            read.integstp,
+            read.printint,
+            read.abserr,
+            read.relerr
+        ),
+        (
+            Some(0.0),
+            Some(2.0),
+            Some(0.01),
+            Some(5.0),
+            Some(1e-8),
+            Some(1e-7)
+        )
+    );
+    let tapes = m.tapes().expect("tapes");
+    let packed = tapes
+        .pack(&read.initial_state, &m.defaults(), &[])
+        .expect("pack");
+    let shown: Vec<f64> = tapes.outputs.iter().map(|t| t.eval(&packed)[0]).collect();
+    assert!(
+        close(shown[0], 30.0) && close(shown[1], 90.0) && close(shown[2], 50.0),
+        "{shown:?}"
+    );
+}

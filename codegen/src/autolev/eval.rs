@@ -14,7 +14,7 @@
 use std::collections::BTreeMap;
 
 use super::error::{AutolevError, ErrorKind, Span, nearest};
-use super::parser::{BinOp, DeclItem, Expr, ExprKind, Name, Stmt, StmtKind, Target};
+use super::parser::{BinOp, DeclItem, Expr, ExprKind, Name, Stmt, StmtKind, Target, Unit};
 use crate::expr::{Graph, Id, SymId};
 use crate::frame::{Dyadic, FrameId, Frames, Vector};
 use crate::kane::{self, Body, Load, System};
@@ -107,6 +107,8 @@ pub(crate) struct RunInputs {
     pub integstp: Option<f64>,
     pub abserr: Option<f64>,
     pub relerr: Option<f64>,
+    pub tinitial: Option<f64>,
+    pub printint: Option<f64>,
 }
 
 /// The state of a reading: everything declared and computed so far.
@@ -1716,7 +1718,7 @@ impl<'s> Session<'s> {
         }
     }
 
-    fn input(&mut self, items: &[(Name, usize, Expr, Option<Name>)]) -> R<()> {
+    fn input(&mut self, items: &[(Name, usize, Expr, Option<Unit>)]) -> R<()> {
         for (n, primes, e, unit) in items {
             let v = self.scalar(e)?;
             let Some(mut x) = self.graph.as_num(v) else {
@@ -1727,25 +1729,7 @@ impl<'s> Session<'s> {
                 ));
             };
             if let Some(u) = unit {
-                let f = match u.key().as_str() {
-                    "DEG" | "DEGREE" | "DEGREES" => std::f64::consts::PI / 180.0,
-                    "RAD" | "RADIAN" | "RADIANS" | "M" | "METER" | "METERS" | "KG" | "S"
-                    | "SEC" | "SECOND" | "SECONDS" | "N" | "NEWTON" | "NEWTONS" | "UNITLESS" => 1.0,
-                    "CM" => 0.01,
-                    "MM" => 0.001,
-                    "KM" => 1000.0,
-                    "G" | "GRAM" | "GRAMS" => 0.001,
-                    "REV" => 2.0 * std::f64::consts::PI,
-                    "MIN" => 60.0,
-                    _ => {
-                        return Err(self.err(
-                            ErrorKind::Unsupported,
-                            format!("unknown unit `{}`", u.text),
-                            u.span,
-                        ));
-                    }
-                };
-                x *= f;
+                x *= self.unit_factor(u)?;
             }
             let k = n.key();
             match k.as_str() {
@@ -1753,6 +1737,8 @@ impl<'s> Session<'s> {
                 "INTEGSTP" => self.run.integstp = Some(x),
                 "ABSERR" => self.run.abserr = Some(x),
                 "RELERR" => self.run.relerr = Some(x),
+                "TINITIAL" => self.run.tinitial = Some(x),
+                "PRINTINT" => self.run.printint = Some(x),
                 _ => {
                     match self.names.get(&k) {
                         Some(Binding::Constant { sym, .. }) if *primes == 0 => {
@@ -1774,7 +1760,37 @@ impl<'s> Session<'s> {
         Ok(())
     }
 
-    fn output(&mut self, items: &[(Expr, Option<Name>)]) -> R<()> {
+    /// The SI value of one of `u`: `DEG` is π/180, `DEG/SEC` too, `CM` 0.01.
+    fn unit_factor(&self, u: &Unit) -> R<f64> {
+        let mut f = 1.0f64;
+        for (n, e) in &u.parts {
+            let base = match n.key().as_str() {
+                "DEG" | "DEGREE" | "DEGREES" => std::f64::consts::PI / 180.0,
+                "RAD" | "RADIAN" | "RADIANS" | "M" | "METER" | "METERS" | "KG" | "S" | "SEC"
+                | "SECOND" | "SECONDS" | "N" | "NEWTON" | "NEWTONS" | "J" | "JOULE" | "JOULES"
+                | "W" | "WATT" | "WATTS" | "UNITLESS" => 1.0,
+                "CM" => 0.01,
+                "MM" => 0.001,
+                "KM" => 1000.0,
+                "G" | "GRAM" | "GRAMS" => 0.001,
+                "REV" | "REVS" => 2.0 * std::f64::consts::PI,
+                "RPM" => 2.0 * std::f64::consts::PI / 60.0,
+                "MIN" => 60.0,
+                "HR" | "HOUR" | "HOURS" => 3600.0,
+                _ => {
+                    return Err(self.err(
+                        ErrorKind::Unsupported,
+                        format!("unknown unit `{}`", n.text),
+                        n.span,
+                    ));
+                }
+            };
+            f *= base.powi(*e);
+        }
+        Ok(f)
+    }
+
+    fn output(&mut self, items: &[(Expr, Option<Unit>)]) -> R<()> {
         for (e, unit) in items {
             let name = match &e.kind {
                 ExprKind::Name(n, p) => {
@@ -1805,17 +1821,8 @@ impl<'s> Session<'s> {
                 }
             };
             if let Some(u) = unit {
-                let f = match u.key().as_str() {
-                    "DEG" | "DEGREE" | "DEGREES" => 180.0 / std::f64::consts::PI,
-                    "RAD" | "M" | "KG" | "S" | "SEC" | "N" | "J" | "UNITLESS" => 1.0,
-                    _ => {
-                        return Err(self.err(
-                            ErrorKind::Unsupported,
-                            format!("unknown unit `{}`", u.text),
-                            u.span,
-                        ));
-                    }
-                };
+                // SI values shown in the unit
+                let f = 1.0 / self.unit_factor(u)?;
                 if f != 1.0 {
                     vals = vals.into_iter().map(|v| self.graph.scale(f, v)).collect();
                 }

@@ -68,6 +68,10 @@ pub struct AutolevModel {
     pub abserr: Option<f64>,
     /// `RELERR`, the relative error tolerance.
     pub relerr: Option<f64>,
+    /// `TINITIAL`, the start time.
+    pub tinitial: Option<f64>,
+    /// `PRINTINT`, Autolev's print interval (in integration steps).
+    pub printint: Option<f64>,
     /// Every `INPUT` value by symbol name (SI units, angles in radians).
     pub inputs: Vec<(String, f64)>,
     /// Statements accepted without effect on the model, with the reason.
@@ -113,6 +117,8 @@ pub fn read_named(name: &str, text: &str) -> Result<AutolevModel, AutolevError> 
         integstp: run.integstp,
         abserr: run.abserr,
         relerr: run.relerr,
+        tinitial: run.tinitial,
+        printint: run.printint,
         inputs: run.values.into_iter().collect(),
         ignored,
     })

@@ -111,6 +111,14 @@ pub enum Target {
     Index(Name, Vec<Expr>),
 }
 
+/// A unit after an `INPUT` or `OUTPUT` value: `DEG`, `DEG/SEC`,
+/// `M/SEC^2`, `KG*M^2`, as (name, exponent) parts.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Unit {
+    /// The parts with their exponents (negative after `/`).
+    pub parts: Vec<(Name, i32)>,
+}
+
 /// One statement.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Stmt {
@@ -135,9 +143,9 @@ pub enum StmtKind {
     /// A command: `SIMPROT(N, A, 3, Q)`.
     Call(Expr),
     /// `INPUT X = 1 DEG, ...`: name, primes, value, unit.
-    Input(Vec<(Name, usize, Expr, Option<Name>)>),
+    Input(Vec<(Name, usize, Expr, Option<Unit>)>),
     /// `OUTPUT X DEG, ...`.
-    Output(Vec<(Expr, Option<Name>)>),
+    Output(Vec<(Expr, Option<Unit>)>),
     /// `UNITSYSTEM KG, METER, SEC`.
     UnitSystem(Vec<Name>),
     /// A setting or command word and the rest of the statement, not
@@ -386,11 +394,7 @@ impl<'a> Parser<'a> {
                 let primes = self.primes();
                 self.expect("=")?;
                 let v = self.expr()?;
-                let unit = if matches!(self.peek(), Tok::Ident(_)) {
-                    Some(self.ident()?)
-                } else {
-                    None
-                };
+                let unit = self.unit()?;
                 items.push((n, primes, v, unit));
                 if !self.eat(",") {
                     break;
@@ -403,11 +407,7 @@ impl<'a> Parser<'a> {
             let mut items = Vec::new();
             loop {
                 let e = self.expr()?;
-                let unit = if matches!(self.peek(), Tok::Ident(_)) {
-                    Some(self.ident()?)
-                } else {
-                    None
-                };
+                let unit = self.unit()?;
                 items.push((e, unit));
                 if !self.eat(",") {
                     break;
@@ -469,6 +469,35 @@ impl<'a> Parser<'a> {
         self.pos += 1;
         let value = self.expr()?;
         Ok(StmtKind::Assign(target, op, value))
+    }
+
+    fn unit(&mut self) -> Result<Option<Unit>, AutolevError> {
+        if !matches!(self.peek(), Tok::Ident(_)) {
+            return Ok(None);
+        }
+        let mut parts = Vec::new();
+        let mut sign = 1;
+        loop {
+            let n = self.ident()?;
+            let mut e = 1;
+            if self.eat("^") {
+                let neg = self.eat("-");
+                let k = self.int()?;
+                if !(1..=9).contains(&k) {
+                    return Err(self.err_here(ErrorKind::Syntax, "a unit's exponent is 1 to 9"));
+                }
+                e = if neg { -(k as i32) } else { k as i32 };
+            }
+            parts.push((n, sign * e));
+            if self.eat("/") {
+                sign = -1;
+            } else if self.eat("*") {
+                // a product keeps the side it is on
+            } else {
+                break;
+            }
+        }
+        Ok(Some(Unit { parts }))
     }
 
     fn decl_item(&mut self) -> Result<DeclItem, AutolevError> {
