@@ -45,10 +45,6 @@ const DROPPED: &[(&str, &str, &str)] = &[
         "dyadics",
     ),
     ("ruletest8", "A>> = EXPRESS(I_R_RO>>, A)", "dyadics"),
-    ("ruletest8", "B> = CM(O)", "CM"),
-    ("ruletest8", "B> = CM(O, P1, R)", "CM"),
-    ("ruletest8", "B> = CM(P1)", "CM"),
-    ("ruletest8", "A> = PARTIALS(V_P1_A>, U1)", "PARTIALS"),
     ("ruletest9", "D>> = EXPRESS(1>>, A)", "dyadics"),
     ("ruletest9", "P_P1_PO2> = C1*A1>", "A is not oriented"),
     (

@@ -177,7 +177,7 @@ fn is_vector_prefix(p: &str) -> bool {
 }
 
 /// The known functions, for suggestions.
-const FUNCTIONS: [&str; 29] = [
+const FUNCTIONS: [&str; 31] = [
     "SIN",
     "COS",
     "TAN",
@@ -207,6 +207,8 @@ const FUNCTIONS: [&str; 29] = [
     "CONSTRAIN",
     "SOLVE",
     "ANGVEL",
+    "CM",
+    "PARTIALS",
 ];
 
 impl<'s> Session<'s> {
@@ -2649,6 +2651,102 @@ impl<'s> Session<'s> {
                     }
                 }
                 Ok(Value::Scalar(self.graph.sum(&terms)))
+            }
+            "CM" => {
+                // the position of the mass centre of the named bodies and
+                // particles (all of them when none is named) from a point
+                if args.is_empty() {
+                    return Err(self.err(
+                        ErrorKind::Arity,
+                        "CM takes a point, then optionally bodies and particles",
+                        f.span,
+                    ));
+                }
+                let names: Vec<Name> = args
+                    .iter()
+                    .map(|a| match &a.kind {
+                        ExprKind::Name(n, 0) => Ok(n.clone()),
+                        _ => Err(self.err(
+                            ErrorKind::Semantic,
+                            "CM takes names of points, bodies and particles",
+                            a.span,
+                        )),
+                    })
+                    .collect::<R<_>>()?;
+                let from = self.point_key(&names[0])?;
+                let members: Vec<String> = if names.len() > 1 {
+                    let mut v = Vec::new();
+                    for n in &names[1..] {
+                        match self.names.get(&n.key()) {
+                            Some(Binding::Body | Binding::Particle) => v.push(n.key()),
+                            Some(_) => {
+                                return Err(self.err(
+                                    ErrorKind::Semantic,
+                                    format!("`{}` is not a body or particle", n.text),
+                                    n.span,
+                                ));
+                            }
+                            None => return Err(self.unknown(n)),
+                        }
+                    }
+                    v
+                } else {
+                    self.order
+                        .iter()
+                        .filter(|k| {
+                            matches!(self.names.get(*k), Some(Binding::Body | Binding::Particle))
+                        })
+                        .cloned()
+                        .collect()
+                };
+                let mut total = Vec::new();
+                let mut sum = Vector::zero();
+                for k in &members {
+                    let m = *self.masses.get(k).ok_or_else(|| {
+                        self.err(
+                            ErrorKind::Semantic,
+                            format!(
+                                "`{}` has no mass",
+                                self.display.get(k).map_or(k.as_str(), String::as_str)
+                            ),
+                            at,
+                        )
+                    })?;
+                    let point = self.point_or_body(k).unwrap_or(k.clone());
+                    let r = self.position(&from, &point, at)?;
+                    let fr = frames!(self, at);
+                    let mr = fr.scale(&mut self.graph, &r, m);
+                    sum = fr.add(&mut self.graph, &sum, &mr);
+                    total.push(m);
+                }
+                if total.is_empty() {
+                    return Err(self.err(
+                        ErrorKind::Semantic,
+                        "CM of no bodies or particles",
+                        f.span,
+                    ));
+                }
+                let mt = self.graph.sum(&total);
+                let inv = self.graph.pow(mt, -1.0);
+                let fr = frames!(self, at);
+                Ok(Value::Vector(fr.scale(&mut self.graph, &sum, inv)))
+            }
+            "PARTIALS" => {
+                arity(self, 2, 2)?;
+                let v = self.vector(&args[0])?;
+                let ExprKind::Name(n, p) = &args[1].kind else {
+                    return Err(self.err(
+                        ErrorKind::Semantic,
+                        "PARTIALS takes a vector and a speed",
+                        args[1].span,
+                    ));
+                };
+                let s = self.symbol_of(n, *p)?;
+                if v.terms.is_empty() {
+                    return Ok(Value::Vector(v));
+                }
+                let fr = frames!(self, at);
+                Ok(Value::Vector(fr.partial(&mut self.graph, &v, s)))
             }
             "ANGVEL" => {
                 arity(self, 2, 2)?;

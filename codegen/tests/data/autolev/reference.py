@@ -146,7 +146,7 @@ RULES = {
     "ruletest1": {"e1": None, "e2": None},
     "ruletest2": {"f1": None, "f2": None},
     "ruletest4": {"dcm": None, "m": None, "circle_area": None, "expr2": None, "expr3": None},
-    "ruletest8": {"u": "frame_a", "m": None},
+    "ruletest8": {"u": "frame_a", "m": None, "b": "frame_a", "a": "frame_a"},
     "ruletest9": {"a_b_c": None, "yy": None, "m": None, "f": "frame_n"},
 }
 
