@@ -64,10 +64,10 @@ fn unsupported_statements_and_functions() {
         "2:1: unsupported statement `FOO`\nFOO BAR\n^"
     );
     assert_eq!(e.kind, ErrorKind::Unsupported);
-    let e = err("NEWTONIAN N\nVARIABLES Q\nX = PARTIALS(Q, Q)\n");
+    let e = err("NEWTONIAN N\nVARIABLES Q\nX = ROOTS(Q, Q)\n");
     assert_eq!(
         e.to_string(),
-        "3:5: unsupported function `PARTIALS`\nX = PARTIALS(Q, Q)\n    ^"
+        "3:5: unsupported function `ROOTS`\nX = ROOTS(Q, Q)\n    ^"
     );
     let e = err("NEWTONIAN N\nX = 1>>\n");
     assert_eq!(e.kind, ErrorKind::Unsupported);
@@ -225,4 +225,29 @@ fn too_many_frames_is_an_error() {
     let e = autolev::evaluate(&src).expect_err("refused");
     assert_eq!(e.kind, ErrorKind::Limit);
     assert_eq!(e.line, 1002);
+}
+
+#[test]
+fn changing_the_system_after_the_equations_is_refused() {
+    let base = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/autolev/double_pendulum.al"
+    ))
+    .expect("file");
+    let at = base.find("KANE()").expect("KANE");
+    for late in [
+        "FORCE_P> = G*N2>",
+        "MASS P = 2*M",
+        "GRAVITY(-G*N1>)",
+        "V_O_N> = L*N1>",
+    ] {
+        let src = format!("{}{late}\n{}", &base[..at], &base[at..]);
+        let e = err(&src);
+        assert_eq!(e.line, 21, "{late}: {e}");
+        assert!(
+            e.message
+                .contains("after the equations of motion were formed (line 20)"),
+            "{e}"
+        );
+    }
 }

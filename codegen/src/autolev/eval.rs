@@ -297,6 +297,24 @@ impl<'s> Session<'s> {
         AutolevError::new(kind, msg, self.src, at, self.stmt)
     }
 
+    /// An error if the equations of motion were already formed: a change
+    /// to masses, velocities, loads or constraints after `ZERO = FR() +
+    /// FRSTAR()` would not reach them (Autolev's ZERO keeps the old
+    /// values), so it is refused rather than silently dropped.
+    fn mechanics_change(&self, what: &str, at: Span) -> R<()> {
+        if let Some(s) = &self.snapshot {
+            return Err(self.err(
+                ErrorKind::Unsupported,
+                format!(
+                    "{what} after the equations of motion were formed (line {}): move it before `ZERO = FR() + FRSTAR()`",
+                    s.span.line
+                ),
+                at,
+            ));
+        }
+        Ok(())
+    }
+
     fn ignore(&mut self, reason: impl Into<String>) {
         let s0 = self.stmt.start.min(self.src.len());
         let s1 = self.stmt.end.clamp(s0, self.src.len());
@@ -367,6 +385,7 @@ impl<'s> Session<'s> {
         match &s.kind {
             StmtKind::Decl(kw, primes, items) => self.decl(kw, *primes, items),
             StmtKind::Mass(items) => {
+                self.mechanics_change("MASS", s.span)?;
                 for (n, e) in items {
                     let k = n.key();
                     match self.names.get(&k) {
@@ -386,6 +405,7 @@ impl<'s> Session<'s> {
                 Ok(())
             }
             StmtKind::Inertia(body, about, args) => {
+                self.mechanics_change("INERTIA", s.span)?;
                 let k = body.key();
                 match self.names.get(&k) {
                     Some(Binding::Body) => {}
@@ -1258,6 +1278,11 @@ impl<'s> Session<'s> {
             }
             Ok(())
         };
+        if let Some((prefix, _)) = k.split_once('_')
+            && matches!(prefix, "V" | "W" | "FORCE" | "TORQUE")
+        {
+            self.mechanics_change(&format!("`{}>`", n.text), n.span)?;
+        }
         if let Some((prefix, rest)) = k.split_once('_') {
             match prefix {
                 "P" => {
@@ -1425,6 +1450,7 @@ impl<'s> Session<'s> {
         };
         match f.key().as_str() {
             "SIMPROT" => {
+                self.mechanics_change("SIMPROT", f.span)?;
                 arity(self, 4)?;
                 let (pa, ch) = (name_arg(self, 0)?, name_arg(self, 1)?);
                 let (pk, ck) = (self.frame_key(&pa)?, self.frame_key(&ch)?);
@@ -1512,6 +1538,7 @@ impl<'s> Session<'s> {
                 Ok(())
             }
             "V2PTS" | "A2PTS" | "V1PT" => {
+                self.mechanics_change("V2PTS", f.span)?;
                 arity(self, 4)?;
                 let (nn, an, on, pn) = (
                     name_arg(self, 0)?,
@@ -1554,6 +1581,7 @@ impl<'s> Session<'s> {
                 Ok(())
             }
             "GRAVITY" => {
+                self.mechanics_change("GRAVITY", f.span)?;
                 arity(self, 1)?;
                 let g = self.vector(&args[0])?;
                 self.gravity = Some(g);
@@ -1569,6 +1597,7 @@ impl<'s> Session<'s> {
                 Ok(())
             }
             "CONSTRAIN" => {
+                self.mechanics_change("CONSTRAIN", f.span)?;
                 arity(self, 1)?;
                 let ExprKind::Index(m, speeds) = &args[0].kind else {
                     return Err(self.err(ErrorKind::Syntax, "CONSTRAIN takes a list of constraints and the dependent speeds: CONSTRAIN(DEPENDENT[U1, U2'])", args[0].span));
