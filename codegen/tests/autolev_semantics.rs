@@ -1,0 +1,137 @@
+//! The remaining statements checked against closed forms: torques in both
+//! forms, D(), TRANSPOSE, CROSS, ANGVEL, UNITVEC, MAG, DT of a scalar, and
+//! a kinematic equation given as U = f(Q').
+
+use kanegen_codegen::autolev;
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-14 * b.abs().max(1.0)
+}
+
+#[test]
+fn torques_in_both_forms() {
+    // two bodies turning about N3, a torque between them and one on A
+    let src = "\
+NEWTONIAN N
+BODIES A, B
+MOTIONVARIABLES' Q{2}', U{2}'
+CONSTANTS IA+, IB+, T1, T2, M
+SIMPROT(N, A, 3, Q1)
+SIMPROT(N, B, 3, Q2)
+W_A_N> = U1*N3>
+W_B_N> = U2*N3>
+Q1' = U1
+Q2' = U2
+POINT O
+V_O_N> = 0>
+P_O_AO> = 0>
+P_O_BO> = 0>
+V_AO_N> = 0>
+V_BO_N> = 0>
+MASS A = M, B = M
+INERTIA A, 1, 1, IA
+INERTIA B, 1, 1, IB
+TORQUE_A_B> = T1*N3>
+TORQUE_A> = T2*A3>
+ZERO = FR() + FRSTAR()
+KANE()
+INPUT IA = 2, IB = 0.5, T1 = 3, T2 = 0.7, M = 1
+";
+    let read = autolev::read(src).unwrap_or_else(|e| panic!("{e}"));
+    let m = &read.model;
+    let xd = m
+        .tapes()
+        .expect("tapes")
+        .xdot(&[0.3, -0.4, 0.1, 0.2], &m.defaults(), &[])
+        .expect("xdot");
+    // B gets +T1, A gets -T1 + T2
+    assert!(close(xd[2], (-3.0 + 0.7) / 2.0), "{xd:?}");
+    assert!(close(xd[3], 3.0 / 0.5), "{xd:?}");
+}
+
+#[test]
+fn functions_of_vectors_and_matrices() {
+    let src = "\
+NEWTONIAN N
+FRAMES A, B
+VARIABLES Q, R
+CONSTANTS C
+SIMPROT(N, A, 3, Q)
+SIMPROT(A, B, 1, R)
+V> = 3*N1> + 4*N2>
+W> = A1>
+X> = CROSS(V>, W>)
+NV = MAG(V>)
+UV> = UNITVEC(V>)
+E = C*Q^2*SIN(R)
+DE = D(E, Q)
+DR = D(E, R)
+DTE = DT(E)
+M = [1, 2, 3; 4, 5, 6]
+MT = TRANSPOSE(M)
+MM = M*MT
+WB> = ANGVEL(B, N)
+";
+    let mut ws = autolev::evaluate(src).unwrap_or_else(|e| panic!("{e}"));
+    let (q, r, c, qd, rd) = (0.3, -0.7, 1.5, 0.25, -2.0);
+    let env = [("q", q), ("r", r), ("c", c), ("q_d", qd), ("r_d", rd)];
+    let mut get = |name: &str| {
+        let ids = ws
+            .components(name, "n")
+            .unwrap_or_else(|| panic!("no {name}"));
+        ws.eval(&ids, &env)
+            .unwrap_or_else(|e| panic!("{name}: {e}"))
+    };
+    // v × a1 with a1 = (cos q, sin q, 0)
+    let x = get("x>");
+    assert!(
+        close(x[2], 3.0 * q.sin() - 4.0 * q.cos()) && close(x[0], 0.0) && close(x[1], 0.0),
+        "{x:?}"
+    );
+    assert!(close(get("nv")[0], 5.0));
+    let uv = get("uv>");
+    assert!(close(uv[0], 0.6) && close(uv[1], 0.8));
+    assert!(close(get("de")[0], 2.0 * c * q * r.sin()));
+    assert!(close(get("dr")[0], c * q * q * r.cos()));
+    assert!(close(
+        get("dte")[0],
+        2.0 * c * q * qd * r.sin() + c * q * q * r.cos() * rd
+    ));
+    assert_eq!(get("mt"), [1.0, 4.0, 2.0, 5.0, 3.0, 6.0]);
+    assert_eq!(get("mm"), [14.0, 32.0, 32.0, 77.0]);
+    // B's angular velocity: q' n3 + r' a1
+    let wb = get("wb>");
+    assert!(
+        close(wb[0], rd * q.cos()) && close(wb[1], rd * q.sin()) && close(wb[2], qd),
+        "{wb:?}"
+    );
+}
+
+#[test]
+fn kinematic_equation_solved_for_the_derivative() {
+    // U = 2*Q' + Q, so Q' = (U - Q)/2
+    let src = "\
+NEWTONIAN N
+PARTICLES P
+POINT O
+MOTIONVARIABLES' Q', U'
+CONSTANTS M
+V_O_N> = 0>
+P_O_P> = Q*N1>
+V_P_N> = DT(P_O_P>, N)
+MASS P = M
+U = 2*Q' + Q
+ZERO = FR() + FRSTAR()
+";
+    let read = autolev::read(src).unwrap_or_else(|e| panic!("{e}"));
+    let m = &read.model;
+    assert_eq!(m.state_names(), ["q", "u"]);
+    let xd = m
+        .tapes()
+        .expect("tapes")
+        .xdot(&[0.4, 1.0], &m.defaults(), &[])
+        .expect("xdot");
+    assert!(close(xd[0], 0.3), "{xd:?}");
+    // free particle: q'' = 0, so u' = 2 q'' + q' = q'
+    assert!(close(xd[1], 0.3), "{xd:?}");
+}
