@@ -8,7 +8,8 @@
 //! lowers equations with common-subexpression elimination, and the tape is
 //! evaluated directly or printed as Rust by [`emit`]. [`print`] writes
 //! expressions as text and LaTeX; [`sample`] is the deterministic random
-//! stream of the sampled checks.
+//! stream of the sampled checks. [`autolev`] reads Autolev model files into
+//! models.
 //!
 //! ```
 //! use kanegen_codegen::top::{PAPER_PARAMS, model_on};
@@ -42,3 +43,4 @@ pub mod tape;
 pub mod linalg;
 pub mod emit;
 pub mod print;
+pub mod autolev;
