@@ -283,14 +283,32 @@ macro_rules! with_system {
     };
 }
 
-/// A built-in system resolved from `--system`.
+/// A system's own defaults for a run: a model file's `INPUT` (the initial
+/// state, TFINAL, INTEGSTP, ABSERR, RELERR). The built-ins have none.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RunDefaults {
+    /// The initial state, in state order.
+    pub x0: Option<Vec<f64>>,
+    /// The duration, s (TFINAL minus TINITIAL).
+    pub duration: Option<f64>,
+    /// The output spacing, s (INTEGSTP).
+    pub step: Option<f64>,
+    /// The relative tolerance (RELERR).
+    pub rtol: Option<f64>,
+    /// The absolute tolerance (ABSERR).
+    pub atol: Option<f64>,
+}
+
+/// A system resolved from `--system`: a built-in or a model file.
 pub struct Resolved {
-    /// Its name as given (`pendulum:3`).
+    /// Its name as given (`pendulum:3`, `models/double_pendulum.al`).
     pub name: String,
     /// Compiled or on the tape.
     pub compiled: bool,
     /// The system.
     pub system: DynSystem,
+    /// Its own run defaults (a model file's `INPUT`).
+    pub defaults: RunDefaults,
 }
 
 impl Resolved {
@@ -301,11 +319,90 @@ impl Resolved {
 }
 
 /// The built-in systems' names, for messages.
-pub const NAMES: &str = "top, top_sliding, rolling_disk, bicycle, pendulum:N (N = 1..20)";
+pub const NAMES: &str = "top, top_sliding, rolling_disk, bicycle, pendulum:N (N = 1..20), or an Autolev model file (FILE.al)";
+
+/// Whether `--system` names a model file (an Autolev `.al` file) rather
+/// than a built-in.
+pub fn is_model_file(name: &str) -> bool {
+    std::path::Path::new(name)
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("al"))
+}
+
+/// The model's name for a file: its stem as a Rust identifier
+/// (`models/double-pendulum.al` -> `double_pendulum`).
+pub fn model_file_name(path: &str) -> String {
+    let stem = std::path::Path::new(path)
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("model");
+    let mut name: String = stem
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() {
+                c.to_ascii_lowercase()
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    if !name.starts_with(|c: char| c.is_ascii_lowercase()) {
+        name.insert_str(0, "model_");
+    }
+    name
+}
+
+/// Reads the Autolev text `text` (from `origin`, a path or `<text>`, for
+/// messages) into a model named `name` with its run defaults. An error is
+/// `origin:line:col: message`, then the line and a caret under the place.
+pub fn read_autolev(
+    origin: &str,
+    name: &str,
+    text: &str,
+) -> Result<kanegen_codegen::autolev::AutolevModel, CliError> {
+    kanegen_codegen::autolev::read_named(name, text).map_err(|e| CliError(format!("{origin}:{e}")))
+}
+
+/// Reads the model file at `path`.
+pub fn model_file(path: &str) -> Result<kanegen_codegen::autolev::AutolevModel, CliError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| CliError::arg("--system", format!("cannot read `{path}`: {e}")))?;
+    read_autolev(path, &model_file_name(path), &text)
+}
+
+/// The run defaults of a model file's `INPUT`.
+pub fn run_defaults(m: &kanegen_codegen::autolev::AutolevModel) -> RunDefaults {
+    RunDefaults {
+        x0: Some(m.initial_state.clone()),
+        duration: m.tfinal.map(|t| t - m.tinitial.unwrap_or(0.0)),
+        step: m.integstp,
+        rtol: m.relerr,
+        atol: m.abserr,
+    }
+}
+
+/// A model read from Autolev text, lowered to the tape.
+pub fn resolve_autolev(
+    origin: &str,
+    name: &str,
+    text: &str,
+) -> Result<Resolved, CliError> {
+    let m = read_autolev(origin, name, text)?;
+    Ok(Resolved {
+        name: origin.into(),
+        compiled: false,
+        system: on_tape(&m.model)?,
+        defaults: run_defaults(&m),
+    })
+}
 
 /// The symbolic model of a built-in system other than the top.
 pub fn model(name: &str) -> Result<Model, CliError> {
     let bad = |why: String| CliError::arg("--system", why);
+    if is_model_file(name) {
+        return model_file(name).map(|m| m.model);
+    }
     let m = if name == "top" {
         return kanegen_codegen::top::model_on("bowl").map_err(|e| bad(e.to_string()));
     } else if name == "rolling_disk" {
@@ -417,6 +514,16 @@ pub fn resolve(name: &str, force_tape: bool) -> Result<Resolved, CliError> {
             name: name.into(),
             compiled: true,
             system,
+            defaults: RunDefaults::default(),
+        });
+    }
+    if is_model_file(name) {
+        let m = model_file(name)?;
+        return Ok(Resolved {
+            name: name.into(),
+            compiled: false,
+            system: on_tape(&m.model)?,
+            defaults: run_defaults(&m),
         });
     }
     let m = model(name)?;
@@ -424,5 +531,6 @@ pub fn resolve(name: &str, force_tape: bool) -> Result<Resolved, CliError> {
         name: name.into(),
         compiled: false,
         system: on_tape(&m)?,
+        defaults: RunDefaults::default(),
     })
 }

@@ -775,8 +775,8 @@ pub fn run(a: &Args) -> Result<(), CliError> {
     let model = model.get();
     let base = SimConfig {
         method,
-        rtol: a.integ.rtol,
-        atol: a.integ.atol,
+        rtol: a.integ.rtol(),
+        atol: a.integ.atol(),
         max_steps: a.integ.max_steps()?,
         mu_s: a.mu_s,
         ..SimConfig::default()
@@ -868,7 +868,7 @@ pub fn run(a: &Args) -> Result<(), CliError> {
     let pa = p.as_array();
     let (rtol, atol, step) = match method {
         Method::Rk4 { step } => (None, None, Some(step)),
-        _ => (Some(a.integ.rtol), Some(a.integ.atol), None),
+        _ => (Some(a.integ.rtol()), Some(a.integ.atol()), None),
     };
     let results = Results {
         schema_version: SCHEMA_VERSION,

@@ -154,22 +154,12 @@ pub struct IntegratorArgs {
     /// Integrator: dop853, dopri5 or rk4 (the paper used a fixed-step Runge-Kutta).
     #[arg(long, default_value = "dop853", allow_hyphen_values = true)]
     pub integrator: String,
-    /// Relative tolerance (adaptive integrators), 1e-15 to 0.1.
-    #[arg(
-        long,
-        default_value = "1e-10",
-        allow_hyphen_values = true,
-        conflicts_with = "step"
-    )]
-    pub rtol: f64,
-    /// Absolute tolerance (adaptive integrators), above 0 and at most 1.
-    #[arg(
-        long,
-        default_value = "1e-10",
-        allow_hyphen_values = true,
-        conflicts_with = "step"
-    )]
-    pub atol: f64,
+    /// Relative tolerance (adaptive integrators), 1e-15 to 0.1 [default: 1e-10, or a model file's RELERR].
+    #[arg(long, allow_hyphen_values = true, conflicts_with = "step")]
+    pub rtol: Option<f64>,
+    /// Absolute tolerance (adaptive integrators), above 0 and at most 1 [default: 1e-10, or a model file's ABSERR].
+    #[arg(long, allow_hyphen_values = true, conflicts_with = "step")]
+    pub atol: Option<f64>,
     /// Step, s (rk4).
     #[arg(long, allow_hyphen_values = true)]
     pub step: Option<f64>,
@@ -179,7 +169,30 @@ pub struct IntegratorArgs {
     pub max_steps: usize,
 }
 
+/// The tolerances when neither the command line nor a model file gives one.
+pub const DEFAULT_TOLERANCE: f64 = 1e-10;
+
 impl IntegratorArgs {
+    /// `--rtol`, or [`DEFAULT_TOLERANCE`].
+    pub fn rtol(&self) -> f64 {
+        self.rtol.unwrap_or(DEFAULT_TOLERANCE)
+    }
+
+    /// `--atol`, or [`DEFAULT_TOLERANCE`].
+    pub fn atol(&self) -> f64 {
+        self.atol.unwrap_or(DEFAULT_TOLERANCE)
+    }
+
+    /// These options with a system's own defaults (a model file's RELERR
+    /// and ABSERR) where the command line gives none.
+    pub fn with_defaults(&self, d: &crate::systems::RunDefaults) -> IntegratorArgs {
+        IntegratorArgs {
+            rtol: self.rtol.or(d.rtol),
+            atol: self.atol.or(d.atol),
+            ..self.clone()
+        }
+    }
+
     /// `--max-steps`, at least 1.
     pub fn max_steps(&self) -> Result<usize, CliError> {
         if self.max_steps == 0 {
@@ -190,7 +203,7 @@ impl IntegratorArgs {
 
     /// The method, with the tolerances checked.
     pub fn method(&self) -> Result<Method, CliError> {
-        method(&self.integrator, self.step, self.rtol, self.atol)
+        method(&self.integrator, self.step, self.rtol(), self.atol())
     }
 }
 
@@ -432,8 +445,8 @@ impl Args {
                 params,
                 powered,
                 method,
-                rtol: self.integ.rtol,
-                atol: self.integ.atol,
+                rtol: self.integ.rtol(),
+                atol: self.integ.atol(),
                 max_steps: self.integ.max_steps()?,
                 output,
                 fall_limit_deg: fall,
@@ -596,14 +609,25 @@ fn run_system(a: &Args) -> Result<(), CliError> {
     }
     let r = crate::systems::resolve(&a.system, a.tape)?;
     let info = r.info();
-    let x0 = super::system::x0(&info, a.x0.as_deref(), false)?;
+    // a model file's INPUT gives the defaults the command line does not
+    let d = &r.defaults;
+    let x0 = match (&a.x0, &d.x0) {
+        (None, Some(x0)) => x0.clone(),
+        _ => super::system::x0(&info, a.x0.as_deref(), false)?,
+    };
     let duration = positive(
         "--duration",
-        a.duration
-            .ok_or_else(|| CliError::arg("--duration", "required with --system"))?,
+        a.duration.or(d.duration).ok_or_else(|| {
+            CliError::arg(
+                "--duration",
+                "required with --system (or TFINAL in the model file's INPUT)",
+            )
+        })?,
     )?;
     let values = super::system::values(&info, &a.params)?;
-    let output = super::system::output(a.at.as_deref(), a.grid, duration)?;
+    let grid = if a.at.is_none() { a.grid.or(d.step) } else { a.grid };
+    let output = super::system::output(a.at.as_deref(), grid, duration)?;
+    let integ = a.integ.with_defaults(d);
     check_outputs(a.out.as_deref(), None)?;
     let view = check_view(a)?;
     let x0 = super::system::consistent(&a.system, &info, x0, &values)?;
@@ -612,10 +636,10 @@ fn run_system(a: &Args) -> Result<(), CliError> {
         duration,
         values,
         drive: kanegen_runtime::driver::DriveConfig {
-            method: a.integ.method()?,
-            rtol: a.integ.rtol,
-            atol: a.integ.atol,
-            max_steps: a.integ.max_steps()?,
+            method: integ.method()?,
+            rtol: integ.rtol(),
+            atol: integ.atol(),
+            max_steps: integ.max_steps()?,
             output,
         },
     };

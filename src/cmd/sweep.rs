@@ -900,8 +900,8 @@ pub fn sweep(a: &Args) -> Result<(Plan, Vec<Cell>), CliError> {
         model: model_kind,
         powered: a.powered.then(Powered::paper),
         method,
-        rtol: a.integ.rtol,
-        atol: a.integ.atol,
+        rtol: a.integ.rtol(),
+        atol: a.integ.atol(),
         max_steps: a.integ.max_steps()?,
         energy: false,
         mu_s: a.mu_s,
@@ -1049,8 +1049,8 @@ fn run_system_sweep(a: &Args) -> Result<(), CliError> {
     let base = super::system::values(&info, &[])?;
     let drive = kanegen_runtime::driver::DriveConfig {
         method: a.integ.method()?,
-        rtol: a.integ.rtol,
-        atol: a.integ.atol,
+        rtol: a.integ.rtol(),
+        atol: a.integ.atol(),
         max_steps: a.integ.max_steps()?,
         // only the final state is reported
         output: kanegen_runtime::integrate::Output::At(vec![]),
