@@ -89,7 +89,7 @@ use crate::driver::{
     DriveConfig, DriveEnd, DriveError, Emit, EventDef, Problem, Transition, drive,
 };
 use crate::events::Direction;
-use crate::integrate::{IntegrateError, Stats};
+use crate::ode::{IntegrateError, Stats};
 use crate::models::{TopModel, diagnose};
 use crate::simulate::{
     End, Event, EventKind, ModelKind, SimConfig, SimError, band_edges, check_run, radius,

@@ -8,7 +8,7 @@
 //! direction), and what a terminal event does: stop the run or switch to
 //! another mode, where integration restarts from the located state. The
 //! driver ([`drive`]) runs segment after segment with the integrators of
-//! [`crate::integrate`], hands every output row and every located event to a
+//! [`crate::ode`], hands every output row and every located event to a
 //! sink while the segment's mode is in force, and returns how the run ended.
 //!
 //! [`simulate_system`] is the driver applied to any [`System`]: parameters,
@@ -23,7 +23,7 @@
 //! the Python package sets the flag from its signal check).
 
 use crate::events::{ClosureEvent, Direction, EventFn};
-use crate::integrate::{
+use crate::ode::{
     Config, IntegrateError, Method, Output, Stats, Stop, Tolerances, integrate,
 };
 use crate::system::System;

@@ -1,7 +1,7 @@
 //! Event functions and root location on dense output.
 //!
 //! An event is a scalar function `g(t, x)` of the time and the state. After
-//! every accepted step the integrator ([`crate::integrate::integrate`])
+//! every accepted step the integrator ([`crate::ode::integrate`])
 //! compares the sign of `g` at the step end with its sign at the step start;
 //! when the sign changed in the direction the event asks for
 //! ([`Direction::crosses`]) the crossing is located on the step's dense output
@@ -16,7 +16,7 @@
 //!
 //! Limitation: only sign changes between the two ends of a step are seen. An
 //! event function that crosses zero twice inside one step is missed; bound
-//! the step with [`crate::integrate::Config::h_max`] if this matters.
+//! the step with [`crate::ode::Config::h_max`] if this matters.
 
 /// Which zero crossings of an event function trigger the event.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

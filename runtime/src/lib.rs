@@ -2,14 +2,17 @@
 //!
 //! The data flow: a [`models::TopModel`] (compiled by the derive macro, or
 //! [`models::TapeTop`] for a surface given at run time) is integrated by
-//! [`integrate`] (RK4, DOPRI5, DOP853 with dense output) with [`events`]
+//! [`ode`] (RK4, DOPRI5, DOP853 with dense output) with [`events`]
 //! located on the dense output; [`contact`] gives the contact force and the
 //! rolling check; [`eq40`] is the paper's hand-derived model; [`simulate`]
 //! drives a run (torque band, falls, loss of contact, slip) into rows.
 
 pub mod system;
 pub mod models;
-pub mod integrate;
+pub mod ode;
+/// The integrators' former path: [`ode`] under its old name, so that
+/// `kanegen_runtime::integrate::...` keeps working.
+pub use crate::ode as integrate;
 pub mod events;
 pub mod contact;
 pub mod eq40;

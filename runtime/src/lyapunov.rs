@@ -459,7 +459,7 @@ pub fn top_two_trajectory<M: crate::models::TopModel + ?Sized>(
 ) -> Result<LargestExponent, TwoTrajectoryError> {
     use crate::simulate::{End, SimConfig, simulate};
     let sim = SimConfig {
-        output: crate::integrate::Output::At(vec![]),
+        output: crate::ode::Output::At(vec![]),
         energy: false,
         ..sim.clone()
     };

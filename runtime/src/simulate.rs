@@ -20,7 +20,7 @@ use crate::driver::{
 };
 use crate::eq40;
 use crate::events::Direction;
-use crate::integrate::{IntegrateError, Method, Output, Stats};
+use crate::ode::{IntegrateError, Method, Output, Stats};
 use crate::models::{TopModel, TopParams, diagnose};
 
 /// Which equations are integrated.
