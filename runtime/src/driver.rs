@@ -23,9 +23,7 @@
 //! the Python package sets the flag from its signal check).
 
 use crate::events::{ClosureEvent, Direction, EventFn};
-use crate::ode::{
-    Config, IntegrateError, Method, Output, Stats, Stop, Tolerances, integrate,
-};
+use crate::ode::{Config, IntegrateError, Method, Output, Stats, Stop, Tolerances, integrate};
 use crate::system::System;
 use std::cell::RefCell;
 use std::sync::Arc;

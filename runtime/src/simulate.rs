@@ -20,8 +20,8 @@ use crate::driver::{
 };
 use crate::eq40;
 use crate::events::Direction;
-use crate::ode::{IntegrateError, Method, Output, Stats};
 use crate::models::{TopModel, TopParams, diagnose};
+use crate::ode::{IntegrateError, Method, Output, Stats};
 
 /// Which equations are integrated.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -1,0 +1,564 @@
+//! The Coulomb top as a [`Problem`] of the driver ([`CoulombProblem`]):
+//! the carrier state, the right-hand side of either contact, the events
+//! of each mode and the transitions between rolling and sliding.
+
+use std::cell::{Cell, RefCell};
+
+use kanegen_codegen::sliding::outputs as out;
+use nalgebra::Vector3;
+
+use super::law::{FRICTION_HYSTERESIS, Friction, solve_sliding};
+use super::onset::{slip_onset, slip_onset_near};
+use super::{CARRIER, Contact, Mode};
+use crate::contact::{ContactForce, contact_force};
+use crate::driver::{EventDef, Problem, Transition};
+use crate::events::Direction;
+use crate::models::{TopModel, diagnose};
+use crate::simulate::{SimConfig, band_edges, radius, starts_inside};
+use crate::system::System;
+
+/// A sliding segment ends (and the next starts from the current slip
+/// direction) where v_P has turned this far from the segment's reference
+/// direction, degrees.
+pub const TURN_DEG: f64 = 30.0;
+
+/// The events of a Coulomb run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Ev {
+    /// The tilt passed the fall limit.
+    Fell,
+    /// The normal force fell below zero.
+    LostContact,
+    /// Rolling needs more friction than μs Fn: sliding starts.
+    Slip,
+    /// The slip speed reached zero.
+    Stick,
+    /// v_P turned [`TURN_DEG`] from the segment's direction.
+    Turn,
+    /// A slip from rest passed the integration's error level.
+    Resolve,
+    /// A slip died away to the integration's error level.
+    Settle,
+    /// The inner edge of the torque band.
+    BandR3,
+    /// The outer edge of the torque band.
+    BandR4,
+}
+
+/// What the sliding model gives at a state for a friction direction.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct Slide {
+    /// u̇1..u̇5.
+    ud: [f64; 5],
+    /// Normal force.
+    pub(super) fn_: f64,
+    /// Friction per unit normal force.
+    pub(super) k: Vector3<f64>,
+    /// v_P.
+    pub(super) vp: Vector3<f64>,
+    /// ω·d3.
+    spin: f64,
+}
+
+/// A cached sliding evaluation: state, slip reference, from rest, result.
+type SlideKey = ([f64; CARRIER], [f64; 3], bool, Slide);
+
+/// A transition that could not be made: time, q1..q5 u1..u5, cause.
+type Fault = (f64, [f64; 10], String);
+
+/// The Coulomb top as a [`Problem`] of the driver.
+pub(super) struct CoulombProblem<'a, M: TopModel + ?Sized, S: System<10> + ?Sized> {
+    /// The rolling model.
+    pub(super) rolling: &'a M,
+    /// The sliding model.
+    pub(super) sliding: &'a S,
+    /// The run's settings.
+    pub(super) cfg: &'a SimConfig,
+    /// The friction coefficients.
+    pub(super) friction: Friction,
+    /// The parameters as the sliding model takes them.
+    pub(super) p: [f64; 6],
+    /// cos of the fall limit.
+    pub(super) cos_fall: f64,
+    /// The torque of the band in the current segment.
+    pub(super) band_torque: Cell<f64>,
+    /// The last rolling contact force (state, force).
+    pub(super) roll_cache: Cell<Option<([f64; CARRIER], Option<ContactForce>)>>,
+    /// The last sliding evaluation.
+    pub(super) slide_cache: Cell<Option<SlideKey>>,
+    /// Why a transition could not be made, and where: (t, q1..q5 u1..u5,
+    /// cause).
+    pub(super) fault: RefCell<Option<Fault>>,
+    /// (time, sliding) at the start and at every contact switch.
+    pub(super) switches: RefCell<Vec<(f64, bool)>>,
+    /// The largest slip speed at a re-stick.
+    pub(super) stick_residual: Cell<f64>,
+    /// Onset searches made.
+    pub(super) onset_searches: Cell<usize>,
+}
+
+/// q1..q5, u3..u5 of the carrier.
+pub(super) fn x8_of(x: &[f64; CARRIER]) -> [f64; 8] {
+    [x[0], x[1], x[2], x[3], x[4], x[7], x[8], x[9]]
+}
+
+/// q1..q5, u1..u5 of the carrier.
+pub(super) fn x10_of(x: &[f64; CARRIER]) -> [f64; 10] {
+    std::array::from_fn(|i| x[i])
+}
+
+impl<M: TopModel + ?Sized, S: System<10> + ?Sized> CoulombProblem<'_, M, S> {
+    /// The torque about the symmetry axis: the band's, less the drag.
+    fn tau(&self, x: &[f64; CARRIER]) -> f64 {
+        let nu = self.cfg.powered.map_or(0.0, |w| w.nu);
+        self.band_torque.get() - nu * self.cfg.params.i3 * x[9]
+    }
+
+    /// The carrier with u1, u2 from the rolling constraint.
+    pub(super) fn with_rolling_speeds(&self, x: &[f64; CARRIER]) -> [f64; CARRIER] {
+        let d = self.rolling.dependent_speeds(&x8_of(x), &self.cfg.params);
+        let mut y = *x;
+        y[5] = d[0];
+        y[6] = d[1];
+        y
+    }
+
+    /// The rolling contact force at `x` (cached), or `None` where the
+    /// rolling model cannot be evaluated.
+    pub(super) fn rolling_contact(&self, x: &[f64; CARRIER]) -> Option<ContactForce> {
+        if let Some((cx, c)) = self.roll_cache.get()
+            && cx == *x
+        {
+            return c;
+        }
+        let x8 = x8_of(x);
+        let p = &self.cfg.params;
+        let xd = self.rolling.xdot(&x8, p, self.tau(x));
+        let s = self.rolling.surface(x8[0], x8[1]);
+        let c = (xd.iter().all(|v| v.is_finite()) && s.in_range())
+            .then(|| contact_force(self.rolling, &x8, p, [xd[5], xd[6], xd[7]]));
+        self.roll_cache.set(Some((*x, c)));
+        c
+    }
+
+    /// The sliding model at `x` with the friction direction continued
+    /// through v_P = 0 along `slip_dir`.
+    pub(super) fn slide(&self, x: &[f64; CARRIER], slip_dir: [f64; 3], from_rest: bool) -> Slide {
+        if let Some((cx, d, fr, s)) = self.slide_cache.get()
+            && cx == *x
+            && d == slip_dir
+            && fr == from_rest
+        {
+            return s;
+        }
+        let x10 = x10_of(x);
+        let mut vp = [0.0; 3];
+        self.sliding
+            .output(out::SLIP_VELOCITY, &x10, &self.p, &[0.0; 4], &mut vp);
+        let vp = Vector3::from(vp);
+        let speed = vp.norm();
+        let mu = self.friction.mu_k;
+        let k = if mu == 0.0 {
+            // frictionless: no direction to find (the onset search per
+            // evaluation cost 140x the rolling run with mu_k = 0)
+            [0.0; 3]
+        } else if from_rest {
+            // the consistent direction of a slip starting at this state,
+            // tracked from the onset's
+            self.onset_searches.set(self.onset_searches.get() + 1);
+            let d = slip_onset_near(self.sliding, &x10, &self.p, self.tau(x), mu, slip_dir)
+                .unwrap_or(slip_dir);
+            d.map(|v| -mu * v)
+        } else if speed > 0.0 {
+            let sg = if vp.dot(&Vector3::from(slip_dir)) < 0.0 {
+                -1.0
+            } else {
+                1.0
+            };
+            vp.map(|v| -mu * v / (speed * sg)).into()
+        } else {
+            slip_dir.map(|v| -mu * v)
+        };
+        let (ud, fn_, spin) = solve_sliding(self.sliding, &x10, &self.p, self.tau(x), k);
+        let s = Slide {
+            ud,
+            fn_,
+            k: Vector3::from(k),
+            vp,
+            spin,
+        };
+        self.slide_cache.set(Some((*x, slip_dir, from_rest, s)));
+        s
+    }
+
+    /// The slip speed below which v_P's direction is the integration's
+    /// error, not the motion's: 100 times the error the tolerances allow in
+    /// v_P = v_R + ω × (−r1 n) (atol and rtol on u1, u2 and, through r1,
+    /// on u3..u5). A slip that starts from rest keeps its onset direction
+    /// until its speed passes this (the `Resolve` event).
+    fn slip_floor(&self, x: &[f64; CARRIER]) -> f64 {
+        let r1 = self.cfg.params.r1;
+        let scale = x[5].abs() + x[6].abs() + r1 * (x[7].abs() + x[8].abs() + x[9].abs());
+        100.0 * (self.cfg.atol * (2.0 + 3.0 * r1) + self.cfg.rtol * scale)
+    }
+
+    /// Whether the slip has stopped at a `Stick` located at `x`: its speed
+    /// is at most the integration's error level ([`Self::slip_floor`]).
+    /// A `Stick` with more slip left is v_P passing *beside* zero within one
+    /// step (v_P nearly reversed, so |cos| of its turn came back above
+    /// cos 30° and the `Turn` event saw no crossing): not a stop, and
+    /// snapping it to rolling would discard its kinetic energy (0.307 erg
+    /// at 0.0286 cm/s in powered Case 3 with μk = 0). The slide goes on
+    /// with v_P's direction, as after a turn. A slip that started from rest
+    /// is below that level by construction (`Resolve` ends it there).
+    pub(super) fn stopped(&self, x: &[f64; CARRIER], slip_dir: [f64; 3], from_rest: bool) -> bool {
+        from_rest || self.slide(x, slip_dir, from_rest).vp.norm() <= self.slip_floor(x)
+    }
+
+    /// μs with its hysteresis, as the switches use it.
+    fn mu_s_limit(&self) -> f64 {
+        self.friction.mu_s * (1.0 + FRICTION_HYSTERESIS)
+    }
+
+    /// ω·d3 at `x`.
+    fn spin(&self, x: &[f64; CARRIER]) -> f64 {
+        let mut spin = [0.0];
+        self.sliding
+            .output(out::SPIN, &x10_of(x), &self.p, &[0.0; 4], &mut spin);
+        spin[0]
+    }
+
+    /// The contact after a stop of the slip (or at the start with v_P = 0):
+    /// rolling if its demand is strictly within μs Fn, otherwise sliding
+    /// in the onset direction. Err: no consistent slip direction.
+    fn contact_at_rest(&self, x: &[f64; CARRIER]) -> Result<Contact, String> {
+        let xr = self.with_rolling_speeds(x);
+        match self.rolling_contact(&xr) {
+            // the rolling model cannot be evaluated (the bowl's centre, where
+            // the surface is not differentiable; a state outside its range):
+            // its own cause, not a missing slip direction
+            None => Err(diagnose(self.rolling, &x8_of(&xr), &self.cfg.params).to_string()),
+            Some(c) if c.friction < self.mu_s_limit() * c.normal => Ok(Contact::Rolling),
+            Some(_) => self.onset(x),
+        }
+    }
+
+    /// Sliding from rest in the onset direction ([`slip_onset`]); Err: none
+    /// is consistent.
+    fn onset(&self, x: &[f64; CARRIER]) -> Result<Contact, String> {
+        let x10 = x10_of(&self.with_rolling_speeds(x));
+        self.onset_searches.set(self.onset_searches.get() + 1);
+        match slip_onset(self.sliding, &x10, &self.p, self.tau(x), self.friction.mu_k) {
+            Some((slip_dir, _)) => Ok(Contact::Sliding {
+                slip_dir,
+                from_rest: true,
+            }),
+            None => Err(format!(
+                "no slip direction is consistent with kinetic friction at q = ({:.6}, {:.6}, {:.6}, {:.6}, {:.6})",
+                x[0], x[1], x[2], x[3], x[4]
+            )),
+        }
+    }
+
+    /// Logs a switch at `t`; true when the contact chatters (more than 50
+    /// switches within 1e-9 s).
+    fn record_switch(&self, t: f64, sliding: bool) -> bool {
+        let mut s = self.switches.borrow_mut();
+        s.push((t, sliding));
+        const CHATTER: usize = 50;
+        let n = s.len();
+        n > CHATTER && s[n - 1].0 - s[n - 1 - CHATTER].0 < 1e-9
+    }
+}
+
+impl<M: TopModel + ?Sized, S: System<10> + ?Sized> Problem<CARRIER> for CoulombProblem<'_, M, S> {
+    type Mode = Mode;
+    type Event = Ev;
+
+    fn initial_mode(&self, t: f64, x: &[f64; CARRIER]) -> Mode {
+        let mut vp = [0.0; 3];
+        self.sliding
+            .output(out::SLIP_VELOCITY, &x10_of(x), &self.p, &[0.0; 4], &mut vp);
+        let speed = Vector3::from(vp).norm();
+        let scale =
+            x[5].abs() + x[6].abs() + self.cfg.params.r1 * (x[7].abs() + x[8].abs() + x[9].abs());
+        let slipping = (speed > 1e-12 * scale).then(|| Contact::Sliding {
+            slip_dir: vp.map(|v| v / speed),
+            from_rest: false,
+        });
+        // the band first (dr/dt from the rates of the contact as it starts,
+        // rolling unless already slipping), then, at rest, the contact with
+        // the band's torque in force
+        let inside = self.cfg.powered.is_some() && {
+            let m = Mode {
+                inside: false,
+                contact: slipping.unwrap_or(Contact::Rolling),
+            };
+            let rate = self
+                .rhs(m, t, x)
+                .map_or(0.0, |xd| x[0] * xd[0] + x[1] * xd[1]);
+            starts_inside(self.cfg.powered, radius(&x8_of(x)), rate)
+        };
+        self.begin_segment(Mode {
+            inside,
+            contact: Contact::Rolling,
+        });
+        let contact = slipping.unwrap_or_else(|| {
+            self.contact_at_rest(x).unwrap_or_else(|e| {
+                *self.fault.borrow_mut() = Some((t, x10_of(x), e));
+                Contact::Rolling
+            })
+        });
+        self.switches
+            .borrow_mut()
+            .push((t, matches!(contact, Contact::Sliding { .. })));
+        Mode { inside, contact }
+    }
+
+    fn begin_segment(&self, mode: Mode) {
+        self.band_torque.set(match self.cfg.powered {
+            Some(pw) if mode.inside => pw.torque,
+            _ => 0.0,
+        });
+        self.roll_cache.set(None);
+        self.slide_cache.set(None);
+    }
+
+    fn rhs(&self, mode: Mode, _t: f64, x: &[f64; CARRIER]) -> Result<[f64; CARRIER], String> {
+        // a start whose contact could not be decided runs no further
+        if let Some((_, _, cause)) = self.fault.borrow().as_ref() {
+            return Err(cause.clone());
+        }
+        let tau = self.tau(x);
+        let mut d = [0.0; CARRIER];
+        match mode.contact {
+            Contact::Rolling => {
+                let xd = self.rolling.xdot(&x8_of(x), &self.cfg.params, tau);
+                d[..5].copy_from_slice(&xd[..5]);
+                d[7..10].copy_from_slice(&xd[5..8]);
+                d[10] = tau * self.spin(x);
+            }
+            Contact::Sliding {
+                slip_dir,
+                from_rest,
+            } => {
+                let s = self.slide(x, slip_dir, from_rest);
+                d[..5].copy_from_slice(&x[5..10]);
+                d[5..10].copy_from_slice(&s.ud);
+                d[10] = tau * s.spin;
+                d[11] = -s.fn_ * s.k.dot(&s.vp);
+            }
+        }
+        if d.iter().all(|v| v.is_finite()) {
+            Ok(d)
+        } else {
+            Err(diagnose(self.rolling, &x8_of(x), &self.cfg.params).to_string())
+        }
+    }
+
+    fn events(&self, mode: Mode) -> Vec<EventDef<Ev>> {
+        let ev = |id, direction| EventDef {
+            id,
+            direction,
+            terminal: true,
+        };
+        let mut v = vec![
+            ev(Ev::Fell, Direction::Rising),
+            ev(Ev::LostContact, Direction::Falling),
+        ];
+        match mode.contact {
+            Contact::Rolling => v.push(ev(Ev::Slip, Direction::Rising)),
+            Contact::Sliding { from_rest, .. } => {
+                v.push(ev(Ev::Stick, Direction::Falling));
+                if from_rest {
+                    v.push(ev(Ev::Resolve, Direction::Rising));
+                } else {
+                    // without friction its direction is of no account: no
+                    // restart every 30° of turn (a reversal still ends at
+                    // `Stick`, which goes on sliding unless v_P stopped)
+                    if self.friction.mu_k > 0.0 {
+                        v.push(ev(Ev::Turn, Direction::Falling));
+                    }
+                    v.push(ev(Ev::Settle, Direction::Falling));
+                }
+            }
+        }
+        if self.cfg.powered.is_some() {
+            let (_, d3, _, d4) = band_edges(self.cfg.powered, mode.inside);
+            v.push(ev(Ev::BandR3, d3));
+            v.push(ev(Ev::BandR4, d4));
+        }
+        v
+    }
+
+    fn event_value(&self, mode: Mode, id: Ev, _t: f64, x: &[f64; CARRIER]) -> f64 {
+        match (id, mode.contact) {
+            (Ev::Fell, _) => self.cos_fall - crate::math::cos(x[2]) * crate::math::cos(x[3]),
+            (Ev::LostContact, Contact::Rolling) => {
+                self.rolling_contact(x).map_or(f64::NAN, |c| c.normal)
+            }
+            (
+                Ev::LostContact,
+                Contact::Sliding {
+                    slip_dir,
+                    from_rest,
+                },
+            ) => self.slide(x, slip_dir, from_rest).fn_,
+            (Ev::Slip, _) => self
+                .rolling_contact(x)
+                .map_or(f64::NAN, |c| c.friction - self.mu_s_limit() * c.normal),
+            (
+                Ev::Stick,
+                Contact::Sliding {
+                    slip_dir,
+                    from_rest,
+                },
+            ) => {
+                // a slip that starts from rest is stopped only by a reversal
+                // beyond the noise in v_P (1% of the level below which v_P's
+                // direction is noise), not by rounding at its very start
+                let margin = if from_rest {
+                    0.01 * self.slip_floor(x)
+                } else {
+                    0.0
+                };
+                self.slide(x, slip_dir, from_rest)
+                    .vp
+                    .dot(&Vector3::from(slip_dir))
+                    + margin
+            }
+            (
+                Ev::Turn,
+                Contact::Sliding {
+                    slip_dir,
+                    from_rest,
+                },
+            ) => {
+                let vp = self.slide(x, slip_dir, from_rest).vp;
+                let speed = vp.norm();
+                // where v_P is at the error level its direction is noise:
+                // no turn is seen there
+                if speed > self.slip_floor(x) {
+                    vp.dot(&Vector3::from(slip_dir)).abs() / speed - TURN_DEG.to_radians().cos()
+                } else {
+                    1.0 - TURN_DEG.to_radians().cos()
+                }
+            }
+            (
+                Ev::Resolve,
+                Contact::Sliding {
+                    slip_dir,
+                    from_rest,
+                },
+            ) => self.slide(x, slip_dir, from_rest).vp.norm() - self.slip_floor(x),
+            (
+                Ev::Settle,
+                Contact::Sliding {
+                    slip_dir,
+                    from_rest,
+                },
+            ) => self.slide(x, slip_dir, from_rest).vp.norm() - self.slip_floor(x),
+            (Ev::Stick | Ev::Turn | Ev::Resolve | Ev::Settle, Contact::Rolling) => f64::NAN,
+            (Ev::BandR3, _) => radius(&x8_of(x)) - band_edges(self.cfg.powered, mode.inside).0,
+            (Ev::BandR4, _) => radius(&x8_of(x)) - band_edges(self.cfg.powered, mode.inside).2,
+        }
+    }
+
+    fn transition(&self, mode: Mode, id: Ev, t: f64, x: &[f64; CARRIER]) -> Transition<Mode> {
+        // a stop of the slip (not v_P passing beside zero; see `stopped`)
+        let stop = match (id, mode.contact) {
+            (Ev::Settle, _) => true,
+            (
+                Ev::Stick,
+                Contact::Sliding {
+                    slip_dir,
+                    from_rest,
+                },
+            ) => self.stopped(x, slip_dir, from_rest),
+            _ => false,
+        };
+        let next = match (id, mode.contact) {
+            (Ev::Fell | Ev::LostContact, _) => return Transition::Stop,
+            (Ev::BandR3 | Ev::BandR4, contact) => {
+                return Transition::Switch(Mode {
+                    inside: !mode.inside,
+                    contact,
+                });
+            }
+            (Ev::Slip, _) => self.onset(x),
+            (
+                Ev::Stick,
+                Contact::Sliding {
+                    slip_dir,
+                    from_rest,
+                },
+            ) if !self.stopped(x, slip_dir, from_rest) => {
+                let vp = self.slide(x, slip_dir, from_rest).vp;
+                let speed = vp.norm();
+                Ok(Contact::Sliding {
+                    slip_dir: vp.map(|v| v / speed).into(),
+                    from_rest: false,
+                })
+            }
+            (
+                Ev::Stick | Ev::Settle,
+                Contact::Sliding {
+                    slip_dir,
+                    from_rest,
+                },
+            ) => {
+                let vp = self.slide(x, slip_dir, from_rest).vp;
+                self.stick_residual
+                    .set(self.stick_residual.get().max(vp.norm()));
+                self.contact_at_rest(x)
+            }
+            (
+                Ev::Turn | Ev::Resolve,
+                Contact::Sliding {
+                    slip_dir,
+                    from_rest,
+                },
+            ) => {
+                let vp = self.slide(x, slip_dir, from_rest).vp;
+                let speed = vp.norm();
+                Ok(Contact::Sliding {
+                    slip_dir: vp.map(|v| v / speed).into(),
+                    from_rest: false,
+                })
+            }
+            (Ev::Stick | Ev::Turn | Ev::Resolve | Ev::Settle, Contact::Rolling) => {
+                Err("internal: a slip event while rolling".into())
+            }
+        };
+        match next {
+            Ok(contact) => {
+                let was = matches!(mode.contact, Contact::Sliding { .. });
+                let now = matches!(contact, Contact::Sliding { .. });
+                if (was != now || stop) && self.record_switch(t, now) {
+                    *self.fault.borrow_mut() = Some((
+                        t,
+                        x10_of(x),
+                        format!(
+                            "the contact switches between rolling and sliding more than 50 times within 1e-9 s at t = {t}"
+                        ),
+                    ));
+                    return Transition::Stop;
+                }
+                Transition::Switch(Mode {
+                    inside: mode.inside,
+                    contact,
+                })
+            }
+            Err(e) => {
+                *self.fault.borrow_mut() = Some((t, x10_of(x), e));
+                Transition::Stop
+            }
+        }
+    }
+
+    fn remap(&self, from: Mode, to: Mode, _t: f64, x: &mut [f64; CARRIER]) {
+        if from.contact == Contact::Rolling && to.contact != Contact::Rolling {
+            *x = self.with_rolling_speeds(x);
+        }
+    }
+}

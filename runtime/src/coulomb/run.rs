@@ -1,0 +1,265 @@
+//! A Coulomb run: [`simulate_coulomb`] drives the [`CoulombProblem`]
+//! through its segments into rows and events, [`simulate_coulomb_rows`]
+//! collects the rows, [`rolling_to_sliding_state`] gives the 10-number
+//! state of a rolling one.
+
+use std::cell::{Cell, RefCell};
+
+use kanegen_codegen::sliding::outputs as out;
+
+use super::law::Friction;
+use super::problem::{CoulombProblem, Ev, x8_of, x10_of};
+use super::{CARRIER, Contact, CoulombRow, CoulombTrajectory};
+use crate::driver::{DriveConfig, DriveEnd, DriveError, Emit, drive};
+use crate::models::TopModel;
+use crate::ode::IntegrateError;
+use crate::simulate::{
+    End, Event, EventKind, ModelKind, SimConfig, SimError, check_run, radius, tilt,
+};
+use crate::system::System;
+
+/// Runs the top with Coulomb friction from `x0` (q1..q5, u1..u5: with
+/// u1, u2 consistent with rolling, or not, in which case it starts
+/// sliding) over `[0, duration]`. `cfg.model` must be the full model;
+/// `cfg.mu_s` is ignored in favour of `friction`.
+pub fn simulate_coulomb<M: TopModel + ?Sized, S: System<10> + ?Sized>(
+    rolling: &M,
+    sliding: &S,
+    x0: [f64; 10],
+    duration: f64,
+    cfg: &SimConfig,
+    friction: Friction,
+    sink: &mut dyn FnMut(CoulombRow),
+) -> Result<CoulombTrajectory, SimError> {
+    check_run(&x0, duration, cfg)?;
+    if cfg.model != ModelKind::Full {
+        return Err(SimError::Invalid(
+            "Coulomb friction runs the full model only".into(),
+        ));
+    }
+    // mu_s positive, mu_k from 0 to mu_s: kinetic friction above static
+    // means that where rolling needs just over μs Fn, sliding friction
+    // μk Fn would exceed what rolling needs, and no slip direction is
+    // consistent (slip_onset finds none): no motion satisfies both laws
+    friction
+        .check()
+        .map_err(|e| SimError::Invalid(e.to_string()))?;
+    let problem = CoulombProblem {
+        rolling,
+        sliding,
+        cfg,
+        friction,
+        p: cfg.params.as_array(),
+        cos_fall: cfg.fall_limit_deg.to_radians().cos(),
+        band_torque: Cell::new(0.0),
+        roll_cache: Cell::new(None),
+        slide_cache: Cell::new(None),
+        fault: RefCell::new(None),
+        switches: RefCell::new(Vec::new()),
+        stick_residual: Cell::new(0.0),
+        onset_searches: Cell::new(0),
+    };
+    let mut xc = [0.0; CARRIER];
+    xc[..10].copy_from_slice(&x0);
+    let energy_of = |x: &[f64; 10]| {
+        let mut e = [0.0];
+        sliding.output(out::ENERGY, x, &problem.p, &[0.0; 4], &mut e);
+        e[0]
+    };
+    let energy0 = energy_of(&x0);
+    let dcfg = DriveConfig {
+        method: cfg.method,
+        rtol: cfg.rtol,
+        atol: cfg.atol,
+        max_steps: cfg.max_steps,
+        output: cfg.output.clone(),
+    };
+    let mut events = Vec::new();
+    let res = drive(&problem, xc, duration, &dcfg, &mut |mode, e| match e {
+        Emit::Row { t, x } => {
+            let (xr, sliding_now, speed, fnorm, ff) = match mode.contact {
+                Contact::Rolling => {
+                    let xr = problem.with_rolling_speeds(x);
+                    let c = problem.rolling_contact(x);
+                    (
+                        xr,
+                        false,
+                        0.0,
+                        c.map_or(f64::NAN, |c| c.normal),
+                        c.map_or(f64::NAN, |c| c.friction),
+                    )
+                }
+                Contact::Sliding {
+                    slip_dir,
+                    from_rest,
+                } => {
+                    let s = problem.slide(x, slip_dir, from_rest);
+                    (*x, true, s.vp.norm(), s.fn_, s.fn_ * s.k.norm())
+                }
+            };
+            let x10 = x10_of(&xr);
+            sink(CoulombRow {
+                t,
+                x: x10,
+                sliding: sliding_now,
+                slip_speed: speed,
+                fn_: fnorm,
+                ff,
+                energy: if cfg.energy {
+                    energy_of(&x10)
+                } else {
+                    f64::NAN
+                },
+                work_drive: x[10],
+                work_friction: x[11],
+            });
+        }
+        Emit::Event { id, t, x } => {
+            let (kind, detail) = match id {
+                Ev::Fell => (
+                    EventKind::Fell,
+                    format!(
+                        "tilt {:.2} deg > {:.2} deg",
+                        tilt(&x8_of(x)).to_degrees(),
+                        cfg.fall_limit_deg
+                    ),
+                ),
+                Ev::LostContact => (
+                    EventKind::LostContact,
+                    "normal force fell below zero".to_string(),
+                ),
+                Ev::Slip => {
+                    let c = problem.rolling_contact(x);
+                    (
+                        EventKind::SlideStart,
+                        format!(
+                            "rolling needs Ff/Fn = {:.6} > mu_s = {}",
+                            c.map_or(f64::NAN, |c| c.ratio()),
+                            friction.mu_s
+                        ),
+                    )
+                }
+                Ev::Stick | Ev::Settle => {
+                    let (slip_dir, from_rest) = match mode.contact {
+                        Contact::Sliding {
+                            slip_dir,
+                            from_rest,
+                        } => (slip_dir, from_rest),
+                        Contact::Rolling => return,
+                    };
+                    // v_P passing beside zero: the slide goes on (a turn)
+                    if id == Ev::Stick && !problem.stopped(x, slip_dir, from_rest) {
+                        return;
+                    }
+                    let speed = problem.slide(x, slip_dir, from_rest).vp.norm();
+                    let c = problem.rolling_contact(&problem.with_rolling_speeds(x));
+                    let r = c.map_or(f64::NAN, |c| c.ratio());
+                    // the speed left, as the event's row shows it
+                    let how = if id == Ev::Settle {
+                        format!(
+                            "slip speed {speed:.3e} cm/s, down to the integration's error level"
+                        )
+                    } else {
+                        format!("slip speed {speed:.3e} cm/s (stopped)")
+                    };
+                    let detail = if r < friction.mu_s {
+                        format!("{how}; rolling needs Ff/Fn = {r:.4} <= mu_s: rolls")
+                    } else {
+                        format!("{how}; rolling would need Ff/Fn = {r:.4} >= mu_s: slides on")
+                    };
+                    (EventKind::Stick, detail)
+                }
+                Ev::Turn | Ev::Resolve => return,
+                Ev::BandR3 | Ev::BandR4 => (
+                    if mode.inside {
+                        EventKind::BandExit
+                    } else {
+                        EventKind::BandEnter
+                    },
+                    format!("r = {:.6} cm", radius(&x8_of(x))),
+                ),
+            };
+            events.push(Event { t, kind, detail });
+        }
+    });
+    // where the transition failed (at the start: the initial state), not
+    // where the driver stopped (it never ran, when the start failed)
+    if let Some((t, x, cause)) = problem.fault.take() {
+        return Err(SimError::Integrate(IntegrateError::Model {
+            t,
+            x: x.to_vec(),
+            cause,
+        }));
+    }
+    let out = res.map_err(|e| match e {
+        DriveError::Invalid(s) => SimError::Invalid(s),
+        DriveError::Integrate(e) => SimError::Integrate(e),
+    })?;
+    let end = match out.end {
+        DriveEnd::Finished => End::Finished,
+        DriveEnd::Stopped(Ev::Fell) => End::Stopped(EventKind::Fell),
+        DriveEnd::Stopped(_) => End::Stopped(EventKind::LostContact),
+    };
+    // sliding intervals from the switch log
+    let sw = problem.switches.borrow();
+    let mut intervals = Vec::new();
+    let mut start: Option<f64> = None;
+    for &(t, sl) in sw.iter() {
+        match (sl, start) {
+            (true, None) => start = Some(t),
+            (false, Some(s0)) => {
+                intervals.push((s0, t));
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    if let Some(s0) = start {
+        intervals.push((s0, out.t));
+    }
+    Ok(CoulombTrajectory {
+        rows: Vec::new(),
+        events,
+        end,
+        t_end: out.t,
+        x_end: out.x,
+        stats: out.stats,
+        segments: out.segments,
+        // + 0.0: an empty sum is -0.0
+        time_sliding: intervals.iter().map(|(a, b)| b - a).sum::<f64>() + 0.0,
+        sliding_intervals: intervals,
+        energy0,
+        max_stick_residual: problem.stick_residual.get(),
+        onset_searches: problem.onset_searches.get(),
+    })
+}
+
+/// [`simulate_coulomb`] collecting the rows.
+pub fn simulate_coulomb_rows<M: TopModel + ?Sized, S: System<10> + ?Sized>(
+    rolling: &M,
+    sliding: &S,
+    x0: [f64; 10],
+    duration: f64,
+    cfg: &SimConfig,
+    friction: Friction,
+) -> Result<CoulombTrajectory, SimError> {
+    let mut rows = Vec::new();
+    let mut tr = simulate_coulomb(rolling, sliding, x0, duration, cfg, friction, &mut |r| {
+        rows.push(r)
+    })?;
+    tr.rows = rows;
+    Ok(tr)
+}
+
+/// The 10-number state of a rolling 8-number state `x8` (u1, u2 from the
+/// rolling constraint).
+pub fn rolling_to_sliding_state<M: TopModel + ?Sized>(
+    model: &M,
+    x8: &[f64; 8],
+    p: &crate::models::TopParams,
+) -> [f64; 10] {
+    let d = model.dependent_speeds(x8, p);
+    [
+        x8[0], x8[1], x8[2], x8[3], x8[4], d[0], d[1], x8[5], x8[6], x8[7],
+    ]
+}
