@@ -14,7 +14,7 @@ pub enum Output {
     /// from the dense output (a time equal to a step end gets the step's
     /// state exactly). If a terminal event stops the integration, only the
     /// requested times strictly before the event are emitted, and no row is
-    /// emitted at the event time itself (it is in [`Outcome`]).
+    /// emitted at the event time itself (it is in [`Outcome`](super::Outcome)).
     At(Vec<f64>),
     /// The fixed grid `t0, t0 + dt, t0 + 2 dt, ...` (points strictly below
     /// `t_end - 1e-9 dt`) plus `t_end`, from the dense output. With a
