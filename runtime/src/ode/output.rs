@@ -110,7 +110,9 @@ impl<'a> Schedule<'a> {
 }
 
 /// Emit scheduled times up to `upto` (inclusive or not); a time equal to
-/// `t_new` gets `x_new`, others the dense output.
+/// `t_new` gets `x_new`, others the dense output. Inlined where the
+/// loop called it before it moved into [`Rows`].
+#[inline(always)]
 pub(crate) fn emit_scheduled<const N: usize>(
     schedule: &mut Schedule<'_>,
     upto: f64,
@@ -184,12 +186,15 @@ impl<'a, 'o, const N: usize> Rows<'a, 'o, N> {
 
     /// Whether a scheduled time lies strictly before the end `t_new` of
     /// the current step (so the step needs its dense output).
-    #[inline]
+    #[inline(always)]
     pub(crate) fn inside(&self, t_new: f64) -> bool {
         !self.steps && self.schedule.peek().is_some_and(|tau| tau < t_new)
     }
 
-    /// The rows of an accepted step ending at `(t_new, x_new)`.
+    /// The rows of an accepted step ending at `(t_new, x_new)`. Inlined
+    /// into the step loop, where the observer call was before the loop's
+    /// parts had names (out of line it cost 0.1-0.3% more instructions).
+    #[inline(always)]
     pub(crate) fn step(
         &mut self,
         t_new: f64,
