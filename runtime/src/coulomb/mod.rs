@@ -83,7 +83,9 @@
 //! The parts: `law` (the coefficients and the sliding model under
 //! kinetic friction), `onset` (the direction a slip starts in),
 //! `problem` (the driver's modes, events and transitions), `run` (the run
-//! into rows).
+//! into rows). Dot and cross products and norms of 3-vectors are
+//! nalgebra's `Vector3`, which forms them exactly as the hand-written
+//! versions it replaced (the test below checks the bits).
 
 mod law;
 mod onset;

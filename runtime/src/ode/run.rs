@@ -8,8 +8,7 @@
 //! ([`EventState::locate`]) and hands the rows to the observer ([`Rows`]).
 
 use super::controller::{Controller, hinit};
-use super::dense::Dense;
-use super::dense::build_dense;
+use super::dense::{Dense, build_dense};
 use super::error::{IntegrateError, event_not_finite, first_non_finite};
 use super::outcome::{Outcome, Stats, Stop};
 use super::output::{Output, Rows};
