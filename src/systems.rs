@@ -383,11 +383,7 @@ pub fn run_defaults(m: &kanegen_codegen::autolev::AutolevModel) -> RunDefaults {
 }
 
 /// A model read from Autolev text, lowered to the tape.
-pub fn resolve_autolev(
-    origin: &str,
-    name: &str,
-    text: &str,
-) -> Result<Resolved, CliError> {
+pub fn resolve_autolev(origin: &str, name: &str, text: &str) -> Result<Resolved, CliError> {
     let m = read_autolev(origin, name, text)?;
     Ok(Resolved {
         name: origin.into(),

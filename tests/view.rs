@@ -810,6 +810,7 @@ fn other_systems_get_the_generic_scene() {
         name: "a_new_system".into(),
         compiled: true,
         system: kanegen::systems::compiled("rolling_disk").unwrap(),
+        defaults: Default::default(),
     };
     let values = kanegen::cmd::system::values(&r.info(), &[]).unwrap();
     let s = view::scene(

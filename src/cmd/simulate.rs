@@ -625,7 +625,11 @@ fn run_system(a: &Args) -> Result<(), CliError> {
         })?,
     )?;
     let values = super::system::values(&info, &a.params)?;
-    let grid = if a.at.is_none() { a.grid.or(d.step) } else { a.grid };
+    let grid = if a.at.is_none() {
+        a.grid.or(d.step)
+    } else {
+        a.grid
+    };
     let output = super::system::output(a.at.as_deref(), grid, duration)?;
     let integ = a.integ.with_defaults(d);
     check_outputs(a.out.as_deref(), None)?;
