@@ -18,6 +18,8 @@ struct Cli {
 enum Command {
     /// List the built-in systems: states, parameters (defaults) and inputs.
     Systems(cmd::systems::Args),
+    /// Read a model file (Autolev, .al) and print what was understood.
+    Check(cmd::check::Args),
     /// Print ẋ for states read from standard input (one per line).
     Xdot(cmd::xdot::Args),
     /// Print the generated Rust module of a system (the top on a surface by default).
@@ -94,6 +96,7 @@ fn main() {
     };
     let r = match &cli.command {
         Command::Systems(a) => cmd::systems::run(a),
+        Command::Check(a) => cmd::check::run(a),
         Command::Xdot(a) => cmd::xdot::run(a),
         Command::Emit(a) => cmd::emit::run(a),
         Command::Eq40(a) => cmd::eq40::run(a),

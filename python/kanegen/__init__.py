@@ -119,6 +119,22 @@ class System:
     def __init__(self, name="top", surface=None, params=None, tape=False):
         self._s = NativeSystem(name, surface, params, tape)
 
+    @classmethod
+    def from_autolev(cls, text, name="autolev", params=None):
+        """The system an Autolev model file's ``text`` describes, derived
+        now and run on the tape (``System("model.al")`` reads a file).
+        ``ValueError`` names the line and column of a mistake."""
+        self = cls.__new__(cls)
+        self._s = NativeSystem.from_autolev(text, name, params)
+        return self
+
+    run_defaults = property(
+        lambda self: {
+            k: (v if k == "x0" or v is None else v[0]) for k, v in self._s.run_defaults.items()
+        },
+        doc="A model file's run defaults from its INPUT (x0, duration, step, rtol, atol; None where not given).",
+    )
+
     name = property(lambda self: self._s.name, doc="The system's name.")
     state_names = property(lambda self: self._s.state_names, doc="State names, in order.")
     params = property(lambda self: self._s.params, doc="Parameter values by name.")
@@ -140,9 +156,11 @@ class System:
         """Total energy at one state or many (an array)."""
         return self._s.energy(np.ascontiguousarray(x, dtype=float))
 
-    def simulate(self, x0, duration, **kw):
+    def simulate(self, x0=None, duration=None, **kw):
         """Integrate from ``x0`` over ``[0, duration]``; returns a
-        :class:`Trajectory`. Keywords: ``rtol``, ``atol`` (1e-10), ``method``
+        :class:`Trajectory`. A model file's INPUT gives the defaults of
+        ``x0``, ``duration``, ``grid`` (INTEGSTP), ``rtol`` and ``atol``
+        (:attr:`run_defaults`); the built-ins need ``x0`` and ``duration``. Keywords: ``rtol``, ``atol`` (1e-10), ``method``
         (dop853, dopri5, rk4 with ``step``), ``t_eval`` (times) or ``grid``
         (spacing), ``max_steps``; for the top also ``powered``, ``model``
         (full, eq40, eq40-corrected), ``fall_limit``, ``mu_s``,
@@ -152,6 +170,21 @@ class System:
         otherwise, before the run). Ctrl-C raises ``KeyboardInterrupt``
         within about 20 ms; its ``partial`` attribute is the
         :class:`Trajectory` so far (``status == -2``)."""
+        d = self.run_defaults
+        if x0 is None:
+            x0 = d["x0"]
+        if duration is None:
+            duration = d["duration"]
+        if x0 is None or duration is None:
+            raise ValueError(
+                "x0 and duration: required (%s has no INPUT defaults for %s)"
+                % (self.name, "x0" if x0 is None else "TFINAL")
+            )
+        for k, v in (("rtol", d["rtol"]), ("atol", d["atol"])):
+            if v is not None and k not in kw:
+                kw[k] = v
+        if d["step"] is not None and kw.get("grid") is None and kw.get("t_eval") is None:
+            kw["grid"] = d["step"]
         if kw.get("t_eval") is not None:
             kw["t_eval"] = [float(v) for v in np.asarray(kw["t_eval"], dtype=float).ravel()]
         x0 = [float(v) for v in np.asarray(x0, dtype=float).ravel()]

@@ -38,6 +38,12 @@ class System:
         params: Optional[dict[str, float]] = None,
         tape: bool = False,
     ) -> None: ...
+    @classmethod
+    def from_autolev(
+        cls, text: str, name: str = "autolev", params: Optional[dict[str, float]] = None
+    ) -> "System": ...
+    @property
+    def run_defaults(self) -> dict[str, Any]: ...
     @property
     def name(self) -> str: ...
     @property
@@ -55,8 +61,8 @@ class System:
     def energy(self, x: ArrayLike) -> npt.NDArray[np.float64]: ...
     def simulate(
         self,
-        x0: ArrayLike,
-        duration: float,
+        x0: Optional[ArrayLike] = None,
+        duration: Optional[float] = None,
         *,
         rtol: float = 1e-10,
         atol: float = 1e-10,

@@ -167,6 +167,8 @@ enum Kind {
 #[pyclass(module = "kanegen._kanegen", name = "NativeSystem", frozen)]
 struct PySystem {
     kind: Kind,
+    /// A model file's run defaults (its INPUT); none for the built-ins.
+    defaults: kanegen::systems::RunDefaults,
     name: String,
     state: Vec<String>,
     params: Vec<(String, f64)>,
@@ -239,6 +241,7 @@ impl PySystem {
             let a = p.as_array();
             let names = ["m", "g", "r1", "r2", "I1", "I3"];
             return Ok(PySystem {
+                defaults: Default::default(),
                 kind: Kind::Top {
                     model,
                     params: p,
@@ -255,27 +258,43 @@ impl PySystem {
             return Err(value_error("surface: only for the top"));
         }
         let r = kanegen::systems::resolve(name, tape).map_err(cli)?;
-        let mut info = r.info();
-        // messages name the system as the user did (`pendulum:3`)
-        info.name = name.to_string();
-        let v = kanegen::cmd::system::values(&info, &specs).map_err(cli)?;
-        Ok(PySystem {
-            name: r.name.clone(),
-            state: info.state.clone(),
-            params: info
-                .params
-                .iter()
-                .map(|q| q.name.clone())
-                .zip(v.params.iter().copied())
-                .collect(),
-            inputs: info.inputs.iter().map(|q| q.name.clone()).collect(),
-            outputs: info.output_columns(),
-            kind: Kind::Other {
-                r,
-                params: v.params,
-                inputs: v.inputs,
-            },
-        })
+        PySystem::of_resolved(r, name, &specs)
+    }
+
+    /// `System.from_autolev(text, name="autolev", params=None)`: the model
+    /// an Autolev file's text describes, derived now and run on the tape
+    /// (`name` is the model's name, a Rust identifier). Errors name the
+    /// line and column of `text`.
+    #[staticmethod]
+    #[pyo3(signature = (text, name = "autolev", params = None))]
+    fn from_autolev(
+        text: &str,
+        name: &str,
+        params: Option<BTreeMap<String, f64>>,
+    ) -> PyResult<Self> {
+        let specs: Vec<String> = params
+            .unwrap_or_default()
+            .iter()
+            .map(|(k, v)| format!("{k}={v:?}"))
+            .collect();
+        let r = kanegen::systems::resolve_autolev("<text>", name, text).map_err(cli)?;
+        PySystem::of_resolved(r, name, &specs)
+    }
+
+    /// A model file's run defaults (its INPUT): a dict with `x0`,
+    /// `duration`, `step`, `rtol`, `atol`, each None when not given (and
+    /// for the built-in systems).
+    #[getter]
+    fn run_defaults(&self) -> BTreeMap<String, Option<Vec<f64>>> {
+        let d = &self.defaults;
+        let one = |v: Option<f64>| v.map(|v| vec![v]);
+        BTreeMap::from([
+            ("x0".to_string(), d.x0.clone()),
+            ("duration".to_string(), one(d.duration)),
+            ("step".to_string(), one(d.step)),
+            ("rtol".to_string(), one(d.rtol)),
+            ("atol".to_string(), one(d.atol)),
+        ])
     }
 
     /// The system's name.
@@ -965,4 +984,32 @@ fn _kanegen(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(eq40_json, m)?)?;
     m.add_function(wrap_pyfunction!(sweep_csv, m)?)?;
     Ok(())
+}
+
+impl PySystem {
+    /// A system other than the top, with `specs` (`name=value`) applied.
+    fn of_resolved(r: kanegen::systems::Resolved, name: &str, specs: &[String]) -> PyResult<Self> {
+        let mut info = r.info();
+        // messages name the system as the user did (`pendulum:3`)
+        info.name = name.to_string();
+        let v = kanegen::cmd::system::values(&info, specs).map_err(cli)?;
+        Ok(PySystem {
+            defaults: r.defaults.clone(),
+            name: r.name.clone(),
+            state: info.state.clone(),
+            params: info
+                .params
+                .iter()
+                .map(|q| q.name.clone())
+                .zip(v.params.iter().copied())
+                .collect(),
+            inputs: info.inputs.iter().map(|q| q.name.clone()).collect(),
+            outputs: info.output_columns(),
+            kind: Kind::Other {
+                r,
+                params: v.params,
+                inputs: v.inputs,
+            },
+        })
+    }
 }

@@ -252,36 +252,61 @@ impl SystemInfo {
     pub fn input_defaults(&self) -> Vec<f64> {
         self.inputs.iter().map(|p| p.default).collect()
     }
-    /// Index of the state component `name`.
+    /// Index of the state component `name` (see [`find_name`]).
     pub fn state_index(&self, name: &str) -> Option<usize> {
-        self.state.iter().position(|s| s == name)
+        find_name(self.state.iter().map(String::as_str), name)
     }
-    /// Index of the parameter `name`.
+    /// Index of the parameter `name` (see [`find_name`]).
     pub fn param_index(&self, name: &str) -> Option<usize> {
-        self.params.iter().position(|s| s.name == name)
+        find_name(self.params.iter().map(|q| q.name.as_str()), name)
     }
-    /// Index of the input `name`.
+    /// Index of the input `name` (see [`find_name`]).
     pub fn input_index(&self, name: &str) -> Option<usize> {
-        self.inputs.iter().position(|s| s.name == name)
+        find_name(self.inputs.iter().map(|q| q.name.as_str()), name)
     }
     /// Index of the output `name`.
     pub fn output_index(&self, name: &str) -> Option<usize> {
         self.outputs.iter().position(|s| s.name == name)
     }
-    /// Column names of the outputs: `name` for a scalar, `name[k]` otherwise.
+    /// Column names of the outputs: `name` for a scalar, `name[k]` otherwise;
+    /// an output named like a state component (a model file's `OUTPUT Q1`)
+    /// is `output:name`, so that no two columns of a row share a name.
     pub fn output_columns(&self) -> Vec<String> {
         self.outputs
             .iter()
             .flat_map(|o| {
+                let name = if self.state.contains(&o.name) {
+                    format!("output:{}", o.name)
+                } else {
+                    o.name.clone()
+                };
                 (0..o.len).map(move |k| {
                     if o.len == 1 {
-                        o.name.clone()
+                        name.clone()
                     } else {
-                        format!("{}[{k}]", o.name)
+                        format!("{name}[{k}]")
                     }
                 })
             })
             .collect()
+    }
+}
+
+/// The index of `name` among `names`: the exact name, else the one name
+/// equal to it ignoring ASCII case (a model file's names are lower case,
+/// as Autolev's are case-insensitive: `--param T=2` sets its `t`); None
+/// when there is neither or the case-insensitive match is not unique.
+pub fn find_name<'a>(names: impl Iterator<Item = &'a str> + Clone, name: &str) -> Option<usize> {
+    if let Some(k) = names.clone().position(|n| n == name) {
+        return Some(k);
+    }
+    let mut matches = names
+        .enumerate()
+        .filter(|(_, n)| n.eq_ignore_ascii_case(name))
+        .map(|(k, _)| k);
+    match (matches.next(), matches.next()) {
+        (Some(k), None) => Some(k),
+        _ => None,
     }
 }
 

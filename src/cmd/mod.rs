@@ -2,6 +2,7 @@
 //! error as one line and exits with status 2.
 
 pub mod bench;
+pub mod check;
 pub mod eig;
 pub mod emit;
 pub mod eq40;

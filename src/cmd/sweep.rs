@@ -215,20 +215,18 @@ pub fn parse_axis_in<S: AsRef<str>>(spec: &str, names: &[S]) -> Result<Axis, Cli
             format!("`{spec}`: expected name=start:stop:count, name=lo..hi or name=value"),
         )
     })?;
-    let which = names
-        .iter()
-        .position(|n| n.as_ref() == name.trim())
+    let which = kanegen_runtime::system::find_name(names.iter().map(|n| n.as_ref()), name.trim())
         .ok_or_else(|| {
-            let all: Vec<&str> = names.iter().map(|n| n.as_ref()).collect();
-            CliError::arg(
-                "--param",
-                format!(
-                    "unknown parameter `{}` (one of: {})",
-                    name.trim(),
-                    all.join(" ")
-                ),
-            )
-        })?;
+        let all: Vec<&str> = names.iter().map(|n| n.as_ref()).collect();
+        CliError::arg(
+            "--param",
+            format!(
+                "unknown parameter `{}` (one of: {})",
+                name.trim(),
+                all.join(" ")
+            ),
+        )
+    })?;
     if !range.contains(':') && !range.contains("..") {
         let v = num(range, spec)?;
         return Ok(Axis::Grid {
@@ -1038,7 +1036,12 @@ fn run_system_sweep(a: &Args) -> Result<(), CliError> {
             check_axis_domain(ax, &q.name, q.domain).map_err(super::param_error)?;
         }
     }
-    let x0 = super::system::x0(&info, a.x0.as_deref(), true)?;
+    // a model file's INPUT: its initial state and tolerances by default
+    let x0 = match (&a.x0, &r.defaults.x0) {
+        (None, Some(x0)) => x0.clone(),
+        _ => super::system::x0(&info, a.x0.as_deref(), true)?,
+    };
+    let integ = a.integ.with_defaults(&r.defaults);
     if !(a.duration.is_finite() && a.duration > 0.0) {
         return Err(CliError::arg(
             "--duration",
@@ -1048,10 +1051,10 @@ fn run_system_sweep(a: &Args) -> Result<(), CliError> {
     let (plan, lo, hi) = plan_and_range(a, axes)?;
     let base = super::system::values(&info, &[])?;
     let drive = kanegen_runtime::driver::DriveConfig {
-        method: a.integ.method()?,
-        rtol: a.integ.rtol(),
-        atol: a.integ.atol(),
-        max_steps: a.integ.max_steps()?,
+        method: integ.method()?,
+        rtol: integ.rtol(),
+        atol: integ.atol(),
+        max_steps: integ.max_steps()?,
         // only the final state is reported
         output: kanegen_runtime::integrate::Output::At(vec![]),
     };
