@@ -251,3 +251,29 @@ fn changing_the_system_after_the_equations_is_refused() {
         );
     }
 }
+
+#[test]
+fn a_name_the_model_refuses_is_reported_where_it_is_declared() {
+    let src = "\
+NEWTONIAN N
+FRAMES A
+MOTIONVARIABLES' Q', U'
+CONSTANTS L, M
+SIMPROT(N, A, 3, Q)
+W_A_N> = U*N3>
+POINT O
+PARTICLES P
+P_O_P> = L*A1>
+V_O_N> = 0>
+V2PTS(N, A, O, P)
+MASS P = M
+Q' = U
+ZERO = FR() + FRSTAR()
+INFO = 1
+OUTPUT Q, INFO
+";
+    assert_eq!(
+        err(src).to_string(),
+        "16:11: the model: `info` cannot name an output: the emitted module uses it\nOUTPUT Q, INFO\n          ^"
+    );
+}

@@ -18,7 +18,7 @@ use super::parser::{BinOp, DeclItem, Expr, ExprKind, Name, Stmt, StmtKind, Targe
 use crate::expr::{Graph, Id, SymId};
 use crate::frame::{Dyadic, FrameId, Frames, Vector};
 use crate::kane::{self, Body, Load, System};
-use crate::model::{Domain, Model};
+use crate::model::{BuildError, Domain, Model};
 
 /// A statement the reader accepted without acting on it, and why.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -128,6 +128,8 @@ pub struct Session<'s> {
     /// Angular velocities resolved since the last change (cleared by
     /// [`Session::sync_omegas`], which every change calls).
     omega_cache: BTreeMap<String, Vector>,
+    /// Where each symbol was declared (the name, the statement).
+    symbol_spans: BTreeMap<String, (Span, Span)>,
     positions: Vec<(String, String, Vector)>,
     velocities: Vec<(String, String, Vector)>,
     accelerations: Vec<(String, String, Vector)>,
@@ -269,6 +271,7 @@ impl<'s> Session<'s> {
             simprot_parent: BTreeMap::new(),
             w_explicit: Vec::new(),
             omega_cache: BTreeMap::new(),
+            symbol_spans: BTreeMap::new(),
             positions: Vec::new(),
             velocities: Vec::new(),
             accelerations: Vec::new(),
@@ -378,6 +381,7 @@ impl<'s> Session<'s> {
                 at,
             ));
         }
+        self.symbol_spans.insert(lower.clone(), (at, self.stmt));
         Ok(self.graph.symbol(&lower))
     }
 
@@ -3086,13 +3090,24 @@ impl<'s> Session<'s> {
             );
         }
         let mut model = b.build().map_err(|e| {
-            AutolevError::new(
-                ErrorKind::Model,
-                format!("the model: {e}"),
-                self.src,
-                at,
-                at,
-            )
+            // at the declaration of the name the builder refuses, if any
+            let name = match &e {
+                BuildError::Duplicate(n)
+                | BuildError::NonFiniteDefault(n)
+                | BuildError::UnknownSymbol(n) => Some(n.clone()),
+                BuildError::BadName { name, .. }
+                | BuildError::DefaultOutsideDomain { name, .. } => Some(name.clone()),
+                _ => None,
+            };
+            let place = name.and_then(|n| {
+                self.outputs
+                    .iter()
+                    .find(|(o, _, _)| *o == n)
+                    .map(|(_, _, sp)| (*sp, *sp))
+                    .or_else(|| self.symbol_spans.get(&n).copied())
+            });
+            let (p, st) = place.unwrap_or((at, at));
+            AutolevError::new(ErrorKind::Model, format!("the model: {e}"), self.src, p, st)
         })?;
         if !config.is_empty() {
             model.dependent_coordinates = dep_coords
