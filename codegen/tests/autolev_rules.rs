@@ -1,4 +1,4 @@
-//! SymPy's Autolev rule tests 1, 2, 4, 8 and 9: the quantities each
+//! SymPy's Autolev rule tests 1, 2, 3, 4, 8 and 9: the quantities each
 //! computes (expressions, a direction cosine matrix, vectors, matrices),
 //! read by kanegen's reader and compared with SymPy's translation of the
 //! same file at seeded random symbol values (`ruletest_reference.json`,
@@ -17,6 +17,23 @@ const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/autolev");
 /// Lines kanegen refuses, per file (exact text, trimmed), with the reason.
 const DROPPED: &[(&str, &str, &str)] = &[
     ("ruletest2", "IMAGINARY N", "IMAGINARY: the model is real"),
+    (
+        "ruletest3",
+        "V1> = X1*A1> + X2*A2> + X3*A3>",
+        "A is not oriented",
+    ),
+    (
+        "ruletest3",
+        "V2> = X1*B1> + X2*B2> + X3*B3>",
+        "B is not oriented",
+    ),
+    ("ruletest3", "V> = V1> + V2> + V3>", "uses the lines above"),
+    ("ruletest3", "PARTICLES L", "L is already the constant L"),
+    (
+        "ruletest3",
+        "V4> = X1*S1> + X2*S2> + X3*S3>",
+        "S is not oriented",
+    ),
     ("ruletest4", "VARIABLES U, A", "A is already the frame A"),
     ("ruletest4", "S = U*T - 1/2*A*T^2", "uses the variable A"),
     (
@@ -83,7 +100,11 @@ const DROPPED: &[(&str, &str, &str)] = &[
 
 /// The frame each compared vector is expressed in.
 fn frame_of(file: &str) -> &'static str {
-    if file == "ruletest9" { "n" } else { "a" }
+    if file == "ruletest9" || file == "ruletest3" {
+        "n"
+    } else {
+        "a"
+    }
 }
 
 fn kept(file: &str) -> String {
@@ -188,6 +209,11 @@ fn ruletest1_matches_sympy() {
 #[test]
 fn ruletest2_matches_sympy() {
     compare("ruletest2");
+}
+
+#[test]
+fn ruletest3_matches_sympy() {
+    compare("ruletest3");
 }
 
 #[test]

@@ -148,6 +148,7 @@ RULES = {
     "ruletest4": {"dcm": None, "m": None, "circle_area": None, "expr2": None, "expr3": None},
     "ruletest8": {"u": "frame_a", "m": None, "b": "frame_a", "a": "frame_a"},
     "ruletest9": {"a_b_c": None, "yy": None, "m": None, "f": "frame_n"},
+    "ruletest3": {"v3": "frame_n"},
 }
 
 
