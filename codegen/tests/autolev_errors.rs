@@ -277,3 +277,18 @@ OUTPUT Q, INFO
         "16:11: the model: `info` cannot name an output: the emitted module uses it\nOUTPUT Q, INFO\n          ^"
     );
 }
+
+#[test]
+fn prescribed_motion_is_refused() {
+    // a specified angle turning the frame: Kane's method here would miss
+    // its derivatives, so the reader refuses it
+    for angle in ["TH", "SIN(T)"] {
+        let src = format!(
+            "NEWTONIAN N\nFRAMES A\nSPECIFIED TH\nMOTIONVARIABLES' Q''\nCONSTANTS M\nSIMPROT(N, A, 3, {angle})\nPOINT O\nPARTICLES P\nV_O_N> = 0>\nP_O_P> = Q*A1>\nV_P_N> = DT(P_O_P>, N)\nMASS P = M\nZERO = FR() + FRSTAR()\n"
+        );
+        let e = err(&src);
+        assert_eq!(e.kind, ErrorKind::Unsupported, "{e}");
+        assert_eq!(e.line, 13);
+        assert!(e.message.contains("prescribed motion"), "{e}");
+    }
+}

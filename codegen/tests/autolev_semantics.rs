@@ -135,3 +135,62 @@ ZERO = FR() + FRSTAR()
     // free particle: q'' = 0, so u' = 2 q'' + q' = q'
     assert!(close(xd[1], 0.3), "{xd:?}");
 }
+
+#[test]
+fn a_coordinate_declared_with_two_primes_stays_one_inside_a_rate() {
+    // Q2'' has no kinematic equation but appears in Q1's: still a coordinate
+    let src = "\
+NEWTONIAN N
+PARTICLES P, R
+POINT O
+MOTIONVARIABLES' Q1', Q2'', U1'
+CONSTANTS M
+V_O_N> = 0>
+P_O_P> = Q1*N1>
+P_O_R> = Q2*N2>
+V_P_N> = DT(P_O_P>, N)
+V_R_N> = DT(P_O_R>, N)
+MASS P = M, R = M
+Q1' = U1*(1 + Q2^2)
+ZERO = FR() + FRSTAR()
+";
+    let read = autolev::read(src).unwrap_or_else(|e| panic!("{e}"));
+    // speeds in declaration order, the derivative speed where its coordinate is
+    assert_eq!(read.model.state_names(), ["q1", "q2", "q2_d", "u1"]);
+}
+
+#[test]
+fn time_has_rate_one() {
+    // a frame turning at the constant rate 1 (angle T): the particle on its
+    // first axis at distance Q feels the centripetal and Coriolis terms
+    let src = "\
+NEWTONIAN N
+FRAMES A
+POINT O
+PARTICLES P
+MOTIONVARIABLES' Q''
+CONSTANTS M
+SIMPROT(N, A, 3, T)
+V_O_N> = 0>
+P_O_P> = Q*A1>
+V_P_N> = DT(P_O_P>, N)
+MASS P = M
+ZERO = FR() + FRSTAR()
+S = DT(SIN(T))
+";
+    let read = autolev::read(src).unwrap_or_else(|e| panic!("{e}"));
+    let m = &read.model;
+    // free particle seen in a frame turning at 1 rad/s: q'' = q
+    let xd = m
+        .tapes()
+        .expect("tapes")
+        .xdot(&[0.7, 0.2], &m.defaults(), &[])
+        .expect("xdot");
+    assert!(close(xd[1], 0.7), "{xd:?}");
+    let mut ws = autolev::evaluate(src).unwrap_or_else(|e| panic!("{e}"));
+    let ids = ws.components("s", "n").expect("s");
+    assert!(close(
+        ws.eval(&ids, &[("t", 0.4)]).expect("eval")[0],
+        0.4f64.cos()
+    ));
+}

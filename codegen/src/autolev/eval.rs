@@ -2120,6 +2120,9 @@ impl<'s> Session<'s> {
                     None => {
                         let s = self.new_symbol("t", n.span)?;
                         self.time = Some(s);
+                        // dt/dt = 1 in every time derivative
+                        let one = self.graph.num(1.0);
+                        self.rates.push((s, one));
                         s
                     }
                 };
@@ -2868,13 +2871,14 @@ impl<'s> Session<'s> {
                 coords.push(levels[0]);
                 kinematics.push((levels[0], *r));
                 subst.push((levels[1], *r));
-            } else if rate_syms.contains(&levels[0]) {
-                speeds.push(levels[0]);
             } else if *declared >= 2 {
+                // declared with its second derivative: a coordinate
                 coords.push(levels[0]);
                 let u = self.graph.sym(levels[1]);
                 kinematics.push((levels[0], u));
                 speeds.push(levels[1]);
+            } else if rate_syms.contains(&levels[0]) {
+                speeds.push(levels[0]);
             } else {
                 let d = self.display.get(k).cloned().unwrap_or(k.clone());
                 return Err(self.err(ErrorKind::Semantic, format!("motion variable `{d}` is neither a coordinate (no kinematic equation {d}' = ...) nor a speed in one (declare it {d}'' to make its derivative the speed)"), at));
@@ -2960,6 +2964,64 @@ impl<'s> Session<'s> {
             loads,
             ..Default::default()
         };
+        // Kane's method differentiates the velocities through the
+        // kinematic equations only: a velocity, mass or inertia that moves
+        // with a specified quantity or with time would lose those terms
+        {
+            let mut roots: Vec<Id> = Vec::new();
+            let push_v = |v: &Vector, roots: &mut Vec<Id>| {
+                for (_, c) in &v.terms {
+                    roots.extend(c);
+                }
+            };
+            for b in &sys.bodies {
+                push_v(&b.velocity, &mut roots);
+                push_v(&b.angular_velocity, &mut roots);
+                roots.push(b.mass);
+                if let Some(d) = &b.inertia {
+                    roots.extend(d.m.iter().flatten());
+                }
+            }
+            for l in &sys.loads {
+                match l {
+                    Load::Force { velocity, .. } => push_v(velocity, &mut roots),
+                    Load::Torque {
+                        angular_velocity, ..
+                    } => push_v(angular_velocity, &mut roots),
+                }
+            }
+            for (_, w) in &snap.omegas {
+                push_v(w, &mut roots);
+            }
+            roots.extend(&sys.constraints);
+            let free = g.free_symbols(&roots);
+            let moving = self.order.iter().find_map(|k| match self.names.get(k) {
+                Some(Binding::Var {
+                    kind: VarKind::Plain | VarKind::Specified,
+                    levels,
+                    ..
+                }) if levels.iter().any(|s| free.contains(s)) => {
+                    Some(self.display.get(k).cloned().unwrap_or(k.clone()))
+                }
+                _ => None,
+            });
+            let moving = moving.or_else(|| {
+                self.time
+                    .filter(|t| free.contains(t))
+                    .map(|_| "T".to_string())
+            });
+            if let Some(v) = moving {
+                return Err(AutolevError::new(
+                    ErrorKind::Unsupported,
+                    format!(
+                        "a velocity, mass or inertia depends on `{v}`, which varies in time but is not a motion variable: prescribed motion is not supported (make it a motion variable, or use it only in forces)"
+                    ),
+                    self.src,
+                    at,
+                    at,
+                ));
+            }
+        }
         let eq = kane::derive(g, &fr, &sys).map_err(|e| {
             AutolevError::new(
                 ErrorKind::Model,
