@@ -194,3 +194,26 @@ S = DT(SIN(T))
         0.4f64.cos()
     ));
 }
+
+#[test]
+fn input_of_a_coordinate_rate_sets_its_speed_and_unused_inputs_are_listed() {
+    let mut src = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/autolev/double_pendulum.al"
+    ))
+    .expect("file");
+    src = src
+        .replace("CONSTANTS L,M,G", "CONSTANTS L,M,G,K")
+        .replace("U1=0,U2=0", "U1=0");
+    assert!(!src.contains("U2=0"));
+    src.push_str("INPUT Q2' = 0.5, K = 3\n");
+    let read = autolev::read(&src).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(read.initial_state, [0.1, 0.2, 0.0, 0.5]);
+    let unused: Vec<&str> = read
+        .ignored
+        .iter()
+        .filter(|i| i.reason.starts_with("not a state"))
+        .map(|i| i.statement.as_str())
+        .collect();
+    assert_eq!(unused, ["INPUT k = ..."]);
+}

@@ -2907,7 +2907,14 @@ impl<'s> Session<'s> {
             let Some((_, levels, _)) = motion.iter().find(|(m, _, _)| m == k) else {
                 return Err(self.err(ErrorKind::Semantic, "not a motion variable", *sp));
             };
-            let s = levels.get(*p).copied().unwrap_or(levels[0]);
+            let mut s = levels.get(*p).copied().unwrap_or(levels[0]);
+            // Q1' of a coordinate whose kinematic equation is Q1' = U1: U1
+            if *p == 1
+                && let Some((_, r)) = kinematics.iter().find(|(q, _)| *q == levels[0])
+                && let crate::expr::Node::Sym(u) = self.graph.node(*r)
+            {
+                s = *u;
+            }
             let Some(i) = speeds.iter().position(|&x| x == s) else {
                 return Err(self.err(
                     ErrorKind::Semantic,
@@ -3178,18 +3185,48 @@ impl<'s> Session<'s> {
                 .collect();
             model.configuration = config;
         }
-        // the initial state from INPUT
+        // the initial state from INPUT (Q1' = ... gives U1 when Q1' = U1)
+        let mut given = self.run.values.clone();
+        for (q, r) in &sys.kinematics {
+            if let crate::expr::Node::Sym(u) = self.graph.node(*r) {
+                let qd = format!("{}_d", self.graph.symbol_name(*q));
+                let un = self.graph.symbol_name(*u).to_string();
+                if let Some(v) = given.get(&qd).copied()
+                    && qd != un
+                    && !given.contains_key(&un)
+                {
+                    given.insert(un, v);
+                    given.remove(&qd);
+                }
+            }
+        }
         let x0: Vec<f64> = model
             .state
             .iter()
             .map(|&s| {
-                self.run
-                    .values
+                given
                     .get(model.graph.symbol_name(s))
                     .copied()
                     .unwrap_or(0.0)
             })
             .collect();
+        // INPUT values the model does not use are listed, not dropped silently
+        for name in given.keys() {
+            let used = model
+                .state
+                .iter()
+                .any(|&s| model.graph.symbol_name(s) == name)
+                || model.params.iter().any(|p| p.name == *name)
+                || model.inputs.iter().any(|p| p.name == *name)
+                || dependent.iter().any(|d| self.graph.symbol_name(*d) == name);
+            if !used {
+                self.ignored.push(Ignored {
+                    line: at.line,
+                    statement: format!("INPUT {name} = ..."),
+                    reason: "not a state, parameter or input of the model (the equations and outputs do not use it)".into(),
+                });
+            }
+        }
         for d in &dependent {
             let nm = self.graph.symbol_name(*d).to_string();
             if self.run.values.contains_key(&nm) {
