@@ -189,3 +189,14 @@ const STATEMENTS: &[&str] = &[
     "AUTOZ ON",
     "CODE DYNAMICS() x.c",
 ];
+
+/// The statements the fuzz shuffles, in order, are one valid model (so the
+/// shuffles reach every stage of the reader).
+#[test]
+fn the_statements_in_order_read_into_a_model() {
+    let src = STATEMENTS.join("\n");
+    let read = autolev::read(&src).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(read.model.state_names(), ["q1", "q2", "x", "u2", "x_d"]);
+    assert_eq!(read.model.dependent_coordinates, [0]);
+    assert!(read.model.output("e").is_some());
+}
