@@ -42,27 +42,31 @@ const DROPPED: &[(&str, &str, &str)] = &[
         "uses the variable A",
     ),
     (
-        "ruletest4",
-        "DYADIC>> = A1>*A1> + A2>*A2> + A3>*A3>",
-        "dyadics",
-    ),
-    ("ruletest8", "A>> = EXPRESS(1>>,A)", "dyadics"),
-    (
         "ruletest8",
         "R_A = [1,1,1;1,1,0;0,0,1]",
         "orientation by a DCM",
     ),
-    ("ruletest8", "A>> = EXPRESS(I_P1_O>>, A)", "dyadics"),
-    ("ruletest8", "A>> = EXPRESS(I_P2_O>>, A)", "dyadics"),
-    ("ruletest8", "A>> = EXPRESS(I_R_O>>, A)", "dyadics"),
-    ("ruletest8", "A>> = EXPRESS(INERTIA(O), A)", "dyadics"),
+    (
+        "ruletest8",
+        "A>> = EXPRESS(I_R_O>>, A)",
+        "R's frame is not oriented",
+    ),
+    (
+        "ruletest8",
+        "A>> = EXPRESS(INERTIA(O), A)",
+        "R's frame is not oriented",
+    ),
     (
         "ruletest8",
         "A>> = EXPRESS(INERTIA(O, P1, R), A)",
-        "dyadics",
+        "R's frame is not oriented",
     ),
-    ("ruletest8", "A>> = EXPRESS(I_R_RO>>, A)", "dyadics"),
-    ("ruletest9", "D>> = EXPRESS(1>>, A)", "dyadics"),
+    (
+        "ruletest8",
+        "A>> = EXPRESS(I_R_RO>>, A)",
+        "R's frame is not oriented",
+    ),
+    ("ruletest9", "D>> = EXPRESS(1>>, A)", "A is not oriented"),
     ("ruletest9", "P_P1_PO2> = C1*A1>", "A is not oriented"),
     (
         "ruletest9",
@@ -153,14 +157,34 @@ fn compare(file: &str) -> f64 {
             .iter()
             .map(|v| v.as_f64().expect("number"))
             .collect();
-        let ours = if ws.get(name).is_some() {
-            name.clone()
+        let ids = if let Some(k) = name.strip_prefix("a_dyadic_") {
+            // the k-th dyadic assigned to A>> (SymPy's `a`)
+            let k: usize = k.parse().expect("index");
+            let history: Vec<autolev::Item> = ws
+                .history()
+                .iter()
+                .filter(|(_, n, _)| n == "a>>")
+                .map(|(_, _, v)| v.clone())
+                .collect();
+            // three kept; the other four are inertias involving the body R,
+            // whose frame only the dropped `R_A = [...]` orients
+            assert_eq!(history.len(), 3, "{file}: the dyadics assigned to A>>");
+            if k > history.len() {
+                continue;
+            }
+            ws.item_components(&history[k - 1], "a")
+                .expect("components")
         } else {
-            format!("{name}>")
+            let ours = if ws.get(name).is_some() {
+                name.clone()
+            } else if ws.get(&format!("{name}>")).is_some() {
+                format!("{name}>")
+            } else {
+                format!("{name}>>")
+            };
+            ws.components(&ours, frame_of(file))
+                .unwrap_or_else(|| panic!("{file}: no `{name}` (have {:?})", ws.names()))
         };
-        let ids = ws
-            .components(&ours, frame_of(file))
-            .unwrap_or_else(|| panic!("{file}: no `{name}` (have {:?})", ws.names()));
         let got = ws
             .eval(&ids, &env)
             .unwrap_or_else(|e| panic!("{file}: {name}: {e}"));

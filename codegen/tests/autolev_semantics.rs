@@ -217,3 +217,59 @@ fn input_of_a_coordinate_rate_sets_its_speed_and_unused_inputs_are_listed() {
         .collect();
     assert_eq!(unused, ["INPUT k = ..."]);
 }
+
+#[test]
+fn dyadics_inertia_about_a_point_and_products() {
+    let src = "\
+NEWTONIAN N
+BODIES B
+POINT O
+VARIABLES Q
+CONSTANTS L, M
+SIMPROT(N, B, 3, Q)
+P_O_BO> = L*B1>
+MASS B = M
+INERTIA B, 1, 2, 3
+D>> = I_B_O>>
+E>> = INERTIA(O)
+C>> = I_B_BO>>
+H> = DOT(D>>, B2>)
+G> = DOT(B2>, D>>)
+U>> = EXPRESS(1>>, B)
+K>> = N1>*N2> + 2*U>>
+";
+    let mut ws = autolev::evaluate(src).unwrap_or_else(|e| panic!("{e}"));
+    let (q, l, m) = (0.6, 1.5, 2.0);
+    let env = [("q", q), ("l", l), ("m", m)];
+    let mut on = |name: &str, frame: &str| {
+        let ids = ws
+            .components(name, frame)
+            .unwrap_or_else(|| panic!("no {name}"));
+        ws.eval(&ids, &env)
+            .unwrap_or_else(|e| panic!("{name}: {e}"))
+    };
+    let ml2 = m * l * l;
+    let want = [1.0, 0.0, 0.0, 0.0, 2.0 + ml2, 0.0, 0.0, 0.0, 3.0 + ml2];
+    for (name, w) in [
+        ("d>>", want),
+        ("e>>", want),
+        ("c>>", [1.0, 0.0, 0.0, 0.0, 2.0, 0.0, 0.0, 0.0, 3.0]),
+    ] {
+        let got = on(name, "b");
+        for k in 0..9 {
+            assert!(close(got[k], w[k]), "{name}: {got:?}");
+        }
+    }
+    let h = on("h>", "b");
+    let g = on("g>", "b");
+    assert!(
+        close(h[1], 2.0 + ml2) && close(h[0], 0.0) && close(g[1], 2.0 + ml2),
+        "{h:?} {g:?}"
+    );
+    // n1 n2 + 2 (unit dyadic) on N: the identity doubled plus one off-diagonal 1
+    let k = on("k>>", "n");
+    let want = [2.0, 1.0, 0.0, 0.0, 2.0, 0.0, 0.0, 0.0, 2.0];
+    for i in 0..9 {
+        assert!(close(k[i], want[i]), "{k:?}");
+    }
+}

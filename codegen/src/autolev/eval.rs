@@ -47,6 +47,8 @@ pub enum Value {
         /// Entries, row-major.
         data: Vec<Id>,
     },
+    /// A dyadic, by its matrix on one frame's basis.
+    Dyadic(Dyadic),
     /// `FR() + FRSTAR()`: the equations of motion, derived at the end.
     Kane,
 }
@@ -128,6 +130,8 @@ pub struct Session<'s> {
     /// Angular velocities resolved since the last change (cleared by
     /// [`Session::sync_omegas`], which every change calls).
     omega_cache: BTreeMap<String, Vector>,
+    /// Every value assigned, in order: (line, name, value).
+    history: Vec<(usize, String, Value)>,
     /// Where each symbol was declared (the name, the statement).
     symbol_spans: BTreeMap<String, (Span, Span)>,
     positions: Vec<(String, String, Vector)>,
@@ -179,7 +183,7 @@ fn is_vector_prefix(p: &str) -> bool {
 }
 
 /// The known functions, for suggestions.
-const FUNCTIONS: [&str; 31] = [
+const FUNCTIONS: [&str; 32] = [
     "SIN",
     "COS",
     "TAN",
@@ -211,6 +215,7 @@ const FUNCTIONS: [&str; 31] = [
     "ANGVEL",
     "CM",
     "PARTIALS",
+    "INERTIA",
 ];
 
 impl<'s> Session<'s> {
@@ -272,6 +277,7 @@ impl<'s> Session<'s> {
             w_explicit: Vec::new(),
             omega_cache: BTreeMap::new(),
             symbol_spans: BTreeMap::new(),
+            history: Vec::new(),
             positions: Vec::new(),
             velocities: Vec::new(),
             accelerations: Vec::new(),
@@ -1099,7 +1105,31 @@ impl<'s> Session<'s> {
                 Ok(())
             }
             Target::Vector(n, 2) => {
-                Err(self.err(ErrorKind::Unsupported, "dyadics are not supported", n.span))
+                let v = self.value(e)?;
+                if !matches!(v, Value::Dyadic(_)) {
+                    return Err(self.err(
+                        ErrorKind::Semantic,
+                        format!("`{}>>` is a dyadic; the value is {}", n.text, kind_name(&v)),
+                        e.span,
+                    ));
+                }
+                let dk = format!("{}>>", n.key());
+                match self.names.get(&dk).cloned() {
+                    Some(Binding::Value(old)) => {
+                        let nv = self.combine(op, old, v, e.span)?;
+                        self.record(&dk, &nv);
+                        self.names.insert(dk, Binding::Value(nv));
+                        Ok(())
+                    }
+                    _ => {
+                        let dn = Name {
+                            text: format!("{}>>", n.text),
+                            span: n.span,
+                        };
+                        self.record(&dk, &v);
+                        self.declare(&dn, Binding::Value(v))
+                    }
+                }
             }
             Target::Vector(n, _) => self.assign_vector(n, op, e),
         }
@@ -1228,12 +1258,14 @@ impl<'s> Session<'s> {
                 if primes == 0 =>
             {
                 let v = self.value(e)?;
+                self.record(&k, &v);
                 self.names.insert(k, Binding::Value(v));
                 Ok(())
             }
             Some(Binding::Value(old)) if primes == 0 => {
                 let v = self.value(e)?;
                 let v = self.combine(op, old, v, e.span)?;
+                self.record(&k, &v);
                 self.names.insert(k, Binding::Value(v));
                 Ok(())
             }
@@ -1242,6 +1274,7 @@ impl<'s> Session<'s> {
                     return Err(self.unknown(n));
                 }
                 let v = self.value(e)?;
+                self.record(&k, &v);
                 self.declare(n, Binding::Value(v))
             }
             None => Err(self.unknown(n)),
@@ -1408,6 +1441,7 @@ impl<'s> Session<'s> {
         match self.names.get(&vk).cloned() {
             Some(Binding::Value(old)) => {
                 let nv = self.combine(op, old, Value::Vector(v), e.span)?;
+                self.record(&vk, &nv);
                 self.names.insert(vk, Binding::Value(nv));
                 Ok(())
             }
@@ -1416,7 +1450,9 @@ impl<'s> Session<'s> {
                     text: format!("{}>", n.text),
                     span: n.span,
                 };
-                self.declare(&vn, Binding::Value(Value::Vector(v)))
+                let v = Value::Vector(v);
+                self.record(&vk, &v);
+                self.declare(&vn, Binding::Value(v))
             }
             Some(_) => Err(self.err(
                 ErrorKind::Semantic,
@@ -1847,6 +1883,11 @@ impl<'s> Session<'s> {
                     let fr = frames!(self, e.span);
                     fr.express(&mut self.graph, &v, fr.root()).to_vec()
                 }
+                Value::Dyadic(d) => {
+                    let root = frames!(self, e.span).root();
+                    let d = self.dy_express(&d, root, e.span)?;
+                    d.m.iter().flatten().copied().collect()
+                }
                 Value::Kane => {
                     return Err(self.err(
                         ErrorKind::Unsupported,
@@ -2139,9 +2180,16 @@ impl<'s> Session<'s> {
             ExprKind::Num(v) => Ok(Value::Scalar(self.graph.num(*v))),
             ExprKind::Name(n, p) => self.name_value(n, *p),
             ExprKind::Vector(n) => Ok(Value::Vector(self.vector_name(n)?)),
-            ExprKind::Dyadic(_) | ExprKind::UnitDyadic => {
-                Err(self.err(ErrorKind::Unsupported, "dyadics are not supported", e.span))
+            ExprKind::UnitDyadic => {
+                let root = frames!(self, e.span).root();
+                let (z, one) = (self.graph.num(0.0), self.graph.num(1.0));
+                let mut m = [[z; 3]; 3];
+                for (i, row) in m.iter_mut().enumerate() {
+                    row[i] = one;
+                }
+                Ok(Value::Dyadic(Dyadic { frame: root, m }))
             }
+            ExprKind::Dyadic(n) => self.dyadic_name(n),
             ExprKind::ZeroVec => Ok(Value::Vector(Vector::zero())),
             ExprKind::Neg(a) => {
                 let v = self.value(a)?;
@@ -2242,6 +2290,7 @@ impl<'s> Session<'s> {
         }
     }
 
+    #[allow(clippy::needless_range_loop)]
     fn binop(&mut self, op: BinOp, x: Value, y: Value, at: Span) -> R<Value> {
         use Value::*;
         let g = &mut self.graph;
@@ -2380,6 +2429,29 @@ impl<'s> Session<'s> {
                     data,
                 }
             }
+            (BinOp::Add | BinOp::Sub, Dyadic(a), Dyadic(b)) => {
+                let b = self.dy_express(&b, a.frame, at)?;
+                let mut m = a.m;
+                for i in 0..3 {
+                    for j in 0..3 {
+                        m[i][j] = if op == BinOp::Add {
+                            self.graph.add(a.m[i][j], b.m[i][j])
+                        } else {
+                            self.graph.sub(a.m[i][j], b.m[i][j])
+                        };
+                    }
+                }
+                Dyadic(crate::frame::Dyadic { frame: a.frame, m })
+            }
+            (BinOp::Mul, Scalar(k), Dyadic(d)) | (BinOp::Mul, Dyadic(d), Scalar(k)) => {
+                let m = d.m.map(|row| row.map(|x| self.graph.mul(k, x)));
+                Dyadic(crate::frame::Dyadic { frame: d.frame, m })
+            }
+            (BinOp::Div, Dyadic(d), Scalar(k)) => {
+                let m = d.m.map(|row| row.map(|x| self.graph.div(x, k)));
+                Dyadic(crate::frame::Dyadic { frame: d.frame, m })
+            }
+            (BinOp::Mul, Vector(a), Vector(b)) => Dyadic(self.outer(&a, &b, at)?),
             (_, a, b) => {
                 let opn = match op {
                     BinOp::Add => "add",
@@ -2465,7 +2537,31 @@ impl<'s> Session<'s> {
             }
             "DOT" => {
                 arity(self, 2, 2)?;
-                let (a, b) = (self.vector(&args[0])?, self.vector(&args[1])?);
+                let (va, vb) = (self.value(&args[0])?, self.value(&args[1])?);
+                let (a, b) = match (va, vb) {
+                    (Value::Vector(a), Value::Vector(b)) => (a, b),
+                    (Value::Dyadic(d), Value::Vector(v)) => {
+                        // D . v, on D's basis
+                        let fr = frames!(self, at);
+                        return Ok(Value::Vector(fr.dyadic_dot(&mut self.graph, &d, &v)));
+                    }
+                    (Value::Vector(v), Value::Dyadic(d)) => {
+                        // v . D = D^T . v
+                        let t = Dyadic {
+                            frame: d.frame,
+                            m: [0, 1, 2].map(|i| [0, 1, 2].map(|j| d.m[j][i])),
+                        };
+                        let fr = frames!(self, at);
+                        return Ok(Value::Vector(fr.dyadic_dot(&mut self.graph, &t, &v)));
+                    }
+                    (x, y) => {
+                        return Err(self.err(
+                            ErrorKind::Semantic,
+                            format!("DOT of {} and {}", kind_name(&x), kind_name(&y)),
+                            at,
+                        ));
+                    }
+                };
                 if a.terms.is_empty() || b.terms.is_empty() {
                     return Ok(Value::Scalar(self.graph.num(0.0)));
                 }
@@ -2526,6 +2622,7 @@ impl<'s> Session<'s> {
                             fr.simplify(&mut self.graph, &Vector::new(fid, c)),
                         ))
                     }
+                    Value::Dyadic(d) => Ok(Value::Dyadic(self.dy_express(&d, fid, at)?)),
                     other => Ok(other),
                 }
             }
@@ -2597,6 +2694,15 @@ impl<'s> Session<'s> {
                         }
                         let fr = frames!(self, at);
                         Ok(Value::Vector(fr.partial(&mut self.graph, &v, s)))
+                    }
+                    Value::Dyadic(d) => {
+                        let mut m = d.m;
+                        for row in &mut m {
+                            for x in row.iter_mut() {
+                                *x = self.graph.diff(*x, s);
+                            }
+                        }
+                        Ok(Value::Dyadic(Dyadic { frame: d.frame, m }))
                     }
                     Value::Kane => Err(self.err(
                         ErrorKind::Unsupported,
@@ -2783,6 +2889,76 @@ impl<'s> Session<'s> {
                 }
                 let fr = frames!(self, at);
                 Ok(Value::Vector(fr.partial(&mut self.graph, &v, s)))
+            }
+            "INERTIA" => {
+                // the inertia dyadic about a point of the named bodies and
+                // particles (all of them when none is named)
+                if args.is_empty() {
+                    return Err(self.err(
+                        ErrorKind::Arity,
+                        "INERTIA takes a point, then optionally bodies and particles",
+                        f.span,
+                    ));
+                }
+                let mut names = Vec::new();
+                for a in args {
+                    match &a.kind {
+                        ExprKind::Name(n, 0) => names.push(n.clone()),
+                        _ => {
+                            return Err(self.err(
+                                ErrorKind::Semantic,
+                                "INERTIA takes names of points, bodies and particles",
+                                a.span,
+                            ));
+                        }
+                    }
+                }
+                let about = self.point_key(&names[0])?;
+                let members: Vec<String> = if names.len() > 1 {
+                    let mut v = Vec::new();
+                    for n in &names[1..] {
+                        match self.names.get(&n.key()) {
+                            Some(Binding::Body | Binding::Particle) => v.push(n.key()),
+                            Some(_) => {
+                                return Err(self.err(
+                                    ErrorKind::Semantic,
+                                    format!("`{}` is not a body or particle", n.text),
+                                    n.span,
+                                ));
+                            }
+                            None => return Err(self.unknown(n)),
+                        }
+                    }
+                    v
+                } else {
+                    self.order
+                        .iter()
+                        .filter(|k| {
+                            matches!(self.names.get(*k), Some(Binding::Body | Binding::Particle))
+                        })
+                        .cloned()
+                        .collect()
+                };
+                let mut acc: Option<Dyadic> = None;
+                for k in &members {
+                    let d = self.inertia_about(k, &about, at)?;
+                    acc = Some(match acc {
+                        None => d,
+                        Some(a) => {
+                            match self.binop(BinOp::Add, Value::Dyadic(a), Value::Dyadic(d), at)? {
+                                Value::Dyadic(x) => x,
+                                _ => unreachable!("a sum of dyadics is a dyadic"),
+                            }
+                        }
+                    });
+                }
+                acc.map(Value::Dyadic).ok_or_else(|| {
+                    self.err(
+                        ErrorKind::Semantic,
+                        "INERTIA of no bodies or particles",
+                        f.span,
+                    )
+                })
             }
             "ANGVEL" => {
                 arity(self, 2, 2)?;
@@ -3248,6 +3424,7 @@ fn kind_name(v: &Value) -> &'static str {
         Value::Scalar(_) => "a scalar",
         Value::Vector(_) => "a vector",
         Value::Matrix { .. } => "a matrix",
+        Value::Dyadic(_) => "a dyadic",
         Value::Kane => "the equations of motion",
     }
 }
@@ -3260,6 +3437,7 @@ impl Session<'_> {
             let v = match b {
                 Binding::Value(Value::Scalar(x)) | Binding::Known(x) => super::Item::Scalar(*x),
                 Binding::Value(Value::Vector(v)) => super::Item::Vector(v.clone()),
+                Binding::Value(Value::Dyadic(d)) => super::Item::Dyadic(d.clone()),
                 Binding::Value(Value::Matrix { rows, cols, data }) => super::Item::Matrix {
                     rows: *rows,
                     cols: *cols,
@@ -3274,12 +3452,169 @@ impl Session<'_> {
             .iter()
             .map(|(k, f)| (k.to_ascii_lowercase(), *f))
             .collect();
+        let history = self.history_items();
         super::WorkspaceParts {
+            history,
             graph: self.graph,
             frames: self.frames,
             values,
             frame_ids,
             ignored: self.ignored,
         }
+    }
+}
+
+/// `d` on the basis of `f`: `C M Cᵀ`, with `C` the components on `f` of
+/// `d`'s basis vectors.
+#[allow(clippy::needless_range_loop)]
+pub(crate) fn express_dyadic(fr: &Frames, g: &mut Graph, d: &Dyadic, f: FrameId) -> Dyadic {
+    if d.frame == f {
+        return d.clone();
+    }
+    let (z, one) = (g.num(0.0), g.num(1.0));
+    let mut c = [[z; 3]; 3];
+    for i in 0..3 {
+        let mut e = [z; 3];
+        e[i] = one;
+        let col = fr.convert(g, d.frame, f, e);
+        for a in 0..3 {
+            c[a][i] = col[a];
+        }
+    }
+    let mut t = [[z; 3]; 3];
+    for a in 0..3 {
+        for j in 0..3 {
+            let p: Vec<Id> = (0..3).map(|i| g.mul(c[a][i], d.m[i][j])).collect();
+            t[a][j] = g.sum(&p);
+        }
+    }
+    let mut m = [[z; 3]; 3];
+    for a in 0..3 {
+        for b in 0..3 {
+            let p: Vec<Id> = (0..3).map(|j| g.mul(t[a][j], c[b][j])).collect();
+            m[a][b] = g.sum(&p);
+        }
+    }
+    Dyadic { frame: f, m }
+}
+
+impl Session<'_> {
+    fn record(&mut self, key: &str, v: &Value) {
+        self.history
+            .push((self.stmt.line, key.to_ascii_lowercase(), v.clone()));
+    }
+
+    fn dy_express(&mut self, d: &Dyadic, f: FrameId, at: Span) -> R<Dyadic> {
+        let fr = frames!(self, at);
+        Ok(express_dyadic(fr, &mut self.graph, d, f))
+    }
+
+    /// The outer product `a b`, on the basis of `a`'s first frame.
+    fn outer(&mut self, a: &Vector, b: &Vector, at: Span) -> R<Dyadic> {
+        let fr = frames!(self, at);
+        let f = a
+            .terms
+            .first()
+            .or(b.terms.first())
+            .map_or(fr.root(), |t| t.0);
+        let x = fr.express(&mut self.graph, a, f);
+        let y = fr.express(&mut self.graph, b, f);
+        let m = x.map(|xi| y.map(|yj| self.graph.mul(xi, yj)));
+        Ok(Dyadic { frame: f, m })
+    }
+
+    /// `m (r·r 1 − r r)`: the inertia of a point mass at `r` about the origin.
+    fn point_inertia(&mut self, mass: Id, r: &Vector, at: Span) -> R<Dyadic> {
+        let fr = frames!(self, at);
+        let f = r.terms.first().map_or(fr.root(), |t| t.0);
+        let x = fr.express(&mut self.graph, r, f);
+        let sq: Vec<Id> = x.iter().map(|&xi| self.graph.mul(xi, xi)).collect();
+        let r2 = self.graph.sum(&sq);
+        let mut m = [[r2; 3]; 3];
+        for i in 0..3 {
+            for j in 0..3 {
+                let xx = self.graph.mul(x[i], x[j]);
+                let e = if i == j {
+                    self.graph.sub(r2, xx)
+                } else {
+                    self.graph.neg(xx)
+                };
+                m[i][j] = self.graph.mul(mass, e);
+            }
+        }
+        Ok(Dyadic { frame: f, m })
+    }
+
+    /// The inertia dyadic of body or particle `k` about point `about`.
+    fn inertia_about(&mut self, k: &str, about: &str, at: Span) -> R<Dyadic> {
+        let disp = self.display.get(k).cloned().unwrap_or(k.to_string());
+        let mass = *self
+            .masses
+            .get(k)
+            .ok_or_else(|| self.err(ErrorKind::Semantic, format!("`{disp}` has no mass"), at))?;
+        let (centre, central) = match self.names.get(k) {
+            Some(Binding::Body) => {
+                let m = *self.inertias.get(k).ok_or_else(|| {
+                    self.err(
+                        ErrorKind::Semantic,
+                        format!("body `{disp}` has no INERTIA"),
+                        at,
+                    )
+                })?;
+                let fid = self.frame_id(k, at)?;
+                (format!("{k}O"), Some(Dyadic { frame: fid, m }))
+            }
+            _ => (k.to_string(), None),
+        };
+        let r = self.position(about, &centre, at)?;
+        let pm = self.point_inertia(mass, &r, at)?;
+        match central {
+            None => Ok(pm),
+            Some(c) => match self.binop(BinOp::Add, Value::Dyadic(pm), Value::Dyadic(c), at)? {
+                Value::Dyadic(d) => Ok(d),
+                _ => unreachable!("a sum of dyadics is a dyadic"),
+            },
+        }
+    }
+
+    /// A dyadic name: a user dyadic, or `I_B_O>>` (the inertia of B about O;
+    /// `I_B_BO>>` the central inertia).
+    fn dyadic_name(&mut self, n: &Name) -> R<Value> {
+        let k = n.key();
+        if let Some(Binding::Value(v @ Value::Dyadic(_))) = self.names.get(&format!("{k}>>")) {
+            return Ok(v.clone());
+        }
+        if let Some(rest) = k.strip_prefix("I_")
+            && let Some((b, p)) = self.split2(
+                rest,
+                |s, x| matches!(s.names.get(x), Some(Binding::Body | Binding::Particle)),
+                |s, x| s.point_or_body(x).is_some(),
+            )
+        {
+            let p = self.point_or_body(&p).unwrap_or(p);
+            return Ok(Value::Dyadic(self.inertia_about(&b, &p, n.span)?));
+        }
+        Err(self.unknown(n))
+    }
+
+    /// Every value assigned, in order, for [`super::Workspace::history`].
+    pub(crate) fn history_items(&self) -> Vec<(usize, String, super::Item)> {
+        self.history
+            .iter()
+            .filter_map(|(l, n, v)| {
+                let item = match v {
+                    Value::Scalar(x) => super::Item::Scalar(*x),
+                    Value::Vector(v) => super::Item::Vector(v.clone()),
+                    Value::Matrix { rows, cols, data } => super::Item::Matrix {
+                        rows: *rows,
+                        cols: *cols,
+                        data: data.clone(),
+                    },
+                    Value::Dyadic(d) => super::Item::Dyadic(d.clone()),
+                    Value::Kane => return None,
+                };
+                Some((*l, n.clone(), item))
+            })
+            .collect()
     }
 }

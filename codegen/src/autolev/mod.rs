@@ -139,6 +139,8 @@ pub enum Item {
     Scalar(Id),
     /// A vector.
     Vector(Vector),
+    /// A dyadic, by its matrix on one frame's basis.
+    Dyadic(crate::frame::Dyadic),
     /// A matrix, row-major.
     Matrix {
         /// Rows.
@@ -156,6 +158,7 @@ pub(crate) struct WorkspaceParts {
     pub values: Vec<(String, Item)>,
     pub frame_ids: Vec<(String, FrameId)>,
     pub ignored: Vec<Ignored>,
+    pub history: Vec<(usize, String, Item)>,
 }
 
 /// The values an Autolev file computes (its assignments), without forming
@@ -170,6 +173,7 @@ pub struct Workspace {
     pub frames: Option<Frames>,
     values: Vec<(String, Item)>,
     frame_ids: Vec<(String, FrameId)>,
+    history: Vec<(usize, String, Item)>,
     /// Statements accepted without effect, with the reason.
     pub ignored: Vec<Ignored>,
 }
@@ -186,6 +190,12 @@ impl Workspace {
         self.values.iter().find(|(n, _)| *n == k).map(|(_, v)| v)
     }
 
+    /// Every value assigned, in order: (line, lower-case name, value); a
+    /// vector's name ends in `>`, a dyadic's in `>>`.
+    pub fn history(&self) -> &[(usize, String, Item)] {
+        &self.history
+    }
+
     /// The frame named `name`, if it is oriented.
     pub fn frame(&self, name: &str) -> Option<FrameId> {
         let k = name.to_ascii_lowercase();
@@ -199,7 +209,20 @@ impl Workspace {
     /// components on the basis of `frame`, or a matrix's entries
     /// (row-major).
     pub fn components(&mut self, name: &str, frame: &str) -> Option<Vec<Id>> {
-        match self.get(name)?.clone() {
+        let item = self.get(name)?.clone();
+        self.item_components(&item, frame)
+    }
+
+    /// Like [`Workspace::components`], for any item (a dyadic gives its
+    /// matrix on `frame`, row-major).
+    pub fn item_components(&mut self, item: &Item, frame: &str) -> Option<Vec<Id>> {
+        match item.clone() {
+            Item::Dyadic(d) => {
+                let f = self.frame(frame)?;
+                let fr = self.frames.as_ref()?;
+                let d = eval::express_dyadic(fr, &mut self.graph, &d, f);
+                Some(d.m.iter().flatten().copied().collect())
+            }
             Item::Scalar(x) => Some(vec![x]),
             Item::Matrix { data, .. } => Some(data),
             Item::Vector(v) => {
@@ -247,6 +270,7 @@ pub fn evaluate(text: &str) -> Result<Workspace, AutolevError> {
         frames: p.frames,
         values: p.values,
         frame_ids: p.frame_ids,
+        history: p.history,
         ignored: p.ignored,
     })
 }

@@ -14,6 +14,7 @@ seeded random states and parameters with 30-digit arithmetic (mpmath), so
 the reference is exact to well below the 1e-12 the test asks of kanegen.
 """
 
+import ast
 import json
 import re
 import random
@@ -30,6 +31,12 @@ FILES = ["chaos_pendulum", "double_pendulum", "mass_spring_damper", "non_min_pen
 
 
 def run_translation(name):
+    env = {}
+    exec(compile(fixed_source(name), name + ".py", "exec"), env)
+    return env
+
+
+def fixed_source(name):
     src = open(name + ".py").read()
     cut = src.find("from pydy.system import System")
     if cut >= 0:
@@ -48,9 +55,22 @@ def run_translation(name):
         + ")",
         src,
     )
+    return src
+
+
+def dyadic_history(name, var, frame):
+    """Each dyadic value `var` takes, in order, as a 3x3 matrix on `frame`:
+    the script run one statement at a time."""
+    tree = ast.parse(fixed_source(name))
     env = {}
-    exec(compile(src, name + ".py", "exec"), env)
-    return env
+    out = []
+    for node in tree.body:
+        exec(compile(ast.Module([node], []), name + ".py", "exec"), env)
+        if isinstance(node, (ast.Assign, ast.AugAssign)) and isinstance(env.get(var), me.Dyadic):
+            targets = node.targets if isinstance(node, ast.Assign) else [node.target]
+            if any(isinstance(t, ast.Name) and t.id == var for t in targets):
+                out.append(env[var].to_matrix(env[frame]))
+    return out
 
 
 def plain(s):
@@ -145,7 +165,14 @@ def main():
 RULES = {
     "ruletest1": {"e1": None, "e2": None},
     "ruletest2": {"f1": None, "f2": None},
-    "ruletest4": {"dcm": None, "m": None, "circle_area": None, "expr2": None, "expr3": None},
+    "ruletest4": {
+        "dcm": None,
+        "m": None,
+        "circle_area": None,
+        "expr2": None,
+        "expr3": None,
+        "dyadic": "frame_a",
+    },
     "ruletest8": {"u": "frame_a", "m": None, "b": "frame_a", "a": "frame_a"},
     "ruletest9": {"a_b_c": None, "yy": None, "m": None, "f": "frame_n"},
     "ruletest3": {"v3": "frame_n"},
@@ -177,6 +204,10 @@ def rules():
             if frame is not None:
                 v = v.to_matrix(env[frame])
             exprs[k] = sm.Matrix([v]) if not isinstance(v, sm.MatrixBase) else v
+        if name == "ruletest8":
+            # `a` is assigned seven dyadics (then a vector): each one
+            for i, d in enumerate(dyadic_history(name, "a", "frame_a")):
+                exprs["a_dyadic_%d" % (i + 1)] = d
         # every symbol, function of time and derivative, highest derivative first
         atoms = set()
         for m in exprs.values():
