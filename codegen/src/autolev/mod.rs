@@ -41,7 +41,8 @@ mod lexer;
 mod parser;
 
 pub use error::{AutolevError, ErrorData, ErrorKind, Span};
-pub use eval::Ignored;
+pub use eval::{Ignored, MAX_FRAMES};
+pub use parser::MAX_DEPTH;
 
 use crate::expr::{Graph, Id};
 use crate::frame::{FrameId, Frames, Vector};
