@@ -273,3 +273,38 @@ K>> = N1>*N2> + 2*U>>
         assert!(close(k[i], want[i]), "{k:?}");
     }
 }
+
+#[test]
+fn v1pt_and_negative_simprot_axes() {
+    let src = "\
+NEWTONIAN N
+FRAMES A, B, C
+POINTS O, P
+VARIABLES Q, R
+SIMPROT(N, A, 3, Q)
+SIMPROT(N, B, -3, Q)
+SIMPROT(N, C, 3, -Q)
+V_O_N> = 0>
+P_O_P> = R*A1>
+V_P_A> = R'*A1>
+V1PT(N, A, O, P)
+D> = V_P_N> - DT(P_O_P>, N)
+E> = B1> - C1>
+F> = W_B_N> - W_C_N>
+VP> = V_P_N>
+";
+    let mut ws = autolev::evaluate(src).unwrap_or_else(|e| panic!("{e}"));
+    let env = [("q", 0.4), ("q_d", -1.1), ("r", 0.8), ("r_d", 0.3)];
+    for name in ["d>", "e>", "f>"] {
+        let ids = ws.components(name, "n").expect("value");
+        let v = ws.eval(&ids, &env).expect("eval");
+        assert!(v.iter().all(|x| x.abs() < 1e-15), "{name}: {v:?}");
+    }
+    // and the velocity compared is not zero: r' a1 + r q' a2
+    let ids = ws.components("vp>", "a").expect("vp>");
+    let v = ws.eval(&ids, &env).expect("eval");
+    assert!(
+        close(v[0], 0.3) && close(v[1], 0.8 * -1.1) && close(v[2], 0.0),
+        "{v:?}"
+    );
+}
