@@ -69,7 +69,7 @@ fn unsupported_statements_and_functions() {
         e.to_string(),
         "3:5: unsupported function `ROOTS`\nX = ROOTS(Q, Q)\n    ^"
     );
-    let e = err("NEWTONIAN N\nX = 1>>\n");
+    let e = err("NEWTONIAN N\nX = ASIN(0.5)\n");
     assert_eq!(e.kind, ErrorKind::Unsupported);
     assert_eq!((e.line, e.col), (2, 5));
 }
@@ -249,5 +249,46 @@ fn changing_the_system_after_the_equations_is_refused() {
                 .contains("after the equations of motion were formed (line 20)"),
             "{e}"
         );
+    }
+}
+
+#[test]
+fn a_name_the_model_refuses_is_reported_where_it_is_declared() {
+    let src = "\
+NEWTONIAN N
+FRAMES A
+MOTIONVARIABLES' Q', U'
+CONSTANTS L, M
+SIMPROT(N, A, 3, Q)
+W_A_N> = U*N3>
+POINT O
+PARTICLES P
+P_O_P> = L*A1>
+V_O_N> = 0>
+V2PTS(N, A, O, P)
+MASS P = M
+Q' = U
+ZERO = FR() + FRSTAR()
+INFO = 1
+OUTPUT Q, INFO
+";
+    assert_eq!(
+        err(src).to_string(),
+        "16:11: the model: `info` cannot name an output: the emitted module uses it\nOUTPUT Q, INFO\n          ^"
+    );
+}
+
+#[test]
+fn prescribed_motion_is_refused() {
+    // a specified angle turning the frame: Kane's method here would miss
+    // its derivatives, so the reader refuses it
+    for angle in ["TH", "SIN(T)"] {
+        let src = format!(
+            "NEWTONIAN N\nFRAMES A\nSPECIFIED TH\nMOTIONVARIABLES' Q''\nCONSTANTS M\nSIMPROT(N, A, 3, {angle})\nPOINT O\nPARTICLES P\nV_O_N> = 0>\nP_O_P> = Q*A1>\nV_P_N> = DT(P_O_P>, N)\nMASS P = M\nZERO = FR() + FRSTAR()\n"
+        );
+        let e = err(&src);
+        assert_eq!(e.kind, ErrorKind::Unsupported, "{e}");
+        assert_eq!(e.line, 13);
+        assert!(e.message.contains("prescribed motion"), "{e}");
     }
 }

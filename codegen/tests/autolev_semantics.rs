@@ -135,3 +135,176 @@ ZERO = FR() + FRSTAR()
     // free particle: q'' = 0, so u' = 2 q'' + q' = q'
     assert!(close(xd[1], 0.3), "{xd:?}");
 }
+
+#[test]
+fn a_coordinate_declared_with_two_primes_stays_one_inside_a_rate() {
+    // Q2'' has no kinematic equation but appears in Q1's: still a coordinate
+    let src = "\
+NEWTONIAN N
+PARTICLES P, R
+POINT O
+MOTIONVARIABLES' Q1', Q2'', U1'
+CONSTANTS M
+V_O_N> = 0>
+P_O_P> = Q1*N1>
+P_O_R> = Q2*N2>
+V_P_N> = DT(P_O_P>, N)
+V_R_N> = DT(P_O_R>, N)
+MASS P = M, R = M
+Q1' = U1*(1 + Q2^2)
+ZERO = FR() + FRSTAR()
+";
+    let read = autolev::read(src).unwrap_or_else(|e| panic!("{e}"));
+    // speeds in declaration order, the derivative speed where its coordinate is
+    assert_eq!(read.model.state_names(), ["q1", "q2", "q2_d", "u1"]);
+}
+
+#[test]
+fn time_has_rate_one() {
+    // a frame turning at the constant rate 1 (angle T): the particle on its
+    // first axis at distance Q feels the centripetal and Coriolis terms
+    let src = "\
+NEWTONIAN N
+FRAMES A
+POINT O
+PARTICLES P
+MOTIONVARIABLES' Q''
+CONSTANTS M
+SIMPROT(N, A, 3, T)
+V_O_N> = 0>
+P_O_P> = Q*A1>
+V_P_N> = DT(P_O_P>, N)
+MASS P = M
+ZERO = FR() + FRSTAR()
+S = DT(SIN(T))
+";
+    let read = autolev::read(src).unwrap_or_else(|e| panic!("{e}"));
+    let m = &read.model;
+    // free particle seen in a frame turning at 1 rad/s: q'' = q
+    let xd = m
+        .tapes()
+        .expect("tapes")
+        .xdot(&[0.7, 0.2], &m.defaults(), &[])
+        .expect("xdot");
+    assert!(close(xd[1], 0.7), "{xd:?}");
+    let mut ws = autolev::evaluate(src).unwrap_or_else(|e| panic!("{e}"));
+    let ids = ws.components("s", "n").expect("s");
+    assert!(close(
+        ws.eval(&ids, &[("t", 0.4)]).expect("eval")[0],
+        0.4f64.cos()
+    ));
+}
+
+#[test]
+fn input_of_a_coordinate_rate_sets_its_speed_and_unused_inputs_are_listed() {
+    let mut src = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/autolev/double_pendulum.al"
+    ))
+    .expect("file");
+    src = src
+        .replace("CONSTANTS L,M,G", "CONSTANTS L,M,G,K")
+        .replace("U1=0,U2=0", "U1=0");
+    assert!(!src.contains("U2=0"));
+    src.push_str("INPUT Q2' = 0.5, K = 3\n");
+    let read = autolev::read(&src).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(read.initial_state, [0.1, 0.2, 0.0, 0.5]);
+    let unused: Vec<&str> = read
+        .ignored
+        .iter()
+        .filter(|i| i.reason.starts_with("not a state"))
+        .map(|i| i.statement.as_str())
+        .collect();
+    assert_eq!(unused, ["INPUT k = ..."]);
+}
+
+#[test]
+fn dyadics_inertia_about_a_point_and_products() {
+    let src = "\
+NEWTONIAN N
+BODIES B
+POINT O
+VARIABLES Q
+CONSTANTS L, M
+SIMPROT(N, B, 3, Q)
+P_O_BO> = L*B1>
+MASS B = M
+INERTIA B, 1, 2, 3
+D>> = I_B_O>>
+E>> = INERTIA(O)
+C>> = I_B_BO>>
+H> = DOT(D>>, B2>)
+G> = DOT(B2>, D>>)
+U>> = EXPRESS(1>>, B)
+K>> = N1>*N2> + 2*U>>
+";
+    let mut ws = autolev::evaluate(src).unwrap_or_else(|e| panic!("{e}"));
+    let (q, l, m) = (0.6, 1.5, 2.0);
+    let env = [("q", q), ("l", l), ("m", m)];
+    let mut on = |name: &str, frame: &str| {
+        let ids = ws
+            .components(name, frame)
+            .unwrap_or_else(|| panic!("no {name}"));
+        ws.eval(&ids, &env)
+            .unwrap_or_else(|e| panic!("{name}: {e}"))
+    };
+    let ml2 = m * l * l;
+    let want = [1.0, 0.0, 0.0, 0.0, 2.0 + ml2, 0.0, 0.0, 0.0, 3.0 + ml2];
+    for (name, w) in [
+        ("d>>", want),
+        ("e>>", want),
+        ("c>>", [1.0, 0.0, 0.0, 0.0, 2.0, 0.0, 0.0, 0.0, 3.0]),
+    ] {
+        let got = on(name, "b");
+        for k in 0..9 {
+            assert!(close(got[k], w[k]), "{name}: {got:?}");
+        }
+    }
+    let h = on("h>", "b");
+    let g = on("g>", "b");
+    assert!(
+        close(h[1], 2.0 + ml2) && close(h[0], 0.0) && close(g[1], 2.0 + ml2),
+        "{h:?} {g:?}"
+    );
+    // n1 n2 + 2 (unit dyadic) on N: the identity doubled plus one off-diagonal 1
+    let k = on("k>>", "n");
+    let want = [2.0, 1.0, 0.0, 0.0, 2.0, 0.0, 0.0, 0.0, 2.0];
+    for i in 0..9 {
+        assert!(close(k[i], want[i]), "{k:?}");
+    }
+}
+
+#[test]
+fn v1pt_and_negative_simprot_axes() {
+    let src = "\
+NEWTONIAN N
+FRAMES A, B, C
+POINTS O, P
+VARIABLES Q, R
+SIMPROT(N, A, 3, Q)
+SIMPROT(N, B, -3, Q)
+SIMPROT(N, C, 3, -Q)
+V_O_N> = 0>
+P_O_P> = R*A1>
+V_P_A> = R'*A1>
+V1PT(N, A, O, P)
+D> = V_P_N> - DT(P_O_P>, N)
+E> = B1> - C1>
+F> = W_B_N> - W_C_N>
+VP> = V_P_N>
+";
+    let mut ws = autolev::evaluate(src).unwrap_or_else(|e| panic!("{e}"));
+    let env = [("q", 0.4), ("q_d", -1.1), ("r", 0.8), ("r_d", 0.3)];
+    for name in ["d>", "e>", "f>"] {
+        let ids = ws.components(name, "n").expect("value");
+        let v = ws.eval(&ids, &env).expect("eval");
+        assert!(v.iter().all(|x| x.abs() < 1e-15), "{name}: {v:?}");
+    }
+    // and the velocity compared is not zero: r' a1 + r q' a2
+    let ids = ws.components("vp>", "a").expect("vp>");
+    let v = ws.eval(&ids, &env).expect("eval");
+    assert!(
+        close(v[0], 0.3) && close(v[1], 0.8 * -1.1) && close(v[2], 0.0),
+        "{v:?}"
+    );
+}
