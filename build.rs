@@ -26,6 +26,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             &format!("top_sliding_{name}"),
         )?;
     }
+    // the repository's model files, compiled from the file alone (the
+    // tests compare each with the same file on the tape)
+    config.compile_file("models/double_pendulum.al")?;
     solve_crossover()?;
     Ok(())
 }

@@ -36,6 +36,9 @@ pub mod generated {
     pub mod pendulum_4 {
         include!(concat!(env!("OUT_DIR"), "/pendulum_4.rs"));
     }
+    pub mod double_pendulum {
+        include!(concat!(env!("OUT_DIR"), "/double_pendulum.rs"));
+    }
     pub mod top_sliding_bowl {
         include!(concat!(env!("OUT_DIR"), "/top_sliding_bowl.rs"));
     }

@@ -88,8 +88,14 @@ fn check_reports_what_the_file_declares() {
     assert!(v["xdot_ops"].as_u64().unwrap() > 10);
     // the text form says the same
     let text = ok(&["check", &model("double_pendulum.al")]);
-    assert!(text.contains("states: q1 q2 u1 u2 (2 coordinates)"), "{text}");
-    assert!(text.contains("run defaults: duration 10, output step 0.01, rtol 1e-10, atol 1e-10"), "{text}");
+    assert!(
+        text.contains("states: q1 q2 u1 u2 (2 coordinates)"),
+        "{text}"
+    );
+    assert!(
+        text.contains("run defaults: duration 10, output step 0.01, rtol 1e-10, atol 1e-10"),
+        "{text}"
+    );
 }
 
 /// `kanegen xdot --system FILE.al` with the parameters of each reference
@@ -211,11 +217,7 @@ fn bad_files_name_the_line_and_column() {
     let dir = std::env::temp_dir().join(format!("kanegen-bad-al-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let bad = dir.join("bad.al");
-    std::fs::write(
-        &bad,
-        "NEWTONIAN N\nFRAMES A\nSIMPROT(N, B, 3, Q)\n",
-    )
-    .unwrap();
+    std::fs::write(&bad, "NEWTONIAN N\nFRAMES A\nSIMPROT(N, B, 3, Q)\n").unwrap();
     let path = bad.to_str().unwrap();
     for args in [
         vec!["check", path],
@@ -225,7 +227,10 @@ fn bad_files_name_the_line_and_column() {
         let o = kanegen(&args, "");
         assert_eq!(o.status.code(), Some(2), "{args:?}");
         let err = String::from_utf8(o.stderr).unwrap();
-        assert!(err.starts_with(&format!("kanegen: error: {path}:3:")), "{err}");
+        assert!(
+            err.starts_with(&format!("kanegen: error: {path}:3:")),
+            "{err}"
+        );
         // the line itself and a caret under the place
         assert!(err.contains("SIMPROT(N, B, 3, Q)\n"), "{err}");
         assert!(err.lines().any(|l| l.trim() == "^"), "{err}");
@@ -235,4 +240,35 @@ fn bad_files_name_the_line_and_column() {
     let err = String::from_utf8(o.stderr).unwrap();
     assert!(err.contains("cannot read `no/such/file.al`"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// `models/double_pendulum.al` compiled by `build.rs`
+/// (`Config::compile_file`) and the same file on the tape give the same
+/// xdot to 1e-13 at random states, inputs and parameters.
+#[test]
+fn the_compiled_model_file_is_the_tape() {
+    use kanegen_runtime::System;
+    let compiled = kanegen::systems::generated::double_pendulum::DoublePendulum;
+    let text = std::fs::read_to_string(model("double_pendulum.al")).unwrap();
+    let m = kanegen_codegen::autolev::read_named("double_pendulum", &text).unwrap();
+    let tape = kanegen_runtime::TapeSystem::<4>::new(&m.model).unwrap();
+    assert_eq!(compiled.info(), tape.info());
+    let mut seed = 0x2545_f491_4f6c_dd1du64;
+    let mut r = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    let mut worst = 0.0f64;
+    for _ in 0..200 {
+        let x = [3.0 * r(), 3.0 * r(), 5.0 * r(), 5.0 * r()];
+        let p = [1.5 + r(), 1.5 + r(), 1.5 + r(), 1.5 + r(), 9.81 * r()];
+        let inp = [2.0 * r()];
+        let (a, b) = (compiled.xdot(&x, &p, &inp), tape.xdot(&x, &p, &inp));
+        for (u, v) in a.iter().zip(&b) {
+            worst = worst.max((u - v).abs() / v.abs().max(1.0));
+        }
+    }
+    assert!(worst < 1e-13, "compiled and tape differ by {worst}");
 }

@@ -1124,6 +1124,34 @@ impl Config {
         let text = pretty_items(&tokens, &format!("model: {}", model.name));
         write_if_changed(&dir, file, &text)
     }
+
+    /// Reads the model file at `path` (Autolev, `.al`: [`crate::autolev`]),
+    /// emits its model to `<out_dir>/<stem>.rs` (the model, and so its
+    /// struct, named after the file's stem: `double_pendulum.al` gives
+    /// `DoublePendulum`) and prints `cargo::rerun-if-changed=<path>`, so
+    /// that a build script compiles a user's model with no graph code:
+    /// `Config::new().compile_file("models/double_pendulum.al")?`.
+    /// Returns the path written.
+    pub fn compile_file(&self, path: impl AsRef<Path>) -> Result<PathBuf, GenerateToError> {
+        let path = path.as_ref();
+        println!("cargo::rerun-if-changed={}", path.display());
+        let text = std::fs::read_to_string(path).map_err(|source| GenerateToError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let stem = path
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or("model")
+            .to_ascii_lowercase()
+            .replace(|c: char| !c.is_ascii_alphanumeric(), "_");
+        let read =
+            crate::autolev::read_named(&stem, &text).map_err(|e| GenerateToError::ModelFile {
+                path: path.to_path_buf(),
+                error: Box::new(e),
+            })?;
+        self.compile(&read.model, &stem)
+    }
 }
 
 // ---------------------------------------------------------------------------
@@ -1360,6 +1388,15 @@ pub enum GenerateToError {
     /// Derivation or emission failed.
     #[error(transparent)]
     Model(#[from] ModelError),
+    /// A model file could not be read (`path:line:col: message`, then the
+    /// line and a caret).
+    #[error("{}:{error}", path.display())]
+    ModelFile {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong where.
+        error: Box<crate::autolev::AutolevError>,
+    },
     /// No output directory: not run from a build script and none given.
     #[error("OUT_DIR is not set: call from a build script or give Config::out_dir")]
     NoOutDir,
@@ -1512,6 +1549,33 @@ mod tests {
         assert!(text.starts_with(HEADER));
         assert!(text.contains("pub fn xdot("));
         assert!(a.stats.ops > 50);
+    }
+
+    #[test]
+    fn config_compiles_a_model_file() {
+        let dir = std::env::temp_dir().join(format!("kanegen-al-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let al = dir.join("Two-Link.al");
+        std::fs::write(
+            &al,
+            "NEWTONIAN N\nFRAMES A\nMOTIONVARIABLES' Q', U'\nCONSTANTS L, M, G\n\
+             SIMPROT(N, A, 3, Q)\nW_A_N> = U*N3>\nPOINT O\nPARTICLES P\nP_O_P> = L*A1>\n\
+             V_O_N> = 0>\nV2PTS(N, A, O, P)\nMASS P = M\nQ' = U\nGRAVITY(G*N1>)\n\
+             ZERO = FR() + FRSTAR()\nKANE()\n",
+        )
+        .unwrap();
+        let config = Config::new().out_dir(&dir);
+        let p = config.compile_file(&al).unwrap();
+        assert_eq!(p, dir.join("two_link.rs"));
+        let text = std::fs::read_to_string(&p).unwrap();
+        assert!(text.starts_with(HEADER));
+        assert!(text.contains("pub struct TwoLink;"), "{text}");
+        assert!(syn::parse_file(&text).is_ok());
+        // a mistake names the file, the line and the column
+        std::fs::write(&al, "NEWTONIAN N\nSIMPROT(N, B, 3, Q)\n").unwrap();
+        let e = config.compile_file(&al).unwrap_err().to_string();
+        assert!(e.starts_with(&format!("{}:2:", al.display())), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
