@@ -34,13 +34,11 @@ fn readme_points_to_the_own_system_page() {
         section.contains("(docs/own-system.md)"),
         "README.md's \"Your own system\" does not link docs/own-system.md"
     );
-    // the attribute the README shows is the example's own
-    let my_bowl =
-        std::fs::read_to_string(format!("{root}/examples/own-system/src/bin/my_bowl.rs")).unwrap();
-    let start = my_bowl.find("#[derive(kanegen_derive::TopModel)]").unwrap();
-    let end = start + my_bowl[start..].find("pub struct MyBowl;").unwrap();
+    // the model file the section starts with is the repository's, verbatim
+    // (tests/model_files.rs runs that file)
+    let al = std::fs::read_to_string(format!("{root}/models/double_pendulum.al")).unwrap();
     assert!(
-        section.contains(&my_bowl[start..end]),
-        "README.md's derive example is not the one in my_bowl.rs"
+        section.contains(&format!("```\n{al}```")),
+        "README.md's \"Your own system\" does not show models/double_pendulum.al as it is"
     );
 }
