@@ -11,6 +11,7 @@ use super::CliError;
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// The model file (Autolev, `.al`).
+    #[arg(allow_hyphen_values = true)]
     pub file: String,
     /// Print one JSON object instead of text.
     #[arg(long)]

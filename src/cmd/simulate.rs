@@ -154,10 +154,10 @@ pub struct IntegratorArgs {
     /// Integrator: dop853, dopri5 or rk4 (the paper used a fixed-step Runge-Kutta).
     #[arg(long, default_value = "dop853", allow_hyphen_values = true)]
     pub integrator: String,
-    /// Relative tolerance (adaptive integrators), 1e-15 to 0.1 [default: 1e-10, or a model file's RELERR].
+    /// Relative tolerance (adaptive integrators), 1e-15 to 0.1; a model file's RELERR if it gives one [default: 1e-10].
     #[arg(long, allow_hyphen_values = true, conflicts_with = "step")]
     pub rtol: Option<f64>,
-    /// Absolute tolerance (adaptive integrators), above 0 and at most 1 [default: 1e-10, or a model file's ABSERR].
+    /// Absolute tolerance (adaptive integrators), above 0 and at most 1; a model file's ABSERR if it gives one [default: 1e-10].
     #[arg(long, allow_hyphen_values = true, conflicts_with = "step")]
     pub atol: Option<f64>,
     /// Step, s (rk4).
