@@ -1,6 +1,8 @@
-//! Autolev files of two in-tree systems (`systems::rolling_disk`, a
-//! nonholonomic body with dependent speeds, and `systems::pendulum(2)`, a
-//! cart with a specified force and two links), read by the reader and
+//! The repository's model files of two in-tree systems,
+//! `models/rolling_disk.al` (`systems::rolling_disk`, a nonholonomic body
+//! with dependent speeds) and `models/cart_pendulum_2.al`
+//! (`systems::pendulum(2)`, a cart with a specified force and two links),
+//! read by the reader and
 //! compared with the models the Rust API builds: xdot at seeded random
 //! states and parameters, to 1e-12 relative. These exercise what SymPy's
 //! examples do not: chains of SIMPROT with relative angular velocities,
@@ -12,70 +14,9 @@ use kanegen_codegen::model::Model;
 use kanegen_codegen::sample::Rng;
 use kanegen_codegen::systems;
 
-const ROLLING_DISK: &str = "\
-% Kane and Levinson's rolling disk: yaw Q1, lean Q2, spin Q3, contact (Q4, Q5)
-NEWTONIAN N
-FRAMES A, B
-BODIES C
-POINTS O, CP
-MOTIONVARIABLES' Q{5}', U{5}'
-CONSTANTS M+, G, R+
-SIMPROT(N, A, 3, Q1)
-SIMPROT(A, B, 1, Q2)
-SIMPROT(B, C, 2, Q3)
-W_A_N> = U1*N3>
-W_B_A> = U2*A1>
-W_C_B> = U3*B2>
-Q1' = U1
-Q2' = U2
-Q3' = U3
-Q4' = U4
-Q5' = U5
-V_O_N> = 0>
-P_O_CO> = Q4*N1> + Q5*N2> + R*B3>
-V_CO_N> = DT(P_O_CO>, N)
-P_CO_CP> = -R*B3>
-V2PTS(N, C, CO, CP)
-ROLL[1] = DOT(V_CP_N>, N1>)
-ROLL[2] = DOT(V_CP_N>, N2>)
-CONSTRAIN(ROLL[U4, U5])
-MASS C = M
-INERTIA C, M*R^2/4, M*R^2/2, M*R^2/4
-GRAVITY(-G*N3>)
-ZERO = FR() + FRSTAR()
-KANE()
-INPUT M = 0.5, G = 9.81, R = 0.1
-";
+const ROLLING_DISK: &str = include_str!("../../models/rolling_disk.al");
 
-const CART_PENDULUM: &str = "\
-% PyDy's n-link pendulum on a cart, n = 2: angles from the downward vertical
-NEWTONIAN N
-FRAMES A1, A2
-POINTS O
-PARTICLES CART, P1, P2
-MOTIONVARIABLES' Q0', Q1', Q2', U0', U1', U2'
-CONSTANTS M0+, M1+, M2+, L1+, L2+, G
-SPECIFIED F
-SIMPROT(N, A1, 3, Q1)
-SIMPROT(N, A2, 3, Q2)
-W_A1_N> = U1*N3>
-W_A2_N> = U2*N3>
-Q0' = U0
-Q1' = U1
-Q2' = U2
-V_O_N> = 0>
-P_O_CART> = Q0*N1>
-V_CART_N> = DT(P_O_CART>, N)
-P_CART_P1> = -L1*A12>
-P_P1_P2> = -L2*A22>
-V2PTS(N, A1, CART, P1)
-V2PTS(N, A2, P1, P2)
-MASS CART = M0, P1 = M1, P2 = M2
-GRAVITY(-G*N2>)
-FORCE_CART> = F*N1>
-ZERO = FR() + FRSTAR()
-KANE()
-";
+const CART_PENDULUM: &str = include_str!("../../models/cart_pendulum_2.al");
 
 fn compare(ours: &Model, theirs: &Model, seed: u64) -> f64 {
     assert_eq!(ours.state_names(), theirs.state_names());

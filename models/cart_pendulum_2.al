@@ -1,0 +1,27 @@
+% PyDy's n-link pendulum on a cart, n = 2: angles from the downward vertical
+NEWTONIAN N
+FRAMES A1, A2
+POINTS O
+PARTICLES CART, P1, P2
+MOTIONVARIABLES' Q0', Q1', Q2', U0', U1', U2'
+CONSTANTS M0+, M1+, M2+, L1+, L2+, G
+SPECIFIED F
+SIMPROT(N, A1, 3, Q1)
+SIMPROT(N, A2, 3, Q2)
+W_A1_N> = U1*N3>
+W_A2_N> = U2*N3>
+Q0' = U0
+Q1' = U1
+Q2' = U2
+V_O_N> = 0>
+P_O_CART> = Q0*N1>
+V_CART_N> = DT(P_O_CART>, N)
+P_CART_P1> = -L1*A12>
+P_P1_P2> = -L2*A22>
+V2PTS(N, A1, CART, P1)
+V2PTS(N, A2, P1, P2)
+MASS CART = M0, P1 = M1, P2 = M2
+GRAVITY(-G*N2>)
+FORCE_CART> = F*N1>
+ZERO = FR() + FRSTAR()
+KANE()
