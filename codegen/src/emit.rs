@@ -1000,6 +1000,10 @@ pub fn system_impl(
                 }
             }
             #jacobian
+            // inline: a caller asking for one output by a constant index
+            // (the top's surface, contact and energy) gets that function
+            // alone, not a call through the match
+            #[inline]
             #[allow(unused_variables)]
             fn output(&self, k: usize, x: &[f64; #n], p: &[f64], inp: &[f64], out: &mut [f64]) {
                 if let (Ok(p), Ok(inp)) = (<&[f64; #np]>::try_from(p), <&[f64; #ni]>::try_from(inp)) {
