@@ -673,6 +673,32 @@ impl<'s> Session<'s> {
     }
 
     /// A point's name, where a body stands for its mass centre.
+    /// The bodies and particles `names` name (keys, in order), or all of
+    /// them in declaration order when `names` is empty: the members of
+    /// CM(O, ...) and INERTIA(O, ...).
+    fn members(&self, names: &[Name]) -> R<Vec<String>> {
+        if names.is_empty() {
+            return Ok(self
+                .order
+                .iter()
+                .filter(|k| matches!(self.names.get(*k), Some(Binding::Body | Binding::Particle)))
+                .cloned()
+                .collect());
+        }
+        names
+            .iter()
+            .map(|n| match self.names.get(&n.key()) {
+                Some(Binding::Body | Binding::Particle) => Ok(n.key()),
+                Some(_) => Err(self.err(
+                    ErrorKind::Semantic,
+                    format!("`{}` is not a body or particle", n.text),
+                    n.span,
+                )),
+                None => Err(self.unknown(n)),
+            })
+            .collect()
+    }
+
     fn point_key(&self, n: &Name) -> R<String> {
         let k = n.key();
         match self.names.get(&k) {
@@ -2816,31 +2842,7 @@ impl<'s> Session<'s> {
                     })
                     .collect::<R<_>>()?;
                 let from = self.point_key(&names[0])?;
-                let members: Vec<String> = if names.len() > 1 {
-                    let mut v = Vec::new();
-                    for n in &names[1..] {
-                        match self.names.get(&n.key()) {
-                            Some(Binding::Body | Binding::Particle) => v.push(n.key()),
-                            Some(_) => {
-                                return Err(self.err(
-                                    ErrorKind::Semantic,
-                                    format!("`{}` is not a body or particle", n.text),
-                                    n.span,
-                                ));
-                            }
-                            None => return Err(self.unknown(n)),
-                        }
-                    }
-                    v
-                } else {
-                    self.order
-                        .iter()
-                        .filter(|k| {
-                            matches!(self.names.get(*k), Some(Binding::Body | Binding::Particle))
-                        })
-                        .cloned()
-                        .collect()
-                };
+                let members = self.members(&names[1..])?;
                 let mut total = Vec::new();
                 let mut sum = Vector::zero();
                 for k in &members {
@@ -2914,31 +2916,7 @@ impl<'s> Session<'s> {
                     }
                 }
                 let about = self.point_key(&names[0])?;
-                let members: Vec<String> = if names.len() > 1 {
-                    let mut v = Vec::new();
-                    for n in &names[1..] {
-                        match self.names.get(&n.key()) {
-                            Some(Binding::Body | Binding::Particle) => v.push(n.key()),
-                            Some(_) => {
-                                return Err(self.err(
-                                    ErrorKind::Semantic,
-                                    format!("`{}` is not a body or particle", n.text),
-                                    n.span,
-                                ));
-                            }
-                            None => return Err(self.unknown(n)),
-                        }
-                    }
-                    v
-                } else {
-                    self.order
-                        .iter()
-                        .filter(|k| {
-                            matches!(self.names.get(*k), Some(Binding::Body | Binding::Particle))
-                        })
-                        .cloned()
-                        .collect()
-                };
+                let members = self.members(&names[1..])?;
                 let mut acc: Option<Dyadic> = None;
                 for k in &members {
                     let d = self.inertia_about(k, &about, at)?;
