@@ -50,6 +50,60 @@ INPUT IA = 2, IB = 0.5, T1 = 3, T2 = 0.7, M = 1
 }
 
 #[test]
+fn torque_and_force_commands_are_the_vector_forms() {
+    // the same two bodies with the command forms TORQUE(A/B, ...) and
+    // TORQUE(A, ...), and a particle pushed by FORCE(O/P, ...) and
+    // FORCE(P, ...): the same closed forms as the assignments above
+    let src = "\
+NEWTONIAN N
+BODIES A, B
+PARTICLES P
+MOTIONVARIABLES' Q{3}', U{3}'
+CONSTANTS IA+, IB+, T1, T2, M, F1, F2
+SIMPROT(N, A, 3, Q1)
+SIMPROT(N, B, 3, Q2)
+W_A_N> = U1*N3>
+W_B_N> = U2*N3>
+Q1' = U1
+Q2' = U2
+Q3' = U3
+POINT O
+V_O_N> = 0>
+P_O_AO> = 0>
+P_O_BO> = 0>
+V_AO_N> = 0>
+V_BO_N> = 0>
+P_O_P> = Q3*N1>
+V_P_N> = U3*N1>
+MASS A = M, B = M, P = M
+INERTIA A, 1, 1, IA
+INERTIA B, 1, 1, IB
+TORQUE(A/B, T1*N3>)
+TORQUE(A, T2*A3>)
+FORCE(O/P, F1*N1>)
+FORCE(P, F2*N1>)
+ZERO = FR() + FRSTAR()
+KANE()
+INPUT IA = 2, IB = 0.5, T1 = 3, T2 = 0.7, M = 1, F1 = 0.25, F2 = 0.5
+";
+    let read = autolev::read(src).unwrap_or_else(|e| panic!("{e}"));
+    let m = &read.model;
+    let xd = m
+        .tapes()
+        .expect("tapes")
+        .xdot(&[0.3, -0.4, 1.0, 0.1, 0.2, 0.0], &m.defaults(), &[])
+        .expect("xdot");
+    assert!(close(xd[3], (-3.0 + 0.7) / 2.0), "{xd:?}");
+    assert!(close(xd[4], 3.0 / 0.5), "{xd:?}");
+    // O is fixed: only P's share of FORCE(O/P) moves anything
+    assert!(close(xd[5], 0.25 + 0.5), "{xd:?}");
+    // a place that is neither a name nor A/B is an error at its column
+    let bad = src.replace("TORQUE(A, T2*A3>)", "TORQUE(A*B, T2*A3>)");
+    let e = autolev::read(&bad).unwrap_err().to_string();
+    assert!(e.starts_with("25:8: TORQUE takes a place"), "{e}");
+}
+
+#[test]
 fn functions_of_vectors_and_matrices() {
     let src = "\
 NEWTONIAN N

@@ -1646,6 +1646,41 @@ impl<'s> Session<'s> {
                 }
                 Ok(())
             }
+            "FORCE" | "TORQUE" => {
+                // the command forms FORCE(O/P, F>), FORCE(P, F>),
+                // TORQUE(A/B, T>) and TORQUE(B, T>): the same as
+                // FORCE_O_P> += F> (on P from O, its reaction on O) and so on
+                arity(self, 2)?;
+                let bad = |s: &Self| {
+                    s.err(
+                        ErrorKind::Syntax,
+                        format!(
+                            "{} takes a place (B, or A/B for the one on B from A) and a vector",
+                            f.text.to_ascii_uppercase()
+                        ),
+                        args[0].span,
+                    )
+                };
+                let name = |e: &Expr| match &e.kind {
+                    ExprKind::Name(n, 0) => Some(n.text.clone()),
+                    _ => None,
+                };
+                let places = match &args[0].kind {
+                    ExprKind::Name(n, 0) => vec![n.text.clone()],
+                    ExprKind::Chain(a, rest) if rest.len() == 1 && rest[0].0 == BinOp::Div => {
+                        match (name(a), name(&rest[0].1)) {
+                            (Some(a), Some(b)) => vec![a, b],
+                            _ => return Err(bad(self)),
+                        }
+                    }
+                    _ => return Err(bad(self)),
+                };
+                let target = Name {
+                    text: format!("{}_{}", f.text, places.join("_")),
+                    span: args[0].span,
+                };
+                self.assign_vector(&target, "+=", &args[1])
+            }
             "GRAVITY" => {
                 self.mechanics_change("GRAVITY", f.span)?;
                 arity(self, 1)?;
