@@ -18,6 +18,8 @@ const ROLLING_DISK: &str = include_str!("../../models/rolling_disk.al");
 
 const CART_PENDULUM: &str = include_str!("../../models/cart_pendulum_2.al");
 
+const TOP_BOWL: &str = include_str!("../../models/top_bowl.al");
+
 fn compare(ours: &Model, theirs: &Model, seed: u64) -> f64 {
     assert_eq!(ours.state_names(), theirs.state_names());
     let (t1, t2) = (ours.tapes().expect("tapes"), theirs.tapes().expect("tapes"));
@@ -93,6 +95,20 @@ fn cart_pendulum_matches_the_rust_model() {
     assert_eq!(read.model.inputs.len(), 1);
     let worst = compare(&read.model, &theirs, 0x5eed_0025);
     eprintln!("cart pendulum: max relative difference {worst:e}");
+}
+
+/// The paper's top on the bowl written as a model file (1-2-3 rotations,
+/// the normal from D() of the surface, rolling as CONSTRAIN of the contact
+/// point's horizontal velocity) against `top::model_on("bowl")`, derived
+/// through the Rust API with the surface's derivatives bound afterwards.
+#[test]
+fn top_on_the_bowl_matches_the_rust_model() {
+    let read = autolev::read_named("top_bowl", TOP_BOWL).unwrap_or_else(|e| panic!("{e}"));
+    let theirs = kanegen_codegen::top::model_on("bowl").expect("top");
+    let worst = compare(&read.model, &theirs, 0x5eed_0026);
+    eprintln!("top on the bowl: max relative difference {worst:e}");
+    // Table 1 as the INPUT defaults
+    assert_eq!(read.model.defaults(), kanegen_codegen::top::PAPER_PARAMS);
 }
 
 /// A2PTS agrees with the derivative of V2PTS's velocity; SOLVE and RHS
