@@ -86,6 +86,10 @@ fn check_reports_what_the_file_declares() {
     let q1 = v["initial_state"][0].as_f64().unwrap();
     assert!((q1 - 30f64.to_radians()).abs() < 1e-15, "30 DEG: {q1}");
     assert!(v["xdot_ops"].as_u64().unwrap() > 10);
+    // emit prints the same module build.rs compiles from the file
+    let module = ok(&["emit", "--system", &model("double_pendulum.al")]);
+    assert!(module.contains("// model: double_pendulum\n"), "{module}");
+    assert!(module.contains("pub struct DoublePendulum;"));
     // the text form says the same
     let text = ok(&["check", &model("double_pendulum.al")]);
     assert!(
