@@ -245,6 +245,7 @@ impl ::kanegen_runtime::System<4> for Massless {
             false
         }
     }
+    #[inline]
     #[allow(unused_variables)]
     fn output(&self, k: usize, x: &[f64; 4], p: &[f64], inp: &[f64], out: &mut [f64]) {
         if let (Ok(p), Ok(inp)) = (

@@ -990,6 +990,7 @@ impl ::kanegen_runtime::System<10> for Pendulum4 {
             false
         }
     }
+    #[inline]
     #[allow(unused_variables)]
     fn output(&self, k: usize, x: &[f64; 10], p: &[f64], inp: &[f64], out: &mut [f64]) {
         if let (Ok(p), Ok(inp)) = (
