@@ -573,41 +573,26 @@ impl<'a> Parser<'a> {
     /// An expression: sums of products of powers.
     pub fn expr(&mut self) -> Result<Expr, AutolevError> {
         self.enter()?;
-        let mut a = self.term()?;
-        let mut rest = Vec::new();
-        loop {
-            let op = if self.eat("+") {
-                BinOp::Add
-            } else if self.eat("-") {
-                BinOp::Sub
-            } else {
-                break;
-            };
-            rest.push((op, self.term()?));
-        }
-        if let Some((_, last)) = rest.last() {
-            let span = a.span.to(last.span);
-            a = Expr {
-                kind: ExprKind::Chain(Box::new(a), rest),
-                span,
-            };
-        }
+        let a = self.chain(&[("+", BinOp::Add), ("-", BinOp::Sub)], Self::term)?;
         self.depth -= 1;
         Ok(a)
     }
 
     fn term(&mut self) -> Result<Expr, AutolevError> {
-        let mut a = self.unary()?;
+        self.chain(&[("*", BinOp::Mul), ("/", BinOp::Div)], Self::unary)
+    }
+
+    /// `operand (op operand)*` for the operators `ops`, kept flat as one
+    /// [`ExprKind::Chain`] (a long sum or product is no deep tree).
+    fn chain(
+        &mut self,
+        ops: &[(&str, BinOp)],
+        operand: fn(&mut Self) -> Result<Expr, AutolevError>,
+    ) -> Result<Expr, AutolevError> {
+        let mut a = operand(self)?;
         let mut rest = Vec::new();
-        loop {
-            let op = if self.eat("*") {
-                BinOp::Mul
-            } else if self.eat("/") {
-                BinOp::Div
-            } else {
-                break;
-            };
-            rest.push((op, self.unary()?));
+        while let Some(&(_, op)) = ops.iter().find(|(t, _)| self.eat(t)) {
+            rest.push((op, operand(self)?));
         }
         if let Some((_, last)) = rest.last() {
             let span = a.span.to(last.span);
