@@ -137,11 +137,19 @@ pub fn compute(a: &Args) -> Result<Sweep, CliError> {
     )
     .map_err(|e| CliError::arg("--speed-state", e))?;
     let err = |e: kanegen_runtime::eig::EigError| CliError(format!("{}: {e}", a.system));
+    // an operating point the model cannot be evaluated at is named (the
+    // top on the bowl at q1 = q2 = 0, where the bowl has no derivative)
     let spectra = speeds
         .iter()
-        .map(|&v| an.at(v))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(err)?;
+        .map(|&v| {
+            an.at(v).map_err(|e| {
+                CliError(format!(
+                    "{}: at {} = {v} with every other state 0: {e} (is every function of the model defined there?)",
+                    a.system, a.speed_state
+                ))
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
     Ok(Sweep {
         spectra,
         weave_speed: an.weave_speed(&speeds).map_err(err)?,
