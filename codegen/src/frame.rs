@@ -102,25 +102,9 @@ impl Frames {
         rate: Id,
     ) -> FrameId {
         assert!((1..=3).contains(&axis), "rotation axis must be 1, 2 or 3");
-        let id = FrameId(self.frames.len());
         let c = g.cos(angle);
         let s = g.sin(angle);
-        let mut chain = self.frames[parent.0].chain.clone();
-        chain.push(id);
-        let zero = g.num(0.0);
-        let mut comps = [zero; 3];
-        comps[axis - 1] = rate;
-        let mut omega = self.frames[parent.0].omega.clone();
-        omega.terms.push((id, comps));
-        self.frames.push(FrameData {
-            name: name.to_string(),
-            parent: Some((parent, axis - 1, c, s)),
-            chain,
-            omega: Vector::zero(),
-        });
-        let omega = self.simplify(g, &omega);
-        self.frames[id.0].omega = omega;
-        id
+        self.rotate_cos_sin(g, name, parent, axis, c, s, rate)
     }
 
     /// Like [`Frames::rotate`], with the angle given by its cosine and sine

@@ -2364,15 +2364,7 @@ impl<'s> Session<'s> {
                 if a.terms.is_empty() && b.terms.is_empty() {
                     Vector(a)
                 } else {
-                    let fr = self.frames.as_ref().ok_or_else(|| {
-                        AutolevError::new(
-                            ErrorKind::Semantic,
-                            "no Newtonian frame",
-                            self.src,
-                            at,
-                            self.stmt,
-                        )
-                    })?;
+                    let fr = frames!(self, at);
                     Vector(if op == BinOp::Add {
                         fr.add(&mut self.graph, &a, &b)
                     } else {
@@ -2384,15 +2376,7 @@ impl<'s> Session<'s> {
                 if v.terms.is_empty() {
                     Vector(v)
                 } else {
-                    let fr = self.frames.as_ref().ok_or_else(|| {
-                        AutolevError::new(
-                            ErrorKind::Semantic,
-                            "no Newtonian frame",
-                            self.src,
-                            at,
-                            self.stmt,
-                        )
-                    })?;
+                    let fr = frames!(self, at);
                     Vector(fr.scale(&mut self.graph, &v, k))
                 }
             }
@@ -2401,15 +2385,7 @@ impl<'s> Session<'s> {
                     Vector(v)
                 } else {
                     let inv = g.pow(k, -1.0);
-                    let fr = self.frames.as_ref().ok_or_else(|| {
-                        AutolevError::new(
-                            ErrorKind::Semantic,
-                            "no Newtonian frame",
-                            self.src,
-                            at,
-                            self.stmt,
-                        )
-                    })?;
+                    let fr = frames!(self, at);
                     Vector(fr.scale(&mut self.graph, &v, inv))
                 }
             }
