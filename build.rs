@@ -1,36 +1,11 @@
-//! Emits the in-tree systems' equations into OUT_DIR with the build-script
-//! path of `kanegen_codegen::emit::Config` (the top's surfaces are emitted
-//! by `#[derive(TopModel)]` in `src/builtin.rs` instead; the sliding top
-//! on them is emitted here). Each file is
-//! rewritten only when its content changes.
-
-use kanegen_codegen::emit::Config;
-use kanegen_codegen::systems;
-
-/// Pendulums compiled in; any other n runs on the tape.
-const COMPILED_PENDULUMS: [usize; 4] = [1, 2, 3, 4];
+//! Emits the stand-alone LDLT solves that `benches/solve_crossover.rs`
+//! times into OUT_DIR (the systems themselves are compiled by
+//! `systems/build.rs`, the registry's crate). Each file is rewritten only
+//! when its content changes.
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("cargo::rerun-if-changed=build.rs");
-    let config = Config::new();
-    config.compile(&systems::rolling_disk()?, "rolling_disk")?;
-    config.compile(&systems::bicycle()?, "bicycle")?;
-    for n in COMPILED_PENDULUMS {
-        config.compile(&systems::pendulum(n)?, &format!("pendulum_{n}"))?;
-    }
-    // the sliding top on the built-in surfaces (src/builtin.rs compiles
-    // the rolling top on the same ones)
-    for (name, _) in kanegen_codegen::surface::BUILTINS {
-        config.compile(
-            &kanegen_codegen::sliding::model_on(name)?,
-            &format!("top_sliding_{name}"),
-        )?;
-    }
-    // the repository's model files, compiled from the file alone (the
-    // tests compare each with the same file on the tape)
-    config.compile_file("models/double_pendulum.al")?;
-    solve_crossover()?;
-    Ok(())
+    solve_crossover()
 }
 
 /// Sizes of the stand-alone solves `benches/solve_crossover.rs` times.

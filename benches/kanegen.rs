@@ -55,8 +55,8 @@ fn solve3(c: &mut Criterion) {
     let mats: Vec<([f64; 6], [f64; 3])> = workload::states()
         .iter()
         .map(|x| {
-            let m = kanegen::builtin::Bowl.mass_matrix(x, &TopParams::paper());
-            let f = kanegen::builtin::Bowl.forcing(x, &TopParams::paper(), 0.0);
+            let m = kanegen_systems::top::Bowl.mass_matrix(x, &TopParams::paper());
+            let f = kanegen_systems::top::Bowl.forcing(x, &TopParams::paper(), 0.0);
             ([m[0][0], m[0][1], m[0][2], m[1][1], m[1][2], m[2][2]], f)
         })
         .collect();

@@ -6,7 +6,7 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use kanegen::systems::generated::bicycle;
+use kanegen_systems::generated::bicycle;
 
 fn main() {
     let p = bicycle::PARAMS.map(|q| q.1);

@@ -6,9 +6,9 @@
 //!
 //!     cargo run --release --example sweep_balance              # one task per run, as `kanegen sweep`
 //!     cargo run --release --example sweep_balance -- --default # rayon's default splitting
-use kanegen::builtin::Bowl;
 use kanegen::workload::{sweep_64_config, sweep_64_start};
 use kanegen_runtime::simulate::simulate_into;
+use kanegen_systems::top::Bowl;
 use rayon::prelude::*;
 use std::time::Instant;
 

@@ -14,13 +14,13 @@
 //! `kanegen paper` computes the same two-trajectory estimates (section "Are
 //! the powered motions chaotic?", Fig. 14).
 
-use kanegen::builtin::Bowl;
 use kanegen_runtime::System;
 use kanegen_runtime::cases::CASES;
 use kanegen_runtime::lyapunov::{
     LyapunovConfig, TwoTrajectoryConfig, lyapunov, top_two_trajectory,
 };
 use kanegen_runtime::simulate::{Powered, SimConfig};
+use kanegen_systems::top::Bowl;
 
 /// The start direction of the neighbour (generic: not along an ignorable
 /// coordinate), the separation 1e-6 and the 0.1 s segments used here and by

@@ -1,8 +1,8 @@
-//! kanegen: the command-line program's library part (built-in models and
-//! the commands), so that tests and benchmarks can call it directly.
+//! kanegen: the command-line program's library part (the commands, their
+//! output files, plots and 3D views), so that tests and benchmarks can call
+//! it directly. The systems by name are `kanegen_systems`; the runtime is
+//! `kanegen_runtime`.
 
-pub mod builtin;
-pub mod systems;
 pub mod cmd;
 pub mod output;
 pub mod plot;

@@ -37,34 +37,7 @@ use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
 
 use crate::cmd::CliError;
 
-/// Appends `v` in the shortest form that parses back to the same bits
-/// (`0.1`, `1e-7`, `-2.5e+300`); a non-finite value as an empty field (CSV
-/// readers see a missing value, never `NaN` text).
-pub fn push_f64(buf: &mut Vec<u8>, v: f64) {
-    if v.is_finite() {
-        let mut b = zmij::Buffer::new();
-        buf.extend_from_slice(b.format_finite(v).as_bytes());
-    }
-}
-
-/// [`push_f64`] as a `String`.
-pub fn fmt_f64(v: f64) -> String {
-    let mut b = Vec::with_capacity(24);
-    push_f64(&mut b, v);
-    // zmij writes ASCII
-    String::from_utf8(b).unwrap_or_default()
-}
-
-/// Appends a CSV record of numbers: `v0,v1,...\n`.
-pub fn push_record(buf: &mut Vec<u8>, values: impl IntoIterator<Item = f64>) {
-    for (i, v) in values.into_iter().enumerate() {
-        if i > 0 {
-            buf.push(b',');
-        }
-        push_f64(buf, v);
-    }
-    buf.push(b'\n');
-}
+pub use kanegen_systems::csv::{fmt_f64, push_f64, push_record};
 
 /// Where an [`OutStream`] writes a file path.
 #[derive(Clone, Debug, PartialEq, Eq)]

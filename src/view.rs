@@ -37,7 +37,7 @@ use std::fmt::Write as _;
 use kanegen_runtime::{TopModel, TopParams};
 
 use crate::cmd::system::Values;
-use crate::systems::Resolved;
+use kanegen_systems::Resolved;
 
 /// three.js r170, `build/three.module.min.js`.
 const THREE_JS: &str = include_str!("../assets/vendor/three/three.module.min.js");
@@ -682,7 +682,7 @@ fn disk_scene(
 }
 
 fn outputs(r: &Resolved, x: &[f64], v: &Values) -> Vec<f64> {
-    crate::with_system!(&r.system, s, N => {
+    kanegen_systems::with_system!(&r.system, s, N => {
         let mut xs = [0.0; N];
         xs.copy_from_slice(x);
         let info = s.info();

@@ -8,7 +8,7 @@ use kanegen_runtime::simulate::{Powered, SimConfig, simulate};
 use kanegen_runtime::{Top, TopModel, TopParams, eq40};
 use rayon::prelude::*;
 
-use crate::builtin::Bowl;
+use kanegen_systems::top::Bowl;
 
 /// Derive the top's Kane equations and bind the bowl (no lowering).
 pub fn derive_bowl() -> usize {
@@ -38,7 +38,7 @@ pub fn emit_bowl() -> usize {
 /// `jacobian` is false) and pretty-print; returns the module's length.
 pub fn generate_system(name: &str, jacobian: bool) -> usize {
     use kanegen_codegen::emit::{self, EmitOptions};
-    let model = match crate::systems::model(name) {
+    let model = match kanegen_systems::model(name) {
         Ok(m) => m,
         Err(_) => return 0,
     };
@@ -124,7 +124,7 @@ pub fn powered_case3_coulomb() -> usize {
         powered: Some(Powered::paper()),
         ..SimConfig::default()
     };
-    let sliding = crate::systems::generated::top_sliding_bowl::TopSliding;
+    let sliding = kanegen_systems::generated::top_sliding_bowl::TopSliding;
     let x0 = coulomb::rolling_to_sliding_state(&Bowl, &c.x0, &cfg.params);
     let friction = Friction {
         mu_s: 0.3,

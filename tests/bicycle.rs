@@ -7,12 +7,12 @@
 //! the linear eigenvalues (runtime/tests/bicycle.rs) say. The compiled
 //! system also agrees with the tape.
 
-use kanegen::systems::generated::bicycle::Bicycle;
 use kanegen_codegen::constraint::{ConfigurationTape, NewtonOptions};
 use kanegen_codegen::systems;
 use kanegen_runtime::driver::{DriveConfig, SystemRun, simulate_system};
 use kanegen_runtime::integrate::{Method, Output};
 use kanegen_runtime::{System, TapeSystem};
+use kanegen_systems::generated::bicycle::Bicycle;
 
 const N: usize = 11;
 

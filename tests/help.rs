@@ -1,6 +1,6 @@
 //! The help texts say what kanegen is now: not only the top, every
 //! built-in system by the names `--system` accepts
-//! (`kanegen::systems::NAMES`), and tolerances as they are typed (`1e-10`).
+//! (`kanegen_systems::NAMES`), and tolerances as they are typed (`1e-10`).
 
 use std::process::Command;
 
@@ -33,9 +33,9 @@ fn every_system_option_lists_the_built_in_systems() {
     for cmd in ["simulate", "xdot", "emit", "sweep", "view", "eig"] {
         let text = help(&[cmd]);
         assert!(
-            text.contains(kanegen::systems::NAMES),
+            text.contains(kanegen_systems::NAMES),
             "`{cmd} --help` does not list {}:\n{text}",
-            kanegen::systems::NAMES
+            kanegen_systems::NAMES
         );
     }
 }

@@ -3,10 +3,10 @@
 //! `#[derive(TopModel)]` emitted (the top on the bowl) and the tape, each
 //! against central differences of its own `xdot`, and compiled against tape.
 
-use kanegen::builtin::Bowl;
-use kanegen::systems::generated::{pendulum_3, rolling_disk};
 use kanegen_codegen::systems;
 use kanegen_runtime::{System, TapeSystem};
+use kanegen_systems::generated::{pendulum_3, rolling_disk};
+use kanegen_systems::top::Bowl;
 
 /// Central differences of `s.xdot`, step h·(1 + |xⱼ|), row-major.
 fn central<const N: usize>(s: &dyn System<N>, x: &[f64; N], p: &[f64], inp: &[f64]) -> Vec<f64> {

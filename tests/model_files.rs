@@ -252,7 +252,7 @@ fn bad_files_name_the_line_and_column() {
 #[test]
 fn the_compiled_model_file_is_the_tape() {
     use kanegen_runtime::System;
-    let compiled = kanegen::systems::generated::double_pendulum::DoublePendulum;
+    let compiled = kanegen_systems::generated::double_pendulum::DoublePendulum;
     let text = std::fs::read_to_string(model("double_pendulum.al")).unwrap();
     let m = kanegen_codegen::autolev::read_named("double_pendulum", &text).unwrap();
     let tape = kanegen_runtime::TapeSystem::<4>::new(&m.model).unwrap();

@@ -1,8 +1,8 @@
 //! Compiled built-in models against the tape, and a new surface defined with
 //! the derive macro in this test (so that editing the attribute regenerates it).
 
-use kanegen::builtin::{Bowl, Flat, Paraboloid};
 use kanegen_runtime::{Top, TopModel, TopParams};
+use kanegen_systems::top::{Bowl, Flat, Paraboloid};
 
 use kanegen_codegen::sample::Rng;
 

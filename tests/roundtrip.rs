@@ -23,7 +23,7 @@ fn bits(field: &str) -> Option<u64> {
 #[test]
 fn top_rows_read_back_to_the_same_bits() {
     let text = kanegen(&["simulate", "--case", "3", "--duration", "3", "--powered"]);
-    let model = kanegen::builtin::compiled("bowl").unwrap();
+    let model = kanegen_systems::top::compiled("bowl").unwrap();
     let cfg = SimConfig {
         powered: Some(kanegen_runtime::simulate::Powered::paper()),
         ..SimConfig::default()

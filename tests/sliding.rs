@@ -29,8 +29,8 @@ fn compiled_sliding_tops_match_the_tape() {
         (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
     };
     for surface in ["bowl", "flat", "paraboloid"] {
-        let compiled = kanegen::systems::sliding_top(surface, false).unwrap();
-        let tape = kanegen::systems::sliding_top(surface, true).unwrap();
+        let compiled = kanegen_systems::sliding_top(surface, false).unwrap();
+        let tape = kanegen_systems::sliding_top(surface, true).unwrap();
         let info = compiled.info();
         assert_eq!(info, tape.info());
         assert_eq!(info.state, kanegen_codegen::sliding::STATE_NAMES);

@@ -7,12 +7,12 @@
 //! Regenerate the checked-in looped module after a change to emission with
 //! `KANEGEN_BLESS=1 cargo test --test systems`.
 
-use kanegen::systems::generated::{pendulum_1, pendulum_2, pendulum_3, pendulum_4, rolling_disk};
 use kanegen_codegen::emit::{EmitOptions, model_module, pretty_items};
 use kanegen_codegen::model::Model;
 use kanegen_codegen::sample::Rng;
 use kanegen_codegen::systems;
 use kanegen_runtime::{System, TapeSystem};
+use kanegen_systems::generated::{pendulum_1, pendulum_2, pendulum_3, pendulum_4, rolling_disk};
 
 /// `pendulum_4` emitted with `EmitOptions { unroll_max: Some(0), ..runtime() }`
 /// (its consts are unused here; the emitted `output` matches on one arm).
@@ -298,11 +298,11 @@ fn checked_in_looped_module_is_current() {
 #[test]
 fn pendulum_names_with_leading_zeros_resolve_to_the_compiled_system() {
     for name in ["pendulum:1", "pendulum:01", "pendulum:+1", "pendulum:004"] {
-        let r = kanegen::systems::resolve(name, false).unwrap();
+        let r = kanegen_systems::resolve(name, false).unwrap();
         assert!(r.compiled, "{name} ran on the tape");
     }
     assert!(
-        !kanegen::systems::resolve("pendulum:05", false)
+        !kanegen_systems::resolve("pendulum:05", false)
             .unwrap()
             .compiled
     );

@@ -42,7 +42,7 @@ fn case3_csv(duration: f64) -> String {
         powered: Some(Powered::paper()),
         ..SimConfig::default()
     };
-    let tr = simulate(&kanegen::builtin::Bowl, c.x0, duration, &cfg).unwrap();
+    let tr = simulate(&kanegen_systems::top::Bowl, c.x0, duration, &cfg).unwrap();
     kanegen::cmd::simulate::csv(&tr)
 }
 
@@ -94,7 +94,7 @@ fn mesh_height(m: &view::Mesh, x: f64, y: f64) -> Option<f64> {
 /// r1 above it.
 #[test]
 fn contact_point_lies_on_the_drawn_surface() {
-    let model = &kanegen::builtin::Bowl;
+    let model = &kanegen_systems::top::Bowl;
     let s = view::scene(&case3_csv(10.0), &top_source(model)).unwrap();
     let mesh = s.surface.as_ref().unwrap();
     let ch = |n: &str| s.channel(n).unwrap();
@@ -129,7 +129,7 @@ fn contact_point_lies_on_the_drawn_surface() {
 /// so the d3 drawn must reproduce the model's `contact` outputs.
 #[test]
 fn orientation_matches_the_generated_partial_velocities() {
-    let model = &kanegen::builtin::Bowl;
+    let model = &kanegen_systems::top::Bowl;
     let p = kanegen_runtime::TopParams::paper();
     let cross = |a: [f64; 3], b: [f64; 3]| {
         [
@@ -232,7 +232,7 @@ fn simulate_view_equals_view_of_its_csv_and_repeats() {
 /// A 30 s powered Case 3 view is under 5 MB (the budget).
 #[test]
 fn case3_view_is_under_5_mb() {
-    let model = &kanegen::builtin::Bowl;
+    let model = &kanegen_systems::top::Bowl;
     let html = view::html(&case3_csv(30.0), &top_source(model)).unwrap();
     assert!(html.len() < 5_000_000, "{} bytes", html.len());
 }
@@ -256,7 +256,7 @@ fn pendulum_scene_puts_the_bobs_where_the_model_does() {
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = std::fs::read_to_string(&csv).unwrap();
-    let r = kanegen::systems::resolve("pendulum:2", false).unwrap();
+    let r = kanegen_systems::resolve("pendulum:2", false).unwrap();
     let values = kanegen::cmd::system::values(&r.info(), &["l2=0.5".to_string()]).unwrap();
     let s = view::scene(
         &text,
@@ -668,7 +668,7 @@ fn browser_shows_the_top_moving() {
     let Some(exe) = chromium() else { return };
     let d = dir("browser-top");
     let html = d.join("top.html");
-    let model = &kanegen::builtin::Bowl;
+    let model = &kanegen_systems::top::Bowl;
     let scene = view::scene(&case3_csv(10.0), &top_source(model)).unwrap();
     std::fs::write(&html, scene.html()).unwrap();
     let (pa, _) = check_moves(exe, &html, "top", 2.0, 7.0);
@@ -806,10 +806,10 @@ fn other_systems_get_the_generic_scene() {
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = std::fs::read_to_string(&csv).unwrap();
-    let r = kanegen::systems::Resolved {
+    let r = kanegen_systems::Resolved {
         name: "a_new_system".into(),
         compiled: true,
-        system: kanegen::systems::compiled("rolling_disk").unwrap(),
+        system: kanegen_systems::compiled("rolling_disk").unwrap(),
         defaults: Default::default(),
     };
     let values = kanegen::cmd::system::values(&r.info(), &[]).unwrap();

@@ -20,14 +20,14 @@ pub struct Args {
 
 /// What `check` reports, as JSON.
 pub fn report(path: &str) -> Result<serde_json::Value, CliError> {
-    if !crate::systems::is_model_file(path) {
+    if !kanegen_systems::is_model_file(path) {
         return Err(CliError::arg(
             "FILE",
             format!("`{path}`: expected an Autolev model file (.al)"),
         ));
     }
     let t0 = std::time::Instant::now();
-    let m = crate::systems::model_file(path)?;
+    let m = kanegen_systems::model_file(path)?;
     let read_ms = t0.elapsed().as_secs_f64() * 1e3;
     let model = &m.model;
     let t1 = std::time::Instant::now();
@@ -41,7 +41,7 @@ pub fn report(path: &str) -> Result<serde_json::Value, CliError> {
     .map_err(|e| CliError(format!("{path}: {e}")))?;
     let lower_ms = t1.elapsed().as_secs_f64() * 1e3;
     let info = kanegen_runtime::SystemInfo::of_model(model);
-    let defaults = crate::systems::run_defaults(&m);
+    let defaults = kanegen_systems::run_defaults(&m);
     let dependent_speeds = model.n_coordinates - model.n_speeds();
     let configuration = model.configuration.len();
     let ignored: Vec<serde_json::Value> = m

@@ -23,14 +23,14 @@ use super::CliError;
 /// Arguments of `kanegen eig`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    // The system; its help lists `crate::systems::NAMES`.
+    // The system; its help lists `kanegen_systems::NAMES`.
     #[arg(
         long,
         default_value = "bicycle",
         allow_hyphen_values = true,
         help = format!(
             "The system (`kanegen systems`: {}); the top with --speed-state u5 (and --surface)",
-            crate::systems::NAMES
+            kanegen_systems::NAMES
         )
     )]
     pub system: String,
@@ -125,7 +125,7 @@ pub struct Sweep {
 /// Computes everything for `a`.
 pub fn compute(a: &Args) -> Result<Sweep, CliError> {
     let speeds = parse_speeds(&a.speeds)?;
-    let model = crate::systems::model_on(&a.system, &a.surface)?;
+    let model = kanegen_systems::model_on(&a.system, &a.surface)?;
     let info = kanegen_runtime::SystemInfo::of_model(&model);
     let vals = super::system::values(&info, &a.params)?;
     let an = SpeedAnalysis::new(

@@ -11,14 +11,14 @@ pub struct Args {
     /// Print one JSON object of timings and sizes instead of the code.
     #[arg(long)]
     pub stats: bool,
-    // The system; its help lists `crate::systems::NAMES`.
+    // The system; its help lists `kanegen_systems::NAMES`.
     #[arg(
         long,
         default_value = "top",
         allow_hyphen_values = true,
         help = format!(
             "The system: {} (`kanegen systems`); the top's surface from --surface",
-            crate::systems::NAMES
+            kanegen_systems::NAMES
         )
     )]
     pub system: String,
@@ -27,7 +27,7 @@ pub struct Args {
 /// Runs the command.
 pub fn run(a: &Args) -> Result<(), CliError> {
     let t0 = std::time::Instant::now();
-    let model = crate::systems::model_on(&a.system, &a.surface)?;
+    let model = kanegen_systems::model_on(&a.system, &a.surface)?;
     let derive_ms = t0.elapsed().as_secs_f64() * 1e3;
     let (tokens, s) =
         kanegen_codegen::emit::model_module(&model, &kanegen_codegen::emit::EmitOptions::runtime())

@@ -45,8 +45,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use super::CliError;
 use crate::output::{Interrupt, OutLock, OutStream, Target};
 
-/// Most worker threads.
-pub const MAX_THREADS: usize = 1024;
+pub use kanegen_systems::settings::MAX_THREADS;
 
 /// What a set of runs writes and where.
 pub struct Spec<'a> {
@@ -83,18 +82,7 @@ pub fn partial_paths(out: &Path) -> (PathBuf, PathBuf) {
     (partial, PathBuf::from(a))
 }
 
-/// The number of worker threads for `--threads`.
-pub fn threads(t: Option<usize>) -> Result<usize, CliError> {
-    match t {
-        Some(0) => Err(CliError::arg("--threads", "expected at least 1")),
-        Some(n) if n > MAX_THREADS => Err(CliError::arg(
-            "--threads",
-            format!("expected at most {MAX_THREADS}, got {n}"),
-        )),
-        Some(n) => Ok(n),
-        None => Ok(std::thread::available_parallelism().map_or(1, |n| n.get())),
-    }
-}
+pub use kanegen_systems::settings::threads;
 
 /// The rows of an interrupted run read back: complete lines only (a last
 /// line without its newline was cut short and is dropped, and the file

@@ -102,14 +102,14 @@ pub struct Args {
     /// (the same page as `kanegen view` makes from the CSV).
     #[arg(long, allow_hyphen_values = true)]
     pub view: Option<std::path::PathBuf>,
-    // The system; its help lists `crate::systems::NAMES`.
+    // The system; its help lists `kanegen_systems::NAMES`.
     #[arg(
         long,
         default_value = "top",
         allow_hyphen_values = true,
         help = format!(
             "The system: {} (`kanegen systems`). Systems other than the top take --x0 in their listed state order and --duration",
-            crate::systems::NAMES
+            kanegen_systems::NAMES
         )
     )]
     pub system: String,
@@ -137,16 +137,7 @@ pub struct Run {
     pub cfg: SimConfig,
 }
 
-fn positive(name: &str, v: f64) -> Result<f64, CliError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(v)
-    } else {
-        Err(CliError::arg(
-            name,
-            format!("expected a positive number, got {v}"),
-        ))
-    }
-}
+use kanegen_systems::settings::positive;
 
 /// The integrator options shared by `simulate`, `sweep` and `paper`.
 #[derive(clap::Args, Debug, Clone)]
@@ -185,7 +176,7 @@ impl IntegratorArgs {
 
     /// These options with a system's own defaults (a model file's RELERR
     /// and ABSERR) where the command line gives none.
-    pub fn with_defaults(&self, d: &crate::systems::RunDefaults) -> IntegratorArgs {
+    pub fn with_defaults(&self, d: &kanegen_systems::RunDefaults) -> IntegratorArgs {
         IntegratorArgs {
             rtol: self.rtol.or(d.rtol),
             atol: self.atol.or(d.atol),
@@ -207,60 +198,7 @@ impl IntegratorArgs {
     }
 }
 
-/// The relative tolerances accepted: below 1e-15 no step meets it in f64,
-/// above 0.1 there is no error control to speak of (`--rtol 1`).
-pub const RTOL_RANGE: (f64, f64) = (1e-15, 0.1);
-
-/// Largest absolute tolerance accepted (the state is in cm, rad and rad/s).
-pub const ATOL_MAX: f64 = 1.0;
-
-/// Most output rows `--grid` or `--at` may ask for.
-pub const MAX_ROWS: f64 = 2_000_000.0;
-
-/// Parses the method and checks the tolerances.
-pub fn method(
-    integrator: &str,
-    step: Option<f64>,
-    rtol: f64,
-    atol: f64,
-) -> Result<Method, CliError> {
-    if !(RTOL_RANGE.0..=RTOL_RANGE.1).contains(&rtol) {
-        return Err(CliError::arg(
-            "--rtol",
-            format!(
-                "expected a relative tolerance from {:e} to {}, got {rtol}",
-                RTOL_RANGE.0, RTOL_RANGE.1
-            ),
-        ));
-    }
-    if !(atol > 0.0 && atol <= ATOL_MAX) {
-        return Err(CliError::arg(
-            "--atol",
-            format!("expected an absolute tolerance above 0 and at most {ATOL_MAX}, got {atol}"),
-        ));
-    }
-    if step.is_some() && integrator != "rk4" {
-        return Err(CliError::arg(
-            "--step",
-            format!("a fixed step applies to rk4 only, not to `{integrator}` (which is adaptive)"),
-        ));
-    }
-    match integrator {
-        "dop853" => Ok(Method::Dop853),
-        "dopri5" => Ok(Method::Dopri5),
-        "rk4" => {
-            let h =
-                step.ok_or_else(|| CliError::arg("--step", "rk4 needs a step, e.g. --step 1e-4"))?;
-            Ok(Method::Rk4 {
-                step: positive("--step", h)?,
-            })
-        }
-        other => Err(CliError::arg(
-            "--integrator",
-            format!("unknown integrator `{other}` (dop853, dopri5, rk4)"),
-        )),
-    }
-}
+pub use kanegen_systems::settings::{ATOL_MAX, MAX_ROWS, RTOL_RANGE, method};
 
 impl Args {
     /// Checks and resolves the arguments.
@@ -607,7 +545,7 @@ fn run_system(a: &Args) -> Result<(), CliError> {
     if let Some(opt) = top_only_option(a) {
         return Err(CliError::arg(opt, "only for --system top"));
     }
-    let r = crate::systems::resolve(&a.system, a.tape)?;
+    let r = kanegen_systems::resolve(&a.system, a.tape)?;
     let info = r.info();
     // a model file's INPUT gives the defaults the command line does not
     let d = &r.defaults;
@@ -1022,7 +960,7 @@ fn run_coulomb(
     view: Option<std::path::PathBuf>,
 ) -> Result<(), CliError> {
     use kanegen_runtime::coulomb;
-    let sliding = crate::systems::sliding_top(&a.surface, a.tape)?;
+    let sliding = kanegen_systems::sliding_top(&a.surface, a.tape)?;
     let x0 =
         x10.unwrap_or_else(|| coulomb::rolling_to_sliding_state(model.get(), &r.x0, &r.cfg.params));
     let out = open_stream(csv_destination(a))?;

@@ -1,98 +1,16 @@
 //! `--system NAME` for any built-in system other than the top: parameters
 //! and inputs by name (`--param name=value`), and the generic forms of
-//! `xdot`, `simulate`, `emit` and `sweep` on [`crate::systems`].
+//! `xdot`, `simulate`, `emit` and `sweep` on [`kanegen_systems`].
 
 use kanegen_runtime::driver::{DriveConfig, SystemRun, simulate_system};
 use kanegen_runtime::integrate::Output;
 use kanegen_runtime::{System, SystemInfo};
 
 use super::{CliError, csv_record, parse_numbers};
-use crate::systems::Resolved;
-use crate::with_system;
+use kanegen_systems::Resolved;
+use kanegen_systems::with_system;
 
-/// Parameters and constant inputs of a run, from `--param name=value`.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Values {
-    /// Parameters, in the system's order.
-    pub params: Vec<f64>,
-    /// Inputs, in the system's order.
-    pub inputs: Vec<f64>,
-}
-
-/// Splits `name=value` with a finite number.
-pub fn assignment(spec: &str) -> Result<(&str, f64), CliError> {
-    let (name, v) = spec
-        .split_once('=')
-        .ok_or_else(|| CliError::arg("--param", format!("`{spec}`: expected name=value")))?;
-    let v: f64 = v
-        .trim()
-        .parse()
-        .ok()
-        .filter(|v: &f64| v.is_finite())
-        .ok_or_else(|| {
-            CliError::arg(
-                "--param",
-                format!("`{spec}`: `{}` is not a finite number", v.trim()),
-            )
-        })?;
-    Ok((name.trim(), v))
-}
-
-/// What `--param` may name in `info`, for messages.
-pub fn param_names(info: &SystemInfo) -> String {
-    let p: Vec<&str> = info.params.iter().map(|q| q.name.as_str()).collect();
-    let i: Vec<&str> = info.inputs.iter().map(|q| q.name.as_str()).collect();
-    if i.is_empty() {
-        format!("parameters: {}", p.join(" "))
-    } else {
-        format!("parameters: {}; inputs: {}", p.join(" "), i.join(" "))
-    }
-}
-
-/// The defaults of `info` with `--param` assignments applied (a parameter
-/// or an input held constant), the parameters checked against their
-/// declared domains ([`SystemInfo::check_params`]).
-pub fn values(info: &SystemInfo, specs: &[String]) -> Result<Values, CliError> {
-    let mut v = Values {
-        params: info.defaults(),
-        inputs: info.input_defaults(),
-    };
-    let mut seen = std::collections::BTreeSet::new();
-    for spec in specs {
-        let (name, x) = assignment(spec)?;
-        if !seen.insert(name.to_string()) {
-            return Err(CliError::arg("--param", format!("`{name}` is given twice")));
-        }
-        if let Some(k) = info.param_index(name) {
-            v.params[k] = x;
-        } else if let Some(k) = info.input_index(name) {
-            v.inputs[k] = x;
-        } else {
-            return Err(CliError::arg(
-                "--param",
-                format!(
-                    "`{name}` is not a parameter of {} ({})",
-                    info.name,
-                    param_names(info)
-                ),
-            ));
-        }
-    }
-    info.check_params(&v.params).map_err(super::param_error)?;
-    Ok(v)
-}
-
-/// Parses a state of `info`'s length, in its order.
-pub fn state<const N: usize>(s: &str, info: &SystemInfo) -> Result<[f64; N], String> {
-    let v = parse_numbers(s)?;
-    let got = v.len();
-    v.try_into().map_err(|_| {
-        format!(
-            "expected {N} numbers ({}), found {got}",
-            info.state.join(" ")
-        )
-    })
-}
+pub use kanegen_systems::values::{Values, assignment, param_names, state, values};
 
 /// `kanegen xdot --system NAME`: states on standard input in the listed
 /// order, ẋ out, one line each. Returns the number of failed lines.
@@ -167,7 +85,7 @@ pub fn configuration_tape(
     if info.output_index(CONFIGURATION_RESIDUAL).is_none() {
         return Ok(None);
     }
-    let model = crate::systems::model(name)?;
+    let model = kanegen_systems::model(name)?;
     kanegen_codegen::constraint::ConfigurationTape::new(&model)
         .map(Some)
         .map_err(|e| CliError::arg("--system", e))
@@ -316,57 +234,4 @@ pub fn output(at: Option<&str>, grid: Option<f64>, duration: f64) -> Result<Outp
     }
 }
 
-/// The info of every built-in system, `top` first (the pendulum for N = 1
-/// stands for `pendulum:N`).
-pub fn catalogue() -> Result<Vec<(String, SystemInfo, String)>, CliError> {
-    let top = kanegen_runtime::System::<8>::info(&crate::builtin::Bowl);
-    let mut v = vec![(
-        "top".to_string(),
-        top,
-        "--surface EXPR|bowl|flat|paraboloid; compiled for the built-in surfaces, tape otherwise"
-            .to_string(),
-    )];
-    let sliding = crate::systems::resolve("top_sliding", false)?.info();
-    v.push((
-        "top_sliding".to_string(),
-        sliding,
-        "the top with no rolling constraint, friction at the contact an input (compiled on the bowl; `simulate --contact coulomb` runs it with Coulomb friction on any --surface, with the top's fall and loss-of-contact events); `simulate --system top_sliding` watches no events (no fall, no loss of contact: the CSV says so in a `# note:` line)".to_string(),
-    ));
-    let disk = crate::systems::resolve("rolling_disk", false)?.info();
-    v.push(("rolling_disk".into(), disk, "compiled".into()));
-    let bike = crate::systems::resolve("bicycle", false)?.info();
-    v.push((
-        "bicycle".into(),
-        bike,
-        "compiled; the pitch is dependent (configuration constraint); `kanegen eig` for its linear stability".into(),
-    ));
-    let p = crate::systems::resolve("pendulum:1", false)?.info();
-    v.push((
-        "pendulum:N".into(),
-        p,
-        format!(
-            "N = 1..{}; compiled for N = 1..4, tape otherwise; shown for N = 1",
-            crate::systems::PENDULUM_CLI_MAX
-        ),
-    ));
-    Ok(v)
-}
-
-/// What a generic run of system `name` does not check although the
-/// system's physics has such limits, as the `# note:` line its CSV carries
-/// after the header (issue 25.6): the generic `--system` path watches no
-/// events, and `top_sliding` is the top, which falls and loses contact.
-pub fn csv_note(name: &str) -> Option<&'static str> {
-    (name == "top_sliding").then_some(
-        "# note: --system top_sliding integrates the model as it is and watches no events: \
-         no fall (tilt past the fall limit) and no loss of contact (normal force below 0) \
-         ends the run, and the friction is the input fx, fy, fz (0 unless given), not \
-         Coulomb's law; `kanegen simulate --contact coulomb` runs this model with both \
-         events and Coulomb friction\n",
-    )
-}
-
-/// `compiled` or `tape`.
-pub fn describe(r: &Resolved) -> &'static str {
-    if r.compiled { "compiled" } else { "tape" }
-}
+pub use kanegen_systems::catalogue::{catalogue, csv_note, describe};

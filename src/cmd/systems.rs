@@ -11,28 +11,7 @@ pub struct Args {
     pub json: bool,
 }
 
-/// The catalogue as `kanegen systems --json` prints it: one object per
-/// system with its name, how it runs, doc, state, parameters, inputs and
-/// outputs.
-pub fn json() -> Result<serde_json::Value, CliError> {
-    let cat = super::system::catalogue()?;
-    let v: Vec<serde_json::Value> = cat
-        .iter()
-        .map(|(name, info, how)| {
-            serde_json::json!({
-                "name": name,
-                "how": how,
-                "doc": info.doc,
-                "state": info.state,
-                "coordinates": info.n_coordinates,
-                "params": info.params,
-                "inputs": info.inputs,
-                "outputs": info.outputs,
-            })
-        })
-        .collect();
-    Ok(serde_json::Value::Array(v))
-}
+pub use kanegen_systems::catalogue::json;
 
 /// Runs the command.
 pub fn run(a: &Args) -> Result<(), CliError> {
@@ -40,7 +19,7 @@ pub fn run(a: &Args) -> Result<(), CliError> {
         println!("{}", json()?);
         return Ok(());
     }
-    let cat = super::system::catalogue()?;
+    let cat = kanegen_systems::catalogue::catalogue()?;
     for (name, info, how) in &cat {
         println!("{name}: {}", info.doc);
         println!("  {how}");

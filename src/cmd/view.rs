@@ -19,14 +19,14 @@ pub struct Args {
     /// Write the HTML page here.
     #[arg(long, allow_hyphen_values = true)]
     pub out: PathBuf,
-    // The system the run is of; its help lists `crate::systems::NAMES`.
+    // The system the run is of; its help lists `kanegen_systems::NAMES`.
     #[arg(
         long,
         default_value = "top",
         allow_hyphen_values = true,
         help = format!(
             "The system the run is of: {} (`kanegen systems`)",
-            crate::systems::NAMES
+            kanegen_systems::NAMES
         )
     )]
     pub system: String,
@@ -139,7 +139,7 @@ pub fn run(a: &Args) -> Result<(), CliError> {
                 return Err(CliError::arg(name, "only for --system top"));
             }
         }
-        let r = crate::systems::resolve(&a.system, a.tape)?;
+        let r = kanegen_systems::resolve(&a.system, a.tape)?;
         let values = super::system::values(&r.info(), &a.params)?;
         let src = Source::System {
             system: &r,

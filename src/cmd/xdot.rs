@@ -18,12 +18,12 @@ pub struct Args {
     /// Evaluate built-ins on the tape instead of the compiled code.
     #[arg(long)]
     pub tape: bool,
-    // The system; its help lists `crate::systems::NAMES`.
+    // The system; its help lists `kanegen_systems::NAMES`.
     #[arg(
         long,
         default_value = "top",
         allow_hyphen_values = true,
-        help = format!("The system: {} (`kanegen systems`)", crate::systems::NAMES)
+        help = format!("The system: {} (`kanegen systems`)", kanegen_systems::NAMES)
     )]
     pub system: String,
     /// Set a parameter (or, for systems other than the top, a constant
@@ -51,7 +51,7 @@ pub fn run(a: &Args) -> Result<(), CliError> {
                 "only for --system top",
             ));
         }
-        let r = crate::systems::resolve(&a.system, a.tape)?;
+        let r = kanegen_systems::resolve(&a.system, a.tape)?;
         let failed = super::system::xdot(&r, &a.params)?;
         if failed > 0 {
             return Err(CliError(format!("{failed} line(s) could not be evaluated")));

@@ -13,7 +13,7 @@ use kanegen_codegen::model::Model;
 use kanegen_codegen::systems;
 use kanegen_runtime::{System, SystemInfo, TapeSystem};
 
-use crate::cmd::CliError;
+use crate::Error;
 
 /// The generated modules of the compiled systems (`build.rs`).
 #[allow(missing_docs)]
@@ -56,7 +56,7 @@ pub mod generated {
 pub fn sliding_top(
     surface: &str,
     force_tape: bool,
-) -> Result<Box<dyn System<10> + Send + Sync>, CliError> {
+) -> Result<Box<dyn System<10> + Send + Sync>, Error> {
     use generated::*;
     if !force_tape {
         match surface {
@@ -67,9 +67,9 @@ pub fn sliding_top(
         }
     }
     let m = kanegen_codegen::sliding::model_on(surface)
-        .map_err(|e| CliError::arg("--surface", e.to_string()))?;
+        .map_err(|e| Error::arg("--surface", e.to_string()))?;
     Ok(Box::new(
-        TapeSystem::<10>::new(&m).map_err(|e| CliError::arg("--surface", e.to_string()))?,
+        TapeSystem::<10>::new(&m).map_err(|e| Error::arg("--surface", e.to_string()))?,
     ))
 }
 
@@ -147,137 +147,137 @@ pub enum DynSystem {
 macro_rules! with_system {
     ($sys:expr, $s:ident, $N:ident => $body:expr) => {
         match $sys {
-            $crate::systems::DynSystem::S1($s) => {
+            $crate::DynSystem::S1($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 1;
                 $body
             }
-            $crate::systems::DynSystem::S2($s) => {
+            $crate::DynSystem::S2($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 2;
                 $body
             }
-            $crate::systems::DynSystem::S3($s) => {
+            $crate::DynSystem::S3($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 3;
                 $body
             }
-            $crate::systems::DynSystem::S4($s) => {
+            $crate::DynSystem::S4($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 4;
                 $body
             }
-            $crate::systems::DynSystem::S5($s) => {
+            $crate::DynSystem::S5($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 5;
                 $body
             }
-            $crate::systems::DynSystem::S6($s) => {
+            $crate::DynSystem::S6($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 6;
                 $body
             }
-            $crate::systems::DynSystem::S7($s) => {
+            $crate::DynSystem::S7($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 7;
                 $body
             }
-            $crate::systems::DynSystem::S8($s) => {
+            $crate::DynSystem::S8($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 8;
                 $body
             }
-            $crate::systems::DynSystem::S9($s) => {
+            $crate::DynSystem::S9($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 9;
                 $body
             }
-            $crate::systems::DynSystem::S10($s) => {
+            $crate::DynSystem::S10($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 10;
                 $body
             }
-            $crate::systems::DynSystem::S11($s) => {
+            $crate::DynSystem::S11($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 11;
                 $body
             }
-            $crate::systems::DynSystem::S12($s) => {
+            $crate::DynSystem::S12($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 12;
                 $body
             }
-            $crate::systems::DynSystem::S14($s) => {
+            $crate::DynSystem::S14($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 14;
                 $body
             }
-            $crate::systems::DynSystem::S16($s) => {
+            $crate::DynSystem::S16($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 16;
                 $body
             }
-            $crate::systems::DynSystem::S18($s) => {
+            $crate::DynSystem::S18($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 18;
                 $body
             }
-            $crate::systems::DynSystem::S20($s) => {
+            $crate::DynSystem::S20($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 20;
                 $body
             }
-            $crate::systems::DynSystem::S22($s) => {
+            $crate::DynSystem::S22($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 22;
                 $body
             }
-            $crate::systems::DynSystem::S24($s) => {
+            $crate::DynSystem::S24($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 24;
                 $body
             }
-            $crate::systems::DynSystem::S26($s) => {
+            $crate::DynSystem::S26($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 26;
                 $body
             }
-            $crate::systems::DynSystem::S28($s) => {
+            $crate::DynSystem::S28($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 28;
                 $body
             }
-            $crate::systems::DynSystem::S30($s) => {
+            $crate::DynSystem::S30($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 30;
                 $body
             }
-            $crate::systems::DynSystem::S32($s) => {
+            $crate::DynSystem::S32($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 32;
                 $body
             }
-            $crate::systems::DynSystem::S34($s) => {
+            $crate::DynSystem::S34($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 34;
                 $body
             }
-            $crate::systems::DynSystem::S36($s) => {
+            $crate::DynSystem::S36($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 36;
                 $body
             }
-            $crate::systems::DynSystem::S38($s) => {
+            $crate::DynSystem::S38($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 38;
                 $body
             }
-            $crate::systems::DynSystem::S40($s) => {
+            $crate::DynSystem::S40($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 40;
                 $body
             }
-            $crate::systems::DynSystem::S42($s) => {
+            $crate::DynSystem::S42($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 42;
                 $body
@@ -363,14 +363,14 @@ pub fn read_autolev(
     origin: &str,
     name: &str,
     text: &str,
-) -> Result<kanegen_codegen::autolev::AutolevModel, CliError> {
-    kanegen_codegen::autolev::read_named(name, text).map_err(|e| CliError(format!("{origin}:{e}")))
+) -> Result<kanegen_codegen::autolev::AutolevModel, Error> {
+    kanegen_codegen::autolev::read_named(name, text).map_err(|e| Error(format!("{origin}:{e}")))
 }
 
 /// Reads the model file at `path`.
-pub fn model_file(path: &str) -> Result<kanegen_codegen::autolev::AutolevModel, CliError> {
+pub fn model_file(path: &str) -> Result<kanegen_codegen::autolev::AutolevModel, Error> {
     let text = std::fs::read_to_string(path)
-        .map_err(|e| CliError::arg("--system", format!("cannot read `{path}`: {e}")))?;
+        .map_err(|e| Error::arg("--system", format!("cannot read `{path}`: {e}")))?;
     read_autolev(path, &model_file_name(path), &text)
 }
 
@@ -386,7 +386,7 @@ pub fn run_defaults(m: &kanegen_codegen::autolev::AutolevModel) -> RunDefaults {
 }
 
 /// A model read from Autolev text, lowered to the tape.
-pub fn resolve_autolev(origin: &str, name: &str, text: &str) -> Result<Resolved, CliError> {
+pub fn resolve_autolev(origin: &str, name: &str, text: &str) -> Result<Resolved, Error> {
     let m = read_autolev(origin, name, text)?;
     Ok(Resolved {
         name: origin.into(),
@@ -397,8 +397,8 @@ pub fn resolve_autolev(origin: &str, name: &str, text: &str) -> Result<Resolved,
 }
 
 /// The symbolic model of a built-in system other than the top.
-pub fn model(name: &str) -> Result<Model, CliError> {
-    let bad = |why: String| CliError::arg("--system", why);
+pub fn model(name: &str) -> Result<Model, Error> {
+    let bad = |why: String| Error::arg("--system", why);
     if is_model_file(name) {
         return model_file(name).map(|m| m.model);
     }
@@ -431,12 +431,12 @@ pub fn model(name: &str) -> Result<Model, CliError> {
 /// The symbolic model of a built-in system, the top and the sliding top on
 /// `surface` (expression text or built-in name; every other system takes
 /// only the default, `bowl`).
-pub fn model_on(name: &str, surface: &str) -> Result<Model, CliError> {
-    let surface_error = |e: &dyn std::fmt::Display| CliError::arg("--surface", e);
+pub fn model_on(name: &str, surface: &str) -> Result<Model, Error> {
+    let surface_error = |e: &dyn std::fmt::Display| Error::arg("--surface", e);
     match name {
         "top" => kanegen_codegen::top::model_on(surface).map_err(|e| surface_error(&e)),
         "top_sliding" => kanegen_codegen::sliding::model_on(surface).map_err(|e| surface_error(&e)),
-        _ if surface != "bowl" => Err(CliError::arg(
+        _ if surface != "bowl" => Err(Error::arg(
             "--surface",
             "only for --system top or top_sliding",
         )),
@@ -445,9 +445,8 @@ pub fn model_on(name: &str, surface: &str) -> Result<Model, CliError> {
 }
 
 /// Lowers `model` to a tape system of its size.
-pub fn on_tape(model: &Model) -> Result<DynSystem, CliError> {
-    let err =
-        |e: kanegen_runtime::system::TapeSystemError| CliError::arg("--system", e.to_string());
+pub fn on_tape(model: &Model) -> Result<DynSystem, Error> {
+    let err = |e: kanegen_runtime::system::TapeSystemError| Error::arg("--system", e.to_string());
     Ok(match model.n_state() {
         1 => DynSystem::S1(Box::new(TapeSystem::<1>::new(model).map_err(err)?)),
         2 => DynSystem::S2(Box::new(TapeSystem::<2>::new(model).map_err(err)?)),
@@ -477,7 +476,7 @@ pub fn on_tape(model: &Model) -> Result<DynSystem, CliError> {
         40 => DynSystem::S40(Box::new(TapeSystem::<40>::new(model).map_err(err)?)),
         42 => DynSystem::S42(Box::new(TapeSystem::<42>::new(model).map_err(err)?)),
         n => {
-            return Err(CliError::arg(
+            return Err(Error::arg(
                 "--system",
                 format!("{n} states: not a size this program is built for ({SIZES:?})"),
             ));
@@ -489,6 +488,7 @@ pub fn on_tape(model: &Model) -> Result<DynSystem, CliError> {
 pub fn compiled(name: &str) -> Option<DynSystem> {
     use generated::*;
     Some(match name {
+        "top" => DynSystem::S8(Box::new(crate::top::Bowl)),
         "rolling_disk" => DynSystem::S8(Box::new(rolling_disk::RollingDisk)),
         "bicycle" => DynSystem::S11(Box::new(bicycle::Bicycle)),
         "top_sliding" => DynSystem::S10(Box::new(top_sliding_bowl::TopSliding)),
@@ -500,9 +500,9 @@ pub fn compiled(name: &str) -> Option<DynSystem> {
     })
 }
 
-/// Resolves `--system NAME` (not `top`): the compiled system unless
+/// Resolves `--system NAME`: the compiled system unless
 /// `force_tape` or there is none, else derived now and run on the tape.
-pub fn resolve(name: &str, force_tape: bool) -> Result<Resolved, CliError> {
+pub fn resolve(name: &str, force_tape: bool) -> Result<Resolved, Error> {
     // `pendulum:01` and `pendulum:+1` are pendulum:1, compiled
     let canonical = match name.strip_prefix("pendulum:").map(str::parse::<usize>) {
         Some(Ok(n)) => format!("pendulum:{n}"),
