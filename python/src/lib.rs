@@ -20,12 +20,13 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-use kanegen::cmd::{CliError, Model};
-use kanegen::systems::Resolved;
 use kanegen_runtime::driver::{DriveConfig, DriveError, Inputs, SystemRun, simulate_system};
 use kanegen_runtime::integrate::{IntegrateError, Output};
 use kanegen_runtime::simulate::{End, ModelKind, Powered, SimConfig, SimError, simulate_into};
 use kanegen_runtime::{TopModel, TopParams, checked_xdot};
+use kanegen_systems::Error as CliError;
+use kanegen_systems::Resolved;
+use kanegen_systems::top::TopOn as Model;
 use numpy::ndarray::{Array1, Array2, ArrayViewD, Axis};
 use numpy::{
     IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyReadonlyArrayDyn, PyUntypedArrayMethods,
@@ -133,15 +134,15 @@ fn with_partial<'py>(py: Python<'py>, err: PyErr, partial: Bound<'py, PyAny>) ->
 /// The built-in systems as JSON text (`kanegen systems --json`).
 #[pyfunction]
 fn systems_json() -> PyResult<String> {
-    Ok(kanegen::cmd::systems::json().map_err(cli)?.to_string())
+    Ok(kanegen_systems::catalogue::json().map_err(cli)?.to_string())
 }
 
 /// The eq. (40) comparison as JSON text (`kanegen eq40 --json`).
 #[pyfunction]
 fn eq40_json(py: Python<'_>) -> PyResult<String> {
     py.detach(|| {
-        let r = kanegen::cmd::eq40::report().map_err(|e| e.0)?;
-        Ok::<_, String>(kanegen::cmd::eq40::json(&r).to_string())
+        let r = kanegen_paper::eq40::report().map_err(|e| e.0)?;
+        Ok::<_, String>(kanegen_paper::eq40::json(&r).to_string())
     })
     .map_err(value_error)
 }
@@ -168,7 +169,7 @@ enum Kind {
 struct PySystem {
     kind: Kind,
     /// A model file's run defaults (its INPUT); none for the built-ins.
-    defaults: kanegen::systems::RunDefaults,
+    defaults: kanegen_systems::RunDefaults,
     name: String,
     state: Vec<String>,
     params: Vec<(String, f64)>,
@@ -237,7 +238,7 @@ impl PySystem {
         if name == "top" {
             let surface = surface.unwrap_or("bowl");
             let model = Model::new(surface, tape).map_err(cli)?;
-            let p = kanegen::cmd::top_params(&specs).map_err(cli)?;
+            let p = kanegen_systems::top::top_params(&specs).map_err(cli)?;
             let a = p.as_array();
             let names = ["m", "g", "r1", "r2", "I1", "I3"];
             return Ok(PySystem {
@@ -257,7 +258,7 @@ impl PySystem {
         if surface.is_some() {
             return Err(value_error("surface: only for the top"));
         }
-        let r = kanegen::systems::resolve(name, tape).map_err(cli)?;
+        let r = kanegen_systems::resolve(name, tape).map_err(cli)?;
         PySystem::of_resolved(r, name, &specs)
     }
 
@@ -277,7 +278,7 @@ impl PySystem {
             .iter()
             .map(|(k, v)| format!("{k}={v:?}"))
             .collect();
-        let r = kanegen::systems::resolve_autolev("<text>", name, text).map_err(cli)?;
+        let r = kanegen_systems::resolve_autolev("<text>", name, text).map_err(cli)?;
         PySystem::of_resolved(r, name, &specs)
     }
 
@@ -415,7 +416,7 @@ impl PySystem {
                     .collect()
             }
             Kind::Other { r, params, inputs } => {
-                kanegen::with_system!(&r.system, sys, N => {
+                kanegen_systems::with_system!(&r.system, sys, N => {
                     let s: [f64; N] = states[0].clone().try_into().map_err(|_| value_error("x"))?;
                     let nu = N - sys.info().n_coordinates;
                     // row-major, nu x nu
@@ -450,7 +451,7 @@ impl PySystem {
                     model.get().energy(&x, params)
                 }
                 Kind::Other { r, params, inputs } => {
-                    kanegen::with_system!(&r.system, sys, N => {
+                    kanegen_systems::with_system!(&r.system, sys, N => {
                         let info = sys.info();
                         let k = info
                             .outputs
@@ -523,7 +524,7 @@ impl PySystem {
         if max_steps == 0 {
             return Err(value_error("max_steps: expected at least 1"));
         }
-        let method = kanegen::cmd::simulate::method(method, step, rtol, atol).map_err(cli)?;
+        let method = kanegen_systems::settings::method(method, step, rtol, atol).map_err(cli)?;
         let output = output(t_eval, grid, duration)?;
         if matches!(self.kind, Kind::Top { .. }) {
             // `mu_s = -1 is outside its domain (positive)`: the keyword's name
@@ -561,10 +562,10 @@ impl PySystem {
 }
 
 /// The rows `t_eval` or `grid` ask for, checked as the command line checks
-/// `--at` and `--grid` (at most [`kanegen::cmd::simulate::MAX_ROWS`] rows,
+/// `--at` and `--grid` (at most [`kanegen_systems::settings::MAX_ROWS`] rows,
 /// before anything is allocated).
 fn output(t_eval: Option<Vec<f64>>, grid: Option<f64>, duration: f64) -> PyResult<Output> {
-    use kanegen::cmd::simulate::MAX_ROWS;
+    use kanegen_systems::settings::MAX_ROWS;
     match (t_eval, grid) {
         (Some(_), Some(_)) => Err(value_error("give t_eval or grid, not both")),
         (Some(ts), None) => {
@@ -655,9 +656,11 @@ impl PySystem {
                 // took about 5% longer), any other surface through the tape
                 Ok(match m {
                     Model::Compiled(c) => match surface.as_str() {
-                        "bowl" => run_top(&kanegen::builtin::Bowl, s, duration, &cfg),
-                        "flat" => run_top(&kanegen::builtin::Flat, s, duration, &cfg),
-                        "paraboloid" => run_top(&kanegen::builtin::Paraboloid, s, duration, &cfg),
+                        "bowl" => run_top(&kanegen_systems::top::Bowl, s, duration, &cfg),
+                        "flat" => run_top(&kanegen_systems::top::Flat, s, duration, &cfg),
+                        "paraboloid" => {
+                            run_top(&kanegen_systems::top::Paraboloid, s, duration, &cfg)
+                        }
                         _ => run_top(*c, s, duration, &cfg),
                     },
                     Model::Tape(t) => run_top(t.as_ref(), s, duration, &cfg),
@@ -677,7 +680,7 @@ impl PySystem {
                     max_steps,
                     output,
                 };
-                Ok(kanegen::with_system!(&r.system, sys, N => {
+                Ok(kanegen_systems::with_system!(&r.system, sys, N => {
                     run_other::<N>(sys.as_ref(), x0, duration, params, inputs, &drive)
                 }))
             }
@@ -708,7 +711,7 @@ impl PySystem {
                         inp.len()
                     ));
                 }
-                kanegen::with_system!(&r.system, sys, N => {
+                kanegen_systems::with_system!(&r.system, sys, N => {
                     let x: [f64; N] = s.try_into().map_err(|_| "x".to_string())?;
                     let xd = sys.xdot(&x, params, inp);
                     match xd.iter().position(|v| !v.is_finite()) {
@@ -867,7 +870,7 @@ fn sweep_csv(
     atol: f64,
     model: &str,
 ) -> PyResult<String> {
-    use kanegen::cmd::sweep;
+    use kanegen_paper::sweep;
     let axes = params
         .iter()
         .map(|p| sweep::parse_axis(p))
@@ -926,7 +929,7 @@ fn sweep_csv(
     }
     let kind = ModelKind::parse(model)
         .ok_or_else(|| value_error(format!("model: unknown model `{model}`")))?;
-    let method = kanegen::cmd::simulate::method("dop853", None, rtol, atol).map_err(cli)?;
+    let method = kanegen_systems::settings::method("dop853", None, rtol, atol).map_err(cli)?;
     let m = Model::new(surface, false).map_err(cli)?;
     let base = SimConfig {
         model: kind,
@@ -939,7 +942,7 @@ fn sweep_csv(
         slip_terminal: stop_on_slip,
         ..SimConfig::default()
     };
-    let nthreads = kanegen::cmd::runs::threads(threads).map_err(cli)?;
+    let nthreads = kanegen_systems::settings::threads(threads).map_err(cli)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(nthreads)
         .build()
@@ -988,11 +991,11 @@ fn _kanegen(m: &Bound<'_, PyModule>) -> PyResult<()> {
 
 impl PySystem {
     /// A system other than the top, with `specs` (`name=value`) applied.
-    fn of_resolved(r: kanegen::systems::Resolved, name: &str, specs: &[String]) -> PyResult<Self> {
+    fn of_resolved(r: kanegen_systems::Resolved, name: &str, specs: &[String]) -> PyResult<Self> {
         let mut info = r.info();
         // messages name the system as the user did (`pendulum:3`)
         info.name = name.to_string();
-        let v = kanegen::cmd::system::values(&info, specs).map_err(cli)?;
+        let v = kanegen_systems::values::values(&info, specs).map_err(cli)?;
         Ok(PySystem {
             defaults: r.defaults.clone(),
             name: r.name.clone(),
