@@ -5,14 +5,14 @@
    Rust (`examples/case3_once`, which also keeps every row) and against the
    whole `kanegen simulate --case 3 --out f.csv` process.
 2. xdot of the top on the bowl over 10,000 states: `System.xdot` on a
-   (10000, 8) array against SymPy's lambdify (bench/sympy/top_sympy.py, one
+   (10000, 8) array against SymPy's lambdify (peers/sympy/top_sympy.py, one
    call per state, as a SymPy user runs it).
 
     python python/bench/bench_python.py [--json]
 
 Needs the package installed (`pip install ./python`), release builds of
 `kanegen` and `examples/case3_once` (`cargo build --release --bin kanegen
---example case3_once`) and, for 2., SymPy (bench/sympy/requirements.txt).
+--example case3_once`) and, for 2., SymPy (peers/sympy/requirements.txt).
 """
 
 import json
@@ -58,7 +58,7 @@ def main():
     rng = np.random.default_rng(1)
     xs = np.array(CASE3) + rng.normal(scale=[0.3, 0.3, 0.05, 0.05, 1, 0.5, 0.5, 10], size=(10_000, 8))
     res["kanegen_xdot_10k_ms"] = best(lambda: top.xdot(xs), 10) * 1e3
-    sys.path.insert(0, str(ROOT / "bench/sympy"))
+    sys.path.insert(0, str(ROOT / "peers/sympy"))
     try:
         import top_sympy
 

@@ -235,7 +235,7 @@ impl PySystem {
             .iter()
             .map(|(k, v)| format!("{k}={v:?}"))
             .collect();
-        if name == "top" {
+        if kanegen_systems::scenario(name) == kanegen_systems::Scenario::RollingTop {
             let surface = surface.unwrap_or("bowl");
             let model = Model::new(surface, tape).map_err(cli)?;
             let p = kanegen_systems::top::top_params(&specs).map_err(cli)?;

@@ -43,7 +43,7 @@ pub fn run(a: &Args) -> Result<(), CliError> {
         });
         println!("{j}");
     } else {
-        let what = if a.system == "top" || a.system == "top_sliding" {
+        let what = if kanegen_systems::takes_surface(&a.system) {
             let src = kanegen_codegen::surface::builtin(&a.surface).unwrap_or(&a.surface);
             let src = src.split_whitespace().collect::<Vec<_>>().join(" ");
             format!("model: {}, surface: {src}", model.name)

@@ -765,7 +765,7 @@ fn check_view(a: &Args) -> Result<Option<std::path::PathBuf>, CliError> {
 
 /// Runs the command.
 pub fn run(a: &Args) -> Result<(), CliError> {
-    if a.system != "top" {
+    if kanegen_systems::scenario(&a.system) == kanegen_systems::Scenario::Plain {
         return run_system(a);
     }
     let r = a.resolve()?;

@@ -562,7 +562,7 @@ fn run_system_sweep(a: &Args) -> Result<(), CliError> {
 
 /// Runs the command.
 pub fn run(a: &Args) -> Result<(), CliError> {
-    if a.system != "top" {
+    if kanegen_systems::scenario(&a.system) == kanegen_systems::Scenario::Plain {
         return run_system_sweep(a);
     }
     if let Some(p) = &a.plot {

@@ -118,7 +118,7 @@ pub fn run(a: &Args) -> Result<(), CliError> {
     let band = band(a.powered, a.r3, a.r4)?;
     let text = std::fs::read_to_string(&a.csv)
         .map_err(|e| CliError(format!("cannot read `{}`: {e}", a.csv.display())))?;
-    let summary = if a.system == "top" {
+    let summary = if kanegen_systems::scenario(&a.system) == kanegen_systems::Scenario::RollingTop {
         let model = Model::new(&a.surface, a.tape)?;
         let params = super::top_params(&a.params)?;
         let src = Source::Top {

@@ -4,6 +4,8 @@ use std::io::{BufRead, Write};
 
 use kanegen_runtime::checked_xdot;
 
+use kanegen_systems::Scenario;
+
 use super::{CliError, Model, parse_numbers};
 
 /// Arguments of `kanegen xdot`.
@@ -40,7 +42,7 @@ pub fn run(a: &Args) -> Result<(), CliError> {
     if !a.tau.is_finite() {
         return Err(CliError::arg("--tau", "expected a finite number"));
     }
-    if a.system != "top" {
+    if kanegen_systems::scenario(&a.system) == Scenario::Plain {
         if a.surface != "bowl" || a.tau != 0.0 {
             return Err(CliError::arg(
                 if a.surface != "bowl" {

@@ -321,6 +321,38 @@ impl Resolved {
     }
 }
 
+/// How the runs of a system are driven: what a front end does beyond
+/// integrating its equations. The registry says which scenario a name
+/// has; the commands and Python dispatch on it, never on a name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Scenario {
+    /// The equations integrated as they are: the system's parameters and
+    /// inputs by name (`--param`), an initial state in its state order
+    /// (`--x0`), no events.
+    Plain,
+    /// The paper's top rolling on a surface: `--surface`, Table 2's cases
+    /// (`--case`), the torque band (`--powered`, `--torque`, `--nu`,
+    /// `--r3`, `--r4`), the fall, loss-of-contact and slip events, Coulomb
+    /// sliding (`--contact coulomb`) and the eq. (40) variants (`--model`),
+    /// all checked once by `runtime::simulate::check_run`.
+    RollingTop,
+}
+
+/// The scenario of the system `name` names (a built-in or a model file).
+pub fn scenario(name: &str) -> Scenario {
+    match name {
+        "top" => Scenario::RollingTop,
+        _ => Scenario::Plain,
+    }
+}
+
+impl Resolved {
+    /// How its runs are driven.
+    pub fn scenario(&self) -> Scenario {
+        scenario(&self.name)
+    }
+}
+
 /// The built-in systems' names, for messages.
 pub const NAMES: &str = "top, top_sliding, rolling_disk, bicycle, pendulum:N (N = 1..20), or an Autolev model file (FILE.al)";
 
@@ -426,6 +458,12 @@ pub fn model(name: &str) -> Result<Model, Error> {
         return Err(bad(format!("unknown system `{name}` (built-ins: {NAMES})")));
     };
     m.map_err(|e| bad(e.to_string()))
+}
+
+/// Whether the system `name` names stands on a surface (`--surface`): the
+/// top and the sliding top.
+pub fn takes_surface(name: &str) -> bool {
+    matches!(name, "top" | "top_sliding")
 }
 
 /// The symbolic model of a built-in system, the top and the sliding top on

@@ -2,8 +2,8 @@
 # How cost grows: kanegen against SymPy's KanesMethod on PyDy's n-link
 # pendulum on a cart, N = 1, 2, 4, 8, 12, 16, 20, in one run.
 #
-#   bench/scaling.sh            # build, kanegen (examples/scaling.rs --json),
-#                               # SymPy (bench/sympy/pendulum_sympy.py bench
+#   peers/scaling.sh            # build, kanegen (examples/scaling.rs --json),
+#                               # SymPy (peers/sympy/pendulum_sympy.py bench
 #                               # --json), merged JSON + Markdown table, plot
 #
 # Outputs (override with the environment):
@@ -67,8 +67,8 @@ for n in ns:
 json.dump(rows, sys.stdout)
 EOF
 
-echo "== SymPy: bench/sympy/pendulum_sympy.py bench --json --n $NS --repeat $REPEAT" >&2
-"$PY" bench/sympy/pendulum_sympy.py bench --json --n "$NS" --repeat "$REPEAT" --no-ref-ops \
+echo "== SymPy: peers/sympy/pendulum_sympy.py bench --json --n $NS --repeat $REPEAT" >&2
+"$PY" peers/sympy/pendulum_sympy.py bench --json --n "$NS" --repeat "$REPEAT" --no-ref-ops \
   >"$TMP/sympy.json" || die "SymPy bench failed"
 
 echo "== plot: $PLOT.png, $PLOT.svg" >&2

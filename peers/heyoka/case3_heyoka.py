@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """heyoka (Taylor's method, LLVM) as a peer integrator for Case 3 of Table 2.
 
-The equations of motion come from bench/sympy/top_sympy.py (an independent
+The equations of motion come from peers/sympy/top_sympy.py (an independent
 SymPy KanesMethod derivation; imported, not copied): the reduced symmetric
 3x3 system M(q,u) [u3',u4',u5'] = f plus the dependent speeds u1, u2. They are
 converted with heyoka.from_sympy and the 3x3 system is solved inside heyoka's

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# Compare kanegen against the independent SymPy + gcc baseline (bench/sympy).
+# Compare kanegen against the independent SymPy + gcc baseline (peers/sympy).
 #
-#   bench/compare.sh            # cargo build --release, kanegen bench --json,
+#   peers/compare.sh            # cargo build --release, kanegen bench --json,
 #                               # SymPy bench --json, print a Markdown table
 #
 # Environment overrides (for testing the script itself):
@@ -64,8 +64,8 @@ d["simulate_process_ms"] = best * 1e3
 json.dump(d, open(path, "w"))
 EOF
 
-echo "== SymPy bench --json (bench/sympy/top_sympy.py)" >&2
-"$PY" bench/sympy/top_sympy.py bench --json >"$TMP/sympy.json" 2>"$TMP/sympy.err" || {
+echo "== SymPy bench --json (peers/sympy/top_sympy.py)" >&2
+"$PY" peers/sympy/top_sympy.py bench --json >"$TMP/sympy.json" 2>"$TMP/sympy.err" || {
   cat "$TMP/sympy.err" >&2; die "SymPy bench failed"; }
 cat "$TMP/sympy.err" >&2
 
