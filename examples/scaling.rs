@@ -1,6 +1,6 @@
 //! How kanegen's cost grows with the size of the system: PyDy's n-link
 //! pendulum on a cart (`kanegen_codegen::systems::pendulum`) at N links.
-//! Called by `bench/scaling.sh`, which puts SymPy's KanesMethod beside it.
+//! Called by `peers/scaling.sh`, which puts SymPy's KanesMethod beside it.
 //!
 //! ```text
 //! cargo run --release --example scaling -- --json [--n 1,2,4,8,12,16,20]

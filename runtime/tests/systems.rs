@@ -4,7 +4,7 @@
 //!
 //! * the one-link pendulum on a cart against its closed-form equations;
 //! * the two- and three-link pendulums against an independent SymPy
-//!   derivation (`bench/sympy/pendulum_sympy.py`, KanesMethod);
+//!   derivation (`peers/sympy/pendulum_sympy.py`, KanesMethod);
 //! * energy conservation of the pendulums and the rolling disk with the
 //!   runtime's integrators;
 //! * the rolling disk's published upright-stability condition;
@@ -146,7 +146,7 @@ fn check_sympy<const S: usize>(
 
 #[test]
 fn pendulum_2_matches_sympy() {
-    // echo "0.1 0.2 -0.3 0.4 -0.5 0.6" | python3 bench/sympy/pendulum_sympy.py xdot --n 2
+    // echo "0.1 0.2 -0.3 0.4 -0.5 0.6" | python3 peers/sympy/pendulum_sympy.py xdot --n 2
     // (SymPy 1.14 KanesMethod, lambdified mass matrix and forcing,
     // numpy.linalg.solve; default parameters, F = 0)
     let e = check_sympy::<6>(
@@ -169,7 +169,7 @@ fn pendulum_2_matches_sympy() {
 #[test]
 fn pendulum_3_matches_sympy() {
     // printf '0.1 0.2 -0.3 0.4 0.5 -0.6 0.7 -0.8\n-0.7 1.1 2.0 -0.4 0.3 0.9 -1.2 0.25\n' \
-    //   | python3 bench/sympy/pendulum_sympy.py xdot --n 3
+    //   | python3 peers/sympy/pendulum_sympy.py xdot --n 3
     let e1 = check_sympy::<8>(
         3,
         [0.1, 0.2, -0.3, 0.4, 0.5, -0.6, 0.7, -0.8],
@@ -202,7 +202,7 @@ fn pendulum_3_matches_sympy() {
             1.4463181733980059,
         ],
     );
-    // printf -- '-0.7 1.1 2.0 -0.4 0.3 0.9 -1.2 0.25\n' | python3 bench/sympy/pendulum_sympy.py \
+    // printf -- '-0.7 1.1 2.0 -0.4 0.3 0.9 -1.2 0.25\n' | python3 peers/sympy/pendulum_sympy.py \
     //   xdot --n 3 --param m0=2.5 --param m2=0.7 --param l3=1.3 --param g=9.5 --F 1.5
     let e3 = check_sympy::<8>(
         3,

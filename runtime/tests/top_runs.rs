@@ -224,7 +224,7 @@ fn contact_force_matches_finite_differences_of_the_mass_centre_velocity() {
 
 /// Case 3 after 30 s against an independent derivation and integrator:
 /// SymPy's KanesMethod, compiled C, scipy's DOP853 at rtol = atol = 1e-10
-/// (`bench/sympy/top_sympy.py bench`, final state printed there).
+/// (`peers/sympy/top_sympy.py bench`, final state printed there).
 #[test]
 fn case3_final_state_matches_sympy_and_scipy() {
     let m = bowl();
