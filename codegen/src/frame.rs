@@ -2,10 +2,13 @@
 //!
 //! A frame is either the root (the inertial, Newtonian frame) or defined from
 //! a parent by a simple rotation through an angle about one of the parent's
-//! basis vectors, with a given angular rate. Direction cosines are applied
-//! along the chain of simple rotations (never expanded into a composed
-//! matrix), and each frame's angular velocity in the root is the sum of the
-//! rates along its chain.
+//! basis vectors, with a given angular rate ([`Frames::rotate`]), or by four
+//! Euler parameters (a unit quaternion) with the angular velocity's three
+//! components on its own basis as the rates ([`Frames::orient_quaternion`],
+//! with [`quaternion_kinematics`]). Direction cosines are applied along the
+//! chain of rotations (never expanded into a composed matrix), and each
+//! frame's angular velocity in the root is the sum of the rates along its
+//! chain.
 //!
 //! A [`Vector`] is a sum of component triples, each on some frame's basis,
 //! so `u₃ c₁ + u₄ c'₂ + u₅ d₃` is stored as written; [`Frames::express`]
@@ -17,11 +20,22 @@ use crate::expr::{Graph, Id, SymId};
 #[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Debug)]
 pub struct FrameId(pub usize);
 
+/// How a frame is oriented in its parent.
+#[derive(Clone, Debug)]
+enum Orientation {
+    /// A simple rotation about the parent's axis `axis` (0..3), by its
+    /// cosine and sine.
+    Simple { axis: usize, cos: Id, sin: Id },
+    /// A direction cosine matrix `C` with `parent = C · child` (component
+    /// triples): the columns are the child's basis vectors on the parent's.
+    Matrix([[Id; 3]; 3]),
+}
+
 #[derive(Clone, Debug)]
 struct FrameData {
     name: String,
-    /// `(parent, axis 0..3, cos θ, sin θ)`.
-    parent: Option<(FrameId, usize, Id, Id)>,
+    /// The parent and the orientation in it.
+    parent: Option<(FrameId, Orientation)>,
     /// Chain of ancestors from the root down to this frame, inclusive.
     chain: Vec<FrameId>,
     /// Angular velocity in the root frame.
@@ -135,7 +149,52 @@ impl Frames {
         omega.terms.push((id, comps));
         self.frames.push(FrameData {
             name: name.to_string(),
-            parent: Some((parent, axis - 1, cos, sin)),
+            parent: Some((
+                parent,
+                Orientation::Simple {
+                    axis: axis - 1,
+                    cos,
+                    sin,
+                },
+            )),
+            chain,
+            omega: Vector::zero(),
+        });
+        let omega = self.simplify(g, &omega);
+        self.frames[id.0].omega = omega;
+        id
+    }
+
+    /// Defines a frame from `parent` by the Euler parameters
+    /// `e = (e0, e1, e2, e3)` (`e0` the scalar part: a rotation through θ
+    /// about the unit axis λ has `e0 = cos θ/2`, `(e1, e2, e3) = λ sin θ/2`),
+    /// turning relative to the parent with angular velocity
+    /// `w1 b1 + w2 b2 + w3 b3` on its own basis `b`. Pair it with
+    /// [`quaternion_kinematics`] for the coordinates' rates.
+    ///
+    /// The direction cosines are those of `e/|e|` ([`quaternion_dcm`]):
+    /// every entry is a quadratic form divided by `e·e`, so the matrix is
+    /// orthonormal for any `e ≠ 0` and the motion does not depend on the
+    /// norm at all. Together with kinematic equations that keep `e·e`
+    /// constant exactly, the unit norm is an invariant the physics never
+    /// reads; its drift under a numerical integrator is reported as a
+    /// configuration residual ([`crate::kane::System::unit_quaternions`]).
+    pub fn orient_quaternion(
+        &mut self,
+        g: &mut Graph,
+        name: &str,
+        parent: FrameId,
+        e: [Id; 4],
+        w: [Id; 3],
+    ) -> FrameId {
+        let id = FrameId(self.frames.len());
+        let mut chain = self.frames[parent.0].chain.clone();
+        chain.push(id);
+        let mut omega = self.frames[parent.0].omega.clone();
+        omega.terms.push((id, w));
+        self.frames.push(FrameData {
+            name: name.to_string(),
+            parent: Some((parent, Orientation::Matrix(quaternion_dcm(g, e)))),
             chain,
             omega: Vector::zero(),
         });
@@ -154,7 +213,7 @@ impl Frames {
 
     /// The parent of `f` (None for the root).
     pub fn parent(&self, f: FrameId) -> Option<FrameId> {
-        self.frames[f.0].parent.map(|p| p.0)
+        self.frames[f.0].parent.as_ref().map(|p| p.0)
     }
 
     /// Number of frames (the root included).
@@ -183,7 +242,11 @@ impl Frames {
 
     /// Components on the parent's basis of a triple given on `f`'s basis.
     fn to_parent(&self, g: &mut Graph, f: FrameId, v: [Id; 3]) -> [Id; 3] {
-        let (_, axis, c, s) = self.frames[f.0].parent.expect("root has no parent");
+        let (axis, c, s) = match &self.frames[f.0].parent {
+            Some((_, Orientation::Simple { axis, cos, sin })) => (*axis, *cos, *sin),
+            Some((_, Orientation::Matrix(m))) => return mat_vec(g, m, v, false),
+            None => unreachable!("root has no parent"),
+        };
         let (i, j) = ((axis + 1) % 3, (axis + 2) % 3);
         let mut out = v;
         // child_i = c·parent_i + s·parent_j ; child_j = −s·parent_i + c·parent_j
@@ -200,7 +263,11 @@ impl Frames {
 
     /// Components on `f`'s basis of a triple given on its parent's basis.
     fn onto_child(&self, g: &mut Graph, f: FrameId, v: [Id; 3]) -> [Id; 3] {
-        let (_, axis, c, s) = self.frames[f.0].parent.expect("root has no parent");
+        let (axis, c, s) = match &self.frames[f.0].parent {
+            Some((_, Orientation::Simple { axis, cos, sin })) => (*axis, *cos, *sin),
+            Some((_, Orientation::Matrix(m))) => return mat_vec(g, m, v, true),
+            None => unreachable!("root has no parent"),
+        };
         let (i, j) = ((axis + 1) % 3, (axis + 2) % 3);
         let mut out = v;
         let (ci, sj, si, cj) = (
@@ -246,9 +313,9 @@ impl Frames {
     /// as `u₅ e₃ = u₅ d₃`) is the same triple on the parent's basis.
     fn lift(&self, g: &Graph, f: FrameId, c: &[Id; 3]) -> FrameId {
         let mut f = f;
-        while let Some((p, axis, _, _)) = self.frames[f.0].parent {
-            if (0..3).all(|k| k == axis || g.is_num(c[k], 0.0)) {
-                f = p;
+        while let Some((p, Orientation::Simple { axis, .. })) = &self.frames[f.0].parent {
+            if (0..3).all(|k| k == *axis || g.is_num(c[k], 0.0)) {
+                f = *p;
             } else {
                 break;
             }
@@ -423,6 +490,91 @@ impl Frames {
     }
 }
 
+/// `m · v`, or `mᵀ · v` when `transpose`.
+fn mat_vec(g: &mut Graph, m: &[[Id; 3]; 3], v: [Id; 3], transpose: bool) -> [Id; 3] {
+    let row = |g: &mut Graph, i: usize| {
+        let p: Vec<Id> = (0..3)
+            .map(|k| {
+                let a = if transpose { m[k][i] } else { m[i][k] };
+                g.mul(a, v[k])
+            })
+            .collect();
+        g.sum(&p)
+    };
+    [row(g, 0), row(g, 1), row(g, 2)]
+}
+
+/// The direction cosine matrix of the Euler parameters `e = (e0, e1, e2,
+/// e3)` (`e0` scalar), normalised: `C = R(e)/(e·e)` with `R` the usual
+/// quadratic form (Kane, Likins and Levinson, *Spacecraft Dynamics*, eq.
+/// 1.3.6, in Hamilton's order), so that parent components are `C` times
+/// child components and `C` is a rotation for any `e ≠ 0`.
+pub fn quaternion_dcm(g: &mut Graph, e: [Id; 4]) -> [[Id; 3]; 3] {
+    let [e0, e1, e2, e3] = e;
+    let sq: Vec<Id> = e.iter().map(|&x| g.mul(x, x)).collect();
+    let norm = g.sum(&sq);
+    let inv = g.pow(norm, -1.0);
+    let mut p = |a: Id, b: Id| g.mul(a, b);
+    let (e1e2, e0e3, e1e3, e0e2, e2e3, e0e1) = (
+        p(e1, e2),
+        p(e0, e3),
+        p(e1, e3),
+        p(e0, e2),
+        p(e2, e3),
+        p(e0, e1),
+    );
+    let diag = |g: &mut Graph, plus: [usize; 2]| {
+        let terms: Vec<(Id, f64)> = (0..4)
+            .map(|k| (sq[k], if plus.contains(&k) { 1.0 } else { -1.0 }))
+            .collect();
+        g.add_terms(0.0, &terms)
+    };
+    let off =
+        |g: &mut Graph, a: Id, b: Id, sign: f64| g.add_terms(0.0, &[(a, 2.0), (b, 2.0 * sign)]);
+    let r = [
+        [
+            diag(g, [0, 1]),
+            off(g, e1e2, e0e3, -1.0),
+            off(g, e1e3, e0e2, 1.0),
+        ],
+        [
+            off(g, e1e2, e0e3, 1.0),
+            diag(g, [0, 2]),
+            off(g, e2e3, e0e1, -1.0),
+        ],
+        [
+            off(g, e1e3, e0e2, -1.0),
+            off(g, e2e3, e0e1, 1.0),
+            diag(g, [0, 3]),
+        ],
+    ];
+    r.map(|row| row.map(|x| g.mul(x, inv)))
+}
+
+/// The kinematic equations of Euler parameters: `ė = ½ E(e) ω` with `ω`'s
+/// components `w` on the oriented frame's own basis
+/// (`ė0 = −½(e1 w1 + e2 w2 + e3 w3)`, `ė1 = ½(e0 w1 − e3 w2 + e2 w3)`,
+/// `ė2 = ½(e3 w1 + e0 w2 − e1 w3)`, `ė3 = ½(−e2 w1 + e1 w2 + e0 w3)`).
+/// `E(e)ᵀ e = 0` identically, so `d(e·e)/dt = 0`: the norm is an exact
+/// invariant of these equations (not of a Runge-Kutta step).
+pub fn quaternion_kinematics(g: &mut Graph, e: [Id; 4], w: [Id; 3]) -> [Id; 4] {
+    let [e0, e1, e2, e3] = e;
+    let [w1, w2, w3] = w;
+    let mut half = |pairs: [(Id, Id, f64); 3]| {
+        let terms: Vec<(Id, f64)> = pairs
+            .iter()
+            .map(|&(a, b, s)| (g.mul(a, b), 0.5 * s))
+            .collect();
+        g.add_terms(0.0, &terms)
+    };
+    [
+        half([(e1, w1, -1.0), (e2, w2, -1.0), (e3, w3, -1.0)]),
+        half([(e0, w1, 1.0), (e3, w2, -1.0), (e2, w3, 1.0)]),
+        half([(e3, w1, 1.0), (e0, w2, 1.0), (e1, w3, -1.0)]),
+        half([(e2, w1, -1.0), (e1, w2, 1.0), (e0, w3, 1.0)]),
+    ]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -474,5 +626,68 @@ mod tests {
             assert!((x[k] - y[k]).abs() < 1e-14);
         }
         assert!((y[1] - 1.7 * 0.4f64.cos()).abs() < 1e-14);
+    }
+
+    /// Euler parameters of a rotation through θ about n1 give the same
+    /// basis as the simple rotation, at any norm of `e`; and the time
+    /// derivative of a body-fixed vector's root components through
+    /// [`quaternion_kinematics`] is `ω × b` with the frame's `ω`.
+    #[test]
+    fn quaternion_frames_match_rotations_and_their_angular_velocity() {
+        let mut g = Graph::new();
+        let e: Vec<SymId> = (0..4).map(|i| g.symbol(&format!("e{i}"))).collect();
+        let w: Vec<SymId> = (1..=3).map(|i| g.symbol(&format!("w{i}"))).collect();
+        let ee = [g.sym(e[0]), g.sym(e[1]), g.sym(e[2]), g.sym(e[3])];
+        let we = [g.sym(w[0]), g.sym(w[1]), g.sym(w[2])];
+        let mut fr = Frames::new("N");
+        let b = fr.orient_quaternion(&mut g, "B", fr.root(), ee, we);
+        let th = 0.7f64;
+        let q = g.num(th);
+        let zero = g.num(0.0);
+        let a = fr.rotate(&mut g, "A", fr.root(), 1, q, zero);
+        for scale in [1.0, 1.3] {
+            let env = [
+                scale * (th / 2.0).cos(),
+                scale * (th / 2.0).sin(),
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+            ];
+            for k in 1..=3 {
+                let bk = fr.unit(&mut g, b, k);
+                let ak = fr.unit(&mut g, a, k);
+                let x = root_values(&fr, &mut g, &bk, &env);
+                let y = root_values(&fr, &mut g, &ak, &[]);
+                for i in 0..3 {
+                    assert!((x[i] - y[i]).abs() < 1e-15, "b{k}: {x:?} vs {y:?}");
+                }
+            }
+        }
+        let rates: Vec<(SymId, Id)> = e
+            .iter()
+            .copied()
+            .zip(quaternion_kinematics(&mut g, ee, we))
+            .collect();
+        // a non-unit, generic e: the identity holds at any norm
+        let env = [0.9, -0.3, 0.5, 0.2, 1.1, -0.7, 2.3];
+        for k in 1..=3 {
+            let bk = fr.unit(&mut g, b, k);
+            let comps = fr.express(&mut g, &bk, fr.root());
+            let direct = Vector::new(fr.root(), comps);
+            let d1 = fr.dt(&mut g, &direct, fr.root(), &rates);
+            let d2 = fr.dt(&mut g, &bk, fr.root(), &rates);
+            let x = root_values(&fr, &mut g, &d1, &env);
+            let y = root_values(&fr, &mut g, &d2, &env);
+            for i in 0..3 {
+                assert!((x[i] - y[i]).abs() < 1e-14, "b{k}: {x:?} vs {y:?}");
+            }
+        }
+        // the norm is an invariant of the kinematic equations
+        let sq: Vec<Id> = ee.iter().map(|&x| g.mul(x, x)).collect();
+        let n2 = g.sum(&sq);
+        let dn = g.time_derivative(n2, &rates);
+        assert!(g.eval(&[dn], &env)[0].abs() < 1e-15);
     }
 }

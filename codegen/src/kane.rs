@@ -82,6 +82,21 @@ pub struct System {
     /// the others, and `h` is reported as the model's
     /// `configuration_residual` output.
     pub configuration_constraints: Vec<Id>,
+    /// Coordinates that are Euler parameters `(e0, e1, e2, e3)` of a frame
+    /// oriented by [`Frames::orient_quaternion`], with the kinematic
+    /// equations of [`crate::frame::quaternion_kinematics`]. Their unit
+    /// norm is not one of the [`System::configuration_constraints`]: those
+    /// kinematic equations keep `e·e` constant exactly, so its velocity
+    /// form is identically zero and takes no dependent speed, and the
+    /// frame's direction cosines are those of `e/|e|`, so the motion does
+    /// not depend on the norm. The model still declares `e·e − 1 = 0` a
+    /// configuration constraint with `e0` its dependent coordinate
+    /// ([`crate::model::Model::dependent_coordinates`]): its residual is
+    /// reported in the `configuration_residual` output, a start is made
+    /// consistent by solving it, and a linearization eliminates `e0`
+    /// through it (singular where `e0 = 0`, a half turn from the
+    /// reference: a typed error there).
+    pub unit_quaternions: Vec<[SymId; 4]>,
     /// Bodies and particles.
     pub bodies: Vec<Body>,
     /// Applied loads.
@@ -125,6 +140,8 @@ pub struct Equations {
     pub dependent_coordinates: Vec<SymId>,
     /// The configuration constraints `h(q) = 0`.
     pub configuration_constraints: Vec<Id>,
+    /// The Euler parameters of [`System::unit_quaternions`].
+    pub unit_quaternions: Vec<[SymId; 4]>,
     /// One row per auxiliary speed `k` ([`System::auxiliary_speeds`]): the
     /// generalized constraint force along it is
     /// `Rₖ = Σₛ auxiliary_mass[k][s] u̇ₛ − auxiliary_forcing[k]`, with
@@ -170,6 +187,12 @@ pub enum KaneError {
     /// A dependent coordinate is not a coordinate (or is listed twice).
     #[error("dependent coordinate `{0}` is not one of the coordinates (or is listed twice)")]
     NotACoordinate(String),
+    /// A unit quaternion's component is not a coordinate, is a dependent
+    /// coordinate, or is listed twice.
+    #[error(
+        "Euler parameter `{0}` is not one of the coordinates (or is a dependent coordinate, or is listed twice)"
+    )]
+    NotAQuaternion(String),
     /// A configuration constraint depends on a speed.
     #[error(
         "configuration constraint {0} depends on a generalized speed (it must be a function of the coordinates)"
@@ -374,6 +397,15 @@ fn derive_motion(g: &mut Graph, fr: &Frames, sys: &System) -> Result<Equations, 
             return Err(KaneError::NotACoordinate(g.symbol_name(q).to_string()));
         }
     }
+    for (i, e) in sys.unit_quaternions.iter().enumerate() {
+        for (k, &q) in e.iter().enumerate() {
+            let repeated =
+                sys.unit_quaternions[..i].iter().any(|p| p.contains(&q)) || e[..k].contains(&q);
+            if !sys.coordinates.contains(&q) || sys.dependent_coordinates.contains(&q) || repeated {
+                return Err(KaneError::NotAQuaternion(g.symbol_name(q).to_string()));
+            }
+        }
+    }
     let mut constraints = sys.constraints.clone();
     for (i, &h) in sys.configuration_constraints.iter().enumerate() {
         if g.free_symbols(&[h]).iter().any(|f| all_speeds.contains(f)) {
@@ -529,6 +561,7 @@ fn derive_motion(g: &mut Graph, fr: &Frames, sys: &System) -> Result<Equations, 
         angular_velocities: omegas,
         dependent_coordinates: sys.dependent_coordinates.clone(),
         configuration_constraints: sys.configuration_constraints.clone(),
+        unit_quaternions: sys.unit_quaternions.clone(),
         auxiliary_mass: Vec::new(),
         auxiliary_forcing: Vec::new(),
     })

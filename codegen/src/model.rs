@@ -354,25 +354,40 @@ impl Model {
         if b.error.is_none() {
             b.error = error;
         }
-        if !eq.configuration_constraints.is_empty() {
+        if !eq.configuration_constraints.is_empty() || !eq.unit_quaternions.is_empty() {
             let m = &mut b.model;
-            m.dependent_coordinates = eq
-                .dependent_coordinates
+            let mut dependent = eq.dependent_coordinates.clone();
+            let mut h = eq.configuration_constraints.clone();
+            for e in &eq.unit_quaternions {
+                // e·e − 1 = 0, e0 its dependent coordinate (see
+                // kane::System::unit_quaternions)
+                let sq: Vec<(Id, f64)> = e
+                    .iter()
+                    .map(|&s| {
+                        let x = m.graph.sym(s);
+                        (m.graph.mul(x, x), 1.0)
+                    })
+                    .collect();
+                h.push(m.graph.add_terms(-1.0, &sq));
+                dependent.push(e[0]);
+            }
+            m.dependent_coordinates = dependent
                 .iter()
                 .filter_map(|q| sys.coordinates.iter().position(|c| c == q))
                 .collect();
-            m.configuration = eq.configuration_constraints.clone();
+            m.configuration = h;
             if m.dependent_coordinates.len() != m.configuration.len() {
                 b.error.get_or_insert(BuildError::Shape(
                     "the dependent coordinates are not all coordinates".into(),
                 ));
             }
-            let h = eq.configuration_constraints.clone();
-            b = b.output(
-                CONFIGURATION_RESIDUAL,
-                "the configuration constraints h(q), zero on a consistent state",
-                &h,
-            );
+            let h = b.model.configuration.clone();
+            let doc = if eq.unit_quaternions.is_empty() {
+                "the configuration constraints h(q), zero on a consistent state"
+            } else {
+                "the configuration constraints h(q), then e·e − 1 of each unit quaternion: zero on a consistent state"
+            };
+            b = b.output(CONFIGURATION_RESIDUAL, doc, &h);
         }
         b
     }
