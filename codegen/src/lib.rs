@@ -35,6 +35,7 @@ pub mod constraint;
 pub mod linear;
 pub mod top;
 pub mod sliding;
+pub mod rattleback;
 pub mod systems;
 pub mod linearize;
 pub mod paper;
