@@ -322,7 +322,7 @@ impl Resolved {
 }
 
 /// The built-in systems' names, for messages.
-pub const NAMES: &str = "top, top_sliding, rolling_disk, bicycle, pendulum:N (N = 1..20), or an Autolev model file (FILE.al)";
+pub const NAMES: &str = "top, top_sliding, rolling_disk, bicycle, rattleback, pendulum:N (N = 1..20), or an Autolev model file (FILE.al)";
 
 /// Whether `--system` names a model file (an Autolev `.al` file) rather
 /// than a built-in.
@@ -408,6 +408,8 @@ pub fn model(name: &str) -> Result<Model, CliError> {
         systems::rolling_disk()
     } else if name == "bicycle" {
         systems::bicycle()
+    } else if name == "rattleback" {
+        kanegen_codegen::rattleback::model()
     } else if name == "top_sliding" {
         return kanegen_codegen::sliding::model_on("bowl").map_err(|e| bad(e.to_string()));
     } else if let Some(n) = name.strip_prefix("pendulum:") {
@@ -530,6 +532,15 @@ pub fn resolve(name: &str, force_tape: bool) -> Result<Resolved, CliError> {
         name: name.into(),
         compiled: false,
         system: on_tape(&m)?,
-        defaults: RunDefaults::default(),
+        defaults: RunDefaults {
+            x0: builtin_x0(name),
+            ..RunDefaults::default()
+        },
     })
+}
+
+/// A built-in's own initial state, where the zero state is no state at all
+/// (the rattleback's Euler parameters): Kane and Levinson's start.
+fn builtin_x0(name: &str) -> Option<Vec<f64>> {
+    (name == "rattleback").then(|| kanegen_codegen::rattleback::initial_state().to_vec())
 }

@@ -1,0 +1,94 @@
+//! `kanegen simulate --system rattleback`: Kane and Levinson's rattleback
+//! from the command line with its own initial state, energy conserved and
+//! the spin reversed in the CSV.
+
+use std::process::Command;
+
+fn kanegen(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_kanegen"))
+        .args(args)
+        .output()
+        .expect("runs kanegen");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn simulate_runs_the_rattleback_and_its_spin_reverses() {
+    let dir = std::env::temp_dir().join(format!("kanegen-rattleback-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("r.csv");
+    let csv_s = csv.to_str().unwrap();
+    let (code, _, err) = kanegen(&[
+        "simulate",
+        "--system",
+        "rattleback",
+        "--duration",
+        "50",
+        "--rtol",
+        "1e-12",
+        "--atol",
+        "1e-12",
+        "--out",
+        csv_s,
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .unwrap_or_else(|| panic!("no column {name} in {header:?}"))
+    };
+    let (ct, ce, cs, cr) = (
+        col("t"),
+        col("energy"),
+        col("spin"),
+        col("configuration_residual"),
+    );
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert!(rows.len() > 100);
+    let first = &rows[0];
+    // Kane and Levinson's start: 0.5 degree tilts, 5 rad/s anticlockwise
+    assert_eq!(first[ct], 0.0);
+    assert!((first[cs] - 5.0).abs() < 1e-3, "spin at 0: {}", first[cs]);
+    assert_eq!(rows.last().unwrap()[ct], 50.0);
+    let e0 = first[ce];
+    let drift = rows
+        .iter()
+        .map(|r| ((r[ce] - e0) / e0).abs())
+        .fold(0.0, f64::max);
+    let residual = rows.iter().map(|r| r[cr].abs()).fold(0.0, f64::max);
+    assert!(drift < 1e-9, "energy drift {drift:e}");
+    assert!(residual < 1e-9, "norm residual {residual:e}");
+    let min_spin = rows.iter().map(|r| r[cs]).fold(f64::INFINITY, f64::min);
+    assert!(min_spin < -1.0, "the spin reverses: least {min_spin}");
+    // and comes back anticlockwise later
+    let back = rows
+        .iter()
+        .skip_while(|r| r[cs] > -1.0)
+        .any(|r| r[cs] > 1.0);
+    assert!(back, "the spin reverses again");
+    // a bad parameter: one line, exit status 2
+    let (code, _, err) = kanegen(&[
+        "simulate",
+        "--system",
+        "rattleback",
+        "--duration",
+        "1",
+        "--param",
+        "a=-0.2",
+        "--out",
+        csv_s,
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}
