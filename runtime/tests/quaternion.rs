@@ -29,36 +29,21 @@ use kanegen_runtime::{System as _, TapeSystem};
 const INERTIA: [[f64; 3]; 3] = [[1.0, 0.1, 0.0], [0.1, 2.0, -0.05], [0.0, -0.05, 3.0]];
 
 /// The body's outputs: `energy`, `momentum` (N components of I·ω), `dcm`
-/// (N components of b1, b2, b3) and `omega` (ω on the body's axes).
-fn finish(
-    name: &str,
-    mut g: Graph,
-    mut fr: Frames,
-    coordinates: Vec<SymId>,
-    speeds: Vec<SymId>,
-    kinematics: Vec<(SymId, Id)>,
-    b: FrameId,
-    unit_quaternions: Vec<[SymId; 4]>,
-) -> Model {
-    let _ = &mut fr;
+/// (N components of b1, b2, b3) and `omega` (ω on the body's axes), for
+/// `sys` (its coordinates, speeds, kinematics and quaternions given) with
+/// the body oriented by `b` added.
+fn finish(name: &str, mut g: Graph, fr: Frames, b: FrameId, mut sys: System) -> Model {
     let n = fr.root();
     let m = INERTIA.map(|r| r.map(|v| g.num(v)));
     let inertia = Dyadic { frame: b, m };
     let omega = fr.omega(b).clone();
-    let sys = System {
-        coordinates,
-        speeds,
-        kinematics,
-        unit_quaternions,
-        bodies: vec![Body {
-            name: "body".into(),
-            mass: g.num(1.0),
-            velocity: Vector::zero(),
-            angular_velocity: omega.clone(),
-            inertia: Some(inertia.clone()),
-        }],
-        ..Default::default()
-    };
+    sys.bodies = vec![Body {
+        name: "body".into(),
+        mass: g.num(1.0),
+        velocity: Vector::zero(),
+        angular_velocity: omega.clone(),
+        inertia: Some(inertia.clone()),
+    }];
     let eq = kane::derive(&mut g, &fr, &sys).expect("derives");
     let ke = kane::kinetic_energy(&mut g, &fr, &sys, &eq);
     let h = fr.dyadic_dot(&mut g, &inertia, &omega);
@@ -89,8 +74,14 @@ fn quaternion_body() -> Model {
     let b = fr.orient_quaternion(&mut g, "B", fr.root(), ee, we);
     let rates = quaternion_kinematics(&mut g, ee, we);
     let kin = e.iter().copied().zip(rates).collect();
-    let quat = [e[0], e[1], e[2], e[3]];
-    finish("body_quaternion", g, fr, e, w, kin, b, vec![quat])
+    let sys = System {
+        unit_quaternions: vec![[e[0], e[1], e[2], e[3]]],
+        coordinates: e,
+        speeds: w,
+        kinematics: kin,
+        ..Default::default()
+    };
+    finish("body_quaternion", g, fr, b, sys)
 }
 
 /// The body oriented by body-fixed 1-2-3 angles q1..q3, speeds u = q̇.
@@ -105,7 +96,13 @@ fn angle_body() -> Model {
     let a2 = fr.rotate(&mut g, "A2", a, 2, qe[1], ue[1]);
     let b = fr.rotate(&mut g, "B", a2, 3, qe[2], ue[2]);
     let kin = (0..3).map(|i| (q[i], ue[i])).collect();
-    finish("body_angles", g, fr, q, u, kin, b, Vec::new())
+    let sys = System {
+        coordinates: q,
+        speeds: u,
+        kinematics: kin,
+        ..Default::default()
+    };
+    finish("body_angles", g, fr, b, sys)
 }
 
 /// Euler parameters (e0 scalar) of the rotation whose columns are b1, b2,
