@@ -91,4 +91,8 @@ fn simulate_runs_the_rattleback_and_its_spin_reverses() {
     assert_eq!(code, 2, "{err}");
     assert_eq!(err.trim().lines().count(), 1, "{err}");
     std::fs::remove_dir_all(&dir).ok();
+    // listed among the systems
+    let (code, out, err) = kanegen(&["systems"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("rattleback"), "{out}");
 }

@@ -340,6 +340,12 @@ pub fn catalogue() -> Result<Vec<(String, SystemInfo, String)>, CliError> {
         bike,
         "compiled; the pitch is dependent (configuration constraint); `kanegen eig` for its linear stability".into(),
     ));
+    let rattleback = crate::systems::resolve("rattleback", false)?.info();
+    v.push((
+        "rattleback".into(),
+        rattleback,
+        "tape; Kane and Levinson's ellipsoid rolling on a plane, oriented by Euler parameters (e0 dependent on the unit norm); their start is the default --x0 (docs/tops.md)".into(),
+    ));
     let p = crate::systems::resolve("pendulum:1", false)?.info();
     v.push((
         "pendulum:N".into(),
