@@ -261,3 +261,36 @@ fn kanegens_rattleback_equals_kane_and_levinsons_equations() {
         "the printed ζ1 breaks energy conservation: {drift:e}"
     );
 }
+
+/// The linearization at rest (`e = (1, 0, 0, 0)`, e0 eliminated through the
+/// unit norm) with `D = 0`: rocking about b1 and b2 at the closed-form
+/// frequencies of a rolling body, `ω² = M g (ρ − l)/(I + M l²)` with ρ the
+/// radius of curvature at the lowest point (b²/c across b1, a²/c across b2)
+/// and l = c − h the mass centre's height.
+#[test]
+fn the_rattleback_at_rest_rocks_at_the_closed_form_frequencies() {
+    use kanegen_codegen::linear::Linearizer;
+    let model = rattleback::model().expect("builds");
+    let lin = Linearizer::new(&model).expect("lowers");
+    let mut p = model.defaults();
+    let k = model.params.iter().position(|q| q.name == "D").unwrap();
+    p[k] = 0.0;
+    let x = [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+    let l = lin.at(&x, &p, &[]).expect("linearizes");
+    assert_eq!(l.states, ["e1", "e2", "e3", "x", "y", "w1", "w2", "w3"]);
+    let ev = kanegen_runtime::linear::eigenvalues(8, &l.a).expect("eigenvalues");
+    let (a, b, c, h, m, ia, ib, g) = (0.2, 0.03, 0.02, 0.01, 1.0, 2e-4, 1.6e-3, 9.81);
+    let lg: f64 = c - h;
+    let roll = (m * g * (b * b / c - lg) / (ia + m * lg * lg)).sqrt();
+    let pitch = (m * g * (a * a / c - lg) / (ib + m * lg * lg)).sqrt();
+    eprintln!(
+        "rattleback at rest, D = 0: eigenvalues {ev:?}; closed form roll {roll}, pitch {pitch} rad/s"
+    );
+    assert!(ev.iter().all(|z| z.re.abs() < 1e-8 * pitch), "{ev:?}");
+    for f in [roll, pitch] {
+        assert!(
+            ev.iter().any(|z| (z.im.abs() - f).abs() < 1e-9 * f),
+            "{f} among {ev:?}"
+        );
+    }
+}
