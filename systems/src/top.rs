@@ -8,7 +8,7 @@
 use kanegen_runtime::{Top, TopModel};
 
 use crate::Error;
-use crate::values::{assignment, param_error};
+use crate::values::{assignment, values};
 
 /// The Top Secret bowl, eq. (46): h = 0.0508 − 0.137381 r + 0.119742 r² −
 /// 0.038818 r³ + 0.004544 r⁴ with r = √(x² + y²). Not differentiable at r = 0.
@@ -77,39 +77,57 @@ impl TopOn {
     }
 }
 
-/// The top's parameters: Table 1 with `--param name=value` applied (names
-/// m g r1 r2 I1 I3), checked against the rolling top's declared domains
-/// (`kanegen_codegen::top::PARAM_DOMAINS`).
+/// The top's parameters: its model's defaults (Table 1) with `--param
+/// name=value` applied, read and checked through the top's `SystemInfo`
+/// like every other system's ([`crate::values::values`]: names, the
+/// declared domains, duplicates); `tau`, the top's input, is driven by the
+/// scenario (`--tau`, `--powered`) and refused here.
 pub fn top_params(specs: &[String]) -> Result<kanegen_runtime::TopParams, Error> {
-    let mut p = kanegen_runtime::TopParams::paper();
-    let mut seen = std::collections::BTreeSet::new();
     for spec in specs {
-        let (name, v) = assignment(spec)?;
-        if !seen.insert(name.to_string()) {
-            return Err(Error::arg("--param", format!("`{name}` is given twice")));
+        if assignment(spec)?.0 == "tau" {
+            return Err(Error::arg(
+                "--param",
+                "tau is the top's input: use --tau (xdot) or --powered (simulate)",
+            ));
         }
-        let slot = match name {
-            "m" => &mut p.m,
-            "g" => &mut p.g,
-            "r1" => &mut p.r1,
-            "r2" => &mut p.r2,
-            "I1" => &mut p.i1,
-            "I3" => &mut p.i3,
-            "tau" => {
-                return Err(Error::arg(
-                    "--param",
-                    "tau is the top's input: use --tau (xdot) or --powered (simulate)",
-                ));
-            }
-            _ => {
-                return Err(Error::arg(
-                    "--param",
-                    format!("`{name}` is not a parameter of the top (parameters: m g r1 r2 I1 I3)"),
-                ));
-            }
-        };
-        *slot = v;
     }
-    p.check().map_err(param_error)?;
-    Ok(p)
+    let mut info = kanegen_runtime::System::<8>::info(&Bowl);
+    info.name = "the top".into();
+    let v = values(&info, specs)?;
+    let at = |name: &str| {
+        info.param_index(name)
+            .map(|k| v.params[k])
+            .ok_or_else(|| Error(format!("the top's model has no parameter `{name}`")))
+    };
+    Ok(kanegen_runtime::TopParams {
+        m: at("m")?,
+        g: at("g")?,
+        r1: at("r1")?,
+        r2: at("r2")?,
+        i1: at("I1")?,
+        i3: at("I3")?,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_tops_parameters_come_from_its_model() {
+        // the model's declared defaults are Table 1
+        assert_eq!(
+            top_params(&[]).unwrap(),
+            kanegen_runtime::TopParams::paper()
+        );
+        let p = top_params(&["r2=0.5".into(), "I1=1000".into()]).unwrap();
+        assert_eq!((p.r2, p.i1, p.m), (0.5, 1000.0, 2.81));
+        // domains, names, duplicates and the input, each refused in one line
+        let e = |s: &str| top_params(&[s.to_string()]).unwrap_err().0;
+        assert_eq!(e("m=0"), "--param: m = 0 is outside its domain (positive)");
+        assert!(e("mass=1").starts_with("--param: `mass` is not a parameter of the top"));
+        assert!(e("tau=1").contains("tau is the top's input"));
+        let twice = top_params(&["m=1".into(), "m=2".into()]).unwrap_err().0;
+        assert_eq!(twice, "--param: `m` is given twice");
+    }
 }
