@@ -33,10 +33,9 @@ pub mod model;
 pub mod jacobian;
 pub mod constraint;
 pub mod linear;
-pub mod top;
-pub mod sliding;
-pub mod rattleback;
-pub mod systems;
+pub mod models;
+/// The models under their short paths (`kanegen_codegen::top::model_on`).
+pub use models::{rattleback, sliding, systems, top};
 pub mod linearize;
 pub mod paper;
 pub mod sample;

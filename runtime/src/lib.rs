@@ -1,34 +1,34 @@
 //! kanegen-runtime: what users run with the generated equations.
 //!
 //! The data flow: a [`System`] (emitted by a build script or the derive
-//! macro, or a [`TapeSystem`] derived at run time; the paper's top is one,
-//! a [`models::TopSystem`], read through [`models::TopModel`]) is integrated by
+//! macro, or a [`TapeSystem`] derived at run time) is integrated by
 //! [`ode`] (RK4, DOPRI5, DOP853 with dense output) with [`events`]
-//! located on the dense output; [`contact`] gives the contact force and the
-//! rolling check; [`eq40`] is the paper's hand-derived model; [`simulate`]
-//! drives a run (torque band, falls, loss of contact, slip) into rows.
+//! located on the dense output, driven by [`driver`] (modes, restarts,
+//! events by value); [`linear`], [`eig`] and [`lyapunov`] analyse any
+//! system. The paper's top is one system with a scenario of its own,
+//! [`top`]: its model view, the run with torque band, falls, loss of
+//! contact and slip, the contact force, Coulomb friction, eq. (40) and
+//! Table 2.
 
 pub mod system;
-pub mod models;
 pub mod ode;
 /// The integrators' former path: [`ode`] under its old name, so that
 /// `kanegen_runtime::integrate::...` keeps working.
 pub use crate::ode as integrate;
 pub mod events;
-pub mod contact;
-pub mod eq40;
 pub mod driver;
-pub mod simulate;
-pub mod coulomb;
-pub mod cases;
 pub mod math;
 pub mod linear;
 pub mod eig;
 pub mod lyapunov;
+pub mod top;
+/// The top's parts under their short paths (`kanegen_runtime::simulate`,
+/// `kanegen_runtime::models`, `kanegen_runtime::coulomb`, ...).
+pub use top::{cases, contact, coulomb, eq40, model as models, scenario as simulate};
 
 pub use kanegen_codegen::model::Domain;
-pub use models::{
+pub use system::{OutputInfo, ParamError, QuantityInfo, System, SystemInfo, TapeSystem};
+pub use top::model::{
     ContactKinematics, EvalError, SurfacePoint, Top, TopError, TopModel, TopParams, TopSystem,
     checked_xdot,
 };
-pub use system::{OutputInfo, ParamError, QuantityInfo, System, SystemInfo, TapeSystem};

@@ -1,0 +1,18 @@
+//! The paper's top at run time: everything its scenario adds to
+//! integrating a [`crate::System`].
+//!
+//! - [`model`]: the top as a system (`TopSystem`, the `TopModel` view the
+//!   scenario reads, `TopParams`, `Top` on the tape);
+//! - [`scenario`]: a run of the top (torque band, falls, loss of contact,
+//!   slip) on the one driver;
+//! - [`contact`]: the contact force and the rolling check (section 6);
+//! - [`coulomb`]: rolling and sliding with Coulomb friction, exact switches;
+//! - [`eq40`]: the paper's hand-derived model, eqs. (40)-(45), (48)-(49);
+//! - [`cases`]: Table 2.
+
+pub mod model;
+pub mod scenario;
+pub mod contact;
+pub mod coulomb;
+pub mod eq40;
+pub mod cases;
