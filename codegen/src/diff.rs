@@ -116,6 +116,11 @@ impl Graph {
             Func::Exp => id,
             Func::Ln => self.pow(a, -1.0),
             Func::Abs => self.div(a, id),
+            Func::Atan => {
+                let a2 = self.pow(a, 2.0);
+                let one_a2 = self.add_terms(1.0, &[(a2, 1.0)]);
+                self.pow(one_a2, -1.0)
+            }
         }
     }
 

@@ -916,6 +916,7 @@ fn domain_tokens(d: Domain, rt: &TokenStream) -> TokenStream {
         Domain::Any => quote!(#rt::Domain::Any),
         Domain::Positive => quote!(#rt::Domain::Positive),
         Domain::NonNegative => quote!(#rt::Domain::NonNegative),
+        Domain::Negative => quote!(#rt::Domain::Negative),
         Domain::Open(lo, hi) => {
             let (lo, hi) = (float(lo).ts, float(hi).ts);
             quote!(#rt::Domain::Open(#lo, #hi))

@@ -85,6 +85,8 @@ pub enum Func {
     Ln,
     /// absolute value
     Abs,
+    /// arctangent (principal value, in (−π/2, π/2))
+    Atan,
 }
 
 impl Func {
@@ -97,6 +99,7 @@ impl Func {
             Func::Exp => "exp",
             Func::Ln => "ln",
             Func::Abs => "abs",
+            Func::Atan => "atan",
         }
     }
     /// Applies the function to a number.
@@ -108,6 +111,7 @@ impl Func {
             Func::Exp => v.exp(),
             Func::Ln => v.ln(),
             Func::Abs => v.abs(),
+            Func::Atan => v.atan(),
         }
     }
 }
@@ -436,7 +440,7 @@ impl Graph {
         if let (true, Some(t)) = (c < 0.0, rest) {
             let pos = self.scale(-c, t);
             return match f {
-                Func::Sin | Func::Tan => {
+                Func::Sin | Func::Tan | Func::Atan => {
                     let v = self.call(f, pos);
                     self.neg(v)
                 }
@@ -475,6 +479,10 @@ impl Graph {
     /// `|a|`.
     pub fn abs(&mut self, a: Id) -> Id {
         self.call(Func::Abs, a)
+    }
+    /// `atan a`.
+    pub fn atan(&mut self, a: Id) -> Id {
+        self.call(Func::Atan, a)
     }
 
     /// Children of a node, in order.

@@ -318,6 +318,29 @@ impl Frames {
         g.sum(&p)
     }
 
+    /// `a · b`, term by term: each pair of terms on the basis of the deeper
+    /// of their two frames (the one further down the tree of rotations), so
+    /// that a vector on the root such as `n₃` meets a vector on a leaned
+    /// frame without going through the rotations above it (no `cos² + sin²`
+    /// of an angle the result does not depend on). The same value as
+    /// [`Frames::dot`]; its expression depends only on the angles between
+    /// the two frames of each pair.
+    pub fn dot_by_terms(&self, g: &mut Graph, a: &Vector, b: &Vector) -> Id {
+        let mut p = Vec::with_capacity(3 * a.terms.len() * b.terms.len());
+        for (fa, ca) in &a.terms {
+            for (fb, cb) in &b.terms {
+                let deeper_a = self.frames[fa.0].chain.len() >= self.frames[fb.0].chain.len();
+                let (x, y) = if deeper_a {
+                    (*ca, self.convert(g, *fb, *fa, *cb))
+                } else {
+                    (self.convert(g, *fa, *fb, *ca), *cb)
+                };
+                p.extend((0..3).map(|k| g.mul(x[k], y[k])));
+            }
+        }
+        g.sum(&p)
+    }
+
     /// `a · b`, on the basis of `b`'s first term (or the root).
     pub fn dot(&self, g: &mut Graph, a: &Vector, b: &Vector) -> Id {
         let f = b.terms.first().map_or(self.root(), |t| t.0);

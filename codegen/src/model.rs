@@ -88,6 +88,9 @@ pub enum Domain {
     Positive,
     /// Zero or greater.
     NonNegative,
+    /// Less than zero (an Autolev sign declaration `A-`; a height below a
+    /// downward axis).
+    Negative,
     /// Strictly between two finite bounds, `lo < hi`.
     Open(f64, f64),
     /// From `lo` to `hi`, both included (finite, `lo <= hi`).
@@ -102,6 +105,7 @@ impl Domain {
                 Domain::Any => true,
                 Domain::Positive => v > 0.0,
                 Domain::NonNegative => v >= 0.0,
+                Domain::Negative => v < 0.0,
                 Domain::Open(lo, hi) => lo < v && v < hi,
                 Domain::Closed(lo, hi) => lo <= v && v <= hi,
             }
@@ -116,6 +120,8 @@ impl Domain {
             && hi.is_finite()
             && match *self {
                 Domain::Open(_, top) | Domain::Closed(_, top) => lo < hi && hi <= top,
+                // an open upper bound at zero
+                Domain::Negative => lo < hi && hi <= 0.0,
                 // unbounded above
                 _ => lo < hi,
             }
@@ -133,7 +139,7 @@ impl Domain {
 }
 
 impl std::fmt::Display for Domain {
-    /// `any finite number`, `positive`, `zero or positive`,
+    /// `any finite number`, `positive`, `zero or positive`, `negative`,
     /// `within (lo, hi)`, `within [lo, hi]` (bounds as shortest
     /// round-trip numbers).
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -141,6 +147,7 @@ impl std::fmt::Display for Domain {
             Domain::Any => f.write_str("any finite number"),
             Domain::Positive => f.write_str("positive"),
             Domain::NonNegative => f.write_str("zero or positive"),
+            Domain::Negative => f.write_str("negative"),
             Domain::Open(lo, hi) => write!(f, "within ({lo}, {hi})"),
             Domain::Closed(lo, hi) => write!(f, "within [{lo}, {hi}]"),
         }
@@ -779,7 +786,7 @@ mod domain_tests {
 
     #[test]
     fn domains_hold_what_they_say_and_print_it() {
-        let cases: [(Domain, &[f64], &[f64], &str); 4] = [
+        let cases: [(Domain, &[f64], &[f64], &str); 5] = [
             (
                 Domain::Any,
                 &[-1e300, 0.0, 5.0],
@@ -797,6 +804,12 @@ mod domain_tests {
                 &[0.0, -0.0, 2.0],
                 &[-1e-300, f64::NAN],
                 "zero or positive",
+            ),
+            (
+                Domain::Negative,
+                &[-1e-300, -2.0],
+                &[0.0, -0.0, 1.0, f64::NEG_INFINITY, f64::NAN],
+                "negative",
             ),
             (
                 Domain::Open(-1.5, 2.0),
@@ -818,6 +831,8 @@ mod domain_tests {
         assert!(Domain::Open(-1.0, 1.0).contains_sampled(-0.5, 1.0));
         assert!(!Domain::Open(-1.0, 1.0).contains_sampled(-1.0, 0.5));
         assert!(!Domain::Open(-1.0, 1.0).contains_sampled(0.0, 1.5));
+        assert!(Domain::Negative.contains_sampled(-2.0, 0.0));
+        assert!(!Domain::Negative.contains_sampled(-2.0, 0.5));
         assert!(Domain::Positive.contains_sampled(0.1, 5.0));
         assert!(!Domain::Positive.contains_sampled(0.0, 5.0));
         assert!(!Domain::Positive.contains_sampled(1.0, f64::INFINITY));

@@ -80,6 +80,7 @@ impl Graph {
                     (Style::Latex, Func::Abs) => format!("\\left|{inner}\\right|"),
                     (Style::Latex, Func::Ln) => format!("\\ln\\left({inner}\\right)"),
                     (Style::Latex, Func::Exp) => format!("e^{{{inner}}}"),
+                    (Style::Latex, Func::Atan) => format!("\\arctan\\left({inner}\\right)"),
                     (Style::Latex, f) => format!("\\{}\\left({inner}\\right)", f.name()),
                     (Style::Text, f) => format!("{}({inner})", f.name()),
                 };

@@ -667,7 +667,7 @@ impl Lower<'_> {
             Node::Call(f, a) => {
                 let (c, v) = get(a);
                 let op = Op::Call(*f);
-                let odd = matches!(f, Func::Sin | Func::Tan);
+                let odd = matches!(f, Func::Sin | Func::Tan | Func::Atan);
                 let even = matches!(f, Func::Cos);
                 if c == 1.0 || (c == -1.0 && (odd || even)) {
                     let u = self.intern(V::Un(op, v));

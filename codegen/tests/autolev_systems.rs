@@ -20,6 +20,8 @@ const CART_PENDULUM: &str = include_str!("../../models/cart_pendulum_2.al");
 
 const TOP_BOWL: &str = include_str!("../../models/top_bowl.al");
 
+const BICYCLE: &str = include_str!("../../models/bicycle.al");
+
 fn compare(ours: &Model, theirs: &Model, seed: u64) -> f64 {
     assert_eq!(ours.state_names(), theirs.state_names());
     let (t1, t2) = (ours.tapes().expect("tapes"), theirs.tapes().expect("tapes"));
@@ -109,6 +111,85 @@ fn top_on_the_bowl_matches_the_rust_model() {
     eprintln!("top on the bowl: max relative difference {worst:e}");
     // Table 1 as the INPUT defaults
     assert_eq!(read.model.defaults(), kanegen_codegen::top::PAPER_PARAMS);
+}
+
+/// The Whipple bicycle as a model file (`models/bicycle.al`: SIMPROT
+/// chains with a constant steer-axis tilt, V2PTS, rolling as DEPENDENT /
+/// CONSTRAIN, the pitch as CONFIG with DT(CONFIG[1]) as the third velocity
+/// constraint) against `systems::bicycle()`: the same state, parameters
+/// (case aside: `rR` is the file's `RR`) and Table 1 defaults, the pitch as
+/// the dependent coordinate, and xdot, the configuration residual and the
+/// energy at seeded random consistent states (the pitch from Newton's
+/// method) and parameters near the benchmark's, to 1e-12 relative.
+#[test]
+fn bicycle_matches_the_rust_model() {
+    use kanegen_codegen::constraint::{ConfigurationTape, NewtonOptions};
+    let read = autolev::read_named("bicycle", BICYCLE).unwrap_or_else(|e| panic!("{e}"));
+    let ours = &read.model;
+    let theirs = systems::bicycle().expect("bicycle");
+    assert_eq!(ours.state_names(), theirs.state_names());
+    assert_eq!(ours.dependent_coordinates, [4]);
+    assert_eq!(ours.dependent_coordinates, theirs.dependent_coordinates);
+    let names: Vec<String> = ours.params.iter().map(|p| p.name.clone()).collect();
+    let want: Vec<String> = systems::BICYCLE_PARAMS
+        .iter()
+        .map(|(n, ..)| n.to_ascii_lowercase())
+        .collect();
+    assert_eq!(names, want);
+    for ((_, v, ..), d) in systems::BICYCLE_PARAMS.iter().zip(ours.defaults()) {
+        assert!((v - d).abs() <= 1e-15 * v.abs(), "default {d} vs {v}");
+    }
+    // the sign declarations are the domains
+    let dom = |n: &str| ours.params.iter().find(|p| p.name == n).unwrap().domain;
+    assert_eq!(dom("zb"), kanegen_codegen::model::Domain::Negative);
+    assert_eq!(dom("mb"), kanegen_codegen::model::Domain::Positive);
+    assert_eq!(dom("ibxz"), kanegen_codegen::model::Domain::Any);
+    let input_names: Vec<&str> = ours.inputs.iter().map(|p| p.name.as_str()).collect();
+    assert_eq!(input_names, ["t_phi", "t_delta"]);
+    let (t1, t2) = (ours.tapes().expect("tapes"), theirs.tapes().expect("tapes"));
+    let output = |m: &Model, name: &str| m.outputs.iter().position(|o| o.name == name).unwrap();
+    let (e1, e2) = (output(ours, "energy"), output(&theirs, "energy"));
+    let (h1, h2) = (
+        output(ours, "configuration_residual"),
+        output(&theirs, "configuration_residual"),
+    );
+    let config = ConfigurationTape::new(&theirs).expect("configuration tape");
+    let mut rng = Rng(0x5eed_0027);
+    let mut worst = 0.0f64;
+    for _ in 0..20 {
+        let p: Vec<f64> = theirs
+            .defaults()
+            .iter()
+            .map(|v| v * rng.uniform(0.8, 1.2))
+            .collect();
+        let inp = [rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0)];
+        let mut x: Vec<f64> = (0..ours.n_state())
+            .map(|_| rng.uniform(-1.0, 1.0))
+            .collect();
+        x[4] = 0.0; // the pitch: from the constraint
+        x[10] = rng.uniform(0.0, 8.0);
+        let (x, _) = config
+            .solve(&x, &p, &inp, NewtonOptions::default())
+            .expect("a consistent pitch");
+        let a = t1.xdot(&x, &p, &inp).expect("xdot");
+        let b = t2.xdot(&x, &p, &inp).expect("xdot");
+        let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for (u, v) in a.iter().zip(&b) {
+            let err = (u - v).abs() / v.abs().max(1e-3 * scale);
+            worst = worst.max(err);
+            assert!(err < 1e-12, "{a:?} vs {b:?} at {x:?}");
+        }
+        let packed = t1.pack(&x, &p, &inp).unwrap();
+        let h = t1.outputs[h1].eval(&packed)[0];
+        let h_rust = t2.outputs[h2].eval(&packed)[0];
+        assert!(h.abs() < 1e-12 && h_rust.abs() < 1e-12, "h {h} vs {h_rust}");
+        let (ea, eb) = (t1.outputs[e1].eval(&packed)[0], t2.outputs[e2].eval(&packed)[0]);
+        assert!((ea - eb).abs() < 1e-12 * eb.abs().max(1.0), "energy {ea} vs {eb}");
+    }
+    eprintln!("bicycle: max relative difference {worst:e}");
+    // the initial state of its INPUT: upright, a small lean, 5 m/s
+    assert_eq!(read.initial_state[3], 0.01);
+    assert_eq!(read.initial_state[10], 5.0);
 }
 
 /// A2PTS agrees with the derivative of V2PTS's velocity; SOLVE and RHS

@@ -149,7 +149,6 @@ pub struct Session<'s> {
     config: Vec<(Id, Span)>,
     snapshot: Option<Snapshot>,
     solutions: BTreeMap<(String, usize), Id>,
-    atans: Vec<(SymId, Id, Span)>,
     time: Option<SymId>,
     outputs: Vec<(String, Vec<Id>, Span)>,
     pub(crate) run: RunInputs,
@@ -183,7 +182,7 @@ fn is_vector_prefix(p: &str) -> bool {
 }
 
 /// The known functions, for suggestions.
-const FUNCTIONS: [&str; 32] = [
+const FUNCTIONS: [&str; 35] = [
     "SIN",
     "COS",
     "TAN",
@@ -193,6 +192,9 @@ const FUNCTIONS: [&str; 32] = [
     "ABS",
     "SQRT",
     "ATAN",
+    "ATAN2",
+    "ASIN",
+    "ACOS",
     "DOT",
     "CROSS",
     "MAG",
@@ -293,7 +295,6 @@ impl<'s> Session<'s> {
             config: Vec::new(),
             snapshot: None,
             solutions: BTreeMap::new(),
-            atans: Vec::new(),
             time: None,
             outputs: Vec::new(),
             run: RunInputs::default(),
@@ -591,12 +592,6 @@ impl<'s> Session<'s> {
                             self.declare(&n, Binding::Known(e))?;
                         } else {
                             let sym = self.new_symbol(&n.text, n.span)?;
-                            if item.sign == Some('-') {
-                                self.ignore(format!(
-                                    "the sign declaration of `{}` (negative): kanegen's parameter domains have no negative half-line; the parameter takes any value",
-                                    n.text
-                                ));
-                            }
                             self.declare(
                                 &n,
                                 Binding::Constant {
@@ -1555,49 +1550,32 @@ impl<'s> Session<'s> {
                 }
                 let rate = self.graph.time_derivative(angle, &self.rates);
                 let fr_name = ck.to_ascii_lowercase();
-                let atan = self
-                    .atans
-                    .iter()
-                    .find(|(a, _, _)| matches!(self.graph.node(angle), crate::expr::Node::Sym(s) if s == a))
-                    .cloned();
-                let fid = if let Some((_, z, _)) = atan {
-                    let z2 = self.graph.pow(z, 2.0);
-                    let one_z2 = self.graph.add_terms(1.0, &[(z2, 1.0)]);
-                    let c = self.graph.pow(one_z2, -0.5);
-                    let s = self.graph.mul(z, c);
-                    let Some(fr) = self.frames.as_mut() else {
-                        return Err(self.err(ErrorKind::Semantic, "no Newtonian frame", f.span));
-                    };
-                    fr.rotate_cos_sin(
-                        &mut self.graph,
-                        &fr_name,
-                        pid,
-                        axis.abs() as usize,
-                        c,
-                        s,
-                        rate,
-                    )
-                } else {
-                    let free = self.graph.free_symbols(&[angle]);
-                    if let Some((_, _, sp)) = self.atans.iter().find(|(s, _, _)| free.contains(s)) {
-                        return Err(self.err(
-                            ErrorKind::Unsupported,
-                            "ATAN is supported only as a whole SIMPROT angle",
-                            *sp,
-                        ));
-                    }
-                    let Some(fr) = self.frames.as_mut() else {
-                        return Err(self.err(ErrorKind::Semantic, "no Newtonian frame", f.span));
-                    };
-                    fr.rotate(
-                        &mut self.graph,
-                        &fr_name,
-                        pid,
-                        axis.abs() as usize,
-                        angle,
-                        rate,
-                    )
+                // an angle atan(z): cos = 1/√(1+z²), sin = z/√(1+z²), exact
+                let atan_of = match self.graph.node(angle) {
+                    crate::expr::Node::Call(crate::expr::Func::Atan, z) => Some(*z),
+                    _ => None,
                 };
+                let (c, s) = match atan_of {
+                    Some(z) => {
+                        let z2 = self.graph.pow(z, 2.0);
+                        let one_z2 = self.graph.add_terms(1.0, &[(z2, 1.0)]);
+                        let c = self.graph.pow(one_z2, -0.5);
+                        (c, self.graph.mul(z, c))
+                    }
+                    None => (self.graph.cos(angle), self.graph.sin(angle)),
+                };
+                let Some(fr) = self.frames.as_mut() else {
+                    return Err(self.err(ErrorKind::Semantic, "no Newtonian frame", f.span));
+                };
+                let fid = fr.rotate_cos_sin(
+                    &mut self.graph,
+                    &fr_name,
+                    pid,
+                    axis.abs() as usize,
+                    c,
+                    s,
+                    rate,
+                );
                 self.frame_ids.insert(ck.clone(), fid);
                 self.simprot_parent.insert(ck, pk);
                 self.sync_omegas(f.span)?;
@@ -2552,25 +2530,37 @@ impl<'s> Session<'s> {
             "ATAN" => {
                 arity(self, 1, 1)?;
                 let z = self.scalar(&args[0])?;
-                // a symbol standing for atan(z), with its partial derivatives
-                let name = format!("atan_{}", self.atans.len() + 1);
-                if self.graph.find_symbol(&name).is_some() {
-                    return Err(self.err(
-                        ErrorKind::Semantic,
-                        format!("`{name}` is already a symbol"),
-                        f.span,
-                    ));
-                }
-                let s = self.graph.symbol(&name);
-                let z2 = self.graph.pow(z, 2.0);
-                let one_z2 = self.graph.add_terms(1.0, &[(z2, 1.0)]);
-                for w in self.graph.free_symbols(&[z]) {
-                    let dz = self.graph.diff(z, w);
-                    let d = self.graph.div(dz, one_z2);
-                    self.graph.set_partial(s, w, d);
-                }
-                self.atans.push((s, z, at));
-                Ok(Value::Scalar(self.graph.sym(s)))
+                Ok(Value::Scalar(self.graph.atan(z)))
+            }
+            "ATAN2" => {
+                // atan2(y, x) = 2 atan(y / (√(x² + y²) + x)): the angle in
+                // (−π, π), through the one-argument atan (not defined on the
+                // negative x axis, where the angle jumps)
+                arity(self, 2, 2)?;
+                let y = self.scalar(&args[0])?;
+                let x = self.scalar(&args[1])?;
+                let (x2, y2) = (self.graph.pow(x, 2.0), self.graph.pow(y, 2.0));
+                let r2 = self.graph.add(x2, y2);
+                let r = self.graph.sqrt(r2);
+                let den = self.graph.add(r, x);
+                let q = self.graph.div(y, den);
+                let half = self.graph.atan(q);
+                Ok(Value::Scalar(self.graph.scale(2.0, half)))
+            }
+            "ASIN" | "ACOS" => {
+                // asin(x) = atan(x / √(1 − x²)), acos(x) = π/2 − asin(x)
+                arity(self, 1, 1)?;
+                let x = self.scalar(&args[0])?;
+                let x2 = self.graph.pow(x, 2.0);
+                let c2 = self.graph.add_terms(1.0, &[(x2, -1.0)]);
+                let c = self.graph.sqrt(c2);
+                let q = self.graph.div(x, c);
+                let asin = self.graph.atan(q);
+                Ok(Value::Scalar(if k == "ASIN" {
+                    asin
+                } else {
+                    self.graph.add_terms(std::f64::consts::FRAC_PI_2, &[(asin, -1.0)])
+                }))
             }
             "DOT" => {
                 arity(self, 2, 2)?;
@@ -2603,7 +2593,7 @@ impl<'s> Session<'s> {
                     return Ok(Value::Scalar(self.graph.num(0.0)));
                 }
                 let fr = frames!(self, at);
-                Ok(Value::Scalar(fr.dot(&mut self.graph, &a, &b)))
+                Ok(Value::Scalar(fr.dot_by_terms(&mut self.graph, &a, &b)))
             }
             "CROSS" => {
                 arity(self, 2, 2)?;
@@ -2629,7 +2619,7 @@ impl<'s> Session<'s> {
                     };
                 }
                 let fr = frames!(self, at);
-                let d = fr.dot(&mut self.graph, &a, &a);
+                let d = fr.dot_by_terms(&mut self.graph, &a, &a);
                 let m = self.graph.sqrt(d);
                 if k == "MAG" {
                     Ok(Value::Scalar(m))
@@ -3210,29 +3200,34 @@ impl<'s> Session<'s> {
             let v = g.substitute(&v, &eq.dependent);
             outputs.push((n.clone(), v, *sp));
         }
-        // configuration constraints: one dependent coordinate each, the
-        // coordinates whose derivatives are the dependent speeds
+        // configuration constraints: one dependent coordinate each, in
+        // order, the first coordinate whose derivative is a dependent speed,
+        // that the constraint depends on and that no earlier one took
         let mut dep_coords = Vec::new();
         if !config.is_empty() {
-            for (q, r) in &sys.kinematics {
-                if dependent.iter().any(|d| {
-                    let de = g.sym(*d);
-                    de == *r
-                }) {
-                    dep_coords.push(*q);
-                }
+            let candidates: Vec<SymId> = sys
+                .kinematics
+                .iter()
+                .filter(|(_, r)| dependent.iter().any(|d| g.sym(*d) == *r))
+                .map(|(q, _)| *q)
+                .collect();
+            for (k, &h) in config.iter().enumerate() {
+                let free = g.free_symbols(&[h]);
+                let Some(q) = candidates
+                    .iter()
+                    .find(|q| free.contains(q) && !dep_coords.contains(*q))
+                else {
+                    let sp = self.config[k].1;
+                    return Err(AutolevError::new(
+                        ErrorKind::Semantic,
+                        "CONFIG: each configuration constraint needs a coordinate it depends on whose derivative is a dependent speed (CONSTRAIN(...[Q1']))",
+                        self.src,
+                        sp,
+                        sp,
+                    ));
+                };
+                dep_coords.push(*q);
             }
-            if dep_coords.len() < config.len() {
-                let sp = self.config[0].1;
-                return Err(AutolevError::new(
-                    ErrorKind::Semantic,
-                    "CONFIG: each configuration constraint needs a coordinate whose derivative is a dependent speed (CONSTRAIN(...[Q1']))",
-                    self.src,
-                    sp,
-                    sp,
-                ));
-            }
-            dep_coords.truncate(config.len());
         }
         // the model's symbols: state, parameters, inputs
         let mut roots: Vec<Id> = eq.kinematics.iter().map(|(_, r)| *r).collect();
@@ -3272,9 +3267,7 @@ impl<'s> Session<'s> {
         for s in &used {
             if !state.contains(s) && !params.iter().any(|(p, _)| p == s) && !inputs.contains(s) {
                 let nm = self.graph.symbol_name(*s).to_string();
-                let why = if self.atans.iter().any(|(a, _, _)| a == s) {
-                    " (ATAN is supported only as a SIMPROT angle)"
-                } else if dependent.contains(s) {
+                let why = if dependent.contains(s) {
                     " (a dependent speed)"
                 } else {
                     " (a derivative that no kinematic equation gives, or a variable with no value)"
@@ -3290,10 +3283,10 @@ impl<'s> Session<'s> {
         }
         for (s, sign) in &params {
             let nm = self.graph.symbol_name(*s).to_string();
-            let dom = if *sign == Some('+') {
-                Domain::Positive
-            } else {
-                Domain::Any
+            let dom = match sign {
+                Some('+') => Domain::Positive,
+                Some('-') => Domain::Negative,
+                _ => Domain::Any,
             };
             let def = self.run.values.get(&nm).copied().unwrap_or(1.0);
             let doc = if self.run.values.contains_key(&nm) {
