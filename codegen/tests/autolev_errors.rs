@@ -69,7 +69,7 @@ fn unsupported_statements_and_functions() {
         e.to_string(),
         "3:5: unsupported function `ROOTS`\nX = ROOTS(Q, Q)\n    ^"
     );
-    let e = err("NEWTONIAN N\nX = ASIN(0.5)\n");
+    let e = err("NEWTONIAN N\nX = ASINH(0.5)\n");
     assert_eq!(e.kind, ErrorKind::Unsupported);
     assert_eq!((e.line, e.col), (2, 5));
 }

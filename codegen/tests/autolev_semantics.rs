@@ -362,3 +362,108 @@ VP> = V_P_N>
         "{v:?}"
     );
 }
+
+/// ATAN, ATAN2, ASIN and ACOS outside SIMPROT: values against `f64`'s, in
+/// every quadrant of ATAN2 but the negative x axis, and D() of them
+/// against the closed-form derivatives.
+#[test]
+fn inverse_trigonometric_functions() {
+    let src = "\
+VARIABLES X, Y
+A = ATAN(X)
+B = ATAN2(Y, X)
+C = ASIN(X)
+E = ACOS(X)
+DA = D(A, X)
+DB = D(B, X)
+DC = D(C, X)
+DE = D(E, X)
+";
+    let mut ws = autolev::evaluate(src).unwrap_or_else(|e| panic!("{e}"));
+    let ids: Vec<_> = ["a", "b", "c", "e", "da", "db", "dc", "de"]
+        .iter()
+        .map(|n| ws.components(n, "").expect(n)[0])
+        .collect();
+    for (x, y) in [(0.3, 0.4), (-0.6, 0.2), (-0.5, -0.7), (0.9, -0.1)] {
+        let v = ws.eval(&ids, &[("x", x), ("y", y)]).expect("eval");
+        let want = [
+            f64::atan(x),
+            f64::atan2(y, x),
+            f64::asin(x),
+            f64::acos(x),
+            1.0 / (1.0 + x * x),
+            -y / (x * x + y * y),
+            1.0 / (1.0 - x * x).sqrt(),
+            -1.0 / (1.0 - x * x).sqrt(),
+        ];
+        for (got, w) in v.iter().zip(want) {
+            assert!(close(*got, w), "at ({x}, {y}): {v:?} vs {want:?}");
+        }
+    }
+}
+
+/// `CONSTANTS A-` gives the parameter `Domain::Negative`; an INPUT default
+/// outside it is an error at the declaration, with line, column and caret.
+#[test]
+fn a_negative_sign_declaration_is_a_domain() {
+    let src = |z: &str| {
+        format!(
+            "\
+NEWTONIAN N
+FRAMES A
+MOTIONVARIABLES' Q', U'
+CONSTANTS ZC-, M+
+SIMPROT(N, A, 3, Q)
+POINT O
+PARTICLES P
+P_O_P> = ZC*A1>
+V_O_N> = 0>
+V2PTS(N, A, O, P)
+MASS P = M
+Q' = U
+ZERO = FR() + FRSTAR()
+INPUT ZC = {z}
+"
+        )
+    };
+    let read = autolev::read(&src("-0.5")).unwrap_or_else(|e| panic!("{e}"));
+    let p = &read.model.params;
+    assert_eq!(p[0].name, "zc");
+    assert_eq!(p[0].domain, kanegen_codegen::model::Domain::Negative);
+    assert_eq!(p[1].domain, kanegen_codegen::model::Domain::Positive);
+    assert!(read.ignored.is_empty(), "{:?}", read.ignored);
+    let e = autolev::read(&src("0.5")).unwrap_err();
+    assert_eq!(e.kind, autolev::ErrorKind::Model);
+    let text = e.to_string();
+    assert!(
+        text.starts_with("4:11: the model: ") && text.contains("negative"),
+        "{text}"
+    );
+    assert!(text.ends_with("CONSTANTS ZC-, M+\n          ^"), "{text}");
+}
+
+/// DOT and MAG pair each term on the deeper of its two frames: the
+/// vertical component of a vector on a yawed and leaned frame does not
+/// carry the yaw (it would, as cos² + sin², on the Newtonian basis).
+#[test]
+fn dot_of_a_root_vector_skips_the_rotations_above() {
+    let src = "\
+NEWTONIAN N
+FRAMES Y, A
+VARIABLES PSI, PHI
+CONSTANTS R
+SIMPROT(N, Y, 3, PSI)
+SIMPROT(Y, A, 1, PHI)
+H = DOT(R*A3> + A2>, N3>)
+L = MAG(N3> - DOT(N3>, A2>)*A2>)
+";
+    let mut ws = autolev::evaluate(src).unwrap_or_else(|e| panic!("{e}"));
+    let h = ws.components("h", "").unwrap()[0];
+    let l = ws.components("l", "").unwrap()[0];
+    let psi = ws.graph.find_symbol("psi").unwrap();
+    assert!(!ws.graph.free_symbols(&[h, l]).contains(&psi));
+    let v = ws.eval(&[h, l], &[("phi", 0.3), ("r", 2.0)]).unwrap();
+    // a3 = (0, -sin phi, cos phi) and a2 = (0, cos phi, sin phi) on Y
+    assert!(close(v[0], 2.0 * 0.3f64.cos() + 0.3f64.sin()), "{v:?}");
+    assert!(close(v[1], (1.0 - 0.3f64.sin().powi(2)).sqrt()), "{v:?}");
+}
