@@ -32,9 +32,21 @@ const AT_5: [(f64, f64); 4] = [
 
 #[test]
 fn bicycle_json_is_the_benchmark() {
-    let out = stdout_ok(&[
-        "eig", "--system", "bicycle", "--speeds", "0:10:201", "--json",
-    ]);
+    benchmark_json("bicycle");
+}
+
+/// The bicycle written as a model file (`models/bicycle.al`, its INPUT the
+/// Table 1 parameters) gives the same Table 2 and critical speeds as the
+/// built-in, to the same tolerances.
+#[test]
+fn bicycle_model_file_json_is_the_benchmark() {
+    benchmark_json(concat!(env!("CARGO_MANIFEST_DIR"), "/models/bicycle.al"));
+}
+
+/// `kanegen eig --system SYSTEM --speeds 0:10:201 --json` against Table 2
+/// at 5 m/s and the weave and capsize speeds.
+fn benchmark_json(system: &str) {
+    let out = stdout_ok(&["eig", "--system", system, "--speeds", "0:10:201", "--json"]);
     let v: serde_json::Value = serde_json::from_str(&out).expect("one JSON object");
     let obj = v.as_object().unwrap();
     let mut keys: Vec<&str> = obj.keys().map(|k| k.as_str()).collect();

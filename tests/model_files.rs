@@ -276,3 +276,57 @@ fn the_compiled_model_file_is_the_tape() {
     }
     assert!(worst < 1e-13, "compiled and tape differ by {worst}");
 }
+
+/// `models/bicycle.al`: `kanegen check` names the built-in's state, the
+/// signs of its CONSTANTS are domains the command line checks (`ZB-`: the
+/// rear frame's mass centre above the ground), and a run from its INPUT
+/// (5 m/s, a small lean: self-stable) keeps the front wheel on the ground
+/// and the lean small.
+#[test]
+fn the_bicycle_file_checks_runs_and_keeps_its_signs() {
+    let out = ok(&["check", &model("bicycle.al"), "--json"]);
+    let v: serde_json::Value = serde_json::from_str(&out).expect("JSON");
+    assert_eq!(
+        v["state"],
+        serde_json::json!([
+            "x", "y", "yaw", "lean", "pitch", "steer", "rear_spin", "front_spin", "lean_rate",
+            "steer_rate", "v"
+        ])
+    );
+    let domain = |name: &str| {
+        v["params"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|q| q["name"] == name)
+            .unwrap_or_else(|| panic!("no parameter {name}"))["domain"]
+            .clone()
+    };
+    assert_eq!(domain("zb"), "negative");
+    assert_eq!(domain("mb"), "positive");
+    assert_eq!(domain("c"), "any finite number");
+    let o = kanegen(
+        &[
+            "simulate",
+            "--system",
+            &model("bicycle.al"),
+            "--param",
+            "zb=0.9",
+            "--duration",
+            "1",
+        ],
+        "",
+    );
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert!(err.contains("zb = 0.9 is outside its domain (negative)"), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    let out = ok(&["simulate", "--system", &model("bicycle.al"), "--duration", "3"]);
+    let cols = columns(&out);
+    let lean = col(&cols, "lean");
+    assert_eq!(lean[0], 0.01);
+    assert!(lean.iter().all(|l| l.abs() < 0.02), "lean {lean:?}");
+    assert!(lean.last().unwrap().abs() < 0.01, "the weave decays at 5 m/s");
+    let h = col(&cols, "configuration_residual");
+    assert!(h.iter().all(|h| h.abs() < 1e-8), "front contact height {h:?}");
+}
