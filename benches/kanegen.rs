@@ -30,6 +30,31 @@ fn generation(c: &mut Criterion) {
     g.finish();
 }
 
+/// The Autolev reader: a generated 1,006-line file parsed, evaluated and
+/// read into a model, and the bicycle's model file against the built-in
+/// bicycle derived through the Rust API (issue 24's goals: the first under
+/// 10 ms, the file within 2x of the API).
+fn autolev(c: &mut Criterion) {
+    let src = workload::autolev_1006_lines();
+    let mut g = c.benchmark_group("autolev");
+    g.bench_function("parse_1006_lines", |b| {
+        b.iter(|| black_box(workload::autolev_parse(&src)))
+    });
+    g.bench_function("evaluate_1006_lines", |b| {
+        b.iter(|| black_box(workload::autolev_evaluate(&src)))
+    });
+    g.bench_function("read_1006_lines", |b| {
+        b.iter(|| black_box(workload::autolev_read("pendulum_12", &src)))
+    });
+    g.bench_function("bicycle_file", |b| {
+        b.iter(|| black_box(workload::autolev_read("bicycle", workload::BICYCLE_AL)))
+    });
+    g.bench_function("bicycle_rust_api", |b| {
+        b.iter(|| black_box(workload::bicycle_rust()))
+    });
+    g.finish();
+}
+
 fn xdot(c: &mut Criterion) {
     let states = workload::states();
     let p = TopParams::paper();
@@ -115,6 +140,6 @@ criterion_group! {
     name = benches;
     // no plots: criterion's plotters backend needs system fonts
     config = Criterion::default().without_plots();
-    targets = derive, generation, xdot, solve3, simulate
+    targets = derive, generation, autolev, xdot, solve3, simulate
 }
 criterion_main!(benches);

@@ -51,6 +51,49 @@ pub fn generate_system(name: &str, jacobian: bool) -> usize {
     })
 }
 
+/// The Autolev model file of the bicycle (`models/bicycle.al`).
+pub const BICYCLE_AL: &str = include_str!("../models/bicycle.al");
+
+/// The generated 1,006-line model file of the reader's scale measurement
+/// (a 12-link pendulum and 920 assignments,
+/// [`kanegen_codegen::autolev::generated::pendulum_file`]).
+pub fn autolev_1006_lines() -> String {
+    kanegen_codegen::autolev::generated::pendulum_file(12, 920)
+}
+
+/// Lex and parse a model file; the number of statements.
+pub fn autolev_parse(src: &str) -> usize {
+    kanegen_codegen::autolev::parse_only(src).expect("the file parses")
+}
+
+/// Parse and evaluate a model file (its assignments, no equations of
+/// motion); the number of names it assigns.
+pub fn autolev_evaluate(src: &str) -> usize {
+    kanegen_codegen::autolev::evaluate(src)
+        .expect("the file evaluates")
+        .names()
+        .len()
+}
+
+/// Read a model file into a model (parse, evaluate, Kane's method, the
+/// model builder); the size of the model's graph.
+pub fn autolev_read(name: &str, src: &str) -> usize {
+    kanegen_codegen::autolev::read_named(name, src)
+        .expect("the file reads")
+        .model
+        .graph
+        .len()
+}
+
+/// The built-in bicycle through the Rust API (`systems::bicycle`: frames,
+/// Kane's method, the model builder); the size of the model's graph.
+pub fn bicycle_rust() -> usize {
+    kanegen_codegen::systems::bicycle()
+        .expect("the bicycle derives")
+        .graph
+        .len()
+}
+
 /// 64 states on the bowl, spread over the region the top visits.
 pub fn states() -> Vec<[f64; 8]> {
     (0..64)

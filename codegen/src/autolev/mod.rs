@@ -37,6 +37,7 @@
 
 mod error;
 mod eval;
+pub mod generated;
 mod lexer;
 mod parser;
 
