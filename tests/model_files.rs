@@ -289,8 +289,17 @@ fn the_bicycle_file_checks_runs_and_keeps_its_signs() {
     assert_eq!(
         v["state"],
         serde_json::json!([
-            "x", "y", "yaw", "lean", "pitch", "steer", "rear_spin", "front_spin", "lean_rate",
-            "steer_rate", "v"
+            "x",
+            "y",
+            "yaw",
+            "lean",
+            "pitch",
+            "steer",
+            "rear_spin",
+            "front_spin",
+            "lean_rate",
+            "steer_rate",
+            "v"
         ])
     );
     let domain = |name: &str| {
@@ -319,14 +328,29 @@ fn the_bicycle_file_checks_runs_and_keeps_its_signs() {
     );
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8(o.stderr).unwrap();
-    assert!(err.contains("zb = 0.9 is outside its domain (negative)"), "{err}");
+    assert!(
+        err.contains("zb = 0.9 is outside its domain (negative)"),
+        "{err}"
+    );
     assert_eq!(err.lines().count(), 1, "{err}");
-    let out = ok(&["simulate", "--system", &model("bicycle.al"), "--duration", "3"]);
+    let out = ok(&[
+        "simulate",
+        "--system",
+        &model("bicycle.al"),
+        "--duration",
+        "3",
+    ]);
     let cols = columns(&out);
     let lean = col(&cols, "lean");
     assert_eq!(lean[0], 0.01);
     assert!(lean.iter().all(|l| l.abs() < 0.02), "lean {lean:?}");
-    assert!(lean.last().unwrap().abs() < 0.01, "the weave decays at 5 m/s");
+    assert!(
+        lean.last().unwrap().abs() < 0.01,
+        "the weave decays at 5 m/s"
+    );
     let h = col(&cols, "configuration_residual");
-    assert!(h.iter().all(|h| h.abs() < 1e-8), "front contact height {h:?}");
+    assert!(
+        h.iter().all(|h| h.abs() < 1e-8),
+        "front contact height {h:?}"
+    );
 }

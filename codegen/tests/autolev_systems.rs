@@ -183,8 +183,14 @@ fn bicycle_matches_the_rust_model() {
         let h = t1.outputs[h1].eval(&packed)[0];
         let h_rust = t2.outputs[h2].eval(&packed)[0];
         assert!(h.abs() < 1e-12 && h_rust.abs() < 1e-12, "h {h} vs {h_rust}");
-        let (ea, eb) = (t1.outputs[e1].eval(&packed)[0], t2.outputs[e2].eval(&packed)[0]);
-        assert!((ea - eb).abs() < 1e-12 * eb.abs().max(1.0), "energy {ea} vs {eb}");
+        let (ea, eb) = (
+            t1.outputs[e1].eval(&packed)[0],
+            t2.outputs[e2].eval(&packed)[0],
+        );
+        assert!(
+            (ea - eb).abs() < 1e-12 * eb.abs().max(1.0),
+            "energy {ea} vs {eb}"
+        );
     }
     eprintln!("bicycle: max relative difference {worst:e}");
     // the initial state of its INPUT: upright, a small lean, 5 m/s

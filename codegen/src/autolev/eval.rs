@@ -2559,7 +2559,8 @@ impl<'s> Session<'s> {
                 Ok(Value::Scalar(if k == "ASIN" {
                     asin
                 } else {
-                    self.graph.add_terms(std::f64::consts::FRAC_PI_2, &[(asin, -1.0)])
+                    self.graph
+                        .add_terms(std::f64::consts::FRAC_PI_2, &[(asin, -1.0)])
                 }))
             }
             "DOT" => {

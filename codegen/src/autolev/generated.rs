@@ -9,7 +9,6 @@ use std::fmt::Write as _;
 /// The file of an n-link pendulum (`links` ≥ 1) and `extra` assignments:
 /// 6 `links` + `extra` + 14 lines (12 links and 920 assignments: 1,006).
 pub fn pendulum_file(links: usize, extra: usize) -> String {
-
     let mut s = String::new();
     s.push_str("% generated: an n-link pendulum\nNEWTONIAN N\nPOINT O\nCONSTANTS G, L+, M+\n");
     let _ = writeln!(s, "MOTIONVARIABLES' Q{{{links}}}', U{{{links}}}'");
