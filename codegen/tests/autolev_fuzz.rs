@@ -176,7 +176,7 @@ const STATEMENTS: &[&str] = &[
     "TORQUE_A_B> = F*A3>",
     "DEP[1] = DOT(V_R_N>, N1>)",
     "CONSTRAIN(DEP[U1])",
-    "CONFIG[1] = MAG(P_O_R>) - L",
+    "CONFIG[1] = DOT(P_O_R>, N1>) - L",
     "ZERO = FR() + FRSTAR()",
     "KANE()",
     "E = KE()",

@@ -181,8 +181,8 @@ pub fn lex(src: &str) -> Result<Vec<Token>, AutolevError> {
                     ">",
                 ];
                 let ch = src[i..].chars().next().unwrap_or('\0');
-                let s = ch.to_string();
-                match single.iter().find(|p| **p == s) {
+                // one ASCII byte, compared without allocating
+                match single.iter().find(|p| p.as_bytes() == [c]) {
                     Some(p) => {
                         out.push(Token {
                             tok: Tok::Punct(p),

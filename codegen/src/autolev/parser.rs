@@ -635,7 +635,13 @@ impl<'a> Parser<'a> {
 
     fn primary(&mut self) -> Result<Expr, AutolevError> {
         let start = self.span();
-        let kind = match self.peek().clone() {
+        // the token by reference: an identifier's text is copied once, by
+        // `ident`, not here as well
+        let tok = match self.peek() {
+            Tok::Ident(_) => Tok::Ident(String::new()),
+            t => t.clone(),
+        };
+        let kind = match tok {
             Tok::Num(v) => {
                 self.pos += 1;
                 ExprKind::Num(v)
