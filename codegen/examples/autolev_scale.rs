@@ -13,6 +13,22 @@ fn main() {
     let extra: usize = args.next().and_then(|a| a.parse().ok()).unwrap_or(920);
     let src = kanegen_codegen::autolev::generated::pendulum_file(links, extra);
     let lines = src.lines().count();
+    // the size of what the assignments build: the graph and the largest sum
+    let ws = kanegen_codegen::autolev::evaluate(&src).unwrap_or_else(|e| panic!("{e}"));
+    let widest = (1..=extra)
+        .filter_map(|k| match ws.get(&format!("e{k}")) {
+            Some(kanegen_codegen::autolev::Item::Scalar(id)) => match ws.graph.node(*id) {
+                kanegen_codegen::expr::Node::Add(_, t) => Some(t.len()),
+                _ => None,
+            },
+            _ => None,
+        })
+        .max()
+        .unwrap_or(0);
+    println!(
+        "evaluated: a graph of {} nodes, the widest E{{k}} a sum of {widest} terms",
+        ws.graph.len()
+    );
     let t0 = Instant::now();
     let n = kanegen_codegen::autolev::parse_only(&src).expect("parses");
     let t1 = Instant::now();
