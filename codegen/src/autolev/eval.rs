@@ -135,6 +135,9 @@ pub struct Session<'s> {
     /// Where each symbol was declared (the name, the statement).
     symbol_spans: BTreeMap<String, (Span, Span)>,
     positions: Vec<(String, String, Vector)>,
+    /// Positions summed along their chains since the last `P_A_B> =`
+    /// (cleared by it), so a position used again is not summed again.
+    position_cache: BTreeMap<(String, String), Vector>,
     velocities: Vec<(String, String, Vector)>,
     accelerations: Vec<(String, String, Vector)>,
     alf: Vec<(String, String, Vector)>,
@@ -281,6 +284,7 @@ impl<'s> Session<'s> {
             symbol_spans: BTreeMap::new(),
             history: Vec::new(),
             positions: Vec::new(),
+            position_cache: BTreeMap::new(),
             velocities: Vec::new(),
             accelerations: Vec::new(),
             alf: Vec::new(),
@@ -819,6 +823,10 @@ impl<'s> Session<'s> {
         if from == to {
             return Ok(Vector::zero());
         }
+        let key = (from.to_string(), to.to_string());
+        if let Some(v) = self.position_cache.get(&key) {
+            return Ok(v.clone());
+        }
         // breadth-first over the position edges (deterministic: edge order)
         let mut prev: BTreeMap<String, (String, usize, bool)> = BTreeMap::new();
         let mut queue = vec![from.to_string()];
@@ -874,6 +882,7 @@ impl<'s> Session<'s> {
                 fr.sub(&mut self.graph, &v, &e)
             };
         }
+        self.position_cache.insert(key, v.clone());
         Ok(v)
     }
 
@@ -1356,6 +1365,7 @@ impl<'s> Session<'s> {
                         self.positions
                             .retain(|(x, y, _)| !((*x == a && *y == b) || (*x == b && *y == a)));
                         self.positions.push((a, b, v));
+                        self.position_cache.clear();
                         return Ok(());
                     }
                 }
