@@ -44,3 +44,4 @@ pub mod linalg;
 pub mod emit;
 pub mod print;
 pub mod autolev;
+pub mod urdf;

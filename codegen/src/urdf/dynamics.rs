@@ -1,0 +1,299 @@
+//! Kane's method on a [`Tree`]: frames, velocities, bodies and loads from
+//! the tree, [`kane::derive`], and the [`Model`] with its outputs.
+
+use super::error::{UrdfError, UrdfErrorKind};
+use super::tree::{JointKind, Mat3, Tree};
+use crate::expr::{Graph, Id, SymId};
+use crate::frame::{Dyadic, FrameId, Frames, Vector};
+use crate::kane::{self, Body, Load, System};
+use crate::model::{Domain, Model};
+
+/// `(cos, sin)` of `angle`, with values within 1e-15 of 0 or ±1 made
+/// exact (the quarter turns of URDF files: `cos(π/2)` is 6e-17 in floating
+/// point), so that such rotations cost nothing in the equations.
+fn cos_sin(angle: f64) -> (f64, f64) {
+    let (s, c) = angle.sin_cos();
+    let snap = |x: f64| {
+        if x.abs() < 1e-15 {
+            0.0
+        } else if (x.abs() - 1.0).abs() < 1e-15 {
+            x.signum()
+        } else {
+            x
+        }
+    };
+    (snap(c), snap(s))
+}
+
+/// `R = Rz(a) Ry(b) Rx(c)`: the angles `[a, b, c]` (for a rotation whose
+/// columns are a frame's basis on its parent's).
+fn zyx(r: &Mat3) -> [f64; 3] {
+    let cb = r[0][0].hypot(r[1][0]);
+    if cb > 1e-12 {
+        [
+            r[1][0].atan2(r[0][0]),
+            (-r[2][0]).atan2(cb),
+            r[2][1].atan2(r[2][2]),
+        ]
+    } else {
+        // gimbal lock: a = 0, R = Ry(±π/2) Rx(c)
+        [0.0, (-r[2][0]).atan2(cb), (-r[1][2]).atan2(r[1][1])]
+    }
+}
+
+/// A frame turned from `parent` by the constant rotation `r`: at most three
+/// simple rotations (z, y, x), skipping those through zero.
+fn constant_frame(
+    g: &mut Graph,
+    fr: &mut Frames,
+    name: &str,
+    parent: FrameId,
+    r: &Mat3,
+) -> FrameId {
+    let zero = g.num(0.0);
+    let mut f = parent;
+    for (axis, angle) in [3, 2, 1].into_iter().zip(zyx(r)) {
+        let (c, s) = cos_sin(angle);
+        if c == 1.0 && s == 0.0 {
+            continue;
+        }
+        let (c, s) = (g.num(c), g.num(s));
+        f = fr.rotate_cos_sin(g, &format!("{name}_{axis}"), f, axis, c, s, zero);
+    }
+    f
+}
+
+/// A joint or link name as a snake-case identifier.
+pub fn identifier(name: &str) -> String {
+    let mut s: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() {
+                c.to_ascii_lowercase()
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    if !s.starts_with(|c: char| c.is_ascii_lowercase()) {
+        s.insert(0, 'j');
+    }
+    s
+}
+
+fn unique(what: &'static str, names: &[&str]) -> Result<Vec<String>, UrdfError> {
+    let ids: Vec<String> = names.iter().map(|n| identifier(n)).collect();
+    for i in 0..ids.len() {
+        if let Some(j) = (0..i).find(|&j| ids[j] == ids[i]) {
+            return Err(UrdfError::new(UrdfErrorKind::NameClash {
+                what,
+                a: names[j].to_string(),
+                b: names[i].to_string(),
+                ident: ids[i].clone(),
+            }));
+        }
+    }
+    Ok(ids)
+}
+
+fn num3(g: &mut Graph, v: &[f64; 3]) -> [Id; 3] {
+    [g.num(v[0]), g.num(v[1]), g.num(v[2])]
+}
+
+/// The model of `tree`, named `name`: state `q_<joint>` then `u_<joint>`
+/// (u = q̇), inputs `tau_<joint>` (the joint's effort: a torque about a
+/// revolute axis, a force along a prismatic one), parameters `g` (gravity,
+/// along −z of the base) and `damping_<joint>` (viscous, from the URDF's
+/// `<dynamics damping>`). Outputs: `bias` (h with M u̇ + h = τ),
+/// `energy`, and `<leaf>_position` for each leaf link.
+pub fn model(tree: &Tree, name: &str) -> Result<Model, UrdfError> {
+    let joints: Vec<&str> = tree.bodies.iter().map(|b| b.joint.as_str()).collect();
+    let jid = unique("joint", &joints)?;
+    let leaves: Vec<&str> = tree.leaves.iter().map(|l| l.link.as_str()).collect();
+    let lid = unique("link", &leaves)?;
+    let mut g = Graph::new();
+    let q: Vec<SymId> = jid.iter().map(|j| g.symbol(&format!("q_{j}"))).collect();
+    let u: Vec<SymId> = jid.iter().map(|j| g.symbol(&format!("u_{j}"))).collect();
+    let tau: Vec<Id> = jid.iter().map(|j| g.var(&format!("tau_{j}"))).collect();
+    let damping: Vec<Id> = jid.iter().map(|j| g.var(&format!("damping_{j}"))).collect();
+    let grav = g.var("g");
+    let zero = g.num(0.0);
+    let mut fr = Frames::new("world");
+    let world = fr.root();
+    let kin: Vec<(SymId, Id)> = q.iter().zip(&u).map(|(&q, &u)| (q, g.sym(u))).collect();
+    // per body: its frame, origin position and velocity
+    let mut frames: Vec<FrameId> = Vec::new();
+    let mut pos: Vec<Vector> = Vec::new();
+    let mut vel: Vec<Vector> = Vec::new();
+    let mut bodies = Vec::new();
+    let mut loads = Vec::new();
+    let mut potential = Vec::new();
+    for (i, b) in tree.bodies.iter().enumerate() {
+        let (pf, p_pos, p_vel) = match b.parent {
+            None => (world, Vector::zero(), Vector::zero()),
+            Some(p) => (frames[p], pos[p].clone(), vel[p].clone()),
+        };
+        let k = constant_frame(&mut g, &mut fr, &format!("{}_k", jid[i]), pf, &b.rotation);
+        let (qe, ue) = (g.sym(q[i]), g.sym(u[i]));
+        let (sq, su) = if b.sign < 0.0 {
+            (g.neg(qe), g.neg(ue))
+        } else {
+            (qe, ue)
+        };
+        let along = |f: FrameId, x: Id| {
+            let mut c = [zero; 3];
+            c[b.axis] = x;
+            Vector::new(f, c)
+        };
+        // r: the body's origin from the parent's, on the parent's basis
+        let offset = Vector::new(pf, num3(&mut g, &b.offset));
+        let (bf, r, rel_v) = match b.kind {
+            JointKind::Revolute => {
+                let (c, s) = (g.cos(sq), g.sin(sq));
+                let bf = fr.rotate_cos_sin(&mut g, &jid[i], k, b.axis + 1, c, s, su);
+                (bf, offset, Vector::zero())
+            }
+            JointKind::Prismatic => {
+                let slide = along(k, sq);
+                let r = fr.add(&mut g, &offset, &slide);
+                (k, r, along(k, su))
+            }
+        };
+        let position = fr.add(&mut g, &p_pos, &r);
+        let omega_p = fr.omega(pf).clone();
+        let v = fr.two_point(&mut g, &p_vel, &omega_p, &r, pf);
+        let v = fr.add(&mut g, &v, &rel_v);
+        // the joint's effort and damping act on the relative motion
+        let rel_rate = along(bf, su);
+        let du = g.mul(damping[i], ue);
+        let effort = g.sub(tau[i], du);
+        let sign = g.num(b.sign);
+        let effort = g.mul(sign, effort);
+        let effort = along(bf, effort);
+        loads.push(match b.kind {
+            JointKind::Revolute => Load::Torque {
+                angular_velocity: rel_rate,
+                torque: effort,
+            },
+            JointKind::Prismatic => Load::Force {
+                velocity: rel_rate,
+                force: effort,
+            },
+        });
+        if b.mass != 0.0 || b.inertia.iter().flatten().any(|&x| x != 0.0) {
+            let com = Vector::new(bf, num3(&mut g, &b.com));
+            let omega = fr.omega(bf).clone();
+            let v_com = fr.two_point(&mut g, &v, &omega, &com, bf);
+            let m = g.num(b.mass);
+            let rows = b.inertia.map(|r| num3(&mut g, &r));
+            bodies.push(Body {
+                name: b.link.clone(),
+                mass: m,
+                velocity: v_com.clone(),
+                angular_velocity: omega,
+                inertia: Some(Dyadic { frame: bf, m: rows }),
+            });
+            let mg = g.mul(m, grav);
+            let weight = Vector::new(world, [zero, zero, g.neg(mg)]);
+            loads.push(Load::Force {
+                velocity: v_com,
+                force: weight,
+            });
+            let p_com = fr.add(&mut g, &position, &com);
+            let z = fr.express(&mut g, &p_com, world)[2];
+            potential.push(g.product(&[m, grav, z]));
+        }
+        frames.push(bf);
+        pos.push(position);
+        vel.push(v);
+    }
+    let sys = System {
+        coordinates: q.clone(),
+        speeds: u.clone(),
+        kinematics: kin,
+        bodies,
+        loads,
+        ..Default::default()
+    };
+    let eq = kane::derive(&mut g, &fr, &sys)?;
+    let ke = kane::kinetic_energy(&mut g, &fr, &sys, &eq);
+    let mut e = vec![ke];
+    e.extend(potential);
+    let energy = g.sum(&e);
+    // h = τ − f (f is linear in τ with unit coefficients)
+    let zero_tau: Vec<(SymId, Id)> = jid
+        .iter()
+        .map(|j| (g.find_symbol(&format!("tau_{j}")).expect("declared"), zero))
+        .collect();
+    let f0 = g.substitute(&eq.forcing, &zero_tau);
+    let bias: Vec<Id> = f0.iter().map(|&f| g.neg(f)).collect();
+    let mut leaf_pos = Vec::new();
+    for l in &tree.leaves {
+        let p = match l.body {
+            None => Vector::new(world, num3(&mut g, &l.offset)),
+            Some(b) => {
+                let off = Vector::new(frames[b], num3(&mut g, &l.offset));
+                fr.add(&mut g, &pos[b], &off)
+            }
+        };
+        leaf_pos.push(fr.express(&mut g, &p, world));
+    }
+    let mut mb = Model::builder(name, g, &sys, &eq).doc(&format!(
+        "the robot `{}` from URDF ({} joints; SI units)",
+        tree.name,
+        tree.bodies.len()
+    ));
+    mb = mb.param(
+        "g",
+        9.81,
+        "m/s^2",
+        "gravitational acceleration, along -z of the base",
+    );
+    for (b, j) in tree.bodies.iter().zip(&jid) {
+        let unit = match b.kind {
+            JointKind::Revolute => ("N m s/rad", "N m"),
+            JointKind::Prismatic => ("N s/m", "N"),
+        };
+        mb = mb.param_in(
+            &format!("damping_{j}"),
+            b.damping,
+            unit.0,
+            &format!(
+                "viscous damping of joint `{}` (URDF <dynamics damping>)",
+                b.joint
+            ),
+            Domain::NonNegative,
+        );
+    }
+    for (b, j) in tree.bodies.iter().zip(&jid) {
+        let unit = match b.kind {
+            JointKind::Revolute => "N m",
+            JointKind::Prismatic => "N",
+        };
+        mb = mb.input(
+            &format!("tau_{j}"),
+            0.0,
+            unit,
+            &format!("effort of joint `{}`", b.joint),
+        );
+    }
+    mb = mb
+        .output(
+            "bias",
+            "bias forces h(q, u) with M(q) u' + h = tau (gravity, Coriolis, centrifugal, damping): Pinocchio's rnea(q, v, 0) with zero damping",
+            &bias,
+        )
+        .output(
+            "energy",
+            "kinetic plus gravitational potential energy (datum z = 0 of the base)",
+            &[energy],
+        );
+    for (l, (id, p)) in tree.leaves.iter().zip(lid.iter().zip(&leaf_pos)) {
+        mb = mb.output(
+            &format!("{id}_position"),
+            &format!("origin of leaf link `{}` in the base frame", l.link),
+            p,
+        );
+    }
+    Ok(mb.build()?)
+}
