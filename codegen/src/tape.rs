@@ -9,7 +9,12 @@
 //! (up to rounding):
 //! 1. sums are factored: the base shared by most terms comes out at its
 //!    smallest power, `x·a + x²·b + c → x·(a + x·b) + c` (a greedy
-//!    multivariate Horner scheme), and `P·sin²a + P·cos²a` is `P`;
+//!    multivariate Horner scheme), and `P·sin²a + P·cos²a` is `P`; a
+//!    factoring that grows past [`FACTOR_GROWTH`] times the input is
+//!    abandoned, and the outputs are also lowered as they are, the shorter
+//!    tape kept (the factoring pays on polynomials in few symbols, and
+//!    breaks the sharing of long sums with numeric coefficients, such as a
+//!    robot's constant rotations make);
 //! 2. each sum and product becomes a multiset of signed operands: terms with
 //!    equal coefficients share one multiplication, `c·a + c·b → c·(a + b)`,
 //!    signs move into the parent where they cost nothing (`b − a` is
@@ -393,11 +398,29 @@ fn oriented(w: &mut Graph, s: Id) -> Option<Id> {
     }
 }
 
-/// Rebuilds the workspace bottom-up with every sum factored.
-fn factor_sums(w: &mut Graph, roots: &[Id]) -> Vec<Id> {
+/// The factoring of [`factor_sums`] is abandoned when it has created more
+/// than this many times the input's size (nodes plus operands): it is then
+/// rewriting shared terms into unshared ones (sums of many terms with
+/// numeric coefficients, as constant rotations make them), and the outputs
+/// are lowered unfactored. The built-in systems stay under 5.
+pub const FACTOR_GROWTH: usize = 8;
+
+/// Nodes plus operands of the node `id`.
+fn node_size(g: &Graph, id: Id) -> usize {
+    match g.node(id) {
+        Node::Add(_, t) | Node::Mul(t) => 1 + t.len(),
+        _ => 1,
+    }
+}
+
+/// Rebuilds the workspace bottom-up with every sum factored, or `None`
+/// once it has created more than `budget` (nodes plus operands).
+fn factor_sums(w: &mut Graph, roots: &[Id], budget: usize) -> Option<Vec<Id>> {
     let n0 = w.len();
     let mut new: Vec<Id> = Vec::with_capacity(n0);
+    let mut created = 0;
     for i in 0..n0 {
+        let before = w.len();
         let id = Id(i as u32);
         let r = match w.node(id).clone() {
             Node::Num(_) | Node::Sym(_) => id,
@@ -427,8 +450,14 @@ fn factor_sums(w: &mut Graph, roots: &[Id]) -> Vec<Id> {
             Node::Call(f, a) => w.call(f, new[a.index()]),
         };
         new.push(r);
+        created += (before..w.len())
+            .map(|k| node_size(w, Id(k as u32)))
+            .sum::<usize>();
+        if created > budget {
+            return None;
+        }
     }
-    roots.iter().map(|r| new[r.index()]).collect()
+    Some(roots.iter().map(|r| new[r.index()]).collect())
 }
 
 // ---------------------------------------------------------------------------
@@ -1144,8 +1173,34 @@ impl Tape {
                 limit: MAX_DAG_SIZE,
             });
         }
+        // factored (within its budget), and as it is: the shorter tape
         let (mut w, roots) = workspace(g, outputs);
-        let roots = factor_sums(&mut w, &roots);
+        let plain = || {
+            let (w, roots) = workspace(g, outputs);
+            Tape::lower(g, inputs, w, &roots, size)
+        };
+        match factor_sums(&mut w, &roots, FACTOR_GROWTH * size) {
+            Some(roots) => {
+                let factored = Tape::lower(g, inputs, w, &roots, size)?;
+                let unfactored = plain()?;
+                Ok(if unfactored.0.instrs.len() < factored.0.instrs.len() {
+                    unfactored
+                } else {
+                    factored
+                })
+            }
+            None => plain(),
+        }
+    }
+
+    /// Stage 2 and 3 on the workspace `w` (factored or not).
+    fn lower(
+        g: &Graph,
+        inputs: &[SymId],
+        w: Graph,
+        roots: &[Id],
+        size: usize,
+    ) -> Result<(Tape, LoweringWork), TapeError> {
         let factored = total_size(&w);
         let mut lw = Lower {
             source: g,
