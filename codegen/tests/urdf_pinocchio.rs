@@ -1,0 +1,233 @@
+//! kanegen's URDF models against Pinocchio: at random states and efforts,
+//! the accelerations against `pin.aba`, the mass matrix against
+//! `pin.crba` and the `bias` output against `pin.rnea(q, v, 0)`, to 1e-10
+//! relative, on the Franka Panda (fingers fixed, 7 DoF; and with its two
+//! finger joints, 9 DoF, a branching tree), the UR5 and a generated
+//! spatial 10-link chain with full inertias.
+//!
+//! Pinocchio's numbers come from `python3 python/tests/pinocchio_urdf.py`
+//! (pip `pin` and `example-robot-data`, python/requirements-test.txt).
+//! Without them the test says so and passes, unless
+//! `KANEGEN_PINOCCHIO_TEST=1` is set: then it fails.
+//!
+//! `cargo test -p kanegen-codegen --test urdf_pinocchio -- --nocapture`
+//! prints the largest relative differences.
+
+use std::io::Write;
+use std::process::{Command, Stdio};
+
+use kanegen_codegen::urdf::{self, dynamics::identifier};
+use serde_json::{Value, json};
+
+fn script() -> String {
+    format!(
+        "{}/../python/tests/pinocchio_urdf.py",
+        env!("CARGO_MANIFEST_DIR")
+    )
+}
+
+/// Whether Pinocchio and example-robot-data are there (else the reason).
+fn available() -> Result<(), String> {
+    let out = Command::new("python3")
+        .args([
+            "-c",
+            "import pinocchio, importlib.metadata as m; m.distribution('example-robot-data')",
+        ])
+        .output()
+        .map_err(|e| format!("cannot run python3: {e}"))?;
+    if out.status.success() {
+        Ok(())
+    } else {
+        Err(String::from_utf8_lossy(&out.stderr).trim().to_string())
+    }
+}
+
+fn skip() -> bool {
+    match available() {
+        Ok(()) => false,
+        Err(why) => {
+            assert!(
+                std::env::var("KANEGEN_PINOCCHIO_TEST").as_deref() != Ok("1"),
+                "KANEGEN_PINOCCHIO_TEST=1 but Pinocchio is not usable: {why}"
+            );
+            eprintln!(
+                "skipped: the Pinocchio comparison needs python3 with pip `pin` and `example-robot-data` ({why})"
+            );
+            true
+        }
+    }
+}
+
+fn run(args: &[&str], stdin: &str) -> String {
+    let mut child = Command::new("python3")
+        .arg(script())
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("python3");
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(stdin.as_bytes())
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).unwrap()
+}
+
+fn floats(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+/// `max |a − b| / max |b|`.
+fn relative(a: &[f64], b: &[f64]) -> f64 {
+    let d = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    let s = b.iter().map(|y| y.abs()).fold(0.0, f64::max);
+    d / s.max(f64::MIN_POSITIVE)
+}
+
+fn compare(robot: &str, states: usize) {
+    let text = run(&["urdf", robot], "");
+    let model = urdf::read_named(robot, &text).unwrap();
+    let tapes = model.tapes().unwrap();
+    let n = model.n_speeds();
+    // Pinocchio has no joint damping in aba/rnea: zero ours
+    let p: Vec<f64> = model
+        .params
+        .iter()
+        .map(|q| {
+            if q.name.starts_with("damping_") {
+                0.0
+            } else {
+                q.default
+            }
+        })
+        .collect();
+    // Pinocchio's joint order, mapped onto ours by name
+    let names = run(
+        &["reference"],
+        &json!({"urdf": text, "states": []}).to_string(),
+    );
+    let names: Value = serde_json::from_str(&names).unwrap();
+    let ours: Vec<String> = model.state_names()[..n]
+        .iter()
+        .map(|s| s.strip_prefix("q_").unwrap().to_string())
+        .collect();
+    let perm: Vec<usize> = names["names"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| {
+            let id = identifier(s.as_str().unwrap());
+            ours.iter().position(|o| *o == id).expect("same joints")
+        })
+        .collect();
+    assert_eq!(
+        perm.len(),
+        n,
+        "{robot}: Pinocchio has {} joints",
+        perm.len()
+    );
+    let mut rng = kanegen_codegen::sample::Rng(0x5eed ^ n as u64);
+    let mut xs = Vec::new();
+    let mut request = Vec::new();
+    for _ in 0..states {
+        let q: Vec<f64> = (0..n).map(|_| rng.uniform(-3.1, 3.1)).collect();
+        let v: Vec<f64> = (0..n).map(|_| rng.uniform(-2.0, 2.0)).collect();
+        let tau: Vec<f64> = (0..n).map(|_| rng.uniform(-10.0, 10.0)).collect();
+        let pin = |x: &[f64]| -> Vec<f64> { perm.iter().map(|&i| x[i]).collect() };
+        request.push(json!({"q": pin(&q), "v": pin(&v), "tau": pin(&tau)}));
+        xs.push((q, v, tau));
+    }
+    let reply = run(
+        &["reference"],
+        &json!({"urdf": text, "states": request}).to_string(),
+    );
+    let reply: Value = serde_json::from_str(&reply).unwrap();
+    let bias_at = model.outputs.iter().position(|o| o.name == "bias").unwrap();
+    let (mut worst_a, mut worst_m, mut worst_h) = (0.0f64, 0.0f64, 0.0f64);
+    for (k, (q, v, tau)) in xs.iter().enumerate() {
+        let x: Vec<f64> = q.iter().chain(v).copied().collect();
+        let xd = tapes.xdot(&x, &p, tau).unwrap();
+        let d = tapes.dynamics.eval(&tapes.pack(&x, &p, tau).unwrap());
+        let h = tapes.outputs[bias_at].eval(&tapes.pack(&x, &p, tau).unwrap());
+        // ours in Pinocchio's order
+        let acc: Vec<f64> = perm.iter().map(|&i| xd[n + i]).collect();
+        let bias: Vec<f64> = perm.iter().map(|&i| h[i]).collect();
+        let mut mm = vec![vec![0.0; n]; n];
+        let mut at = n;
+        for r in 0..n {
+            for c in r..n {
+                mm[r][c] = d[at];
+                mm[c][r] = d[at];
+                at += 1;
+            }
+        }
+        let mass: Vec<f64> = perm
+            .iter()
+            .flat_map(|&i| perm.iter().map(|&j| mm[i][j]).collect::<Vec<_>>())
+            .collect();
+        let crba: Vec<f64> = reply["crba"][k]
+            .as_array()
+            .unwrap()
+            .iter()
+            .flat_map(floats)
+            .collect();
+        let (ea, em, eh) = (
+            relative(&acc, &floats(&reply["aba"][k])),
+            relative(&mass, &crba),
+            relative(&bias, &floats(&reply["rnea"][k])),
+        );
+        assert!(
+            ea < 1e-10 && em < 1e-10 && eh < 1e-10,
+            "{robot} state {k}: aba {ea:e}, crba {em:e}, rnea {eh:e}"
+        );
+        (worst_a, worst_m, worst_h) = (worst_a.max(ea), worst_m.max(em), worst_h.max(eh));
+    }
+    eprintln!(
+        "{robot} ({n} DoF, {states} states): largest relative difference aba {worst_a:.1e}, crba {worst_m:.1e}, rnea {worst_h:.1e}"
+    );
+}
+
+#[test]
+fn panda_against_pinocchio() {
+    if !skip() {
+        compare("panda", 50);
+    }
+}
+
+#[test]
+fn panda_with_fingers_against_pinocchio() {
+    if !skip() {
+        compare("panda9", 50);
+    }
+}
+
+#[test]
+fn ur5_against_pinocchio() {
+    if !skip() {
+        compare("ur5", 50);
+    }
+}
+
+#[test]
+fn spatial_ten_link_chain_against_pinocchio() {
+    if !skip() {
+        compare("chain10", 50);
+    }
+}
