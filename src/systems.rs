@@ -322,15 +322,16 @@ impl Resolved {
 }
 
 /// The built-in systems' names, for messages.
-pub const NAMES: &str = "top, top_sliding, rolling_disk, bicycle, pendulum:N (N = 1..20), or an Autolev model file (FILE.al)";
+pub const NAMES: &str = "top, top_sliding, rolling_disk, bicycle, pendulum:N (N = 1..20), an Autolev model file (FILE.al) or a robot (FILE.urdf)";
 
-/// Whether `--system` names a model file (an Autolev `.al` file) rather
-/// than a built-in.
+/// Whether `--system` names a model file (an Autolev `.al` file or a
+/// robot's `.urdf`) rather than a built-in.
 pub fn is_model_file(name: &str) -> bool {
-    std::path::Path::new(name)
-        .extension()
-        .and_then(|e| e.to_str())
-        .is_some_and(|e| e.eq_ignore_ascii_case("al"))
+    kanegen_codegen::urdf::is_urdf_file(name)
+        || std::path::Path::new(name)
+            .extension()
+            .and_then(|e| e.to_str())
+            .is_some_and(|e| e.eq_ignore_ascii_case("al"))
 }
 
 /// The model's name for a file: its stem as a Rust identifier
@@ -367,10 +368,14 @@ pub fn read_autolev(
     kanegen_codegen::autolev::read_named(name, text).map_err(|e| CliError(format!("{origin}:{e}")))
 }
 
-/// Reads the model file at `path`.
+/// Reads the model file at `path` (Autolev, or URDF by its extension).
 pub fn model_file(path: &str) -> Result<kanegen_codegen::autolev::AutolevModel, CliError> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| CliError::arg("--system", format!("cannot read `{path}`: {e}")))?;
+    if kanegen_codegen::urdf::is_urdf_file(path) {
+        return kanegen_codegen::urdf::read_model_file(&model_file_name(path), &text)
+            .map_err(|e| CliError(format!("{path}: {e}")));
+    }
     read_autolev(path, &model_file_name(path), &text)
 }
 

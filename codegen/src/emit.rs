@@ -1129,7 +1129,8 @@ impl Config {
         write_if_changed(&dir, file, &text)
     }
 
-    /// Reads the model file at `path` (Autolev, `.al`: [`crate::autolev`]),
+    /// Reads the model file at `path` (Autolev, `.al`: [`crate::autolev`];
+    /// a robot, `.urdf`: [`crate::urdf`]),
     /// emits its model to `<out_dir>/<stem>.rs` (the model, and so its
     /// struct, named after the file's stem: `double_pendulum.al` gives
     /// `DoublePendulum`) and prints `cargo::rerun-if-changed=<path>`, so
@@ -1149,6 +1150,14 @@ impl Config {
             .unwrap_or("model")
             .to_ascii_lowercase()
             .replace(|c: char| !c.is_ascii_alphanumeric(), "_");
+        if crate::urdf::is_urdf_file(&path.to_string_lossy()) {
+            let model =
+                crate::urdf::read_named(&stem, &text).map_err(|e| GenerateToError::UrdfFile {
+                    path: path.to_path_buf(),
+                    error: Box::new(e),
+                })?;
+            return self.compile(&model, &stem);
+        }
         let read =
             crate::autolev::read_named(&stem, &text).map_err(|e| GenerateToError::ModelFile {
                 path: path.to_path_buf(),
@@ -1401,6 +1410,14 @@ pub enum GenerateToError {
         /// What is wrong where.
         error: Box<crate::autolev::AutolevError>,
     },
+    /// A URDF file could not be read (`path: line N: message`).
+    #[error("{}: {error}", path.display())]
+    UrdfFile {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong where.
+        error: Box<crate::urdf::UrdfError>,
+    },
     /// No output directory: not run from a build script and none given.
     #[error("OUT_DIR is not set: call from a build script or give Config::out_dir")]
     NoOutDir,
@@ -1579,6 +1596,33 @@ mod tests {
         std::fs::write(&al, "NEWTONIAN N\nSIMPROT(N, B, 3, Q)\n").unwrap();
         let e = config.compile_file(&al).unwrap_err().to_string();
         assert!(e.starts_with(&format!("{}:2:", al.display())), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn config_compiles_a_urdf_file() {
+        let dir = std::env::temp_dir().join(format!("kanegen-urdf-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let urdf = dir.join("Two-Link.urdf");
+        let src = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/data/two_link.urdf");
+        std::fs::copy(src, &urdf).unwrap();
+        let config = Config::new().out_dir(&dir);
+        let p = config.compile_file(&urdf).unwrap();
+        assert_eq!(p, dir.join("two_link.rs"));
+        let text = std::fs::read_to_string(&p).unwrap();
+        assert!(text.contains("pub struct TwoLink;"), "{text}");
+        assert!(text.contains("pub fn bias("), "{text}");
+        assert!(syn::parse_file(&text).is_ok());
+        // a mistake names the file and the line
+        let bad = std::fs::read_to_string(src)
+            .unwrap()
+            .replace("<parent link=\"upper\"/>", "<parent link=\"uper\"/>");
+        std::fs::write(&urdf, bad).unwrap();
+        let e = config.compile_file(&urdf).unwrap_err().to_string();
+        assert!(
+            e.starts_with(&format!("{}: line 27: joint `elbow`", urdf.display())),
+            "{e}"
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

@@ -51,3 +51,62 @@ pub fn is_urdf_file(path: &str) -> bool {
         .and_then(|e| e.to_str())
         .is_some_and(|e| e.eq_ignore_ascii_case("urdf"))
 }
+
+/// Reads URDF text as a model file (`kanegen check`, `--system FILE.urdf`):
+/// the model named `name`, the initial state zero, no run defaults, and in
+/// `ignored` the elements of the file that do not change the model (joint
+/// limits, Coulomb friction), each with its joint's line.
+pub fn read_model_file(name: &str, text: &str) -> Result<crate::autolev::AutolevModel, UrdfError> {
+    let robot = urdf_rs::read_from_string(text)
+        .map_err(|e| UrdfError::new(UrdfErrorKind::Parse(e.to_string())))?;
+    let model = dynamics::model(&tree::build(&robot, text)?, name)?;
+    let mut ignored = Vec::new();
+    for j in &robot.joints {
+        if j.joint_type == urdf_rs::JointType::Fixed {
+            continue;
+        }
+        let line = error::line_of(text, "joint", &j.name).unwrap_or(0);
+        if text_has_limit(text, &j.name) {
+            ignored.push(crate::autolev::Ignored {
+                line,
+                statement: format!("<limit> of joint `{}`", j.name),
+                reason: "joint limits (position, velocity, effort) are not enforced".into(),
+            });
+        }
+        if j.dynamics.as_ref().is_some_and(|d| d.friction != 0.0) {
+            ignored.push(crate::autolev::Ignored {
+                line,
+                statement: format!("<dynamics friction> of joint `{}`", j.name),
+                reason: "Coulomb joint friction is not modelled (damping is: damping_<joint>)"
+                    .into(),
+            });
+        }
+    }
+    Ok(crate::autolev::AutolevModel {
+        initial_state: vec![0.0; model.n_state()],
+        model,
+        tfinal: None,
+        integstp: None,
+        abserr: None,
+        relerr: None,
+        tinitial: None,
+        printint: None,
+        inputs: Vec::new(),
+        ignored,
+    })
+}
+
+/// Whether the `<joint name="name">` element of `text` holds a `<limit`.
+fn text_has_limit(text: &str, name: &str) -> bool {
+    let Some(line) = error::line_of(text, "joint", name) else {
+        return false;
+    };
+    let start: usize = text
+        .split_inclusive('\n')
+        .take(line - 1)
+        .map(str::len)
+        .sum();
+    let rest = &text[start..];
+    let end = rest.find("</joint>").unwrap_or(rest.len());
+    rest[..end].contains("<limit")
+}
