@@ -1219,7 +1219,7 @@ impl Tape {
             regs: Vec::new(),
         };
         let mut conv: Vec<Option<(f64, VId)>> = vec![None; w.len()];
-        for id in w.reachable(&roots) {
+        for id in w.reachable(roots) {
             conv[id.index()] = Some(lw.convert(id, &conv)?);
         }
         let outs: Vec<VId> = roots

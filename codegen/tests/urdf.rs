@@ -21,15 +21,12 @@ fn evaluate(
     let d = t.dynamics.eval(&t.pack(x, p, inp).unwrap());
     let (nq, nu) = (m.n_coordinates, m.n_speeds());
     let mut mm = vec![vec![0.0; nu]; nu];
-    let mut k = nq;
-    for r in 0..nu {
-        for c in r..nu {
-            mm[r][c] = d[k];
-            mm[c][r] = d[k];
-            k += 1;
-        }
+    let upper = (0..nu).flat_map(|r| (r..nu).map(move |c| (r, c)));
+    for ((r, c), &v) in upper.zip(&d[nq..]) {
+        mm[r][c] = v;
+        mm[c][r] = v;
     }
-    (mm, d[k..].to_vec())
+    (mm, d[nq + nu * (nu + 1) / 2..].to_vec())
 }
 
 fn output(m: &Model, t: &ModelTapes, name: &str, x: &[f64], p: &[f64], inp: &[f64]) -> Vec<f64> {

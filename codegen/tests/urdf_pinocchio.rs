@@ -170,13 +170,10 @@ fn compare(robot: &str, states: usize) {
         let acc: Vec<f64> = perm.iter().map(|&i| xd[n + i]).collect();
         let bias: Vec<f64> = perm.iter().map(|&i| h[i]).collect();
         let mut mm = vec![vec![0.0; n]; n];
-        let mut at = n;
-        for r in 0..n {
-            for c in r..n {
-                mm[r][c] = d[at];
-                mm[c][r] = d[at];
-                at += 1;
-            }
+        let upper = (0..n).flat_map(|r| (r..n).map(move |c| (r, c)));
+        for ((r, c), &v) in upper.zip(&d[n..]) {
+            mm[r][c] = v;
+            mm[c][r] = v;
         }
         let mass: Vec<f64> = perm
             .iter()
