@@ -11,8 +11,9 @@
 //!    smallest power, `x·a + x²·b + c → x·(a + x·b) + c` (a greedy
 //!    multivariate Horner scheme), and `P·sin²a + P·cos²a` is `P`; a
 //!    factoring that grows past [`FACTOR_GROWTH`] times the input is
-//!    abandoned, and the outputs are also lowered as they are, the shorter
-//!    tape kept (the factoring pays on polynomials in few symbols, and
+//!    abandoned, and the outputs are also lowered as they are, that tape
+//!    kept when it is shorter by a tenth (the factoring pays on polynomials
+//!    in few symbols, and
 //!    breaks the sharing of long sums with numeric coefficients, such as a
 //!    robot's constant rotations make);
 //! 2. each sum and product becomes a multiset of signed operands: terms with
@@ -1183,11 +1184,15 @@ impl Tape {
             Some(roots) => {
                 let factored = Tape::lower(g, inputs, w, &roots, size)?;
                 let unfactored = plain()?;
-                Ok(if unfactored.0.instrs.len() < factored.0.instrs.len() {
-                    unfactored
-                } else {
-                    factored
-                })
+                // the factored form unless the other is clearly shorter
+                // (by a tenth), so that a near tie keeps today's tapes
+                Ok(
+                    if 10 * unfactored.0.instrs.len() < 9 * factored.0.instrs.len() {
+                        unfactored
+                    } else {
+                        factored
+                    },
+                )
             }
             None => plain(),
         }
