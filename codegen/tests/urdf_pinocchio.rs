@@ -6,6 +6,8 @@
 //! spatial 10-link chain with full inertias.
 //!
 //! Pinocchio's numbers come from `python3 python/tests/pinocchio_urdf.py`
+//! (the interpreter named by `KANEGEN_PYTHON` if set: CI points it at the
+//! virtual environment where it installed `pin`)
 //! (pip `pin` and `example-robot-data`, python/requirements-test.txt).
 //! Without them the test says so and passes, unless
 //! `KANEGEN_PINOCCHIO_TEST=1` is set: then it fails.
@@ -19,6 +21,11 @@ use std::process::{Command, Stdio};
 use kanegen_codegen::urdf::{self, dynamics::identifier};
 use serde_json::{Value, json};
 
+/// The Python interpreter: `KANEGEN_PYTHON`, or `python3` on the PATH.
+fn python() -> String {
+    std::env::var("KANEGEN_PYTHON").unwrap_or_else(|_| "python3".into())
+}
+
 fn script() -> String {
     format!(
         "{}/../python/tests/pinocchio_urdf.py",
@@ -28,7 +35,7 @@ fn script() -> String {
 
 /// Whether Pinocchio and example-robot-data are there (else the reason).
 fn available() -> Result<(), String> {
-    let out = Command::new("python3")
+    let out = Command::new(python())
         .args([
             "-c",
             "import pinocchio, importlib.metadata as m; m.distribution('example-robot-data')",
@@ -59,7 +66,7 @@ fn skip() -> bool {
 }
 
 fn run(args: &[&str], stdin: &str) -> String {
-    let mut child = Command::new("python3")
+    let mut child = Command::new(python())
         .arg(script())
         .args(args)
         .stdin(Stdio::piped())

@@ -5,7 +5,7 @@ operations in the emitted xdot, the solve included, and the generation
 times) and Pinocchio's ABA and CRBA timed from Python (ns per call, the
 Python call included; best of 5 rounds of 20,000 calls).
 
-    python3 bench/robots/race.py [path/to/kanegen]
+    python3 peers/robots/race.py [path/to/kanegen]
 
 Not measured here yet: kanegen's emitted code compiled in release, kanegen
 on the tape, Pinocchio in C++ and MuJoCo (see docs/urdf.md).
