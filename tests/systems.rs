@@ -223,28 +223,8 @@ fn module_text(model: &Model, opts: &EmitOptions, what: &str) -> String {
 
 #[test]
 fn emission_is_deterministic_and_matches_the_build_script() {
-    let built = [
-        (
-            "pendulum_1",
-            include_str!(concat!(env!("OUT_DIR"), "/pendulum_1.rs")),
-        ),
-        (
-            "pendulum_2",
-            include_str!(concat!(env!("OUT_DIR"), "/pendulum_2.rs")),
-        ),
-        (
-            "pendulum_3",
-            include_str!(concat!(env!("OUT_DIR"), "/pendulum_3.rs")),
-        ),
-        (
-            "pendulum_4",
-            include_str!(concat!(env!("OUT_DIR"), "/pendulum_4.rs")),
-        ),
-        (
-            "rolling_disk",
-            include_str!(concat!(env!("OUT_DIR"), "/rolling_disk.rs")),
-        ),
-    ];
+    // what systems/build.rs wrote
+    let built = kanegen_systems::generated::SOURCES;
     for (name, from_build) in built {
         // two derivations and two emissions, from scratch
         let fresh = || {
@@ -260,7 +240,10 @@ fn emission_is_deterministic_and_matches_the_build_script() {
         };
         let (a, b) = (fresh(), fresh());
         assert!(a == b, "{name}: two emissions differ");
-        assert!(a == from_build, "{name}: differs from build.rs's output");
+        assert!(
+            a == from_build,
+            "{name}: differs from systems/build.rs's output"
+        );
     }
 }
 

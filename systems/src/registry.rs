@@ -18,6 +18,31 @@ use crate::Error;
 /// The generated modules of the compiled systems (`build.rs`).
 #[allow(missing_docs)]
 pub mod generated {
+    /// The text `build.rs` wrote for some of them, for tests that check it
+    /// equals a fresh emission: (module name, text).
+    pub const SOURCES: [(&str, &str); 5] = [
+        (
+            "pendulum_1",
+            include_str!(concat!(env!("OUT_DIR"), "/pendulum_1.rs")),
+        ),
+        (
+            "pendulum_2",
+            include_str!(concat!(env!("OUT_DIR"), "/pendulum_2.rs")),
+        ),
+        (
+            "pendulum_3",
+            include_str!(concat!(env!("OUT_DIR"), "/pendulum_3.rs")),
+        ),
+        (
+            "pendulum_4",
+            include_str!(concat!(env!("OUT_DIR"), "/pendulum_4.rs")),
+        ),
+        (
+            "rolling_disk",
+            include_str!(concat!(env!("OUT_DIR"), "/rolling_disk.rs")),
+        ),
+    ];
+
     pub mod rolling_disk {
         include!(concat!(env!("OUT_DIR"), "/rolling_disk.rs"));
     }
