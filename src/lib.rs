@@ -4,6 +4,7 @@
 //! `kanegen_runtime`.
 
 pub mod cmd;
+pub mod columnar;
 pub mod output;
 pub mod plot;
 pub mod view;

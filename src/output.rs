@@ -25,6 +25,12 @@
 //! or left in the partial file for `sweep --resume`. The process then exits
 //! with status 130 (128 + SIGINT), as a shell expects of Ctrl-C.
 //!
+//! `--out F.parquet` ([`crate::columnar`]): the CSV is written as above
+//! into the temporary or partial file, and at the end converted to Parquet
+//! into a temporary file beside `F.parquet` that is renamed onto it (the
+//! CSV work file is then removed); set what the Parquet file carries beyond
+//! the CSV with [`OutStream::set_columnar`].
+//!
 //! Floats are formatted with [`push_f64`] (shortest round-trip, the `zmij`
 //! crate) into a reused buffer: no allocation per value or row. `zmij` over
 //! `ryu`: the same shortest digits, twice as fast here (16 ns against 31 ns a
@@ -36,6 +42,7 @@ use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
 
 use crate::cmd::CliError;
+use crate::columnar::{self, Columnar};
 
 pub use kanegen_systems::csv::{fmt_f64, push_f64, push_record};
 
@@ -95,6 +102,8 @@ struct Inner {
     lock: Option<OutLock>,
     /// Files removed once the output is in place (`F.partial.args`).
     companions: Vec<PathBuf>,
+    /// For a `.parquet` destination: its header, text columns, metadata.
+    columnar: Columnar,
 }
 
 /// A buffered output shared with the Ctrl-C handler. Cloning shares it.
@@ -166,6 +175,7 @@ impl OutStream {
             arg: arg.to_string(),
             lock: None,
             companions: Vec::new(),
+            columnar: Columnar::default(),
         }))))
     }
 
@@ -175,6 +185,12 @@ impl OutStream {
         let mut g = self.lock();
         g.lock = Some(lock);
         g.companions = companions;
+    }
+
+    /// What a `.parquet` destination carries beyond the CSV (ignored for
+    /// any other destination).
+    pub fn set_columnar(&self, c: Columnar) {
+        self.lock().columnar = c;
     }
 
     fn lock(&self) -> MutexGuard<'_, Inner> {
@@ -354,7 +370,9 @@ impl Inner {
                 // here first when the rows fit in the buffer)
                 let err = err.or_else(|| w.flush().err());
                 let res = match err {
-                    Some(e) if marked => return Err(salvage(w, &work, &dest, &arg, &e)),
+                    Some(e) if marked => {
+                        return Err(salvage(w, &work, &dest, &arg, &e, &self.columnar));
+                    }
                     Some(e) => Err(e),
                     // no fsync: the rename makes the file appear whole to
                     // every reader and whatever moment the process ends, which
@@ -362,11 +380,8 @@ impl Inner {
                     // and fsync cost 2-9 ms a file here (strace -T), as much
                     // as the whole of Case 3
                     None => w.into_inner().map_err(|e| e.into_error()).and_then(|f| {
-                        if let Some(p) = perms {
-                            f.set_permissions(p)?;
-                        }
                         drop(f);
-                        std::fs::rename(&work, &dest)
+                        place(&work, &dest, perms, &self.columnar)
                     }),
                 };
                 match res {
@@ -408,6 +423,7 @@ fn salvage(
     dest: &Path,
     arg: &str,
     e: &std::io::Error,
+    columnar: &Columnar,
 ) -> CliError {
     use std::io::{Read, Seek, SeekFrom};
     let cause = if e.kind() == std::io::ErrorKind::StorageFull {
@@ -455,7 +471,7 @@ fn salvage(
     });
     let shown = dest.display();
     match marked {
-        Ok(cut) => match std::fs::rename(work, dest) {
+        Ok(cut) => match place(work, dest, None, columnar) {
             Ok(()) => CliError::arg(
                 arg,
                 format!(
@@ -579,6 +595,42 @@ impl Drop for Inner {
         } = &self.sink
         {
             let _ = std::fs::remove_file(work);
+        }
+    }
+}
+
+/// Puts the finished file `work` at `dest` with the permissions `perms`
+/// (of the file it replaces): renamed onto it, or for a `.parquet`
+/// destination converted ([`columnar::convert`]) into a temporary file
+/// beside `dest` that is renamed onto it, and `work` removed. A failed
+/// conversion leaves `work` as it was and no temporary file.
+fn place(
+    work: &Path,
+    dest: &Path,
+    perms: Option<std::fs::Permissions>,
+    c: &Columnar,
+) -> std::io::Result<()> {
+    if !columnar::is_parquet(dest) {
+        if let Some(p) = perms {
+            std::fs::set_permissions(work, p)?;
+        }
+        return std::fs::rename(work, dest);
+    }
+    let tmp = sibling(dest, "parquet", "--out").map_err(|e| std::io::Error::other(e.0))?;
+    let r = columnar::convert(work, &tmp, c)
+        .and_then(|()| match perms {
+            Some(p) => std::fs::set_permissions(&tmp, p),
+            None => Ok(()),
+        })
+        .and_then(|()| std::fs::rename(&tmp, dest));
+    match r {
+        Ok(()) => {
+            let _ = std::fs::remove_file(work);
+            Ok(())
+        }
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            Err(e)
         }
     }
 }

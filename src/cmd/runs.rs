@@ -70,6 +70,9 @@ pub struct Spec<'a> {
     pub threads: Option<usize>,
     /// Hide the progress bar.
     pub quiet: bool,
+    /// What a `--out F.parquet` carries beyond the CSV (text columns,
+    /// metadata, and the header for a shard that writes none).
+    pub columnar: crate::columnar::Columnar,
 }
 
 /// The partial file and its options file for `--out`.
@@ -428,6 +431,7 @@ fn open<C>(
         },
     )?;
     s.hold(lock, vec![args]);
+    s.set_columnar(spec.columnar.clone());
     if !append && spec.writes_header {
         s.write(spec.header.as_bytes());
     }

@@ -454,7 +454,7 @@ fn csv_destination(a: &Args) -> Option<&std::path::Path> {
     }
 }
 
-fn open_stream(out: Option<&std::path::Path>) -> Result<OutStream, CliError> {
+fn open_stream(out: Option<&std::path::Path>, system: &str) -> Result<OutStream, CliError> {
     let regular = match out {
         Some(p) => {
             let d = output_path(p, "--out")?;
@@ -472,6 +472,10 @@ fn open_stream(out: Option<&std::path::Path>) -> Result<OutStream, CliError> {
         }
         None => OutStream::open(out, "--out", Target::Atomic)?,
     };
+    s.set_columnar(crate::columnar::Columnar {
+        meta: crate::columnar::command_meta(system),
+        ..Default::default()
+    });
     let shown = dest(out);
     s.on_interrupt(Interrupt::Stopped {
         message: Box::new(move || {
@@ -585,7 +589,7 @@ fn run_system(a: &Args) -> Result<(), CliError> {
             output,
         },
     };
-    let out = open_stream(csv_destination(a))?;
+    let out = open_stream(csv_destination(a), &a.system)?;
     let mut header = super::system::header(&info);
     if let Some(note) = super::system::csv_note(&r.name) {
         header.push_str(note);
@@ -783,7 +787,7 @@ pub fn run(a: &Args) -> Result<(), CliError> {
     if let Some((friction, x10)) = r.coulomb {
         return run_coulomb(a, &r, &model, friction, x10, view);
     }
-    let out = open_stream(csv_destination(a))?;
+    let out = open_stream(csv_destination(a), &a.system)?;
     let mut w = RowWriter::new(&out, TOP_HEADER, a.plot.is_some(), view.is_some());
     let t0 = std::time::Instant::now();
     let res = kanegen_runtime::simulate::simulate_into(
@@ -963,7 +967,7 @@ fn run_coulomb(
     let sliding = kanegen_systems::sliding_top(&a.surface, a.tape)?;
     let x0 =
         x10.unwrap_or_else(|| coulomb::rolling_to_sliding_state(model.get(), &r.x0, &r.cfg.params));
-    let out = open_stream(csv_destination(a))?;
+    let out = open_stream(csv_destination(a), &a.system)?;
     let mut w = RowWriter::new(&out, COULOMB_HEADER, a.plot.is_some(), view.is_some());
     let t0 = std::time::Instant::now();
     let res = coulomb::simulate_coulomb(

@@ -125,15 +125,22 @@ impl Args {
 
     /// Where the runs of this process go.
     fn spec(&self, lo: usize, hi: usize, header: String) -> super::runs::Spec<'_> {
+        // shard 0 only (checked by `plan_and_range` already)
+        let writes_header = self
+            .shard
+            .as_deref()
+            .is_none_or(|s| parse_shard(s).is_ok_and(|(i, _)| i == 0));
+        let columnar = crate::columnar::Columnar {
+            header: (!writes_header).then(|| header.clone()),
+            text: vec!["outcome".into(), "detail".into()],
+            meta: crate::columnar::command_meta(&self.system),
+        };
         super::runs::Spec {
             lo,
             hi,
             header,
-            // shard 0 only (checked by `plan_and_range` already)
-            writes_header: self
-                .shard
-                .as_deref()
-                .is_none_or(|s| parse_shard(s).is_ok_and(|(i, _)| i == 0)),
+            writes_header,
+            columnar,
             out: self.out.as_deref(),
             resume: self.resume,
             fingerprint: self.fingerprint(),
