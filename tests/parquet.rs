@@ -245,7 +245,7 @@ fn sweep_parquet_is_the_csv_with_text_columns() {
     let mut shard = sweep.to_vec();
     shard.extend(["--shard", "1/2"]);
     let (c, p) = both(&d, "shard", &shard);
-    let header = std::fs::read_to_string(&d.join("top.csv")).unwrap();
+    let header = std::fs::read_to_string(d.join("top.csv")).unwrap();
     let body = std::fs::read_to_string(&c).unwrap();
     let with_header = d.join("shard_with_header.csv");
     std::fs::write(
