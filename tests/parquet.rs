@@ -241,6 +241,18 @@ fn sweep_parquet_is_the_csv_with_text_columns() {
     let (c, p) = both(&d, "top", &sweep);
     let meta = same(&c, &p, &["outcome", "detail"]);
     assert!(value(&meta, "kanegen.command").contains("--samples 6"));
+    // --resume on the finished Parquet file says why it runs again, and
+    // writes the same rows
+    let mut again = sweep.to_vec();
+    again.extend(["--out", p.to_str().unwrap(), "--resume"]);
+    let o = kanegen(&again);
+    assert!(o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("a finished Parquet file is not read back"),
+        "{err}"
+    );
+    same(&c, &p, &["outcome", "detail"]);
     // a shard other than 0 writes no CSV header; its Parquet file has the names
     let mut shard = sweep.to_vec();
     shard.extend(["--shard", "1/2"]);

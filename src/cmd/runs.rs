@@ -272,6 +272,10 @@ fn read_complete(
     spec: &Spec,
     prefix: &dyn Fn(usize) -> String,
 ) -> Result<Vec<String>, String> {
+    if crate::columnar::is_parquet(dest) {
+        // converted at the end: its rows are not read back as text
+        return Err("a finished Parquet file is not read back".into());
+    }
     let f = std::fs::File::open(dest).map_err(|e| format!("cannot be read: {e}"))?;
     let mut r = std::io::BufReader::new(f);
     let mut line = String::new();
