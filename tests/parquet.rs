@@ -312,3 +312,25 @@ fn a_parquet_file_in_a_missing_directory_is_one_line_and_status_2() {
     }
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+#[test]
+fn a_stopped_run_keeps_its_rows_and_says_why_in_the_metadata() {
+    let d = dir("stopped");
+    let (c, p) = (d.join("s.csv"), d.join("s.parquet"));
+    for out in [&c, &p] {
+        let o = kanegen(&[
+            "simulate",
+            "--case",
+            "3",
+            "--max-steps",
+            "50",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(2));
+        assert_eq!(String::from_utf8_lossy(&o.stderr).lines().count(), 1);
+    }
+    let meta = same(&c, &p, &[]);
+    assert!(value(&meta, "kanegen.stopped").starts_with("too many steps"));
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -497,8 +497,12 @@ fn stopped(s: &OutStream, out: Option<&std::path::Path>, rows: usize, cause: &st
     }
     match s.commit_stopped(cause) {
         Ok(()) => CliError(format!(
-            "simulation stopped: {cause} ({rows} rows before it written to {}, ending in `# stopped:`)",
-            dest(out)
+            "simulation stopped: {cause} ({rows} rows before it written to {}, {})",
+            dest(out),
+            match out.is_some_and(crate::columnar::is_parquet) {
+                true => "with `kanegen.stopped` in its metadata",
+                false => "ending in `# stopped:`",
+            }
         )),
         Err(e) => CliError(format!(
             "simulation stopped: {cause} (and the {rows} rows before it could not be written: {e})"
