@@ -70,6 +70,9 @@ pub struct Spec<'a> {
     pub threads: Option<usize>,
     /// Hide the progress bar.
     pub quiet: bool,
+    /// What a `--out F.parquet` carries beyond the CSV (text columns,
+    /// metadata, and the header for a shard that writes none).
+    pub columnar: crate::columnar::Columnar,
 }
 
 /// The partial file and its options file for `--out`.
@@ -269,6 +272,10 @@ fn read_complete(
     spec: &Spec,
     prefix: &dyn Fn(usize) -> String,
 ) -> Result<Vec<String>, String> {
+    if crate::columnar::is_parquet(dest) {
+        // converted at the end: its rows are not read back as text
+        return Err("a finished Parquet file is not read back".into());
+    }
     let f = std::fs::File::open(dest).map_err(|e| format!("cannot be read: {e}"))?;
     let mut r = std::io::BufReader::new(f);
     let mut line = String::new();
@@ -428,6 +435,7 @@ fn open<C>(
         },
     )?;
     s.hold(lock, vec![args]);
+    s.set_columnar(spec.columnar.clone());
     if !append && spec.writes_header {
         s.write(spec.header.as_bytes());
     }
