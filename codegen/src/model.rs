@@ -322,6 +322,27 @@ fn struct_name_usable(name: &str) -> Result<(), &'static str> {
     Ok(())
 }
 
+/// `name` as a lower-case Rust identifier: ASCII letters and digits kept
+/// (lower-cased), anything else `_`, and `prefix` put in front unless it
+/// starts with a letter (a URDF joint `1-elbow` -> `j1_elbow` with prefix
+/// `j`; a file stem `2link` -> `model_2link` with prefix `model_`).
+pub fn snake_identifier(name: &str, prefix: &str) -> String {
+    let mut s: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() {
+                c.to_ascii_lowercase()
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    if !s.starts_with(|c: char| c.is_ascii_lowercase()) {
+        s.insert_str(0, prefix);
+    }
+    s
+}
+
 fn is_identifier(s: &str) -> bool {
     let mut c = s.chars();
     matches!(c.next(), Some(ch) if ch.is_ascii_alphabetic() || ch == '_')

@@ -398,20 +398,7 @@ pub fn model_file_name(path: &str) -> String {
         .file_stem()
         .and_then(|s| s.to_str())
         .unwrap_or("model");
-    let mut name: String = stem
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() {
-                c.to_ascii_lowercase()
-            } else {
-                '_'
-            }
-        })
-        .collect();
-    if !name.starts_with(|c: char| c.is_ascii_lowercase()) {
-        name.insert_str(0, "model_");
-    }
-    name
+    kanegen_codegen::model::snake_identifier(stem, "model_")
 }
 
 /// Reads the Autolev text `text` (from `origin`, a path or `<text>`, for

@@ -65,20 +65,7 @@ fn constant_frame(
 
 /// A joint or link name as a snake-case identifier.
 pub fn identifier(name: &str) -> String {
-    let mut s: String = name
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() {
-                c.to_ascii_lowercase()
-            } else {
-                '_'
-            }
-        })
-        .collect();
-    if !s.starts_with(|c: char| c.is_ascii_lowercase()) {
-        s.insert(0, 'j');
-    }
-    s
+    crate::model::snake_identifier(name, "j")
 }
 
 fn unique(what: &'static str, names: &[&str]) -> Result<Vec<String>, UrdfError> {
