@@ -25,11 +25,18 @@
 //! or left in the partial file for `sweep --resume`. The process then exits
 //! with status 130 (128 + SIGINT), as a shell expects of Ctrl-C.
 //!
-//! `--out F.parquet` ([`crate::columnar`]): the CSV is written as above
-//! into the temporary or partial file, and at the end converted to Parquet
-//! into a temporary file beside `F.parquet` that is renamed onto it (the
-//! CSV work file is then removed); set what the Parquet file carries beyond
-//! the CSV with [`OutStream::set_columnar`].
+//! `--out F.parquet` ([`crate::columnar`]): through [`Target::Atomic`] or
+//! [`Target::Marked`] (`simulate`) the output goes straight into Parquet
+//! column builders ([`crate::columnar::Stream`]) on a temporary file beside
+//! `F.parquet`, renamed onto it by [`OutStream::commit`]: no CSV is written
+//! (a killed run leaves no partial file; Ctrl-C and `# stopped:` work as
+//! for CSV, the `#` lines going to the metadata). Through
+//! [`Target::Partial`] (`sweep`, for `--resume`) the partial file is CSV,
+//! converted to Parquet at the end (the CSV work file is then removed). Set
+//! what the Parquet file carries beyond the CSV with
+//! [`OutStream::set_columnar`]. Rows of numbers go in with
+//! [`OutStream::records`]: formatted for CSV, appended as they are for
+//! Parquet.
 //!
 //! Floats are formatted with [`push_f64`] (shortest round-trip, the `zmij`
 //! crate) into a reused buffer: no allocation per value or row. `zmij` over
@@ -87,6 +94,14 @@ enum Sink {
         marked: bool,
     },
     Device(BufWriter<std::fs::File>, PathBuf),
+    /// Parquet written directly ([`columnar::Stream`]) into `tmp`, renamed
+    /// onto `dest` at the end.
+    Parquet {
+        stream: Box<columnar::Stream>,
+        tmp: PathBuf,
+        dest: PathBuf,
+        perms: Option<std::fs::Permissions>,
+    },
     Closed,
 }
 
@@ -104,6 +119,8 @@ struct Inner {
     companions: Vec<PathBuf>,
     /// For a `.parquet` destination: its header, text columns, metadata.
     columnar: Columnar,
+    /// Rows of numbers formatted as CSV ([`OutStream::records`]).
+    scratch: Vec<u8>,
 }
 
 /// A buffered output shared with the Ctrl-C handler. Cloning shares it.
@@ -129,6 +146,19 @@ impl OutStream {
                             .open(&dest)
                             .map_err(|e| cannot(e, &dest))?;
                         Sink::Device(BufWriter::with_capacity(1 << 16, f), dest)
+                    }
+                    meta if columnar::is_parquet(&dest)
+                        && !matches!(target, Target::Partial { .. }) =>
+                    {
+                        let perms = meta.ok().map(|m| m.permissions());
+                        let tmp = sibling(&dest, "tmp", arg)?;
+                        let f = std::fs::File::create_new(&tmp).map_err(|e| cannot(e, &tmp))?;
+                        Sink::Parquet {
+                            stream: Box::new(columnar::Stream::new(f)),
+                            tmp,
+                            dest,
+                            perms,
+                        }
                     }
                     meta => {
                         let perms = meta.ok().map(|m| m.permissions());
@@ -176,6 +206,7 @@ impl OutStream {
             lock: None,
             companions: Vec::new(),
             columnar: Columnar::default(),
+            scratch: Vec::new(),
         }))))
     }
 
@@ -190,7 +221,11 @@ impl OutStream {
     /// What a `.parquet` destination carries beyond the CSV (ignored for
     /// any other destination).
     pub fn set_columnar(&self, c: Columnar) {
-        self.lock().columnar = c;
+        let mut g = self.lock();
+        if let Sink::Parquet { stream, .. } = &mut g.sink {
+            stream.set_columnar(c.clone());
+        }
+        g.columnar = c;
     }
 
     fn lock(&self) -> MutexGuard<'_, Inner> {
@@ -202,6 +237,13 @@ impl OutStream {
     /// [`OutStream::commit`]; later writes are skipped.
     pub fn write(&self, bytes: &[u8]) {
         self.lock().write(bytes);
+    }
+
+    /// Rows of numbers, `width` a row (after the header): CSV records
+    /// ([`push_record`], an empty field for a non-finite value), or for
+    /// Parquet the values themselves, appended to the columns.
+    pub fn records(&self, values: &[f64], width: usize) {
+        self.lock().records(values, width);
     }
 
     /// Bytes written so far.
@@ -216,7 +258,7 @@ impl OutStream {
         let r = match &mut g.sink {
             Sink::Stdout(w) => w.flush(),
             Sink::File { w, .. } | Sink::Device(w, _) => w.flush(),
-            Sink::Closed => Ok(()),
+            Sink::Parquet { .. } | Sink::Closed => Ok(()),
         };
         if let Err(e) = r {
             g.error.get_or_insert(e);
@@ -247,6 +289,10 @@ impl OutStream {
         match std::mem::replace(&mut g.sink, Sink::Closed) {
             Sink::Stdout(w) => drop(w.into_parts()),
             Sink::Device(w, _) => drop(w.into_parts()),
+            Sink::Parquet { stream, tmp, .. } => {
+                drop(stream);
+                let _ = std::fs::remove_file(tmp);
+            }
             Sink::File {
                 w, work, temporary, ..
             } => {
@@ -264,6 +310,7 @@ impl OutStream {
     pub fn work_path(&self) -> Option<PathBuf> {
         match &self.lock().sink {
             Sink::File { work, .. } => Some(work.clone()),
+            Sink::Parquet { tmp, .. } => Some(tmp.clone()),
             _ => None,
         }
     }
@@ -287,7 +334,7 @@ impl OutStream {
                     let r = match &mut g.sink {
                         Sink::Stdout(w) => w.flush(),
                         Sink::File { w, .. } | Sink::Device(w, _) => w.flush(),
-                        Sink::Closed => Ok(()),
+                        Sink::Parquet { .. } | Sink::Closed => Ok(()),
                     };
                     // the process exits without running destructors: the
                     // lock file goes now (the kernel drops the lock itself)
@@ -328,12 +375,33 @@ impl Inner {
         let r = match &mut self.sink {
             Sink::Stdout(w) => w.write_all(bytes),
             Sink::File { w, .. } | Sink::Device(w, _) => w.write_all(bytes),
+            Sink::Parquet { stream, .. } => stream.write(bytes),
             Sink::Closed => Ok(()),
         };
         match r {
             Ok(()) => self.bytes += bytes.len() as u64,
             Err(e) => self.error = Some(e),
         }
+    }
+
+    fn records(&mut self, values: &[f64], width: usize) {
+        if self.error.is_some() {
+            return;
+        }
+        if let Sink::Parquet { stream, .. } = &mut self.sink {
+            match stream.records(values, width) {
+                Ok(()) => self.bytes += 8 * values.len() as u64,
+                Err(e) => self.error = Some(e),
+            }
+            return;
+        }
+        let mut b = std::mem::take(&mut self.scratch);
+        b.clear();
+        for row in values.chunks(width.max(1)) {
+            push_record(&mut b, row.iter().copied());
+        }
+        self.write(&b);
+        self.scratch = b;
     }
 
     fn commit(&mut self) -> Result<(), CliError> {
@@ -358,6 +426,37 @@ impl Inner {
                 Some(e) => Err(fail(&p, e)),
                 None => w.flush().map_err(|e| fail(&p, e)),
             },
+            Sink::Parquet {
+                stream,
+                tmp,
+                dest,
+                perms,
+            } => {
+                // no fsync, as for a CSV (below)
+                let r = match err {
+                    Some(e) => Err(e),
+                    None => stream
+                        .finish()
+                        .and_then(|()| match perms {
+                            Some(p) => std::fs::set_permissions(&tmp, p),
+                            None => Ok(()),
+                        })
+                        .and_then(|()| std::fs::rename(&tmp, &dest)),
+                };
+                match r {
+                    Ok(()) => {
+                        for c in std::mem::take(&mut self.companions) {
+                            let _ = std::fs::remove_file(c);
+                        }
+                        Ok(())
+                    }
+                    Err(e) => {
+                        // a Parquet file is readable only whole: nothing kept
+                        let _ = std::fs::remove_file(&tmp);
+                        Err(fail(&dest, e))
+                    }
+                }
+            }
             Sink::File {
                 mut w,
                 work,
@@ -588,13 +687,18 @@ impl Drop for Inner {
     /// A stream dropped without [`OutStream::commit`] (an early error)
     /// leaves no temporary file behind.
     fn drop(&mut self) {
-        if let Sink::File {
-            work,
-            temporary: true,
-            ..
-        } = &self.sink
-        {
-            let _ = std::fs::remove_file(work);
+        match &self.sink {
+            Sink::File {
+                work,
+                temporary: true,
+                ..
+            } => {
+                let _ = std::fs::remove_file(work);
+            }
+            Sink::Parquet { tmp, .. } => {
+                let _ = std::fs::remove_file(tmp);
+            }
+            _ => {}
         }
     }
 }

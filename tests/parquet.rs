@@ -241,18 +241,27 @@ fn sweep_parquet_is_the_csv_with_text_columns() {
     let (c, p) = both(&d, "top", &sweep);
     let meta = same(&c, &p, &["outcome", "detail"]);
     assert!(value(&meta, "kanegen.command").contains("--samples 6"));
-    // --resume on the finished Parquet file says why it runs again, and
-    // writes the same rows
+    // --resume on the finished Parquet file reads it back, finds it is
+    // this sweep's and runs nothing: the file is left as it was
+    let before = std::fs::read(&p).unwrap();
     let mut again = sweep.to_vec();
     again.extend(["--out", p.to_str().unwrap(), "--resume"]);
     let o = kanegen(&again);
     assert!(o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
-        err.contains("a finished Parquet file is not read back"),
+        err.contains("is complete") && err.contains("nothing to run"),
         "{err}"
     );
+    assert_eq!(std::fs::read(&p).unwrap(), before);
     same(&c, &p, &["outcome", "detail"]);
+    // another sweep's options on it: not this sweep's, so it runs
+    let mut other = again.clone();
+    other[6] = "5";
+    let o = kanegen(&other);
+    assert!(o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("is not this sweep's finished output"), "{err}");
     // a shard other than 0 writes no CSV header; its Parquet file has the names
     let mut shard = sweep.to_vec();
     shard.extend(["--shard", "1/2"]);

@@ -273,8 +273,7 @@ fn read_complete(
     prefix: &dyn Fn(usize) -> String,
 ) -> Result<Vec<String>, String> {
     if crate::columnar::is_parquet(dest) {
-        // converted at the end: its rows are not read back as text
-        return Err("a finished Parquet file is not read back".into());
+        return parquet_complete(dest, spec, prefix);
     }
     let f = std::fs::File::open(dest).map_err(|e| format!("cannot be read: {e}"))?;
     let mut r = std::io::BufReader::new(f);
@@ -309,6 +308,32 @@ fn read_complete(
             "it has {} of the {want} rows of this sweep",
             rows.len()
         ));
+    }
+    Ok(rows)
+}
+
+/// [`read_complete`] for a finished `F.parquet`: its rows read back as CSV
+/// lines ([`crate::columnar::read::csv_lines`]) and checked the same way
+/// (the header, when this process writes one; the number of rows; each
+/// row's swept values).
+fn parquet_complete(
+    dest: &Path,
+    spec: &Spec,
+    prefix: &dyn Fn(usize) -> String,
+) -> Result<Vec<String>, String> {
+    let (header, rows) = crate::columnar::read::csv_lines(dest)
+        .map_err(|e| format!("it cannot be read as Parquet: {e}"))?;
+    if spec.writes_header && format!("{header}\n") != spec.header {
+        return Err("it has another header".into());
+    }
+    let want = spec.hi - spec.lo;
+    if rows.len() != want {
+        return Err(format!("it has {} rows, this sweep {want}", rows.len()));
+    }
+    for (i, r) in rows.iter().enumerate() {
+        if !r.starts_with(&prefix(spec.lo + i)) {
+            return Err(format!("its row {} is not run {}'s", i + 1, spec.lo + i));
+        }
     }
     Ok(rows)
 }

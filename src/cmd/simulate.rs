@@ -402,10 +402,14 @@ pub const TOP_HEADER: &str = "t,q1,q2,q3,q4,q5,u3,u4,u5,fn,ff,energy\n";
 /// Appends one row of the top's CSV (fn, ff, energy empty where not
 /// computed).
 pub fn push_top_row(buf: &mut Vec<u8>, r: &kanegen_runtime::simulate::Row) {
-    let values = std::iter::once(r.t)
+    crate::output::push_record(buf, top_values(r));
+}
+
+/// The values of one row of the top's CSV, in [`TOP_HEADER`]'s order.
+fn top_values(r: &kanegen_runtime::simulate::Row) -> impl Iterator<Item = f64> + Clone + '_ {
+    std::iter::once(r.t)
         .chain(r.x.iter().copied())
-        .chain([r.fn_, r.ff, r.energy]);
-    crate::output::push_record(buf, values);
+        .chain([r.fn_, r.ff, r.energy])
 }
 
 /// The CSV text of a trajectory: header, rows, then `# event` lines.
@@ -799,7 +803,7 @@ pub fn run(a: &Args) -> Result<(), CliError> {
         r.x0,
         r.duration,
         &r.cfg,
-        &mut |row| w.row((row.x[0], row.x[1]), |b| push_top_row(b, &row)),
+        &mut |row| w.row((row.x[0], row.x[1]), top_values(&row)),
     );
     // the rows computed before a failure are kept, marked as such
     let tr = res.map_err(|e| w.stopped(a.out.as_deref(), &e.to_string()))?;
@@ -840,12 +844,15 @@ pub fn run(a: &Args) -> Result<(), CliError> {
 /// `--plot`) and the CSV copy for `--view`.
 type Finished = (Vec<(f64, f64)>, Option<Vec<u8>>);
 
-/// The rows of a top's run on their way out: written in blocks of about
-/// [`BLOCK`] bytes, counted, and, when asked, the path of R kept for
-/// `--plot` and a copy of the CSV for `--view` (the same bytes).
+/// The rows of a top's run on their way out: their values handed to the
+/// output ([`OutStream::records`]: CSV text or Parquet columns) in blocks
+/// of about [`BLOCK`] bytes, counted, and, when asked, the path of R kept
+/// for `--plot` and a copy of the CSV for `--view` (the same bytes).
 struct RowWriter<'a> {
     out: &'a OutStream,
-    block: Vec<u8>,
+    /// The values of the rows not yet handed over, `width` a row.
+    block: Vec<f64>,
+    width: usize,
     rows: usize,
     path: Option<Vec<(f64, f64)>>,
     copy: Option<Vec<u8>>,
@@ -856,44 +863,48 @@ impl<'a> RowWriter<'a> {
         out.write(header.as_bytes());
         RowWriter {
             out,
-            block: Vec::with_capacity(2 * BLOCK),
+            block: Vec::with_capacity(BLOCK / 8 + 64),
+            width: header.split(',').count(),
             rows: 0,
             path: path.then(Vec::new),
             copy: copy.then(|| header.as_bytes().to_vec()),
         }
     }
 
-    /// One row, `write` appending its CSV line; `r` is (q1, q2).
+    /// One row, its values (the header's width of them); `r` is (q1, q2).
     #[inline]
-    fn row(&mut self, r: (f64, f64), write: impl Fn(&mut Vec<u8>)) {
-        write(&mut self.block);
+    fn row(&mut self, r: (f64, f64), values: impl Iterator<Item = f64> + Clone) {
+        if let Some(c) = &mut self.copy {
+            crate::output::push_record(c, values.clone());
+        }
+        self.block.extend(values);
         self.rows += 1;
-        if self.block.len() >= BLOCK {
-            self.out.write(&self.block);
-            self.block.clear();
+        if self.block.len() * 8 >= BLOCK {
+            self.hand_over();
         }
         if let Some(p) = &mut self.path {
             p.push(r);
         }
-        if let Some(c) = &mut self.copy {
-            write(c);
-        }
+    }
+
+    fn hand_over(&mut self) {
+        self.out.records(&self.block, self.width);
+        self.block.clear();
     }
 
     /// The run failed: the rows so far are written, ending in `# stopped:`.
     fn stopped(&mut self, out: Option<&std::path::Path>, cause: &str) -> CliError {
-        self.out.write(&self.block);
-        self.block.clear();
+        self.hand_over();
         stopped(self.out, out, self.rows, cause)
     }
 
     /// The run finished: the last rows and the events are written and the
     /// output committed; returns the path and the copy with its events.
     fn finish(mut self, events: &[kanegen_runtime::simulate::Event]) -> Result<Finished, CliError> {
-        self.out.write(&self.block);
-        self.block.clear();
-        push_events(&mut self.block, events);
-        self.out.write(&self.block);
+        self.hand_over();
+        let mut lines = Vec::new();
+        push_events(&mut lines, events);
+        self.out.write(&lines);
         self.out.commit()?;
         if let Some(c) = &mut self.copy {
             push_events(c, events);
@@ -946,7 +957,15 @@ pub const COULOMB_HEADER: &str =
 
 /// Appends one row of a Coulomb run's CSV.
 pub fn push_coulomb_row(buf: &mut Vec<u8>, r: &kanegen_runtime::coulomb::CoulombRow) {
-    let values = std::iter::once(r.t).chain(r.x.iter().copied()).chain([
+    crate::output::push_record(buf, coulomb_values(r));
+}
+
+/// The values of one row of a Coulomb run's CSV, in [`COULOMB_HEADER`]'s
+/// order.
+fn coulomb_values(
+    r: &kanegen_runtime::coulomb::CoulombRow,
+) -> impl Iterator<Item = f64> + Clone + '_ {
+    std::iter::once(r.t).chain(r.x.iter().copied()).chain([
         if r.sliding { 1.0 } else { 0.0 },
         r.slip_speed,
         r.fn_,
@@ -954,8 +973,7 @@ pub fn push_coulomb_row(buf: &mut Vec<u8>, r: &kanegen_runtime::coulomb::Coulomb
         r.energy,
         r.work_drive,
         r.work_friction,
-    ]);
-    crate::output::push_record(buf, values);
+    ])
 }
 
 /// `simulate --contact coulomb`.
@@ -981,7 +999,7 @@ fn run_coulomb(
         r.duration,
         &r.cfg,
         friction,
-        &mut |row| w.row((row.x[0], row.x[1]), |b| push_coulomb_row(b, &row)),
+        &mut |row| w.row((row.x[0], row.x[1]), coulomb_values(&row)),
     );
     let tr = res.map_err(|e| w.stopped(a.out.as_deref(), &e.to_string()))?;
     let wall = t0.elapsed();
