@@ -158,6 +158,44 @@ pub fn powered_case3_rolling() -> usize {
         .accepted
 }
 
+/// Powered Case 3 over 30 s as `kanegen simulate --case 3 --powered`
+/// runs it (with the energy column), every step's row handed to an output
+/// stream ([`crate::output::OutStream::records`]) on `out` (a `.csv` or
+/// `.parquet` path, written and committed), or to no stream at all with
+/// `None` (the in-process run); rows written.
+pub fn powered_case3_written(out: Option<&std::path::Path>) -> usize {
+    use crate::cmd::simulate::{TOP_HEADER, top_values};
+    let c = case(3).expect("case 3");
+    let cfg = SimConfig {
+        powered: Some(Powered::paper()),
+        ..SimConfig::default()
+    };
+    let stream = out.map(|p| {
+        let s = crate::output::OutStream::open(Some(p), "--out", crate::output::Target::Atomic)
+            .expect("an output file");
+        s.write(TOP_HEADER.as_bytes());
+        s
+    });
+    let (mut block, mut rows) = (Vec::with_capacity(8192), 0usize);
+    kanegen_runtime::simulate::simulate_into(&Bowl, c.x0, 30.0, &cfg, &mut |r| {
+        block.extend(top_values(&r));
+        rows += 1;
+        if block.len() >= 8184 {
+            if let Some(s) = &stream {
+                s.records(&block, 12);
+            }
+            black_box(&block);
+            block.clear();
+        }
+    })
+    .expect("powered case 3 runs");
+    if let Some(s) = stream {
+        s.records(&block, 12);
+        s.commit().expect("the output is written");
+    }
+    rows
+}
+
 /// Powered Case 3 over 30 s with Coulomb friction (μs 0.3, μk 0.25; it
 /// slides for 0.1 s), the compiled rolling and sliding tops, steps taken.
 pub fn powered_case3_coulomb() -> usize {
@@ -219,6 +257,47 @@ pub fn sweep_64(threads: usize) -> usize {
             })
             .sum()
     })
+}
+
+/// `sweep_64` on `threads` threads, each worker taking the next run from a
+/// shared counter as `kanegen sweep` does: (wall seconds, the sum of the
+/// runs' own seconds, the sum of their evaluations of the equations of
+/// motion).
+pub fn sweep_64_timed(threads: usize) -> (f64, f64, usize) {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let cfg = sweep_64_config();
+    let next = AtomicUsize::new(0);
+    let t0 = std::time::Instant::now();
+    let (busy, evals) = std::thread::scope(|s| {
+        let hs: Vec<_> = (0..threads)
+            .map(|_| {
+                s.spawn(|| {
+                    let (mut busy, mut evals) = (0.0, 0);
+                    loop {
+                        let k = next.fetch_add(1, Ordering::Relaxed);
+                        if k >= 64 {
+                            break (busy, evals);
+                        }
+                        let t = std::time::Instant::now();
+                        if let Ok(tr) = kanegen_runtime::simulate::simulate_into(
+                            &Bowl,
+                            sweep_64_start(k),
+                            10.0,
+                            &cfg,
+                            &mut |_| {},
+                        ) {
+                            evals += tr.stats.evaluations;
+                        }
+                        busy += t.elapsed().as_secs_f64();
+                    }
+                })
+            })
+            .collect();
+        hs.into_iter()
+            .map(|h| h.join().unwrap_or((0.0, 0)))
+            .fold((0.0, 0), |a, b| (a.0 + b.0, a.1 + b.1))
+    });
+    (t0.elapsed().as_secs_f64(), busy, evals)
 }
 
 /// The machine's own parallel ceiling: `threads` copies of a fixed

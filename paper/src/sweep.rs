@@ -229,6 +229,10 @@ pub struct RunResult {
     pub t_event: Option<f64>,
     /// Accepted steps.
     pub steps: usize,
+    /// Evaluations of the equations of motion (the integrator's right-hand
+    /// side calls; not a column of the row: for the sweep's cost floor,
+    /// `docs/sweep-profile.md`).
+    pub evaluations: usize,
     /// Peak Ff/Fn.
     pub peak_ratio: f64,
     /// Smallest r, cm.
@@ -321,6 +325,7 @@ pub fn run_one_with(
     match res {
         Ok(tr) => {
             out.steps = tr.stats.accepted;
+            out.evaluations = tr.stats.evaluations;
             out.final_spin = tr.x_end[7];
             for e in tr.events.iter().filter(|e| e.kind == EventKind::Slip) {
                 out.slip_events += 1;
@@ -380,6 +385,7 @@ impl Extent {
             outcome: "ran",
             t_event: None,
             steps: 0,
+            evaluations: 0,
             peak_ratio: self.peak,
             r_min: self.rmin,
             r_max: self.rmax,
@@ -418,6 +424,7 @@ fn run_coulomb(
     match res {
         Ok(tr) => {
             out.steps = tr.stats.accepted;
+            out.evaluations = tr.stats.evaluations;
             out.final_spin = tr.x_end[9];
             for e in tr.events.iter().filter(|e| e.kind == EventKind::SlideStart) {
                 out.slip_events += 1;

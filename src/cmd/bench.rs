@@ -93,6 +93,31 @@ pub fn run(a: &Args) -> Result<(), CliError> {
         roll_ms = roll_ms.min(best(1, workload::powered_case3_rolling) * 1e3);
         coul_ms = coul_ms.min(best(1, workload::powered_case3_coulomb) * 1e3);
     }
+    // issue 26 item 3: powered Case 3 in process, every step's row to no
+    // stream, to a CSV file, to a Parquet file; alternated, best of five
+    let dir = std::env::temp_dir().join(format!("kanegen-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).map_err(|e| CliError(e.to_string()))?;
+    let (csv_path, pq_path) = (dir.join("case3.csv"), dir.join("case3.parquet"));
+    let (mut rows_none, mut rows_csv, mut rows_pq) = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
+    for _ in 0..5 {
+        rows_none = rows_none.min(best(1, || workload::powered_case3_written(None)) * 1e3);
+        rows_csv = rows_csv.min(best(1, || workload::powered_case3_written(Some(&csv_path))) * 1e3);
+        rows_pq = rows_pq.min(best(1, || workload::powered_case3_written(Some(&pq_path))) * 1e3);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    // items 2 and 4: sweep_64 through a shared counter (as `kanegen
+    // sweep`), against its evaluation floor (evaluations x xdot_ns), and the
+    // two threads' balance (busy / (2 x wall)); alternated, best of three
+    let (mut c1, mut c2, mut balance, mut evals) = (f64::INFINITY, f64::INFINITY, 0.0f64, 0);
+    for _ in 0..3 {
+        let (w, _, e) = workload::sweep_64_timed(1);
+        c1 = c1.min(w);
+        evals = e;
+        let (w, b, _) = workload::sweep_64_timed(2);
+        c2 = c2.min(w);
+        balance = balance.max(b / (2.0 * w));
+    }
+    let floor = evals as f64 * xdot_ns * 1e-9;
     let j = serde_json::json!({
         "derive_ms": s.derive_ms,
         "cse_ms": s.cse_ms,
@@ -117,6 +142,17 @@ pub fn run(a: &Args) -> Result<(), CliError> {
         "sweep_2thread_s": sweep2,
         "sweep_speedup": sweep1 / sweep2,
         "parallel_ceiling": ceiling,
+        "case3_rows_none_ms": rows_none,
+        "case3_rows_csv_ms": rows_csv,
+        "case3_rows_parquet_ms": rows_pq,
+        "parquet_over_none": rows_pq / rows_none,
+        "sweep_64_evaluations": evals,
+        "sweep_64_floor_s": floor,
+        "sweep_64_counter_1thread_s": c1,
+        "sweep_64_counter_2thread_s": c2,
+        "sweep_64_over_floor": c1 / floor,
+        "sweep_64_counter_speedup": c1 / c2,
+        "sweep_64_balance": balance,
         "threads_available": std::thread::available_parallelism().map_or(1, |n| n.get()),
     });
     if a.json {

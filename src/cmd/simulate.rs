@@ -406,7 +406,7 @@ pub fn push_top_row(buf: &mut Vec<u8>, r: &kanegen_runtime::simulate::Row) {
 }
 
 /// The values of one row of the top's CSV, in [`TOP_HEADER`]'s order.
-fn top_values(r: &kanegen_runtime::simulate::Row) -> impl Iterator<Item = f64> + Clone + '_ {
+pub fn top_values(r: &kanegen_runtime::simulate::Row) -> impl Iterator<Item = f64> + Clone + '_ {
     std::iter::once(r.t)
         .chain(r.x.iter().copied())
         .chain([r.fn_, r.ff, r.energy])
