@@ -29,6 +29,21 @@ fn arg(name: &str, default: usize) -> usize {
         .unwrap_or(default)
 }
 
+/// User + system CPU seconds of this process so far (`/proc/self/stat`,
+/// clock ticks of 10 ms): on a loaded machine a thread's wall time counts
+/// the time it waited for a core, its CPU time does not.
+fn cpu_seconds() -> f64 {
+    let s = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    // the fields after the command's closing parenthesis; utime and stime
+    // are fields 14 and 15 of the line, 12 and 13 after it
+    let rest = s.rsplit_once(')').map_or("", |(_, r)| r);
+    let f: Vec<f64> = rest
+        .split_whitespace()
+        .map(|x| x.parse().unwrap_or(0.0))
+        .collect();
+    (f.get(11).copied().unwrap_or(0.0) + f.get(12).copied().unwrap_or(0.0)) / 100.0
+}
+
 fn main() {
     let (samples, threads) = (arg("--samples", 1000), arg("--threads", 2));
     let plan = Plan {
@@ -48,7 +63,7 @@ fn main() {
     let next = AtomicUsize::new(0);
     // (steps, evaluations, busy seconds) of each run, by index
     let done = Mutex::new(vec![(0usize, 0usize, 0.0f64); plan.len()]);
-    let t0 = Instant::now();
+    let (t0, c0) = (Instant::now(), cpu_seconds());
     std::thread::scope(|s| {
         for _ in 0..threads {
             s.spawn(|| {
@@ -68,6 +83,7 @@ fn main() {
         }
     });
     let wall = t0.elapsed().as_secs_f64();
+    let cpu = cpu_seconds() - c0;
     let d = done.into_inner().unwrap_or_default();
     let steps: usize = d.iter().map(|r| r.0).sum();
     let evals: usize = d.iter().map(|r| r.1).sum();
@@ -83,11 +99,17 @@ fn main() {
         .fold(f64::INFINITY, f64::min);
     let floor = evals as f64 * xdot_ns * 1e-9 / threads as f64;
     let longest = d.iter().map(|r| r.2).fold(0.0, f64::max);
+    let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
     println!(
-        "{} runs on {threads} threads: wall {wall:.3} s; {steps} steps, {evals} evaluations ({:.2} a step); xdot {xdot_ns:.1} ns; floor {floor:.3} s; wall / floor {:.2}; busy {busy:.3} s, busy / (threads x wall) {:.3}; longest run {longest:.3} s",
+        "{} runs on {threads} threads: wall {wall:.3} s, CPU {cpu:.2} s; {steps} steps, {evals} evaluations ({:.2} a step); xdot {xdot_ns:.1} ns; floor {floor:.3} s; wall / floor {:.2}; CPU / (threads x floor) {:.2}; busy {busy:.3} s, busy / (threads x wall) {:.3}; longest run {longest:.3} s; load average {}",
         plan.len(),
         evals as f64 / steps as f64,
         wall / floor,
-        busy / (threads as f64 * wall)
+        cpu / (threads as f64 * floor),
+        busy / (threads as f64 * wall),
+        load.split_whitespace()
+            .take(3)
+            .collect::<Vec<_>>()
+            .join(" ")
     );
 }

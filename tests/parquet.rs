@@ -343,3 +343,42 @@ fn a_stopped_run_keeps_its_rows_and_says_why_in_the_metadata() {
     assert!(value(&meta, "kanegen.stopped").starts_with("too many steps"));
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+#[test]
+fn an_interrupted_parquet_simulation_keeps_its_rows_and_says_so() {
+    let d = dir("interrupted");
+    let p = d.join("long.parquet");
+    let child = Command::new(env!("CARGO_BIN_EXE_kanegen"))
+        .args(["simulate", "--case", "3", "--duration", "100000"])
+        .args(["--max-steps", "1000000000", "--out"])
+        .arg(&p)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // written straight into a temporary Parquet file: no CSV partial file
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    assert!(!d.join("long.parquet.partial").exists());
+    let st = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130));
+    let b = ParquetRecordBatchReaderBuilder::try_new(std::fs::File::open(&p).unwrap()).unwrap();
+    let meta = b.metadata().file_metadata().key_value_metadata().unwrap();
+    let get = |k: &str| {
+        meta.iter()
+            .find(|kv| kv.key == k)
+            .and_then(|kv| kv.value.clone())
+    };
+    assert_eq!(get("kanegen.stopped").as_deref(), Some("interrupted"));
+    let rows: usize = get("kanegen.rows").unwrap().parse().unwrap();
+    assert!(rows > 100, "{rows}");
+    let read: usize = b.build().unwrap().map(|b| b.unwrap().num_rows()).sum();
+    assert_eq!(read, rows);
+    // only the file and nothing beside it (no temporary, no lock)
+    let left: Vec<_> = std::fs::read_dir(&d).unwrap().collect();
+    assert_eq!(left.len(), 1);
+    std::fs::remove_dir_all(&d).unwrap();
+}
