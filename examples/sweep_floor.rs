@@ -97,15 +97,24 @@ fn main() {
             t.elapsed().as_secs_f64() * 1e9 / states.len() as f64
         })
         .fold(f64::INFINITY, f64::min);
+    let chained_ns = (0..200)
+        .map(|_| {
+            let t = Instant::now();
+            std::hint::black_box(kanegen::workload::xdot_chained(&states, &p));
+            t.elapsed().as_secs_f64() * 1e9 / states.len() as f64
+        })
+        .fold(f64::INFINITY, f64::min);
     let floor = evals as f64 * xdot_ns * 1e-9 / threads as f64;
+    let chained = evals as f64 * chained_ns * 1e-9 / threads as f64;
     let longest = d.iter().map(|r| r.2).fold(0.0, f64::max);
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
     println!(
-        "{} runs on {threads} threads: wall {wall:.3} s, CPU {cpu:.2} s; {steps} steps, {evals} evaluations ({:.2} a step); xdot {xdot_ns:.1} ns; floor {floor:.3} s; wall / floor {:.2}; CPU / (threads x floor) {:.2}; busy {busy:.3} s, busy / (threads x wall) {:.3}; longest run {longest:.3} s; load average {}",
+        "{} runs on {threads} threads: wall {wall:.3} s, CPU {cpu:.2} s; {steps} steps, {evals} evaluations ({:.2} a step); xdot {xdot_ns:.1} ns; floor {floor:.3} s; wall / floor {:.2}; CPU / (threads x floor) {:.2}; xdot chained {chained_ns:.1} ns, CPU / (threads x chained floor) {:.2}; busy {busy:.3} s, busy / (threads x wall) {:.3}; longest run {longest:.3} s; load average {}",
         plan.len(),
         evals as f64 / steps as f64,
         wall / floor,
         cpu / (threads as f64 * floor),
+        cpu / (threads as f64 * chained),
         busy / (threads as f64 * wall),
         load.split_whitespace()
             .take(3)

@@ -122,6 +122,24 @@ pub fn xdot_compiled(states: &[[f64; 8]], p: &TopParams) -> f64 {
         .sum()
 }
 
+/// One pass of compiled xdot over `states` where each call waits for the
+/// one before: its state is the next state plus 1e-30 times the previous
+/// derivative (the same states to the last bit in practice, but a data
+/// dependence), as an integrator's stages do. [`xdot_compiled`] lets the
+/// processor overlap independent calls; this measures the latency a stage
+/// of a step pays.
+pub fn xdot_chained(states: &[[f64; 8]], p: &TopParams) -> f64 {
+    let mut prev = [0.0f64; 8];
+    for x in states {
+        let mut y = *x;
+        for (yi, d) in y.iter_mut().zip(&prev) {
+            *yi += 1e-30 * d;
+        }
+        prev = Bowl.xdot(black_box(&y), p, 0.0);
+    }
+    prev[5]
+}
+
 /// One pass of tape xdot over `states`.
 pub fn xdot_tape(tape: &Top, states: &[[f64; 8]], p: &TopParams) -> f64 {
     states

@@ -71,6 +71,7 @@ pub fn run(a: &Args) -> Result<(), CliError> {
     let p = TopParams::paper();
     let tape = Top::on_tape("bowl").map_err(|e| CliError(e.to_string()))?;
     let xdot_ns = per_call(states.len(), || workload::xdot_compiled(&states, &p));
+    let chained_ns = per_call(states.len(), || workload::xdot_chained(&states, &p));
     let tape_ns = per_call(states.len(), || workload::xdot_tape(&tape, &states, &p));
     let eq40_ns = per_call(states.len(), || workload::xdot_eq40(&states, &p));
     // best of 40 (0.4 s in all): a burst of load from elsewhere lasts longer
@@ -118,6 +119,7 @@ pub fn run(a: &Args) -> Result<(), CliError> {
         balance = balance.max(b / (2.0 * w));
     }
     let floor = evals as f64 * xdot_ns * 1e-9;
+    let floor_chained = evals as f64 * chained_ns * 1e-9;
     let j = serde_json::json!({
         "derive_ms": s.derive_ms,
         "cse_ms": s.cse_ms,
@@ -151,6 +153,8 @@ pub fn run(a: &Args) -> Result<(), CliError> {
         "sweep_64_counter_1thread_s": c1,
         "sweep_64_counter_2thread_s": c2,
         "sweep_64_over_floor": c1 / floor,
+        "xdot_chained_ns": chained_ns,
+        "sweep_64_over_chained_floor": c1 / floor_chained,
         "sweep_64_counter_speedup": c1 / c2,
         "sweep_64_balance": balance,
         "threads_available": std::thread::available_parallelism().map_or(1, |n| n.get()),
