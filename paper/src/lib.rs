@@ -9,6 +9,12 @@
 //!   linearization, coefficient by coefficient, and eq. (40)'s runs beside
 //!   the full model;
 //! - [`results`]: the Table 2 runs and what each measured (`results.json`);
+//! - [`lyapunov`]: the largest Lyapunov exponents and their verdicts ("are
+//!   the powered motions chaotic?");
+//! - [`sliding`]: the top with Coulomb friction beside the rolling runs
+//!   ("rolling or sliding?");
+//! - [`experiments`]: every run of `kanegen paper`, in order;
+//! - [`report`]: the whole of `results.json` and `report.md`'s text;
 //! - [`sweep`]: the top's parameter sweeps, run by run.
 //!
 //! ```no_run
@@ -23,5 +29,10 @@ pub use kanegen_systems::Error;
 
 pub mod stability;
 pub mod eq40;
+pub mod experiments;
+pub mod lyapunov;
+pub mod markdown;
+pub mod report;
 pub mod results;
+pub mod sliding;
 pub mod sweep;
