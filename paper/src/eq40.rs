@@ -469,8 +469,9 @@ pub fn markdown(r: &Report) -> String {
         o,
         "These come from the generated 4×4 matrix of $(q_3, q_4, u_3, u_4)$ on the flat surface \
          ($h_x = h_y = 0$) at the Table 1 parameters. The critical spin is the smallest $\\omega$ at which \
-         no eigenvalue (nalgebra) has a positive real part, located by bisection on $\\omega$ \
-         (`kanegen stability`).\n"
+         no eigenvalue (nalgebra) has a positive real part: the start of the one stable interval of \
+         `kanegen eig --system top --surface flat --speed-state u5`, where two pairs of imaginary \
+         eigenvalues collide, located as the root of their discriminant (`kanegen stability`).\n"
     );
     let _ = writeln!(
         o,

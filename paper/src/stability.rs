@@ -1,22 +1,28 @@
 //! The critical spin rates of the upright top on a flat
 //! surface, from the generated linearization.
 //!
-//! The critical spins come from the exact linearization of any model
-//! ([`kanegen_codegen::linear::Linearizer`]): the top on the flat surface
-//! as a generic model, its full 8×8 `A` at the upright state spinning at ω
-//! (q = 0, u3 = u4 = 0, u5 = ω) with Table 1 parameters; the onset of
-//! instability is where an eigenvalue (nalgebra, real Schur form) first has
-//! a positive real part as ω decreases, found by bisection on ω. The same
-//! spins from the 4×4 matrix of (q3, q4, u3, u4) of
-//! [`top_partial_linearization`] (symbolic in ω; the route of eq. 40) are
-//! computed beside them as a check, and that matrix's u̇3 row is printed.
+//! The critical spins are what `kanegen eig --system top --surface flat
+//! --speed-state u5` reports, on the same path
+//! ([`kanegen_runtime::eig::SpeedAnalysis`]): the top on the flat surface as
+//! a generic model, the exact linearization
+//! ([`kanegen_codegen::linear::Linearizer`]) of its 8 states at the upright
+//! state spinning at ω (q = 0, u3 = u4 = 0, u5 = ω) with Table 1
+//! parameters, the eigenvalues of its coupled states, and the start of its
+//! one stable interval of ω ([`kanegen_runtime::eig::stable_intervals`]:
+//! there two pairs of imaginary eigenvalues collide, located by the root of
+//! their discriminant). The same spins from the 4×4 matrix of (q3, q4, u3,
+//! u4) of [`top_partial_linearization`] (symbolic in ω; the route of eq.
+//! 40), through the same interval search, are computed beside them as a
+//! check, and that matrix's u̇3 row is printed.
 //! The paper's closed forms are printed alongside: eq. (33) for the fixed
 //! tip, and for the finite tip the same condition G2² = 4 K2 with (35)-(37).
 
 use kanegen_codegen::expr::{Graph, Id, SymId};
 use kanegen_codegen::linear::{Linear, Linearizer};
 use kanegen_codegen::linearize::{TopCase, top_partial_linearization};
+use kanegen_codegen::model::Model;
 use kanegen_codegen::top::{PAPER_PARAMS, PARAM_NAMES, TopDerivation};
+use kanegen_runtime::eig::{EigError, SpeedAnalysis, stable_intervals};
 use nalgebra::{Complex, Matrix4};
 
 use crate::Error;
@@ -73,91 +79,45 @@ impl FlatSystem {
         Matrix4::from_row_slice(&v)
     }
 
+    /// The eigenvalues of [`FlatSystem::matrix`] (the shared
+    /// [`kanegen_runtime::linear::eigenvalues`]).
+    pub fn eigenvalues(&self, p: &[f64; 6], w: f64) -> Result<Vec<Complex<f64>>, EigError> {
+        let m = self.matrix(p, w).transpose();
+        kanegen_runtime::linear::eigenvalues(4, m.as_slice()).ok_or(EigError::Eigenvalues(w))
+    }
+
     /// The matrix entry (row, column) as text.
     pub fn entry_text(&self, row: usize, col: usize) -> String {
         self.graph.to_text(self.entries[4 * row + col])
     }
 }
 
-/// The eigenvalues of `a` from nalgebra's real Schur form.
-///
-/// Unshifted, the Francis iteration can stall for ever on this matrix: in
-/// the unstable range its four eigenvalues ±a ± ib all have the modulus
-/// √K. So the iteration count is bounded and the matrix is shifted by a
-/// few multiples σ of √(1 + ‖A‖) (eigenvalues of A + σI are λ + σ, which
-/// separates the moduli), until one converges. `None` if none does.
-pub fn eigenvalues(a: &Matrix4<f64>) -> Option<[Complex<f64>; 4]> {
-    let base = (1.0 + a.norm()).sqrt();
-    for c in [0.37, -0.61, 0.83, -1.3, 1.9, 0.0] {
-        let sigma = c * base;
-        let shifted = a + Matrix4::identity() * sigma;
-        if let Some(s) = shifted.try_schur(f64::EPSILON, 10_000) {
-            let ev = s.complex_eigenvalues();
-            return Some(std::array::from_fn(|i| ev[i] - sigma));
-        }
-    }
-    None
-}
+/// The spins the interval search starts from, rad/s: the top must be
+/// unstable at the first and stable from the critical spin to the last.
+pub const SPINS: [f64; 10] = [1.0, 10.0, 50.0, 100.0, 125.0, 150.0, 200.0, 500.0, 1e3, 1e4];
 
-/// Largest real part of the eigenvalues, and the spectral radius (NaN if
-/// the eigenvalues cannot be computed).
-pub fn max_real_part(a: &Matrix4<f64>) -> (f64, f64) {
-    let Some(ev) = eigenvalues(a) else {
-        return (f64::NAN, f64::NAN);
-    };
-    let re = ev.iter().fold(f64::NEG_INFINITY, |m, z| m.max(z.re));
-    let rho = ev.iter().fold(0.0f64, |m, z| m.max(z.norm()));
-    (re, rho)
-}
-
-/// True when some eigenvalue has a positive real part (beyond the rounding
-/// of a nearly defective eigenvalue pair: 1e-6 of the spectral radius).
-pub fn unstable(a: &Matrix4<f64>) -> bool {
-    let (re, rho) = max_real_part(a);
-    !re.is_finite() || re > 1e-6 * (1.0 + rho)
-}
-
-/// The smallest spin for which `a(ω)` has no eigenvalue with positive real
-/// part, by bisection between ω = 1 (must be unstable) and ω = 10⁴ (must be
-/// stable), to 1e-10 rad/s.
-pub fn critical_spin(a: &dyn Fn(f64) -> Matrix4<f64>) -> Result<f64, Error> {
-    critical_spin_by(&|w| {
-        let m = a(w);
-        eigenvalues(&m).map(|_| unstable(&m))
-    })
-}
-
-/// [`critical_spin`] for any test: `unstable_at(ω)` is whether the upright
-/// top is unstable at ω, None when the eigenvalues cannot be computed
-/// (taken as unstable at the ends of the bracket, an error inside it).
-pub fn critical_spin_by(unstable_at: &dyn Fn(f64) -> Option<bool>) -> Result<f64, Error> {
-    let (mut lo, mut hi) = (1.0, 1.0e4);
-    let mut steps = 0usize;
-    if !unstable_at(lo).unwrap_or(true) {
-        return Err(Error(format!("the top is already stable at ω = {lo}")));
+/// The critical spin from the eigenvalues `spectrum(ω)` of the upright
+/// top: the start of its one stable interval within [`SPINS`]
+/// ([`stable_intervals`], the path of `kanegen eig`), which must reach the
+/// last.
+pub fn critical_spin(
+    spectrum: &dyn Fn(f64) -> Result<Vec<Complex<f64>>, EigError>,
+) -> Result<f64, Error> {
+    let iv =
+        stable_intervals(&SPINS, spectrum).map_err(|e| Error(format!("critical spin: {e}")))?;
+    let (first, last) = (SPINS[0], SPINS[SPINS.len() - 1]);
+    match iv.as_slice() {
+        [[from, to]] if *from > first && *to == last => Ok(*from),
+        _ => Err(Error(format!(
+            "the upright top is not stable on exactly one interval of spin from above {first} to {last} rad/s: {iv:?}"
+        ))),
     }
-    if unstable_at(hi).unwrap_or(true) {
-        return Err(Error(format!("the top is still unstable at ω = {hi}")));
-    }
-    while hi - lo > 1e-10 {
-        let mid = 0.5 * (lo + hi);
-        steps += 1;
-        match unstable_at(mid) {
-            None => {
-                return Err(Error(format!(
-                    "no eigenvalues at ω = {mid} (bisection step {steps})"
-                )));
-            }
-            Some(true) => lo = mid,
-            Some(false) => hi = mid,
-        }
-    }
-    Ok(0.5 * (lo + hi))
 }
 
 /// The upright top on the flat surface through the linearization of any
 /// model: its `A` at (q = 0, u3 = u4 = 0, u5 = ω).
 pub struct GenericFlat {
+    model: Model,
     lin: Linearizer,
 }
 
@@ -167,7 +127,21 @@ impl GenericFlat {
         let model = kanegen_codegen::top::model_on("flat")
             .map_err(|e| Error(format!("derivation: {e}")))?;
         let lin = Linearizer::new(&model).map_err(|e| Error(format!("linearization: {e}")))?;
-        Ok(GenericFlat { lin })
+        Ok(GenericFlat { model, lin })
+    }
+
+    /// The eigenvalues against the spin u5 at parameters `p` (m, g, r1,
+    /// r2, I1, I3), no torque: `kanegen eig --system top --surface flat
+    /// --speed-state u5`.
+    pub fn analysis(&self, p: &[f64; 6]) -> Result<SpeedAnalysis, Error> {
+        SpeedAnalysis::new(&self.model, "u5", vec![0.0; 8], p.to_vec(), vec![0.0])
+            .map_err(|e| Error(format!("linearization: {e}")))
+    }
+
+    /// The critical spin at parameters `p`, on the path of `kanegen eig`.
+    pub fn critical_spin(&self, p: &[f64; 6]) -> Result<f64, Error> {
+        let an = self.analysis(p)?;
+        critical_spin(&|w| Ok(an.at(w)?.eigenvalues))
     }
 
     /// The exact linearization at spin `w`, parameters `p` (m, g, r1, r2,
@@ -178,17 +152,6 @@ impl GenericFlat {
         self.lin
             .at(&x, p, &[0.0])
             .map_err(|e| Error(format!("linearization at ω = {w}: {e}")))
-    }
-
-    /// Whether some eigenvalue of the full `A` has a positive real part
-    /// (beyond 1e-6 of the spectral radius, as [`unstable`]); None when the
-    /// linearization or its eigenvalues cannot be computed.
-    pub fn unstable(&self, p: &[f64; 6], w: f64) -> Option<bool> {
-        let l = self.linear(p, w).ok()?;
-        let ev = kanegen_runtime::linear::eigenvalues(l.n(), &l.a)?;
-        let re = ev.iter().fold(f64::NEG_INFINITY, |m, z| m.max(z.re));
-        let rho = ev.iter().fold(0.0f64, |m, z| m.max(z.norm()));
-        Some(re > 1e-6 * (1.0 + rho))
     }
 }
 
@@ -235,11 +198,11 @@ pub fn compute(top: &TopDerivation) -> Result<Stability, Error> {
     p0[2] = 0.0;
     let fixed = FlatSystem::new(top, TopCase::FlatFixedTip)?;
     let finite = FlatSystem::new(top, TopCase::Flat)?;
-    let fixed_tip_partial = critical_spin(&|w| fixed.matrix(&p0, w))?;
-    let finite_tip_partial = critical_spin(&|w| finite.matrix(&p, w))?;
+    let fixed_tip_partial = critical_spin(&|w| fixed.eigenvalues(&p0, w))?;
+    let finite_tip_partial = critical_spin(&|w| finite.eigenvalues(&p, w))?;
     let generic = GenericFlat::new()?;
-    let fixed_tip = critical_spin_by(&|w| generic.unstable(&p0, w))?;
-    let finite_tip = critical_spin_by(&|w| generic.unstable(&p, w))?;
+    let fixed_tip = generic.critical_spin(&p0)?;
+    let finite_tip = generic.critical_spin(&p)?;
     let (fixed_tip_closed_form, finite_tip_closed_form) = closed_forms(&p);
     // G² = 4K with K = ∂u̇3/∂q3 and G = ∂u̇4/∂u3 (G ∝ ω): ω_c = 2√K/(G/ω)
     let generated_cf = |s: &FlatSystem, p: &[f64; 6]| {
@@ -300,30 +263,31 @@ mod tests {
         assert!((s.finite_tip - s.finite_tip_partial).abs() < 1e-8);
     }
 
+    /// The critical spins on the path of `kanegen eig` reach the closed
+    /// forms after eqs. (33) and (39) to 1e-9 rad/s (the collision of the
+    /// two pairs located by their discriminant; the real parts alone, with
+    /// the 1e-10 allowance of marginal modes, stopped 2e-9 to 1e-8 rad/s
+    /// above it), also for r1 → 0, and the paper's printed 146.67 and
+    /// 134.25 to 0.005.
     #[test]
-    fn eigenvalues_of_the_gyroscopic_matrix() {
-        // K = 4, G = 2: λ² − K = ±iGλ → λ = ±(√3 ± i)
-        let (k, g) = (4.0, 2.0);
-        let a = Matrix4::new(
-            0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, k, 0.0, 0.0, -g, 0.0, k, g, 0.0,
-        );
-        let ev = eigenvalues(&a).unwrap();
-        for z in ev {
-            assert!((z.re.abs() - 3f64.sqrt()).abs() < 1e-12 && (z.im.abs() - 1.0).abs() < 1e-12);
+    fn critical_spins_reach_the_closed_forms() {
+        let generic = GenericFlat::new().unwrap();
+        for r1 in [PAPER_PARAMS[2], 1e-3, 1e-6, 0.0] {
+            let mut p = PAPER_PARAMS;
+            p[2] = r1;
+            let (fixed, finite) = closed_forms(&p);
+            let w = generic.critical_spin(&p).unwrap();
+            assert!((w - finite).abs() < 1e-9, "r1 = {r1}: {w} against {finite}");
+            if r1 == 0.0 {
+                assert!(
+                    (w - fixed).abs() < 1e-9,
+                    "r1 = 0: {w} against eq. (33)'s {fixed}"
+                );
+                assert!((w - PAPER_FIXED_TIP).abs() < 0.005, "{w}");
+            }
+            if r1 == PAPER_PARAMS[2] {
+                assert!((w - PAPER_FINITE_TIP).abs() < 0.005, "{w}");
+            }
         }
-        assert!(unstable(&a));
-        // G² ≥ 4K: marginal
-        let g = 4.5;
-        let b = Matrix4::new(
-            0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, k, 0.0, 0.0, -g, 0.0, k, g, 0.0,
-        );
-        assert!(!unstable(&b));
-        let wc = critical_spin(&|w| {
-            Matrix4::new(
-                0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, k, 0.0, 0.0, -w, 0.0, k, w, 0.0,
-            )
-        })
-        .unwrap();
-        assert!((wc - 4.0).abs() < 1e-8, "{wc}");
     }
 }

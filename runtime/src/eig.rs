@@ -207,88 +207,12 @@ impl SpeedAnalysis {
         Ok(None)
     }
 
-    /// Whether every eigenvalue at `v` has real part at most `tol` times
-    /// (1 + the spectral radius): a marginal mode's rounding, as in a
-    /// conservative system, counts as stable.
-    fn stable_at(&self, v: f64, tol: f64) -> Result<bool, EigError> {
-        let s = self.at(v)?;
-        let rho = s.eigenvalues.iter().fold(0.0f64, |m, z| m.max(z.norm()));
-        let re = s
-            .eigenvalues
-            .iter()
-            .map(|z| z.re)
-            .fold(f64::NEG_INFINITY, f64::max);
-        Ok(re <= tol * (1.0 + rho))
-    }
-
     /// The intervals of speed within `speeds` (ascending) where every
-    /// eigenvalue has real part <= 0: runs of stable speeds of the list
-    /// (real parts within 1e-10 of the spectral radius count as zero, as
-    /// [`SpeedAnalysis::weave_speed`]'s scan does), each end between a
-    /// stable and an unstable neighbour refined by bisection to 1e-13
-    /// relative (see the comments in the body for the allowance; an end of
-    /// the list stays where it is). For the top spinning upright on
-    /// the flat surface: one interval, from the critical spin on.
+    /// eigenvalue has real part <= 0 ([`stable_intervals`] on this model's
+    /// spectra). For the top spinning upright on the flat surface: one
+    /// interval, from the critical spin on.
     pub fn stable_intervals(&self, speeds: &[f64]) -> Result<Vec<[f64; 2]>, EigError> {
-        let flags = speeds
-            .iter()
-            .map(|&v| self.stable_at(v, 1e-10))
-            .collect::<Result<Vec<bool>, _>>()?;
-        // the boundary between speeds a (stable == sa) and b, by bisection
-        // with the allowance `tol`
-        let bisect = |a: f64, b: f64, sa: bool, tol: f64| -> Result<f64, EigError> {
-            let (mut lo, mut hi) = (a, b);
-            while hi - lo > 1e-13 * (1.0 + lo.abs().max(hi.abs())) {
-                let mid = 0.5 * (lo + hi);
-                if mid <= lo || mid >= hi {
-                    break;
-                }
-                if self.stable_at(mid, tol)? == sa {
-                    lo = mid;
-                } else {
-                    hi = mid;
-                }
-            }
-            Ok(0.5 * (lo + hi))
-        };
-        // first with the list's allowance (a conservative system's marginal
-        // modes have real parts of 1e-10 from rounding near a collision of
-        // two pairs, where the top turns stable); then, where the largest
-        // real part changes sign within 1e-6 of that end (a mode crossing
-        // the axis, as the bicycle's weave and capsize modes do), the exact
-        // crossing, as weave_speed and capsize_speed give it
-        let refine = |a: f64, b: f64, sa: bool| -> Result<f64, EigError> {
-            let end = bisect(a, b, sa, 1e-10)?;
-            let d = 1e-6 * (1.0 + end.abs());
-            let (lo, hi) = ((end - d).max(a), (end + d).min(b));
-            if self.stable_at(lo, 0.0)? == sa && self.stable_at(hi, 0.0)? != sa {
-                bisect(lo, hi, sa, 0.0)
-            } else {
-                Ok(end)
-            }
-        };
-        let mut out = Vec::new();
-        let mut start: Option<f64> = None;
-        for (k, (&v, &st)) in speeds.iter().zip(&flags).enumerate() {
-            match (st, start) {
-                (true, None) => {
-                    start = Some(if k == 0 {
-                        v
-                    } else {
-                        refine(speeds[k - 1], v, false)?
-                    });
-                }
-                (false, Some(from)) => {
-                    out.push([from, refine(speeds[k - 1], v, true)?]);
-                    start = None;
-                }
-                _ => {}
-            }
-        }
-        if let (Some(from), Some(&last)) = (start, speeds.last()) {
-            out.push([from, last]);
-        }
-        Ok(out)
+        stable_intervals(speeds, &|v| Ok(self.at(v)?.eigenvalues))
     }
 
     /// The weave speed: the lowest speed of `speeds` (bracketing, then
@@ -315,6 +239,156 @@ impl SpeedAnalysis {
                 .reduce(f64::max)
         })
     }
+}
+
+/// Whether every eigenvalue of `ev` has real part at most `tol` times
+/// (1 + the spectral radius): a marginal mode's rounding, as in a
+/// conservative system, counts as stable.
+fn stable_within(ev: &[Complex<f64>], tol: f64) -> bool {
+    let rho = ev.iter().fold(0.0f64, |m, z| m.max(z.norm()));
+    let re = ev.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
+    re <= tol * (1.0 + rho)
+}
+
+/// The intervals of speed within `speeds` (ascending) where every
+/// eigenvalue of `spectrum(v)` has real part <= 0: runs of stable speeds of
+/// the list (real parts within 1e-10 of the spectral radius count as zero,
+/// as [`SpeedAnalysis::weave_speed`]'s scan does), each end between a
+/// stable and an unstable neighbour refined by bisection to 1e-13
+/// relative, then located exactly where a mode crosses the imaginary axis
+/// ([`refine_end`]; an end of the list stays where it is).
+pub fn stable_intervals(
+    speeds: &[f64],
+    spectrum: &dyn Fn(f64) -> Result<Vec<Complex<f64>>, EigError>,
+) -> Result<Vec<[f64; 2]>, EigError> {
+    let flags = speeds
+        .iter()
+        .map(|&v| Ok(stable_within(&spectrum(v)?, 1e-10)))
+        .collect::<Result<Vec<bool>, EigError>>()?;
+    let mut out = Vec::new();
+    let mut start: Option<f64> = None;
+    for (k, (&v, &st)) in speeds.iter().zip(&flags).enumerate() {
+        match (st, start) {
+            (true, None) => {
+                start = Some(if k == 0 {
+                    v
+                } else {
+                    refine_end(speeds[k - 1], v, false, spectrum)?
+                });
+            }
+            (false, Some(from)) => {
+                out.push([from, refine_end(speeds[k - 1], v, true, spectrum)?]);
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    if let (Some(from), Some(&last)) = (start, speeds.last()) {
+        out.push([from, last]);
+    }
+    Ok(out)
+}
+
+/// Bisection between `a` (where `side(a)`) and `b` (where not) to 1e-13
+/// relative; `side` None (no sign) stops it.
+fn bisect(
+    a: f64,
+    b: f64,
+    side: &dyn Fn(f64) -> Result<Option<bool>, EigError>,
+) -> Result<f64, EigError> {
+    let (mut lo, mut hi) = (a, b);
+    while hi - lo > 1e-13 * (1.0 + lo.abs().max(hi.abs())) {
+        let mid = 0.5 * (lo + hi);
+        if mid <= lo || mid >= hi {
+            break;
+        }
+        match side(mid)? {
+            Some(true) => lo = mid,
+            Some(false) => hi = mid,
+            None => break,
+        }
+    }
+    Ok(0.5 * (lo + hi))
+}
+
+/// The end of a stable interval between the neighbouring speeds `a`
+/// (stable when `a_stable`) and `b` (the other), in three steps:
+///
+/// 1. bisection on stability with the scan's allowance (real parts within
+///    1e-10 of the spectral radius count as zero), to `end`;
+/// 2. where the unstable mode near `end` is one of two eigenvalues that
+///    collide on the imaginary axis there (a conservative, gyroscopic
+///    system's Krein collision: `s + ia` beside its mirror `−s + ia`, as
+///    the upright top's at its critical spin), the root of the pair's
+///    discriminant `D = Re (λ1 − λ2)²` (`4 s²` > 0 unstable, `−4 t²` < 0
+///    for the stable `i(a ± t)`), bisected on its sign. `D` is smooth in
+///    the speed (about linear), and computed to the rounding of the
+///    matrix, while a real part there is `√D`, and its rounding `√ε`,
+///    about 1e-8: the allowance's bisection stops up to 1e-8 from the
+///    collision (2e-9 rad/s for the top), `D`'s at about 1e-13;
+/// 3. otherwise, where the largest real part changes sign within 1e-6 of
+///    `end` (a simple mode crossing the axis, as the bicycle's weave and
+///    capsize modes do), the exact crossing, as [`SpeedAnalysis::weave_speed`]
+///    and [`SpeedAnalysis::capsize_speed`] give it.
+pub fn refine_end(
+    a: f64,
+    b: f64,
+    a_stable: bool,
+    spectrum: &dyn Fn(f64) -> Result<Vec<Complex<f64>>, EigError>,
+) -> Result<f64, EigError> {
+    let stable =
+        |v: f64, tol: f64| -> Result<bool, EigError> { Ok(stable_within(&spectrum(v)?, tol)) };
+    let end = bisect(a, b, &|v| Ok(Some(stable(v, 1e-10)? == a_stable)))?;
+    let d = 1e-6 * (1.0 + end.abs());
+    let (lo, hi) = ((end - d).max(a), (end + d).min(b));
+    let (u, s) = if a_stable { (hi, lo) } else { (lo, hi) };
+    if let Some(z0) = collision_point(&spectrum(u)?) {
+        let disc = |v: f64| -> Result<Option<f64>, EigError> {
+            Ok(discriminant(&spectrum(v)?, z0).filter(|x| x.is_finite()))
+        };
+        if let (Some(du), Some(ds)) = (disc(u)?, disc(s)?)
+            && du > 0.0
+            && ds < 0.0
+        {
+            // `side` is "on a's side": D < 0 where a is stable
+            return bisect(lo, hi, &|v| Ok(disc(v)?.map(|x| (x < 0.0) == a_stable)));
+        }
+    }
+    if stable(lo, 0.0)? == a_stable && stable(hi, 0.0)? != a_stable {
+        bisect(lo, hi, &|v| Ok(Some(stable(v, 0.0)? == a_stable)))
+    } else {
+        Ok(end)
+    }
+}
+
+/// Where the most unstable eigenvalue of `ev`, `s + ia` (s > 0), has its
+/// mirror `−s + ia` in `ev` (to 1e-8 of the spectral radius): `ia`, the
+/// point on the imaginary axis where the two collide. None otherwise.
+fn collision_point(ev: &[Complex<f64>]) -> Option<Complex<f64>> {
+    let rho = ev.iter().fold(0.0f64, |m, z| m.max(z.norm()));
+    let (k, top) = ev
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1.re.total_cmp(&b.1.re))?;
+    if !(top.re > 1e-10 * (1.0 + rho)) {
+        return None;
+    }
+    let mirror = Complex::new(-top.re, top.im);
+    ev.iter()
+        .enumerate()
+        .any(|(j, z)| j != k && (z - mirror).norm() <= 1e-8 * (1.0 + rho))
+        .then(|| Complex::new(0.0, top.im))
+}
+
+/// `Re (λ1 − λ2)²` of the two eigenvalues of `ev` nearest `z0`.
+fn discriminant(ev: &[Complex<f64>], z0: Complex<f64>) -> Option<f64> {
+    let mut near: Vec<Complex<f64>> = ev.to_vec();
+    near.sort_by(|a, b| (a - z0).norm().total_cmp(&(b - z0).norm()));
+    let [l1, l2, ..] = near.as_slice() else {
+        return None;
+    };
+    let w = l1 - l2;
+    Some((w * w).re)
 }
 
 /// The eigenvalues of consecutive spectra arranged so that each column
@@ -409,6 +483,29 @@ mod tests {
         let b = [0.0, 1.0, -1.0, 0.0];
         assert_eq!(coupled_states(2, &b), [0, 1]);
     }
+    /// The gyroscopic matrix `[0 I; K −G J]` with `G = w` (K = 4): its two
+    /// pairs collide on the imaginary axis at `w² = 4K`, w = 4, and it is
+    /// stable from there on (moved from kanegen-paper's stability tests).
+    #[test]
+    fn a_gyroscopic_collision_is_located_exactly() {
+        let k = 4.0;
+        #[rustfmt::skip]
+        let a = |w: f64| [
+            0.0, 0.0, 1.0, 0.0,
+            0.0, 0.0, 0.0, 1.0,
+            k, 0.0, 0.0, -w,
+            0.0, k, w, 0.0,
+        ];
+        let spectrum =
+            |w: f64| crate::linear::eigenvalues(4, &a(w)).ok_or(EigError::Eigenvalues(w));
+        assert!(!stable_within(&spectrum(2.0).unwrap(), 1e-10));
+        assert!(stable_within(&spectrum(4.5).unwrap(), 1e-10));
+        let iv = stable_intervals(&[1.0, 3.0, 10.0, 1e4], &spectrum).unwrap();
+        assert_eq!(iv.len(), 1, "{iv:?}");
+        assert!((iv[0][0] - 4.0).abs() < 1e-12, "{iv:?}");
+        assert_eq!(iv[0][1], 1e4);
+    }
+
     #[test]
     fn modes_are_followed_by_continuity() {
         let c = |re: f64, im: f64| Complex::new(re, im);

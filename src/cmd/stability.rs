@@ -1,6 +1,7 @@
 //! `kanegen stability`: the critical spin rates of the upright top on a flat
-//! surface, from the generated linearization (the computation is
-//! [`kanegen_paper::stability`]).
+//! surface, from the generated linearization: a view of `kanegen eig
+//! --system top --surface flat --speed-state u5` beside the paper's closed
+//! forms (the computation is [`kanegen_paper::stability`]).
 
 use kanegen_codegen::top::{PAPER_PARAMS, TopDerivation};
 use kanegen_paper::stability::{PAPER_FINITE_TIP, PAPER_FIXED_TIP, compute, rpm};
@@ -33,7 +34,7 @@ pub fn run(a: &Args) -> Result<(), CliError> {
         p[0], p[1], p[2], p[3], p[4], p[5]
     );
     println!(
-        "from the eigenvalues of the exact linearization of the generated equations (all 8 states), bisection on w:"
+        "from the eigenvalues of the exact linearization of the generated equations (all 8 states): the start of the stable interval of `kanegen eig --system top --surface flat --speed-state u5`:"
     );
     println!();
     let lines = [
