@@ -370,7 +370,7 @@ fn collision_point(ev: &[Complex<f64>]) -> Option<Complex<f64>> {
         .iter()
         .enumerate()
         .max_by(|a, b| a.1.re.total_cmp(&b.1.re))?;
-    if !(top.re > 1e-10 * (1.0 + rho)) {
+    if top.re.is_nan() || top.re <= 1e-10 * (1.0 + rho) {
         return None;
     }
     let mirror = Complex::new(-top.re, top.im);
