@@ -28,14 +28,7 @@ fn main() {
     });
     let sys = TapeSystem::<9>::new(&model).expect("the rattleback lowers to a tape");
     let info = sys.info();
-    let col = |name: &str| {
-        let k = info
-            .outputs
-            .iter()
-            .position(|o| o.name == name)
-            .expect(name);
-        info.outputs[..k].iter().map(|o| o.len).sum::<usize>()
-    };
+    let col = |name: &str| info.output_offset(name).expect(name);
     let (ie, is, ir) = (col("energy"), col("spin"), col("configuration_residual"));
     let cfg = DriveConfig {
         method: Method::Dop853,

@@ -4,26 +4,12 @@
 //! spatial arm (tests/data/arm.urdf) that conserves energy, `eig`, and bad
 //! files (exit status 2, one line naming the file's line).
 
-use std::process::{Command, Output};
+mod common;
+
+use common::kanegen;
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
-fn kanegen(args: &[&str], stdin: &str) -> Output {
-    use std::io::Write;
-    let mut c = Command::new(env!("CARGO_BIN_EXE_kanegen"))
-        .args(args)
-        .stdin(std::process::Stdio::piped())
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .expect("run kanegen");
-    c.stdin
-        .take()
-        .expect("stdin")
-        .write_all(stdin.as_bytes())
-        .expect("write stdin");
-    c.wait_with_output().expect("kanegen output")
-}
 
 fn ok(args: &[&str], stdin: &str) -> String {
     let o = kanegen(args, stdin);

@@ -268,6 +268,12 @@ impl SystemInfo {
     pub fn output_index(&self, name: &str) -> Option<usize> {
         self.outputs.iter().position(|s| s.name == name)
     }
+    /// Where the output `name`'s first value is in a row's outputs (the
+    /// outputs' values laid end to end, as `output_columns` names them).
+    pub fn output_offset(&self, name: &str) -> Option<usize> {
+        let k = self.output_index(name)?;
+        Some(self.outputs[..k].iter().map(|o| o.len).sum())
+    }
     /// Column names of the outputs: `name` for a scalar, `name[k]` otherwise;
     /// an output named like a state component (a model file's `OUTPUT Q1`)
     /// is `output:name`, so that no two columns of a row share a name.

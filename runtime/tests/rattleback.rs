@@ -15,14 +15,7 @@ fn run(duration: f64, rtol: f64) -> Vec<[f64; 4]> {
     let model = rattleback::model().expect("builds");
     let sys = TapeSystem::<9>::new(&model).expect("tape");
     let info = sys.info();
-    let col = |name: &str| {
-        let k = info
-            .outputs
-            .iter()
-            .position(|o| o.name == name)
-            .expect(name);
-        info.outputs[..k].iter().map(|o| o.len).sum::<usize>()
-    };
+    let col = |name: &str| info.output_offset(name).expect(name);
     let (ie, is, ir) = (col("energy"), col("spin"), col("configuration_residual"));
     let cfg = DriveConfig {
         method: Method::Dop853,
@@ -209,14 +202,7 @@ fn kanegens_rattleback_equals_kane_and_levinsons_equations() {
     let model = rattleback::model().expect("builds");
     let sys = TapeSystem::<9>::new(&model).expect("tape");
     let info = sys.info();
-    let col = |name: &str| {
-        let k = info
-            .outputs
-            .iter()
-            .position(|o| o.name == name)
-            .expect(name);
-        info.outputs[..k].iter().map(|o| o.len).sum::<usize>()
-    };
+    let col = |name: &str| info.output_offset(name).expect(name);
     let (ie, is) = (col("energy"), col("spin"));
     let cfg = DriveConfig {
         method: Method::Dop853,
