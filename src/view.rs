@@ -15,7 +15,9 @@
 //!   R3(q5) (the paper's 1-2-3 rotations), computed in the page from the
 //!   interpolated angles; its mass centre is r2 along e3 from R. Only r1
 //!   and r2 are the model's: the cone, disc and handle are drawn to a disc
-//!   radius √(2 I3 / m) (a uniform disc of the top's axial inertia).
+//!   radius √(2 I3 / m) (a uniform disc of the top's axial inertia). The
+//!   points and the frame come from the library (`kanegen_runtime::pose`);
+//!   this module only lays them out for the page.
 //! - `pendulum:N`: the cart at q0 on its rail and each bob at the previous
 //!   end plus l_i (sin q_i, −cos q_i), the links as cylinders.
 //! - `rolling_disk`: the disk (a rim, a face and a spoke so the spin
@@ -209,34 +211,7 @@ impl Scene {
     }
 }
 
-/// The tip centre's unit normal n (eq. 3) from ∂h/∂x, ∂h/∂y; straight up
-/// where they are not finite.
-pub fn normal(hx: f64, hy: f64) -> [f64; 3] {
-    if !(hx.is_finite() && hy.is_finite()) {
-        return [0.0, 0.0, 1.0];
-    }
-    let s = (1.0 + hx * hx + hy * hy).sqrt();
-    [-hx / s, -hy / s, 1.0 / s]
-}
-
-/// The contact point P = R − r1 n below the tip centre at (x, y).
-pub fn contact_point(model: &dyn TopModel, r1: f64, x: f64, y: f64) -> [f64; 3] {
-    let s = model.surface(x, y);
-    let n = normal(s.hx, s.hy);
-    [x - r1 * n[0], y - r1 * n[1], s.h - r1 * n[2]]
-}
-
-/// C_E = R1(q3) R2(q4) R3(q5), row-major: column k is e_k on C's basis.
-pub fn orientation(q3: f64, q4: f64, q5: f64) -> [[f64; 3]; 3] {
-    let (s3, c3) = q3.sin_cos();
-    let (s4, c4) = q4.sin_cos();
-    let (s5, c5) = q5.sin_cos();
-    [
-        [c4 * c5, -c4 * s5, s4],
-        [c3 * s5 + s3 * s4 * c5, c3 * c5 - s3 * s4 * s5, -s3 * c4],
-        [s3 * s5 - c3 * s4 * c5, s3 * c5 + c3 * s4 * s5, c3 * c4],
-    ]
-}
+pub use kanegen_runtime::pose::{contact_point, normal, orientation};
 
 fn need(t: &Table, names: &[String]) -> Result<Vec<usize>, String> {
     names
@@ -329,9 +304,8 @@ fn top_scene(
                 ));
             }
         }
-        let s = model.surface(x[0], x[1]);
-        let pc = contact_point(model, p.r1, x[0], x[1]);
-        let tilt = (x[2].cos() * x[3].cos()).clamp(-1.0, 1.0).acos();
+        let pose = kanegen_runtime::pose::pose(model, p, &x);
+        let (pc, tilt) = (pose.contact, pose.tilt);
         let (fnv, ffv) = (
             kfn.map_or(f64::NAN, |k| row[k]),
             kff.map_or(f64::NAN, |k| row[k]),
@@ -352,8 +326,21 @@ fn top_scene(
         });
         frames.push(
             [
-                row[0], x[0], x[1], s.h, x[2], x[3], x[4], x[5], x[6], x[7], pc[0], pc[1], pc[2],
-                tilt, ratio,
+                row[0],
+                x[0],
+                x[1],
+                pose.tip[2],
+                x[2],
+                x[3],
+                x[4],
+                x[5],
+                x[6],
+                x[7],
+                pc[0],
+                pc[1],
+                pc[2],
+                tilt,
+                ratio,
             ]
             .map(|v| v as f32)
             .to_vec(),

@@ -22,10 +22,11 @@ use std::time::Duration;
 
 use kanegen_runtime::driver::{DriveConfig, DriveError, Inputs, SystemRun, simulate_system};
 use kanegen_runtime::integrate::{IntegrateError, Output};
-use kanegen_runtime::simulate::{End, ModelKind, Powered, SimConfig, SimError, simulate_into};
+use kanegen_runtime::simulate::{End, SimConfig, SimError, simulate_into};
 use kanegen_runtime::{TopModel, TopParams, checked_xdot};
 use kanegen_systems::Error as CliError;
 use kanegen_systems::Resolved;
+use kanegen_systems::scenario::{Swept, TopOptions};
 use kanegen_systems::top::TopOn as Model;
 use numpy::ndarray::{Array1, Array2, ArrayViewD, Axis};
 use numpy::{
@@ -526,27 +527,48 @@ impl PySystem {
         }
         let method = kanegen_systems::settings::method(method, step, rtol, atol).map_err(cli)?;
         let output = output(t_eval, grid, duration)?;
-        if matches!(self.kind, Kind::Top { .. }) {
-            // `mu_s = -1 is outside its domain (positive)`: the keyword's name
-            kanegen_runtime::coulomb::check_mu_s(mu_s).map_err(value_error)?;
-        }
+        let drive = DriveConfig {
+            method,
+            rtol,
+            atol,
+            max_steps,
+            output,
+        };
+        // the top's options as the command line's: checked by the library
+        // (`mu_s = -1 is outside its domain (positive)`, by the keyword)
+        let options = TopOptions {
+            powered,
+            model: model.to_string(),
+            fall_limit,
+            mu_s,
+            stop_on_slip,
+            ..TopOptions::default()
+        };
+        let setup = match &self.kind {
+            Kind::Top {
+                params, surface, ..
+            } => {
+                let scenario = TopOptions {
+                    surface: surface.clone(),
+                    ..options
+                }
+                .check()
+                .map_err(cli)?;
+                Setup::Top(scenario.config(*params, &drive).map_err(cli)?)
+            }
+            Kind::Other { .. } => {
+                if !options.given().is_empty() {
+                    return Err(value_error(
+                        "powered, model, fall_limit, mu_s and stop_on_slip are options of the top",
+                    ));
+                }
+                Setup::Other(drive)
+            }
+        };
         let stop = Arc::new(AtomicBool::new(false));
         let (res, pending) = interruptible(py, &stop, || {
             kanegen_runtime::driver::with_cancel(&stop, || {
-                self.run(
-                    &x0,
-                    duration,
-                    method,
-                    rtol,
-                    atol,
-                    output,
-                    max_steps,
-                    powered,
-                    model,
-                    fall_limit,
-                    mu_s,
-                    stop_on_slip,
-                )
+                self.run(&x0, duration, &setup)
             })
         });
         if let Some(e) = pending {
@@ -607,83 +629,41 @@ fn output(t_eval: Option<Vec<f64>>, grid: Option<f64>, duration: f64) -> PyResul
     }
 }
 
+/// The settings of one run of `simulate`, checked before it starts.
+enum Setup {
+    /// The top's: the library's [`SimConfig`] of its scenario.
+    Top(SimConfig),
+    /// Any other system's: the integrator.
+    Other(DriveConfig),
+}
+
 impl PySystem {
     /// One run of `simulate` (on the worker thread).
-    #[allow(clippy::too_many_arguments)]
-    fn run(
-        &self,
-        x0: &[f64],
-        duration: f64,
-        method: kanegen_runtime::integrate::Method,
-        rtol: f64,
-        atol: f64,
-        output: Output,
-        max_steps: usize,
-        powered: bool,
-        model: &str,
-        fall_limit: f64,
-        mu_s: f64,
-        stop_on_slip: bool,
-    ) -> Result<Run, String> {
-        let top_only =
-            !powered && model == "full" && fall_limit == 60.0 && mu_s == 0.3 && !stop_on_slip;
-        match &self.kind {
-            Kind::Top {
-                model: m,
-                params,
-                surface,
-            } => {
-                let kind = ModelKind::parse(model).ok_or_else(|| {
-                    format!("model: unknown model `{model}` (full, eq40, eq40-corrected)")
-                })?;
-                let cfg = SimConfig {
-                    model: kind,
-                    params: *params,
-                    powered: powered.then(Powered::paper),
-                    method,
-                    rtol,
-                    atol,
-                    output,
-                    fall_limit_deg: fall_limit,
-                    mu_s,
-                    slip_terminal: stop_on_slip,
-                    max_steps,
-                    energy: true,
-                };
+    fn run(&self, x0: &[f64], duration: f64, setup: &Setup) -> Result<Run, String> {
+        match (&self.kind, setup) {
+            (Kind::Top { model: m, surface, .. }, Setup::Top(cfg)) => {
                 let s: [f64; 8] = x0.try_into().map_err(|_| "x0".to_string())?;
                 // the compiled built-ins monomorphized (the integrator then
                 // inlines their xdot; through `dyn TopModel` a run of Case 3
                 // took about 5% longer), any other surface through the tape
                 Ok(match m {
                     Model::Compiled(c) => match surface.as_str() {
-                        "bowl" => run_top(&kanegen_systems::top::Bowl, s, duration, &cfg),
-                        "flat" => run_top(&kanegen_systems::top::Flat, s, duration, &cfg),
+                        "bowl" => run_top(&kanegen_systems::top::Bowl, s, duration, cfg),
+                        "flat" => run_top(&kanegen_systems::top::Flat, s, duration, cfg),
                         "paraboloid" => {
-                            run_top(&kanegen_systems::top::Paraboloid, s, duration, &cfg)
+                            run_top(&kanegen_systems::top::Paraboloid, s, duration, cfg)
                         }
-                        _ => run_top(*c, s, duration, &cfg),
+                        _ => run_top(*c, s, duration, cfg),
                     },
-                    Model::Tape(t) => run_top(t.as_ref(), s, duration, &cfg),
+                    Model::Tape(t) => run_top(t.as_ref(), s, duration, cfg),
                 })
             }
-            Kind::Other { r, params, inputs } => {
-                if !top_only {
-                    return Err(
-                        "powered, model, fall_limit, mu_s and stop_on_slip are options of the top"
-                            .to_string(),
-                    );
-                }
-                let drive = DriveConfig {
-                    method,
-                    rtol,
-                    atol,
-                    max_steps,
-                    output,
-                };
+            (Kind::Other { r, params, inputs }, Setup::Other(drive)) => {
                 Ok(kanegen_systems::with_system!(&r.system, sys, N => {
-                    run_other::<N>(sys.as_ref(), x0, duration, params, inputs, &drive)
+                    run_other::<N>(sys.as_ref(), x0, duration, params, inputs, drive)
                 }))
             }
+            _ => Err("the run's settings are not this system's".to_string()),
         }
     }
 
@@ -878,7 +858,19 @@ fn sweep_csv(
         .map_err(cli)?;
     // every swept value in its domain before the first run (the same
     // check as `kanegen sweep`; the message names the keyword)
-    kanegen_runtime::coulomb::check_mu_s(mu_s).map_err(value_error)?;
+    let scenario = TopOptions {
+        surface: surface.to_string(),
+        powered,
+        model: model.to_string(),
+        mu_s,
+        stop_on_slip,
+        ..TopOptions::default()
+    }
+    .check_swept(Swept {
+        mu_s_max: Some(sweep::mu_s_max(&axes, mu_s)),
+        mu_k: false,
+    })
+    .map_err(cli)?;
     sweep::axes_in_domains(&axes, mu_s, false).map_err(|e| value_error(format!("params: {e}")))?;
     sweep::check_axes(&axes, mu_s, false).map_err(cli)?;
     // every parameter used or refused (the command line refuses these too)
@@ -927,21 +919,19 @@ fn sweep_csv(
             "duration: expected a positive number, got {duration}"
         )));
     }
-    let kind = ModelKind::parse(model)
-        .ok_or_else(|| value_error(format!("model: unknown model `{model}`")))?;
     let method = kanegen_systems::settings::method("dop853", None, rtol, atol).map_err(cli)?;
-    let m = Model::new(surface, false).map_err(cli)?;
-    let base = SimConfig {
-        model: kind,
-        powered: powered.then(Powered::paper),
+    let m = scenario.top(false).map_err(cli)?;
+    let params = kanegen_systems::top::top_params(&[]).map_err(cli)?;
+    let drive = DriveConfig {
         method,
         rtol,
         atol,
-        energy: false,
-        mu_s,
-        slip_terminal: stop_on_slip,
-        ..SimConfig::default()
+        max_steps: SimConfig::default().max_steps,
+        output: Output::Steps,
     };
+    let mut base = scenario.config(params, &drive).map_err(cli)?;
+    // the energy of a row is not reported
+    base.energy = false;
     let nthreads = kanegen_systems::settings::threads(threads).map_err(cli)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(nthreads)

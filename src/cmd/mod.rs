@@ -12,6 +12,7 @@ pub mod runs;
 pub mod simulate;
 pub mod stability;
 pub mod sweep;
+pub mod top_args;
 pub mod system;
 pub mod systems;
 pub mod view;

@@ -1,10 +1,10 @@
 //! `kanegen simulate`: integrate a system (the top by default) and write its trajectory as CSV.
 
-use kanegen_runtime::cases;
 use kanegen_runtime::integrate::{Method, Output};
-use kanegen_runtime::simulate::{End, ModelKind, Powered, SimConfig, Trajectory};
+use kanegen_runtime::simulate::{End, Trajectory};
 
-use super::{CliError, Model, parse_numbers};
+use super::top_args::TopArgs;
+use super::{CliError, Model};
 use crate::output::{Interrupt, OutLock, OutStream, Target};
 
 /// Arguments of `kanegen simulate`.
@@ -21,50 +21,12 @@ pub struct Args {
     /// Duration, s (default: the case's, required with --x0).
     #[arg(long, allow_hyphen_values = true)]
     pub duration: Option<f64>,
-    /// Surface h(x, y): a Rust expression in x and y, or a built-in (bowl, flat, paraboloid).
-    #[arg(long, default_value = "bowl", allow_hyphen_values = true)]
-    pub surface: String,
     /// Evaluate built-ins on the tape instead of the compiled code.
     #[arg(long)]
     pub tape: bool,
-    /// Powered model: torque in the band r3 < r < r4 and drag, eqs. (48)-(49).
-    #[arg(long)]
-    pub powered: bool,
-    /// Torque constant in the band, dyne cm.
-    #[arg(
-        long,
-        default_value_t = 85.0,
-        allow_hyphen_values = true,
-        requires = "powered"
-    )]
-    pub torque: f64,
-    /// Inner radius of the torque band, cm.
-    #[arg(
-        long,
-        default_value_t = 0.6,
-        allow_hyphen_values = true,
-        requires = "powered"
-    )]
-    pub r3: f64,
-    /// Outer radius of the torque band, cm.
-    #[arg(
-        long,
-        default_value_t = 2.5,
-        allow_hyphen_values = true,
-        requires = "powered"
-    )]
-    pub r4: f64,
-    /// Aerodynamic drag coefficient nu, 1/s.
-    #[arg(
-        long,
-        default_value_t = 0.09,
-        allow_hyphen_values = true,
-        requires = "powered"
-    )]
-    pub nu: f64,
-    /// Equations: full (generated), eq40 (the paper's, as printed) or eq40-corrected (eq. 40 with the generated coefficients).
-    #[arg(long, default_value = "full", allow_hyphen_values = true)]
-    pub model: String,
+    /// The top's options (its scenario's arguments).
+    #[command(flatten)]
+    pub top: TopArgs,
     /// Integrator and tolerances.
     #[command(flatten)]
     pub integ: IntegratorArgs,
@@ -74,24 +36,6 @@ pub struct Args {
     /// Output on a fixed grid with this spacing, s.
     #[arg(long, conflicts_with = "at", allow_hyphen_values = true)]
     pub grid: Option<f64>,
-    /// Fall limit on the tilt acos(cos q3 cos q4), degrees.
-    #[arg(long, default_value_t = 60.0, allow_hyphen_values = true)]
-    pub fall_limit: f64,
-    /// Static friction coefficient: the slip check (rolling), or where
-    /// sliding starts (coulomb).
-    #[arg(long, default_value_t = 0.3, allow_hyphen_values = true)]
-    pub mu_s: f64,
-    /// The contact: rolling (no slip, the paper's model; slip is only
-    /// reported) or coulomb (rolling while the friction needed is within
-    /// mu_s Fn, sliding with friction mu_k Fn otherwise, exact switches).
-    #[arg(long, default_value = "rolling", allow_hyphen_values = true)]
-    pub contact: String,
-    /// Kinetic friction coefficient of sliding (with --contact coulomb).
-    #[arg(long, default_value_t = DEFAULT_MU_K, allow_hyphen_values = true)]
-    pub mu_k: f64,
-    /// End the run when the top would slip.
-    #[arg(long)]
-    pub stop_on_slip: bool,
     /// Write the CSV here (default: standard output).
     #[arg(long, allow_hyphen_values = true)]
     pub out: Option<std::path::PathBuf>,
@@ -119,23 +63,11 @@ pub struct Args {
     pub params: Vec<String>,
 }
 
-/// The kinetic friction coefficient `--mu-k` defaults to (docs/sliding.md
-/// says where the value comes from).
-pub const DEFAULT_MU_K: f64 = 0.25;
+/// The kinetic friction coefficient `--mu-k` defaults to.
+pub use kanegen_systems::scenario::DEFAULT_MU_K;
 
-/// Resolved inputs of a run.
-pub struct Run {
-    /// Initial state.
-    pub x0: [f64; 8],
-    /// With `--contact coulomb`: the coefficients and the 10-number
-    /// initial state (u1, u2 from the rolling constraint when `--x0` had 8
-    /// numbers or `--case` was given).
-    pub coulomb: Option<(kanegen_runtime::coulomb::Friction, Option<[f64; 10]>)>,
-    /// Duration.
-    pub duration: f64,
-    /// Settings.
-    pub cfg: SimConfig,
-}
+/// Resolved inputs of a run of the top: the library's set-up.
+pub use kanegen_systems::scenario::TopRun as Run;
 
 use kanegen_systems::settings::positive;
 
@@ -196,203 +128,33 @@ impl IntegratorArgs {
     pub fn method(&self) -> Result<Method, CliError> {
         method(&self.integrator, self.step, self.rtol(), self.atol())
     }
+
+    /// The integrator's settings, checked (output: every step).
+    pub fn drive(&self) -> Result<kanegen_runtime::driver::DriveConfig, CliError> {
+        Ok(kanegen_runtime::driver::DriveConfig {
+            method: self.method()?,
+            rtol: self.rtol(),
+            atol: self.atol(),
+            max_steps: self.max_steps()?,
+            output: Output::Steps,
+        })
+    }
 }
 
 pub use kanegen_systems::settings::{ATOL_MAX, MAX_ROWS, RTOL_RANGE, method};
 
 impl Args {
-    /// Checks and resolves the arguments.
+    /// Checks and resolves the arguments (the library's [`Run::new`]).
     pub fn resolve(&self) -> Result<Run, CliError> {
-        let coulomb = match self.contact.as_str() {
-            "rolling" => false,
-            "coulomb" => true,
-            other => {
-                return Err(CliError::arg(
-                    "--contact",
-                    format!("unknown contact `{other}` (rolling, coulomb)"),
-                ));
-            }
+        let start = kanegen_systems::scenario::TopStart {
+            case: self.case,
+            x0: self.x0.as_deref(),
+            duration: self.duration,
+            at: self.at.as_deref(),
+            grid: self.grid,
+            params: &self.params,
         };
-        let mut x10: Option<[f64; 10]> = None;
-        let (x0, dur) = match (&self.case, &self.x0) {
-            (Some(n), _) => {
-                let c = cases::case(*n).ok_or_else(|| {
-                    CliError::arg("--case", format!("expected 1, 2, 3 or 4, got {n}"))
-                })?;
-                (c.x0, self.duration.unwrap_or(c.duration))
-            }
-            (None, Some(s)) => {
-                let v = parse_numbers(s).map_err(|e| CliError::arg("--x0", e))?;
-                let v = if v.len() == 10 && coulomb {
-                    x10 = Some(std::array::from_fn(|i| v[i]));
-                    vec![v[0], v[1], v[2], v[3], v[4], v[7], v[8], v[9]]
-                } else {
-                    v
-                };
-                let x: [f64; 8] = v.try_into().map_err(|v: Vec<f64>| {
-                    CliError::arg(
-                        "--x0",
-                        if coulomb {
-                            format!(
-                                "expected 8 numbers q1,q2,q3,q4,q5,u3,u4,u5 or 10 numbers q1..q5,u1..u5, found {}",
-                                v.len()
-                            )
-                        } else {
-                            format!(
-                                "expected 8 numbers q1,q2,q3,q4,q5,u3,u4,u5, found {} (10 numbers q1..q5,u1..u5 need --contact coulomb)",
-                                v.len()
-                            )
-                        },
-                    )
-                })?;
-                let d = self
-                    .duration
-                    .ok_or_else(|| CliError::arg("--duration", "required with --x0"))?;
-                (x, d)
-            }
-            (None, None) => {
-                return Err(CliError(
-                    "give --case 1..4 or --x0 q1,...,u5 --duration T".into(),
-                ));
-            }
-        };
-        let duration = positive("--duration", dur)?;
-        let model = ModelKind::parse(&self.model).ok_or_else(|| {
-            CliError::arg(
-                "--model",
-                format!(
-                    "unknown model `{}` (full, eq40, eq40-corrected)",
-                    self.model
-                ),
-            )
-        })?;
-        let method = self.integ.method()?;
-        let output = match (&self.at, self.grid) {
-            (Some(s), _) => {
-                // + 0.0: `--at -0` is the time 0, written as 0
-                let ts: Vec<f64> = parse_numbers(s)
-                    .map_err(|e| CliError::arg("--at", e))?
-                    .into_iter()
-                    .map(|t| t + 0.0)
-                    .collect();
-                if ts.is_empty() {
-                    return Err(CliError::arg("--at", "expected at least one time"));
-                }
-                if ts.len() as f64 > MAX_ROWS {
-                    return Err(CliError::arg(
-                        "--at",
-                        format!("{} times; the limit is {MAX_ROWS:e}", ts.len()),
-                    ));
-                }
-                if let Some(t) = ts.iter().find(|t| !(**t >= 0.0 && **t <= duration)) {
-                    return Err(CliError::arg(
-                        "--at",
-                        format!("time {t} is outside the run [0, {duration}]"),
-                    ));
-                }
-                if ts.windows(2).any(|w| w[1] < w[0]) {
-                    return Err(CliError::arg("--at", "times must be in increasing order"));
-                }
-                Output::At(ts)
-            }
-            (None, Some(dt)) => {
-                let dt = positive("--grid", dt)?;
-                if duration / dt > MAX_ROWS {
-                    return Err(CliError::arg(
-                        "--grid",
-                        format!(
-                            "{dt:?} s over {duration:?} s is {:.3e} rows; the limit is {MAX_ROWS:e}",
-                            duration / dt
-                        ),
-                    ));
-                }
-                Output::Grid(dt)
-            }
-            (None, None) => Output::Steps,
-        };
-        let fall = self.fall_limit;
-        if !(fall > 0.0 && fall <= 180.0) {
-            return Err(CliError::arg(
-                "--fall-limit",
-                format!("expected degrees in (0, 180], got {fall}"),
-            ));
-        }
-        kanegen_runtime::coulomb::check_mu_s(self.mu_s).map_err(super::friction_error)?;
-        let mu_s = self.mu_s;
-        let params = super::top_params(&self.params)?;
-        let coulomb = if coulomb {
-            let friction = kanegen_runtime::coulomb::Friction {
-                mu_s,
-                mu_k: self.mu_k,
-            };
-            friction.check().map_err(super::friction_error)?;
-            // the sliding top declares its own domains
-            params
-                .check_in(&kanegen_codegen::sliding::PARAM_DOMAINS)
-                .map_err(super::param_error)?;
-            if model != ModelKind::Full {
-                return Err(CliError::arg(
-                    "--contact",
-                    "coulomb runs the full model only (not --model eq40 or eq40-corrected)",
-                ));
-            }
-            if self.stop_on_slip {
-                return Err(CliError::arg(
-                    "--stop-on-slip",
-                    "not with --contact coulomb (the top slides instead)",
-                ));
-            }
-            Some((friction, x10))
-        } else {
-            if self.mu_k != DEFAULT_MU_K {
-                return Err(CliError::arg("--mu-k", "only with --contact coulomb"));
-            }
-            None
-        };
-        let powered = if self.powered {
-            let min_width = 2.0 * kanegen_runtime::simulate::BAND_HYSTERESIS_CM;
-            if !(self.r3 >= 0.0 && self.r4 - self.r3 > min_width && self.r4.is_finite()) {
-                return Err(CliError::arg(
-                    "--r3/--r4",
-                    format!(
-                        "expected 0 <= r3 < r4 with r4 - r3 > {min_width:e} cm (twice the band edges' hysteresis)"
-                    ),
-                ));
-            }
-            if !self.torque.is_finite() {
-                return Err(CliError::arg("--torque", "expected a finite number"));
-            }
-            if !(self.nu >= 0.0 && self.nu.is_finite()) {
-                return Err(CliError::arg("--nu", "expected a non-negative number"));
-            }
-            Some(Powered {
-                torque: self.torque,
-                r3: self.r3,
-                r4: self.r4,
-                nu: self.nu,
-            })
-        } else {
-            None
-        };
-        Ok(Run {
-            x0,
-            coulomb,
-            duration,
-            cfg: SimConfig {
-                model,
-                params,
-                powered,
-                method,
-                rtol: self.integ.rtol(),
-                atol: self.integ.atol(),
-                max_steps: self.integ.max_steps()?,
-                output,
-                fall_limit_deg: fall,
-                mu_s,
-                slip_terminal: self.stop_on_slip,
-                ..SimConfig::default()
-            },
-        })
+        Run::new(&start, &self.top.options(), &self.integ.drive()?)
     }
 }
 
@@ -524,35 +286,11 @@ pub fn write_atomic(path: &std::path::Path, text: &[u8], arg: &str) -> Result<()
     s.commit()
 }
 
-/// The options that only the top has, if any is set.
-fn top_only_option(a: &Args) -> Option<&'static str> {
-    let d = (85.0, 0.6, 2.5, 0.09, 60.0, 0.3);
-    [
-        (a.case.is_some(), "--case"),
-        (a.surface != "bowl", "--surface"),
-        (a.powered, "--powered"),
-        (a.torque != d.0, "--torque"),
-        (a.r3 != d.1, "--r3"),
-        (a.r4 != d.2, "--r4"),
-        (a.nu != d.3, "--nu"),
-        (a.model != "full", "--model"),
-        (a.fall_limit != d.4, "--fall-limit"),
-        (a.mu_s != d.5, "--mu-s"),
-        (a.stop_on_slip, "--stop-on-slip"),
-        (a.contact != "rolling", "--contact"),
-        (a.mu_k != DEFAULT_MU_K, "--mu-k"),
-        (a.plot.is_some(), "--plot"),
-    ]
-    .into_iter()
-    .find(|(set, _)| *set)
-    .map(|(_, name)| name)
-}
-
 /// `simulate --system NAME` for a system other than the top.
 fn run_system(a: &Args) -> Result<(), CliError> {
-    if let Some(opt) = top_only_option(a) {
-        return Err(CliError::arg(opt, "only for --system top"));
-    }
+    a.top
+        .options()
+        .only_for_the_top(&[(a.case.is_some(), "--case"), (a.plot.is_some(), "--plot")])?;
     let r = kanegen_systems::resolve(&a.system, a.tape)?;
     let info = r.info();
     // a model file's INPUT gives the defaults the command line does not
@@ -576,7 +314,7 @@ fn run_system(a: &Args) -> Result<(), CliError> {
     } else {
         a.grid
     };
-    let output = super::system::output(a.at.as_deref(), grid, duration)?;
+    let output = kanegen_systems::settings::output(a.at.as_deref(), grid, duration)?;
     let integ = a.integ.with_defaults(d);
     check_outputs(a.out.as_deref(), None)?;
     let view = check_view(a)?;
@@ -787,9 +525,9 @@ pub fn run(a: &Args) -> Result<(), CliError> {
     }
     check_outputs(a.out.as_deref(), a.plot.as_deref())?;
     let view = check_view(a)?;
-    let model = Model::new(&a.surface, a.tape)?;
-    if let Some((friction, x10)) = r.coulomb {
-        return run_coulomb(a, &r, &model, friction, x10, view);
+    let model = r.scenario.top(a.tape)?;
+    if let Some(friction) = r.scenario.friction {
+        return run_coulomb(a, &r, &model, friction, view);
     }
     let out = open_stream(csv_destination(a), &a.system)?;
     let mut w = RowWriter::new(&out, TOP_HEADER, a.plot.is_some(), view.is_some());
@@ -813,10 +551,10 @@ pub fn run(a: &Args) -> Result<(), CliError> {
         } else {
             ""
         },
-        a.surface.chars().take(40).collect::<String>(),
+        r.scenario.surface.chars().take(40).collect::<String>(),
         tr.t_end
     );
-    view_and_plot(a, &r, &model, r.cfg.mu_s, (view, copy), &title, &path)?;
+    view_and_plot(a, &r, &model, (view, copy), &title, &path)?;
     let end = match tr.end {
         End::Finished => "finished".to_string(),
         End::Stopped(k) => format!("stopped: {}", k.name()),
@@ -909,19 +647,18 @@ fn view_and_plot(
     a: &Args,
     r: &Run,
     model: &Model,
-    mu_s: f64,
     (view, copy): (Option<std::path::PathBuf>, Option<Vec<u8>>),
     title: &str,
     path: &[(f64, f64)],
 ) -> Result<(), CliError> {
-    let band = r.cfg.powered.map(|p| (p.r3, p.r4));
+    let band = r.scenario.band();
     if let (Some(v), Some(c)) = (&view, copy) {
         let src = crate::view::Source::Top {
             model: model.get(),
-            surface: &a.surface,
+            surface: &r.scenario.surface,
             params: r.cfg.params,
             band,
-            mu_s,
+            mu_s: r.scenario.mu_s,
         };
         super::view::write(v, "--view", &String::from_utf8_lossy(&c), &src)?;
     }
@@ -964,13 +701,11 @@ fn run_coulomb(
     r: &Run,
     model: &Model,
     friction: kanegen_runtime::coulomb::Friction,
-    x10: Option<[f64; 10]>,
     view: Option<std::path::PathBuf>,
 ) -> Result<(), CliError> {
     use kanegen_runtime::coulomb;
-    let sliding = kanegen_systems::sliding_top(&a.surface, a.tape)?;
-    let x0 =
-        x10.unwrap_or_else(|| coulomb::rolling_to_sliding_state(model.get(), &r.x0, &r.cfg.params));
+    let sliding = r.scenario.sliding(a.tape)?;
+    let x0 = r.sliding_x0(model.get());
     let out = open_stream(csv_destination(a), &a.system)?;
     let mut w = RowWriter::new(&out, COULOMB_HEADER, a.plot.is_some(), view.is_some());
     let t0 = std::time::Instant::now();
@@ -995,10 +730,10 @@ fn run_coulomb(
         } else {
             ""
         },
-        a.surface.chars().take(40).collect::<String>(),
+        r.scenario.surface.chars().take(40).collect::<String>(),
         tr.t_end
     );
-    view_and_plot(a, r, model, friction.mu_s, (view, copy), &title, &path)?;
+    view_and_plot(a, r, model, (view, copy), &title, &path)?;
     let end = match tr.end {
         End::Finished => "finished".to_string(),
         End::Stopped(k) => format!("stopped: {}", k.name()),

@@ -13,11 +13,11 @@
 use std::path::PathBuf;
 
 use kanegen_runtime::cases;
-use kanegen_runtime::simulate::{ModelKind, Powered, SimConfig};
 
 use super::runs::Seen;
 use super::simulate::IntegratorArgs;
-use super::{CliError, Model, csv_record};
+use super::top_args::TopArgs;
+use super::{CliError, csv_record};
 use crate::output::fmt_f64;
 
 pub use kanegen_paper::sweep::*;
@@ -45,18 +45,12 @@ pub struct Args {
     /// Table 2 case giving the values that are not swept.
     #[arg(long, default_value_t = 3, allow_hyphen_values = true)]
     pub case: usize,
-    /// Powered model.
-    #[arg(long)]
-    pub powered: bool,
     /// Duration of each run, s.
     #[arg(long, default_value_t = 30.0, allow_hyphen_values = true)]
     pub duration: f64,
-    /// Equations: full, eq40 or eq40-corrected.
-    #[arg(long, default_value = "full", allow_hyphen_values = true)]
-    pub model: String,
-    /// Surface (expression or built-in).
-    #[arg(long, default_value = "bowl", allow_hyphen_values = true)]
-    pub surface: String,
+    /// The top's options (its scenario's arguments).
+    #[command(flatten)]
+    pub top: TopArgs,
     /// Integrator and tolerances.
     #[command(flatten)]
     pub integ: IntegratorArgs,
@@ -90,20 +84,6 @@ pub struct Args {
     /// Run a system other than the top on the tape even where it is compiled.
     #[arg(long)]
     pub tape: bool,
-    /// Static friction coefficient for the slip check (or sweep `mu_s`).
-    #[arg(long, default_value_t = 0.3, allow_hyphen_values = true)]
-    pub mu_s: f64,
-    /// End a run when the top would slip (outcome `slipped`).
-    #[arg(long)]
-    pub stop_on_slip: bool,
-    /// The contact: rolling (slip only reported) or coulomb (the top
-    /// slides where rolling needs more than mu_s Fn; the rows gain
-    /// `time_sliding` and `work_friction`, and `slip_events` counts slides).
-    #[arg(long, default_value = "rolling", allow_hyphen_values = true)]
-    pub contact: String,
-    /// Kinetic friction coefficient with --contact coulomb (or sweep `mu_k`).
-    #[arg(long, default_value_t = super::simulate::DEFAULT_MU_K, allow_hyphen_values = true)]
-    pub mu_k: f64,
     /// Continue an interrupted sweep: the runs kept in `<out>.partial` are
     /// not run again (the same options are required).
     #[arg(long)]
@@ -233,21 +213,29 @@ pub fn sweep(a: &Args) -> Result<(Plan, Vec<Cell>), CliError> {
     }
     // a swept coefficient and its fixed option: which one was meant? (the
     // sweep used to override the option silently)
-    for (name, flag, given) in [
-        ("mu_s", "--mu-s", a.mu_s != 0.3),
-        ("mu_k", "--mu-k", a.mu_k != super::simulate::DEFAULT_MU_K),
+    let given = a.top.options().given();
+    for (name, flag) in [
+        ("mu_s", "--mu-s"),
+        ("mu_k", "--mu-k"),
+        ("torque", "--torque"),
+        ("nu", "--nu"),
     ] {
-        if given && axes.iter().any(|x| NAMES[x.which()] == name) {
+        if given.contains(&flag) && axes.iter().any(|x| NAMES[x.which()] == name) {
             return Err(CliError::arg(
                 flag,
                 format!("{name} is also swept (--param {name}=...): give one of them"),
             ));
         }
     }
-    // every swept value checked before the first run
-    kanegen_runtime::coulomb::check_mu_s(a.mu_s).map_err(super::friction_error)?;
-    check_axes(&axes, a.mu_s, a.contact == "coulomb")?;
-    if !a.powered
+    // the top's options, then every swept value, before the first run
+    let swept = kanegen_systems::scenario::Swept {
+        mu_s_max: Some(mu_s_max(&axes, a.top.mu_s)),
+        mu_k: axes.iter().any(|x| NAMES[x.which()] == "mu_k"),
+    };
+    let scenario = a.top.options().check_swept(swept)?;
+    let coulomb = scenario.friction.is_some();
+    check_axes(&axes, scenario.mu_s, coulomb)?;
+    if scenario.powered.is_none()
         && axes
             .iter()
             .any(|x| matches!(NAMES[x.which()], "torque" | "nu"))
@@ -267,71 +255,23 @@ pub fn sweep(a: &Args) -> Result<(Plan, Vec<Cell>), CliError> {
             format!("expected a positive number, got {}", a.duration),
         ));
     }
-    let model_kind = ModelKind::parse(&a.model).ok_or_else(|| {
-        CliError::arg(
-            "--model",
-            format!("unknown model `{}` (full, eq40, eq40-corrected)", a.model),
-        )
-    })?;
-    let method = a.integ.method()?;
-    let coulomb = match a.contact.as_str() {
-        "rolling" => {
-            if axes_named(&plan, "mu_k") || a.mu_k != super::simulate::DEFAULT_MU_K {
-                return Err(CliError::arg("--mu-k", "only with --contact coulomb"));
-            }
-            false
-        }
-        "coulomb" => {
-            if !axes_named(&plan, "mu_k") {
-                let top = mu_s_max(&plan.axes, a.mu_s);
-                kanegen_runtime::system::check_value(
-                    "mu_k",
-                    kanegen_runtime::coulomb::mu_k_domain(top),
-                    a.mu_k,
-                )
-                .map_err(super::friction_error)?;
-            }
-            if model_kind != ModelKind::Full || a.stop_on_slip {
-                return Err(CliError::arg(
-                    "--contact",
-                    "coulomb runs the full model and does not stop on slip (not with --model eq40*, --stop-on-slip)",
-                ));
-            }
-            true
-        }
-        other => {
-            return Err(CliError::arg(
-                "--contact",
-                format!("unknown contact `{other}` (rolling, coulomb)"),
-            ));
-        }
-    };
     let sliding = if coulomb {
-        Some(kanegen_systems::sliding_top(&a.surface, false)?)
+        Some(scenario.sliding(false)?)
     } else {
         None
     };
-    let csweep = sliding.as_ref().map(|s| CoulombSweep {
-        sliding: s.as_ref(),
-        friction: kanegen_runtime::coulomb::Friction {
-            mu_s: a.mu_s,
-            mu_k: a.mu_k,
-        },
-    });
-    let model = Model::new(&a.surface, false)?;
+    let csweep = sliding
+        .as_ref()
+        .zip(scenario.friction)
+        .map(|(s, friction)| CoulombSweep {
+            sliding: s.as_ref(),
+            friction,
+        });
+    let model = scenario.top(false)?;
     let model = model.get();
-    let base = SimConfig {
-        model: model_kind,
-        powered: a.powered.then(Powered::paper),
-        method,
-        rtol: a.integ.rtol(),
-        atol: a.integ.atol(),
-        max_steps: a.integ.max_steps()?,
-        energy: false,
-        mu_s: a.mu_s,
-        slip_terminal: a.stop_on_slip,
-        ..SimConfig::default()
-    };
+    let mut base = scenario.config(super::top_params(&[])?, &a.integ.drive()?)?;
+    // the energy of a row is not reported
+    base.energy = false;
     let spec = a.spec(lo, hi, header_for(&plan, coulomb));
     let axes = plan.axes.len();
     let mut cells = Vec::with_capacity(hi - lo);
@@ -350,11 +290,6 @@ pub fn sweep(a: &Args) -> Result<(Plan, Vec<Cell>), CliError> {
         },
     )?;
     Ok((plan, cells))
-}
-
-/// True when the plan sweeps the parameter `name`.
-fn axes_named(plan: &Plan, name: &str) -> bool {
-    plan.axes.iter().any(|a| NAMES[a.which()] == name)
 }
 
 /// The plan of `axes` with the sweep's `--samples` and `--seed`, and the
@@ -417,20 +352,9 @@ fn plan_and_range(a: &Args, axes: Vec<Axis>) -> Result<(Plan, usize, usize), Cli
 /// around `--x0`; one row per run: the swept values, `ran` or `error`, the
 /// final time, the steps, the final state, and the error.
 fn run_system_sweep(a: &Args) -> Result<(), CliError> {
-    let only_top = [
-        (a.case != 3, "--case"),
-        (a.powered, "--powered"),
-        (a.model != "full", "--model"),
-        (a.surface != "bowl", "--surface"),
-        (a.stop_on_slip, "--stop-on-slip"),
-        (a.mu_s != 0.3, "--mu-s"),
-        (a.contact != "rolling", "--contact"),
-        (a.mu_k != super::simulate::DEFAULT_MU_K, "--mu-k"),
-        (a.plot.is_some(), "--plot"),
-    ];
-    if let Some((_, opt)) = only_top.iter().find(|(set, _)| *set) {
-        return Err(CliError::arg(opt, "only for --system top"));
-    }
+    a.top
+        .options()
+        .only_for_the_top(&[(a.case != 3, "--case"), (a.plot.is_some(), "--plot")])?;
     super::simulate::check_outputs(a.out.as_deref(), None)?;
     let t0 = std::time::Instant::now();
     let r = kanegen_systems::resolve(&a.system, a.tape)?;

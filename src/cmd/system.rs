@@ -3,7 +3,6 @@
 //! `xdot`, `simulate`, `emit` and `sweep` on [`kanegen_systems`].
 
 use kanegen_runtime::driver::{DriveConfig, SystemRun, simulate_system};
-use kanegen_runtime::integrate::Output;
 use kanegen_runtime::{System, SystemInfo};
 
 use super::{CliError, csv_record, parse_numbers};
@@ -204,34 +203,6 @@ fn simulate_n<const N: usize>(
             evaluations: 0,
         },
     })
-}
-
-/// The output rows of a generic `simulate`: `--at`, `--grid` or every step.
-pub fn output(at: Option<&str>, grid: Option<f64>, duration: f64) -> Result<Output, CliError> {
-    match (at, grid) {
-        (Some(s), _) => {
-            let ts = parse_numbers(s).map_err(|e| CliError::arg("--at", e))?;
-            if ts.is_empty() {
-                return Err(CliError::arg("--at", "expected at least one time"));
-            }
-            if let Some(t) = ts.iter().find(|t| !(**t >= 0.0 && **t <= duration)) {
-                return Err(CliError::arg(
-                    "--at",
-                    format!("time {t} is outside the run [0, {duration}]"),
-                ));
-            }
-            if ts.windows(2).any(|w| w[1] < w[0]) {
-                return Err(CliError::arg("--at", "times must be in increasing order"));
-            }
-            Ok(Output::At(ts))
-        }
-        (None, Some(dt)) if dt.is_finite() && dt > 0.0 => Ok(Output::Grid(dt)),
-        (None, Some(dt)) => Err(CliError::arg(
-            "--grid",
-            format!("expected a positive number, got {dt}"),
-        )),
-        (None, None) => Ok(Output::Steps),
-    }
 }
 
 pub use kanegen_systems::catalogue::{catalogue, csv_note, describe};

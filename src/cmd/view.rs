@@ -6,8 +6,9 @@
 
 use std::path::{Path, PathBuf};
 
+use super::CliError;
 use super::simulate::{output_path, write_atomic};
-use super::{CliError, Model};
+use super::top_args::TopArgs;
 use crate::view::Source;
 
 /// Arguments of `kanegen view`.
@@ -30,37 +31,17 @@ pub struct Args {
         )
     )]
     pub system: String,
-    /// The top's surface, as given to simulate (built-in or expression).
-    #[arg(long, default_value = "bowl", allow_hyphen_values = true)]
-    pub surface: String,
     /// Evaluate built-ins on the tape instead of the compiled code.
     #[arg(long)]
     pub tape: bool,
     /// A parameter of the run, name=value, as given to simulate (repeatable).
     #[arg(long = "param", allow_hyphen_values = true)]
     pub params: Vec<String>,
-    /// The run was powered: colour the torque band r3 < r < r4.
-    #[arg(long)]
-    pub powered: bool,
-    /// Inner radius of the torque band, cm.
-    #[arg(
-        long,
-        default_value_t = 0.6,
-        allow_hyphen_values = true,
-        requires = "powered"
-    )]
-    pub r3: f64,
-    /// Outer radius of the torque band, cm.
-    #[arg(
-        long,
-        default_value_t = 2.5,
-        allow_hyphen_values = true,
-        requires = "powered"
-    )]
-    pub r4: f64,
-    /// Static friction coefficient: rows above it are coloured as slip.
-    #[arg(long, default_value_t = 0.3, allow_hyphen_values = true)]
-    pub mu_s: f64,
+    /// The top's options, as given to simulate: `--surface`, `--powered`
+    /// with `--r3/--r4` (the torque band coloured), `--mu-s` (rows above
+    /// it coloured as slip); the others are checked and not used.
+    #[command(flatten)]
+    pub top: TopArgs,
 }
 
 /// Checks a view's path before any work: through [`output_path`], an
@@ -92,17 +73,6 @@ pub fn check_path(view: &Path, arg: &str, others: &[(&Path, &str)]) -> Result<Pa
     Ok(v)
 }
 
-/// The torque band of `--powered --r3 --r4`, checked.
-pub fn band(powered: bool, r3: f64, r4: f64) -> Result<Option<(f64, f64)>, CliError> {
-    if !powered {
-        return Ok(None);
-    }
-    if !(r3 >= 0.0 && r4 > r3 && r4.is_finite()) {
-        return Err(CliError::arg("--r3/--r4", "expected 0 <= r3 < r4"));
-    }
-    Ok(Some((r3, r4)))
-}
-
 /// Builds the page of a run and writes it to `path`.
 pub fn write(path: &Path, arg: &str, csv_text: &str, src: &Source) -> Result<String, CliError> {
     let scene = crate::view::scene(csv_text, src).map_err(|e| CliError(format!("view: {e}")))?;
@@ -114,31 +84,27 @@ pub fn write(path: &Path, arg: &str, csv_text: &str, src: &Source) -> Result<Str
 /// Runs the command.
 pub fn run(a: &Args) -> Result<(), CliError> {
     let out = check_path(&a.out, "--out", &[(a.csv.as_path(), "the CSV")])?;
-    kanegen_runtime::coulomb::check_mu_s(a.mu_s).map_err(super::friction_error)?;
-    let band = band(a.powered, a.r3, a.r4)?;
+    let options = a.top.options();
+    let is_top = kanegen_systems::scenario(&a.system) == kanegen_systems::Scenario::RollingTop;
+    let scenario = if is_top {
+        Some(options.check()?)
+    } else {
+        options.only_for_the_top(&[])?;
+        None
+    };
     let text = std::fs::read_to_string(&a.csv)
         .map_err(|e| CliError(format!("cannot read `{}`: {e}", a.csv.display())))?;
-    let summary = if kanegen_systems::scenario(&a.system) == kanegen_systems::Scenario::RollingTop {
-        let model = Model::new(&a.surface, a.tape)?;
-        let params = super::top_params(&a.params)?;
+    let summary = if let Some(scenario) = scenario {
+        let model = scenario.top(a.tape)?;
         let src = Source::Top {
             model: model.get(),
-            surface: &a.surface,
-            params,
-            band,
-            mu_s: a.mu_s,
+            surface: &scenario.surface,
+            params: super::top_params(&a.params)?,
+            band: scenario.band(),
+            mu_s: scenario.mu_s,
         };
         write(&out, "--out", &text, &src)?
     } else {
-        for (set, name) in [
-            (a.surface != "bowl", "--surface"),
-            (a.powered, "--powered"),
-            (a.mu_s != 0.3, "--mu-s"),
-        ] {
-            if set {
-                return Err(CliError::arg(name, "only for --system top"));
-            }
-        }
         let r = kanegen_systems::resolve(&a.system, a.tape)?;
         let values = super::system::values(&r.info(), &a.params)?;
         let src = Source::System {

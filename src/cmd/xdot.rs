@@ -6,7 +6,7 @@ use kanegen_runtime::checked_xdot;
 
 use kanegen_systems::Scenario;
 
-use super::{CliError, Model, parse_numbers};
+use super::{CliError, parse_numbers};
 
 /// Arguments of `kanegen xdot`.
 #[derive(clap::Args, Debug)]
@@ -34,6 +34,16 @@ pub struct Args {
     pub params: Vec<String>,
 }
 
+impl Args {
+    /// The top's options `xdot` takes: the surface (the torque is `--tau`).
+    fn top_options(&self) -> kanegen_systems::scenario::TopOptions {
+        kanegen_systems::scenario::TopOptions {
+            surface: self.surface.clone(),
+            ..Default::default()
+        }
+    }
+}
+
 /// Reads states (8 numbers a line: q1 q2 q3 q4 q5 u3 u4 u5, spaces or commas)
 /// and prints ẋ for each with 17 significant digits. A bad line gets one
 /// error line on standard error and the next line is read; the exit status is
@@ -43,16 +53,8 @@ pub fn run(a: &Args) -> Result<(), CliError> {
         return Err(CliError::arg("--tau", "expected a finite number"));
     }
     if kanegen_systems::scenario(&a.system) == Scenario::Plain {
-        if a.surface != "bowl" || a.tau != 0.0 {
-            return Err(CliError::arg(
-                if a.surface != "bowl" {
-                    "--surface"
-                } else {
-                    "--tau"
-                },
-                "only for --system top",
-            ));
-        }
+        a.top_options()
+            .only_for_the_top(&[(a.tau != 0.0, "--tau")])?;
         let r = kanegen_systems::resolve(&a.system, a.tape)?;
         let failed = super::system::xdot(&r, &a.params)?;
         if failed > 0 {
@@ -60,7 +62,7 @@ pub fn run(a: &Args) -> Result<(), CliError> {
         }
         return Ok(());
     }
-    let model = Model::new(&a.surface, a.tape)?;
+    let model = a.top_options().check()?.top(a.tape)?;
     let m = model.get();
     let p = super::top_params(&a.params)?;
     let failed = each_line(|t| {

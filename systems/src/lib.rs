@@ -20,6 +20,7 @@
 mod error;
 pub mod registry;
 pub mod top;
+pub mod scenario;
 pub mod values;
 pub mod settings;
 pub mod catalogue;

@@ -358,8 +358,9 @@ pub enum Scenario {
     /// The paper's top rolling on a surface: `--surface`, Table 2's cases
     /// (`--case`), the torque band (`--powered`, `--torque`, `--nu`,
     /// `--r3`, `--r4`), the fall, loss-of-contact and slip events, Coulomb
-    /// sliding (`--contact coulomb`) and the eq. (40) variants (`--model`),
-    /// all checked once by `runtime::simulate::check_run`.
+    /// sliding (`--contact coulomb`) and the eq. (40) variants (`--model`):
+    /// the options of [`crate::scenario::TopOptions`], checked in one place
+    /// into a [`crate::scenario::TopScenario`].
     RollingTop,
 }
 

@@ -2,7 +2,7 @@
 //! the integration method and its tolerances, the number of output rows,
 //! the number of worker threads.
 
-use kanegen_runtime::ode::Method;
+use kanegen_runtime::ode::{Method, Output};
 
 use crate::Error;
 
@@ -81,5 +81,55 @@ pub fn threads(t: Option<usize>) -> Result<usize, Error> {
         )),
         Some(n) => Ok(n),
         None => Ok(std::thread::available_parallelism().map_or(1, |n| n.get())),
+    }
+}
+
+/// The output rows of a run of `duration` s: every step, `--at` times
+/// (comma-separated, in [0, duration], increasing; `-0` is the time 0) or
+/// a `--grid` spacing; at most [`MAX_ROWS`] rows either way, checked before
+/// anything is allocated.
+pub fn output(at: Option<&str>, grid: Option<f64>, duration: f64) -> Result<Output, Error> {
+    match (at, grid) {
+        (Some(s), _) => {
+            // + 0.0: `--at -0` is the time 0, written as 0
+            let ts: Vec<f64> = crate::values::parse_numbers(s)
+                .map_err(|e| Error::arg("--at", e))?
+                .into_iter()
+                .map(|t| t + 0.0)
+                .collect();
+            if ts.is_empty() {
+                return Err(Error::arg("--at", "expected at least one time"));
+            }
+            if ts.len() as f64 > MAX_ROWS {
+                return Err(Error::arg(
+                    "--at",
+                    format!("{} times; the limit is {MAX_ROWS:e}", ts.len()),
+                ));
+            }
+            if let Some(t) = ts.iter().find(|t| !(**t >= 0.0 && **t <= duration)) {
+                return Err(Error::arg(
+                    "--at",
+                    format!("time {t} is outside the run [0, {duration}]"),
+                ));
+            }
+            if ts.windows(2).any(|w| w[1] < w[0]) {
+                return Err(Error::arg("--at", "times must be in increasing order"));
+            }
+            Ok(Output::At(ts))
+        }
+        (None, Some(dt)) => {
+            let dt = positive("--grid", dt)?;
+            if duration / dt > MAX_ROWS {
+                return Err(Error::arg(
+                    "--grid",
+                    format!(
+                        "{dt:?} s over {duration:?} s is {:.3e} rows; the limit is {MAX_ROWS:e}",
+                        duration / dt
+                    ),
+                ));
+            }
+            Ok(Output::Grid(dt))
+        }
+        (None, None) => Ok(Output::Steps),
     }
 }

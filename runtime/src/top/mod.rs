@@ -8,7 +8,9 @@
 //! - [`contact`]: the contact force and the rolling check (section 6);
 //! - [`coulomb`]: rolling and sliding with Coulomb friction, exact switches;
 //! - [`eq40`]: the paper's hand-derived model, eqs. (40)-(45), (48)-(49);
-//! - [`cases`]: Table 2.
+//! - [`cases`]: Table 2;
+//! - [`pose`]: where the top's points are at a state (the 3D view's
+//!   kinematics).
 
 pub mod model;
 pub mod scenario;
@@ -16,3 +18,4 @@ pub mod contact;
 pub mod coulomb;
 pub mod eq40;
 pub mod cases;
+pub mod pose;
