@@ -10,7 +10,6 @@ use common::kanegen;
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
-
 fn ok(args: &[&str]) -> String {
     let o = kanegen(args, "");
     assert!(

@@ -10,7 +10,6 @@ use common::kanegen;
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
-
 fn ok(args: &[&str], stdin: &str) -> String {
     let o = kanegen(args, stdin);
     assert!(
