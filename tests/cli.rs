@@ -264,6 +264,18 @@ fn bad_input_exits_2_with_one_clear_line() {
         (
             &[
                 "sweep",
+                "--powered",
+                "--param",
+                "torque=60:90:2",
+                "--torque",
+                "80",
+            ],
+            "",
+            "--torque: torque is also swept",
+        ),
+        (
+            &[
+                "sweep",
                 "--contact",
                 "coulomb",
                 "--param",

@@ -140,6 +140,9 @@ def test_eq40_comparison_as_data():
         (lambda: kanegen.System("pendulum:1").simulate([0, 1, 0, 0], 1.0, powered=True), "options of the top"),
         (lambda: kanegen.sweep(["q9=1:2:3"]), "unknown parameter"),
         (lambda: kanegen.System("top").simulate(CASE3, 1.0, mu_s=-1), r"mu_s = -1 is outside its domain \(positive\)"),
+        # the top's options checked by the library's one check, as the command line's
+        (lambda: kanegen.System("top").simulate(CASE3, 1.0, fall_limit=0.0), r"^fall_limit: expected degrees in \(0, 180\], got 0"),
+        (lambda: kanegen.System("top").simulate(CASE3, 1.0, model="eq41"), r"^model: unknown model `eq41` \(full, eq40, eq40-corrected\)"),
         (lambda: kanegen.sweep(["m=0"], duration=1.0), r"params: m = 0 is outside its domain \(positive\)"),
         (lambda: kanegen.sweep(["I1=-1..1"], samples=2), r"params: I1 = -1 is outside its domain \(positive\)"),
         (lambda: kanegen.System("pendulum:2", params={"l1": -1.0}), r"l1 = -1 is outside its domain \(positive\)"),
