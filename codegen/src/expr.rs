@@ -36,6 +36,8 @@
 // order an output.
 use rustc_hash::FxHashMap as HashMap;
 
+mod intern;
+
 /// Index of a node in a [`Graph`]. Smaller ids were inserted earlier.
 #[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Debug)]
 pub struct Id(pub u32);
@@ -147,13 +149,26 @@ pub struct Symbol {
 #[derive(Clone, Debug, Default)]
 pub struct Graph {
     nodes: Vec<Node>,
-    lookup: HashMap<Node, Id>,
+    /// Which node is stored for a content (hash-consing): ids only, the
+    /// nodes themselves live in `nodes` once.
+    lookup: intern::Interner,
+    /// Scratch buffers of [`Graph::add_terms`] and [`Graph::mul_factors`]
+    /// (kept so that building a node that exists allocates nothing).
+    scratch: Scratch,
     symbols: Vec<Symbol>,
     symbol_lookup: HashMap<String, SymId>,
     pub(crate) diff_memo: HashMap<(Id, SymId), Id>,
     /// Nodes the differentiation has looked at (memo hits included): a
     /// deterministic measure of its work, for tests ([`Graph::diff_work`]).
     pub(crate) diff_visits: u64,
+}
+
+/// Reused buffers: the terms gathered and the terms merged.
+#[derive(Clone, Debug, Default)]
+struct Scratch {
+    acc: Vec<(Id, f64)>,
+    merged: Vec<(Id, Num)>,
+    stack: Vec<(Id, f64)>,
 }
 
 impl Graph {
@@ -234,13 +249,47 @@ impl Graph {
     }
 
     fn intern(&mut self, n: Node) -> Id {
-        if let Some(&id) = self.lookup.get(&n) {
+        let h = intern::hash_node(&n);
+        if let Some(id) = self.lookup.find(&self.nodes, h, |m| *m == n) {
             return id;
         }
+        self.push_node(h, n)
+    }
+
+    /// Appends a node known to be new, with its hash.
+    fn push_node(&mut self, h: u64, n: Node) -> Id {
         let id = Id(self.nodes.len() as u32);
-        self.nodes.push(n.clone());
-        self.lookup.insert(n, id);
+        self.nodes.push(n);
+        self.lookup.insert(h, id);
         id
+    }
+
+    /// The sum `konst + Σ terms` (canonical parts), found or stored; the
+    /// slice is copied only when the sum is new.
+    fn intern_add(&mut self, konst: Num, terms: &[(Id, Num)]) -> Id {
+        let h = intern::hash_add(konst, terms);
+        let same = |m: &Node| matches!(m, Node::Add(k, t) if *k == konst && **t == *terms);
+        if let Some(id) = self.lookup.find(&self.nodes, h, same) {
+            return id;
+        }
+        self.push_node(h, Node::Add(konst, terms.into()))
+    }
+
+    /// The product `Π factors` (canonical parts), found or stored.
+    fn intern_mul(&mut self, factors: &[(Id, Num)]) -> Id {
+        let h = intern::hash_mul(factors);
+        let same = |m: &Node| matches!(m, Node::Mul(t) if **t == *factors);
+        if let Some(id) = self.lookup.find(&self.nodes, h, same) {
+            return id;
+        }
+        self.push_node(h, Node::Mul(factors.into()))
+    }
+
+    /// Nodes compared while interning so far (each lookup compares the
+    /// candidates with its hash): the hash-consing's work, deterministic,
+    /// for tests of its growth.
+    pub fn intern_work(&self) -> u64 {
+        self.lookup.compared
     }
 
     /// A constant.
@@ -286,7 +335,10 @@ impl Graph {
     /// Sum of `Σ cᵢ·tᵢ` plus a constant, canonicalised.
     pub fn add_terms(&mut self, c0: f64, terms: &[(Id, f64)]) -> Id {
         let mut konst = c0;
-        let mut acc: Vec<(Id, f64)> = Vec::with_capacity(terms.len() + 4);
+        let mut acc = std::mem::take(&mut self.scratch.acc);
+        let mut merged = std::mem::take(&mut self.scratch.merged);
+        acc.clear();
+        merged.clear();
         for &(t, c) in terms {
             if c == 0.0 {
                 continue;
@@ -303,7 +355,6 @@ impl Graph {
             }
         }
         acc.sort_by_key(|(t, _)| *t);
-        let mut merged: Vec<(Id, Num)> = Vec::with_capacity(acc.len());
         let mut i = 0;
         while i < acc.len() {
             let t = acc[i].0;
@@ -316,24 +367,32 @@ impl Graph {
                 merged.push((t, Num::new(c)));
             }
         }
-        match merged.len() {
+        let r = match merged.len() {
             0 => self.num(konst),
             1 if konst == 0.0 && merged[0].1.get() == 1.0 => merged[0].0,
-            _ => self.intern(Node::Add(Num::new(konst), merged.into_boxed_slice())),
-        }
+            _ => self.intern_add(Num::new(konst), &merged),
+        };
+        self.scratch.acc = acc;
+        self.scratch.merged = merged;
+        r
     }
 
     /// Product of `Π bᵢ^eᵢ`, canonicalised (the coefficient is pulled out).
     pub fn mul_factors(&mut self, factors: &[(Id, f64)]) -> Id {
         let mut coeff = 1.0;
-        let mut acc: Vec<(Id, f64)> = Vec::with_capacity(factors.len() + 4);
-        let mut stack: Vec<(Id, f64)> = factors.to_vec();
+        let mut acc = std::mem::take(&mut self.scratch.acc);
+        let mut stack = std::mem::take(&mut self.scratch.stack);
+        let mut merged = std::mem::take(&mut self.scratch.merged);
+        acc.clear();
+        merged.clear();
+        stack.clear();
+        stack.extend_from_slice(factors);
         while let Some((b, e)) = stack.pop() {
             if e == 0.0 {
                 continue;
             }
             let integral = e.fract() == 0.0;
-            match self.node(b).clone() {
+            match &self.nodes[b.index()] {
                 Node::Num(n) => coeff *= n.get().powf(e),
                 Node::Mul(inner) if integral => {
                     for &(ib, ie) in inner.iter() {
@@ -351,29 +410,36 @@ impl Graph {
                 _ => acc.push((b, e)),
             }
         }
-        if coeff == 0.0 {
-            return self.num(0.0);
-        }
-        acc.sort_by_key(|(b, _)| *b);
-        let mut merged: Vec<(Id, Num)> = Vec::with_capacity(acc.len());
-        let mut i = 0;
-        while i < acc.len() {
-            let b = acc[i].0;
-            let mut e = 0.0;
-            while i < acc.len() && acc[i].0 == b {
-                e += acc[i].1;
-                i += 1;
+        let core = if coeff == 0.0 {
+            None
+        } else {
+            acc.sort_by_key(|(b, _)| *b);
+            let mut i = 0;
+            while i < acc.len() {
+                let b = acc[i].0;
+                let mut e = 0.0;
+                while i < acc.len() && acc[i].0 == b {
+                    e += acc[i].1;
+                    i += 1;
+                }
+                if e != 0.0 {
+                    merged.push((b, Num::new(e)));
+                }
             }
-            if e != 0.0 {
-                merged.push((b, Num::new(e)));
-            }
-        }
-        let core = match merged.len() {
-            0 => return self.num(coeff),
-            1 if merged[0].1.get() == 1.0 => merged[0].0,
-            _ => self.intern(Node::Mul(merged.into_boxed_slice())),
+            Some(match merged.len() {
+                0 => None,
+                1 if merged[0].1.get() == 1.0 => Some(merged[0].0),
+                _ => Some(self.intern_mul(&merged)),
+            })
         };
-        self.scale(coeff, core)
+        self.scratch.acc = acc;
+        self.scratch.stack = stack;
+        self.scratch.merged = merged;
+        match core {
+            None => self.num(0.0),
+            Some(None) => self.num(coeff),
+            Some(Some(core)) => self.scale(coeff, core),
+        }
     }
 
     /// `c · a`.
