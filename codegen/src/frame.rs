@@ -187,6 +187,23 @@ impl Frames {
         e: [Id; 4],
         w: [Id; 3],
     ) -> FrameId {
+        let c = quaternion_dcm(g, e);
+        self.orient_matrix(g, name, parent, c, w)
+    }
+
+    /// Defines a frame from `parent` by its direction cosine matrix `c`
+    /// (`c[i][j]` = pᵢ·bⱼ: parent components are `c` times the new frame's
+    /// components), turning relative to the parent with angular velocity
+    /// `w1 b1 + w2 b2 + w3 b3` on its own basis. The matrix is taken as
+    /// given: it should be orthonormal (a rotation), which is not checked.
+    pub fn orient_matrix(
+        &mut self,
+        g: &mut Graph,
+        name: &str,
+        parent: FrameId,
+        c: [[Id; 3]; 3],
+        w: [Id; 3],
+    ) -> FrameId {
         let id = FrameId(self.frames.len());
         let mut chain = self.frames[parent.0].chain.clone();
         chain.push(id);
@@ -194,7 +211,7 @@ impl Frames {
         omega.terms.push((id, w));
         self.frames.push(FrameData {
             name: name.to_string(),
-            parent: Some((parent, Orientation::Matrix(quaternion_dcm(g, e)))),
+            parent: Some((parent, Orientation::Matrix(c))),
             chain,
             omega: Vector::zero(),
         });

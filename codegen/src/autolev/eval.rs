@@ -124,8 +124,8 @@ pub struct Session<'s> {
     names: BTreeMap<String, Binding>,
     order: Vec<String>,
     display: BTreeMap<String, String>,
-    frame_ids: BTreeMap<String, FrameId>,
-    simprot_parent: BTreeMap<String, String>,
+    pub(super) frame_ids: BTreeMap<String, FrameId>,
+    pub(super) simprot_parent: BTreeMap<String, String>,
     w_explicit: Vec<(String, String, Vector)>,
     /// Angular velocities resolved since the last change (cleared by
     /// [`Session::sync_omegas`], which every change calls).
@@ -146,7 +146,9 @@ pub struct Session<'s> {
     gravity: Option<Vector>,
     forces: Vec<(String, Vector)>,
     torques: Vec<(String, Vector)>,
-    rates: Vec<(SymId, Id)>,
+    pub(super) rates: Vec<(SymId, Id)>,
+    /// The Euler parameters of `EULERPARAMETERS`, for the unit norm.
+    pub(super) quaternions: Vec<[SymId; 4]>,
     kin: Vec<(String, Id, Span)>,
     constrain: Option<Constrain>,
     config: Vec<(Id, Span)>,
@@ -159,7 +161,7 @@ pub struct Session<'s> {
     stmt: Span,
 }
 
-type R<T> = Result<T, AutolevError>;
+pub(super) type R<T> = Result<T, AutolevError>;
 
 /// The frames, borrowing only that field (so the graph can be borrowed
 /// mutably beside it); an error when there is no Newtonian frame.
@@ -185,7 +187,7 @@ fn is_vector_prefix(p: &str) -> bool {
 }
 
 /// The known functions, for suggestions.
-const FUNCTIONS: [&str; 35] = [
+const FUNCTIONS: [&str; 36] = [
     "SIN",
     "COS",
     "TAN",
@@ -221,6 +223,7 @@ const FUNCTIONS: [&str; 35] = [
     "CM",
     "PARTIALS",
     "INERTIA",
+    "EULERPARAMETERS",
 ];
 
 impl<'s> Session<'s> {
@@ -294,6 +297,7 @@ impl<'s> Session<'s> {
             forces: Vec::new(),
             torques: Vec::new(),
             rates: Vec::new(),
+            quaternions: Vec::new(),
             kin: Vec::new(),
             constrain: None,
             config: Vec::new(),
@@ -307,7 +311,7 @@ impl<'s> Session<'s> {
         }
     }
 
-    fn err(&self, kind: ErrorKind, msg: impl Into<String>, at: Span) -> AutolevError {
+    pub(super) fn err(&self, kind: ErrorKind, msg: impl Into<String>, at: Span) -> AutolevError {
         AutolevError::new(kind, msg, self.src, at, self.stmt)
     }
 
@@ -315,7 +319,7 @@ impl<'s> Session<'s> {
     /// to masses, velocities, loads or constraints after `ZERO = FR() +
     /// FRSTAR()` would not reach them (Autolev's ZERO keeps the old
     /// values), so it is refused rather than silently dropped.
-    fn mechanics_change(&self, what: &str, at: Span) -> R<()> {
+    pub(super) fn mechanics_change(&self, what: &str, at: Span) -> R<()> {
         if let Some(s) = &self.snapshot {
             return Err(self.err(
                 ErrorKind::Unsupported,
@@ -712,7 +716,31 @@ impl<'s> Session<'s> {
         }
     }
 
-    fn frame_key(&self, n: &Name) -> R<String> {
+    /// The symbol of motion variable `n` (its level 0), if it is one.
+    pub(super) fn motion_symbol(&self, n: &Name) -> Option<SymId> {
+        match self.names.get(&n.key()) {
+            Some(Binding::Var {
+                kind: VarKind::Motion,
+                levels,
+                ..
+            }) => Some(levels[0]),
+            _ => None,
+        }
+    }
+
+    /// A declared name (upper-case key `k`) as written, placed at `at`.
+    fn name_at(&self, k: &str, at: Span) -> Name {
+        Name {
+            text: self
+                .display
+                .get(k)
+                .cloned()
+                .unwrap_or_else(|| k.to_string()),
+            span: at,
+        }
+    }
+
+    pub(super) fn frame_key(&self, n: &Name) -> R<String> {
         let k = n.key();
         match self.names.get(&k) {
             Some(Binding::Frame | Binding::Body) => Ok(k),
@@ -725,7 +753,7 @@ impl<'s> Session<'s> {
         }
     }
 
-    fn frame_id(&self, k: &str, at: Span) -> R<FrameId> {
+    pub(super) fn frame_id(&self, k: &str, at: Span) -> R<FrameId> {
         self.frame_ids.get(k).copied().ok_or_else(|| {
             self.err(
                 ErrorKind::Semantic,
@@ -786,7 +814,7 @@ impl<'s> Session<'s> {
     }
 
     /// Sets every oriented frame's angular velocity to the definitions.
-    fn sync_omegas(&mut self, at: Span) -> R<Vec<(FrameId, Vector)>> {
+    pub(super) fn sync_omegas(&mut self, at: Span) -> R<Vec<(FrameId, Vector)>> {
         self.omega_cache.clear();
         // parents before children (frame ids grow down the tree)
         let mut keys: Vec<(String, FrameId)> = self
@@ -1211,11 +1239,18 @@ impl<'s> Session<'s> {
                 .split2(&k, |s, x| s.is_frame(x), |s, x| s.is_frame(x))
                 .is_some()
         {
-            return Err(self.err(
-                ErrorKind::Unsupported,
-                "orienting a frame by its direction cosine matrix (A_B = [...]) is not supported; use SIMPROT",
-                n.span,
-            ));
+            let (a, b) = self
+                .split2(&k, |s, x| s.is_frame(x), |s, x| s.is_frame(x))
+                .expect("checked");
+            if op != "=" || primes != 0 {
+                return Err(self.err(
+                    ErrorKind::Syntax,
+                    "a direction cosine matrix is assigned with `=`",
+                    n.span,
+                ));
+            }
+            let (pn, cn) = (self.name_at(&a, n.span), self.name_at(&b, n.span));
+            return self.orient_by_dcm(&pn, &cn, e, n.span);
         }
         match self.names.get(&k).cloned() {
             Some(Binding::Var {
@@ -1316,7 +1351,7 @@ impl<'s> Session<'s> {
         }
     }
 
-    fn add_kinematics(&mut self, q: &str, rate: Id, at: Span) -> R<()> {
+    pub(super) fn add_kinematics(&mut self, q: &str, rate: Id, at: Span) -> R<()> {
         if self.kin.iter().any(|(k, _, _)| k == q) {
             return Err(self.err(
                 ErrorKind::Semantic,
@@ -1520,6 +1555,7 @@ impl<'s> Session<'s> {
             }
         };
         match f.key().as_str() {
+            "EULERPARAMETERS" => self.euler_parameters(f, args),
             "SIMPROT" => {
                 self.mechanics_change("SIMPROT", f.span)?;
                 arity(self, 4)?;
@@ -3135,6 +3171,7 @@ impl<'s> Session<'s> {
             constraints,
             bodies,
             loads,
+            unit_quaternions: self.quaternions.clone(),
             ..Default::default()
         };
         // Kane's method differentiates the velocities through the

@@ -39,6 +39,7 @@ mod error;
 mod eval;
 pub mod generated;
 mod lexer;
+mod orient;
 mod parser;
 
 pub use error::{AutolevError, ErrorData, ErrorKind, Span};
