@@ -366,3 +366,80 @@ fn the_emitted_rust_of_a_quaternion_model_parses_and_has_its_jacobian() {
     assert!(text.contains("pub fn jacobian("), "{text}");
     assert!(text.contains("pub fn configuration_residual("), "{text}");
 }
+
+/// The quaternion body of [`quaternion_body`] written as a model file with
+/// `EULERPARAMETERS` (docs/autolev.md, "Orientation").
+const BODY_AL: &str = "\
+NEWTONIAN N
+BODIES B
+MOTIONVARIABLES' E{0:3}', W{3}'
+EULERPARAMETERS(N, B, E0, E1, E2, E3, W1, W2, W3)
+V_BO_N> = 0>
+MASS B = 1
+INERTIA B, 1, 2, 3, 0.1, -0.05, 0
+ENERGY = KE()
+ZERO = FR() + FRSTAR()
+KANE()
+OUTPUT ENERGY
+";
+
+#[test]
+fn a_model_file_with_euler_parameters_is_the_rust_apis_body() {
+    let file = kanegen_codegen::autolev::read(BODY_AL).unwrap_or_else(|e| panic!("{e}"));
+    let (fm, am) = (&file.model, quaternion_body());
+    assert_eq!(fm.state_names(), am.state_names());
+    assert_eq!(fm.dependent_coordinates, am.dependent_coordinates);
+    let (ft, at) = (fm.tapes().expect("tapes"), am.tapes().expect("tapes"));
+    // seeded random states, e not normalised (the directions are e/|e|)
+    let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+    let mut rnd = || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    let mut worst = 0.0f64;
+    for _ in 0..20 {
+        let x: Vec<f64> = (0..7)
+            .map(|k| if k < 4 { rnd() } else { 3.0 * rnd() })
+            .collect();
+        let a = ft.xdot(&x, &fm.defaults(), &[]).expect("xdot");
+        let b = at.xdot(&x, &am.defaults(), &[]).expect("xdot");
+        let scale = b.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+        worst = worst.max(max_abs_diff(&a, &b) / scale);
+    }
+    eprintln!("model file vs Rust API, xdot at 20 random states: {worst:e} relative");
+    assert!(worst < 1e-12, "xdot differs by {worst:e}");
+    // and its energy (the file's KE() output) is conserved on a tumble
+    let sys = TapeSystem::<7>::new(fm).expect("tape");
+    let ie = sys
+        .info()
+        .outputs
+        .iter()
+        .position(|o| o.name == "energy")
+        .expect("energy");
+    let s = (0.5f64).sqrt();
+    let rows = run(&sys, [s, 0.5, 0.0, 0.5, 0.05, 2.0, 0.1], 50.0, &tight());
+    let e0 = rows[0].1[ie][0];
+    let de = rows
+        .iter()
+        .map(|r| ((r.1[ie][0] - e0) / e0).abs())
+        .fold(0.0, f64::max);
+    eprintln!("model file body, 50 s DOP853: relative energy drift {de:e}");
+    assert!(e0 > 0.0 && de < 1e-11, "energy drift {de:e}");
+}
+
+#[test]
+fn euler_parameters_with_a_wrong_count_are_an_error_at_the_command() {
+    let src = BODY_AL.replace(
+        "EULERPARAMETERS(N, B, E0, E1, E2, E3, W1, W2, W3)",
+        "EULERPARAMETERS(N, B, E0, E1, E2, W1, W2, W3)",
+    );
+    let e = kanegen_codegen::autolev::read(&src).expect_err("eight arguments");
+    let text = e.to_string();
+    assert!(
+        text.starts_with("4:1: EULERPARAMETERS takes 9 arguments"),
+        "{text}"
+    );
+    assert!(text.contains("got 8"), "{text}");
+}
