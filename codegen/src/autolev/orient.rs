@@ -190,7 +190,7 @@ fn not_a_rotation(g: &crate::expr::Graph, m: &[Id]) -> Option<String> {
                 worst = worst.max((d - if i == j { 1.0 } else { 0.0 }).abs());
             }
         }
-        if !(worst <= 1e-9) {
+        if worst.is_nan() || worst > 1e-9 {
             return Some(format!(
                 "its columns are not orthonormal: |CᵀC − 1| = {worst:.3e}"
             ));
