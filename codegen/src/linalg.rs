@@ -123,6 +123,17 @@ pub fn solve_dense_in_place(n: usize, a: &mut [f64], b: &mut [f64]) -> bool {
     b.iter().all(|v| v.is_finite())
 }
 
+/// `M a` for symmetric `M` given by its packed upper triangle (`n`×`n`).
+pub fn symmetric_upper_times(n: usize, upper: &[f64], a: &[f64]) -> Vec<f64> {
+    (0..n)
+        .map(|r| {
+            (0..n)
+                .map(|c| upper[upper_index(n, r.min(c), r.max(c))] * a[c])
+                .sum()
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -159,3 +170,4 @@ mod tests {
         assert!(!solve_dense_in_place(2, &mut a, &mut [1.0, 1.0]));
     }
 }
+

@@ -812,6 +812,36 @@ impl ModelTapes {
         self.assemble(&d, &mut out)?;
         Ok(out)
     }
+
+    /// The generalized forces the model leaves out at accelerations `a`
+    /// (one per speed): `M(x) a − f(x, p, inp)`, zero when `a` is the
+    /// model's own u̇. For a robot from URDF with its efforts `inp` zero,
+    /// this is inverse dynamics: the joint efforts τ that give `a`
+    /// (Pinocchio's `rnea(q, v, a)` when the damping is zero).
+    pub fn inverse_dynamics(
+        &self,
+        x: &[f64],
+        p: &[f64],
+        inp: &[f64],
+        a: &[f64],
+    ) -> Result<Vec<f64>, EvalError> {
+        let (nq, nu) = (self.n_coordinates, self.n_speeds());
+        if a.len() != nu {
+            return Err(EvalError::Length {
+                what: "the acceleration list",
+                got: a.len(),
+                expected: nu,
+            });
+        }
+        let d = self.dynamics.eval(&self.pack(x, p, inp)?);
+        let upper = &d[nq..nq + nu * (nu + 1) / 2];
+        let f = &d[nq + nu * (nu + 1) / 2..];
+        Ok(crate::linalg::symmetric_upper_times(nu, upper, a)
+            .iter()
+            .zip(f)
+            .map(|(ma, f)| ma - f)
+            .collect())
+    }
 }
 
 #[cfg(test)]

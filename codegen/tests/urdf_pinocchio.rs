@@ -1,7 +1,10 @@
 //! kanegen's URDF models against Pinocchio: at random states and efforts,
 //! the accelerations against `pin.aba`, the mass matrix against
 //! `pin.crba` and the `bias` output against `pin.rnea(q, v, 0)`, to 1e-10
-//! relative, on the Franka Panda (fingers fixed, 7 DoF; and with its two
+//! relative, inverse dynamics (`ModelTapes::inverse_dynamics`, M a + h)
+//! against `pin.rnea(q, v, a)` to 1e-10 relative, and each leaf link's
+//! `<leaf>_position` and `<leaf>_rotation` against Pinocchio's `oMf` to
+//! 1e-12 absolute, on the Franka Panda (fingers fixed, 7 DoF; and with its two
 //! finger joints, 9 DoF, a branching tree), the UR5 and a generated
 //! spatial 10-link chain with full inertias.
 //!
@@ -157,18 +160,38 @@ fn compare(robot: &str, states: usize) {
         let q: Vec<f64> = (0..n).map(|_| rng.uniform(-3.1, 3.1)).collect();
         let v: Vec<f64> = (0..n).map(|_| rng.uniform(-2.0, 2.0)).collect();
         let tau: Vec<f64> = (0..n).map(|_| rng.uniform(-10.0, 10.0)).collect();
+        let a: Vec<f64> = (0..n).map(|_| rng.uniform(-5.0, 5.0)).collect();
         let pin = |x: &[f64]| -> Vec<f64> { perm.iter().map(|&i| x[i]).collect() };
-        request.push(json!({"q": pin(&q), "v": pin(&v), "tau": pin(&tau)}));
-        xs.push((q, v, tau));
+        request.push(json!({"q": pin(&q), "v": pin(&v), "tau": pin(&tau), "a": pin(&a)}));
+        xs.push((q, v, tau, a));
     }
+    let leaves: Vec<String> = urdf::read_tree(&text)
+        .unwrap()
+        .leaves
+        .iter()
+        .map(|l| l.link.clone())
+        .collect();
     let reply = run(
         &["reference"],
-        &json!({"urdf": text, "states": request}).to_string(),
+        &json!({"urdf": text, "states": request, "frames": leaves}).to_string(),
     );
     let reply: Value = serde_json::from_str(&reply).unwrap();
     let bias_at = model.outputs.iter().position(|o| o.name == "bias").unwrap();
+    let output_at = |name: String| model.outputs.iter().position(|o| o.name == name).unwrap();
+    let poses: Vec<(usize, usize)> = leaves
+        .iter()
+        .map(|l| {
+            let id = identifier(l);
+            (
+                output_at(format!("{id}_position")),
+                output_at(format!("{id}_rotation")),
+            )
+        })
+        .collect();
+    let zero_tau = vec![0.0; n];
     let (mut worst_a, mut worst_m, mut worst_h) = (0.0f64, 0.0f64, 0.0f64);
-    for (k, (q, v, tau)) in xs.iter().enumerate() {
+    let (mut worst_id, mut worst_p, mut worst_r) = (0.0f64, 0.0f64, 0.0f64);
+    for (k, (q, v, tau, a)) in xs.iter().enumerate() {
         let x: Vec<f64> = q.iter().chain(v).copied().collect();
         let xd = tapes.xdot(&x, &p, tau).unwrap();
         let d = tapes.dynamics.eval(&tapes.pack(&x, &p, tau).unwrap());
@@ -202,9 +225,36 @@ fn compare(robot: &str, states: usize) {
             "{robot} state {k}: aba {ea:e}, crba {em:e}, rnea {eh:e}"
         );
         (worst_a, worst_m, worst_h) = (worst_a.max(ea), worst_m.max(em), worst_h.max(eh));
+        // inverse dynamics: tau = M a + h against rnea(q, v, a)
+        let tau_id = tapes.inverse_dynamics(&x, &p, &zero_tau, a).unwrap();
+        let tau_id: Vec<f64> = perm.iter().map(|&i| tau_id[i]).collect();
+        let eid = relative(&tau_id, &floats(&reply["rnea_a"][k]));
+        assert!(eid < 1e-10, "{robot} state {k}: rnea(q, v, a) {eid:e}");
+        worst_id = worst_id.max(eid);
+        // each leaf's placement against oMf: absolute, in metres and in
+        // entries of the rotation matrix
+        let packed = tapes.pack(&x, &p, tau).unwrap();
+        for (f, &(pos, rot)) in poses.iter().enumerate() {
+            let ours_p = tapes.outputs[pos].eval(&packed);
+            let ours_r = tapes.outputs[rot].eval(&packed);
+            let abs = |a: &[f64], b: &[f64]| {
+                a.iter()
+                    .zip(b)
+                    .map(|(x, y)| (x - y).abs())
+                    .fold(0.0, f64::max)
+            };
+            let ep = abs(&ours_p, &floats(&reply["positions"][k][f]));
+            let er = abs(&ours_r, &floats(&reply["rotations"][k][f]));
+            assert!(
+                ep < 1e-12 && er < 1e-12,
+                "{robot} state {k} leaf `{}`: position {ep:e} m, rotation {er:e}",
+                leaves[f]
+            );
+            (worst_p, worst_r) = (worst_p.max(ep), worst_r.max(er));
+        }
     }
     eprintln!(
-        "{robot} ({n} DoF, {states} states): largest relative difference aba {worst_a:.1e}, crba {worst_m:.1e}, rnea {worst_h:.1e}"
+        "{robot} ({n} DoF, {states} states): largest relative difference aba {worst_a:.1e}, crba {worst_m:.1e}, rnea {worst_h:.1e}, rnea(q, v, a) {worst_id:.1e}; leaves {leaves:?}: largest absolute difference position {worst_p:.1e} m, rotation {worst_r:.1e}"
     );
 }
 

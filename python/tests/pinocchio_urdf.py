@@ -10,11 +10,14 @@ their ``<mimic>`` dropped: 9 DoF, a branching tree), ``ur5`` (the UR5) or
 and full inertias; seed fixed, so the same text every time).
 
 ``reference`` reads ``{"urdf": TEXT, "states": [{"q": [...], "v": [...],
-"tau": [...]}, ...]}`` (joint values in Pinocchio's joint order, given as
-``names``) and prints ``{"names": [...], "aba": [...], "crba": [...],
-"rnea": [...]}``: ``pin.aba(q, v, tau)``, the full mass matrix
-``pin.crba(q)`` (its upper triangle mirrored) and ``pin.rnea(q, v, 0)`` for
-each state. Test-only packages: ``pin`` and ``example-robot-data``
+"tau": [...], "a": [...]}, ...], "frames": [LINK, ...]}`` (joint values in
+Pinocchio's joint order, given as ``names``; ``a`` and ``frames``
+optional) and prints ``{"names": [...], "aba": [...], "crba": [...],
+"rnea": [...], "rnea_a": [...], "positions": [...], "rotations": [...]}``:
+``pin.aba(q, v, tau)``, the full mass matrix ``pin.crba(q)`` (its upper
+triangle mirrored), ``pin.rnea(q, v, 0)``, ``pin.rnea(q, v, a)`` when
+``a`` is given, and each named link's placement ``oMf`` (translation, and
+rotation row-major) for each state. Test-only packages: ``pin`` and ``example-robot-data``
 (python/requirements-test.txt).
 """
 
@@ -110,7 +113,9 @@ def reference(request):
 
     model = pin.buildModelFromXML(request["urdf"])
     data = model.createData()
+    frames = [model.getFrameId(f) for f in request.get("frames", [])]
     out = {"names": list(model.names)[1:], "aba": [], "crba": [], "rnea": []}
+    out.update({"rnea_a": [], "positions": [], "rotations": []})
     for s in request["states"]:
         q, v, tau = (np.array(s[k], dtype=float) for k in ("q", "v", "tau"))
         out["aba"].append(pin.aba(model, data, q, v, tau).tolist())
@@ -118,6 +123,12 @@ def reference(request):
         m = np.triu(m) + np.triu(m, 1).T
         out["crba"].append(m.tolist())
         out["rnea"].append(pin.rnea(model, data, q, v, np.zeros(model.nv)).tolist())
+        if "a" in s:
+            a = np.array(s["a"], dtype=float)
+            out["rnea_a"].append(pin.rnea(model, data, q, v, a).tolist())
+        pin.framesForwardKinematics(model, data, q)
+        out["positions"].append([data.oMf[f].translation.tolist() for f in frames])
+        out["rotations"].append([data.oMf[f].rotation.flatten().tolist() for f in frames])
     return out
 
 

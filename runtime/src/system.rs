@@ -365,6 +365,21 @@ pub trait System<const N: usize>: Sync {
         let _ = (x, p, inp, out);
         false
     }
+    /// The generalized forces the model leaves out at accelerations `a`
+    /// (NU values), `M(x) a − f(x, p, inp)`, into `out` (NU values): zero
+    /// when `a` is the system's own u̇; for a robot from URDF with its
+    /// efforts `inp` zero, the joint efforts τ that give `a` (inverse
+    /// dynamics). From [`System::mass_matrix`] and [`System::forcing`].
+    fn inverse_dynamics(&self, x: &[f64; N], p: &[f64], inp: &[f64], a: &[f64], out: &mut [f64]) {
+        let nu = a.len();
+        let mut m = vec![0.0; nu * nu];
+        self.mass_matrix(x, p, inp, &mut m);
+        self.forcing(x, p, inp, out);
+        for (r, o) in out.iter_mut().enumerate().take(nu) {
+            let ma: f64 = m[r * nu..(r + 1) * nu].iter().zip(a).map(|(m, a)| m * a).sum();
+            *o = ma - *o;
+        }
+    }
 }
 
 impl<const N: usize, S: System<N> + ?Sized> System<N> for &S {
@@ -385,6 +400,9 @@ impl<const N: usize, S: System<N> + ?Sized> System<N> for &S {
     }
     fn jacobian(&self, x: &[f64; N], p: &[f64], inp: &[f64], out: &mut [f64]) -> bool {
         (**self).jacobian(x, p, inp, out)
+    }
+    fn inverse_dynamics(&self, x: &[f64; N], p: &[f64], inp: &[f64], a: &[f64], out: &mut [f64]) {
+        (**self).inverse_dynamics(x, p, inp, a, out)
     }
 }
 

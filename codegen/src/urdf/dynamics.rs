@@ -87,12 +87,32 @@ fn num3(g: &mut Graph, v: &[f64; 3]) -> [Id; 3] {
     [g.num(v[0]), g.num(v[1]), g.num(v[2])]
 }
 
+/// The rotation matrix (row-major: `R[i][k]` is the base's axis `i`
+/// component of the leaf's axis `k`) of a leaf fixed to `body` (`None`: the
+/// base) with its axes `rot` (columns) on the body's basis.
+fn leaf_rotation(g: &mut Graph, fr: &Frames, body: Option<FrameId>, rot: &Mat3) -> Vec<Id> {
+    let world = fr.root();
+    let columns: Vec<[Id; 3]> = (0..3)
+        .map(|k| {
+            let c = num3(g, &[rot[0][k], rot[1][k], rot[2][k]]);
+            match body {
+                None => c,
+                Some(b) => fr.convert(g, b, world, c),
+            }
+        })
+        .collect();
+    (0..3)
+        .flat_map(|i| columns.iter().map(move |c| c[i]))
+        .collect()
+}
+
 /// The model of `tree`, named `name`: state `q_<joint>` then `u_<joint>`
 /// (u = q̇), inputs `tau_<joint>` (the joint's effort: a torque about a
 /// revolute axis, a force along a prismatic one), parameters `g` (gravity,
 /// along −z of the base) and `damping_<joint>` (viscous, from the URDF's
 /// `<dynamics damping>`). Outputs: `bias` (h with M u̇ + h = τ),
-/// `energy`, and `<leaf>_position` for each leaf link.
+/// `energy`, and `<leaf>_position` and `<leaf>_rotation` for each leaf
+/// link.
 pub fn model(tree: &Tree, name: &str) -> Result<Model, UrdfError> {
     let joints: Vec<&str> = tree.bodies.iter().map(|b| b.joint.as_str()).collect();
     let jid = unique("joint", &joints)?;
@@ -225,6 +245,11 @@ pub fn model(tree: &Tree, name: &str) -> Result<Model, UrdfError> {
         };
         leaf_pos.push(fr.express(&mut g, &p, world));
     }
+    let leaf_rot: Vec<Vec<Id>> = tree
+        .leaves
+        .iter()
+        .map(|l| leaf_rotation(&mut g, &fr, l.body.map(|b| frames[b]), &l.rotation))
+        .collect();
     let mut mb = Model::builder(name, g, &sys, &eq).doc(&format!(
         "the robot `{}` from URDF ({} joints; SI units)",
         tree.name,
@@ -280,6 +305,16 @@ pub fn model(tree: &Tree, name: &str) -> Result<Model, UrdfError> {
             &format!("{id}_position"),
             &format!("origin of leaf link `{}` in the base frame", l.link),
             p,
+        );
+    }
+    for (l, (id, r)) in tree.leaves.iter().zip(lid.iter().zip(&leaf_rot)) {
+        mb = mb.output(
+            &format!("{id}_rotation"),
+            &format!(
+                "orientation of leaf link `{}`: the rotation matrix, row-major, whose columns are its axes in the base frame (Pinocchio's oMf rotation)",
+                l.link
+            ),
+            r,
         );
     }
     Ok(mb.build()?)

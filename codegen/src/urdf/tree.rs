@@ -68,6 +68,8 @@ pub struct Leaf {
     pub body: Option<usize>,
     /// Its origin from the body's origin, on the body's basis.
     pub offset: Vec3,
+    /// The columns are its basis vectors on the body's basis.
+    pub rotation: Mat3,
 }
 
 /// A robot as a tree of moving bodies.
@@ -373,6 +375,7 @@ pub fn build(robot: &urdf_rs::Robot, text: &str) -> Result<Tree, UrdfError> {
                 link: link.name.clone(),
                 body: here.body,
                 offset: here.origin,
+                rotation: here.rotation,
             });
         }
         // pushed in reverse so that the first joint is visited first
