@@ -75,7 +75,25 @@ fn double_pendulum_matches_the_hand_formulas() {
         for k in 0..3 {
             assert!((e[k] - want[k]).abs() < 1e-14, "{e:?} {want:?}");
         }
+        // the tip's axes: turned by t1 + t2 about y
+        let r = output(&m, &t, "tip_rotation", &x, &p, &tau);
+        let (c, s) = ((t1 + t2).cos(), (t1 + t2).sin());
+        let want = [c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c];
+        for k in 0..9 {
+            assert!((r[k] - want[k]).abs() < 1e-14, "{r:?} {want:?}");
+        }
+        // inverse dynamics at the model's own accelerations gives tau back,
+        // and M a + h at any a
+        let xd = t.xdot(&x, &p, &tau).unwrap();
+        let back = t.inverse_dynamics(&x, &p, &[0.0, 0.0], &xd[2..]).unwrap();
+        assert!(close(back[0], tau[0]) && close(back[1], tau[1]), "{back:?}");
+        let a = [x[2] * 1.7 - x[0], x[3] * 0.9 + x[1]];
+        let id = t.inverse_dynamics(&x, &p, &[0.0, 0.0], &a).unwrap();
+        assert!(close(id[0], m11 * a[0] + m12 * a[1] + h1));
+        assert!(close(id[1], m12 * a[0] + m22 * a[1] + h2));
     }
+    let x = [0.0; 4];
+    assert!(t.inverse_dynamics(&x, &p, &[0.0, 0.0], &[1.0]).is_err());
 }
 
 fn rk4(t: &ModelTapes, x: &[f64], p: &[f64], inp: &[f64], h: f64) -> Vec<f64> {
@@ -104,7 +122,10 @@ fn a_free_spatial_arm_conserves_energy_and_damping_dissipates_it() {
             "energy",
             "l2_motor_position",
             "tool_position",
-            "side_position"
+            "side_position",
+            "l2_motor_rotation",
+            "tool_rotation",
+            "side_rotation"
         ]
     );
     let params: Vec<(&str, f64)> = m
