@@ -170,4 +170,3 @@ mod tests {
         assert!(!solve_dense_in_place(2, &mut a, &mut [1.0, 1.0]));
     }
 }
-

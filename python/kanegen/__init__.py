@@ -152,6 +152,14 @@ class System:
         """The mass matrix of the independent speeds at one state."""
         return self._s.mass_matrix(np.ascontiguousarray(x, dtype=float))
 
+    def inverse_dynamics(self, x, a, inputs=None):
+        """``M(x) a - f(x)`` at one state and accelerations ``a`` (one per
+        speed): for a robot from URDF, the joint efforts that give ``a``
+        (``inputs``, the efforts, zero unless given). Not for the top."""
+        return self._s.inverse_dynamics(
+            np.ascontiguousarray(x, dtype=float), [float(v) for v in a], inputs
+        )
+
     def energy(self, x):
         """Total energy at one state or many (an array)."""
         return self._s.energy(np.ascontiguousarray(x, dtype=float))

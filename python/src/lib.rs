@@ -432,6 +432,63 @@ impl PySystem {
         Ok(a.into_pyarray(py))
     }
 
+    /// `M(x) a − f(x)` at one state and accelerations `a` (one per speed):
+    /// for a robot from URDF, the joint efforts that give `a` (inverse
+    /// dynamics; the efforts `inputs` are taken as zero unless given). Not
+    /// for the top.
+    #[pyo3(signature = (x, a, inputs = None))]
+    fn inverse_dynamics<'py>(
+        &self,
+        py: Python<'py>,
+        x: PyReadonlyArrayDyn<'py, f64>,
+        a: Vec<f64>,
+        inputs: Option<Vec<f64>>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let view = x.as_array();
+        let (two_d, states) = rows(&view, self.state.len())?;
+        if two_d {
+            return Err(value_error(
+                "x: inverse_dynamics takes one state, shape (n,)",
+            ));
+        }
+        finite(&states[0], "x")?;
+        finite(&a, "a")?;
+        let Kind::Other {
+            r,
+            params,
+            inputs: fixed,
+        } = &self.kind
+        else {
+            return Err(value_error("inverse_dynamics: not for the top"));
+        };
+        let inp = inputs.unwrap_or_else(|| vec![0.0; fixed.len()]);
+        if inp.len() != fixed.len() {
+            return Err(value_error(format!(
+                "inputs: expected {} values, found {}",
+                fixed.len(),
+                inp.len()
+            )));
+        }
+        finite(&inp, "inputs")?;
+        let out = kanegen_systems::with_system!(&r.system, sys, N => {
+            let s: [f64; N] = states[0].clone().try_into().map_err(|_| value_error("x"))?;
+            let nu = N - sys.info().n_coordinates;
+            if a.len() != nu {
+                return Err(value_error(format!(
+                    "a: expected {nu} values (one per speed), found {}",
+                    a.len()
+                )));
+            }
+            let mut out = vec![0.0; nu];
+            sys.inverse_dynamics(&s, params, &inp, &a, &mut out);
+            out
+        });
+        if out.iter().any(|v| !v.is_finite()) {
+            return Err(value_error("inverse_dynamics: not finite at this state"));
+        }
+        Ok(Array1::from_vec(out).into_pyarray(py))
+    }
+
     /// The total energy at one state (shape (n,)) or many (shape (k, n)):
     /// the top's kinetic plus potential energy, or another system's
     /// `energy` output.

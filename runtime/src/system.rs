@@ -376,7 +376,11 @@ pub trait System<const N: usize>: Sync {
         self.mass_matrix(x, p, inp, &mut m);
         self.forcing(x, p, inp, out);
         for (r, o) in out.iter_mut().enumerate().take(nu) {
-            let ma: f64 = m[r * nu..(r + 1) * nu].iter().zip(a).map(|(m, a)| m * a).sum();
+            let ma: f64 = m[r * nu..(r + 1) * nu]
+                .iter()
+                .zip(a)
+                .map(|(m, a)| m * a)
+                .sum();
             *o = ma - *o;
         }
     }
