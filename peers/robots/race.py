@@ -18,7 +18,7 @@ run ``--rounds`` times alternated (best kept). The accelerations of all
 three are compared at the same 64 states. Also: derivation, emission and
 compile times of each robot.
 
-    python peers/robots/race.py [--robots panda,ur5,chain3] [--rounds 3] [--json out.json]
+    python peers/robots/race.py [--robots panda,ur5,chain3] [--rounds 3] [--json out.json] [--cpp BIN]
 
 Needs pip ``pin``, ``example-robot-data`` and ``mujoco`` (and
 ``cmeel-eigen`` for Eigen's headers), g++ and cargo.
@@ -149,6 +149,7 @@ def main():
     ap.add_argument("--robots", default=",".join(ROBOTS))
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--json")
+    ap.add_argument("--cpp", help="race.cpp already compiled by compile_cpp's command (it is slow)")
     ap.add_argument("--jacobian-max", type=int, default=100_000,
                     help="largest Jacobian (operations) emitted")
     ap.add_argument("--target", default=str(ROOT / "target" / "race"))
@@ -157,9 +158,12 @@ def main():
     results = []
     with tempfile.TemporaryDirectory() as d:
         d = pathlib.Path(d)
-        cpp = d / "race"
-        cpp_s = compile_cpp(cpp)
-        print(f"race.cpp compiled in {cpp_s:.1f} s", file=sys.stderr)
+        if args.cpp:
+            cpp, cpp_s = pathlib.Path(args.cpp), None
+        else:
+            cpp = d / "race"
+            cpp_s = compile_cpp(cpp)
+            print(f"race.cpp compiled in {cpp_s:.1f} s", file=sys.stderr)
         prepared = []
         for name in args.robots.split(","):
             text = pinocchio_urdf.urdf(name)
@@ -182,6 +186,8 @@ def main():
             prepared.append(dict(name=name, d=d, exe=exe, build_s=build_s, model=model,
                                  q=q, v=v, tau=tau, pin_names=pin_names, mj_names=mj_names,
                                  ours=ours))
+        while not cpp.exists():  # a --cpp still being compiled
+            time.sleep(5)
         load = [os.getloadavg()]
         rows = {p["name"]: {} for p in prepared}
         for r in range(args.rounds):

@@ -7,6 +7,7 @@
 //! the accelerations against Pinocchio's and MuJoCo's in the same run.
 
 #![allow(clippy::all)]
+#[allow(dead_code)]
 mod robot {
     include!(concat!(env!("OUT_DIR"), "/robot.rs"));
 }
