@@ -24,7 +24,9 @@ pub mod lyapunov;
 pub mod top;
 /// The top's parts under their short paths (`kanegen_runtime::simulate`,
 /// `kanegen_runtime::models`, `kanegen_runtime::coulomb`, ...).
-pub use top::{cases, contact, coulomb, eq40, model as models, scenario as simulate};
+pub use top::{
+    cases, contact, coulomb, eq40, friction, model as models, orientation, scenario as simulate,
+};
 
 pub use kanegen_codegen::model::Domain;
 pub use system::{OutputInfo, ParamError, QuantityInfo, System, SystemInfo, TapeSystem};

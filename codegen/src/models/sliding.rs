@@ -30,7 +30,7 @@ use crate::expr::{Id, SymId};
 use crate::frame::{Dyadic, Vector};
 use crate::kane::{self, Body, Load, System};
 use crate::model::{Domain, Model, ModelBuilder};
-use crate::top::{Geometry, ModelError};
+use crate::top::{Geometry, ModelError, Orientation};
 
 /// State names of the sliding top, in order.
 pub const STATE_NAMES: [&str; 10] = ["q1", "q2", "q3", "q4", "q5", "u1", "u2", "u3", "u4", "u5"];
@@ -53,14 +53,17 @@ pub mod outputs {
     pub const SPIN: usize = 4;
     /// `energy` (1).
     pub const ENERGY: usize = 5;
+    /// `jellett` (1): Jellett's quantity L_M · (r1 n + r2 d3).
+    pub const JELLETT: usize = 6;
+    /// `axes` (9): the body axes e1, e2, e3 on C's basis.
+    pub const AXES: usize = 7;
 }
 
 /// The sliding top's parameter domains, in [`crate::top::PARAM_NAMES`]
 /// order: today the rolling top's ([`crate::top::PARAM_DOMAINS`]: m, r1,
-/// I1, I3 positive, g any, r2 zero or positive). Declared here, apart from
-/// the rolling top's, so that this model can admit what only sliding
-/// allows (a negative r2, the mass centre below the tip's centre, for a
-/// tippe top) without touching the rolling top.
+/// I1, I3 positive, g any, r2 of either sign). Declared here, apart from
+/// the rolling top's, so that either model can restrict what it admits
+/// without touching the other.
 pub const PARAM_DOMAINS: [Domain; 6] = crate::top::PARAM_DOMAINS;
 
 /// The sliding top on a surface (expression text in `x`, `y`, or a built-in
@@ -70,20 +73,30 @@ pub const PARAM_DOMAINS: [Domain; 6] = crate::top::PARAM_DOMAINS;
 /// C's basis), `slip_rate` (d v_P/dt with every u̇ = 0 (3), then ∂v_P/∂uᵣ
 /// for r = 1..5 (5 × 3): the slip's rate is their sum with u̇), `normal`
 /// (n on C's basis), `spin` (ω·d3, whose product with τ is the torque's
-/// power) and `energy`.
+/// power), `energy`, `jellett` (L_M · (r1 n + r2 d3)) and `axes` (the body
+/// axes e1, e2, e3 on C's basis).
 pub fn model_on(surface: &str) -> Result<Model, ModelError> {
+    model_on_with(surface, Orientation::Euler123)
+}
+
+/// [`model_on`] with the orientation described by `orientation`: named
+/// `top_sliding` (state q1..q5, u1..u5) or `top_sliding_quaternion` (state
+/// q1, q2, e0..e3, u1, u2, w1, w2, w3; w the angular velocity on E's basis).
+pub fn model_on_with(surface: &str, orientation: Orientation) -> Result<Model, ModelError> {
     let Geometry {
         graph: mut g,
         sym,
         fr,
         c,
         d,
+        e: ef,
         omega,
         kin,
         v_r,
         n: _,
         n_vec,
-    } = Geometry::new();
+    } = Geometry::with_orientation(orientation);
+    let coordinates = sym.coordinates();
     let src = crate::surface::builtin(surface).unwrap_or(surface);
     let h =
         crate::surface::parse_str(&mut g, src).map_err(|e| ModelError::Surface(e.to_string()))?;
@@ -115,7 +128,7 @@ pub fn model_on(surface: &str) -> Result<Model, ModelError> {
     let torque = Vector::new(d, [zero, zero, taue]);
     let friction = Vector::new(c, fe);
     let system = System {
-        coordinates: sym.q.to_vec(),
+        coordinates: coordinates.clone(),
         speeds: sym.u.to_vec(),
         kinematics: kin.clone(),
         bodies: vec![Body {
@@ -168,12 +181,29 @@ pub fn model_on(surface: &str) -> Result<Model, ModelError> {
     let pe = g.product(&[m, grav, z_m]);
     let energy = g.add(ke, pe);
     let normal = n_vec.terms[0].1;
+    let l_m = {
+        let inertia = system.bodies[0]
+            .inertia
+            .clone()
+            .expect("the top has inertia");
+        fr.dyadic_dot(&mut g, &inertia, &omega)
+    };
+    let rho = {
+        let r_pr = fr.scale(&mut g, &n_vec, r1);
+        fr.add(&mut g, &r_pr, &r_rm)
+    };
+    let jellett = fr.dot_in(&mut g, &l_m, &rho, c);
+    let mut axes = Vec::new();
+    for k in 1..=3 {
+        let ek = fr.unit(&mut g, ef, k);
+        axes.extend(fr.express(&mut g, &ek, c));
+    }
 
     // bind the surface everywhere
     let (map, _) = Geometry::surface_map(&mut g, &sym, h);
     let n_sp = eq.speeds.len();
     let mut flat: Vec<Id> = Vec::new();
-    for q in &sym.q {
+    for q in &coordinates {
         let rate = eq.kinematics.iter().find(|(k, _)| k == q).map(|(_, r)| *r);
         flat.push(rate.ok_or_else(|| ModelError::Surface("missing kinematics".into()))?);
     }
@@ -181,7 +211,16 @@ pub fn model_on(surface: &str) -> Result<Model, ModelError> {
         flat.extend(r);
     }
     flat.extend(&eq.forcing);
-    let outs: [&[Id]; 6] = [&row, &slip, &slip_rate, &normal, &[spin], &[energy]];
+    let outs: [&[Id]; 8] = [
+        &row,
+        &slip,
+        &slip_rate,
+        &normal,
+        &[spin],
+        &[energy],
+        &[jellett],
+        &axes,
+    ];
     for o in outs {
         flat.extend(o);
     }
@@ -192,7 +231,7 @@ pub fn model_on(surface: &str) -> Result<Model, ModelError> {
         at += k;
         v
     };
-    let kinematics = take(5);
+    let kinematics = take(coordinates.len());
     let mass: Vec<Vec<Id>> = (0..n_sp).map(|_| take(n_sp)).collect();
     let forcing = take(n_sp);
     let row = take(6);
@@ -201,9 +240,16 @@ pub fn model_on(surface: &str) -> Result<Model, ModelError> {
     let normal = take(3);
     let spin = take(1);
     let energy = take(1);
-    let mut state = sym.q.to_vec();
+    let jellett = take(1);
+    let axes = take(9);
+    let mut state = coordinates.clone();
     state.extend(sym.u);
-    let mut mb = ModelBuilder::from_parts("top_sliding", g, state, 5, kinematics, mass, forcing).doc(
+    let name = match orientation {
+        Orientation::Euler123 => "top_sliding",
+        Orientation::Quaternion => "top_sliding_quaternion",
+    };
+    let n_coords = coordinates.len();
+    let mut mb = ModelBuilder::from_parts(name, g, state, n_coords, kinematics, mass, forcing).doc(
         "the paper's top with a spherical tip sliding on a surface h(x, y), friction at the contact an input (g, cm, s)",
     );
     mb = crate::top::declare_params_in(mb, PARAM_DOMAINS);
@@ -225,6 +271,8 @@ pub fn model_on(surface: &str) -> Result<Model, ModelError> {
         .output("normal", "unit surface normal n on C's basis", &normal)
         .output("spin", "ω·d3, the rate the torque tau does work at", &spin)
         .output("energy", "total energy: kinetic plus gravitational potential (datum z = 0)", &energy)
+        .output("jellett", crate::top::JELLETT_DOC, &jellett)
+        .output("axes", crate::top::AXES_DOC, &axes)
         .build()
         .map_err(|e| ModelError::Surface(e.to_string()))
 }

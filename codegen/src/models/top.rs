@@ -14,7 +14,7 @@
 //! appear. The parameters m, g, r₁, r₂, I₁, I₃ and τ stay symbols.
 
 use crate::expr::{Graph, Id, SymId};
-use crate::frame::{Dyadic, Frames, Vector};
+use crate::frame::{Dyadic, Frames, Vector, quaternion_kinematics};
 use crate::kane::{self, Body, Equations, KaneError, Load, System};
 use crate::model::{BuildError, Domain, Model, ModelBuilder};
 
@@ -24,6 +24,30 @@ pub const STATE_NAMES: [&str; 8] = ["q1", "q2", "q3", "q4", "q5", "u3", "u4", "u
 pub const PARAM_NAMES: [&str; 6] = ["m", "g", "r1", "r2", "I1", "I3"];
 /// Names of the surface quantities, in order.
 pub const SURFACE_NAMES: [&str; 6] = ["h", "hx", "hy", "hxx", "hxy", "hyy"];
+
+/// How the top's orientation (frame E in C) is described.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Orientation {
+    /// The paper's body-fixed 1-2-3 rotations q3, q4, q5 (frames C′, D, E),
+    /// speeds u3, u4, u5 their rates; singular at q4 = ±90°.
+    #[default]
+    Euler123,
+    /// Euler parameters e0..e3 of E in C ([`Frames::orient_quaternion`]),
+    /// speeds w1, w2, w3 the angular velocity on E's basis: no singular
+    /// orientation (the tippe top turns over through q4 = 90°).
+    Quaternion,
+}
+
+impl Orientation {
+    /// `euler123` or `quaternion`.
+    pub fn parse(s: &str) -> Option<Orientation> {
+        match s {
+            "euler123" => Some(Orientation::Euler123),
+            "quaternion" => Some(Orientation::Quaternion),
+            _ => None,
+        }
+    }
+}
 
 /// The symbols of the top model.
 #[derive(Clone, Debug)]
@@ -40,6 +64,10 @@ pub struct TopSymbols {
     pub surface: [SymId; 6],
     /// hxxx, hxxy, hxyy, hyyy (must never appear in the equations).
     pub third: [SymId; 4],
+    /// With [`Orientation::Quaternion`]: e0..e3, which replace q3, q4, q5
+    /// (those symbols then never appear), and u3, u4, u5 are named w1, w2,
+    /// w3 (ω on E's basis).
+    pub quaternion: Option<[SymId; 4]>,
 }
 
 impl TopSymbols {
@@ -48,6 +76,26 @@ impl TopSymbols {
         [
             self.q[0], self.q[1], self.q[2], self.q[3], self.q[4], self.u[2], self.u[3], self.u[4],
         ]
+    }
+
+    /// The coordinates: q1..q5, or q1, q2, e0..e3 in quaternion coordinates.
+    pub fn coordinates(&self) -> Vec<SymId> {
+        match self.quaternion {
+            None => self.q.to_vec(),
+            Some(e) => {
+                let mut v = vec![self.q[0], self.q[1]];
+                v.extend(e);
+                v
+            }
+        }
+    }
+
+    /// The rolling top's state: the coordinates, then u3, u4, u5 (w1, w2,
+    /// w3 in quaternion coordinates).
+    pub fn rolling_state(&self) -> Vec<SymId> {
+        let mut v = self.coordinates();
+        v.extend(&self.u[2..]);
+        v
     }
 }
 
@@ -68,6 +116,12 @@ pub struct TopDerivation {
     pub normal: [Id; 3],
     /// Total energy (kinetic + gravitational potential, datum z = 0).
     pub energy: Id,
+    /// Jellett's quantity `L_M · (r1 n + r2 d3)`: the angular momentum about
+    /// the mass centre M along the vector from the contact P to M.
+    pub jellett: Id,
+    /// The body axes e1, e2, e3 (e3 = d3) on C's basis (9 values, e_k's
+    /// three components in turn).
+    pub axes: [Id; 9],
     /// Frame D.
     pub d: crate::frame::FrameId,
 }
@@ -92,6 +146,10 @@ pub struct ModelOutputs {
     pub normal: [Id; 3],
     /// Total energy.
     pub energy: Id,
+    /// Jellett's quantity (see [`TopDerivation::jellett`]).
+    pub jellett: Id,
+    /// e1, e2, e3 on C's basis.
+    pub axes: [Id; 9],
 }
 
 impl ModelOutputs {
@@ -131,6 +189,8 @@ pub struct Geometry {
     pub c: crate::frame::FrameId,
     /// Frame D (d3 along the symmetry axis).
     pub d: crate::frame::FrameId,
+    /// Frame E, fixed in the top (E = D in quaternion coordinates).
+    pub e: crate::frame::FrameId,
     /// The top's angular velocity (of E in C).
     pub omega: Vector,
     /// q̇ᵢ = uᵢ for i = 1..5.
@@ -144,11 +204,26 @@ pub struct Geometry {
 }
 
 impl Geometry {
-    /// Builds the shared geometry.
+    /// Builds the shared geometry in the paper's 1-2-3 angles.
     pub fn new() -> Geometry {
+        Geometry::with_orientation(Orientation::Euler123)
+    }
+
+    /// Builds the shared geometry with the orientation described by
+    /// `orientation`: frames C′, D, E by the paper's 1-2-3 rotations, or E
+    /// directly by Euler parameters (then D = E: the top is symmetric, so
+    /// its inertia is the same on either basis).
+    pub fn with_orientation(orientation: Orientation) -> Geometry {
+        let quat = orientation == Orientation::Quaternion;
         let mut g = Graph::new();
         let q: [SymId; 5] = std::array::from_fn(|i| g.symbol(&format!("q{}", i + 1)));
-        let u: [SymId; 5] = std::array::from_fn(|i| g.symbol(&format!("u{}", i + 1)));
+        let u: [SymId; 5] = std::array::from_fn(|i| {
+            if quat && i >= 2 {
+                g.symbol(&format!("w{}", i - 1))
+            } else {
+                g.symbol(&format!("u{}", i + 1))
+            }
+        });
         let params: [SymId; 6] = std::array::from_fn(|i| g.symbol(PARAM_NAMES[i]));
         let tau = g.symbol("tau");
         let surface: [SymId; 6] = std::array::from_fn(|i| g.symbol(SURFACE_NAMES[i]));
@@ -181,11 +256,22 @@ impl Geometry {
 
         let mut fr = Frames::new("C");
         let c = fr.root();
-        let cp = fr.rotate(&mut g, "C'", c, 1, qe[2], ue[2]);
-        let d = fr.rotate(&mut g, "D", cp, 2, qe[3], ue[3]);
-        let ef = fr.rotate(&mut g, "E", d, 3, qe[4], ue[4]);
-        let omega = fr.omega(ef).clone();
-        let kin: Vec<(SymId, Id)> = (0..5).map(|i| (q[i], ue[i])).collect();
+        let (d, ef, omega, kin, quaternion) = if quat {
+            let es: [SymId; 4] = std::array::from_fn(|i| g.symbol(&format!("e{i}")));
+            let ee = es.map(|s| g.sym(s));
+            let we = [ue[2], ue[3], ue[4]];
+            let ef = fr.orient_quaternion(&mut g, "E", c, ee, we);
+            let mut kin: Vec<(SymId, Id)> = vec![(q[0], ue[0]), (q[1], ue[1])];
+            kin.extend(es.into_iter().zip(quaternion_kinematics(&mut g, ee, we)));
+            (ef, ef, fr.omega(ef).clone(), kin, Some(es))
+        } else {
+            let cp = fr.rotate(&mut g, "C'", c, 1, qe[2], ue[2]);
+            let d = fr.rotate(&mut g, "D", cp, 2, qe[3], ue[3]);
+            let ef = fr.rotate(&mut g, "E", d, 3, qe[4], ue[4]);
+            let omega = fr.omega(ef).clone();
+            let kin: Vec<(SymId, Id)> = (0..5).map(|i| (q[i], ue[i])).collect();
+            (d, ef, omega, kin, None)
+        };
 
         // R on the surface h, its velocity by differentiation (eqs. 4-5)
         let p_r = Vector::new(c, [qe[0], qe[1], he]);
@@ -206,10 +292,12 @@ impl Geometry {
                 tau,
                 surface,
                 third,
+                quaternion,
             },
             fr,
             c,
             d,
+            e: ef,
             omega,
             kin,
             v_r,
@@ -249,20 +337,28 @@ impl Default for Geometry {
 }
 
 impl TopDerivation {
-    /// Builds the top and derives its equations.
+    /// Builds the top (the paper's 1-2-3 angles) and derives its equations.
     pub fn derive() -> Result<TopDerivation, KaneError> {
+        TopDerivation::derive_with(Orientation::Euler123)
+    }
+
+    /// Builds the top with its orientation described by `orientation` and
+    /// derives its equations: one derivation, the frames differ.
+    pub fn derive_with(orientation: Orientation) -> Result<TopDerivation, KaneError> {
         let Geometry {
             graph: mut g,
             sym,
             fr,
             c,
             d,
+            e: ef,
             omega,
             kin,
             v_r,
             n,
             n_vec,
-        } = Geometry::new();
+        } = Geometry::with_orientation(orientation);
+        let coordinates = sym.coordinates();
         let TopSymbols {
             q,
             u,
@@ -270,6 +366,7 @@ impl TopDerivation {
             tau,
             surface,
             third,
+            quaternion,
         } = sym;
         let [m, grav, r1, r2, i1, i3] = std::array::from_fn(|i| g.sym(params[i]));
         let taue = g.sym(tau);
@@ -296,7 +393,7 @@ impl TopDerivation {
         let gravity = Vector::new(c, [zero, zero, g.mul(m, grav)].map(|x| g.neg(x)));
         let torque = Vector::new(d, [zero, zero, taue]);
         let system = System {
-            coordinates: q.to_vec(),
+            coordinates,
             speeds: vec![u[2], u[3], u[4]],
             dependent: vec![u[0], u[1]],
             kinematics: kin,
@@ -330,6 +427,19 @@ impl TopDerivation {
         };
         let pe = g.product(&[m, grav, z_m]);
         let energy = g.add(ke, pe);
+        let inertia = &system.bodies[0]
+            .inertia
+            .clone()
+            .expect("the top has inertia");
+        let l_m = fr.dyadic_dot(&mut g, inertia, &system.bodies[0].angular_velocity);
+        let jellett = fr.dot_in(&mut g, &l_m, &rho, c);
+        let axes_v: Vec<[Id; 3]> = (1..=3)
+            .map(|k| {
+                let ek = fr.unit(&mut g, ef, k);
+                fr.express(&mut g, &ek, c)
+            })
+            .collect();
+        let axes = std::array::from_fn(|i| axes_v[i / 3][i % 3]);
         Ok(TopDerivation {
             graph: g,
             frames: fr,
@@ -340,11 +450,14 @@ impl TopDerivation {
                 tau,
                 surface,
                 third,
+                quaternion,
             },
             system,
             eq,
             normal: n,
             energy,
+            jellett,
+            axes,
             d,
         })
     }
@@ -367,6 +480,8 @@ impl TopDerivation {
             partial_velocity: pv,
             normal: self.normal,
             energy: self.energy,
+            jellett: self.jellett,
+            axes: self.axes,
         }
     }
 
@@ -380,6 +495,7 @@ impl TopDerivation {
         let mut flat = abs.dynamics();
         flat.extend(abs.contact());
         flat.push(abs.energy);
+        flat.push(abs.jellett);
         let b = g.substitute(&flat, &map);
         ModelOutputs {
             dependent: [b[0], b[1]],
@@ -390,6 +506,8 @@ impl TopDerivation {
             partial_velocity: std::array::from_fn(|r| std::array::from_fn(|k| b[14 + 3 * r + k])),
             normal: std::array::from_fn(|i| b[23 + i]),
             energy: b[26],
+            jellett: b[27],
+            axes: abs.axes,
         }
     }
 
@@ -404,13 +522,17 @@ impl TopDerivation {
         let graph = std::mem::take(&mut self.graph);
         let [u3, u4, u5] = [self.sym.u[2], self.sym.u[3], self.sym.u[4]];
         let mut g = graph;
-        let kinematics = vec![
-            out.dependent[0],
-            out.dependent[1],
-            g.sym(u3),
-            g.sym(u4),
-            g.sym(u5),
-        ];
+        let mut kinematics = vec![out.dependent[0], out.dependent[1]];
+        match self.sym.quaternion {
+            None => kinematics.extend([g.sym(u3), g.sym(u4), g.sym(u5)]),
+            Some(e) => {
+                for s in e {
+                    let rate = self.system.kinematics.iter().find(|(k, _)| *k == s);
+                    kinematics.push(rate.expect("every Euler parameter has a rate").1);
+                }
+            }
+        }
+        let n_coords = kinematics.len();
         let mu = out.mass_upper;
         let mass = vec![
             vec![mu[0], mu[1], mu[2]],
@@ -420,8 +542,8 @@ impl TopDerivation {
         let mut b = ModelBuilder::from_parts(
             name,
             g,
-            self.sym.state().to_vec(),
-            5,
+            self.sym.rolling_state(),
+            n_coords,
             kinematics,
             mass,
             out.forcing.to_vec(),
@@ -441,12 +563,14 @@ impl TopDerivation {
                 "the surface under the tip's centre: h, ∂h/∂x, ∂h/∂y, ∂²h/∂x², ∂²h/∂x∂y, ∂²h/∂y² at (x, y) = (q1, q2)",
                 &out.surface,
             )
+            .output("jellett", JELLETT_DOC, &[out.jellett])
+            .output("axes", AXES_DOC, &out.axes)
             .build()
     }
 
     /// Tape input symbols: state (8), parameters (6), τ.
     pub fn inputs(&self) -> Vec<SymId> {
-        let mut v = self.sym.state().to_vec();
+        let mut v = self.sym.rolling_state();
         v.extend(self.sym.params);
         v.push(self.sym.tau);
         v
@@ -463,15 +587,18 @@ impl TopDerivation {
 
 /// The rolling top's parameter domains, in [`PARAM_NAMES`] order: the mass
 /// m, the tip radius r1 and the moments of inertia I1, I3 positive; gravity
-/// g any sign (or zero: no gravity); r2, the distance from the tip centre R
-/// up the axis to the mass centre M, zero or positive (zero: the mass
-/// centre at the tip's centre, a ball). Every path that runs the top checks
-/// these (`kanegen_runtime::TopParams::check`).
+/// g any sign (or zero: no gravity); r2, the signed distance from the tip
+/// centre R along d3 to the mass centre M, of either sign: positive puts M
+/// above R when the top stands upright (the paper's top), zero at R (a
+/// ball), negative below R (the tippe top, whose body is the tip sphere:
+/// nothing in the kinematics, the contact or the mass matrix assumes a
+/// sign). Every path that runs the top checks these
+/// (`kanegen_runtime::TopParams::check`).
 pub const PARAM_DOMAINS: [Domain; 6] = [
     Domain::Positive,
     Domain::Any,
     Domain::Positive,
-    Domain::NonNegative,
+    Domain::Any,
     Domain::Positive,
     Domain::Positive,
 ];
@@ -491,7 +618,10 @@ pub fn declare_params_in(mut b: ModelBuilder, domains: [Domain; 6]) -> ModelBuil
         ("g", "mass"),
         ("cm/s^2", "gravitational acceleration"),
         ("cm", "tip radius"),
-        ("cm", "distance from the tip centre R to the mass centre M"),
+        (
+            "cm",
+            "signed distance from the tip centre R along d3 to the mass centre M",
+        ),
         ("g cm^2", "transverse central moment of inertia"),
         ("g cm^2", "axial moment of inertia"),
     ];
@@ -570,7 +700,14 @@ pub enum ModelError {
 /// [`Model`], named `top`: for what works on any model (the Jacobian, the
 /// linearization).
 pub fn model_on(surface: &str) -> Result<Model, ModelError> {
-    let mut top = TopDerivation::derive()?;
+    model_on_with(surface, Orientation::Euler123)
+}
+
+/// [`model_on`] with the orientation described by `orientation`: named
+/// `top` (the paper's angles) or `top_quaternion` (state q1, q2, e0..e3,
+/// w1, w2, w3).
+pub fn model_on_with(surface: &str, orientation: Orientation) -> Result<Model, ModelError> {
+    let mut top = TopDerivation::derive_with(orientation)?;
     let src = crate::surface::builtin(surface).unwrap_or(surface);
     let h = crate::surface::parse_str(&mut top.graph, src)
         .map_err(|e| ModelError::Surface(e.to_string()))?;
@@ -583,7 +720,12 @@ pub fn model_on(surface: &str) -> Result<Model, ModelError> {
 /// the parser's limits), as the generic [`Model`] named `top`.
 pub fn model_bound(mut top: TopDerivation, h: Id) -> Result<Model, ModelError> {
     let out = top.bind_surface(h);
-    top.into_model("top", &out)
+    let name = if top.sym.quaternion.is_some() {
+        "top_quaternion"
+    } else {
+        "top"
+    };
+    top.into_model(name, &out)
         .map_err(|b| ModelError::Surface(b.to_string()))
 }
 
@@ -591,6 +733,12 @@ pub fn model_bound(mut top: TopDerivation, h: Id) -> Result<Model, ModelError> {
 /// the Coulomb switch, the energy check and the view read from any
 /// `System<8>` that is a top (`kanegen_runtime::TopSystem`).
 pub const OUTPUT_NAMES: [&str; 4] = ["dependent_speeds", "contact", "energy", "surface"];
+
+/// What the `jellett` output of the top's models is.
+pub const JELLETT_DOC: &str = "Jellett's quantity L_M · (r1 n + r2 d3), L_M the angular momentum about the mass centre (g cm^2/s · cm); constant on a flat surface under any friction at the contact, with no torque";
+
+/// What the `axes` output of the top's models is.
+pub const AXES_DOC: &str = "the body axes e1, e2, e3 (e3 = d3, the symmetry axis) on C's basis (e_k's three components in turn): the tilt is acos of the last";
 
 /// The number of values of each of [`OUTPUT_NAMES`].
 pub const OUTPUT_SIZES: [usize; 4] = [2, 15, 1, 6];

@@ -7,6 +7,9 @@
 //!   slip) on the one driver;
 //! - [`contact`]: the contact force and the rolling check (section 6);
 //! - [`coulomb`]: rolling and sliding with Coulomb friction, exact switches;
+//! - [`friction`]: the sliding top (either orientation) under a smooth
+//!   friction law, as an ordinary system;
+//! - [`orientation`]: the 1-2-3 angles and the Euler parameters, both ways;
 //! - [`eq40`]: the paper's hand-derived model, eqs. (40)-(45), (48)-(49);
 //! - [`cases`]: Table 2.
 
@@ -14,5 +17,7 @@ pub mod model;
 pub mod scenario;
 pub mod contact;
 pub mod coulomb;
+pub mod friction;
+pub mod orientation;
 pub mod eq40;
 pub mod cases;

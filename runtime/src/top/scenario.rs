@@ -94,7 +94,9 @@ pub struct SimConfig {
     pub atol: f64,
     /// Output rows.
     pub output: Output,
-    /// Fall limit on the tilt acos(cos q3 cos q4), degrees.
+    /// Fall limit on the tilt acos(cos q3 cos q4), degrees; infinite for
+    /// none ([`NO_FALL_LIMIT`]: the tilt may reach 180°, the top upside
+    /// down, as a tippe top does).
     pub fall_limit_deg: f64,
     /// Static friction coefficient for the slip check.
     pub mu_s: f64,
@@ -300,7 +302,7 @@ impl<'a, M: TopModel + ?Sized> TopProblem<'a, M> {
         TopProblem {
             model,
             cfg,
-            cos_fall: cfg.fall_limit_deg.to_radians().cos(),
+            cos_fall: cos_fall_limit(cfg.fall_limit_deg),
             band_torque: std::cell::Cell::new(band_torque),
             cache: std::cell::Cell::new(None),
             last_xdot: std::cell::Cell::new(None),
@@ -407,6 +409,20 @@ pub fn starts_inside(powered: Option<Powered>, r: f64, rate: f64) -> bool {
     })
 }
 
+/// The fall limit that is none: no fall event (`--fall-limit none`).
+pub const NO_FALL_LIMIT: f64 = f64::INFINITY;
+
+/// The cosine the fall event compares cos(tilt) with, for a fall limit in
+/// degrees: below −1 (never reached) for [`NO_FALL_LIMIT`]. (A limit of
+/// 180° still ends the run where the top is exactly upside down.)
+pub fn cos_fall_limit(limit_deg: f64) -> f64 {
+    if limit_deg == NO_FALL_LIMIT {
+        -2.0
+    } else {
+        limit_deg.to_radians().cos()
+    }
+}
+
 /// Checks the settings every top run shares: duration, fall limit, band.
 pub fn check_run(x0: &[f64], duration: f64, cfg: &SimConfig) -> Result<(), SimError> {
     if !x0.iter().all(|v| v.is_finite()) {
@@ -417,9 +433,11 @@ pub fn check_run(x0: &[f64], duration: f64, cfg: &SimConfig) -> Result<(), SimEr
             "the duration must be positive, got {duration}"
         )));
     }
-    if !(cfg.fall_limit_deg > 0.0 && cfg.fall_limit_deg <= 180.0) {
+    if !(cfg.fall_limit_deg > 0.0 && cfg.fall_limit_deg <= 180.0
+        || cfg.fall_limit_deg == NO_FALL_LIMIT)
+    {
         return Err(SimError::Invalid(
-            "the fall limit must be in (0, 180] degrees".into(),
+            "the fall limit must be in (0, 180] degrees, or none".into(),
         ));
     }
     if let Some(pw) = cfg.powered

@@ -53,24 +53,27 @@ impl Friction {
 
 /// The sliding top's u̇1..u̇5 and Fn at `x10` with the friction force
 /// `Fn k` at the contact (k on C's basis; see the module documentation),
-/// and ω·d3: `(u̇, Fn, ω·d3)`.
-pub fn solve_sliding<S: System<10> + ?Sized>(
+/// and ω·d3: `(u̇, Fn, ω·d3)`. Any orientation: the five speeds are the
+/// state's last five (N = 10 in the paper's angles, 11 in quaternion
+/// coordinates).
+pub fn solve_sliding<const N: usize, S: System<N> + ?Sized>(
     s: &S,
-    x10: &[f64; 10],
+    x10: &[f64; N],
     p: &[f64],
     tau: f64,
     k: [f64; 3],
 ) -> ([f64; 5], f64, f64) {
     let inp0 = [tau, 0.0, 0.0, 0.0];
+    let o = N - 5;
     let r =
-        |row: &[f64; 6], xd: &[f64; 10]| (0..5).map(|i| row[i] * xd[5 + i]).sum::<f64>() - row[5];
+        |row: &[f64; 6], xd: &[f64; N]| (0..5).map(|i| row[i] * xd[o + i]).sum::<f64>() - row[5];
     let xd0 = s.xdot(x10, p, &inp0);
     let mut row0 = [0.0; 6];
     s.output(out::NORMAL_FORCE_ROW, x10, p, &inp0, &mut row0);
     let r0 = r(&row0, &xd0);
     let (fnorm, ud) = if k == [0.0; 3] {
         // frictionless: the second evaluation would repeat the first
-        (r0, std::array::from_fn(|i| xd0[5 + i]))
+        (r0, std::array::from_fn(|i| xd0[o + i]))
     } else {
         let inp1 = [tau, k[0], k[1], k[2]];
         let xd1 = s.xdot(x10, p, &inp1);
@@ -78,7 +81,7 @@ pub fn solve_sliding<S: System<10> + ?Sized>(
         s.output(out::NORMAL_FORCE_ROW, x10, p, &inp1, &mut row1);
         let r1 = r(&row1, &xd1);
         let fnorm = r0 / (1.0 - (r1 - r0));
-        let ud = std::array::from_fn(|i| xd0[5 + i] + fnorm * (xd1[5 + i] - xd0[5 + i]));
+        let ud = std::array::from_fn(|i| xd0[o + i] + fnorm * (xd1[o + i] - xd0[o + i]));
         (fnorm, ud)
     };
     let mut spin = [0.0];

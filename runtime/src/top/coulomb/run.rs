@@ -50,7 +50,7 @@ pub fn simulate_coulomb<M: TopModel + ?Sized, S: System<10> + ?Sized>(
         cfg,
         friction,
         p: cfg.params.as_array(),
-        cos_fall: cfg.fall_limit_deg.to_radians().cos(),
+        cos_fall: crate::simulate::cos_fall_limit(cfg.fall_limit_deg),
         band_torque: Cell::new(0.0),
         roll_cache: Cell::new(None),
         slide_cache: Cell::new(None),
