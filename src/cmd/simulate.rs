@@ -74,8 +74,9 @@ pub struct Args {
     /// Output on a fixed grid with this spacing, s.
     #[arg(long, conflicts_with = "at", allow_hyphen_values = true)]
     pub grid: Option<f64>,
-    /// Fall limit on the tilt acos(cos q3 cos q4), degrees.
-    #[arg(long, default_value_t = 60.0, allow_hyphen_values = true)]
+    /// Fall limit on the tilt acos(cos q3 cos q4), degrees in (0, 180], or
+    /// `none` (no fall event: a tippe top turns upside down).
+    #[arg(long, default_value = "60", allow_hyphen_values = true, value_parser = fall_limit)]
     pub fall_limit: f64,
     /// Static friction coefficient: the slip check (rolling), or where
     /// sliding starts (coulomb).
@@ -117,6 +118,18 @@ pub struct Args {
     /// input): name=value, repeatable. The top's: m g r1 r2 I1 I3.
     #[arg(long = "param", allow_hyphen_values = true)]
     pub params: Vec<String>,
+}
+
+/// `--fall-limit`: a number of degrees, or `none`
+/// ([`kanegen_runtime::simulate::NO_FALL_LIMIT`]).
+fn fall_limit(s: &str) -> Result<f64, String> {
+    if s == "none" {
+        return Ok(kanegen_runtime::simulate::NO_FALL_LIMIT);
+    }
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        _ => Err(format!("expected degrees in (0, 180] or none, got `{s}`")),
+    }
 }
 
 /// The kinetic friction coefficient `--mu-k` defaults to (docs/sliding.md
@@ -311,10 +324,10 @@ impl Args {
             (None, None) => Output::Steps,
         };
         let fall = self.fall_limit;
-        if !(fall > 0.0 && fall <= 180.0) {
+        if !(fall > 0.0 && fall <= 180.0 || fall == kanegen_runtime::simulate::NO_FALL_LIMIT) {
             return Err(CliError::arg(
                 "--fall-limit",
-                format!("expected degrees in (0, 180], got {fall}"),
+                format!("expected degrees in (0, 180] or none, got {fall}"),
             ));
         }
         kanegen_runtime::coulomb::check_mu_s(self.mu_s).map_err(super::friction_error)?;
