@@ -479,9 +479,9 @@ fn bad_input_exits_2_with_one_clear_line() {
             "or 10 numbers",
         ),
         (
-            &["simulate", "--case", "3", "--param", "r2=-1"],
+            &["simulate", "--case", "3", "--param", "I1=-1"],
             "",
-            "--param: r2 = -1 is outside its domain (zero or positive)",
+            "--param: I1 = -1 is outside its domain (positive)",
         ),
         (
             &[
@@ -741,20 +741,20 @@ fn parameters_outside_their_domain_exit_2_naming_value_and_domain() {
             "--param: r1 = -0.064 is outside its domain (positive)",
         ),
         (
-            &["sweep", "--param", "r2=-1", "--duration", "1"],
-            "--param: r2 = -1 is outside its domain (zero or positive)",
+            &["sweep", "--param", "I1=-1", "--duration", "1"],
+            "--param: I1 = -1 is outside its domain (positive)",
         ),
         (
             &[
                 "sweep",
                 "--param",
-                "r2=-1",
+                "I1=-1",
                 "--contact",
                 "coulomb",
                 "--duration",
                 "1",
             ],
-            "--param: r2 = -1 is outside its domain (zero or positive)",
+            "--param: I1 = -1 is outside its domain (positive)",
         ),
         (
             &[

@@ -809,10 +809,14 @@ fn declared_domains_are_checked_with_one_message() {
         p.check().is_ok(),
         "r2 = 0: the mass centre at the tip's centre"
     );
+    // r2 of either sign (a tippe top has its mass centre below the tip's
+    // centre); the other lengths and the moments stay positive
     p.r2 = -1.0;
+    assert!(p.check().is_ok(), "r2 = -1: the mass centre below R");
+    p.i1 = -1.0;
     assert_eq!(
         p.check().unwrap_err().to_string(),
-        "r2 = -1 is outside its domain (zero or positive)"
+        "I1 = -1 is outside its domain (positive)"
     );
     use kanegen_runtime::coulomb::Friction;
     assert!(
