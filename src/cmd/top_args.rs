@@ -48,8 +48,9 @@ pub struct TopArgs {
     /// Equations: full (generated), eq40 (the paper's, as printed) or eq40-corrected (eq. 40 with the generated coefficients).
     #[arg(long, default_value = "full", allow_hyphen_values = true)]
     pub model: String,
-    /// Fall limit on the tilt acos(cos q3 cos q4), degrees.
-    #[arg(long, default_value_t = 60.0, allow_hyphen_values = true)]
+    /// Fall limit on the tilt acos(cos q3 cos q4), degrees in (0, 180], or
+    /// `none` (no fall event: a tippe top turns upside down).
+    #[arg(long, default_value = "60", allow_hyphen_values = true, value_parser = fall_limit)]
     pub fall_limit: f64,
     /// Static friction coefficient: the slip check (rolling), where
     /// sliding starts (coulomb), rows coloured as slip (view); a sweep may
@@ -88,5 +89,18 @@ impl TopArgs {
             mu_k: self.mu_k,
             stop_on_slip: self.stop_on_slip,
         }
+    }
+}
+
+/// `--fall-limit`: a number of degrees, or `none`
+/// ([`kanegen_runtime::simulate::NO_FALL_LIMIT`]); the range is checked with
+/// the other options by [`kanegen_systems::scenario`].
+fn fall_limit(s: &str) -> Result<f64, String> {
+    if s == "none" {
+        return Ok(kanegen_runtime::simulate::NO_FALL_LIMIT);
+    }
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        _ => Err(format!("expected degrees in (0, 180] or none, got `{s}`")),
     }
 }

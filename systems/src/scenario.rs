@@ -177,10 +177,10 @@ impl TopOptions {
             )
         })?;
         let fall = self.fall_limit;
-        if !(fall > 0.0 && fall <= 180.0) {
+        if !(fall > 0.0 && fall <= 180.0 || fall == kanegen_runtime::simulate::NO_FALL_LIMIT) {
             return Err(Error::arg(
                 "--fall-limit",
-                format!("expected degrees in (0, 180], got {fall}"),
+                format!("expected degrees in (0, 180] or none, got {fall}"),
             ));
         }
         coulomb::check_mu_s(self.mu_s).map_err(friction_error)?;
@@ -501,7 +501,7 @@ mod tests {
                 fall_limit: 0.0,
                 ..d()
             }),
-            "--fall-limit: expected degrees in (0, 180], got 0"
+            "--fall-limit: expected degrees in (0, 180] or none, got 0"
         );
         assert_eq!(
             err(TopOptions { mu_s: -1.0, ..d() }),
