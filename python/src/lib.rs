@@ -624,9 +624,7 @@ impl PySystem {
         };
         let stop = Arc::new(AtomicBool::new(false));
         let (res, pending) = interruptible(py, &stop, || {
-            kanegen_runtime::driver::with_cancel(&stop, || {
-                self.run(&x0, duration, &setup)
-            })
+            kanegen_runtime::driver::with_cancel(&stop, || self.run(&x0, duration, &setup))
         });
         if let Some(e) = pending {
             let partial = match res {
@@ -698,7 +696,12 @@ impl PySystem {
     /// One run of `simulate` (on the worker thread).
     fn run(&self, x0: &[f64], duration: f64, setup: &Setup) -> Result<Run, String> {
         match (&self.kind, setup) {
-            (Kind::Top { model: m, surface, .. }, Setup::Top(cfg)) => {
+            (
+                Kind::Top {
+                    model: m, surface, ..
+                },
+                Setup::Top(cfg),
+            ) => {
                 let s: [f64; 8] = x0.try_into().map_err(|_| "x0".to_string())?;
                 // the compiled built-ins monomorphized (the integrator then
                 // inlines their xdot; through `dyn TopModel` a run of Case 3
