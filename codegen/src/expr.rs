@@ -354,19 +354,7 @@ impl Graph {
                 _ => acc.push((t, c)),
             }
         }
-        acc.sort_by_key(|(t, _)| *t);
-        let mut i = 0;
-        while i < acc.len() {
-            let t = acc[i].0;
-            let mut c = 0.0;
-            while i < acc.len() && acc[i].0 == t {
-                c += acc[i].1;
-                i += 1;
-            }
-            if c != 0.0 {
-                merged.push((t, Num::new(c)));
-            }
-        }
+        merge_like_terms(&mut acc, &mut merged);
         let r = match merged.len() {
             0 => self.num(konst),
             1 if konst == 0.0 && merged[0].1.get() == 1.0 => merged[0].0,
@@ -413,19 +401,7 @@ impl Graph {
         let core = if coeff == 0.0 {
             None
         } else {
-            acc.sort_by_key(|(b, _)| *b);
-            let mut i = 0;
-            while i < acc.len() {
-                let b = acc[i].0;
-                let mut e = 0.0;
-                while i < acc.len() && acc[i].0 == b {
-                    e += acc[i].1;
-                    i += 1;
-                }
-                if e != 0.0 {
-                    merged.push((b, Num::new(e)));
-                }
-            }
+            merge_like_terms(&mut acc, &mut merged);
             Some(match merged.len() {
                 0 => None,
                 1 if merged[0].1.get() == 1.0 => Some(merged[0].0),
@@ -670,6 +646,25 @@ pub fn powf(b: f64, e: f64) -> f64 {
         b.powi(e as i32)
     } else {
         b.powf(e)
+    }
+}
+
+/// Sorts `acc` by id (stably) and appends to `merged` one entry per id with
+/// the sum of its values in their order, leaving out the sums that are zero:
+/// the like terms of a sum (coefficients) or of a product (exponents).
+fn merge_like_terms(acc: &mut [(Id, f64)], merged: &mut Vec<(Id, Num)>) {
+    acc.sort_by_key(|(t, _)| *t);
+    let mut i = 0;
+    while i < acc.len() {
+        let t = acc[i].0;
+        let mut c = 0.0;
+        while i < acc.len() && acc[i].0 == t {
+            c += acc[i].1;
+            i += 1;
+        }
+        if c != 0.0 {
+            merged.push((t, Num::new(c)));
+        }
     }
 }
 
