@@ -219,7 +219,7 @@ fn paper_writes_report_results_and_every_figure() {
         assert!(report.contains(section), "report.md lacks {section}");
     }
     // every table: as many cells in each row as in its header
-    let shapes = table_shapes(&report);
+    let shapes = kanegen_paper::markdown::table_shapes(&report);
     // six, the sliding runs and the four sweep tables
     assert_eq!(shapes.len(), 11, "{shapes:?}");
     for t in &shapes {
@@ -231,31 +231,4 @@ fn paper_writes_report_results_and_every_figure() {
         .unwrap();
     assert!(table2.contains("eq. (40) corrected run"), "{table2}");
     std::fs::remove_dir_all(&dir).ok();
-}
-
-/// The cell count of each line of each Markdown table in `md`, splitting
-/// on `|` that is not escaped.
-fn table_shapes(md: &str) -> Vec<Vec<usize>> {
-    let mut tables: Vec<Vec<usize>> = Vec::new();
-    let mut open = false;
-    for line in md.lines().map(str::trim) {
-        if !line.starts_with('|') {
-            open = false;
-            continue;
-        }
-        let mut cells = 0;
-        let mut prev = ' ';
-        for c in line.chars() {
-            if c == '|' && prev != '\\' {
-                cells += 1;
-            }
-            prev = c;
-        }
-        if !open {
-            tables.push(Vec::new());
-            open = true;
-        }
-        tables.last_mut().unwrap().push(cells - 1);
-    }
-    tables
 }

@@ -389,36 +389,6 @@ mod tests {
     use crate::results::summarize;
     use kanegen_runtime::simulate::Trajectory;
 
-    /// The cells of each Markdown table in `md`: one `Vec` of cell counts
-    /// per table (header, separator, rows), splitting on `|` not escaped.
-    fn table_shapes(md: &str) -> Vec<Vec<usize>> {
-        let mut tables: Vec<Vec<usize>> = Vec::new();
-        let mut open = false;
-        for line in md.lines() {
-            let t = line.trim();
-            if !t.starts_with('|') {
-                open = false;
-                continue;
-            }
-            let mut cells = 0;
-            let mut prev = ' ';
-            for c in t.chars() {
-                if c == '|' && prev != '\\' {
-                    cells += 1;
-                }
-                prev = c;
-            }
-            if !open {
-                tables.push(Vec::new());
-                open = true;
-            }
-            if let Some(last) = tables.last_mut() {
-                last.push(cells - 1);
-            }
-        }
-        tables
-    }
-
     /// Every table of report.md has as many cells in each row as in its
     /// header, also when a run failed with a message holding `|` and line
     /// breaks, and every number that could not be computed is `null` in
@@ -477,7 +447,7 @@ mod tests {
             figures: vec![],
         };
         let md = report(&r, "summary", Method::Dop853, 1.0);
-        let shapes = table_shapes(&md);
+        let shapes = crate::markdown::table_shapes(&md);
         assert_eq!(shapes.len(), 11, "{md}");
         for t in &shapes {
             assert!(t.iter().all(|w| *w == t[0]), "ragged table {t:?} in\n{md}");
