@@ -54,6 +54,11 @@ pub fn generate_system(name: &str, jacobian: bool) -> usize {
 /// The Autolev model file of the bicycle (`models/bicycle.al`).
 pub const BICYCLE_AL: &str = include_str!("../models/bicycle.al");
 
+/// SymPy's chaos pendulum test example (BSD licence: the notice is beside
+/// it in `codegen/tests/data/autolev/LICENSE-sympy`), a 4-state model file
+/// for `kanegen bench`'s whole-process comparison with a built-in system.
+pub const CHAOS_PENDULUM_AL: &str = include_str!("../codegen/tests/data/autolev/chaos_pendulum.al");
+
 /// The generated 1,006-line model file of the reader's scale measurement
 /// (a 12-link pendulum and 920 assignments,
 /// [`kanegen_codegen::autolev::generated::pendulum_file`]).

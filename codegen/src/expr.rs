@@ -169,6 +169,7 @@ struct Scratch {
     acc: Vec<(Id, f64)>,
     merged: Vec<(Id, Num)>,
     stack: Vec<(Id, f64)>,
+    items: Vec<(Id, f64)>,
 }
 
 impl Graph {
@@ -379,8 +380,11 @@ impl Graph {
             if e == 0.0 {
                 continue;
             }
-            let integral = e.fract() == 0.0;
+            // (e == 1 first: most exponents are 1, and `fract` and `powf`
+            // are calls; x^1 is x exactly)
+            let integral = e == 1.0 || e.fract() == 0.0;
             match &self.nodes[b.index()] {
+                Node::Num(n) if e == 1.0 => coeff *= n.get(),
                 Node::Num(n) => coeff *= n.get().powf(e),
                 Node::Mul(inner) if integral => {
                     for &(ib, ie) in inner.iter() {
@@ -392,7 +396,11 @@ impl Graph {
                         && terms.len() == 1
                         && (integral || terms[0].1.get() > 0.0) =>
                 {
-                    coeff *= terms[0].1.get().powf(e);
+                    coeff *= if e == 1.0 {
+                        terms[0].1.get()
+                    } else {
+                        terms[0].1.get().powf(e)
+                    };
                     stack.push((terms[0].0, e));
                 }
                 _ => acc.push((b, e)),
@@ -426,19 +434,45 @@ impl Graph {
         self.add_terms(0.0, &[(a, c)])
     }
 
+    /// True if `id` is the constant 0 (a node of the graph is canonical:
+    /// zero is only ever `Num(0)`).
+    fn is_zero(&self, id: Id) -> bool {
+        matches!(self.node(id), Node::Num(n) if n.get() == 0.0)
+    }
+
+    /// True if `id` is not a constant.
+    fn is_symbolic(&self, id: Id) -> bool {
+        !matches!(self.node(id), Node::Num(_))
+    }
+
     /// `a + b`.
     pub fn add(&mut self, a: Id, b: Id) -> Id {
+        // x + 0 is x itself (its node is canonical already): the answer
+        // `add_terms` gives, without the sort and the lookup
+        if self.is_zero(b) && self.is_symbolic(a) {
+            return a;
+        }
+        if self.is_zero(a) && self.is_symbolic(b) {
+            return b;
+        }
         self.add_terms(0.0, &[(a, 1.0), (b, 1.0)])
     }
 
     /// Sum of many expressions.
     pub fn sum(&mut self, items: &[Id]) -> Id {
-        let terms: Vec<(Id, f64)> = items.iter().map(|&t| (t, 1.0)).collect();
-        self.add_terms(0.0, &terms)
+        let mut terms = std::mem::take(&mut self.scratch.items);
+        terms.clear();
+        terms.extend(items.iter().map(|&t| (t, 1.0)));
+        let r = self.add_terms(0.0, &terms);
+        self.scratch.items = terms;
+        r
     }
 
     /// `a - b`.
     pub fn sub(&mut self, a: Id, b: Id) -> Id {
+        if self.is_zero(b) && self.is_symbolic(a) {
+            return a;
+        }
         self.add_terms(0.0, &[(a, 1.0), (b, -1.0)])
     }
 
@@ -449,6 +483,18 @@ impl Graph {
 
     /// `a · b`.
     pub fn mul(&mut self, a: Id, b: Id) -> Id {
+        // 1 · x is x and 0 · x is 0 for a symbolic x (canonical nodes): the
+        // answers `mul_factors` gives, without its flattening and lookup
+        for (k, x) in [(a, b), (b, a)] {
+            if let Node::Num(n) = self.node(k) {
+                if n.get() == 1.0 {
+                    return x;
+                }
+                if n.get() == 0.0 && self.is_symbolic(x) {
+                    return k;
+                }
+            }
+        }
         self.mul_factors(&[(a, 1.0), (b, 1.0)])
     }
 
@@ -653,7 +699,12 @@ pub fn powf(b: f64, e: f64) -> f64 {
 /// the sum of its values in their order, leaving out the sums that are zero:
 /// the like terms of a sum (coefficients) or of a product (exponents).
 fn merge_like_terms(acc: &mut [(Id, f64)], merged: &mut Vec<(Id, Num)>) {
-    acc.sort_by_key(|(t, _)| *t);
+    // Stable by id, so that like terms are summed in their given order (the
+    // bits of the sum depend on it); many inputs are sorted already (the
+    // parts of one canonical node).
+    if !acc.is_sorted_by_key(|(t, _)| *t) {
+        acc.sort_by_key(|(t, _)| *t);
+    }
     let mut i = 0;
     while i < acc.len() {
         let t = acc[i].0;

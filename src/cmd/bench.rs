@@ -120,6 +120,19 @@ pub fn run(a: &Args) -> Result<(), CliError> {
     }
     let floor = evals as f64 * xdot_ns * 1e-9;
     let floor_chained = evals as f64 * chained_ns * 1e-9;
+    // issue 24: the model-file reader on a generated 1,006-line file (best
+    // of 20), the bicycle from its file against the Rust API (best of 10),
+    // and `simulate --system chaos_pendulum.al` for 10 s against the
+    // built-in of the same size from a tape (`pendulum:1 --tape`, 4
+    // states), whole processes, alternated, best of five each
+    let src = workload::autolev_1006_lines();
+    let al_parse_ms = best(20, || workload::autolev_parse(&src)) * 1e3;
+    let al_eval_ms = best(20, || workload::autolev_evaluate(&src)) * 1e3;
+    let al_bicycle_ms = best(10, || {
+        workload::autolev_read("bicycle", workload::BICYCLE_AL)
+    }) * 1e3;
+    let rust_bicycle_ms = best(10, workload::bicycle_rust) * 1e3;
+    let (file_sim_ms, builtin_sim_ms) = model_file_vs_builtin()?;
     let j = serde_json::json!({
         "derive_ms": s.derive_ms,
         "cse_ms": s.cse_ms,
@@ -159,6 +172,22 @@ pub fn run(a: &Args) -> Result<(), CliError> {
         "sweep_64_balance": balance,
         "threads_available": std::thread::available_parallelism().map_or(1, |n| n.get()),
     });
+    // (a second object: one `json!` of every entry passes the macro's
+    // recursion limit)
+    let reader = serde_json::json!({
+        "autolev_1006_lines_parse_ms": al_parse_ms,
+        "autolev_1006_lines_parse_evaluate_ms": al_eval_ms,
+        "autolev_bicycle_read_ms": al_bicycle_ms,
+        "rust_bicycle_derive_ms": rust_bicycle_ms,
+        "autolev_bicycle_over_rust": al_bicycle_ms / rust_bicycle_ms,
+        "chaos_pendulum_al_simulate_ms": file_sim_ms,
+        "pendulum1_tape_simulate_ms": builtin_sim_ms,
+        "model_file_over_builtin": file_sim_ms / builtin_sim_ms,
+    });
+    let mut j = j;
+    if let (Some(o), serde_json::Value::Object(r)) = (j.as_object_mut(), reader) {
+        o.extend(r);
+    }
     if a.json {
         println!("{j}");
     } else {
@@ -168,4 +197,60 @@ pub fn run(a: &Args) -> Result<(), CliError> {
         );
     }
     Ok(())
+}
+
+/// Whole-process wall times (ms) of a 10 s `simulate` of SymPy's chaos
+/// pendulum from its model file and of the built-in 4-state `pendulum:1`
+/// from a tape, alternated, best of five each.
+fn model_file_vs_builtin() -> Result<(f64, f64), CliError> {
+    let exe = std::env::current_exe().map_err(|e| CliError(e.to_string()))?;
+    let dir = std::env::temp_dir().join(format!("kanegen-bench-al-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).map_err(|e| CliError(e.to_string()))?;
+    let model = dir.join("chaos_pendulum.al");
+    std::fs::write(&model, workload::CHAOS_PENDULUM_AL).map_err(|e| CliError(e.to_string()))?;
+    let out = dir.join("out.csv");
+    let run = |args: &[&std::ffi::OsStr]| -> Result<f64, CliError> {
+        let t = Instant::now();
+        let st = std::process::Command::new(&exe)
+            .args(args)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .status()
+            .map_err(|e| CliError(e.to_string()))?;
+        if !st.success() {
+            return Err(CliError(format!("bench: `kanegen {args:?}` failed")));
+        }
+        Ok(t.elapsed().as_secs_f64() * 1e3)
+    };
+    let file: Vec<&std::ffi::OsStr> = vec![
+        "simulate".as_ref(),
+        "--system".as_ref(),
+        model.as_os_str(),
+        "--duration".as_ref(),
+        "10".as_ref(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ];
+    let builtin: Vec<&std::ffi::OsStr> = vec![
+        "simulate".as_ref(),
+        "--system".as_ref(),
+        "pendulum:1".as_ref(),
+        "--tape".as_ref(),
+        "--duration".as_ref(),
+        "10".as_ref(),
+        // a swing and the model file's 501 rows
+        "--x0".as_ref(),
+        "0.1,0.5,0,0".as_ref(),
+        "--grid".as_ref(),
+        "0.02".as_ref(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ];
+    let (mut f, mut b) = (f64::INFINITY, f64::INFINITY);
+    for _ in 0..5 {
+        f = f.min(run(&file)?);
+        b = b.min(run(&builtin)?);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    Ok((f, b))
 }

@@ -11,6 +11,7 @@
 //! motion variable declared with two primes and no kinematic equation is a
 //! coordinate whose speed is its derivative (`q1_d`).
 
+use rustc_hash::FxHashMap;
 use std::collections::BTreeMap;
 
 use super::error::{AutolevError, ErrorKind, Span, nearest};
@@ -121,7 +122,10 @@ pub struct Session<'s> {
     /// The frames, once the Newtonian frame is known.
     pub frames: Option<Frames>,
     root_name: Option<String>,
-    names: BTreeMap<String, Binding>,
+    /// Every declared or assigned name (upper-cased) and what it is: looked
+    /// up for every name in every expression, so hashed; iterated only in
+    /// sorted order or through `order`.
+    names: FxHashMap<String, Binding>,
     order: Vec<String>,
     display: BTreeMap<String, String>,
     pub(super) frame_ids: BTreeMap<String, FrameId>,
@@ -137,7 +141,13 @@ pub struct Session<'s> {
     positions: Vec<(String, String, Vector)>,
     /// Positions summed along their chains since the last `P_A_B> =`
     /// (cleared by it), so a position used again is not summed again.
-    position_cache: BTreeMap<(String, String), Vector>,
+    /// Positions found, by the point they are from, then the point they are
+    /// to (nested so that a lookup borrows both names).
+    position_cache: BTreeMap<String, BTreeMap<String, Vector>>,
+    /// DOT's results by its two vectors' terms (frame and component ids;
+    /// looked up, never iterated), and the buffer the key is built in.
+    dots: FxHashMap<Vec<u32>, Id>,
+    dot_key: Vec<u32>,
     velocities: Vec<(String, String, Vector)>,
     accelerations: Vec<(String, String, Vector)>,
     alf: Vec<(String, String, Vector)>,
@@ -277,7 +287,7 @@ impl<'s> Session<'s> {
             graph: Graph::new(),
             frames,
             root_name: root,
-            names: BTreeMap::new(),
+            names: FxHashMap::default(),
             order: Vec::new(),
             display: BTreeMap::new(),
             frame_ids,
@@ -288,6 +298,8 @@ impl<'s> Session<'s> {
             history: Vec::new(),
             positions: Vec::new(),
             position_cache: BTreeMap::new(),
+            dots: FxHashMap::default(),
+            dot_key: Vec::new(),
             velocities: Vec::new(),
             accelerations: Vec::new(),
             alf: Vec::new(),
@@ -355,7 +367,7 @@ impl<'s> Session<'s> {
         };
         self.err(
             ErrorKind::UnknownName {
-                name: name.text.clone(),
+                name: name.text.to_string(),
                 suggestion: sug,
             },
             msg,
@@ -382,7 +394,7 @@ impl<'s> Session<'s> {
             ));
         }
         self.names.insert(k.clone(), b);
-        self.display.insert(k.clone(), name.text.clone());
+        self.display.insert(k.clone(), name.text.to_string());
         self.order.push(k);
         Ok(())
     }
@@ -544,7 +556,7 @@ impl<'s> Session<'s> {
                 }
                 Ok((*a..=*b)
                     .map(|i| Name {
-                        text: format!("{}{i}", n.text),
+                        text: format!("{}{i}", n.text).into(),
                         span: n.span,
                     })
                     .collect())
@@ -557,7 +569,7 @@ impl<'s> Session<'s> {
                 for i in *a..=*b {
                     for j in *c..=*d {
                         v.push(Name {
-                            text: format!("{}{i}{j}", n.text),
+                            text: format!("{}{i}{j}", n.text).into(),
                             span: n.span,
                         });
                     }
@@ -587,7 +599,7 @@ impl<'s> Session<'s> {
                     "BODIES" | "BODY" => {
                         self.declare(&n, Binding::Body)?;
                         let o = Name {
-                            text: format!("{}O", n.text),
+                            text: format!("{}O", n.text).into(),
                             span: n.span,
                         };
                         self.declare(&o, Binding::Point)?;
@@ -734,8 +746,7 @@ impl<'s> Session<'s> {
             text: self
                 .display
                 .get(k)
-                .cloned()
-                .unwrap_or_else(|| k.to_string()),
+                .map_or_else(|| k.into(), |d| d.as_str().into()),
             span: at,
         }
     }
@@ -851,8 +862,7 @@ impl<'s> Session<'s> {
         if from == to {
             return Ok(Vector::zero());
         }
-        let key = (from.to_string(), to.to_string());
-        if let Some(v) = self.position_cache.get(&key) {
+        if let Some(v) = self.position_cache.get(from).and_then(|m| m.get(to)) {
             return Ok(v.clone());
         }
         // breadth-first over the position edges (deterministic: edge order)
@@ -910,7 +920,10 @@ impl<'s> Session<'s> {
                 fr.sub(&mut self.graph, &v, &e)
             };
         }
-        self.position_cache.insert(key, v.clone());
+        self.position_cache
+            .entry(from.to_string())
+            .or_default()
+            .insert(to.to_string(), v.clone());
         Ok(v)
     }
 
@@ -973,6 +986,14 @@ impl<'s> Session<'s> {
         None
     }
 
+    /// Whether `k` names a point, a particle or a body (no allocation).
+    fn is_point_or_body(&self, k: &str) -> bool {
+        matches!(
+            self.names.get(k),
+            Some(Binding::Point | Binding::Particle | Binding::Body)
+        )
+    }
+
     fn point_or_body(&self, k: &str) -> Option<String> {
         match self.names.get(k) {
             Some(Binding::Point | Binding::Particle) => Some(k.to_string()),
@@ -1003,8 +1024,8 @@ impl<'s> Session<'s> {
                 "P" => {
                     if let Some((a, b)) = self.split2(
                         rest,
-                        |s, x| s.point_or_body(x).is_some(),
-                        |s, x| s.point_or_body(x).is_some(),
+                        |s, x| s.is_point_or_body(x),
+                        |s, x| s.is_point_or_body(x),
                     ) {
                         let (a, b) = (
                             self.point_or_body(&a).unwrap_or(a),
@@ -1014,11 +1035,9 @@ impl<'s> Session<'s> {
                     }
                 }
                 "V" | "A" => {
-                    if let Some((a, b)) = self.split2(
-                        rest,
-                        |s, x| s.point_or_body(x).is_some(),
-                        |s, x| s.is_frame(x),
-                    ) {
+                    if let Some((a, b)) =
+                        self.split2(rest, |s, x| s.is_point_or_body(x), |s, x| s.is_frame(x))
+                    {
                         let a = self.point_or_body(&a).unwrap_or(a);
                         return if prefix == "V" {
                             self.velocity(&a, &b, n.span)
@@ -1063,7 +1082,7 @@ impl<'s> Session<'s> {
                     let bad = if any(self, a) { b } else { a };
                     let off = n.text.to_ascii_uppercase().rfind(bad).unwrap_or(0);
                     let part = Name {
-                        text: n.text[off..off + bad.len()].to_string(),
+                        text: n.text[off..off + bad.len()].into(),
                         span: Span {
                             col: n.span.col + off,
                             start: n.span.start + off,
@@ -1155,7 +1174,7 @@ impl<'s> Session<'s> {
                     data = nd;
                 }
                 data[(i - 1) * cols + (j - 1)] = val;
-                if let std::collections::btree_map::Entry::Occupied(mut e) = self.names.entry(k) {
+                if let std::collections::hash_map::Entry::Occupied(mut e) = self.names.entry(k) {
                     e.insert(Binding::Value(Value::Matrix { rows, cols, data }));
                 } else {
                     self.declare(n, Binding::Value(Value::Matrix { rows, cols, data }))?;
@@ -1181,7 +1200,7 @@ impl<'s> Session<'s> {
                     }
                     _ => {
                         let dn = Name {
-                            text: format!("{}>>", n.text),
+                            text: format!("{}>>", n.text).into(),
                             span: n.span,
                         };
                         self.record(&dk, &v);
@@ -1228,7 +1247,7 @@ impl<'s> Session<'s> {
                 self.take_snapshot()?;
                 self.names.insert(k.clone(), Binding::Value(Value::Kane));
                 if !self.display.contains_key(&k) {
-                    self.display.insert(k.clone(), n.text.clone());
+                    self.display.insert(k.clone(), n.text.to_string());
                     self.order.push(k);
                 }
                 return Ok(());
@@ -1275,12 +1294,12 @@ impl<'s> Session<'s> {
                     let u = self.graph.sym(levels[0]);
                     let free = self.graph.free_symbols(&[rhs]);
                     let mut found = None;
-                    for (ok, b) in &self.names {
-                        if let Binding::Var {
+                    for ok in &self.order {
+                        if let Some(Binding::Var {
                             kind: VarKind::Motion,
                             levels: l2,
                             ..
-                        } = b
+                        }) = self.names.get(ok)
                             && free.contains(&l2[1])
                         {
                             if found.is_some() {
@@ -1390,8 +1409,8 @@ impl<'s> Session<'s> {
                 "P" => {
                     if let Some((a, b)) = self.split2(
                         rest,
-                        |s, x| s.point_or_body(x).is_some(),
-                        |s, x| s.point_or_body(x).is_some(),
+                        |s, x| s.is_point_or_body(x),
+                        |s, x| s.is_point_or_body(x),
                     ) {
                         let (a, b) = (
                             self.point_or_body(&a).unwrap_or(a),
@@ -1405,11 +1424,9 @@ impl<'s> Session<'s> {
                     }
                 }
                 "V" | "A" => {
-                    if let Some((a, b)) = self.split2(
-                        rest,
-                        |s, x| s.point_or_body(x).is_some(),
-                        |s, x| s.is_frame(x),
-                    ) {
+                    if let Some((a, b)) =
+                        self.split2(rest, |s, x| s.is_point_or_body(x), |s, x| s.is_frame(x))
+                    {
                         let a = self.point_or_body(&a).unwrap_or(a);
                         let list = if prefix == "V" {
                             &mut self.velocities
@@ -1447,8 +1464,8 @@ impl<'s> Session<'s> {
                     }
                     if let Some((a, b)) = self.split2(
                         rest,
-                        |s, x| s.point_or_body(x).is_some(),
-                        |s, x| s.point_or_body(x).is_some(),
+                        |s, x| s.is_point_or_body(x),
+                        |s, x| s.is_point_or_body(x),
                     ) {
                         // on b from a: +F on b, -F on a
                         let (a, b) = (
@@ -1489,7 +1506,7 @@ impl<'s> Session<'s> {
                 {
                     let off = k.rfind(bad).unwrap_or(0);
                     let part = Name {
-                        text: n.text[off..off + bad.len()].to_string(),
+                        text: n.text[off..off + bad.len()].into(),
                         span: Span {
                             col: n.span.col + off,
                             start: n.span.start + off,
@@ -1513,7 +1530,7 @@ impl<'s> Session<'s> {
             }
             None => {
                 let vn = Name {
-                    text: format!("{}>", n.text),
+                    text: format!("{}>", n.text).into(),
                     span: n.span,
                 };
                 let v = Value::Vector(v);
@@ -1700,7 +1717,7 @@ impl<'s> Session<'s> {
                     _ => return Err(bad(self)),
                 };
                 let target = Name {
-                    text: format!("{}_{}", f.text, places.join("_")),
+                    text: format!("{}_{}", f.text, places.join("_")).into(),
                     span: args[0].span,
                 };
                 self.assign_vector(&target, "+=", &args[1])
@@ -2152,6 +2169,13 @@ impl<'s> Session<'s> {
 
     fn name_value(&mut self, n: &Name, primes: usize) -> R<Value> {
         let k = n.key();
+        // a variable's level without cloning its binding (the common case)
+        if let Some(Binding::Var { levels, .. }) = self.names.get(&k)
+            && primes + 1 < levels.len()
+        {
+            let s = levels[primes];
+            return Ok(Value::Scalar(self.graph.sym(s)));
+        }
         if let Some(b) = self.names.get(&k).cloned() {
             return match b {
                 Binding::Constant { sym, .. } => {
@@ -2283,9 +2307,30 @@ impl<'s> Session<'s> {
             }
             ExprKind::Chain(first, rest) => {
                 let mut acc = self.value(first)?;
+                // a sum of scalars is gathered and made once (`add_terms`
+                // sums like terms left to right, as the pairwise sums would,
+                // without storing each partial sum as a node of the graph)
+                let mut terms: Vec<(Id, f64)> = Vec::new();
                 for (op, x) in rest {
                     let y = self.value(x)?;
-                    acc = self.binop(*op, acc, y, e.span)?;
+                    match (&acc, &y, op) {
+                        (Value::Scalar(a), Value::Scalar(b), BinOp::Add | BinOp::Sub) => {
+                            if terms.is_empty() {
+                                terms.push((*a, 1.0));
+                            }
+                            terms.push((*b, if *op == BinOp::Add { 1.0 } else { -1.0 }));
+                        }
+                        _ => {
+                            if !terms.is_empty() {
+                                acc = Value::Scalar(self.graph.add_terms(0.0, &terms));
+                                terms.clear();
+                            }
+                            acc = self.binop(*op, acc, y, e.span)?;
+                        }
+                    }
+                }
+                if !terms.is_empty() {
+                    acc = Value::Scalar(self.graph.add_terms(0.0, &terms));
                 }
                 Ok(acc)
             }
@@ -2639,8 +2684,25 @@ impl<'s> Session<'s> {
                 if a.terms.is_empty() || b.terms.is_empty() {
                     return Ok(Value::Scalar(self.graph.num(0.0)));
                 }
+                // the same two vectors give the same node (the graph and the
+                // frames' orientations only grow): dotted once
+                let mut key = std::mem::take(&mut self.dot_key);
+                key.clear();
+                for v in [&a, &b] {
+                    for (f, c) in &v.terms {
+                        key.extend([f.0 as u32, c[0].0, c[1].0, c[2].0]);
+                    }
+                    key.push(u32::MAX);
+                }
+                if let Some(&d) = self.dots.get(key.as_slice()) {
+                    self.dot_key = key;
+                    return Ok(Value::Scalar(d));
+                }
                 let fr = frames!(self, at);
-                Ok(Value::Scalar(fr.dot_by_terms(&mut self.graph, &a, &b)))
+                let d = fr.dot_by_terms(&mut self.graph, &a, &b);
+                self.dots.insert(key.clone(), d);
+                self.dot_key = key;
+                Ok(Value::Scalar(d))
             }
             "CROSS" => {
                 arity(self, 2, 2)?;
@@ -3463,7 +3525,10 @@ impl Session<'_> {
     /// The named values and frames, for [`super::Workspace`].
     pub(crate) fn into_parts(self) -> super::WorkspaceParts {
         let mut values = Vec::new();
-        for (k, b) in &self.names {
+        // in the names' sorted order (the map is hashed)
+        let mut named: Vec<(&String, &Binding)> = self.names.iter().collect();
+        named.sort_unstable_by(|a, b| a.0.cmp(b.0));
+        for (k, b) in named {
             let v = match b {
                 Binding::Value(Value::Scalar(x)) | Binding::Known(x) => super::Item::Scalar(*x),
                 Binding::Value(Value::Vector(v)) => super::Item::Vector(v.clone()),
@@ -3618,7 +3683,7 @@ impl Session<'_> {
             && let Some((b, p)) = self.split2(
                 rest,
                 |s, x| matches!(s.names.get(x), Some(Binding::Body | Binding::Particle)),
-                |s, x| s.point_or_body(x).is_some(),
+                |s, x| s.is_point_or_body(x),
             )
         {
             let p = self.point_or_body(&p).unwrap_or(p);

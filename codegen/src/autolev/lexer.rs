@@ -6,11 +6,11 @@
 
 use super::error::{AutolevError, ErrorKind, Span};
 
-/// One token.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Tok {
+/// One token (a name borrows its text from the source: tokens are `Copy`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Tok<'s> {
     /// A name: a letter, then letters, digits or `_`.
-    Ident(String),
+    Ident(&'s str),
     /// A number (integer, decimal or with an exponent).
     Num(f64),
     /// `0>`, the zero vector.
@@ -25,18 +25,20 @@ pub enum Tok {
 }
 
 /// A token and where it is.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Token {
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Token<'s> {
     /// The token.
-    pub tok: Tok,
+    pub tok: Tok<'s>,
     /// Where.
     pub span: Span,
 }
 
 /// Splits `src` into tokens; the last is always [`Tok::End`].
-pub fn lex(src: &str) -> Result<Vec<Token>, AutolevError> {
+pub fn lex(src: &str) -> Result<Vec<Token<'_>>, AutolevError> {
     let b = src.as_bytes();
-    let mut out: Vec<Token> = Vec::new();
+    // about one token in four bytes of a model file: one allocation, not
+    // a dozen doublings of a vector of a megabyte
+    let mut out: Vec<Token> = Vec::with_capacity(src.len() / 4 + 1);
     let (mut i, mut line, mut line_start) = (0usize, 1usize, 0usize);
     // every byte before a token on its line is ASCII (anything else is an
     // error at once, and comments run to the end of the line), so the
@@ -160,7 +162,7 @@ pub fn lex(src: &str) -> Result<Vec<Token>, AutolevError> {
                     j += 1;
                 }
                 out.push(Token {
-                    tok: Tok::Ident(src[i..j].to_string()),
+                    tok: Tok::Ident(&src[i..j]),
                     span: span(j),
                 });
                 i = j;

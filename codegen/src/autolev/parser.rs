@@ -9,6 +9,8 @@
 
 use super::error::{AutolevError, ErrorKind, Span};
 use super::lexer::{Tok, Token};
+use rustc_hash::FxHashMap;
+use std::rc::Rc;
 
 /// Deepest nesting of expressions the parser accepts.
 pub const MAX_DEPTH: usize = 200;
@@ -16,8 +18,10 @@ pub const MAX_DEPTH: usize = 200;
 /// A name as written, with its span.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Name {
-    /// As written (identifiers are compared upper-cased).
-    pub text: String,
+    /// As written (identifiers are compared upper-cased). Shared: a file
+    /// names the same few things thousands of times, and the parser keeps
+    /// one copy of each spelling.
+    pub text: Rc<str>,
     /// Where.
     pub span: Span,
 }
@@ -181,20 +185,24 @@ const WORDS: [&str; 4] = ["CODE", "SAVE", "ENCODE", "PAUSE"];
 
 struct Parser<'a> {
     src: &'a str,
-    toks: &'a [Token],
+    toks: &'a [Token<'a>],
     pos: usize,
     depth: usize,
     stmt_start: Span,
+    /// One shared copy of each spelling of a name (looked up, never
+    /// iterated).
+    spellings: FxHashMap<&'a str, Rc<str>>,
 }
 
 /// Parses the tokens of `src` into statements.
-pub fn parse(src: &str, toks: &[Token]) -> Result<Vec<Stmt>, AutolevError> {
+pub fn parse<'a>(src: &'a str, toks: &'a [Token<'a>]) -> Result<Vec<Stmt>, AutolevError> {
     let mut p = Parser {
         src,
         toks,
         pos: 0,
         depth: 0,
         stmt_start: Span::default(),
+        spellings: FxHashMap::default(),
     };
     let mut out = Vec::new();
     while p.pos < toks.len() {
@@ -217,10 +225,10 @@ pub fn parse(src: &str, toks: &[Token]) -> Result<Vec<Stmt>, AutolevError> {
 }
 
 impl<'a> Parser<'a> {
-    fn peek(&self) -> &Tok {
+    fn peek(&self) -> &Tok<'a> {
         self.toks.get(self.pos).map_or(&Tok::End, |t| &t.tok)
     }
-    fn peek_at(&self, k: usize) -> &Tok {
+    fn peek_at(&self, k: usize) -> &Tok<'a> {
         self.toks.get(self.pos + k).map_or(&Tok::End, |t| &t.tok)
     }
     fn span(&self) -> Span {
@@ -284,11 +292,12 @@ impl<'a> Parser<'a> {
         }
     }
     fn ident(&mut self) -> Result<Name, AutolevError> {
-        match self.peek().clone() {
+        match *self.peek() {
             Tok::Ident(s) => {
                 self.pos += 1;
+                let text = self.spellings.entry(s).or_insert_with(|| s.into()).clone();
                 Ok(Name {
-                    text: s,
+                    text,
                     span: self.prev_span(),
                 })
             }
@@ -337,7 +346,7 @@ impl<'a> Parser<'a> {
     }
 
     fn stmt_kind(&mut self) -> Result<StmtKind, AutolevError> {
-        let head = match self.peek().clone() {
+        let head = match *self.peek() {
             Tok::Ident(s) => s.to_ascii_uppercase(),
             _ => {
                 return Err(self.err_here(
@@ -346,7 +355,7 @@ impl<'a> Parser<'a> {
                 ));
             }
         };
-        let next = self.peek_at(1).clone();
+        let next = *self.peek_at(1);
         let next_is_ident = matches!(next, Tok::Ident(_));
         if DECLS.contains(&head.as_str()) && (next_is_ident || next == Tok::Punct("'")) {
             let kw = self.ident()?;
@@ -635,12 +644,7 @@ impl<'a> Parser<'a> {
 
     fn primary(&mut self) -> Result<Expr, AutolevError> {
         let start = self.span();
-        // the token by reference: an identifier's text is copied once, by
-        // `ident`, not here as well
-        let tok = match self.peek() {
-            Tok::Ident(_) => Tok::Ident(String::new()),
-            t => t.clone(),
-        };
+        let tok = *self.peek();
         let kind = match tok {
             Tok::Num(v) => {
                 self.pos += 1;
