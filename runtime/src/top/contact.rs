@@ -7,7 +7,7 @@
 //! tangent plane. The paper's printed eqs. (55)-(56) carry the opposite sign
 //! on `m a`; see docs/contact-force.md.
 
-use crate::models::{TopModel, TopParams};
+use crate::models::{ContactKinematics, TopModel, TopParams};
 
 /// The contact force at one state.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -39,7 +39,14 @@ pub fn contact_force<M: TopModel + ?Sized>(
     p: &TopParams,
     udot: [f64; 3],
 ) -> ContactForce {
-    let k = model.contact(x, p);
+    contact_force_from(&model.contact(x, p), p, udot)
+}
+
+/// The contact force from the contact kinematics `k` of a state (the
+/// `contact` output of a top in either orientation) and the independent
+/// speeds' derivatives `udot` (u̇3, u̇4, u̇5, or ẇ1, ẇ2, ẇ3 in quaternion
+/// coordinates: the speeds `k`'s partial velocities are for).
+pub fn contact_force_from(k: &ContactKinematics, p: &TopParams, udot: [f64; 3]) -> ContactForce {
     let v = &k.partial_velocity;
     let a = |i: usize| k.accel0[i] + v[0][i] * udot[0] + v[1][i] * udot[1] + v[2][i] * udot[2];
     let z = [p.m * a(0), p.m * a(1), p.m * a(2) + p.m * p.g];

@@ -17,8 +17,9 @@
 //! dies away decays on the time scale `v_ε m / (μ Fn)`. The normal force Fn
 //! is solved exactly as the Coulomb runs solve it
 //! ([`crate::coulomb::solve_sliding`]: ẋ is affine in F, two evaluations).
-//! [`crate::coulomb`] is the law with exact stick and slip (in the paper's
-//! angles only); this one is the same law regularised, for any orientation.
+//! [`crate::coulomb`] is the law with exact stick and slip (in either
+//! orientation); this one is the same law regularised, as an ordinary
+//! system.
 //!
 //! The wrapped system has the sliding model's state, parameters and
 //! outputs, the single input τ, and one output more, `normal_force` (Fn,

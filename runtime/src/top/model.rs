@@ -433,6 +433,11 @@ pub enum EvalError {
 
 /// The derivative of `s` that is out of range, as an error.
 pub fn range_error(s: &SurfacePoint, x: &[f64; 8]) -> Option<EvalError> {
+    range_error_at(s, x[0], x[1])
+}
+
+/// [`range_error`] at (q1, q2) = (`x`, `y`).
+fn range_error_at(s: &SurfacePoint, x: f64, y: f64) -> Option<EvalError> {
     if s.in_range() {
         return None;
     }
@@ -446,12 +451,7 @@ pub fn range_error(s: &SurfacePoint, x: &[f64; 8]) -> Option<EvalError> {
     let (what, value) = all
         .into_iter()
         .find(|(_, v)| v.is_nan() || v.abs() > MAX_SURFACE_DERIVATIVE)?;
-    Some(EvalError::SurfaceRange {
-        x: x[0],
-        y: x[1],
-        what,
-        value,
-    })
+    Some(EvalError::SurfaceRange { x, y, what, value })
 }
 
 /// ẋ with a diagnosis when it is not finite or the surface is out of range
@@ -475,17 +475,30 @@ pub fn checked_xdot<M: TopModel + ?Sized>(
 
 /// The cause of a non-finite ẋ at `x`.
 pub fn diagnose<M: TopModel + ?Sized>(model: &M, x: &[f64; 8], p: &TopParams) -> EvalError {
+    diagnose_with(x, || model.surface(x[0], x[1]), || model.mass_matrix(x, p))
+}
+
+/// The cause of a non-finite ẋ at the state `x` of a top in any
+/// orientation (q1, q2 first: the paper's angles or quaternion
+/// coordinates), from the surface at (q1, q2) and the mass matrix of the
+/// three independent speeds, each evaluated only where the check before
+/// it passed: the state, the surface, the mass matrix, in that order.
+pub fn diagnose_with(
+    x: &[f64],
+    surface: impl FnOnce() -> SurfacePoint,
+    mass: impl FnOnce() -> [[f64; 3]; 3],
+) -> EvalError {
     if !x.iter().all(|v| v.is_finite()) {
         return EvalError::NonFiniteState;
     }
-    let s = model.surface(x[0], x[1]);
+    let s = surface();
     if !s.is_finite() {
         return EvalError::Surface { x: x[0], y: x[1] };
     }
-    if let Some(e) = range_error(&s, x) {
+    if let Some(e) = range_error_at(&s, x[0], x[1]) {
         return e;
     }
-    let m = model.mass_matrix(x, p);
+    let m = mass();
     let upper = [m[0][0], m[0][1], m[0][2], m[1][1], m[1][2], m[2][2]];
     if kanegen_codegen::top::solve_spd3(&upper, &[0.0; 3]).is_none() {
         return EvalError::MassMatrix;

@@ -63,28 +63,46 @@ pub fn solve_sliding<const N: usize, S: System<N> + ?Sized>(
     tau: f64,
     k: [f64; 3],
 ) -> ([f64; 5], f64, f64) {
+    let (xd, fnorm, spin) = solve_sliding_xdot(s, x10, p, tau, k);
+    (std::array::from_fn(|i| xd[N - 5 + i]), fnorm, spin)
+}
+
+/// [`solve_sliding`] with the whole ẋ: the coordinates' rates (which do
+/// not depend on the friction: q̇ = u in the paper's angles, the Euler
+/// parameters' ė = ½ E(e) w in quaternion coordinates) followed by
+/// u̇1..u̇5, then Fn and ω·d3.
+pub fn solve_sliding_xdot<const N: usize, S: System<N> + ?Sized>(
+    s: &S,
+    x: &[f64; N],
+    p: &[f64],
+    tau: f64,
+    k: [f64; 3],
+) -> ([f64; N], f64, f64) {
     let inp0 = [tau, 0.0, 0.0, 0.0];
     let o = N - 5;
     let r =
         |row: &[f64; 6], xd: &[f64; N]| (0..5).map(|i| row[i] * xd[o + i]).sum::<f64>() - row[5];
-    let xd0 = s.xdot(x10, p, &inp0);
+    let xd0 = s.xdot(x, p, &inp0);
     let mut row0 = [0.0; 6];
-    s.output(out::NORMAL_FORCE_ROW, x10, p, &inp0, &mut row0);
+    s.output(out::NORMAL_FORCE_ROW, x, p, &inp0, &mut row0);
     let r0 = r(&row0, &xd0);
-    let (fnorm, ud) = if k == [0.0; 3] {
+    let (fnorm, xd) = if k == [0.0; 3] {
         // frictionless: the second evaluation would repeat the first
-        (r0, std::array::from_fn(|i| xd0[o + i]))
+        (r0, xd0)
     } else {
         let inp1 = [tau, k[0], k[1], k[2]];
-        let xd1 = s.xdot(x10, p, &inp1);
+        let xd1 = s.xdot(x, p, &inp1);
         let mut row1 = [0.0; 6];
-        s.output(out::NORMAL_FORCE_ROW, x10, p, &inp1, &mut row1);
+        s.output(out::NORMAL_FORCE_ROW, x, p, &inp1, &mut row1);
         let r1 = r(&row1, &xd1);
         let fnorm = r0 / (1.0 - (r1 - r0));
-        let ud = std::array::from_fn(|i| xd0[o + i] + fnorm * (xd1[o + i] - xd0[o + i]));
-        (fnorm, ud)
+        let mut xd = xd0;
+        for (v, (a, b)) in xd[o..].iter_mut().zip(xd0[o..].iter().zip(&xd1[o..])) {
+            *v = a + fnorm * (b - a);
+        }
+        (fnorm, xd)
     };
     let mut spin = [0.0];
-    s.output(out::SPIN, x10, p, &inp0, &mut spin);
-    (ud, fnorm, spin[0])
+    s.output(out::SPIN, x, p, &inp0, &mut spin);
+    (xd, fnorm, spin[0])
 }

@@ -80,28 +80,58 @@
 //! contact switches within 1e-9 s of each other end the run with an error
 //! (a chatter the model cannot resolve) instead of stalling.
 //!
+//! # Orientation
+//! The same problem runs in the paper's 1-2-3 angles ([`simulate_coulomb`]:
+//! the rolling top of 8 states, the sliding top of 10, the carrier of
+//! [`CARRIER`] = 12) and in quaternion coordinates
+//! ([`simulate_coulomb_quaternion`]: q1, q2, e0..e3 in place of q1..q5,
+//! ω on E's basis w1, w2, w3 in place of u3, u4, u5; 9, 11 and
+//! [`CARRIER_QUATERNION`] = 13 numbers), which has no singular
+//! orientation. Nothing else differs: the coordinates come first, u1, u2
+//! next, the three independent speeds last, in every state, so the switch
+//! maps the state between the two models the same way in both. The Euler
+//! parameters are carried through every switch untouched (their norm is
+//! never read: the direction cosines are those of e/|e|), so `e·e − 1`
+//! stays at the integration's error however often the contact switches;
+//! the fall event reads the tilt from e. A powered run's drag acts on the
+//! last speed: u5 in the paper's angles (eq. (48)), w3 = ω·d3 in
+//! quaternion coordinates.
+//!
 //! The parts: `law` (the coefficients and the sliding model under
 //! kinetic friction), `onset` (the direction a slip starts in),
-//! `problem` (the driver's modes, events and transitions), `run` (the run
-//! into rows). Dot and cross products and norms of 3-vectors are
+//! `problem` (the driver's modes, events and transitions), `rolling` (the
+//! rolling top as the problem reads it, in either orientation), `run` (the
+//! run into rows). Dot and cross products and norms of 3-vectors are
 //! nalgebra's `Vector3`, which forms them exactly as the hand-written
 //! versions it replaced (the test below checks the bits).
 
 mod law;
 mod onset;
 mod problem;
+mod rolling;
 mod run;
 
-pub use law::{FRICTION_HYSTERESIS, Friction, MU_S_DOMAIN, check_mu_s, mu_k_domain, solve_sliding};
+pub use law::{
+    FRICTION_HYSTERESIS, Friction, MU_S_DOMAIN, check_mu_s, mu_k_domain, solve_sliding,
+    solve_sliding_xdot,
+};
 pub use onset::{slip_onset, slip_onset_near, slip_rate};
 pub use problem::TURN_DEG;
-pub use run::{rolling_to_sliding_state, simulate_coulomb, simulate_coulomb_rows};
+pub use rolling::{ROLLING_QUATERNION_STATE, SLIDING_QUATERNION_STATE, check_quaternion_models};
+pub use run::{
+    rolling_to_sliding_state, rolling_to_sliding_state_quaternion, simulate_coulomb,
+    simulate_coulomb_quaternion, simulate_coulomb_quaternion_rows, simulate_coulomb_rows,
+};
 
 use crate::ode::Stats;
 use crate::simulate::{End, Event};
 
 /// Length of the integrated state: q1..q5, u1..u5, W_drive, W_friction.
 pub const CARRIER: usize = 12;
+
+/// Length of the integrated state in quaternion coordinates: q1, q2,
+/// e0..e3, u1, u2, w1, w2, w3, W_drive, W_friction.
+pub const CARRIER_QUATERNION: usize = 13;
 
 /// The contact's state during a segment.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -129,13 +159,16 @@ pub struct Mode {
     pub contact: Contact,
 }
 
-/// One output row of a Coulomb run.
+/// One output row of a Coulomb run: `N` = 10 in the paper's angles, 11
+/// in quaternion coordinates.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct CoulombRow {
+pub struct CoulombRow<const N: usize = 10> {
     /// Time, s.
     pub t: f64,
-    /// q1..q5, u1..u5 (while rolling, u1 and u2 from the constraint).
-    pub x: [f64; 10],
+    /// The sliding model's state: q1..q5, u1..u5 (q1, q2, e0..e3, u1, u2,
+    /// w1, w2, w3 in quaternion coordinates); while rolling, u1 and u2
+    /// from the constraint.
+    pub x: [f64; N],
     /// Sliding (true) or rolling.
     pub sliding: bool,
     /// |v_P|, cm/s (0 while rolling).
@@ -152,19 +185,23 @@ pub struct CoulombRow {
     pub work_friction: f64,
 }
 
-/// The result of a Coulomb run.
+/// The result of a Coulomb run: `N` = 10 and `C` = [`CARRIER`] in the
+/// paper's angles, 11 and [`CARRIER_QUATERNION`] in quaternion
+/// coordinates.
 #[derive(Clone, Debug)]
-pub struct CoulombTrajectory {
+pub struct CoulombTrajectory<const N: usize = 10, const C: usize = { CARRIER }> {
     /// Rows.
-    pub rows: Vec<CoulombRow>,
+    pub rows: Vec<CoulombRow<N>>,
     /// Events in time order (band, slide, stick, fall, loss of contact).
     pub events: Vec<Event>,
     /// How it ended.
     pub end: End,
     /// Final time.
     pub t_end: f64,
-    /// Final integrated state (q1..q5, u1..u5, W_drive, W_friction).
-    pub x_end: [f64; CARRIER],
+    /// Final integrated state (q1..q5, u1..u5, W_drive, W_friction; in
+    /// quaternion coordinates q1, q2, e0..e3, u1, u2, w1, w2, w3, W_drive,
+    /// W_friction).
+    pub x_end: [f64; C],
     /// Work, summed over segments.
     pub stats: Stats,
     /// Segments.
@@ -182,6 +219,17 @@ pub struct CoulombTrajectory {
     /// [`slip_onset_near`] per evaluation while a slip starts from rest):
     /// the work the sliding mode adds beyond its two model evaluations.
     pub onset_searches: usize,
+}
+
+impl<const N: usize, const C: usize> CoulombTrajectory<N, C> {
+    /// The work of the motor torque and its drag over the run, erg.
+    pub fn work_drive(&self) -> f64 {
+        self.x_end[C - 2]
+    }
+    /// The work sliding friction dissipated over the run, erg (≥ 0).
+    pub fn work_friction(&self) -> f64 {
+        self.x_end[C - 1]
+    }
 }
 
 #[cfg(test)]

@@ -10,9 +10,11 @@ use super::law::solve_sliding;
 use crate::system::System;
 
 /// The rate of the slip velocity v_P at `x10` for u̇ = `ud`, on C's basis.
-pub fn slip_rate<S: System<10> + ?Sized>(
+/// Either orientation: `N` = 10 (the paper's angles) or 11 (quaternion
+/// coordinates), as for every function here.
+pub fn slip_rate<const N: usize, S: System<N> + ?Sized>(
     s: &S,
-    x10: &[f64; 10],
+    x10: &[f64; N],
     p: &[f64],
     ud: &[f64; 5],
 ) -> [f64; 3] {
@@ -35,9 +37,9 @@ pub fn slip_rate<S: System<10> + ?Sized>(
 /// it needs less (the contact then sticks), which the tests check. (The
 /// normal force's own dependence on F perturbs this picture only through
 /// the slope; the scan does not assume it.)
-pub fn slip_onset<S: System<10> + ?Sized>(
+pub fn slip_onset<const N: usize, S: System<N> + ?Sized>(
     s: &S,
-    x10: &[f64; 10],
+    x10: &[f64; N],
     p: &[f64],
     tau: f64,
     mu_k: f64,
@@ -48,9 +50,9 @@ pub fn slip_onset<S: System<10> + ?Sized>(
 /// [`slip_onset`] near a known direction: the consistent direction within
 /// 20° of `near` (16 samples, then bisection), or `None`. A slip that has
 /// just started is tracked with it (see the module documentation).
-pub fn slip_onset_near<S: System<10> + ?Sized>(
+pub fn slip_onset_near<const N: usize, S: System<N> + ?Sized>(
     s: &S,
-    x10: &[f64; 10],
+    x10: &[f64; N],
     p: &[f64],
     tau: f64,
     mu_k: f64,
@@ -61,9 +63,9 @@ pub fn slip_onset_near<S: System<10> + ?Sized>(
 
 /// The consistent slip directions: on the whole circle (`near = None`) or
 /// within 20° of `near`; the fastest, and how many were found.
-fn onset_search<S: System<10> + ?Sized>(
+fn onset_search<const N: usize, S: System<N> + ?Sized>(
     s: &S,
-    x10: &[f64; 10],
+    x10: &[f64; N],
     p: &[f64],
     tau: f64,
     mu_k: f64,

@@ -7,14 +7,14 @@ use std::cell::{Cell, RefCell};
 use kanegen_codegen::sliding::outputs as out;
 use nalgebra::Vector3;
 
-use super::law::{FRICTION_HYSTERESIS, Friction, solve_sliding};
+use super::law::{FRICTION_HYSTERESIS, Friction, solve_sliding_xdot};
 use super::onset::{slip_onset, slip_onset_near};
-use super::{CARRIER, Contact, Mode};
-use crate::contact::{ContactForce, contact_force};
+use super::rolling::RollingTop;
+use super::{Contact, Mode};
+use crate::contact::ContactForce;
 use crate::driver::{EventDef, Problem, Transition};
 use crate::events::Direction;
-use crate::models::{TopModel, diagnose};
-use crate::simulate::{SimConfig, band_edges, radius, starts_inside};
+use crate::simulate::{SimConfig, band_edges, starts_inside};
 use crate::system::System;
 
 /// A sliding segment ends (and the next starts from the current slip
@@ -47,9 +47,9 @@ pub(super) enum Ev {
 
 /// What the sliding model gives at a state for a friction direction.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub(super) struct Slide {
-    /// u̇1..u̇5.
-    ud: [f64; 5],
+pub(super) struct Slide<const NS: usize> {
+    /// ẋ of the sliding model: the coordinates' rates, then u̇1..u̇5.
+    xd: [f64; NS],
     /// Normal force.
     pub(super) fn_: f64,
     /// Friction per unit normal force.
@@ -61,15 +61,29 @@ pub(super) struct Slide {
 }
 
 /// A cached sliding evaluation: state, slip reference, from rest, result.
-type SlideKey = ([f64; CARRIER], [f64; 3], bool, Slide);
+type SlideKey<const NS: usize, const NC: usize> = ([f64; NC], [f64; 3], bool, Slide<NS>);
 
-/// A transition that could not be made: time, q1..q5 u1..u5, cause.
-type Fault = (f64, [f64; 10], String);
+/// A transition that could not be made: time, the sliding model's state
+/// (coordinates, u1..u5), cause.
+type Fault<const NS: usize> = (f64, [f64; NS], String);
 
-/// The Coulomb top as a [`Problem`] of the driver.
-pub(super) struct CoulombProblem<'a, M: TopModel + ?Sized, S: System<10> + ?Sized> {
+/// The Coulomb top as a [`Problem`] of the driver, in either orientation:
+/// the rolling model has `NR` states (8 in the paper's angles, 9 in
+/// quaternion coordinates), the sliding model `NS = NR + 2` (10, 11), the
+/// carrier `NC = NS + 2` (12, 13): the sliding model's state, then
+/// W_drive, W_friction. The coordinates are the first `NS − 5` numbers of
+/// each; u1, u2 follow them in the sliding model's state and the carrier,
+/// the three independent speeds come last.
+pub(super) struct CoulombProblem<
+    'a,
+    const NR: usize,
+    const NS: usize,
+    const NC: usize,
+    R: RollingTop<NR>,
+    S: System<NS> + ?Sized,
+> {
     /// The rolling model.
-    pub(super) rolling: &'a M,
+    pub(super) rolling: R,
     /// The sliding model.
     pub(super) sliding: &'a S,
     /// The run's settings.
@@ -83,12 +97,12 @@ pub(super) struct CoulombProblem<'a, M: TopModel + ?Sized, S: System<10> + ?Size
     /// The torque of the band in the current segment.
     pub(super) band_torque: Cell<f64>,
     /// The last rolling contact force (state, force).
-    pub(super) roll_cache: Cell<Option<([f64; CARRIER], Option<ContactForce>)>>,
+    pub(super) roll_cache: Cell<Option<([f64; NC], Option<ContactForce>)>>,
     /// The last sliding evaluation.
-    pub(super) slide_cache: Cell<Option<SlideKey>>,
-    /// Why a transition could not be made, and where: (t, q1..q5 u1..u5,
-    /// cause).
-    pub(super) fault: RefCell<Option<Fault>>,
+    pub(super) slide_cache: Cell<Option<SlideKey<NS, NC>>>,
+    /// Why a transition could not be made, and where: (t, the sliding
+    /// model's state, cause).
+    pub(super) fault: RefCell<Option<Fault<NS>>>,
     /// (time, sliding) at the start and at every contact switch.
     pub(super) switches: RefCell<Vec<(f64, bool)>>,
     /// The largest slip speed at a re-stick.
@@ -97,53 +111,75 @@ pub(super) struct CoulombProblem<'a, M: TopModel + ?Sized, S: System<10> + ?Size
     pub(super) onset_searches: Cell<usize>,
 }
 
-/// q1..q5, u3..u5 of the carrier.
-pub(super) fn x8_of(x: &[f64; CARRIER]) -> [f64; 8] {
-    [x[0], x[1], x[2], x[3], x[4], x[7], x[8], x[9]]
+/// The rolling model's state of the carrier (or of the sliding model's
+/// state): the coordinates and the three independent speeds (q1..q5,
+/// u3..u5 in the paper's angles).
+pub(super) fn rolling_of<const N: usize, const NR: usize>(x: &[f64; N]) -> [f64; NR] {
+    let nq = NR - 3;
+    std::array::from_fn(|i| if i < nq { x[i] } else { x[i + 2] })
 }
 
-/// q1..q5, u1..u5 of the carrier.
-pub(super) fn x10_of(x: &[f64; CARRIER]) -> [f64; 10] {
+/// The sliding model's state of the carrier: the coordinates and u1..u5.
+pub(super) fn sliding_of<const NC: usize, const NS: usize>(x: &[f64; NC]) -> [f64; NS] {
     std::array::from_fn(|i| x[i])
 }
 
-impl<M: TopModel + ?Sized, S: System<10> + ?Sized> CoulombProblem<'_, M, S> {
-    /// The torque about the symmetry axis: the band's, less the drag.
-    fn tau(&self, x: &[f64; CARRIER]) -> f64 {
+/// The radius r = √(q1² + q2²) of a state.
+pub(super) fn radius(x: &[f64]) -> f64 {
+    x[0].hypot(x[1])
+}
+
+impl<const NR: usize, const NS: usize, const NC: usize, R: RollingTop<NR>, S: System<NS> + ?Sized>
+    CoulombProblem<'_, NR, NS, NC, R, S>
+{
+    /// The number of coordinates (5 in the paper's angles, 6 in quaternion
+    /// coordinates); `NR = NQ + 3`, `NS = NQ + 5`, `NC = NQ + 7` (checked
+    /// when the run is made).
+    pub(super) const NQ: usize = NS - 5;
+
+    /// The torque about the symmetry axis: the band's, less the drag on
+    /// the last speed (u5 in the paper's angles as in eq. (48); w3 = ω·d3
+    /// in quaternion coordinates).
+    fn tau(&self, x: &[f64; NC]) -> f64 {
         let nu = self.cfg.powered.map_or(0.0, |w| w.nu);
-        self.band_torque.get() - nu * self.cfg.params.i3 * x[9]
+        self.band_torque.get() - nu * self.cfg.params.i3 * x[NS - 1]
     }
 
     /// The carrier with u1, u2 from the rolling constraint.
-    pub(super) fn with_rolling_speeds(&self, x: &[f64; CARRIER]) -> [f64; CARRIER] {
-        let d = self.rolling.dependent_speeds(&x8_of(x), &self.cfg.params);
+    pub(super) fn with_rolling_speeds(&self, x: &[f64; NC]) -> [f64; NC] {
+        let d = self
+            .rolling
+            .dependent_speeds(&rolling_of(x), &self.cfg.params);
         let mut y = *x;
-        y[5] = d[0];
-        y[6] = d[1];
+        y[Self::NQ] = d[0];
+        y[Self::NQ + 1] = d[1];
         y
     }
 
     /// The rolling contact force at `x` (cached), or `None` where the
     /// rolling model cannot be evaluated.
-    pub(super) fn rolling_contact(&self, x: &[f64; CARRIER]) -> Option<ContactForce> {
+    pub(super) fn rolling_contact(&self, x: &[f64; NC]) -> Option<ContactForce> {
         if let Some((cx, c)) = self.roll_cache.get()
             && cx == *x
         {
             return c;
         }
-        let x8 = x8_of(x);
+        let xr: [f64; NR] = rolling_of(x);
         let p = &self.cfg.params;
-        let xd = self.rolling.xdot(&x8, p, self.tau(x));
-        let s = self.rolling.surface(x8[0], x8[1]);
-        let c = (xd.iter().all(|v| v.is_finite()) && s.in_range())
-            .then(|| contact_force(self.rolling, &x8, p, [xd[5], xd[6], xd[7]]));
+        let xd = self.rolling.xdot(&xr, p, self.tau(x));
+        let nq = Self::NQ;
+        let c = (xd.iter().all(|v| v.is_finite()) && self.rolling.surface_in_range(xr[0], xr[1]))
+            .then(|| {
+                self.rolling
+                    .contact_force(&xr, p, [xd[nq], xd[nq + 1], xd[nq + 2]])
+            });
         self.roll_cache.set(Some((*x, c)));
         c
     }
 
     /// The sliding model at `x` with the friction direction continued
     /// through v_P = 0 along `slip_dir`.
-    pub(super) fn slide(&self, x: &[f64; CARRIER], slip_dir: [f64; 3], from_rest: bool) -> Slide {
+    pub(super) fn slide(&self, x: &[f64; NC], slip_dir: [f64; 3], from_rest: bool) -> Slide<NS> {
         if let Some((cx, d, fr, s)) = self.slide_cache.get()
             && cx == *x
             && d == slip_dir
@@ -151,7 +187,7 @@ impl<M: TopModel + ?Sized, S: System<10> + ?Sized> CoulombProblem<'_, M, S> {
         {
             return s;
         }
-        let x10 = x10_of(x);
+        let x10: [f64; NS] = sliding_of(x);
         let mut vp = [0.0; 3];
         self.sliding
             .output(out::SLIP_VELOCITY, &x10, &self.p, &[0.0; 4], &mut vp);
@@ -179,9 +215,9 @@ impl<M: TopModel + ?Sized, S: System<10> + ?Sized> CoulombProblem<'_, M, S> {
         } else {
             slip_dir.map(|v| -mu * v)
         };
-        let (ud, fn_, spin) = solve_sliding(self.sliding, &x10, &self.p, self.tau(x), k);
+        let (xd, fn_, spin) = solve_sliding_xdot(self.sliding, &x10, &self.p, self.tau(x), k);
         let s = Slide {
-            ud,
+            xd,
             fn_,
             k: Vector3::from(k),
             vp,
@@ -196,9 +232,9 @@ impl<M: TopModel + ?Sized, S: System<10> + ?Sized> CoulombProblem<'_, M, S> {
     /// v_P = v_R + ω × (−r1 n) (atol and rtol on u1, u2 and, through r1,
     /// on u3..u5). A slip that starts from rest keeps its onset direction
     /// until its speed passes this (the `Resolve` event).
-    fn slip_floor(&self, x: &[f64; CARRIER]) -> f64 {
+    fn slip_floor(&self, x: &[f64; NC]) -> f64 {
         let r1 = self.cfg.params.r1;
-        let scale = x[5].abs() + x[6].abs() + r1 * (x[7].abs() + x[8].abs() + x[9].abs());
+        let scale = speed_scale(x, Self::NQ, r1);
         100.0 * (self.cfg.atol * (2.0 + 3.0 * r1) + self.cfg.rtol * scale)
     }
 
@@ -211,7 +247,7 @@ impl<M: TopModel + ?Sized, S: System<10> + ?Sized> CoulombProblem<'_, M, S> {
     /// at 0.0286 cm/s in powered Case 3 with μk = 0). The slide goes on
     /// with v_P's direction, as after a turn. A slip that started from rest
     /// is below that level by construction (`Resolve` ends it there).
-    pub(super) fn stopped(&self, x: &[f64; CARRIER], slip_dir: [f64; 3], from_rest: bool) -> bool {
+    pub(super) fn stopped(&self, x: &[f64; NC], slip_dir: [f64; 3], from_rest: bool) -> bool {
         from_rest || self.slide(x, slip_dir, from_rest).vp.norm() <= self.slip_floor(x)
     }
 
@@ -221,23 +257,26 @@ impl<M: TopModel + ?Sized, S: System<10> + ?Sized> CoulombProblem<'_, M, S> {
     }
 
     /// ω·d3 at `x`.
-    fn spin(&self, x: &[f64; CARRIER]) -> f64 {
+    fn spin(&self, x: &[f64; NC]) -> f64 {
         let mut spin = [0.0];
         self.sliding
-            .output(out::SPIN, &x10_of(x), &self.p, &[0.0; 4], &mut spin);
+            .output(out::SPIN, &sliding_of(x), &self.p, &[0.0; 4], &mut spin);
         spin[0]
     }
 
     /// The contact after a stop of the slip (or at the start with v_P = 0):
     /// rolling if its demand is strictly within μs Fn, otherwise sliding
     /// in the onset direction. Err: no consistent slip direction.
-    fn contact_at_rest(&self, x: &[f64; CARRIER]) -> Result<Contact, String> {
+    fn contact_at_rest(&self, x: &[f64; NC]) -> Result<Contact, String> {
         let xr = self.with_rolling_speeds(x);
         match self.rolling_contact(&xr) {
             // the rolling model cannot be evaluated (the bowl's centre, where
             // the surface is not differentiable; a state outside its range):
             // its own cause, not a missing slip direction
-            None => Err(diagnose(self.rolling, &x8_of(&xr), &self.cfg.params).to_string()),
+            None => Err(self
+                .rolling
+                .diagnose(&rolling_of(&xr), &self.cfg.params)
+                .to_string()),
             Some(c) if c.friction < self.mu_s_limit() * c.normal => Ok(Contact::Rolling),
             Some(_) => self.onset(x),
         }
@@ -245,8 +284,8 @@ impl<M: TopModel + ?Sized, S: System<10> + ?Sized> CoulombProblem<'_, M, S> {
 
     /// Sliding from rest in the onset direction ([`slip_onset`]); Err: none
     /// is consistent.
-    fn onset(&self, x: &[f64; CARRIER]) -> Result<Contact, String> {
-        let x10 = x10_of(&self.with_rolling_speeds(x));
+    fn onset(&self, x: &[f64; NC]) -> Result<Contact, String> {
+        let x10: [f64; NS] = sliding_of(&self.with_rolling_speeds(x));
         self.onset_searches.set(self.onset_searches.get() + 1);
         match slip_onset(self.sliding, &x10, &self.p, self.tau(x), self.friction.mu_k) {
             Some((slip_dir, _)) => Ok(Contact::Sliding {
@@ -254,8 +293,12 @@ impl<M: TopModel + ?Sized, S: System<10> + ?Sized> CoulombProblem<'_, M, S> {
                 from_rest: true,
             }),
             None => Err(format!(
-                "no slip direction is consistent with kinetic friction at q = ({:.6}, {:.6}, {:.6}, {:.6}, {:.6})",
-                x[0], x[1], x[2], x[3], x[4]
+                "no slip direction is consistent with kinetic friction at q = ({})",
+                x[..Self::NQ]
+                    .iter()
+                    .map(|v| format!("{v:.6}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             )),
         }
     }
@@ -271,17 +314,18 @@ impl<M: TopModel + ?Sized, S: System<10> + ?Sized> CoulombProblem<'_, M, S> {
     }
 }
 
-impl<M: TopModel + ?Sized, S: System<10> + ?Sized> Problem<CARRIER> for CoulombProblem<'_, M, S> {
+impl<const NR: usize, const NS: usize, const NC: usize, R: RollingTop<NR>, S: System<NS> + ?Sized>
+    Problem<NC> for CoulombProblem<'_, NR, NS, NC, R, S>
+{
     type Mode = Mode;
     type Event = Ev;
 
-    fn initial_mode(&self, t: f64, x: &[f64; CARRIER]) -> Mode {
+    fn initial_mode(&self, t: f64, x: &[f64; NC]) -> Mode {
         let mut vp = [0.0; 3];
         self.sliding
-            .output(out::SLIP_VELOCITY, &x10_of(x), &self.p, &[0.0; 4], &mut vp);
+            .output(out::SLIP_VELOCITY, &sliding_of(x), &self.p, &[0.0; 4], &mut vp);
         let speed = Vector3::from(vp).norm();
-        let scale =
-            x[5].abs() + x[6].abs() + self.cfg.params.r1 * (x[7].abs() + x[8].abs() + x[9].abs());
+        let scale = speed_scale(x, Self::NQ, self.cfg.params.r1);
         let slipping = (speed > 1e-12 * scale).then(|| Contact::Sliding {
             slip_dir: vp.map(|v| v / speed),
             from_rest: false,
@@ -297,7 +341,7 @@ impl<M: TopModel + ?Sized, S: System<10> + ?Sized> Problem<CARRIER> for CoulombP
             let rate = self
                 .rhs(m, t, x)
                 .map_or(0.0, |xd| x[0] * xd[0] + x[1] * xd[1]);
-            starts_inside(self.cfg.powered, radius(&x8_of(x)), rate)
+            starts_inside(self.cfg.powered, radius(x), rate)
         };
         self.begin_segment(Mode {
             inside,
@@ -305,7 +349,7 @@ impl<M: TopModel + ?Sized, S: System<10> + ?Sized> Problem<CARRIER> for CoulombP
         });
         let contact = slipping.unwrap_or_else(|| {
             self.contact_at_rest(x).unwrap_or_else(|e| {
-                *self.fault.borrow_mut() = Some((t, x10_of(x), e));
+                *self.fault.borrow_mut() = Some((t, sliding_of(x), e));
                 Contact::Rolling
             })
         });
@@ -324,35 +368,38 @@ impl<M: TopModel + ?Sized, S: System<10> + ?Sized> Problem<CARRIER> for CoulombP
         self.slide_cache.set(None);
     }
 
-    fn rhs(&self, mode: Mode, _t: f64, x: &[f64; CARRIER]) -> Result<[f64; CARRIER], String> {
+    fn rhs(&self, mode: Mode, _t: f64, x: &[f64; NC]) -> Result<[f64; NC], String> {
         // a start whose contact could not be decided runs no further
         if let Some((_, _, cause)) = self.fault.borrow().as_ref() {
             return Err(cause.clone());
         }
         let tau = self.tau(x);
-        let mut d = [0.0; CARRIER];
+        let nq = Self::NQ;
+        let mut d = [0.0; NC];
         match mode.contact {
             Contact::Rolling => {
-                let xd = self.rolling.xdot(&x8_of(x), &self.cfg.params, tau);
-                d[..5].copy_from_slice(&xd[..5]);
-                d[7..10].copy_from_slice(&xd[5..8]);
-                d[10] = tau * self.spin(x);
+                let xd = self.rolling.xdot(&rolling_of(x), &self.cfg.params, tau);
+                d[..nq].copy_from_slice(&xd[..nq]);
+                d[nq + 2..NS].copy_from_slice(&xd[nq..]);
+                d[NS] = tau * self.spin(x);
             }
             Contact::Sliding {
                 slip_dir,
                 from_rest,
             } => {
                 let s = self.slide(x, slip_dir, from_rest);
-                d[..5].copy_from_slice(&x[5..10]);
-                d[5..10].copy_from_slice(&s.ud);
-                d[10] = tau * s.spin;
-                d[11] = -s.fn_ * s.k.dot(&s.vp);
+                d[..NS].copy_from_slice(&s.xd);
+                d[NS] = tau * s.spin;
+                d[NS + 1] = -s.fn_ * s.k.dot(&s.vp);
             }
         }
         if d.iter().all(|v| v.is_finite()) {
             Ok(d)
         } else {
-            Err(diagnose(self.rolling, &x8_of(x), &self.cfg.params).to_string())
+            Err(self
+                .rolling
+                .diagnose(&rolling_of(x), &self.cfg.params)
+                .to_string())
         }
     }
 
@@ -391,9 +438,9 @@ impl<M: TopModel + ?Sized, S: System<10> + ?Sized> Problem<CARRIER> for CoulombP
         v
     }
 
-    fn event_value(&self, mode: Mode, id: Ev, _t: f64, x: &[f64; CARRIER]) -> f64 {
+    fn event_value(&self, mode: Mode, id: Ev, _t: f64, x: &[f64; NC]) -> f64 {
         match (id, mode.contact) {
-            (Ev::Fell, _) => self.cos_fall - crate::math::cos(x[2]) * crate::math::cos(x[3]),
+            (Ev::Fell, _) => self.cos_fall - self.rolling.cos_tilt(&rolling_of(x)),
             (Ev::LostContact, Contact::Rolling) => {
                 self.rolling_contact(x).map_or(f64::NAN, |c| c.normal)
             }
@@ -459,12 +506,12 @@ impl<M: TopModel + ?Sized, S: System<10> + ?Sized> Problem<CARRIER> for CoulombP
                 },
             ) => self.slide(x, slip_dir, from_rest).vp.norm() - self.slip_floor(x),
             (Ev::Stick | Ev::Turn | Ev::Resolve | Ev::Settle, Contact::Rolling) => f64::NAN,
-            (Ev::BandR3, _) => radius(&x8_of(x)) - band_edges(self.cfg.powered, mode.inside).0,
-            (Ev::BandR4, _) => radius(&x8_of(x)) - band_edges(self.cfg.powered, mode.inside).2,
+            (Ev::BandR3, _) => radius(x) - band_edges(self.cfg.powered, mode.inside).0,
+            (Ev::BandR4, _) => radius(x) - band_edges(self.cfg.powered, mode.inside).2,
         }
     }
 
-    fn transition(&self, mode: Mode, id: Ev, t: f64, x: &[f64; CARRIER]) -> Transition<Mode> {
+    fn transition(&self, mode: Mode, id: Ev, t: f64, x: &[f64; NC]) -> Transition<Mode> {
         // a stop of the slip (not v_P passing beside zero; see `stopped`)
         let stop = match (id, mode.contact) {
             (Ev::Settle, _) => true,
@@ -537,7 +584,7 @@ impl<M: TopModel + ?Sized, S: System<10> + ?Sized> Problem<CARRIER> for CoulombP
                 if (was != now || stop) && self.record_switch(t, now) {
                     *self.fault.borrow_mut() = Some((
                         t,
-                        x10_of(x),
+                        sliding_of(x),
                         format!(
                             "the contact switches between rolling and sliding more than 50 times within 1e-9 s at t = {t}"
                         ),
@@ -550,15 +597,21 @@ impl<M: TopModel + ?Sized, S: System<10> + ?Sized> Problem<CARRIER> for CoulombP
                 })
             }
             Err(e) => {
-                *self.fault.borrow_mut() = Some((t, x10_of(x), e));
+                *self.fault.borrow_mut() = Some((t, sliding_of(x), e));
                 Transition::Stop
             }
         }
     }
 
-    fn remap(&self, from: Mode, to: Mode, _t: f64, x: &mut [f64; CARRIER]) {
+    fn remap(&self, from: Mode, to: Mode, _t: f64, x: &mut [f64; NC]) {
         if from.contact == Contact::Rolling && to.contact != Contact::Rolling {
             *x = self.with_rolling_speeds(x);
         }
     }
+}
+
+/// The scale of the speeds in `x` (the coordinates first, `nq` of them):
+/// |u1| + |u2| + r1 (|u3| + |u4| + |u5|), the speeds' share of v_P.
+fn speed_scale(x: &[f64], nq: usize, r1: f64) -> f64 {
+    x[nq].abs() + x[nq + 1].abs() + r1 * (x[nq + 2].abs() + x[nq + 3].abs() + x[nq + 4].abs())
 }

@@ -8,20 +8,21 @@ use std::cell::{Cell, RefCell};
 use kanegen_codegen::sliding::outputs as out;
 
 use super::law::Friction;
-use super::problem::{CoulombProblem, Ev, x8_of, x10_of};
-use super::{CARRIER, Contact, CoulombRow, CoulombTrajectory};
+use super::problem::{CoulombProblem, Ev, radius, rolling_of, sliding_of};
+use super::rolling::{Angles, Quaternion, RollingTop, check_quaternion_models};
+use super::{CARRIER, CARRIER_QUATERNION, Contact, CoulombRow, CoulombTrajectory};
 use crate::driver::{DriveConfig, DriveEnd, DriveError, Emit, drive};
 use crate::models::TopModel;
 use crate::ode::IntegrateError;
-use crate::simulate::{
-    End, Event, EventKind, ModelKind, SimConfig, SimError, check_run, radius, tilt,
-};
+use crate::simulate::{End, Event, EventKind, ModelKind, SimConfig, SimError, check_run};
 use crate::system::System;
 
 /// Runs the top with Coulomb friction from `x0` (q1..q5, u1..u5: with
 /// u1, u2 consistent with rolling, or not, in which case it starts
 /// sliding) over `[0, duration]`. `cfg.model` must be the full model;
-/// `cfg.mu_s` is ignored in favour of `friction`.
+/// `cfg.mu_s` is ignored in favour of `friction`. The paper's angles;
+/// [`simulate_coulomb_quaternion`] is the same run in quaternion
+/// coordinates.
 pub fn simulate_coulomb<M: TopModel + ?Sized, S: System<10> + ?Sized>(
     rolling: &M,
     sliding: &S,
@@ -31,6 +32,63 @@ pub fn simulate_coulomb<M: TopModel + ?Sized, S: System<10> + ?Sized>(
     friction: Friction,
     sink: &mut dyn FnMut(CoulombRow),
 ) -> Result<CoulombTrajectory, SimError> {
+    run::<8, 10, CARRIER, _, _>(Angles(rolling), sliding, x0, duration, cfg, friction, sink)
+}
+
+/// [`simulate_coulomb`] in quaternion coordinates: `rolling` the rolling
+/// top (`kanegen_codegen::top::model_on_with(_, Orientation::Quaternion)`,
+/// 9 states q1, q2, e0..e3, w1, w2, w3), `sliding` the sliding top
+/// (`kanegen_codegen::sliding::model_on_with(_, Orientation::Quaternion)`,
+/// 11 states q1, q2, e0..e3, u1, u2, w1, w2, w3), both checked to have
+/// that shape ([`check_quaternion_models`]); `x0` in the sliding top's
+/// state (e nonzero; its norm is carried, not used: the direction cosines
+/// are those of e/|e|). The same switches, events and rows as in the
+/// paper's angles, with no singular orientation; the drag of a powered
+/// run acts on w3 = ω·d3 (in the paper's angles, on u5 as eq. (48) has it).
+/// The state is handed between the two models as in the paper's angles:
+/// e and w are the same numbers in both, u1, u2 come from the rolling
+/// constraint at a switch to sliding and are dropped at a switch back, so
+/// e's norm is never touched and its drift (`e·e − 1`) is the
+/// integration's across any number of switches.
+pub fn simulate_coulomb_quaternion<R: System<9> + ?Sized, S: System<11> + ?Sized>(
+    rolling: &R,
+    sliding: &S,
+    x0: [f64; 11],
+    duration: f64,
+    cfg: &SimConfig,
+    friction: Friction,
+    sink: &mut dyn FnMut(CoulombRow<11>),
+) -> Result<CoulombTrajectory<11, CARRIER_QUATERNION>, SimError> {
+    check_quaternion_models(rolling, sliding)?;
+    if x0[2..6].iter().all(|v| *v == 0.0) {
+        return Err(SimError::Invalid(
+            "the Euler parameters e0..e3 of the initial state are all zero (no orientation)"
+                .into(),
+        ));
+    }
+    run::<9, 11, CARRIER_QUATERNION, _, _>(
+        Quaternion(rolling),
+        sliding,
+        x0,
+        duration,
+        cfg,
+        friction,
+        sink,
+    )
+}
+
+/// The Coulomb run in either orientation (see [`CoulombProblem`] for the
+/// state sizes).
+fn run<const NR: usize, const NS: usize, const NC: usize, R: RollingTop<NR>, S: System<NS> + ?Sized>(
+    rolling: R,
+    sliding: &S,
+    x0: [f64; NS],
+    duration: f64,
+    cfg: &SimConfig,
+    friction: Friction,
+    sink: &mut dyn FnMut(CoulombRow<NS>),
+) -> Result<CoulombTrajectory<NS, NC>, SimError> {
+    const { assert!(NR + 2 == NS && NS + 2 == NC && NS >= 10) };
     check_run(&x0, duration, cfg)?;
     if cfg.model != ModelKind::Full {
         return Err(SimError::Invalid(
@@ -59,9 +117,9 @@ pub fn simulate_coulomb<M: TopModel + ?Sized, S: System<10> + ?Sized>(
         stick_residual: Cell::new(0.0),
         onset_searches: Cell::new(0),
     };
-    let mut xc = [0.0; CARRIER];
-    xc[..10].copy_from_slice(&x0);
-    let energy_of = |x: &[f64; 10]| {
+    let mut xc = [0.0; NC];
+    xc[..NS].copy_from_slice(&x0);
+    let energy_of = |x: &[f64; NS]| {
         let mut e = [0.0];
         sliding.output(out::ENERGY, x, &problem.p, &[0.0; 4], &mut e);
         e[0]
@@ -97,7 +155,7 @@ pub fn simulate_coulomb<M: TopModel + ?Sized, S: System<10> + ?Sized>(
                     (*x, true, s.vp.norm(), s.fn_, s.fn_ * s.k.norm())
                 }
             };
-            let x10 = x10_of(&xr);
+            let x10: [f64; NS] = sliding_of(&xr);
             sink(CoulombRow {
                 t,
                 x: x10,
@@ -110,8 +168,8 @@ pub fn simulate_coulomb<M: TopModel + ?Sized, S: System<10> + ?Sized>(
                 } else {
                     f64::NAN
                 },
-                work_drive: x[10],
-                work_friction: x[11],
+                work_drive: x[NS],
+                work_friction: x[NS + 1],
             });
         }
         Emit::Event { id, t, x } => {
@@ -120,7 +178,7 @@ pub fn simulate_coulomb<M: TopModel + ?Sized, S: System<10> + ?Sized>(
                     EventKind::Fell,
                     format!(
                         "tilt {:.2} deg > {:.2} deg",
-                        tilt(&x8_of(x)).to_degrees(),
+                        problem.rolling.tilt(&rolling_of(x)).to_degrees(),
                         cfg.fall_limit_deg
                     ),
                 ),
@@ -176,7 +234,7 @@ pub fn simulate_coulomb<M: TopModel + ?Sized, S: System<10> + ?Sized>(
                     } else {
                         EventKind::BandEnter
                     },
-                    format!("r = {:.6} cm", radius(&x8_of(x))),
+                    format!("r = {:.6} cm", radius(x)),
                 ),
             };
             events.push(Event { t, kind, detail });
@@ -251,6 +309,24 @@ pub fn simulate_coulomb_rows<M: TopModel + ?Sized, S: System<10> + ?Sized>(
     Ok(tr)
 }
 
+/// [`simulate_coulomb_quaternion`] collecting the rows.
+pub fn simulate_coulomb_quaternion_rows<R: System<9> + ?Sized, S: System<11> + ?Sized>(
+    rolling: &R,
+    sliding: &S,
+    x0: [f64; 11],
+    duration: f64,
+    cfg: &SimConfig,
+    friction: Friction,
+) -> Result<CoulombTrajectory<11, CARRIER_QUATERNION>, SimError> {
+    let mut rows = Vec::new();
+    let mut tr =
+        simulate_coulomb_quaternion(rolling, sliding, x0, duration, cfg, friction, &mut |r| {
+            rows.push(r)
+        })?;
+    tr.rows = rows;
+    Ok(tr)
+}
+
 /// The 10-number state of a rolling 8-number state `x8` (u1, u2 from the
 /// rolling constraint).
 pub fn rolling_to_sliding_state<M: TopModel + ?Sized>(
@@ -261,5 +337,21 @@ pub fn rolling_to_sliding_state<M: TopModel + ?Sized>(
     let d = model.dependent_speeds(x8, p);
     [
         x8[0], x8[1], x8[2], x8[3], x8[4], d[0], d[1], x8[5], x8[6], x8[7],
+    ]
+}
+
+/// [`rolling_to_sliding_state`] in quaternion coordinates: the 11-number
+/// state (q1, q2, e0..e3, u1, u2, w1, w2, w3) of the rolling top's
+/// 9-number state `x9` (q1, q2, e0..e3, w1, w2, w3), u1, u2 from the
+/// rolling constraint of `model` (the rolling top in quaternion
+/// coordinates).
+pub fn rolling_to_sliding_state_quaternion<R: System<9> + ?Sized>(
+    model: &R,
+    x9: &[f64; 9],
+    p: &crate::models::TopParams,
+) -> [f64; 11] {
+    let d = Quaternion(model).dependent_speeds(x9, p);
+    [
+        x9[0], x9[1], x9[2], x9[3], x9[4], x9[5], d[0], d[1], x9[6], x9[7], x9[8],
     ]
 }
