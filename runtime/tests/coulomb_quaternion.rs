@@ -265,7 +265,10 @@ fn a_sliding_ball_rolls_at_the_closed_form_time_and_speed_in_any_direction() {
         }
         assert!(dt_star.abs() < 1e-10, "{what}: {dt_star}");
         assert!(dv < 1e-9 && dw < 1e-9, "{what}: {dv} {dw}");
-        assert!(dlost < 1e-9 && dbalance < 1e-9, "{what}: {dlost} {dbalance}");
+        assert!(
+            dlost < 1e-9 && dbalance < 1e-9,
+            "{what}: {dlost} {dbalance}"
+        );
         assert!(de < 1e-10, "{what}: {de}");
         assert!(turns > 10.0, "{what}: {turns}");
         assert!(res < 1e-10, "{what}: {res}");
@@ -284,12 +287,12 @@ fn a_sliding_ball_rolls_at_the_closed_form_time_and_speed_in_any_direction() {
 /// relative to 1 and to the speeds' scale, the energy and Jellett's
 /// quantity relative to their size).
 fn compare(
+    m: &Models,
     p: &TopParams,
     te: &CoulombTrajectory,
     tq: &CoulombTrajectory<11, 13>,
     scale: f64,
 ) -> f64 {
-    let m = flat();
     assert_eq!(te.rows.len(), tq.rows.len());
     let mut worst = 0.0f64;
     for (a, b) in te.rows.iter().zip(&tq.rows) {
@@ -321,26 +324,36 @@ fn compare(
 /// Where both orientations are valid (the tilt stays below 60°), the
 /// exact Coulomb law gives the same motion in quaternion coordinates as in
 /// the paper's angles, compared every 0.01 s at rtol = atol = 1e-12: a
-/// sliding run (the paper's top spinning at 150 rad/s, tilted 0.2 rad,
-/// its tip slipping at 40 cm/s, μk = 0.02: still sliding after 0.5 s) and
-/// a stick-slip run (a tippe top, μs = 0.3, μk = 0.2: it slides, sticks,
-/// slips again from rest and sticks again within 1 s), to 1e-9, with the
-/// same events at the same times to 1e-9 s.
+/// sliding run on the flat surface (the paper's top spinning at 150
+/// rad/s, tilted 0.2 rad, its tip slipping at 40 cm/s, μk = 0.02: still
+/// sliding after 0.5 s) and a stick-slip run on the bowl (Table 2's Case
+/// 1, unpowered, μs = μk = 0.15: it slides, sticks, and slips again from
+/// rest and sticks again, over and over, in 0.4 s), to 1e-9, with the
+/// same switches at the same times to 1e-9 s (a stop after which the
+/// slide goes on is not a switch).
 #[test]
 fn both_orientations_give_the_same_coulomb_motion() {
     let m = flat();
-    let tippe = TopParams {
-        m: 15.0,
-        g: 981.0,
-        r1: 1.5,
-        r2: -0.3,
-        i1: 0.9 * 13.5,
-        i3: 13.5,
+    let bowl = Models {
+        roll_e: Top::on_tape("bowl").unwrap(),
+        slide_e: TapeSystem::<10>::new(&sliding::model_on("bowl").unwrap()).unwrap(),
+        roll_q: TapeSystem::<9>::new(&top::model_on_with("bowl", Orientation::Quaternion).unwrap())
+            .unwrap(),
+        slide_q: TapeSystem::<11>::new(
+            &sliding::model_on_with("bowl", Orientation::Quaternion).unwrap(),
+        )
+        .unwrap(),
     };
+    let p = TopParams::paper();
+    let case1 = coulomb::rolling_to_sliding_state(
+        &bowl.roll_e,
+        &kanegen_runtime::cases::case(1).unwrap().x0,
+        &p,
+    );
     let runs = [
         (
-            "sliding",
-            TopParams::paper(),
+            "sliding, flat",
+            m,
             [0.0, 0.0, 0.2, -0.1, 0.0, 40.0, -5.0, 0.0, 0.0, 150.0],
             Friction {
                 mu_s: 0.02,
@@ -349,17 +362,17 @@ fn both_orientations_give_the_same_coulomb_motion() {
             0.5,
         ),
         (
-            "stick-slip",
-            tippe,
-            [0.0, 0.0, 0.3, 0.0, 0.0, 0.0, 30.0, 1.0, 0.0, 120.0],
+            "stick-slip, bowl",
+            &bowl,
+            case1,
             Friction {
-                mu_s: 0.3,
-                mu_k: 0.2,
+                mu_s: 0.15,
+                mu_k: 0.15,
             },
-            1.0,
+            0.4,
         ),
     ];
-    for (name, p, x0, fr, duration) in runs {
+    for (name, models, x0, fr, duration) in runs {
         let grid: Vec<f64> = (0..)
             .map(|k| k as f64 * 0.01)
             .take_while(|t| *t <= duration + 1e-12)
@@ -373,10 +386,11 @@ fn both_orientations_give_the_same_coulomb_motion() {
             ..SimConfig::default()
         };
         let te =
-            coulomb::simulate_coulomb_rows(&m.roll_e, &m.slide_e, x0, duration, &cfg, fr).unwrap();
+            coulomb::simulate_coulomb_rows(&models.roll_e, &models.slide_e, x0, duration, &cfg, fr)
+                .unwrap();
         let tq = coulomb::simulate_coulomb_quaternion_rows(
-            &m.roll_q,
-            &m.slide_q,
+            &models.roll_q,
+            &models.slide_q,
             orientation::sliding_to_quaternion(&x0),
             duration,
             &cfg,
@@ -384,9 +398,19 @@ fn both_orientations_give_the_same_coulomb_motion() {
         )
         .unwrap();
         let scale = x0[5].abs() + x0[6].abs() + p.r1 * x0[7..].iter().map(|v| v.abs()).sum::<f64>();
-        let worst = compare(&p, &te, &tq, scale);
+        let worst = compare(models, &p, &te, &tq, scale);
+        // a stop after which the slide goes on (a slip from rest that
+        // reverses at once, with rolling still needing μs Fn: μk = μs is
+        // the limit, where rounding decides) leaves the contact sliding;
+        // the switches are the rest
         let kinds = |t: &[kanegen_runtime::simulate::Event]| {
-            t.iter().map(|e| (e.kind, e.t)).collect::<Vec<_>>()
+            t.iter()
+                .filter(|e| !e.detail.contains("slides on"))
+                .map(|e| (e.kind, e.t))
+                .collect::<Vec<_>>()
+        };
+        let slides_on = |t: &[kanegen_runtime::simulate::Event]| {
+            t.iter().filter(|e| e.detail.contains("slides on")).count()
         };
         let (ke, kq) = (kinds(&te.events), kinds(&tq.events));
         assert_eq!(ke.len(), kq.len(), "{ke:?} vs {kq:?}");
@@ -401,41 +425,55 @@ fn both_orientations_give_the_same_coulomb_motion() {
         let max_tilt = tq
             .rows
             .iter()
-            .map(|r| axes_of(&r.x[2..6])[2][2].clamp(-1.0, 1.0).acos().to_degrees())
+            .map(|r| {
+                axes_of(&r.x[2..6])[2][2]
+                    .clamp(-1.0, 1.0)
+                    .acos()
+                    .to_degrees()
+            })
             .fold(0.0, f64::max);
         println!(
-            "{name}: {} rows, events {ke:?}; largest difference {worst:.2e}, event times {dt:.1e} s; \
-             sliding {:.6} s; max tilt {max_tilt:.1} deg; max |e·e - 1| {:.1e}",
+            "{name}: {} rows, {} events; largest difference {worst:.2e}, event times {dt:.1e} s; \
+             sliding {:.6} s in {} intervals; max tilt {max_tilt:.1} deg; max |e·e - 1| {:.1e}; \
+             {} / {} steps (angles / quaternion); stops that slide on: {} / {}",
             te.rows.len(),
+            ke.len(),
             tq.time_sliding,
-            norm_residual(&tq)
+            tq.sliding_intervals.len(),
+            norm_residual(&tq),
+            te.stats.accepted,
+            tq.stats.accepted,
+            slides_on(&te.events),
+            slides_on(&tq.events)
         );
         assert!(max_tilt < 60.0, "{max_tilt}");
         assert!(worst < 1e-9, "{name}: {worst}");
         assert!(dt < 1e-9, "{name}: {dt}");
-        match name {
-            "sliding" => assert!(ke.is_empty() && tq.rows.iter().all(|r| r.sliding)),
-            _ => {
-                let n = ke.iter().filter(|e| e.0 == EventKind::Stick).count();
-                assert!(n >= 2, "{ke:?}");
-            }
+        if name.starts_with("sliding") {
+            assert!(ke.is_empty() && tq.rows.iter().all(|r| r.sliding));
+        } else {
+            let n = ke.iter().filter(|e| e.0 == EventKind::SlideStart).count();
+            assert!(n >= 3, "{ke:?}");
         }
     }
 }
 
 /// Jellett's quantity L_M · (r1 n + r2 d3) is constant across stick-slip
-/// in quaternion coordinates, and the energy never rises: the tippe top
-/// (I1/I3 = 0.9, α = 0.2, μs = 0.3, μk = 0.2) started sliding with a
-/// spin of 120 rad/s and a tilt of 0.3 rad, 4 s at rtol = atol = 1e-11,
-/// every step: it rises through 90° of tilt (past what the paper's angles
-/// can follow about that axis, q4 = 90°, after a turn of q3) while it
-/// slides and sticks; |ΔJ/J0| stays below 1e-8, no row's energy exceeds
-/// the one before by more than 1e-9 E0, E = E0 − W_friction to 1e-9 E0,
-/// and e·e − 1 stays at 1e-9.
+/// in quaternion coordinates, and the energy never rises: on the flat
+/// surface, (1) the paper's top from Table 2's Case 1 with μs = μk = 0.15
+/// slides, sticks and slips again from rest, over and over, for 0.29 s
+/// (at 0.3017 s its switches come closer than the chatter limit of 50 in
+/// 1e-9 s and the run ends there with that error: the friction limit
+/// itself, μk = μs, which the paper's angles pass by a hair at this
+/// tolerance); (2) the tippe top (I1/I3 = 0.9, α = 0.2, μs = μk = 0.05)
+/// spun at 150 rad/s at a tilt of 0.5 rad with R at rest slides for 0.98
+/// s, then sticks and rolls, 3 s. rtol = atol = 1e-10, every step:
+/// |ΔJ/J0| below 1e-8, no row's energy above the one before by more than
+/// 1e-9 E0, E = E0 − W_friction to 1e-9 E0, e·e − 1 at 1e-9.
 #[test]
 fn jellett_is_conserved_across_stick_slip_in_quaternion_coordinates() {
     let m = flat();
-    let p = TopParams {
+    let tippe = TopParams {
         m: 15.0,
         g: 981.0,
         r1: 1.5,
@@ -443,72 +481,94 @@ fn jellett_is_conserved_across_stick_slip_in_quaternion_coordinates() {
         i1: 0.9 * 13.5,
         i3: 13.5,
     };
-    let cfg = SimConfig {
-        params: p,
-        fall_limit_deg: NO_FALL_LIMIT,
-        rtol: 1e-11,
-        atol: 1e-11,
-        ..SimConfig::default()
-    };
-    let fr = Friction {
-        mu_s: 0.3,
-        mu_k: 0.2,
-    };
-    let x0 = orientation::sliding_to_quaternion(&[
-        0.0, 0.0, 0.3, 0.0, 0.0, 0.0, 30.0, 1.0, 0.0, 120.0,
-    ]);
-    let tr =
-        coulomb::simulate_coulomb_quaternion_rows(&m.roll_q, &m.slide_q, x0, 4.0, &cfg, fr).unwrap();
-    let jel = |x: &[f64; 11]| output(&m.slide_q, so::JELLETT, x, &p);
-    let j0 = jel(&tr.rows[0].x);
-    let dj = tr
-        .rows
-        .iter()
-        .map(|r| (jel(&r.x) - j0).abs())
-        .fold(0.0, f64::max)
-        / j0.abs();
-    let rise = tr
-        .rows
-        .windows(2)
-        .map(|w| w[1].energy - w[0].energy)
-        .fold(f64::MIN, f64::max);
-    let balance = tr
-        .rows
-        .iter()
-        .map(|r| (r.energy - (tr.energy0 - r.work_friction)).abs())
-        .fold(0.0, f64::max);
-    let tilt = |r: &coulomb::CoulombRow<11>| {
-        axes_of(&r.x[2..6])[2][2]
-            .clamp(-1.0, 1.0)
-            .acos()
-            .to_degrees()
-    };
-    let max_tilt = tr.rows.iter().map(tilt).fold(0.0, f64::max);
-    let switches = tr
-        .events
-        .iter()
-        .filter(|e| matches!(e.kind, EventKind::SlideStart | EventKind::Stick))
-        .count();
-    let res = norm_residual(&tr);
-    println!(
-        "tippe top, stick-slip, quaternion coordinates: {switches} contact switches ({} sliding intervals, {:.4} s sliding), \
-         J0 = {j0:.6}, |dJ/J0| = {dj:.2e}, energy {:.3} -> {:.3} erg (friction work {:.3}), largest rise between rows {rise:.2e} erg, \
-         |E - (E0 - W_f)| <= {balance:.2e} erg, tilt {:.1} -> {:.1} deg (max {max_tilt:.1}), max |e·e - 1| {res:.1e}, {} rows",
-        tr.sliding_intervals.len(),
-        tr.time_sliding,
-        tr.energy0,
-        tr.rows.last().unwrap().energy,
-        tr.work_friction(),
-        tilt(&tr.rows[0]),
-        tilt(tr.rows.last().unwrap()),
-        tr.rows.len()
-    );
-    assert!(switches >= 2, "{:?}", tr.events);
-    assert!(tr.rows.iter().any(|r| r.sliding) && tr.rows.iter().any(|r| !r.sliding));
-    assert!(dj < 1e-8, "{dj}");
-    assert!(rise < 1e-9 * tr.energy0, "{rise}");
-    assert!(balance < 1e-9 * tr.energy0, "{balance}");
-    assert!(res < 1e-9, "{res}");
+    let paper = TopParams::paper();
+    let case1 = orientation::rolling_to_quaternion(&kanegen_runtime::cases::case(1).unwrap().x0);
+    let runs = [
+        (
+            "paper's top, Case 1",
+            paper,
+            coulomb::rolling_to_sliding_state_quaternion(&m.roll_q, &case1, &paper),
+            0.15,
+            0.29,
+            6,
+        ),
+        (
+            "tippe top",
+            tippe,
+            orientation::sliding_to_quaternion(&[
+                0.0, 0.0, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 150.0,
+            ]),
+            0.05,
+            3.0,
+            1,
+        ),
+    ];
+    for (name, p, x0, mu, duration, min_switches) in runs {
+        let cfg = SimConfig {
+            params: p,
+            fall_limit_deg: NO_FALL_LIMIT,
+            rtol: 1e-10,
+            atol: 1e-10,
+            ..SimConfig::default()
+        };
+        let fr = Friction { mu_s: mu, mu_k: mu };
+        let tr = coulomb::simulate_coulomb_quaternion_rows(
+            &m.roll_q, &m.slide_q, x0, duration, &cfg, fr,
+        )
+        .unwrap();
+        let jel = |x: &[f64; 11]| output(&m.slide_q, so::JELLETT, x, &p);
+        let j0 = jel(&tr.rows[0].x);
+        let dj = tr
+            .rows
+            .iter()
+            .map(|r| (jel(&r.x) - j0).abs())
+            .fold(0.0, f64::max)
+            / j0.abs();
+        let rise = tr
+            .rows
+            .windows(2)
+            .map(|w| w[1].energy - w[0].energy)
+            .fold(f64::MIN, f64::max);
+        let balance = tr
+            .rows
+            .iter()
+            .map(|r| (r.energy - (tr.energy0 - r.work_friction)).abs())
+            .fold(0.0, f64::max);
+        let tilt = |r: &coulomb::CoulombRow<11>| {
+            axes_of(&r.x[2..6])[2][2]
+                .clamp(-1.0, 1.0)
+                .acos()
+                .to_degrees()
+        };
+        let max_tilt = tr.rows.iter().map(tilt).fold(0.0, f64::max);
+        let switches = tr
+            .events
+            .iter()
+            .filter(|e| matches!(e.kind, EventKind::SlideStart | EventKind::Stick))
+            .count();
+        let res = norm_residual(&tr);
+        println!(
+            "{name}, mu_s = mu_k = {mu}, {duration} s: {switches} contact switches ({} sliding intervals, {:.4} s sliding), \
+             J0 = {j0:.6}, |dJ/J0| = {dj:.2e}, energy {:.3} -> {:.3} erg (friction work {:.3}), largest rise between rows {rise:.2e} erg, \
+             |E - (E0 - W_f)| <= {balance:.2e} erg, tilt {:.1} -> {:.1} deg (max {max_tilt:.1}), max |e·e - 1| {res:.1e}, {} rows",
+            tr.sliding_intervals.len(),
+            tr.time_sliding,
+            tr.energy0,
+            tr.rows.last().unwrap().energy,
+            tr.work_friction(),
+            tilt(&tr.rows[0]),
+            tilt(tr.rows.last().unwrap()),
+            tr.rows.len()
+        );
+        assert_eq!(tr.end, End::Finished);
+        assert!(switches >= min_switches, "{:?}", tr.events);
+        assert!(tr.rows.iter().any(|r| r.sliding) && tr.rows.iter().any(|r| !r.sliding));
+        assert!(dj < 1e-8, "{dj}");
+        assert!(rise < 1e-9 * tr.energy0, "{rise}");
+        assert!(balance < 1e-9 * tr.energy0, "{balance}");
+        assert!(tr.work_friction() > 0.0);
+        assert!(res < 1e-9, "{res}");
+    }
 }
 
 /// A system that is `inner` with its first state renamed: not the top.
@@ -568,7 +628,10 @@ fn the_wrong_models_or_no_orientation_are_errors() {
         fr,
     ));
     println!("{e}");
-    assert!(e.contains("rolling top in quaternion coordinates") && e.contains("states"), "{e}");
+    assert!(
+        e.contains("rolling top in quaternion coordinates") && e.contains("states"),
+        "{e}"
+    );
     let smooth = SmoothSliding::new(
         TapeSystem::<11>::new(&sliding::model_on_with("flat", Orientation::Quaternion).unwrap())
             .unwrap(),
@@ -582,7 +645,12 @@ fn the_wrong_models_or_no_orientation_are_errors() {
         &m.roll_q, &smooth, x0, 0.1, &cfg, fr,
     ));
     println!("{e}");
-    assert!(e.contains("sliding top in quaternion coordinates") && e.contains("inputs"), "{e}");
+    assert!(
+        e.contains("sliding top in quaternion coordinates") && e.contains("inputs"),
+        "{e}"
+    );
     // and the right ones run
-    assert!(coulomb::simulate_coulomb_quaternion_rows(&m.roll_q, &m.slide_q, x0, 0.1, &cfg, fr).is_ok());
+    assert!(
+        coulomb::simulate_coulomb_quaternion_rows(&m.roll_q, &m.slide_q, x0, 0.1, &cfg, fr).is_ok()
+    );
 }

@@ -322,8 +322,13 @@ impl<const NR: usize, const NS: usize, const NC: usize, R: RollingTop<NR>, S: Sy
 
     fn initial_mode(&self, t: f64, x: &[f64; NC]) -> Mode {
         let mut vp = [0.0; 3];
-        self.sliding
-            .output(out::SLIP_VELOCITY, &sliding_of(x), &self.p, &[0.0; 4], &mut vp);
+        self.sliding.output(
+            out::SLIP_VELOCITY,
+            &sliding_of(x),
+            &self.p,
+            &[0.0; 4],
+            &mut vp,
+        );
         let speed = Vector3::from(vp).norm();
         let scale = speed_scale(x, Self::NQ, self.cfg.params.r1);
         let slipping = (speed > 1e-12 * scale).then(|| Contact::Sliding {

@@ -62,8 +62,7 @@ pub fn simulate_coulomb_quaternion<R: System<9> + ?Sized, S: System<11> + ?Sized
     check_quaternion_models(rolling, sliding)?;
     if x0[2..6].iter().all(|v| *v == 0.0) {
         return Err(SimError::Invalid(
-            "the Euler parameters e0..e3 of the initial state are all zero (no orientation)"
-                .into(),
+            "the Euler parameters e0..e3 of the initial state are all zero (no orientation)".into(),
         ));
     }
     run::<9, 11, CARRIER_QUATERNION, _, _>(
@@ -79,7 +78,13 @@ pub fn simulate_coulomb_quaternion<R: System<9> + ?Sized, S: System<11> + ?Sized
 
 /// The Coulomb run in either orientation (see [`CoulombProblem`] for the
 /// state sizes).
-fn run<const NR: usize, const NS: usize, const NC: usize, R: RollingTop<NR>, S: System<NS> + ?Sized>(
+fn run<
+    const NR: usize,
+    const NS: usize,
+    const NC: usize,
+    R: RollingTop<NR>,
+    S: System<NS> + ?Sized,
+>(
     rolling: R,
     sliding: &S,
     x0: [f64; NS],
