@@ -462,10 +462,10 @@ fn both_orientations_give_the_same_coulomb_motion() {
 /// in quaternion coordinates, and the energy never rises: on the flat
 /// surface, (1) the paper's top from Table 2's Case 1 with μs = μk = 0.15
 /// slides, sticks and slips again from rest, over and over, for 0.29 s
-/// (at 0.3017 s its switches come closer than the chatter limit of 50 in
-/// 1e-9 s and the run ends there with that error: the friction limit
-/// itself, μk = μs, which the paper's angles pass by a hair at this
-/// tolerance); (2) the tippe top (I1/I3 = 0.9, α = 0.2, μs = μk = 0.05)
+/// (a little later, at 0.3017 s in an exploratory run, its switches came
+/// closer than the chatter limit of 50 in 1e-9 s and the run ended there
+/// with that error: μk = μs is the friction limit itself, where rounding
+/// decides); (2) the tippe top (I1/I3 = 0.9, α = 0.2, μs = μk = 0.05)
 /// spun at 150 rad/s at a tilt of 0.5 rad with R at rest slides for 0.98
 /// s, then sticks and rolls, 3 s. rtol = atol = 1e-10, every step:
 /// |ΔJ/J0| below 1e-8, no row's energy above the one before by more than
