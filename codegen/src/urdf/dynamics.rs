@@ -8,41 +8,26 @@ use crate::frame::{Dyadic, FrameId, Frames, Vector};
 use crate::kane::{self, Body, Load, System};
 use crate::model::{Domain, Model};
 
-/// `(cos, sin)` of `angle`, with values within 1e-15 of 0 or ±1 made
-/// exact (the quarter turns of URDF files: `cos(π/2)` is 6e-17 in floating
-/// point), so that such rotations cost nothing in the equations.
-fn cos_sin(angle: f64) -> (f64, f64) {
-    let (s, c) = angle.sin_cos();
-    let snap = |x: f64| {
-        if x.abs() < 1e-15 {
-            0.0
-        } else if (x.abs() - 1.0).abs() < 1e-15 {
-            x.signum()
-        } else {
-            x
-        }
-    };
-    (snap(c), snap(s))
-}
-
-/// `R = Rz(a) Ry(b) Rx(c)`: the angles `[a, b, c]` (for a rotation whose
-/// columns are a frame's basis on its parent's).
-fn zyx(r: &Mat3) -> [f64; 3] {
-    let cb = r[0][0].hypot(r[1][0]);
-    if cb > 1e-12 {
-        [
-            r[1][0].atan2(r[0][0]),
-            (-r[2][0]).atan2(cb),
-            r[2][1].atan2(r[2][2]),
-        ]
+/// `x`, made exactly 0 or ±1 when within 1e-15 of it (the quarter turns
+/// of URDF files: `cos(π/2)` is 6e-17 in floating point), so that such
+/// rotations cost nothing in the equations.
+fn snap(x: f64) -> f64 {
+    if x.abs() < 1e-15 {
+        0.0
+    } else if (x.abs() - 1.0).abs() < 1e-15 {
+        x.signum()
     } else {
-        // gimbal lock: a = 0, R = Ry(±π/2) Rx(c)
-        [0.0, (-r[2][0]).atan2(cb), (-r[1][2]).atan2(r[1][1])]
+        x
     }
 }
 
-/// A frame turned from `parent` by the constant rotation `r`: at most three
-/// simple rotations (z, y, x), skipping those through zero.
+/// A frame turned from `parent` by the constant rotation `r` (its columns
+/// the new basis on the parent's), held as one numeric direction cosine
+/// matrix: converting a triple through it costs at most 9 multiplications
+/// and 6 additions, nothing where an entry is 0 or ±1 (entries [`snap`]ped).
+/// The identity is no frame at
+/// all (`parent` is returned). The frame turns with its parent: its angular
+/// velocity is set to the parent's.
 fn constant_frame(
     g: &mut Graph,
     fr: &mut Frames,
@@ -50,16 +35,16 @@ fn constant_frame(
     parent: FrameId,
     r: &Mat3,
 ) -> FrameId {
-    let zero = g.num(0.0);
-    let mut f = parent;
-    for (axis, angle) in [3, 2, 1].into_iter().zip(zyx(r)) {
-        let (c, s) = cos_sin(angle);
-        if c == 1.0 && s == 0.0 {
-            continue;
-        }
-        let (c, s) = (g.num(c), g.num(s));
-        f = fr.rotate_cos_sin(g, &format!("{name}_{axis}"), f, axis, c, s, zero);
+    let r = r.map(|row| row.map(snap));
+    let identity = (0..3).all(|i| (0..3).all(|j| r[i][j] == if i == j { 1.0 } else { 0.0 }));
+    if identity {
+        return parent;
     }
+    let zero = g.num(0.0);
+    let c = r.map(|row| row.map(|x| g.num(x)));
+    let f = fr.orient_matrix(g, name, parent, c, [zero; 3]);
+    let omega = fr.omega(parent).clone();
+    fr.set_omega(f, omega);
     f
 }
 
@@ -85,6 +70,20 @@ fn unique(what: &'static str, names: &[&str]) -> Result<Vec<String>, UrdfError> 
 
 fn num3(g: &mut Graph, v: &[f64; 3]) -> [Id; 3] {
     [g.num(v[0]), g.num(v[1]), g.num(v[2])]
+}
+
+/// `a × b` of two triples on one basis.
+fn cross3(g: &mut Graph, a: &[Id; 3], b: &[Id; 3]) -> [Id; 3] {
+    [(1, 2), (2, 0), (0, 1)].map(|(i, j)| {
+        let p = g.mul(a[i], b[j]);
+        let q = g.mul(a[j], b[i]);
+        g.sub(p, q)
+    })
+}
+
+/// `a + b` of two triples on one basis.
+fn add3(g: &mut Graph, a: &[Id; 3], b: &[Id; 3]) -> [Id; 3] {
+    [0, 1, 2].map(|k| g.add(a[k], b[k]))
 }
 
 /// The rotation matrix (row-major: `R[i][k]` is the base's axis `i`
@@ -128,17 +127,23 @@ pub fn model(tree: &Tree, name: &str) -> Result<Model, UrdfError> {
     let mut fr = Frames::new("world");
     let world = fr.root();
     let kin: Vec<(SymId, Id)> = q.iter().zip(&u).map(|(&q, &u)| (q, g.sym(u))).collect();
-    // per body: its frame, origin position and velocity
+    // per body: its frame and origin position, and on its own basis the
+    // velocity of its origin, its angular velocity and the base's upward
+    // unit vector, each from its parent's by one joint's rotation (so that
+    // no expression carries the product of all the rotations above it)
     let mut frames: Vec<FrameId> = Vec::new();
     let mut pos: Vec<Vector> = Vec::new();
-    let mut vel: Vec<Vector> = Vec::new();
+    let mut vel: Vec<[Id; 3]> = Vec::new();
+    let mut omg: Vec<[Id; 3]> = Vec::new();
+    let mut up: Vec<[Id; 3]> = Vec::new();
     let mut bodies = Vec::new();
     let mut loads = Vec::new();
     let mut potential = Vec::new();
+    let one = g.num(1.0);
     for (i, b) in tree.bodies.iter().enumerate() {
-        let (pf, p_pos, p_vel) = match b.parent {
-            None => (world, Vector::zero(), Vector::zero()),
-            Some(p) => (frames[p], pos[p].clone(), vel[p].clone()),
+        let (pf, p_pos, p_vel, p_omega, p_up) = match b.parent {
+            None => (world, Vector::zero(), [zero; 3], [zero; 3], [zero, zero, one]),
+            Some(p) => (frames[p], pos[p].clone(), vel[p], omg[p], up[p]),
         };
         let k = constant_frame(&mut g, &mut fr, &format!("{}_k", jid[i]), pf, &b.rotation);
         let (qe, ue) = (g.sym(q[i]), g.sym(u[i]));
@@ -152,24 +157,40 @@ pub fn model(tree: &Tree, name: &str) -> Result<Model, UrdfError> {
             c[b.axis] = x;
             Vector::new(f, c)
         };
-        // r: the body's origin from the parent's, on the parent's basis
-        let offset = Vector::new(pf, num3(&mut g, &b.offset));
-        let (bf, r, rel_v) = match b.kind {
+        // K's origin from the parent's, and its velocity, on the parent's basis
+        let offset = num3(&mut g, &b.offset);
+        let w_x_o = cross3(&mut g, &p_omega, &offset);
+        let v_k = add3(&mut g, &p_vel, &w_x_o);
+        let offset = Vector::new(pf, offset);
+        // r: the body's origin from the parent's; v, w: the body's origin
+        // velocity and angular velocity on its own basis
+        let (bf, r, v, w) = match b.kind {
             JointKind::Revolute => {
                 let (c, s) = (g.cos(sq), g.sin(sq));
                 let bf = fr.rotate_cos_sin(&mut g, &jid[i], k, b.axis + 1, c, s, su);
-                (bf, offset, Vector::zero())
+                let v = fr.convert(&mut g, pf, bf, v_k);
+                let mut w = fr.convert(&mut g, pf, bf, p_omega);
+                w[b.axis] = g.add(w[b.axis], su);
+                (bf, offset, v, w)
             }
             JointKind::Prismatic => {
                 let slide = along(k, sq);
                 let r = fr.add(&mut g, &offset, &slide);
-                (k, r, along(k, su))
+                let w = fr.convert(&mut g, pf, k, p_omega);
+                let v = fr.convert(&mut g, pf, k, v_k);
+                // + ω × (s k_axis) + ṡ k_axis
+                let mut d = [zero; 3];
+                d[b.axis] = sq;
+                let w_x_d = cross3(&mut g, &w, &d);
+                let mut v = add3(&mut g, &v, &w_x_d);
+                v[b.axis] = g.add(v[b.axis], su);
+                (k, r, v, w)
             }
         };
+        let omega = fr.simplify(&mut g, &Vector::new(bf, w));
+        fr.set_omega(bf, omega.clone());
+        let up_b = fr.convert(&mut g, pf, bf, p_up);
         let position = fr.add(&mut g, &p_pos, &r);
-        let omega_p = fr.omega(pf).clone();
-        let v = fr.two_point(&mut g, &p_vel, &omega_p, &r, pf);
-        let v = fr.add(&mut g, &v, &rel_v);
         // the joint's effort and damping act on the relative motion
         let rel_rate = along(bf, su);
         let du = g.mul(damping[i], ue);
@@ -188,9 +209,11 @@ pub fn model(tree: &Tree, name: &str) -> Result<Model, UrdfError> {
             },
         });
         if b.mass != 0.0 || b.inertia.iter().flatten().any(|&x| x != 0.0) {
-            let com = Vector::new(bf, num3(&mut g, &b.com));
-            let omega = fr.omega(bf).clone();
-            let v_com = fr.two_point(&mut g, &v, &omega, &com, bf);
+            let com = num3(&mut g, &b.com);
+            let w_x_c = cross3(&mut g, &w, &com);
+            let v_com = add3(&mut g, &v, &w_x_c);
+            let v_com = fr.simplify(&mut g, &Vector::new(bf, v_com));
+            let com = Vector::new(bf, com);
             let m = g.num(b.mass);
             let rows = b.inertia.map(|r| num3(&mut g, &r));
             bodies.push(Body {
@@ -201,10 +224,11 @@ pub fn model(tree: &Tree, name: &str) -> Result<Model, UrdfError> {
                 inertia: Some(Dyadic { frame: bf, m: rows }),
             });
             let mg = g.mul(m, grav);
-            let weight = Vector::new(world, [zero, zero, g.neg(mg)]);
+            let down = g.neg(mg);
+            let weight = up_b.map(|x| g.mul(down, x));
             loads.push(Load::Force {
                 velocity: v_com,
-                force: weight,
+                force: Vector::new(bf, weight),
             });
             let p_com = fr.add(&mut g, &position, &com);
             let z = fr.express(&mut g, &p_com, world)[2];
@@ -213,6 +237,8 @@ pub fn model(tree: &Tree, name: &str) -> Result<Model, UrdfError> {
         frames.push(bf);
         pos.push(position);
         vel.push(v);
+        omg.push(w);
+        up.push(up_b);
     }
     let sys = System {
         coordinates: q.clone(),
