@@ -142,7 +142,13 @@ pub fn model(tree: &Tree, name: &str) -> Result<Model, UrdfError> {
     let one = g.num(1.0);
     for (i, b) in tree.bodies.iter().enumerate() {
         let (pf, p_pos, p_vel, p_omega, p_up) = match b.parent {
-            None => (world, Vector::zero(), [zero; 3], [zero; 3], [zero, zero, one]),
+            None => (
+                world,
+                Vector::zero(),
+                [zero; 3],
+                [zero; 3],
+                [zero, zero, one],
+            ),
             Some(p) => (frames[p], pos[p].clone(), vel[p], omg[p], up[p]),
         };
         let k = constant_frame(&mut g, &mut fr, &format!("{}_k", jid[i]), pf, &b.rotation);
