@@ -172,7 +172,9 @@ class System:
         (dop853, dopri5, rk4 with ``step``), ``t_eval`` (times) or ``grid``
         (spacing), ``max_steps``; for the top also ``powered``, ``model``
         (full, eq40, eq40-corrected), ``fall_limit``, ``mu_s``,
-        ``stop_on_slip``. A run that fails part-way returns the rows before
+        ``stop_on_slip``, ``orientation`` (euler123, quaternion),
+        ``contact`` (rolling, coulomb with ``friction="smooth"``), ``mu_k``,
+        ``v_eps`` (docs/tops.md: the tippe top). A run that fails part-way returns the rows before
         the failure with ``status == -1`` and the reason in ``message``.
         ``t_eval`` and ``grid`` may ask for at most 2e6 rows (``ValueError``
         otherwise, before the run). Ctrl-C raises ``KeyboardInterrupt``
@@ -201,9 +203,18 @@ class System:
         except BaseException as e:
             # Ctrl-C: the rows so far, as a Trajectory
             if isinstance(getattr(e, "partial", None), dict):
-                e.partial = Trajectory(e.partial, self.state_names, self.output_names)
+                p = e.partial
+                e.partial = Trajectory(
+                    p,
+                    p.get("state_names", self.state_names),
+                    p.get("output_names", self.output_names),
+                )
             raise
-        return Trajectory(d, self.state_names, self.output_names)
+        # a run of the top in quaternion coordinates or under the smooth
+        # friction law has columns of its own
+        return Trajectory(
+            d, d.get("state_names", self.state_names), d.get("output_names", self.output_names)
+        )
 
     def __repr__(self):
         return "System(%r: %s)" % (self.name, ", ".join(self.state_names))

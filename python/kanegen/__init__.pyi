@@ -79,6 +79,11 @@ class System:
         fall_limit: float = 60.0,
         mu_s: float = 0.3,
         stop_on_slip: bool = False,
+        orientation: str = "euler123",
+        contact: str = "rolling",
+        friction: str = "exact",
+        mu_k: float = 0.25,
+        v_eps: float = 1.0,
     ) -> Trajectory: ...
 
 def sweep(params: Sequence[str], *, as_frame: bool = True, **kw: Any) -> Any: ...

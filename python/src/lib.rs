@@ -542,10 +542,16 @@ impl PySystem {
     /// with status -2, in its attribute `partial`.
     /// The top only: `powered` (the paper's torque band and drag),
     /// `model` (full, eq40, eq40-corrected), `fall_limit` (degrees),
-    /// `mu_s`, `stop_on_slip`.
+    /// `mu_s`, `stop_on_slip`, and `orientation` (euler123, quaternion),
+    /// `contact` (rolling, coulomb: here with `friction="smooth"`, the law
+    /// `-mu_k Fn v_P / sqrt(|v_P|^2 + v_eps^2)`), `mu_k`, `v_eps`: a run in
+    /// quaternion coordinates or under the smooth law has its own columns
+    /// (`state_names`, `output_names` in the dict; docs/tops.md).
     #[pyo3(signature = (x0, duration, rtol = 1e-10, atol = 1e-10, method = "dop853", step = None,
         t_eval = None, grid = None, max_steps = 2_000_000, powered = false, model = "full",
-        fall_limit = 60.0, mu_s = 0.3, stop_on_slip = false))]
+        fall_limit = 60.0, mu_s = 0.3, stop_on_slip = false, orientation = "euler123",
+        contact = "rolling", friction = "exact", mu_k = kanegen_systems::scenario::DEFAULT_MU_K,
+        v_eps = kanegen_systems::scenario::DEFAULT_V_EPS))]
     #[allow(clippy::too_many_arguments)]
     fn simulate<'py>(
         &self,
@@ -564,9 +570,16 @@ impl PySystem {
         fall_limit: f64,
         mu_s: f64,
         stop_on_slip: bool,
+        orientation: &str,
+        contact: &str,
+        friction: &str,
+        mu_k: f64,
+        v_eps: f64,
     ) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
         let n = self.state.len();
-        if x0.len() != n {
+        // a sliding top may start from its 10 numbers q1..q5, u1..u5
+        let sliding_start = matches!(self.kind, Kind::Top { .. }) && contact == "coulomb" && x0.len() == 10;
+        if x0.len() != n && !sliding_start {
             return Err(value_error(format!(
                 "x0: expected {n} numbers ({}), found {}",
                 self.state.join(","),
@@ -599,6 +612,11 @@ impl PySystem {
             fall_limit,
             mu_s,
             stop_on_slip,
+            orientation: orientation.to_string(),
+            contact: contact.to_string(),
+            friction: friction.to_string(),
+            mu_k,
+            v_eps,
             ..TopOptions::default()
         };
         let setup = match &self.kind {
@@ -611,12 +629,21 @@ impl PySystem {
                 }
                 .check()
                 .map_err(cli)?;
-                Setup::Top(scenario.config(*params, &drive).map_err(cli)?)
+                let cfg = scenario.config(*params, &drive).map_err(cli)?;
+                if scenario.general() {
+                    Setup::General(Box::new(general_run(&x0, duration, scenario, cfg)?))
+                } else if scenario.friction.is_some() {
+                    return Err(value_error(
+                        "contact: coulomb with the exact stick-slip law runs on the command line (kanegen simulate --contact coulomb); here add friction=\"smooth\"",
+                    ));
+                } else {
+                    Setup::Top(cfg)
+                }
             }
             Kind::Other { .. } => {
                 if !options.given().is_empty() {
                     return Err(value_error(
-                        "powered, model, fall_limit, mu_s and stop_on_slip are options of the top",
+                        "powered, model, fall_limit, mu_s, stop_on_slip, orientation, contact, friction, mu_k and v_eps are options of the top",
                     ));
                 }
                 Setup::Other(drive)
@@ -684,10 +711,43 @@ fn output(t_eval: Option<Vec<f64>>, grid: Option<f64>, duration: f64) -> PyResul
     }
 }
 
+/// The run of the top as an ordinary system
+/// ([`kanegen_systems::general::GeneralTop`]), from `x0` in the paper's
+/// angles (8 numbers, or 10 with the Coulomb contact).
+fn general_run(
+    x0: &[f64],
+    duration: f64,
+    scenario: kanegen_systems::scenario::TopScenario,
+    cfg: SimConfig,
+) -> PyResult<kanegen_systems::scenario::TopRun> {
+    let (x8, x10) = match x0.len() {
+        8 => (std::array::from_fn(|i| x0[i]), None),
+        10 => (
+            [x0[0], x0[1], x0[2], x0[3], x0[4], x0[7], x0[8], x0[9]],
+            Some(std::array::from_fn(|i| x0[i])),
+        ),
+        k => {
+            return Err(value_error(format!(
+                "x0: expected 8 numbers q1,q2,q3,q4,q5,u3,u4,u5 (or 10, q1..q5,u1..u5, with contact=\"coulomb\"), found {k}"
+            )));
+        }
+    };
+    Ok(kanegen_systems::scenario::TopRun {
+        x0: x8,
+        x10,
+        duration,
+        scenario,
+        cfg,
+    })
+}
+
 /// The settings of one run of `simulate`, checked before it starts.
 enum Setup {
     /// The top's: the library's [`SimConfig`] of its scenario.
     Top(SimConfig),
+    /// The top as an ordinary system (quaternion coordinates, the smooth
+    /// law).
+    General(Box<kanegen_systems::scenario::TopRun>),
     /// Any other system's: the integrator.
     Other(DriveConfig),
 }
@@ -718,6 +778,7 @@ impl PySystem {
                     Model::Tape(t) => run_top(t.as_ref(), s, duration, cfg),
                 })
             }
+            (Kind::Top { .. }, Setup::General(run)) => Ok(run_general(run)),
             (Kind::Other { r, params, inputs }, Setup::Other(drive)) => {
                 Ok(kanegen_systems::with_system!(&r.system, sys, N => {
                     run_other::<N>(sys.as_ref(), x0, duration, params, inputs, drive)
@@ -774,6 +835,8 @@ struct Run {
     status: i32,
     message: String,
     steps: usize,
+    /// A general run's own column names: (state, outputs).
+    names: Option<(Vec<String>, Vec<String>)>,
 }
 
 impl Run {
@@ -784,6 +847,10 @@ impl Run {
         no: usize,
     ) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
         use pyo3::types::PyDictMethods;
+        let (n, no) = self
+            .names
+            .as_ref()
+            .map_or((n, no), |(s, o)| (s.len(), o.len()));
         let k = self.t.len();
         let d = pyo3::types::PyDict::new(py);
         let t: Bound<'py, PyArray1<f64>> = Array1::from_vec(self.t).into_pyarray(py);
@@ -804,6 +871,10 @@ impl Run {
         d.set_item("status", self.status)?;
         d.set_item("message", self.message)?;
         d.set_item("steps", self.steps)?;
+        if let Some((s, o)) = self.names {
+            d.set_item("state_names", s)?;
+            d.set_item("output_names", o)?;
+        }
         Ok(d)
     }
 }
@@ -824,6 +895,56 @@ fn run_top<M: TopModel + ?Sized>(model: &M, x0: [f64; 8], duration: f64, cfg: &S
                 .collect();
             run.steps = tr.stats.accepted;
             match tr.end {
+                End::Finished => run.message = "finished".into(),
+                End::Stopped(k) => {
+                    run.status = 1;
+                    run.message = format!("stopped: {}", k.name());
+                }
+            }
+        }
+        Err(e) => {
+            run.status = if matches!(e, SimError::Integrate(IntegrateError::Interrupted { .. })) {
+                -2
+            } else {
+                -1
+            };
+            run.message = e.to_string();
+        }
+    }
+    run
+}
+
+/// A run of the top as an ordinary system (quaternion coordinates, the
+/// smooth law): the library's set-up and run, as `kanegen simulate`'s.
+fn run_general(tr: &kanegen_systems::scenario::TopRun) -> Run {
+    let mut run = Run::default();
+    let g = match kanegen_systems::general::GeneralTop::new(tr, false) {
+        Ok(g) => g,
+        Err(e) => {
+            run.status = -1;
+            run.message = python_terms(&e.0);
+            return run;
+        }
+    };
+    let ns = g.state_names().len();
+    run.names = Some((
+        g.state_names(),
+        g.extra_columns().into_iter().map(String::from).collect(),
+    ));
+    let res = g.simulate(tr, &mut |t, v| {
+        run.t.push(t);
+        run.x.extend_from_slice(&v[..ns]);
+        run.outputs.extend_from_slice(&v[ns..]);
+    });
+    match res {
+        Ok(out) => {
+            run.events = out
+                .events
+                .iter()
+                .map(|e| (e.t, e.kind.name().to_string(), e.detail.clone()))
+                .collect();
+            run.steps = out.stats.accepted;
+            match out.end {
                 End::Finished => run.message = "finished".into(),
                 End::Stopped(k) => {
                     run.status = 1;

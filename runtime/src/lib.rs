@@ -25,7 +25,7 @@ pub mod top;
 /// The top's parts under their short paths (`kanegen_runtime::simulate`,
 /// `kanegen_runtime::models`, `kanegen_runtime::coulomb`, ...).
 pub use top::{
-    cases, contact, coulomb, eq40, friction, model as models, orientation, pose,
+    cases, contact, coulomb, eq40, friction, general, model as models, orientation, pose,
     scenario as simulate,
 };
 

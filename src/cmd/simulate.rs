@@ -529,6 +529,9 @@ pub fn run(a: &Args) -> Result<(), CliError> {
     }
     check_outputs(a.out.as_deref(), a.plot.as_deref())?;
     let view = check_view(a)?;
+    if r.scenario.general() {
+        return run_general(a, &r, view);
+    }
     let model = r.scenario.top(a.tape)?;
     if let Some(friction) = r.scenario.friction {
         return run_coulomb(a, &r, &model, friction, view);
@@ -673,6 +676,16 @@ fn view_and_plot(
         };
         super::view::write(v, "--view", &String::from_utf8_lossy(&c), &src)?;
     }
+    plot_path(a, title, path, band)
+}
+
+/// `--plot`: the path of R, when asked.
+fn plot_path(
+    a: &Args,
+    title: &str,
+    path: &[(f64, f64)],
+    band: Option<(f64, f64)>,
+) -> Result<(), CliError> {
     if let Some(p) = &a.plot {
         let p = &output_path(p, "--plot")?;
         let series = [crate::plot::Series {
@@ -682,6 +695,63 @@ fn view_and_plot(
         }];
         crate::plot::trajectory(p, title, &series, band).map_err(|e| CliError::arg("--plot", e))?;
     }
+    Ok(())
+}
+
+/// `simulate` of the top as an ordinary system on the generic driver
+/// ([`kanegen_systems::general::GeneralTop`]): `--orientation quaternion`
+/// (rolling, or `--contact coulomb --friction smooth`) and the smooth law
+/// in the paper's angles. The CSV: t, the state, then
+/// [`kanegen_runtime::general::extra_columns`] (docs/tops.md).
+fn run_general(a: &Args, r: &Run, view: Option<std::path::PathBuf>) -> Result<(), CliError> {
+    if view.is_some() {
+        return Err(CliError::arg(
+            "--view",
+            "not with --orientation quaternion or --friction smooth (the 3D view reads the paper's angles and the exact contact)",
+        ));
+    }
+    let g = kanegen_systems::general::GeneralTop::new(r, a.tape)?;
+    let header = format!("{}\n", g.columns().join(","));
+    let out = open_stream(csv_destination(a), &a.system)?;
+    let mut w = RowWriter::new(&out, &header, a.plot.is_some(), false);
+    let t0 = std::time::Instant::now();
+    let res = g.simulate(r, &mut |t, v| {
+        w.row((v[0], v[1]), std::iter::once(t).chain(v.iter().copied()))
+    });
+    let tr = res.map_err(|e| w.stopped(a.out.as_deref(), &e.to_string()))?;
+    let wall = t0.elapsed();
+    let (path, _) = w.finish(&tr.events)?;
+    let what = format!(
+        "{} top, {}",
+        if g.quaternion() {
+            "quaternion"
+        } else {
+            "euler123"
+        },
+        match r.scenario.smooth {
+            Some(law) => format!("smooth friction (mu_k {}, v_eps {} cm/s)", law.mu, law.v_eps),
+            None => "rolling".to_string(),
+        }
+    );
+    let title = format!(
+        "{what}, surface {}, {:.1} s",
+        r.scenario.surface.chars().take(40).collect::<String>(),
+        tr.t_end
+    );
+    plot_path(a, &title, &path, None)?;
+    let end = match tr.end {
+        End::Finished => "finished".to_string(),
+        End::Stopped(k) => format!("stopped: {}", k.name()),
+    };
+    eprintln!(
+        "kanegen simulate: {what}, {end} at t = {:.6} s; {} events; {} steps ({} rejected), {} evaluations; wall {:.3} s",
+        tr.t_end,
+        tr.events.len(),
+        tr.stats.accepted,
+        tr.stats.rejected,
+        tr.stats.evaluations,
+        wall.as_secs_f64()
+    );
     Ok(())
 }
 

@@ -233,6 +233,7 @@ pub fn sweep(a: &Args) -> Result<(Plan, Vec<Cell>), CliError> {
         mu_k: axes.iter().any(|x| NAMES[x.which()] == "mu_k"),
     };
     let scenario = a.top.options().check_swept(swept)?;
+    scenario.paper_path_only("kanegen sweep")?;
     let coulomb = scenario.friction.is_some();
     check_axes(&axes, scenario.mu_s, coulomb)?;
     if scenario.powered.is_none()

@@ -69,6 +69,20 @@ pub struct TopArgs {
     /// End the run when the top would slip.
     #[arg(long)]
     pub stop_on_slip: bool,
+    /// The orientation's coordinates: euler123 (the paper's angles q3, q4,
+    /// q5; singular at q4 = ±90°) or quaternion (Euler parameters e0..e3,
+    /// speeds w1, w2, w3 on the body's axes: the top may turn over).
+    #[arg(long, default_value = "euler123", allow_hyphen_values = true)]
+    pub orientation: String,
+    /// The friction law of --contact coulomb: exact (stick and slip, exact
+    /// switches; the paper's angles) or smooth (-mu_k Fn v_P /
+    /// sqrt(|v_P|^2 + v_eps^2), either orientation).
+    #[arg(long, default_value = "exact", allow_hyphen_values = true)]
+    pub friction: String,
+    /// The smooth law's slip speed v_eps, cm/s (below it friction fades out
+    /// linearly).
+    #[arg(long, default_value_t = kanegen_systems::scenario::DEFAULT_V_EPS, allow_hyphen_values = true)]
+    pub v_eps: f64,
 }
 
 impl TopArgs {
@@ -88,6 +102,9 @@ impl TopArgs {
             contact: self.contact.clone(),
             mu_k: self.mu_k,
             stop_on_slip: self.stop_on_slip,
+            orientation: self.orientation.clone(),
+            friction: self.friction.clone(),
+            v_eps: self.v_eps,
         }
     }
 }

@@ -87,7 +87,9 @@ pub fn run(a: &Args) -> Result<(), CliError> {
     let options = a.top.options();
     let is_top = kanegen_systems::scenario(&a.system) == kanegen_systems::Scenario::RollingTop;
     let scenario = if is_top {
-        Some(options.check()?)
+        let s = options.check()?;
+        s.paper_path_only("kanegen view")?;
+        Some(s)
     } else {
         options.only_for_the_top(&[])?;
         None

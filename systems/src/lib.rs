@@ -21,6 +21,7 @@ mod error;
 pub mod registry;
 pub mod top;
 pub mod scenario;
+pub mod general;
 pub mod values;
 pub mod settings;
 pub mod catalogue;

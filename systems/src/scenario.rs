@@ -18,7 +18,9 @@
 //! assert!(bad.check().unwrap_err().0.starts_with("--r3/--r4: expected 0 <= r3 < r4"));
 //! ```
 
+use kanegen_codegen::top::Orientation;
 use kanegen_runtime::coulomb::{self, Friction};
+use kanegen_runtime::friction::SmoothFriction;
 use kanegen_runtime::driver::DriveConfig;
 use kanegen_runtime::simulate::{BAND_HYSTERESIS_CM, ModelKind, Powered, SimConfig};
 use kanegen_runtime::{TopModel, TopParams};
@@ -33,7 +35,8 @@ pub const DEFAULT_MU_K: f64 = 0.25;
 
 /// The options only the top has, as given (unchecked): the command line's
 /// `--surface`, `--powered`, `--torque`, `--r3`, `--r4`, `--nu`, `--model`,
-/// `--fall-limit`, `--mu-s`, `--contact`, `--mu-k`, `--stop-on-slip`.
+/// `--fall-limit`, `--mu-s`, `--contact`, `--mu-k`, `--stop-on-slip`,
+/// `--orientation`, `--friction`, `--v-eps`.
 /// [`Default`] is what each option defaults to.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TopOptions {
@@ -61,7 +64,19 @@ pub struct TopOptions {
     pub mu_k: f64,
     /// End the run when the top would slip.
     pub stop_on_slip: bool,
+    /// The orientation's coordinates: `euler123` (the paper's angles) or
+    /// `quaternion` (Euler parameters e0..e3, speeds w1..w3).
+    pub orientation: String,
+    /// The friction law of `coulomb`: `exact` (stick and slip with exact
+    /// switches, the paper's angles) or `smooth` (`-mu_k Fn v_P /
+    /// sqrt(|v_P|^2 + v_eps^2)`, either orientation).
+    pub friction: String,
+    /// The smooth law's slip speed v_eps, cm/s.
+    pub v_eps: f64,
 }
+
+/// The smooth friction law's `--v-eps` default, cm/s.
+pub const DEFAULT_V_EPS: f64 = 1.0;
 
 impl Default for TopOptions {
     fn default() -> Self {
@@ -79,6 +94,9 @@ impl Default for TopOptions {
             contact: "rolling".into(),
             mu_k: DEFAULT_MU_K,
             stop_on_slip: false,
+            orientation: "euler123".into(),
+            friction: "exact".into(),
+            v_eps: DEFAULT_V_EPS,
         }
     }
 }
@@ -136,6 +154,9 @@ impl TopOptions {
             (self.stop_on_slip, "--stop-on-slip"),
             (self.contact != d.contact, "--contact"),
             (self.mu_k != d.mu_k, "--mu-k"),
+            (self.orientation != d.orientation, "--orientation"),
+            (self.friction != d.friction, "--friction"),
+            (self.v_eps != d.v_eps, "--v-eps"),
         ]
         .into_iter()
         .filter(|(set, _)| *set)
@@ -167,6 +188,25 @@ impl TopOptions {
     /// Checks every option, with a sweep's axes `swept` in mind.
     pub fn check_swept(&self, swept: Swept) -> Result<TopScenario, Error> {
         let contact = Contact::parse(&self.contact)?;
+        let orientation = Orientation::parse(&self.orientation).ok_or_else(|| {
+            Error::arg(
+                "--orientation",
+                format!(
+                    "unknown orientation `{}` (euler123, quaternion)",
+                    self.orientation
+                ),
+            )
+        })?;
+        let smooth = match self.friction.as_str() {
+            "exact" => false,
+            "smooth" => true,
+            other => {
+                return Err(Error::arg(
+                    "--friction",
+                    format!("unknown friction law `{other}` (exact, smooth)"),
+                ));
+            }
+        };
         let model = ModelKind::parse(&self.model).ok_or_else(|| {
             Error::arg(
                 "--model",
@@ -184,7 +224,61 @@ impl TopOptions {
             ));
         }
         coulomb::check_mu_s(self.mu_s).map_err(friction_error)?;
+        let quaternion = orientation == Orientation::Quaternion;
+        if quaternion && model != ModelKind::Full {
+            return Err(Error::arg(
+                "--model",
+                "eq40 and eq40-corrected are in the paper's angles (not with --orientation quaternion)",
+            ));
+        }
+        if smooth && contact != Contact::Coulomb {
+            return Err(Error::arg("--friction", "only with --contact coulomb"));
+        }
+        if !smooth && self.v_eps != DEFAULT_V_EPS {
+            return Err(Error::arg("--v-eps", "only with --friction smooth"));
+        }
+        if quaternion && contact == Contact::Coulomb && !smooth {
+            return Err(Error::arg(
+                "--orientation",
+                "quaternion with --contact coulomb runs the smooth law only: add --friction smooth [--v-eps V] (the exact stick-slip law runs the paper's angles)",
+            ));
+        }
+        if (quaternion || smooth) && self.powered {
+            return Err(Error::arg(
+                "--powered",
+                "not with --orientation quaternion or --friction smooth (the torque band runs the paper's angles, rolling or with the exact law)",
+            ));
+        }
+        let mut smooth_law = None;
         let friction = match contact {
+            Contact::Coulomb if smooth => {
+                if !(self.v_eps > 0.0 && self.v_eps.is_finite()) {
+                    return Err(Error::arg(
+                        "--v-eps",
+                        format!("expected a positive slip speed, cm/s, got {}", self.v_eps),
+                    ));
+                }
+                if !swept.mu_k && !(self.mu_k >= 0.0 && self.mu_k.is_finite()) {
+                    return Err(Error::arg(
+                        "--mu-k",
+                        format!(
+                            "mu_k = {} is outside its domain (zero or positive)",
+                            self.mu_k
+                        ),
+                    ));
+                }
+                if self.stop_on_slip {
+                    return Err(Error::arg(
+                        "--stop-on-slip",
+                        "not with --contact coulomb (the top slides instead)",
+                    ));
+                }
+                smooth_law = Some(SmoothFriction {
+                    mu: self.mu_k,
+                    v_eps: self.v_eps,
+                });
+                None
+            }
             Contact::Coulomb => {
                 if !swept.mu_k {
                     let top = swept.mu_s_max.unwrap_or(self.mu_s);
@@ -227,6 +321,8 @@ impl TopOptions {
             mu_s: self.mu_s,
             friction,
             slip_terminal: self.stop_on_slip,
+            orientation,
+            smooth: smooth_law,
         })
     }
 
@@ -288,9 +384,41 @@ pub struct TopScenario {
     pub friction: Option<Friction>,
     /// End the run when the top would slip.
     pub slip_terminal: bool,
+    /// The orientation's coordinates.
+    pub orientation: Orientation,
+    /// With the Coulomb contact under the smooth law: its coefficients
+    /// (then `friction` is None).
+    pub smooth: Option<SmoothFriction>,
 }
 
 impl TopScenario {
+    /// Whether the run is the top as an ordinary system on the generic
+    /// driver ([`crate::general::GeneralTop`]): in quaternion coordinates,
+    /// or sliding under the smooth law. The paper's runs (rolling in its
+    /// angles, the exact Coulomb law, the torque band, eq. (40)) are not.
+    pub fn general(&self) -> bool {
+        self.orientation == Orientation::Quaternion || self.smooth.is_some()
+    }
+
+    /// For a command that runs the paper's angles with the exact contact
+    /// only (`command`: `kanegen sweep`, `kanegen view`): refused otherwise,
+    /// naming the option.
+    pub fn paper_path_only(&self, command: &str) -> Result<(), Error> {
+        if self.orientation == Orientation::Quaternion {
+            return Err(Error::arg(
+                "--orientation",
+                format!("{command} runs the paper's angles only (not quaternion; kanegen simulate runs it)"),
+            ));
+        }
+        if self.smooth.is_some() {
+            return Err(Error::arg(
+                "--friction",
+                format!("{command} runs the exact law only (not smooth; kanegen simulate runs it)"),
+            ));
+        }
+        Ok(())
+    }
+
     /// The torque band (r3, r4) of a powered run.
     pub fn band(&self) -> Option<(f64, f64)> {
         self.powered.map(|p| (p.r3, p.r4))
@@ -314,7 +442,7 @@ impl TopScenario {
     /// the integrator of `drive`; with the Coulomb contact the parameters
     /// are checked in the sliding top's own domains.
     pub fn config(&self, params: TopParams, drive: &DriveConfig) -> Result<SimConfig, Error> {
-        if self.friction.is_some() {
+        if self.friction.is_some() || self.smooth.is_some() {
             params
                 .check_in(&kanegen_codegen::sliding::PARAM_DOMAINS)
                 .map_err(param_error)?;
@@ -381,7 +509,7 @@ impl TopRun {
         drive: &DriveConfig,
     ) -> Result<TopRun, Error> {
         let scenario = options.check()?;
-        let coulomb = scenario.friction.is_some();
+        let coulomb = scenario.friction.is_some() || scenario.smooth.is_some();
         let mut x10: Option<[f64; 10]> = None;
         let (x0, dur) = match (start.case, start.x0) {
             (Some(n), _) => {
@@ -558,6 +686,79 @@ mod tests {
         assert_eq!(
             err(TopOptions { torque: 1.0, ..d() }),
             "--torque: only with --powered"
+        );
+    }
+
+    #[test]
+    fn the_orientation_and_the_friction_law_are_checked() {
+        let d = TopOptions::default;
+        let s = d().check().unwrap();
+        assert_eq!((s.orientation, s.smooth, s.general()), (Orientation::Euler123, None, false));
+        let q = TopOptions {
+            orientation: "quaternion".into(),
+            ..d()
+        };
+        let s = q.check().unwrap();
+        assert!(s.general() && s.friction.is_none() && s.smooth.is_none());
+        assert_eq!(q.given(), ["--orientation"]);
+        let smooth = TopOptions {
+            contact: "coulomb".into(),
+            friction: "smooth".into(),
+            mu_k: 0.5,
+            v_eps: 0.1,
+            ..d()
+        };
+        // the smooth law's coefficient is not bounded by mu_s
+        let s = smooth.check().unwrap();
+        assert_eq!(s.smooth, Some(SmoothFriction { mu: 0.5, v_eps: 0.1 }));
+        assert_eq!(s.friction, None);
+        assert!(s.general());
+        assert!(s.paper_path_only("kanegen sweep").unwrap_err().0.starts_with("--friction: kanegen sweep"));
+        assert_eq!(
+            err(TopOptions {
+                orientation: "zyx".into(),
+                ..d()
+            }),
+            "--orientation: unknown orientation `zyx` (euler123, quaternion)"
+        );
+        assert!(
+            err(TopOptions {
+                contact: "coulomb".into(),
+                ..q.clone()
+            })
+            .starts_with("--orientation: quaternion with --contact coulomb runs the smooth law only")
+        );
+        assert!(
+            err(TopOptions {
+                powered: true,
+                ..q.clone()
+            })
+            .starts_with("--powered: not with --orientation quaternion")
+        );
+        assert_eq!(
+            err(TopOptions {
+                friction: "smooth".into(),
+                ..d()
+            }),
+            "--friction: only with --contact coulomb"
+        );
+        assert_eq!(
+            err(TopOptions { v_eps: 2.0, ..d() }),
+            "--v-eps: only with --friction smooth"
+        );
+        assert!(
+            err(TopOptions {
+                v_eps: f64::NAN,
+                ..smooth.clone()
+            })
+            .starts_with("--v-eps: expected a positive slip speed")
+        );
+        assert_eq!(
+            err(TopOptions {
+                mu_k: -0.1,
+                ..smooth.clone()
+            }),
+            "--mu-k: mu_k = -0.1 is outside its domain (zero or positive)"
         );
     }
 

@@ -9,6 +9,9 @@
 //! - [`coulomb`]: rolling and sliding with Coulomb friction, exact switches;
 //! - [`friction`]: the sliding top (either orientation) under a smooth
 //!   friction law, as an ordinary system;
+//! - [`general`]: the top as an ordinary system on the generic driver
+//!   (either orientation; rolling, or sliding under the smooth law) with
+//!   the top's events and columns;
 //! - [`orientation`]: the 1-2-3 angles and the Euler parameters, both ways;
 //! - [`eq40`]: the paper's hand-derived model, eqs. (40)-(45), (48)-(49);
 //! - [`cases`]: Table 2;
@@ -20,6 +23,7 @@ pub mod scenario;
 pub mod contact;
 pub mod coulomb;
 pub mod friction;
+pub mod general;
 pub mod orientation;
 pub mod eq40;
 pub mod cases;

@@ -1,0 +1,106 @@
+"""The top in quaternion coordinates from Python (issue 27): the paper's
+motion in either orientation, the tippe top turning over with Jellett's
+integral conserved and the energy never rising, the same rows as the
+command line, and bad options as ValueError."""
+
+import math
+import os
+import pathlib
+import subprocess
+
+import numpy as np
+import pytest
+
+import kanegen
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+CASE3 = [1.5, 0.0, 0.05, 0.0, 0.0, 0.0, 0.0, 314.0]
+TIPPE = {"m": 15.0, "r1": 1.5, "r2": -0.3, "I1": 12.15, "I3": 13.5}
+TIPPE_X0 = [0.0, 0.0, 0.1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 150.0]
+SMOOTH = dict(orientation="quaternion", contact="coulomb", friction="smooth", mu_k=0.2, v_eps=1.0)
+
+
+def wrapped(d):
+    return np.abs((np.asarray(d) + math.pi) % (2 * math.pi) - math.pi)
+
+
+def test_both_orientations_give_the_same_motion():
+    top = kanegen.System("top")
+    kw = dict(grid=0.01, rtol=1e-12, atol=1e-12)
+    e = top.simulate(CASE3, 1.0, **kw)
+    q = top.simulate(CASE3, 1.0, orientation="quaternion", **kw)
+    assert q.state_names == ["q1", "q2", "e0", "e1", "e2", "e3", "w1", "w2", "w3"]
+    assert q.output_names[:4] == ["q3", "q4", "q5", "tilt"]
+    assert np.array_equal(e.t, q.t)
+    for c in ["q1", "q2"]:
+        assert np.max(np.abs(e[c] - q[c])) < 1e-9
+    for c in ["q3", "q4", "q5"]:
+        assert np.max(wrapped(e[c] - q[c])) < 1e-9
+    tilt = np.degrees(np.arccos(np.cos(e["q3"]) * np.cos(e["q4"])))
+    assert np.max(np.abs(tilt - q["tilt"])) < 1e-9
+    assert np.max(np.abs(e["energy"] - q["energy"])) < 1e-9 * np.max(np.abs(e["energy"]))
+    assert np.max(np.abs(q["norm_residual"])) < 1e-10
+
+
+def test_a_tippe_top_turns_over():
+    top = kanegen.System("top", surface="flat", params=TIPPE)
+    run = top.simulate(TIPPE_X0, 6.0, grid=0.01, fall_limit=math.inf, **SMOOTH)
+    assert run.status == 0, run.message
+    tilt, j, energy = run["tilt"], run["jellett"], run["energy"]
+    assert abs(tilt[0] - math.degrees(0.1)) < 1e-9
+    assert tilt[-1] > 170.0
+    assert np.max(np.abs(j - j[0])) / abs(j[0]) < 1e-8
+    assert np.max(np.diff(energy)) < 1e-4
+    assert energy[-1] < 0.6 * energy[0]
+    assert np.all(run["fn"] > 0.0)
+
+
+def kanegen_bin():
+    for p in [os.environ.get("KANEGEN_BIN"), ROOT / "target/release/kanegen", ROOT / "target/debug/kanegen"]:
+        if p and pathlib.Path(p).exists():
+            return str(p)
+    pytest.skip("the kanegen binary is not built")
+
+
+def test_the_rows_are_the_command_lines():
+    """The same run from Python and from `kanegen simulate`: the same
+    numbers, bit for bit (both print shortest round-trip floats)."""
+    args = [kanegen_bin(), "simulate", "--surface", "flat", "--orientation", "quaternion",
+            "--contact", "coulomb", "--friction", "smooth", "--mu-k", "0.2", "--fall-limit", "none",
+            "--x0", ",".join(repr(v) for v in TIPPE_X0), "--duration", "0.5", "--grid", "0.05"]
+    for k, v in TIPPE.items():
+        args += ["--param", "%s=%r" % (k, v)]
+    r = subprocess.run(args, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    lines = [l for l in r.stdout.splitlines() if not l.startswith("#")]
+    header = lines[0].split(",")
+    rows = [[float(v) if v else math.nan for v in l.split(",")] for l in lines[1:]]
+    run = kanegen.System("top", surface="flat", params=TIPPE).simulate(
+        TIPPE_X0, 0.5, grid=0.05, fall_limit=math.inf, **SMOOTH
+    )
+    assert header == ["t"] + run.state_names + run.output_names
+    for i, name in enumerate(header):
+        got = run[name]
+        want = np.array([row[i] for row in rows])
+        assert np.array_equal(got, want, equal_nan=True), name
+
+
+@pytest.mark.parametrize(
+    "kw, want",
+    [
+        (dict(orientation="euler"), r"^orientation: unknown orientation `euler` \(euler123, quaternion\)"),
+        (dict(orientation="quaternion", contact="coulomb"), r"^orientation: quaternion with contact coulomb runs the smooth law only"),
+        (dict(friction="smooth"), r"^friction: only with contact coulomb"),
+        (dict(contact="coulomb", friction="smooth", v_eps=-1.0), r"^v_eps: expected a positive slip speed"),
+        (dict(contact="coulomb"), r"^contact: coulomb with the exact stick-slip law runs on the command line"),
+        (dict(orientation="quaternion", powered=True), r"^powered=True: not with orientation quaternion"),
+    ],
+)
+def test_bad_options_are_value_errors(kw, want):
+    with pytest.raises(ValueError, match=want):
+        kanegen.System("top").simulate(CASE3, 1.0, **kw)
+
+
+def test_other_systems_refuse_the_tops_orientation():
+    with pytest.raises(ValueError, match="options of the top"):
+        kanegen.System("pendulum:1").simulate([0.0, 0.0, 0.0, 0.0], 1.0, orientation="quaternion")

@@ -1,0 +1,333 @@
+//! The top as an ordinary [`System`] on the generic driver, in either
+//! orientation: the rolling top in quaternion coordinates
+//! (`kanegen_codegen::top::model_on_with(.., Orientation::Quaternion)`, 9
+//! states) and the sliding top under the smooth friction law
+//! ([`crate::friction::SmoothSliding`], 10 states in the paper's angles or
+//! 11 in quaternion coordinates), with the top's own events: falling (the
+//! tilt past the fall limit), loss of contact (Fn < 0) and, rolling, the
+//! slip check (Ff > μs Fn). What `kanegen simulate --orientation
+//! quaternion` and `--friction smooth` run; the paper's runs (the torque
+//! band, eq. (40), the exact stick-slip law) stay in [`crate::simulate`]
+//! and [`crate::coulomb`].
+//!
+//! Each row is the state followed by [`extra_columns`]: in quaternion
+//! coordinates the paper's angles q3, q4, q5 recovered from the body axes
+//! ([`crate::orientation::angles_from_axes`]; NaN within 1e-9 of q4 =
+//! ±90°, where they are not defined apart; q3 and q5 in (−π, π]), then the
+//! tilt (degrees: the angle between the symmetry axis e3 = d3 and the
+//! upward vertical c3, `acos(e3·c3)`, 0 upright, 180 upside down, the same
+//! angle as the paper's `acos(cos q3 cos q4)`), the slip speed |v_P|
+//! (sliding), the normal and friction forces, the energy, Jellett's
+//! quantity and, in quaternion coordinates, the unit norm's residual `e·e
+//! − 1`.
+
+use nalgebra::Vector3;
+
+use crate::driver::{DriveConfig, DriveEnd, SystemRun, UserEvent, simulate_system};
+use crate::driver::Inputs;
+use crate::events::Direction;
+use crate::friction::SmoothFriction;
+use crate::ode::Stats;
+use crate::orientation::{angles_from_axes, tilt_deg};
+use crate::simulate::{End, Event, EventKind, SimConfig, SimError, check_run, cos_fall_limit};
+use crate::system::System;
+use crate::top::model::TopParams;
+
+/// The contact of a general run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum GeneralContact {
+    /// Rolling without slip (the system is the rolling top).
+    Rolling,
+    /// Sliding under the smooth law (the system is a
+    /// [`crate::friction::SmoothSliding`]).
+    Smooth(SmoothFriction),
+}
+
+/// The columns each row has after the state.
+pub fn extra_columns(quaternion: bool, contact: GeneralContact) -> Vec<&'static str> {
+    let mut v = Vec::new();
+    if quaternion {
+        v.extend(["q3", "q4", "q5"]);
+    }
+    v.push("tilt");
+    if matches!(contact, GeneralContact::Smooth(_)) {
+        v.push("slip_speed");
+    }
+    v.extend(["fn", "ff", "energy", "jellett"]);
+    if quaternion {
+        v.push("norm_residual");
+    }
+    v
+}
+
+/// The result of [`simulate_general`].
+#[derive(Clone, Debug)]
+pub struct GeneralTrajectory {
+    /// Events in time order.
+    pub events: Vec<Event>,
+    /// How it ended.
+    pub end: End,
+    /// Final time.
+    pub t_end: f64,
+    /// Work.
+    pub stats: Stats,
+}
+
+/// What the top's events and columns read at a state.
+#[derive(Clone, Copy, Debug)]
+struct Probe {
+    axes: [f64; 9],
+    energy: f64,
+    jellett: f64,
+    fn_: f64,
+    ff: f64,
+    slip_speed: f64,
+}
+
+/// Which outputs the probe reads (their indices in the system's outputs).
+struct Layout {
+    axes: usize,
+    energy: usize,
+    jellett: usize,
+    /// Rolling: the `contact` output (15 values).
+    contact: Option<usize>,
+    /// Sliding: `slip_velocity` (3) and `normal_force` (1).
+    slip: Option<(usize, usize)>,
+    /// The number of inputs (all zero: no applied torque).
+    inputs: usize,
+}
+
+impl Layout {
+    fn of(info: &crate::system::SystemInfo, contact: GeneralContact) -> Result<Layout, SimError> {
+        let at = |name: &str, len: usize| {
+            info.output_index(name)
+                .filter(|&k| info.outputs[k].len == len)
+                .ok_or_else(|| {
+                    SimError::Invalid(format!(
+                        "`{}` is not the top's model: it has no output `{name}` of {len} values",
+                        info.name
+                    ))
+                })
+        };
+        Ok(Layout {
+            axes: at("axes", 9)?,
+            energy: at("energy", 1)?,
+            jellett: at("jellett", 1)?,
+            contact: match contact {
+                GeneralContact::Rolling => Some(at("contact", 15)?),
+                GeneralContact::Smooth(_) => None,
+            },
+            slip: match contact {
+                GeneralContact::Rolling => None,
+                GeneralContact::Smooth(_) => {
+                    Some((at("slip_velocity", 3)?, at("normal_force", 1)?))
+                }
+            },
+            inputs: info.inputs.len(),
+        })
+    }
+}
+
+/// The probe at `x`, and for the rolling top the contact force from ẋ (the
+/// last three states are the independent speeds): `Z = m (a₀ + Σ v_r u̇_r +
+/// g c₃)`, `Fn = Z·n`, `Ff = |Z − Fn n|`, as
+/// [`crate::contact::contact_force`] forms it in the paper's angles.
+fn probe<const N: usize, S: System<N> + ?Sized>(
+    system: &S,
+    lay: &Layout,
+    contact: GeneralContact,
+    p: &TopParams,
+    x: &[f64; N],
+) -> Probe {
+    let pa = p.as_array();
+    let inp = [0.0; 4];
+    let inp = &inp[..lay.inputs.min(4)];
+    let one = |k: usize| {
+        let mut o = [f64::NAN];
+        system.output(k, x, &pa, inp, &mut o);
+        o[0]
+    };
+    let axes = axes_at(system, lay, p, x);
+    let (fn_, ff, slip_speed) = forces_at(system, lay, contact, p, x);
+    Probe {
+        axes,
+        energy: one(lay.energy),
+        jellett: one(lay.jellett),
+        fn_,
+        ff,
+        slip_speed,
+    }
+}
+
+/// The `axes` output at `x`.
+fn axes_at<const N: usize, S: System<N> + ?Sized>(
+    system: &S,
+    lay: &Layout,
+    p: &TopParams,
+    x: &[f64; N],
+) -> [f64; 9] {
+    let inp = [0.0; 4];
+    let mut axes = [f64::NAN; 9];
+    system.output(lay.axes, x, &p.as_array(), &inp[..lay.inputs.min(4)], &mut axes);
+    axes
+}
+
+/// (Fn, Ff, |v_P|) at `x` (see [`probe`]).
+fn forces_at<const N: usize, S: System<N> + ?Sized>(
+    system: &S,
+    lay: &Layout,
+    contact: GeneralContact,
+    p: &TopParams,
+    x: &[f64; N],
+) -> (f64, f64, f64) {
+    let pa = p.as_array();
+    let inp = [0.0; 4];
+    let inp = &inp[..lay.inputs.min(4)];
+    match (contact, lay.contact, lay.slip) {
+        (GeneralContact::Rolling, Some(c), _) => {
+            let mut o = [f64::NAN; 15];
+            system.output(c, x, &pa, inp, &mut o);
+            let xd = system.xdot(x, &pa, inp);
+            let ud = [xd[N - 3], xd[N - 2], xd[N - 1]];
+            let a = |i: usize| o[i] + o[3 + i] * ud[0] + o[6 + i] * ud[1] + o[9 + i] * ud[2];
+            let z = Vector3::new(p.m * a(0), p.m * a(1), p.m * a(2) + p.m * p.g);
+            let n = Vector3::new(o[12], o[13], o[14]);
+            let fnorm = z.dot(&n);
+            (fnorm, (z - n * fnorm).norm(), 0.0)
+        }
+        (GeneralContact::Smooth(law), _, Some((v, f))) => {
+            let mut vp = [f64::NAN; 3];
+            system.output(v, x, &pa, inp, &mut vp);
+            let speed = Vector3::from(vp).norm();
+            let mut o = [f64::NAN];
+            system.output(f, x, &pa, inp, &mut o);
+            let fnorm = o[0];
+            let ff = law.mu * fnorm.abs() * speed / (speed * speed + law.v_eps * law.v_eps).sqrt();
+            (fnorm, ff, speed)
+        }
+        _ => (f64::NAN, f64::NAN, f64::NAN),
+    }
+}
+
+/// Runs `system` (the rolling top, or a sliding top under the smooth law,
+/// as `contact` says; in quaternion coordinates if `quaternion`, with
+/// e0..e3 the states 2..6) from `x0` over `[0, duration]` with `cfg`'s
+/// parameters, integrator, fall limit, μs and slip setting (`cfg.powered`
+/// must be None and `cfg.model` the full one: the torque band and eq.
+/// (40) run in [`crate::simulate`]). Each row goes to `sink` as (t, the
+/// state followed by [`extra_columns`]).
+#[allow(clippy::too_many_arguments)]
+pub fn simulate_general<const N: usize, S: System<N> + Sync + ?Sized>(
+    system: &S,
+    contact: GeneralContact,
+    quaternion: bool,
+    x0: [f64; N],
+    duration: f64,
+    cfg: &SimConfig,
+    sink: &mut dyn FnMut(f64, &[f64]),
+) -> Result<GeneralTrajectory, SimError> {
+    check_run(&x0, duration, cfg)?;
+    if cfg.powered.is_some() || cfg.model != crate::simulate::ModelKind::Full {
+        return Err(SimError::Invalid(
+            "the general top runs the full model, unpowered".into(),
+        ));
+    }
+    let p = cfg.params;
+    let info = system.info();
+    let lay = Layout::of(&info, contact)?;
+    if quaternion && N < 6 {
+        return Err(SimError::Invalid("a quaternion top has e0..e3 as states 2..6".into()));
+    }
+    let mut base = SystemRun::new(system);
+    base.params = p.as_array().to_vec();
+    base.inputs = Inputs::Constant(vec![0.0; info.inputs.len()]);
+    let cos_fall = cos_fall_limit(cfg.fall_limit_deg);
+    let lay_ref = &lay;
+    base.events.push(UserEvent {
+        name: "fell".into(),
+        direction: Direction::Rising,
+        terminal: true,
+        f: Box::new(move |_t, x| cos_fall - axes_at(system, lay_ref, &p, x)[8]),
+    });
+    base.events.push(UserEvent {
+        name: "lost_contact".into(),
+        direction: Direction::Falling,
+        terminal: true,
+        f: Box::new(move |_t, x| forces_at(system, lay_ref, contact, &p, x).0),
+    });
+    let mu_s = cfg.mu_s;
+    if contact == GeneralContact::Rolling {
+        base.events.push(UserEvent {
+            name: "slip".into(),
+            direction: Direction::Rising,
+            terminal: cfg.slip_terminal,
+            f: Box::new(move |_t, x| {
+                let (fnorm, ff, _) = forces_at(system, lay_ref, contact, &p, x);
+                ff - mu_s * fnorm
+            }),
+        });
+    }
+    let dcfg = DriveConfig {
+        method: cfg.method,
+        rtol: cfg.rtol,
+        atol: cfg.atol,
+        max_steps: cfg.max_steps,
+        output: cfg.output.clone(),
+    };
+    let mut row: Vec<f64> = Vec::with_capacity(N + 12);
+    let sliding = matches!(contact, GeneralContact::Smooth(_));
+    let tr = simulate_system(&base, x0, duration, &dcfg, &mut |r| {
+        let pr = probe(system, &lay, contact, &p, &r.x);
+        row.clear();
+        row.extend_from_slice(&r.x);
+        if quaternion {
+            row.extend(angles_from_axes(&pr.axes).unwrap_or([f64::NAN; 3]));
+        }
+        row.push(tilt_deg(&pr.axes));
+        if sliding {
+            row.push(pr.slip_speed);
+        }
+        row.extend([pr.fn_, pr.ff, pr.energy, pr.jellett]);
+        if quaternion {
+            row.push(r.x[2..6].iter().map(|e| e * e).sum::<f64>() - 1.0);
+        }
+        sink(r.t, &row);
+    })?;
+    let kinds = [EventKind::Fell, EventKind::LostContact, EventKind::Slip];
+    let events = tr
+        .events
+        .iter()
+        .map(|e| {
+            let kind = kinds[e.index];
+            let pr = probe(system, &lay, contact, &p, &e.x);
+            let detail = match kind {
+                EventKind::Fell => format!(
+                    "tilt {:.2} deg > {:.2} deg",
+                    tilt_deg(&pr.axes),
+                    cfg.fall_limit_deg
+                ),
+                EventKind::LostContact => "normal force fell below zero".to_string(),
+                _ => format!(
+                    "Ff/Fn = {:.4} > mu_s = {}",
+                    if pr.fn_ > 0.0 { pr.ff / pr.fn_ } else { f64::INFINITY },
+                    mu_s
+                ),
+            };
+            Event {
+                t: e.t,
+                kind,
+                detail,
+            }
+        })
+        .collect();
+    let end = match tr.outcome.end {
+        DriveEnd::Finished => End::Finished,
+        DriveEnd::Stopped(k) => End::Stopped(kinds[k]),
+    };
+    Ok(GeneralTrajectory {
+        events,
+        end,
+        t_end: tr.outcome.t,
+        stats: tr.outcome.stats,
+    })
+}

@@ -1,0 +1,321 @@
+//! The top in quaternion coordinates from the command line (issue 27):
+//! `kanegen simulate --orientation quaternion` gives the paper's motion
+//! where both orientations are valid, turns a tippe top over (`--surface
+//! flat --contact coulomb --friction smooth --param r2=-0.3 --fall-limit
+//! none`) with Jellett's integral conserved and the energy never rising,
+//! and refuses what it does not run in one line with exit status 2.
+//! `cargo test --test tippe_top -- --nocapture` prints the measured numbers
+//! docs/tops.md quotes.
+
+mod common;
+
+/// A CSV's columns by name.
+struct Csv {
+    header: Vec<String>,
+    rows: Vec<Vec<f64>>,
+    events: Vec<String>,
+}
+
+impl Csv {
+    fn col(&self, name: &str) -> Vec<f64> {
+        let k = self
+            .header
+            .iter()
+            .position(|h| h == name)
+            .unwrap_or_else(|| panic!("no column {name} in {:?}", self.header));
+        self.rows.iter().map(|r| r[k]).collect()
+    }
+}
+
+/// Runs `kanegen simulate ARGS` and reads its CSV from standard output
+/// (an empty field is NaN).
+fn simulate(args: &[&str]) -> Csv {
+    let mut a = vec!["simulate"];
+    a.extend_from_slice(args);
+    let out = common::kanegen(&a, "");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{a:?}: {err}");
+    let text = String::from_utf8(out.stdout).expect("UTF-8");
+    let mut lines = text.lines();
+    let header = lines
+        .next()
+        .expect("header")
+        .split(',')
+        .map(String::from)
+        .collect();
+    let mut rows = Vec::new();
+    let mut events = Vec::new();
+    for l in lines {
+        if let Some(e) = l.strip_prefix("# event ") {
+            events.push(e.to_string());
+        } else if !l.starts_with('#') {
+            rows.push(
+                l.split(',')
+                    .map(|v| if v.is_empty() { f64::NAN } else { v.parse().unwrap() })
+                    .collect(),
+            );
+        }
+    }
+    Csv {
+        header,
+        rows,
+        events,
+    }
+}
+
+/// The largest |a − b| / scale over two columns.
+fn worst(a: &[f64], b: &[f64], scale: f64) -> f64 {
+    assert_eq!(a.len(), b.len());
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs() / scale)
+        .fold(0.0, f64::max)
+}
+
+/// The largest difference of two angles, modulo 2π.
+fn worst_angle(a: &[f64], b: &[f64]) -> f64 {
+    let tau = std::f64::consts::TAU;
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| {
+            let d = (x - y).rem_euclid(tau);
+            d.min(tau - d)
+        })
+        .fold(0.0, f64::max)
+}
+
+/// The tilt acos(cos q3 cos q4) of the paper's angles, degrees.
+fn tilt_of(q3: &[f64], q4: &[f64]) -> Vec<f64> {
+    q3.iter()
+        .zip(q4)
+        .map(|(a, b)| (a.cos() * b.cos()).clamp(-1.0, 1.0).acos().to_degrees())
+        .collect()
+}
+
+const TIGHT: [&str; 4] = ["--rtol", "1e-12", "--atol", "1e-12"];
+
+/// Compares the paper's-angle run `e` with the quaternion run `q` on the
+/// columns both have; returns the largest difference, each relative to
+/// its scale (positions in cm, angles in rad, tilt in degrees, the rest
+/// relative to their largest magnitude).
+fn compare(e: &Csv, q: &Csv, with_jellett: bool) -> f64 {
+    assert_eq!(e.col("t"), q.col("t"));
+    let mut w = 0.0f64;
+    for c in ["q1", "q2"] {
+        w = w.max(worst(&e.col(c), &q.col(c), 1.0));
+    }
+    for c in ["q3", "q4", "q5"] {
+        w = w.max(worst_angle(&e.col(c), &q.col(c)));
+    }
+    let tilt_e = tilt_of(&e.col("q3"), &e.col("q4"));
+    w = w.max(worst(&tilt_e, &q.col("tilt"), 1.0));
+    let mut cols = vec!["energy", "fn"];
+    if with_jellett {
+        cols.push("jellett");
+    }
+    for c in cols {
+        let a = e.col(c);
+        let scale = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        w = w.max(worst(&a, &q.col(c), scale));
+    }
+    w
+}
+
+/// Table 2's Case 3 on the bowl, rolling, 1 s, in both orientations; and
+/// a sliding tippe top under the smooth law in both: the same motion to
+/// 1e-9 (q4 stays well away from ±90° in both runs).
+#[test]
+fn both_orientations_give_the_same_motion() {
+    let mut a = vec!["--case", "3", "--duration", "1", "--grid", "0.01"];
+    a.extend(TIGHT);
+    let e = simulate(&a);
+    a.extend(["--orientation", "quaternion"]);
+    let q = simulate(&a);
+    assert_eq!(
+        q.header,
+        "t,q1,q2,e0,e1,e2,e3,w1,w2,w3,q3,q4,q5,tilt,fn,ff,energy,jellett,norm_residual"
+            .split(',')
+            .collect::<Vec<_>>()
+    );
+    assert_eq!(e.rows.len(), 101);
+    let w = compare(&e, &q, false);
+    println!("rolling, bowl, Case 3, 1 s: largest difference {w:.2e}");
+    assert!(w < 1e-9, "{w}");
+    let norm = q.col("norm_residual");
+    assert!(worst(&norm, &vec![0.0; norm.len()], 1.0) < 1e-10);
+
+    let mut s = vec![
+        "--surface",
+        "flat",
+        "--contact",
+        "coulomb",
+        "--friction",
+        "smooth",
+        "--mu-k",
+        "0.3",
+        "--param",
+        "m=15",
+        "--param",
+        "r1=1.5",
+        "--param",
+        "r2=-0.3",
+        "--param",
+        "I1=12.15",
+        "--param",
+        "I3=13.5",
+        "--x0",
+        "0,0,0.2,-0.1,0,5,-3,1,2,150",
+        "--duration",
+        "1",
+        "--grid",
+        "0.01",
+    ];
+    s.extend(TIGHT);
+    let e = simulate(&s);
+    s.extend(["--orientation", "quaternion"]);
+    let q = simulate(&s);
+    let w = compare(&e, &q, true);
+    println!("sliding (smooth law), flat, tippe top, 1 s: largest difference {w:.2e}");
+    assert!(w < 1e-9, "{w}");
+    for c in ["slip_speed", "ff"] {
+        let scale = e.col(c).iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!(worst(&e.col(c), &q.col(c), scale) < 1e-9, "{c}");
+    }
+}
+
+/// The tippe top of docs/tops.md (R = 1.5 cm, mass centre 0.3 cm below
+/// the sphere's centre, I1/I3 = 0.9: inside 1 − α < I1/I3 < 1 + α with α =
+/// 0.2) spun at 150 rad/s from a tilt of 0.1 rad turns over: the tilt goes
+/// from 5.73° to above 170°, Jellett's integral holds to integration
+/// accuracy, the energy never rises and the top stays on the surface.
+#[test]
+fn simulate_turns_a_tippe_top_over() {
+    let c = simulate(&[
+        "--surface",
+        "flat",
+        "--contact",
+        "coulomb",
+        "--friction",
+        "smooth",
+        "--mu-k",
+        "0.2",
+        "--v-eps",
+        "1",
+        "--orientation",
+        "quaternion",
+        "--fall-limit",
+        "none",
+        "--param",
+        "m=15",
+        "--param",
+        "r1=1.5",
+        "--param",
+        "r2=-0.3",
+        "--param",
+        "I1=12.15",
+        "--param",
+        "I3=13.5",
+        "--x0",
+        "0,0,0.1,0,0,0,0,0,0,150",
+        "--duration",
+        "6",
+        "--grid",
+        "0.01",
+    ]);
+    let (t, tilt, j, e, f, n) = (
+        c.col("t"),
+        c.col("tilt"),
+        c.col("jellett"),
+        c.col("energy"),
+        c.col("fn"),
+        c.col("norm_residual"),
+    );
+    assert!((tilt[0] - 0.1f64.to_degrees()).abs() < 1e-9, "{}", tilt[0]);
+    let last = *tilt.last().unwrap();
+    let first_170 = t.iter().zip(&tilt).find(|(_, a)| **a > 170.0).map(|(t, _)| *t);
+    let dj = j
+        .iter()
+        .map(|v| (v - j[0]).abs() / j[0].abs())
+        .fold(0.0, f64::max);
+    let rise = e.windows(2).map(|w| w[1] - w[0]).fold(f64::MIN, f64::max);
+    let max_norm = n.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    println!(
+        "tippe top, 6 s: tilt {:.2} -> {last:.2} deg (first above 170 deg at {first_170:?} s), energy {:.1} -> {:.1} erg, largest rise between rows {rise:.3e} erg, J0 = {:.6}, |dJ/J0| <= {dj:.2e}, |e.e - 1| <= {max_norm:.2e}, smallest Fn {:.1} dyne",
+        tilt[0],
+        e[0],
+        e.last().unwrap(),
+        j[0],
+        f.iter().fold(f64::INFINITY, |m, v| m.min(*v))
+    );
+    assert!(last > 170.0, "{last}");
+    assert!(dj < 1e-8, "{dj}");
+    // the smooth law only dissipates: the energy falls, up to the
+    // integration's error on a 1.5e5 erg run
+    assert!(rise < 1e-4, "{rise}");
+    assert!(e.last().unwrap() < &(0.6 * e[0]));
+    assert!(f.iter().all(|v| *v > 0.0));
+    assert!(max_norm < 1e-9, "{max_norm}");
+    // the paper's angles are recovered where defined, absent through
+    // q4 = ±90° they are not (the CSV's fields are then empty)
+    assert!(c.col("q3").iter().all(|v| v.is_nan() || v.abs() <= std::f64::consts::PI));
+    assert!(c.events.is_empty(), "{:?}", c.events);
+}
+
+/// A bad orientation or combination: exit status 2 with one line.
+#[test]
+fn bad_values_exit_2_with_one_line() {
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &["simulate", "--case", "1", "--orientation", "euler"],
+            "--orientation: unknown orientation `euler` (euler123, quaternion)",
+        ),
+        (
+            &["simulate", "--case", "1", "--orientation", "quaternion", "--contact", "coulomb"],
+            "--orientation: quaternion with --contact coulomb runs the smooth law only",
+        ),
+        (
+            &["simulate", "--case", "1", "--friction", "smooth"],
+            "--friction: only with --contact coulomb",
+        ),
+        (
+            &["simulate", "--case", "1", "--contact", "coulomb", "--friction", "sticky"],
+            "--friction: unknown friction law `sticky` (exact, smooth)",
+        ),
+        (
+            &["simulate", "--case", "1", "--contact", "coulomb", "--friction", "smooth", "--v-eps", "0"],
+            "--v-eps: expected a positive slip speed",
+        ),
+        (
+            &["simulate", "--case", "1", "--v-eps", "2"],
+            "--v-eps: only with --friction smooth",
+        ),
+        (
+            &["simulate", "--case", "1", "--orientation", "quaternion", "--powered"],
+            "--powered: not with --orientation quaternion",
+        ),
+        (
+            &["simulate", "--case", "1", "--orientation", "quaternion", "--model", "eq40"],
+            "--model: eq40 and eq40-corrected are in the paper's angles",
+        ),
+        (
+            &["simulate", "--case", "1", "--orientation", "quaternion", "--view", "v.html"],
+            "--view: not with --orientation quaternion",
+        ),
+        (
+            &["sweep", "--param", "q1=1:2:2", "--orientation", "quaternion"],
+            "--orientation: kanegen sweep runs the paper's angles only",
+        ),
+        (
+            &["simulate", "--system", "pendulum:1", "--x0", "0,0,0,0", "--duration", "1", "--orientation", "quaternion"],
+            "--orientation: only for --system top",
+        ),
+    ];
+    for (args, want) in cases {
+        let out = common::kanegen(args, "");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+        assert!(err.contains(want), "{args:?}: `{err}` lacks `{want}`");
+        assert!(out.stdout.is_empty(), "{args:?}");
+    }
+}
