@@ -145,18 +145,18 @@ impl GeneralTop {
         };
         match &self.system {
             GeneralSystem::RollingQuaternion(s) => {
-                simulate_general(s, c, q, array(&self.x0)?, d, cfg, sink)
+                simulate_general(s, c, q, array::<9>(&self.x0)?, d, cfg, sink)
             }
             GeneralSystem::SlidingAngles(s) => {
                 let law = law.ok_or_else(|| SimError::Invalid("no friction law".into()))?;
-                let w = kanegen_runtime::friction::SmoothSliding::new(s.as_ref(), law)
+                let w = kanegen_runtime::friction::SmoothSliding::new::<10>(s.as_ref(), law)
                     .map_err(smooth)?;
-                simulate_general(&w, c, q, array(&self.x0)?, d, cfg, sink)
+                simulate_general(&w, c, q, array::<10>(&self.x0)?, d, cfg, sink)
             }
             GeneralSystem::SlidingQuaternion(s) => {
                 let law = law.ok_or_else(|| SimError::Invalid("no friction law".into()))?;
-                let w = kanegen_runtime::friction::SmoothSliding::new(s, law).map_err(smooth)?;
-                simulate_general(&w, c, q, array(&self.x0)?, d, cfg, sink)
+                let w = kanegen_runtime::friction::SmoothSliding::new::<11>(s, law).map_err(smooth)?;
+                simulate_general(&w, c, q, array::<11>(&self.x0)?, d, cfg, sink)
             }
         }
     }

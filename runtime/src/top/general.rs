@@ -247,13 +247,13 @@ pub fn simulate_general<const N: usize, S: System<N> + Sync + ?Sized>(
         name: "fell".into(),
         direction: Direction::Rising,
         terminal: true,
-        f: Box::new(move |_t, x| cos_fall - axes_at(system, lay_ref, &p, x)[8]),
+        f: Box::new(move |_t: f64, x: &[f64; N]| cos_fall - axes_at(system, lay_ref, &p, x)[8]),
     });
     base.events.push(UserEvent {
         name: "lost_contact".into(),
         direction: Direction::Falling,
         terminal: true,
-        f: Box::new(move |_t, x| forces_at(system, lay_ref, contact, &p, x).0),
+        f: Box::new(move |_t: f64, x: &[f64; N]| forces_at(system, lay_ref, contact, &p, x).0),
     });
     let mu_s = cfg.mu_s;
     if contact == GeneralContact::Rolling {
@@ -261,7 +261,7 @@ pub fn simulate_general<const N: usize, S: System<N> + Sync + ?Sized>(
             name: "slip".into(),
             direction: Direction::Rising,
             terminal: cfg.slip_terminal,
-            f: Box::new(move |_t, x| {
+            f: Box::new(move |_t: f64, x: &[f64; N]| {
                 let (fnorm, ff, _) = forces_at(system, lay_ref, contact, &p, x);
                 ff - mu_s * fnorm
             }),
