@@ -96,7 +96,7 @@ const TIGHT: [&str; 4] = ["--rtol", "1e-12", "--atol", "1e-12"];
 
 /// Compares the paper's-angle run `e` with the quaternion run `q` on the
 /// columns both have; returns the largest difference, each relative to
-/// its scale (positions in cm, angles in rad, tilt in degrees, the rest
+/// its scale (positions in cm, angles and the tilt in rad, the rest
 /// relative to their largest magnitude).
 fn compare(e: &Csv, q: &Csv, with_jellett: bool) -> f64 {
     assert_eq!(e.col("t"), q.col("t"));
@@ -108,7 +108,8 @@ fn compare(e: &Csv, q: &Csv, with_jellett: bool) -> f64 {
         w = w.max(worst_angle(&e.col(c), &q.col(c)));
     }
     let tilt_e = tilt_of(&e.col("q3"), &e.col("q4"));
-    w = w.max(worst(&tilt_e, &q.col("tilt"), 1.0));
+    // the tilt is in degrees: its difference in radians, as the angles'
+    w = w.max(worst(&tilt_e, &q.col("tilt"), 1f64.to_degrees()));
     let mut cols = vec!["energy", "fn"];
     if with_jellett {
         cols.push("jellett");

@@ -37,7 +37,7 @@ def test_both_orientations_give_the_same_motion():
     for c in ["q3", "q4", "q5"]:
         assert np.max(wrapped(e[c] - q[c])) < 1e-9
     tilt = np.degrees(np.arccos(np.cos(e["q3"]) * np.cos(e["q4"])))
-    assert np.max(np.abs(tilt - q["tilt"])) < 1e-9
+    assert np.max(np.abs(np.radians(tilt - q["tilt"]))) < 1e-9
     assert np.max(np.abs(e["energy"] - q["energy"])) < 1e-9 * np.max(np.abs(e["energy"]))
     assert np.max(np.abs(q["norm_residual"])) < 1e-10
 
