@@ -51,7 +51,13 @@ fn simulate(args: &[&str]) -> Csv {
         } else if !l.starts_with('#') {
             rows.push(
                 l.split(',')
-                    .map(|v| if v.is_empty() { f64::NAN } else { v.parse().unwrap() })
+                    .map(|v| {
+                        if v.is_empty() {
+                            f64::NAN
+                        } else {
+                            v.parse().unwrap()
+                        }
+                    })
                     .collect(),
             );
         }
@@ -233,7 +239,11 @@ fn simulate_turns_a_tippe_top_over() {
     );
     assert!((tilt[0] - 0.1f64.to_degrees()).abs() < 1e-9, "{}", tilt[0]);
     let last = *tilt.last().unwrap();
-    let first_170 = t.iter().zip(&tilt).find(|(_, a)| **a > 170.0).map(|(t, _)| *t);
+    let first_170 = t
+        .iter()
+        .zip(&tilt)
+        .find(|(_, a)| **a > 170.0)
+        .map(|(t, _)| *t);
     let dj = j
         .iter()
         .map(|v| (v - j[0]).abs() / j[0].abs())
@@ -258,7 +268,11 @@ fn simulate_turns_a_tippe_top_over() {
     assert!(max_norm < 1e-9, "{max_norm}");
     // the paper's angles are recovered where defined, absent through
     // q4 = ±90° they are not (the CSV's fields are then empty)
-    assert!(c.col("q3").iter().all(|v| v.is_nan() || v.abs() <= std::f64::consts::PI));
+    assert!(
+        c.col("q3")
+            .iter()
+            .all(|v| v.is_nan() || v.abs() <= std::f64::consts::PI)
+    );
     assert!(c.events.is_empty(), "{:?}", c.events);
 }
 
@@ -271,7 +285,15 @@ fn bad_values_exit_2_with_one_line() {
             "--orientation: unknown orientation `euler` (euler123, quaternion)",
         ),
         (
-            &["simulate", "--case", "1", "--orientation", "quaternion", "--contact", "coulomb"],
+            &[
+                "simulate",
+                "--case",
+                "1",
+                "--orientation",
+                "quaternion",
+                "--contact",
+                "coulomb",
+            ],
             "--orientation: quaternion with --contact coulomb runs the smooth law only",
         ),
         (
@@ -279,11 +301,29 @@ fn bad_values_exit_2_with_one_line() {
             "--friction: only with --contact coulomb",
         ),
         (
-            &["simulate", "--case", "1", "--contact", "coulomb", "--friction", "sticky"],
+            &[
+                "simulate",
+                "--case",
+                "1",
+                "--contact",
+                "coulomb",
+                "--friction",
+                "sticky",
+            ],
             "--friction: unknown friction law `sticky` (exact, smooth)",
         ),
         (
-            &["simulate", "--case", "1", "--contact", "coulomb", "--friction", "smooth", "--v-eps", "0"],
+            &[
+                "simulate",
+                "--case",
+                "1",
+                "--contact",
+                "coulomb",
+                "--friction",
+                "smooth",
+                "--v-eps",
+                "0",
+            ],
             "--v-eps: expected a positive slip speed",
         ),
         (
@@ -291,23 +331,62 @@ fn bad_values_exit_2_with_one_line() {
             "--v-eps: only with --friction smooth",
         ),
         (
-            &["simulate", "--case", "1", "--orientation", "quaternion", "--powered"],
+            &[
+                "simulate",
+                "--case",
+                "1",
+                "--orientation",
+                "quaternion",
+                "--powered",
+            ],
             "--powered: not with --orientation quaternion",
         ),
         (
-            &["simulate", "--case", "1", "--orientation", "quaternion", "--model", "eq40"],
+            &[
+                "simulate",
+                "--case",
+                "1",
+                "--orientation",
+                "quaternion",
+                "--model",
+                "eq40",
+            ],
             "--model: eq40 and eq40-corrected are in the paper's angles",
         ),
         (
-            &["simulate", "--case", "1", "--orientation", "quaternion", "--view", "v.html"],
+            &[
+                "simulate",
+                "--case",
+                "1",
+                "--orientation",
+                "quaternion",
+                "--view",
+                "v.html",
+            ],
             "--view: not with --orientation quaternion",
         ),
         (
-            &["sweep", "--param", "q1=1:2:2", "--orientation", "quaternion"],
+            &[
+                "sweep",
+                "--param",
+                "q1=1:2:2",
+                "--orientation",
+                "quaternion",
+            ],
             "--orientation: kanegen sweep runs the paper's angles only",
         ),
         (
-            &["simulate", "--system", "pendulum:1", "--x0", "0,0,0,0", "--duration", "1", "--orientation", "quaternion"],
+            &[
+                "simulate",
+                "--system",
+                "pendulum:1",
+                "--x0",
+                "0,0,0,0",
+                "--duration",
+                "1",
+                "--orientation",
+                "quaternion",
+            ],
             "--orientation: only for --system top",
         ),
     ];

@@ -729,7 +729,10 @@ fn run_general(a: &Args, r: &Run, view: Option<std::path::PathBuf>) -> Result<()
             "euler123"
         },
         match r.scenario.smooth {
-            Some(law) => format!("smooth friction (mu_k {}, v_eps {} cm/s)", law.mu, law.v_eps),
+            Some(law) => format!(
+                "smooth friction (mu_k {}, v_eps {} cm/s)",
+                law.mu, law.v_eps
+            ),
             None => "rolling".to_string(),
         }
     );

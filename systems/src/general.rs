@@ -10,7 +10,9 @@
 //! 8-number start takes u1, u2 from the rolling constraint.
 
 use kanegen_codegen::top::Orientation;
-use kanegen_runtime::general::{GeneralContact, GeneralTrajectory, extra_columns, simulate_general};
+use kanegen_runtime::general::{
+    GeneralContact, GeneralTrajectory, extra_columns, simulate_general,
+};
 use kanegen_runtime::orientation::{rolling_to_quaternion, sliding_to_quaternion};
 use kanegen_runtime::simulate::SimError;
 use kanegen_runtime::{System, TapeSystem};
@@ -78,8 +80,9 @@ impl GeneralTop {
                     }
                 };
                 let (system, x0) = if quaternion {
-                    let m = kanegen_codegen::sliding::model_on_with(surface, Orientation::Quaternion)
-                        .map_err(surface_error)?;
+                    let m =
+                        kanegen_codegen::sliding::model_on_with(surface, Orientation::Quaternion)
+                            .map_err(surface_error)?;
                     (
                         GeneralSystem::SlidingQuaternion(
                             TapeSystem::<11>::new(&m).map_err(surface_error)?,
@@ -140,9 +143,8 @@ impl GeneralTop {
             GeneralContact::Smooth(law) => Some(law),
             GeneralContact::Rolling => None,
         };
-        let smooth = |e: kanegen_runtime::friction::SmoothSlidingError| {
-            SimError::Invalid(e.to_string())
-        };
+        let smooth =
+            |e: kanegen_runtime::friction::SmoothSlidingError| SimError::Invalid(e.to_string());
         match &self.system {
             GeneralSystem::RollingQuaternion(s) => {
                 simulate_general(s, c, q, array::<9>(&self.x0)?, d, cfg, sink)
@@ -155,7 +157,8 @@ impl GeneralTop {
             }
             GeneralSystem::SlidingQuaternion(s) => {
                 let law = law.ok_or_else(|| SimError::Invalid("no friction law".into()))?;
-                let w = kanegen_runtime::friction::SmoothSliding::new::<11>(s, law).map_err(smooth)?;
+                let w =
+                    kanegen_runtime::friction::SmoothSliding::new::<11>(s, law).map_err(smooth)?;
                 simulate_general(&w, c, q, array::<11>(&self.x0)?, d, cfg, sink)
             }
         }

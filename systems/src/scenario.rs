@@ -20,8 +20,8 @@
 
 use kanegen_codegen::top::Orientation;
 use kanegen_runtime::coulomb::{self, Friction};
-use kanegen_runtime::friction::SmoothFriction;
 use kanegen_runtime::driver::DriveConfig;
+use kanegen_runtime::friction::SmoothFriction;
 use kanegen_runtime::simulate::{BAND_HYSTERESIS_CM, ModelKind, Powered, SimConfig};
 use kanegen_runtime::{TopModel, TopParams};
 
@@ -407,7 +407,9 @@ impl TopScenario {
         if self.orientation == Orientation::Quaternion {
             return Err(Error::arg(
                 "--orientation",
-                format!("{command} runs the paper's angles only (not quaternion; kanegen simulate runs it)"),
+                format!(
+                    "{command} runs the paper's angles only (not quaternion; kanegen simulate runs it)"
+                ),
             ));
         }
         if self.smooth.is_some() {
@@ -693,7 +695,10 @@ mod tests {
     fn the_orientation_and_the_friction_law_are_checked() {
         let d = TopOptions::default;
         let s = d().check().unwrap();
-        assert_eq!((s.orientation, s.smooth, s.general()), (Orientation::Euler123, None, false));
+        assert_eq!(
+            (s.orientation, s.smooth, s.general()),
+            (Orientation::Euler123, None, false)
+        );
         let q = TopOptions {
             orientation: "quaternion".into(),
             ..d()
@@ -710,10 +715,21 @@ mod tests {
         };
         // the smooth law's coefficient is not bounded by mu_s
         let s = smooth.check().unwrap();
-        assert_eq!(s.smooth, Some(SmoothFriction { mu: 0.5, v_eps: 0.1 }));
+        assert_eq!(
+            s.smooth,
+            Some(SmoothFriction {
+                mu: 0.5,
+                v_eps: 0.1
+            })
+        );
         assert_eq!(s.friction, None);
         assert!(s.general());
-        assert!(s.paper_path_only("kanegen sweep").unwrap_err().0.starts_with("--friction: kanegen sweep"));
+        assert!(
+            s.paper_path_only("kanegen sweep")
+                .unwrap_err()
+                .0
+                .starts_with("--friction: kanegen sweep")
+        );
         assert_eq!(
             err(TopOptions {
                 orientation: "zyx".into(),
@@ -726,7 +742,9 @@ mod tests {
                 contact: "coulomb".into(),
                 ..q.clone()
             })
-            .starts_with("--orientation: quaternion with --contact coulomb runs the smooth law only")
+            .starts_with(
+                "--orientation: quaternion with --contact coulomb runs the smooth law only"
+            )
         );
         assert!(
             err(TopOptions {

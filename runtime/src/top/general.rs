@@ -23,8 +23,8 @@
 
 use nalgebra::Vector3;
 
-use crate::driver::{DriveConfig, DriveEnd, SystemRun, UserEvent, simulate_system};
 use crate::driver::Inputs;
+use crate::driver::{DriveConfig, DriveEnd, SystemRun, UserEvent, simulate_system};
 use crate::events::Direction;
 use crate::friction::SmoothFriction;
 use crate::ode::Stats;
@@ -168,7 +168,13 @@ fn axes_at<const N: usize, S: System<N> + ?Sized>(
 ) -> [f64; 9] {
     let inp = [0.0; 4];
     let mut axes = [f64::NAN; 9];
-    system.output(lay.axes, x, &p.as_array(), &inp[..lay.inputs.min(4)], &mut axes);
+    system.output(
+        lay.axes,
+        x,
+        &p.as_array(),
+        &inp[..lay.inputs.min(4)],
+        &mut axes,
+    );
     axes
 }
 
@@ -236,7 +242,9 @@ pub fn simulate_general<const N: usize, S: System<N> + Sync + ?Sized>(
     let info = system.info();
     let lay = Layout::of(&info, contact)?;
     if quaternion && N < 6 {
-        return Err(SimError::Invalid("a quaternion top has e0..e3 as states 2..6".into()));
+        return Err(SimError::Invalid(
+            "a quaternion top has e0..e3 as states 2..6".into(),
+        ));
     }
     let mut base = SystemRun::new(system);
     base.params = p.as_array().to_vec();
@@ -309,7 +317,11 @@ pub fn simulate_general<const N: usize, S: System<N> + Sync + ?Sized>(
                 EventKind::LostContact => "normal force fell below zero".to_string(),
                 _ => format!(
                     "Ff/Fn = {:.4} > mu_s = {}",
-                    if pr.fn_ > 0.0 { pr.ff / pr.fn_ } else { f64::INFINITY },
+                    if pr.fn_ > 0.0 {
+                        pr.ff / pr.fn_
+                    } else {
+                        f64::INFINITY
+                    },
                     mu_s
                 ),
             };
