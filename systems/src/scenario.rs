@@ -258,7 +258,7 @@ impl TopOptions {
                         format!("expected a positive slip speed, cm/s, got {}", self.v_eps),
                     ));
                 }
-                if !swept.mu_k && !(self.mu_k >= 0.0 && self.mu_k.is_finite()) {
+                if !swept.mu_k && !kanegen_runtime::Domain::NonNegative.contains(self.mu_k) {
                     return Err(Error::arg(
                         "--mu-k",
                         format!(
