@@ -578,7 +578,8 @@ impl PySystem {
     ) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
         let n = self.state.len();
         // a sliding top may start from its 10 numbers q1..q5, u1..u5
-        let sliding_start = matches!(self.kind, Kind::Top { .. }) && contact == "coulomb" && x0.len() == 10;
+        let sliding_start =
+            matches!(self.kind, Kind::Top { .. }) && contact == "coulomb" && x0.len() == 10;
         if x0.len() != n && !sliding_start {
             return Err(value_error(format!(
                 "x0: expected {n} numbers ({}), found {}",
