@@ -15,7 +15,8 @@ pub struct Args {
     pub case: Option<usize>,
     /// Initial state q1,q2,q3,q4,q5,u3,u4,u5 (cm, rad, rad/s); with
     /// `--contact coulomb` also 10 numbers q1..q5,u1..u5 (u1 = q1', u2 = q2'),
-    /// which may be sliding.
+    /// which may be sliding. In the paper's angles with --orientation
+    /// quaternion too (converted to e0..e3, w1..w3).
     #[arg(long, allow_hyphen_values = true)]
     pub x0: Option<String>,
     /// Duration, s (default: the case's, required with --x0).
