@@ -127,7 +127,7 @@ pub struct Session<'s> {
     /// sorted order or through `order`.
     names: FxHashMap<String, Binding>,
     order: Vec<String>,
-    display: BTreeMap<String, String>,
+    display: FxHashMap<String, String>,
     pub(super) frame_ids: BTreeMap<String, FrameId>,
     pub(super) simprot_parent: BTreeMap<String, String>,
     w_explicit: Vec<(String, String, Vector)>,
@@ -289,7 +289,7 @@ impl<'s> Session<'s> {
             root_name: root,
             names: FxHashMap::default(),
             order: Vec::new(),
-            display: BTreeMap::new(),
+            display: FxHashMap::default(),
             frame_ids,
             simprot_parent: BTreeMap::new(),
             w_explicit: Vec::new(),
