@@ -24,7 +24,7 @@
 use nalgebra::Vector3;
 
 use crate::driver::Inputs;
-use crate::driver::{DriveConfig, DriveEnd, SystemRun, UserEvent, simulate_system};
+use crate::driver::{DriveEnd, SystemRun, UserEvent, simulate_system};
 use crate::events::Direction;
 use crate::friction::SmoothFriction;
 use crate::ode::Stats;
@@ -275,13 +275,7 @@ pub fn simulate_general<const N: usize, S: System<N> + Sync + ?Sized>(
             }),
         });
     }
-    let dcfg = DriveConfig {
-        method: cfg.method,
-        rtol: cfg.rtol,
-        atol: cfg.atol,
-        max_steps: cfg.max_steps,
-        output: cfg.output.clone(),
-    };
+    let dcfg = cfg.drive_config();
     let mut row: Vec<f64> = Vec::with_capacity(N + 12);
     let sliding = matches!(contact, GeneralContact::Smooth(_));
     let tr = simulate_system(&base, x0, duration, &dcfg, &mut |r| {

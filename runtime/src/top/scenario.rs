@@ -108,6 +108,20 @@ pub struct SimConfig {
     pub energy: bool,
 }
 
+impl SimConfig {
+    /// The driver's settings of these (integrator, tolerances, step limit,
+    /// output rows): one place for every run of the top.
+    pub fn drive_config(&self) -> DriveConfig {
+        DriveConfig {
+            method: self.method,
+            rtol: self.rtol,
+            atol: self.atol,
+            max_steps: self.max_steps,
+            output: self.output.clone(),
+        }
+    }
+}
+
 impl Default for SimConfig {
     fn default() -> Self {
         SimConfig {
@@ -565,13 +579,7 @@ pub fn simulate_into<M: TopModel + ?Sized>(
     check_run(&x0, duration, cfg)?;
     let p = cfg.params;
     let problem = TopProblem::new(model, cfg, 0.0);
-    let dcfg = DriveConfig {
-        method: cfg.method,
-        rtol: cfg.rtol,
-        atol: cfg.atol,
-        max_steps: cfg.max_steps,
-        output: cfg.output.clone(),
-    };
+    let dcfg = cfg.drive_config();
     let mut events: Vec<Event> = Vec::new();
     let res = drive(&problem, x0, duration, &dcfg, &mut |inside, e| match e {
         Emit::Row { t, x } => {

@@ -11,7 +11,7 @@ use super::law::Friction;
 use super::problem::{CoulombProblem, Ev, radius, rolling_of, sliding_of};
 use super::rolling::{Angles, Quaternion, RollingTop, check_quaternion_models};
 use super::{CARRIER, CARRIER_QUATERNION, Contact, CoulombRow, CoulombTrajectory};
-use crate::driver::{DriveConfig, DriveEnd, DriveError, Emit, drive};
+use crate::driver::{DriveEnd, DriveError, Emit, drive};
 use crate::models::TopModel;
 use crate::ode::IntegrateError;
 use crate::simulate::{End, Event, EventKind, ModelKind, SimConfig, SimError, check_run};
@@ -130,13 +130,7 @@ fn run<
         e[0]
     };
     let energy0 = energy_of(&x0);
-    let dcfg = DriveConfig {
-        method: cfg.method,
-        rtol: cfg.rtol,
-        atol: cfg.atol,
-        max_steps: cfg.max_steps,
-        output: cfg.output.clone(),
-    };
+    let dcfg = cfg.drive_config();
     let mut events = Vec::new();
     let res = drive(&problem, xc, duration, &dcfg, &mut |mode, e| match e {
         Emit::Row { t, x } => {
