@@ -543,10 +543,11 @@ impl PySystem {
     /// The top only: `powered` (the paper's torque band and drag),
     /// `model` (full, eq40, eq40-corrected), `fall_limit` (degrees),
     /// `mu_s`, `stop_on_slip`, and `orientation` (euler123, quaternion),
-    /// `contact` (rolling, coulomb: here with `friction="smooth"`, the law
-    /// `-mu_k Fn v_P / sqrt(|v_P|^2 + v_eps^2)`), `mu_k`, `v_eps`: a run in
-    /// quaternion coordinates or under the smooth law has its own columns
-    /// (`state_names`, `output_names` in the dict; docs/tops.md).
+    /// `contact` (rolling, coulomb), `friction` (with coulomb: `exact`, the
+    /// stick-slip law, here in quaternion coordinates only, or `smooth`,
+    /// the law `-mu_k Fn v_P / sqrt(|v_P|^2 + v_eps^2)`), `mu_k`, `v_eps`:
+    /// a run in quaternion coordinates or under the smooth law has its own
+    /// columns (`state_names`, `output_names` in the dict; docs/tops.md).
     #[pyo3(signature = (x0, duration, rtol = 1e-10, atol = 1e-10, method = "dop853", step = None,
         t_eval = None, grid = None, max_steps = 2_000_000, powered = false, model = "full",
         fall_limit = 60.0, mu_s = 0.3, stop_on_slip = false, orientation = "euler123",
@@ -635,7 +636,7 @@ impl PySystem {
                     Setup::General(Box::new(general_run(&x0, duration, scenario, cfg)?))
                 } else if scenario.friction.is_some() {
                     return Err(value_error(
-                        "contact: coulomb with the exact stick-slip law runs on the command line (kanegen simulate --contact coulomb); here add friction=\"smooth\"",
+                        "contact: coulomb with the exact stick-slip law in the paper's angles runs on the command line (kanegen simulate --contact coulomb); here add orientation=\"quaternion\" or friction=\"smooth\"",
                     ));
                 } else {
                     Setup::Top(cfg)
@@ -746,7 +747,7 @@ fn general_run(
 enum Setup {
     /// The top's: the library's [`SimConfig`] of its scenario.
     Top(SimConfig),
-    /// The top as an ordinary system (quaternion coordinates, the smooth
+    /// The top set up by `GeneralTop` (quaternion coordinates, the smooth
     /// law).
     General(Box<kanegen_systems::scenario::TopRun>),
     /// Any other system's: the integrator.
@@ -915,8 +916,9 @@ fn run_top<M: TopModel + ?Sized>(model: &M, x0: [f64; 8], duration: f64, cfg: &S
     run
 }
 
-/// A run of the top as an ordinary system (quaternion coordinates, the
-/// smooth law): the library's set-up and run, as `kanegen simulate`'s.
+/// A run of the top set up by `GeneralTop` (quaternion coordinates under
+/// any contact, the smooth law): the library's set-up and run, as
+/// `kanegen simulate`'s.
 fn run_general(tr: &kanegen_systems::scenario::TopRun) -> Run {
     let mut run = Run::default();
     let g = match kanegen_systems::general::GeneralTop::new(tr, false) {

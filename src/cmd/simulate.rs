@@ -699,11 +699,12 @@ fn plot_path(
     Ok(())
 }
 
-/// `simulate` of the top as an ordinary system on the generic driver
-/// ([`kanegen_systems::general::GeneralTop`]): `--orientation quaternion`
-/// (rolling, or `--contact coulomb --friction smooth`) and the smooth law
-/// in the paper's angles. The CSV: t, the state, then
-/// [`kanegen_runtime::general::extra_columns`] (docs/tops.md).
+/// `simulate` of the top set up by
+/// [`kanegen_systems::general::GeneralTop`]: `--orientation quaternion`
+/// (rolling, or `--contact coulomb` under the exact or the smooth law)
+/// and the smooth law in the paper's angles. The CSV: t, the state, then
+/// [`kanegen_runtime::general::extra_columns`] (docs/tops.md), then the
+/// `# event` lines.
 fn run_general(a: &Args, r: &Run, view: Option<std::path::PathBuf>) -> Result<(), CliError> {
     if view.is_some() {
         return Err(CliError::arg(
@@ -729,12 +730,13 @@ fn run_general(a: &Args, r: &Run, view: Option<std::path::PathBuf>) -> Result<()
         } else {
             "euler123"
         },
-        match r.scenario.smooth {
-            Some(law) => format!(
+        match (r.scenario.smooth, r.scenario.friction) {
+            (Some(law), _) => format!(
                 "smooth friction (mu_k {}, v_eps {} cm/s)",
                 law.mu, law.v_eps
             ),
-            None => "rolling".to_string(),
+            (None, Some(f)) => format!("coulomb contact (mu_s {}, mu_k {})", f.mu_s, f.mu_k),
+            (None, None) => "rolling".to_string(),
         }
     );
     let title = format!(
@@ -747,8 +749,18 @@ fn run_general(a: &Args, r: &Run, view: Option<std::path::PathBuf>) -> Result<()
         End::Finished => "finished".to_string(),
         End::Stopped(k) => format!("stopped: {}", k.name()),
     };
+    let exact = tr.exact.as_ref().map_or(String::new(), |x| {
+        format!(
+            "; sliding {:.6} s in {} intervals; drive work {:.6e} erg, friction work {:.6e} erg; {} segments",
+            x.time_sliding,
+            x.sliding_intervals.len(),
+            x.work_drive,
+            x.work_friction,
+            x.segments
+        )
+    });
     eprintln!(
-        "kanegen simulate: {what}, {end} at t = {:.6} s; {} events; {} steps ({} rejected), {} evaluations; wall {:.3} s",
+        "kanegen simulate: {what}, {end} at t = {:.6} s{exact}; {} events; {} steps ({} rejected), {} evaluations; wall {:.3} s",
         tr.t_end,
         tr.events.len(),
         tr.stats.accepted,

@@ -75,8 +75,8 @@ pub struct TopArgs {
     #[arg(long, default_value = "euler123", allow_hyphen_values = true)]
     pub orientation: String,
     /// The friction law of --contact coulomb: exact (stick and slip, exact
-    /// switches; the paper's angles) or smooth (-mu_k Fn v_P /
-    /// sqrt(|v_P|^2 + v_eps^2), either orientation).
+    /// switches) or smooth (-mu_k Fn v_P / sqrt(|v_P|^2 + v_eps^2)), either
+    /// in either orientation.
     #[arg(long, default_value = "exact", allow_hyphen_values = true)]
     pub friction: String,
     /// The smooth law's slip speed v_eps, cm/s (below it friction fades out

@@ -1,8 +1,11 @@
 //! The top's runs that are an ordinary system on the generic driver
 //! ([`kanegen_runtime::general`]): the top in quaternion coordinates
 //! (rolling, or sliding under the smooth law) and the sliding top in the
-//! paper's angles under the smooth law. Set up here once from a checked
-//! [`TopRun`] for `kanegen simulate` and the Python package.
+//! paper's angles under the smooth law; with them the exact stick-slip law
+//! in quaternion coordinates (the Coulomb run of
+//! [`kanegen_runtime::coulomb`], its rows in the same columns). Set up here
+//! once from a checked [`TopRun`] for `kanegen simulate` and the Python
+//! package.
 //!
 //! The start is given in the paper's angles in either orientation (a Table
 //! 2 case, or `--x0` with 8 numbers, or 10 with the Coulomb contact) and
@@ -11,7 +14,7 @@
 
 use kanegen_codegen::top::Orientation;
 use kanegen_runtime::general::{
-    GeneralContact, GeneralTrajectory, extra_columns, simulate_general,
+    GeneralContact, GeneralTrajectory, extra_columns, simulate_general, simulate_general_exact,
 };
 use kanegen_runtime::orientation::{rolling_to_quaternion, sliding_to_quaternion};
 use kanegen_runtime::simulate::SimError;
@@ -30,13 +33,16 @@ pub enum GeneralSystem {
     /// The sliding top in quaternion coordinates (on the tape), under the
     /// smooth law.
     SlidingQuaternion(TapeSystem<11>),
+    /// The rolling and the sliding top in quaternion coordinates (on the
+    /// tape), under the exact stick-slip law.
+    ExactQuaternion(Box<(TapeSystem<9>, TapeSystem<11>)>),
 }
 
 /// A general run of the top, set up: the system, its contact and start.
 pub struct GeneralTop {
     /// The system.
     pub system: GeneralSystem,
-    /// Rolling, or the smooth law.
+    /// Rolling, the smooth law or the exact one.
     pub contact: GeneralContact,
     /// The start in the system's own state.
     pub x0: Vec<f64>,
@@ -59,34 +65,51 @@ impl GeneralTop {
         }
         let quaternion = sc.orientation == Orientation::Quaternion;
         let surface = sc.surface.as_str();
-        match sc.smooth {
-            None => {
-                let m = kanegen_codegen::top::model_on_with(surface, Orientation::Quaternion)
-                    .map_err(surface_error)?;
+        let rolling_q = || -> Result<TapeSystem<9>, Error> {
+            let m = kanegen_codegen::top::model_on_with(surface, Orientation::Quaternion)
+                .map_err(surface_error)?;
+            TapeSystem::<9>::new(&m).map_err(surface_error)
+        };
+        let sliding_q = || -> Result<TapeSystem<11>, Error> {
+            let m = kanegen_codegen::sliding::model_on_with(surface, Orientation::Quaternion)
+                .map_err(surface_error)?;
+            TapeSystem::<11>::new(&m).map_err(surface_error)
+        };
+        // the sliding start in the paper's angles: `--x0`'s 10 numbers, or
+        // u1, u2 from the rolling constraint at the 8-number start (as the
+        // paper's Coulomb run takes them)
+        let x10 = || -> Result<[f64; 10], Error> {
+            match run.x10 {
+                Some(x) => Ok(x),
+                None => {
+                    let rolling = sc.top(force_tape)?;
+                    Ok(run.sliding_x0(rolling.get()))
+                }
+            }
+        };
+        match (sc.smooth, sc.friction) {
+            (None, None) => Ok(GeneralTop {
+                system: GeneralSystem::RollingQuaternion(rolling_q()?),
+                contact: GeneralContact::Rolling,
+                x0: rolling_to_quaternion(&run.x0).to_vec(),
+            }),
+            (None, Some(friction)) => {
+                if !quaternion {
+                    return Err(Error(
+                        "internal: the exact law in the paper's angles is the paper's run".into(),
+                    ));
+                }
                 Ok(GeneralTop {
-                    system: GeneralSystem::RollingQuaternion(
-                        TapeSystem::<9>::new(&m).map_err(surface_error)?,
-                    ),
-                    contact: GeneralContact::Rolling,
-                    x0: rolling_to_quaternion(&run.x0).to_vec(),
+                    system: GeneralSystem::ExactQuaternion(Box::new((rolling_q()?, sliding_q()?))),
+                    contact: GeneralContact::Exact(friction),
+                    x0: sliding_to_quaternion(&x10()?).to_vec(),
                 })
             }
-            Some(law) => {
-                let x10 = match run.x10 {
-                    Some(x) => x,
-                    None => {
-                        let rolling = sc.top(force_tape)?;
-                        run.sliding_x0(rolling.get())
-                    }
-                };
+            (Some(law), _) => {
+                let x10 = x10()?;
                 let (system, x0) = if quaternion {
-                    let m =
-                        kanegen_codegen::sliding::model_on_with(surface, Orientation::Quaternion)
-                            .map_err(surface_error)?;
                     (
-                        GeneralSystem::SlidingQuaternion(
-                            TapeSystem::<11>::new(&m).map_err(surface_error)?,
-                        ),
+                        GeneralSystem::SlidingQuaternion(sliding_q()?),
                         sliding_to_quaternion(&x10).to_vec(),
                     )
                 } else {
@@ -115,6 +138,7 @@ impl GeneralTop {
             GeneralSystem::RollingQuaternion(s) => s.info().state,
             GeneralSystem::SlidingAngles(s) => s.info().state,
             GeneralSystem::SlidingQuaternion(s) => s.info().state,
+            GeneralSystem::ExactQuaternion(s) => s.1.info().state,
         }
     }
 
@@ -141,7 +165,7 @@ impl GeneralTop {
         let (q, c, d, cfg) = (self.quaternion(), self.contact, run.duration, &run.cfg);
         let law = match self.contact {
             GeneralContact::Smooth(law) => Some(law),
-            GeneralContact::Rolling => None,
+            GeneralContact::Rolling | GeneralContact::Exact(_) => None,
         };
         let smooth =
             |e: kanegen_runtime::friction::SmoothSlidingError| SimError::Invalid(e.to_string());
@@ -160,6 +184,12 @@ impl GeneralTop {
                 let w =
                     kanegen_runtime::friction::SmoothSliding::new::<11>(s, law).map_err(smooth)?;
                 simulate_general(&w, c, q, array::<11>(&self.x0)?, d, cfg, sink)
+            }
+            GeneralSystem::ExactQuaternion(s) => {
+                let GeneralContact::Exact(friction) = self.contact else {
+                    return Err(SimError::Invalid("no friction coefficients".into()));
+                };
+                simulate_general_exact(&s.0, &s.1, array::<11>(&self.x0)?, d, cfg, friction, sink)
             }
         }
     }

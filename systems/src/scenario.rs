@@ -68,8 +68,8 @@ pub struct TopOptions {
     /// `quaternion` (Euler parameters e0..e3, speeds w1..w3).
     pub orientation: String,
     /// The friction law of `coulomb`: `exact` (stick and slip with exact
-    /// switches, the paper's angles) or `smooth` (`-mu_k Fn v_P /
-    /// sqrt(|v_P|^2 + v_eps^2)`, either orientation).
+    /// switches) or `smooth` (`-mu_k Fn v_P / sqrt(|v_P|^2 + v_eps^2)`),
+    /// either in either orientation.
     pub friction: String,
     /// The smooth law's slip speed v_eps, cm/s.
     pub v_eps: f64,
@@ -237,12 +237,6 @@ impl TopOptions {
         if !smooth && self.v_eps != DEFAULT_V_EPS {
             return Err(Error::arg("--v-eps", "only with --friction smooth"));
         }
-        if quaternion && contact == Contact::Coulomb && !smooth {
-            return Err(Error::arg(
-                "--orientation",
-                "quaternion with --contact coulomb runs the smooth law only: add --friction smooth [--v-eps V] (the exact stick-slip law runs the paper's angles)",
-            ));
-        }
         if (quaternion || smooth) && self.powered {
             return Err(Error::arg(
                 "--powered",
@@ -392,10 +386,11 @@ pub struct TopScenario {
 }
 
 impl TopScenario {
-    /// Whether the run is the top as an ordinary system on the generic
-    /// driver ([`crate::general::GeneralTop`]): in quaternion coordinates,
-    /// or sliding under the smooth law. The paper's runs (rolling in its
-    /// angles, the exact Coulomb law, the torque band, eq. (40)) are not.
+    /// Whether the run is set up by [`crate::general::GeneralTop`]: in
+    /// quaternion coordinates (rolling, the smooth law, or the exact
+    /// stick-slip law), or sliding under the smooth law. The paper's runs
+    /// (rolling in its angles, the exact Coulomb law in its angles, the
+    /// torque band, eq. (40)) are not.
     pub fn general(&self) -> bool {
         self.orientation == Orientation::Quaternion || self.smooth.is_some()
     }
@@ -737,14 +732,21 @@ mod tests {
             }),
             "--orientation: unknown orientation `zyx` (euler123, quaternion)"
         );
-        assert!(
-            err(TopOptions {
-                contact: "coulomb".into(),
-                ..q.clone()
+        // the exact stick-slip law in quaternion coordinates (the default
+        // friction law of --contact coulomb)
+        let s = TopOptions {
+            contact: "coulomb".into(),
+            ..q.clone()
+        }
+        .check()
+        .unwrap();
+        assert!(s.general() && s.smooth.is_none());
+        assert_eq!(
+            s.friction,
+            Some(Friction {
+                mu_s: 0.3,
+                mu_k: DEFAULT_MU_K
             })
-            .starts_with(
-                "--orientation: quaternion with --contact coulomb runs the smooth law only"
-            )
         );
         assert!(
             err(TopOptions {

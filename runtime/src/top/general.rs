@@ -8,7 +8,10 @@
 //! slip check (Ff > μs Fn). What `kanegen simulate --orientation
 //! quaternion` and `--friction smooth` run; the paper's runs (the torque
 //! band, eq. (40), the exact stick-slip law) stay in [`crate::simulate`]
-//! and [`crate::coulomb`].
+//! and [`crate::coulomb`]. The exact stick-slip law in quaternion
+//! coordinates ([`crate::coulomb::simulate_coulomb_quaternion`]) writes
+//! the same rows through [`simulate_general_exact`], so that every run in
+//! quaternion coordinates has one set of columns.
 //!
 //! Each row is the state followed by [`extra_columns`]: in quaternion
 //! coordinates the paper's angles q3, q4, q5 recovered from the body axes
@@ -16,13 +19,17 @@
 //! ±90°, where they are not defined apart; q3 and q5 in (−π, π]), then the
 //! tilt (degrees: the angle between the symmetry axis e3 = d3 and the
 //! upward vertical c3, `acos(e3·c3)`, 0 upright, 180 upside down, the same
-//! angle as the paper's `acos(cos q3 cos q4)`), the slip speed |v_P|
-//! (sliding), the normal and friction forces, the energy, Jellett's
-//! quantity and, in quaternion coordinates, the unit norm's residual `e·e
-//! − 1`.
+//! angle as the paper's `acos(cos q3 cos q4)`), the symmetry axis d3 on
+//! C's basis (`axis_x, axis_y, axis_z`: c1, c2, c3, c3 up), with the exact
+//! law `sliding` (1 sliding, 0 rolling), the slip speed |v_P| (sliding
+//! contacts), the normal and friction forces, the energy, Jellett's
+//! quantity, in quaternion coordinates the unit norm's residual `e·e − 1`
+//! and, with the exact law, the work of the drive and of friction (as the
+//! paper's Coulomb CSV has them).
 
 use nalgebra::Vector3;
 
+use crate::coulomb::{CoulombRow, Friction};
 use crate::driver::Inputs;
 use crate::driver::{DriveEnd, SystemRun, UserEvent, simulate_system};
 use crate::events::Direction;
@@ -41,6 +48,9 @@ pub enum GeneralContact {
     /// Sliding under the smooth law (the system is a
     /// [`crate::friction::SmoothSliding`]).
     Smooth(SmoothFriction),
+    /// The exact stick-slip law ([`simulate_general_exact`], in quaternion
+    /// coordinates).
+    Exact(Friction),
 }
 
 /// The columns each row has after the state.
@@ -49,15 +59,37 @@ pub fn extra_columns(quaternion: bool, contact: GeneralContact) -> Vec<&'static 
     if quaternion {
         v.extend(["q3", "q4", "q5"]);
     }
-    v.push("tilt");
-    if matches!(contact, GeneralContact::Smooth(_)) {
+    v.extend(["tilt", "axis_x", "axis_y", "axis_z"]);
+    if matches!(contact, GeneralContact::Exact(_)) {
+        v.push("sliding");
+    }
+    if contact != GeneralContact::Rolling {
         v.push("slip_speed");
     }
     v.extend(["fn", "ff", "energy", "jellett"]);
     if quaternion {
         v.push("norm_residual");
     }
+    if matches!(contact, GeneralContact::Exact(_)) {
+        v.extend(["work_drive", "work_friction"]);
+    }
     v
+}
+
+/// What a run with the exact law adds to [`GeneralTrajectory`] (the
+/// paper's Coulomb run's summary).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ExactSummary {
+    /// Total time spent sliding, s.
+    pub time_sliding: f64,
+    /// The (start, end) of each sliding interval.
+    pub sliding_intervals: Vec<(f64, f64)>,
+    /// The work of the motor torque and its drag, erg.
+    pub work_drive: f64,
+    /// The work sliding friction dissipated, erg.
+    pub work_friction: f64,
+    /// Segments of the driver.
+    pub segments: usize,
 }
 
 /// The result of [`simulate_general`].
@@ -71,6 +103,8 @@ pub struct GeneralTrajectory {
     pub t_end: f64,
     /// Work.
     pub stats: Stats,
+    /// With the exact law: its summary.
+    pub exact: Option<ExactSummary>,
 }
 
 /// What the top's events and columns read at a state.
@@ -115,10 +149,10 @@ impl Layout {
             jellett: at("jellett", 1)?,
             contact: match contact {
                 GeneralContact::Rolling => Some(at("contact", 15)?),
-                GeneralContact::Smooth(_) => None,
+                GeneralContact::Smooth(_) | GeneralContact::Exact(_) => None,
             },
             slip: match contact {
-                GeneralContact::Rolling => None,
+                GeneralContact::Rolling | GeneralContact::Exact(_) => None,
                 GeneralContact::Smooth(_) => {
                     Some((at("slip_velocity", 3)?, at("normal_force", 1)?))
                 }
@@ -233,6 +267,11 @@ pub fn simulate_general<const N: usize, S: System<N> + Sync + ?Sized>(
     sink: &mut dyn FnMut(f64, &[f64]),
 ) -> Result<GeneralTrajectory, SimError> {
     check_run(&x0, duration, cfg)?;
+    if matches!(contact, GeneralContact::Exact(_)) {
+        return Err(SimError::Invalid(
+            "the exact stick-slip law runs in simulate_general_exact".into(),
+        ));
+    }
     if cfg.powered.is_some() || cfg.model != crate::simulate::ModelKind::Full {
         return Err(SimError::Invalid(
             "the general top runs the full model, unpowered".into(),
@@ -286,6 +325,7 @@ pub fn simulate_general<const N: usize, S: System<N> + Sync + ?Sized>(
             row.extend(angles_from_axes(&pr.axes).unwrap_or([f64::NAN; 3]));
         }
         row.push(tilt_deg(&pr.axes));
+        row.extend_from_slice(&pr.axes[6..9]);
         if sliding {
             row.push(pr.slip_speed);
         }
@@ -335,5 +375,74 @@ pub fn simulate_general<const N: usize, S: System<N> + Sync + ?Sized>(
         end,
         t_end: tr.outcome.t,
         stats: tr.outcome.stats,
+        exact: None,
+    })
+}
+
+/// The exact stick-slip law in quaternion coordinates
+/// ([`crate::coulomb::simulate_coulomb_quaternion`]: `rolling` the rolling
+/// top, `sliding` the sliding top in quaternion coordinates, `x0` the
+/// sliding top's state) with its rows as [`extra_columns`] of
+/// `GeneralContact::Exact` gives them: the state (q1, q2, e0..e3, u1, u2,
+/// w1, w2, w3; while rolling u1, u2 from the constraint), q3, q4, q5,
+/// tilt, the axis, `sliding`, the slip speed, Fn, Ff, the energy (of the
+/// Coulomb run's rows), Jellett's quantity and the axes (read from the
+/// sliding top's outputs at the row's state), `e·e − 1`, the works. The
+/// events are the Coulomb run's (slide, stick, fell, lost_contact).
+#[allow(clippy::too_many_arguments)]
+pub fn simulate_general_exact<R: System<9> + ?Sized, S: System<11> + ?Sized>(
+    rolling: &R,
+    sliding: &S,
+    x0: [f64; 11],
+    duration: f64,
+    cfg: &SimConfig,
+    friction: Friction,
+    sink: &mut dyn FnMut(f64, &[f64]),
+) -> Result<GeneralTrajectory, SimError> {
+    let lay = Layout::of(&sliding.info(), GeneralContact::Exact(friction))?;
+    let p = cfg.params;
+    let mut row: Vec<f64> = Vec::with_capacity(32);
+    let tr = crate::coulomb::simulate_coulomb_quaternion(
+        rolling,
+        sliding,
+        x0,
+        duration,
+        cfg,
+        friction,
+        &mut |r: CoulombRow<11>| {
+            let axes = axes_at(sliding, &lay, &p, &r.x);
+            let mut j = [f64::NAN];
+            let inp = [0.0; 4];
+            sliding.output(
+                lay.jellett,
+                &r.x,
+                &p.as_array(),
+                &inp[..lay.inputs.min(4)],
+                &mut j,
+            );
+            row.clear();
+            row.extend_from_slice(&r.x);
+            row.extend(angles_from_axes(&axes).unwrap_or([f64::NAN; 3]));
+            row.push(tilt_deg(&axes));
+            row.extend_from_slice(&axes[6..9]);
+            row.push(if r.sliding { 1.0 } else { 0.0 });
+            row.extend([r.slip_speed, r.fn_, r.ff, r.energy, j[0]]);
+            row.push(r.x[2..6].iter().map(|e| e * e).sum::<f64>() - 1.0);
+            row.extend([r.work_drive, r.work_friction]);
+            sink(r.t, &row);
+        },
+    )?;
+    Ok(GeneralTrajectory {
+        exact: Some(ExactSummary {
+            time_sliding: tr.time_sliding,
+            sliding_intervals: tr.sliding_intervals.clone(),
+            work_drive: tr.work_drive(),
+            work_friction: tr.work_friction(),
+            segments: tr.segments,
+        }),
+        events: tr.events,
+        end: tr.end,
+        t_end: tr.t_end,
+        stats: tr.stats,
     })
 }
