@@ -1,9 +1,10 @@
 //! The top in quaternion coordinates from the command line (issue 27):
 //! `kanegen simulate --orientation quaternion` gives the paper's motion
-//! where both orientations are valid, turns a tippe top over (`--surface
-//! flat --contact coulomb --friction smooth --param r2=-0.3 --fall-limit
-//! none`) with Jellett's integral conserved and the energy never rising,
-//! and refuses what it does not run in one line with exit status 2.
+//! where both orientations are valid (rolling, the smooth law, the exact
+//! stick-slip law), turns a tippe top over (`--surface flat --contact
+//! coulomb --param r2=-... --fall-limit none`, under the smooth law and the
+//! exact one) with Jellett's integral conserved and the energy never
+//! rising, and refuses what it does not run in one line with exit status 2.
 //! `cargo test --test tippe_top -- --nocapture` prints the measured numbers
 //! docs/tops.md quotes.
 
@@ -116,6 +117,21 @@ fn compare(e: &Csv, q: &Csv, with_jellett: bool) -> f64 {
     let tilt_e = tilt_of(&e.col("q3"), &e.col("q4"));
     // the tilt is in degrees: its difference in radians, as the angles'
     w = w.max(worst(&tilt_e, &q.col("tilt"), 1f64.to_degrees()));
+    // the symmetry axis d3 on C's basis, from the paper's angles (d3 =
+    // sin q4 c1 − sin q3 cos q4 c2 + cos q3 cos q4 c3), against the
+    // quaternion run's columns (and the angles' own, where written)
+    let (q3, q4) = (e.col("q3"), e.col("q4"));
+    let axis: [Vec<f64>; 3] = [
+        q4.iter().map(|b| b.sin()).collect(),
+        q3.iter().zip(&q4).map(|(a, b)| -a.sin() * b.cos()).collect(),
+        q3.iter().zip(&q4).map(|(a, b)| a.cos() * b.cos()).collect(),
+    ];
+    for (k, c) in ["axis_x", "axis_y", "axis_z"].into_iter().enumerate() {
+        w = w.max(worst(&axis[k], &q.col(c), 1.0));
+        if e.header.iter().any(|h| h == c) {
+            assert!(worst(&axis[k], &e.col(c), 1.0) < 1e-14, "{c}");
+        }
+    }
     let mut cols = vec!["energy", "fn"];
     if with_jellett {
         cols.push("jellett");
@@ -140,7 +156,7 @@ fn both_orientations_give_the_same_motion() {
     let q = simulate(&a);
     assert_eq!(
         q.header,
-        "t,q1,q2,e0,e1,e2,e3,w1,w2,w3,q3,q4,q5,tilt,fn,ff,energy,jellett,norm_residual"
+        "t,q1,q2,e0,e1,e2,e3,w1,w2,w3,q3,q4,q5,tilt,axis_x,axis_y,axis_z,fn,ff,energy,jellett,norm_residual"
             .split(',')
             .collect::<Vec<_>>()
     );
@@ -293,8 +309,37 @@ fn bad_values_exit_2_with_one_line() {
                 "quaternion",
                 "--contact",
                 "coulomb",
+                "--powered",
             ],
-            "--orientation: quaternion with --contact coulomb runs the smooth law only",
+            "--powered: not with --orientation quaternion",
+        ),
+        (
+            &[
+                "simulate",
+                "--case",
+                "1",
+                "--orientation",
+                "quaternion",
+                "--contact",
+                "coulomb",
+                "--mu-k",
+                "0.5",
+            ],
+            "--mu-k: mu_k = 0.5 is outside its domain (within [0, 0.3])",
+        ),
+        (
+            &[
+                "simulate",
+                "--case",
+                "1",
+                "--orientation",
+                "quaternion",
+                "--contact",
+                "coulomb",
+                "--view",
+                "v.html",
+            ],
+            "--view: not with --orientation quaternion",
         ),
         (
             &["simulate", "--case", "1", "--friction", "smooth"],
@@ -397,5 +442,180 @@ fn bad_values_exit_2_with_one_line() {
         assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
         assert!(err.contains(want), "{args:?}: `{err}` lacks `{want}`");
         assert!(out.stdout.is_empty(), "{args:?}");
+    }
+}
+
+/// The exact stick-slip law in both orientations: Table 2's Case 1 on the
+/// bowl with μs = 0.1, μk = 0.08 slides from the start, sticks at 0.019 s
+/// and slips again at 0.345 s (tilt below 10°): the same events, and the
+/// same motion to 1e-9, in the paper's angles (`kanegen_runtime::coulomb`'s
+/// run) and in quaternion coordinates (the same problem through
+/// `GeneralTop`); the quaternion CSV has the quaternion columns with the
+/// Coulomb CSV's `sliding`, `work_drive` and `work_friction`.
+#[test]
+fn the_exact_law_gives_the_same_stick_slip_in_both_orientations() {
+    let mut a = vec![
+        "--case",
+        "1",
+        "--contact",
+        "coulomb",
+        "--mu-s",
+        "0.1",
+        "--mu-k",
+        "0.08",
+        "--duration",
+        "0.4",
+        "--grid",
+        "0.01",
+    ];
+    a.extend(TIGHT);
+    let e = simulate(&a);
+    a.extend(["--orientation", "quaternion"]);
+    let q = simulate(&a);
+    assert_eq!(
+        q.header,
+        "t,q1,q2,e0,e1,e2,e3,u1,u2,w1,w2,w3,q3,q4,q5,tilt,axis_x,axis_y,axis_z,sliding,slip_speed,fn,ff,energy,jellett,norm_residual,work_drive,work_friction"
+            .split(',')
+            .collect::<Vec<_>>()
+    );
+    assert_eq!(e.rows.len(), 41);
+    // the events: the same kinds in the same order, at the same times
+    let kinds = |c: &Csv| -> Vec<(f64, String)> {
+        c.events
+            .iter()
+            .map(|l| {
+                let mut f = l.splitn(3, ',');
+                let t: f64 = f.next().unwrap().parse().unwrap();
+                (t, f.next().unwrap().to_string())
+            })
+            .collect()
+    };
+    let (ke, kq) = (kinds(&e), kinds(&q));
+    assert_eq!(
+        ke.iter().map(|k| k.1.as_str()).collect::<Vec<_>>(),
+        ["stick", "slide"],
+        "{:?}",
+        e.events
+    );
+    assert_eq!(ke.len(), kq.len(), "{:?} vs {:?}", e.events, q.events);
+    let mut dt = 0.0f64;
+    for (x, y) in ke.iter().zip(&kq) {
+        assert_eq!(x.1, y.1);
+        dt = dt.max((x.0 - y.0).abs());
+    }
+    assert_eq!(e.col("sliding"), q.col("sliding"));
+    let mut w = compare(&e, &q, false);
+    let uscale = ["u1", "u2"]
+        .iter()
+        .flat_map(|c| e.col(c))
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    for c in ["u1", "u2", "slip_speed"] {
+        w = w.max(worst(&e.col(c), &q.col(c), uscale));
+    }
+    for c in ["ff", "work_friction"] {
+        let scale = e.col(c).iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        w = w.max(worst(&e.col(c), &q.col(c), scale));
+    }
+    let norm = q.col("norm_residual");
+    let max_norm = norm.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    println!(
+        "exact stick-slip, bowl, Case 1, mu_s 0.1, mu_k 0.08, 0.4 s: events {:?}, largest difference of the event times {dt:.2e} s, of the columns {w:.2e}, |e.e - 1| <= {max_norm:.2e}",
+        ke.iter().map(|k| (k.0, k.1.as_str())).collect::<Vec<_>>()
+    );
+    assert!(dt < 1e-9, "{dt}");
+    assert!(w < 1e-9, "{w}");
+    assert!(max_norm < 1e-10, "{max_norm}");
+}
+
+/// A tippe top under the exact stick-slip law turns over while it slides
+/// and then rolls on its stem: R = 1.5 cm, the mass centre 0.6 cm below
+/// the sphere's centre (α = 0.4, so 0.6 < I1/I3 < 1.4), I1/I3 = 0.9, μs =
+/// μk = 0.03, spun at 150 rad/s from a tilt of 0.1 rad. Jellett's integral
+/// holds, the energy never rises and what it loses is the friction's work.
+#[test]
+fn the_exact_law_turns_a_tippe_top_over() {
+    let c = simulate(&[
+        "--surface",
+        "flat",
+        "--orientation",
+        "quaternion",
+        "--contact",
+        "coulomb",
+        "--mu-s",
+        "0.03",
+        "--mu-k",
+        "0.03",
+        "--fall-limit",
+        "none",
+        "--param",
+        "m=15",
+        "--param",
+        "r1=1.5",
+        "--param",
+        "r2=-0.6",
+        "--param",
+        "I1=12.15",
+        "--param",
+        "I3=13.5",
+        "--x0",
+        "0,0,0.1,0,0,0,0,0,0,150",
+        "--duration",
+        "8.5",
+        "--grid",
+        "0.01",
+    ]);
+    let (t, tilt, j, e, wf, f, n, sl) = (
+        c.col("t"),
+        c.col("tilt"),
+        c.col("jellett"),
+        c.col("energy"),
+        c.col("work_friction"),
+        c.col("fn"),
+        c.col("norm_residual"),
+        c.col("sliding"),
+    );
+    assert!((tilt[0] - 0.1f64.to_degrees()).abs() < 1e-9, "{}", tilt[0]);
+    let last = *tilt.last().unwrap();
+    let first_170 = t
+        .iter()
+        .zip(&tilt)
+        .find(|(_, a)| **a > 170.0)
+        .map(|(t, _)| *t);
+    let dj = j
+        .iter()
+        .map(|v| (v - j[0]).abs() / j[0].abs())
+        .fold(0.0, f64::max);
+    let rise = e.windows(2).map(|w| w[1] - w[0]).fold(f64::MIN, f64::max);
+    let balance = e
+        .iter()
+        .zip(&wf)
+        .map(|(e1, w)| (e1 + w - e[0]).abs())
+        .fold(0.0, f64::max);
+    let max_norm = n.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let stick = c.events.first().cloned().unwrap_or_default();
+    println!(
+        "tippe top, exact law, 8.5 s: tilt {:.2} -> {last:.2} deg (first above 170 deg at {first_170:?} s), energy {:.1} -> {:.1} erg, largest rise between rows {rise:.3e} erg, |E + W_friction - E0| <= {balance:.2e} erg, J0 = {:.6}, |dJ/J0| <= {dj:.2e}, |e.e - 1| <= {max_norm:.2e}, smallest Fn {:.1} dyne, events {:?}",
+        tilt[0],
+        e[0],
+        e.last().unwrap(),
+        j[0],
+        f.iter().fold(f64::INFINITY, |m, v| m.min(*v)),
+        c.events
+    );
+    assert!(last > 170.0, "{last}");
+    assert!(dj < 1e-8, "{dj}");
+    // friction only dissipates: up to the integration's error
+    assert!(rise < 1e-6, "{rise}");
+    assert!(balance < 1e-5 * e[0], "{balance}");
+    assert!(e.last().unwrap() < &(0.5 * e[0]));
+    assert!(f.iter().all(|v| *v > 0.0));
+    assert!(max_norm < 1e-8, "{max_norm}");
+    // it slides until it has turned over, then sticks and rolls
+    assert_eq!(c.events.len(), 1, "{:?}", c.events);
+    assert!(stick.contains(",stick,") && stick.ends_with("rolls"), "{stick}");
+    let t_stick: f64 = stick.split(',').next().unwrap().parse().unwrap();
+    assert!(t_stick > first_170.unwrap(), "{t_stick}");
+    for (k, s) in sl.iter().enumerate() {
+        assert_eq!(*s, if t[k] < t_stick { 1.0 } else { 0.0 }, "t = {}", t[k]);
     }
 }

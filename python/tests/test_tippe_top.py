@@ -62,22 +62,23 @@ def kanegen_bin():
     pytest.skip("the kanegen binary is not built")
 
 
-def test_the_rows_are_the_command_lines():
-    """The same run from Python and from `kanegen simulate`: the same
-    numbers, bit for bit (both print shortest round-trip floats)."""
+def command_line_run(law, duration, grid):
+    """`kanegen simulate` of the tippe top under `law` (the options after
+    --contact coulomb): (header, rows, event lines)."""
     args = [kanegen_bin(), "simulate", "--surface", "flat", "--orientation", "quaternion",
-            "--contact", "coulomb", "--friction", "smooth", "--mu-k", "0.2", "--fall-limit", "none",
-            "--x0", ",".join(repr(v) for v in TIPPE_X0), "--duration", "0.5", "--grid", "0.05"]
+            "--contact", "coulomb"] + law + ["--fall-limit", "none",
+            "--x0", ",".join(repr(v) for v in TIPPE_X0), "--duration", repr(duration), "--grid", repr(grid)]
     for k, v in TIPPE.items():
         args += ["--param", "%s=%r" % (k, v)]
     r = subprocess.run(args, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     lines = [l for l in r.stdout.splitlines() if not l.startswith("#")]
-    header = lines[0].split(",")
+    events = [l[len("# event "):] for l in r.stdout.splitlines() if l.startswith("# event ")]
     rows = [[float(v) if v else math.nan for v in l.split(",")] for l in lines[1:]]
-    run = kanegen.System("top", surface="flat", params=TIPPE).simulate(
-        TIPPE_X0, 0.5, grid=0.05, fall_limit=math.inf, **SMOOTH
-    )
+    return lines[0].split(","), rows, events
+
+
+def same_rows(header, rows, run):
     assert header == ["t"] + run.state_names + run.output_names
     for i, name in enumerate(header):
         got = run[name]
@@ -85,11 +86,47 @@ def test_the_rows_are_the_command_lines():
         assert np.array_equal(got, want, equal_nan=True), name
 
 
+def test_the_rows_are_the_command_lines():
+    """The same run from Python and from `kanegen simulate`: the same
+    numbers, bit for bit (both print shortest round-trip floats)."""
+    header, rows, _ = command_line_run(["--friction", "smooth", "--mu-k", "0.2"], 0.5, 0.05)
+    run = kanegen.System("top", surface="flat", params=TIPPE).simulate(
+        TIPPE_X0, 0.5, grid=0.05, fall_limit=math.inf, **SMOOTH
+    )
+    same_rows(header, rows, run)
+    assert run.output_names[3:7] == ["tilt", "axis_x", "axis_y", "axis_z"]
+
+
+def test_the_exact_law_in_quaternion_coordinates_is_the_command_lines():
+    """The exact stick-slip law in quaternion coordinates (the default
+    friction law of contact="coulomb"): the tippe top slides, sticks at
+    0.156 s and rolls; the command line's rows and events, bit for bit."""
+    header, rows, events = command_line_run(["--mu-s", "0.05", "--mu-k", "0.05"], 0.3, 0.02)
+    run = kanegen.System("top", surface="flat", params=TIPPE).simulate(
+        TIPPE_X0, 0.3, grid=0.02, fall_limit=math.inf, orientation="quaternion",
+        contact="coulomb", mu_s=0.05, mu_k=0.05,
+    )
+    assert run.status == 0, run.message
+    assert run.state_names == ["q1", "q2", "e0", "e1", "e2", "e3", "u1", "u2", "w1", "w2", "w3"]
+    assert run.output_names[-2:] == ["work_drive", "work_friction"]
+    same_rows(header, rows, run)
+    assert [e[1] for e in run.events] == ["stick"]
+    assert [(t, "%s,%s" % (k, d)) for t, k, d in run.events] == [
+        (float(e.split(",", 1)[0]), e.split(",", 1)[1]) for e in events
+    ]
+    sliding = run["sliding"]
+    assert sliding[0] == 1.0 and sliding[-1] == 0.0
+    # the energy lost is the friction's work
+    assert np.max(np.abs(run["energy"] + run["work_friction"] - run["energy"][0])) < 1e-6 * run["energy"][0]
+    assert np.max(np.abs(run["jellett"] - run["jellett"][0])) < 1e-9 * abs(run["jellett"][0])
+
+
 @pytest.mark.parametrize(
     "kw, want",
     [
         (dict(orientation="euler"), r"^orientation: unknown orientation `euler` \(euler123, quaternion\)"),
-        (dict(orientation="quaternion", contact="coulomb"), r"^orientation: quaternion with contact coulomb runs the smooth law only"),
+        (dict(orientation="quaternion", contact="coulomb", powered=True), r"^powered=True: not with orientation quaternion"),
+        (dict(orientation="quaternion", contact="coulomb", mu_k=0.5), r"^mu_k: mu_k = 0.5 is outside its domain \(within \[0, 0.3\]\)"),
         (dict(friction="smooth"), r"^friction: only with contact coulomb"),
         (dict(contact="coulomb", friction="smooth", v_eps=-1.0), r"^v_eps: expected a positive slip speed"),
         (dict(contact="coulomb"), r"^contact: coulomb with the exact stick-slip law runs on the command line"),
