@@ -123,7 +123,10 @@ fn compare(e: &Csv, q: &Csv, with_jellett: bool) -> f64 {
     let (q3, q4) = (e.col("q3"), e.col("q4"));
     let axis: [Vec<f64>; 3] = [
         q4.iter().map(|b| b.sin()).collect(),
-        q3.iter().zip(&q4).map(|(a, b)| -a.sin() * b.cos()).collect(),
+        q3.iter()
+            .zip(&q4)
+            .map(|(a, b)| -a.sin() * b.cos())
+            .collect(),
         q3.iter().zip(&q4).map(|(a, b)| a.cos() * b.cos()).collect(),
     ];
     for (k, c) in ["axis_x", "axis_y", "axis_z"].into_iter().enumerate() {
@@ -612,7 +615,10 @@ fn the_exact_law_turns_a_tippe_top_over() {
     assert!(max_norm < 1e-8, "{max_norm}");
     // it slides until it has turned over, then sticks and rolls
     assert_eq!(c.events.len(), 1, "{:?}", c.events);
-    assert!(stick.contains(",stick,") && stick.ends_with("rolls"), "{stick}");
+    assert!(
+        stick.contains(",stick,") && stick.ends_with("rolls"),
+        "{stick}"
+    );
     let t_stick: f64 = stick.split(',').next().unwrap().parse().unwrap();
     assert!(t_stick > first_170.unwrap(), "{t_stick}");
     for (k, s) in sl.iter().enumerate() {
