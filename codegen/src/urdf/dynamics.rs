@@ -1,11 +1,12 @@
-//! Kane's method on a [`Tree`]: frames, velocities, bodies and loads from
-//! the tree, [`kane::derive`], and the [`Model`] with its outputs.
+//! The equations of motion of a [`Tree`]: frames, velocities and
+//! accelerations from the tree, Kane's generalized forces summed from the
+//! leaves up (a composite-rigid-body mass matrix and a recursive
+//! Newton–Euler bias), and the [`Model`] with its outputs.
 
 use super::error::{UrdfError, UrdfErrorKind};
 use super::tree::{JointKind, Mat3, Tree};
 use crate::expr::{Graph, Id, SymId};
-use crate::frame::{Dyadic, FrameId, Frames, Vector};
-use crate::kane::{self, Body, Load, System};
+use crate::frame::{FrameId, Frames, Vector};
 use crate::model::{Domain, Model};
 
 /// `x`, made exactly 0 or ±1 when within 1e-15 of it (the quarter turns
@@ -105,6 +106,123 @@ fn leaf_rotation(g: &mut Graph, fr: &Frames, body: Option<FrameId>, rot: &Mat3) 
         .collect()
 }
 
+/// The inertia about the body's origin of a mass `m` at `c` with the
+/// central inertia `central`: `central + m(|c|² E − c cᵀ)`.
+fn origin_inertia(m: f64, c: &[f64; 3], central: &Mat3) -> Mat3 {
+    let cc = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
+    let mut j = *central;
+    for a in 0..3 {
+        for b in 0..3 {
+            let e = if a == b { cc } else { 0.0 };
+            j[a][b] += m * (e - c[a] * c[b]);
+        }
+    }
+    j
+}
+
+/// `a · b` of two triples on one basis.
+fn dot3(g: &mut Graph, a: &[Id; 3], b: &[Id; 3]) -> Id {
+    let p = [0, 1, 2].map(|k| g.mul(a[k], b[k]));
+    g.sum(&p)
+}
+
+/// `c · a` of a triple.
+fn scale3(g: &mut Graph, c: Id, a: &[Id; 3]) -> [Id; 3] {
+    a.map(|x| g.mul(c, x))
+}
+
+/// `m a` of a 3×3 matrix of numbers and a triple.
+fn matvec(g: &mut Graph, m: &[[Id; 3]; 3], a: &[Id; 3]) -> [Id; 3] {
+    m.map(|row| dot3(g, &row, a))
+}
+
+/// The inertia about a point `d` away: `J + m(|d|² E − d dᵀ) + 2(d·h) E − d
+/// hᵀ − h dᵀ` and `h + m d`, for the mass `m`, the first moment `h` and the
+/// inertia `J` about the first point (all on one basis).
+fn shift_inertia(
+    g: &mut Graph,
+    m: f64,
+    h: &[Id; 3],
+    j: &[[Id; 3]; 3],
+    d: &[Id; 3],
+) -> ([Id; 3], [[Id; 3]; 3]) {
+    let mm = g.num(m);
+    let md = scale3(g, mm, d);
+    let dd = dot3(g, d, d);
+    let mdd = g.mul(mm, dd);
+    let dh = dot3(g, d, h);
+    let diag = g.add_terms(0.0, &[(mdd, 1.0), (dh, 2.0)]);
+    let mut out = *j;
+    for a in 0..3 {
+        for b in 0..3 {
+            let ddt = g.mul(md[a], d[b]);
+            let dht = g.mul(d[a], h[b]);
+            let hdt = g.mul(h[a], d[b]);
+            let mut terms = vec![(j[a][b], 1.0), (ddt, -1.0), (dht, -1.0), (hdt, -1.0)];
+            if a == b {
+                terms.push((diag, 1.0));
+            }
+            out[a][b] = g.add_terms(0.0, &terms);
+        }
+    }
+    (add3(g, h, &md), out)
+}
+
+/// How a body hangs from its parent, for carrying vectors and inertias up:
+/// its frame, its parent's, `K`'s origin from the parent's origin (on the
+/// parent's basis), and the body's origin from `K`'s (the slide of a
+/// prismatic joint; zero for a revolute one), on the body's basis.
+struct Link {
+    frame: FrameId,
+    parent_frame: FrameId,
+    offset: [Id; 3],
+    slide: [Id; 3],
+}
+
+impl Link {
+    /// A force `f` and its moment `n` about the body's origin, on the
+    /// body's basis, as the same force and its moment about the parent's
+    /// origin, on the parent's basis.
+    fn force_up(&self, g: &mut Graph, fr: &Frames, n: &[Id; 3], f: &[Id; 3]) -> ([Id; 3], [Id; 3]) {
+        let d_x_f = cross3(g, &self.slide, f);
+        let n = add3(g, n, &d_x_f);
+        let f = fr.convert(g, self.frame, self.parent_frame, *f);
+        let n = fr.convert(g, self.frame, self.parent_frame, n);
+        let o_x_f = cross3(g, &self.offset, &f);
+        (add3(g, &n, &o_x_f), f)
+    }
+
+    /// A first moment `h` and inertia `j` of mass `m` about the body's
+    /// origin, on the body's basis, about the parent's origin on the
+    /// parent's basis.
+    fn inertia_up(
+        &self,
+        g: &mut Graph,
+        fr: &Frames,
+        m: f64,
+        h: &[Id; 3],
+        j: &[[Id; 3]; 3],
+    ) -> ([Id; 3], [[Id; 3]; 3]) {
+        let (h, j) = shift_inertia(g, m, h, j, &self.slide);
+        let h = fr.convert(g, self.frame, self.parent_frame, h);
+        // R J Rᵀ: the columns of R J, then R times each row of that
+        // (J symmetric)
+        let rj: Vec<[Id; 3]> = (0..3)
+            .map(|k| fr.convert(g, self.frame, self.parent_frame, [j[0][k], j[1][k], j[2][k]]))
+            .collect();
+        let zero = g.num(0.0);
+        let mut rjr = [[zero; 3]; 3];
+        for a in 0..3 {
+            let col = fr.convert(g, self.frame, self.parent_frame, [rj[0][a], rj[1][a], rj[2][a]]);
+            for b in a..3 {
+                rjr[a][b] = col[b];
+                rjr[b][a] = col[b];
+            }
+        }
+        shift_inertia(g, m, &h, &rjr, &self.offset)
+    }
+}
+
 /// The model of `tree`, named `name`: state `q_<joint>` then `u_<joint>`
 /// (u = q̇), inputs `tau_<joint>` (the joint's effort: a torque about a
 /// revolute axis, a force along a prismatic one), parameters `g` (gravity,
@@ -112,6 +230,17 @@ fn leaf_rotation(g: &mut Graph, fr: &Frames, body: Option<FrameId>, rot: &Mat3) 
 /// `<dynamics damping>`). Outputs: `bias` (h with M u̇ + h = τ),
 /// `energy`, and `<leaf>_position` and `<leaf>_rotation` for each leaf
 /// link.
+///
+/// The equations are Kane's, `M u̇ = τ − d u − h`, each generalized force
+/// the sum over the bodies below the joint of the partial velocities' dot
+/// products with the bodies' inertia forces, but summed recursively, from
+/// the leaves up (Featherstone): the mass matrix by composite rigid
+/// bodies (each entry the composite inertia of the subtree below the
+/// later joint, carried up to the earlier joint's axis), the bias `h` by
+/// recursive Newton–Euler at zero acceleration (`rnea(q, u, 0)`, gravity as
+/// an upward acceleration of the base), every vector on its own body's
+/// basis; so the size is linear in the number of bodies but for the mass
+/// matrix's entries, one per pair of a joint and a joint above it.
 pub fn model(tree: &Tree, name: &str) -> Result<Model, UrdfError> {
     let joints: Vec<&str> = tree.bodies.iter().map(|b| b.joint.as_str()).collect();
     let jid = unique("joint", &joints)?;
@@ -126,30 +255,38 @@ pub fn model(tree: &Tree, name: &str) -> Result<Model, UrdfError> {
     let zero = g.num(0.0);
     let mut fr = Frames::new("world");
     let world = fr.root();
-    let kin: Vec<(SymId, Id)> = q.iter().zip(&u).map(|(&q, &u)| (q, g.sym(u))).collect();
+    let n = tree.bodies.len();
     // per body: its frame and origin position, and on its own basis the
-    // velocity of its origin, its angular velocity and the base's upward
-    // unit vector, each from its parent's by one joint's rotation (so that
-    // no expression carries the product of all the rotations above it)
+    // velocity and acceleration (at zero joint accelerations, gravity
+    // included as the base's upward acceleration) of its origin, its
+    // angular velocity and angular acceleration, each from its parent's by
+    // one joint's rotation (so that no expression carries the product of
+    // all the rotations above it)
     let mut frames: Vec<FrameId> = Vec::new();
+    let mut links: Vec<Link> = Vec::new();
     let mut pos: Vec<Vector> = Vec::new();
     let mut vel: Vec<[Id; 3]> = Vec::new();
     let mut omg: Vec<[Id; 3]> = Vec::new();
-    let mut up: Vec<[Id; 3]> = Vec::new();
-    let mut bodies = Vec::new();
-    let mut loads = Vec::new();
+    let mut alp: Vec<[Id; 3]> = Vec::new();
+    let mut acc: Vec<[Id; 3]> = Vec::new();
+    // the inertia forces of each body: the force and its moment about the
+    // body's origin, on its basis (Newton–Euler at zero joint accelerations)
+    let mut force: Vec<[Id; 3]> = Vec::new();
+    let mut moment: Vec<[Id; 3]> = Vec::new();
+    let mut kinetic = Vec::new();
     let mut potential = Vec::new();
-    let one = g.num(1.0);
+    let half = g.num(0.5);
     for (i, b) in tree.bodies.iter().enumerate() {
-        let (pf, p_pos, p_vel, p_omega, p_up) = match b.parent {
+        let (pf, p_pos, p_vel, p_omega, p_alpha, p_acc) = match b.parent {
             None => (
                 world,
                 Vector::zero(),
                 [zero; 3],
                 [zero; 3],
-                [zero, zero, one],
+                [zero; 3],
+                [zero, zero, grav],
             ),
-            Some(p) => (frames[p], pos[p].clone(), vel[p], omg[p], up[p]),
+            Some(p) => (frames[p], pos[p].clone(), vel[p], omg[p], alp[p], acc[p]),
         };
         let k = constant_frame(&mut g, &mut fr, &format!("{}_k", jid[i]), pf, &b.rotation);
         let (qe, ue) = (g.sym(q[i]), g.sym(u[i]));
@@ -158,114 +295,198 @@ pub fn model(tree: &Tree, name: &str) -> Result<Model, UrdfError> {
         } else {
             (qe, ue)
         };
-        let along = |f: FrameId, x: Id| {
+        let along = |x: Id| {
             let mut c = [zero; 3];
             c[b.axis] = x;
-            Vector::new(f, c)
+            c
         };
-        // K's origin from the parent's, and its velocity, on the parent's basis
+        // K's origin from the parent's, its velocity and acceleration, on
+        // the parent's basis
         let offset = num3(&mut g, &b.offset);
         let w_x_o = cross3(&mut g, &p_omega, &offset);
         let v_k = add3(&mut g, &p_vel, &w_x_o);
-        let offset = Vector::new(pf, offset);
-        // r: the body's origin from the parent's; v, w: the body's origin
-        // velocity and angular velocity on its own basis
-        let (bf, r, v, w) = match b.kind {
+        let a_x_o = cross3(&mut g, &p_alpha, &offset);
+        let w_x_w_x_o = cross3(&mut g, &p_omega, &w_x_o);
+        let a_k = add3(&mut g, &p_acc, &a_x_o);
+        let a_k = add3(&mut g, &a_k, &w_x_w_x_o);
+        let r_pos = Vector::new(pf, offset);
+        // on the body's basis: v, w, alpha, a as above; slide: the body's
+        // origin from K's
+        let (bf, r, v, w, alpha, a, slide) = match b.kind {
             JointKind::Revolute => {
                 let (c, s) = (g.cos(sq), g.sin(sq));
                 let bf = fr.rotate_cos_sin(&mut g, &jid[i], k, b.axis + 1, c, s, su);
                 let v = fr.convert(&mut g, pf, bf, v_k);
-                let mut w = fr.convert(&mut g, pf, bf, p_omega);
+                let w_p = fr.convert(&mut g, pf, bf, p_omega);
+                let mut w = w_p;
                 w[b.axis] = g.add(w[b.axis], su);
-                (bf, offset, v, w)
+                let alpha_p = fr.convert(&mut g, pf, bf, p_alpha);
+                let w_x_s = cross3(&mut g, &w_p, &along(su));
+                let alpha = add3(&mut g, &alpha_p, &w_x_s);
+                let a = fr.convert(&mut g, pf, bf, a_k);
+                (bf, r_pos, v, w, alpha, a, [zero; 3])
             }
             JointKind::Prismatic => {
-                let slide = along(k, sq);
-                let r = fr.add(&mut g, &offset, &slide);
+                let d = along(sq);
+                let r = fr.add(&mut g, &r_pos, &Vector::new(k, d));
                 let w = fr.convert(&mut g, pf, k, p_omega);
+                let alpha = fr.convert(&mut g, pf, k, p_alpha);
                 let v = fr.convert(&mut g, pf, k, v_k);
                 // + ω × (s k_axis) + ṡ k_axis
-                let mut d = [zero; 3];
-                d[b.axis] = sq;
                 let w_x_d = cross3(&mut g, &w, &d);
                 let mut v = add3(&mut g, &v, &w_x_d);
                 v[b.axis] = g.add(v[b.axis], su);
-                (k, r, v, w)
+                // + α × d + ω × (ω × d) + 2 ω × ṡ k_axis
+                let a = fr.convert(&mut g, pf, k, a_k);
+                let a_x_d = cross3(&mut g, &alpha, &d);
+                let w_x_w_x_d = cross3(&mut g, &w, &w_x_d);
+                let two_su = g.scale(2.0, su);
+                let coriolis = cross3(&mut g, &w, &along(two_su));
+                let a = add3(&mut g, &a, &a_x_d);
+                let a = add3(&mut g, &a, &w_x_w_x_d);
+                let a = add3(&mut g, &a, &coriolis);
+                (k, r, v, w, alpha, a, d)
             }
         };
         let omega = fr.simplify(&mut g, &Vector::new(bf, w));
-        fr.set_omega(bf, omega.clone());
-        let up_b = fr.convert(&mut g, pf, bf, p_up);
+        fr.set_omega(bf, omega);
         let position = fr.add(&mut g, &p_pos, &r);
-        // the joint's effort and damping act on the relative motion
-        let rel_rate = along(bf, su);
-        let du = g.mul(damping[i], ue);
-        let effort = g.sub(tau[i], du);
-        let sign = g.num(b.sign);
-        let effort = g.mul(sign, effort);
-        let effort = along(bf, effort);
-        loads.push(match b.kind {
-            JointKind::Revolute => Load::Torque {
-                angular_velocity: rel_rate,
-                torque: effort,
-            },
-            JointKind::Prismatic => Load::Force {
-                velocity: rel_rate,
-                force: effort,
-            },
-        });
+        let (mut f, mut nm) = ([zero; 3], [zero; 3]);
         if b.mass != 0.0 || b.inertia.iter().flatten().any(|&x| x != 0.0) {
             let com = num3(&mut g, &b.com);
-            let w_x_c = cross3(&mut g, &w, &com);
-            let v_com = add3(&mut g, &v, &w_x_c);
-            let v_com = fr.simplify(&mut g, &Vector::new(bf, v_com));
-            let com = Vector::new(bf, com);
             let m = g.num(b.mass);
-            let rows = b.inertia.map(|r| num3(&mut g, &r));
-            bodies.push(Body {
-                name: b.link.clone(),
-                mass: m,
-                velocity: v_com.clone(),
-                angular_velocity: omega,
-                inertia: Some(Dyadic { frame: bf, m: rows }),
-            });
-            let mg = g.mul(m, grav);
-            let down = g.neg(mg);
-            let weight = up_b.map(|x| g.mul(down, x));
-            loads.push(Load::Force {
-                velocity: v_com,
-                force: Vector::new(bf, weight),
-            });
-            let p_com = fr.add(&mut g, &position, &com);
+            let central = b.inertia.map(|r| num3(&mut g, &r));
+            // F = m (a + α × c + ω × (ω × c)); N = J α + ω × (J ω) + c × m a,
+            // J the inertia about the origin
+            let w_x_c = cross3(&mut g, &w, &com);
+            let a_x_c = cross3(&mut g, &alpha, &com);
+            let w_x_w_x_c = cross3(&mut g, &w, &w_x_c);
+            let a_c = add3(&mut g, &a, &a_x_c);
+            let a_c = add3(&mut g, &a_c, &w_x_w_x_c);
+            f = scale3(&mut g, m, &a_c);
+            let jo = origin_inertia(b.mass, &b.com, &b.inertia).map(|r| num3(&mut g, &r));
+            let j_a = matvec(&mut g, &jo, &alpha);
+            let j_w = matvec(&mut g, &jo, &w);
+            let w_x_jw = cross3(&mut g, &w, &j_w);
+            let ma = scale3(&mut g, m, &a);
+            let c_x_ma = cross3(&mut g, &com, &ma);
+            nm = add3(&mut g, &j_a, &w_x_jw);
+            nm = add3(&mut g, &nm, &c_x_ma);
+            // ½ m |v_c|² + ½ ω · I ω
+            let v_com = add3(&mut g, &v, &w_x_c);
+            let vv = dot3(&mut g, &v_com, &v_com);
+            let i_w = matvec(&mut g, &central, &w);
+            let wiw = dot3(&mut g, &w, &i_w);
+            let mvv = g.mul(m, vv);
+            let t = g.add(mvv, wiw);
+            kinetic.push(g.mul(half, t));
+            let p_com = fr.add(&mut g, &position, &Vector::new(bf, com));
             let z = fr.express(&mut g, &p_com, world)[2];
             potential.push(g.product(&[m, grav, z]));
         }
         frames.push(bf);
+        links.push(Link {
+            frame: bf,
+            parent_frame: pf,
+            offset,
+            slide,
+        });
         pos.push(position);
         vel.push(v);
         omg.push(w);
-        up.push(up_b);
+        alp.push(alpha);
+        acc.push(a);
+        force.push(f);
+        moment.push(nm);
     }
-    let sys = System {
-        coordinates: q.clone(),
-        speeds: u.clone(),
-        kinematics: kin,
-        bodies,
-        loads,
-        ..Default::default()
-    };
-    let eq = kane::derive(&mut g, &fr, &sys)?;
-    let ke = kane::kinetic_energy(&mut g, &fr, &sys, &eq);
-    let mut e = vec![ke];
+    // from the leaves up: each body's force and moment become those of its
+    // subtree, and its mass, first moment and inertia (about its origin,
+    // on its basis) those of the composite body below its joint
+    let mut mass: Vec<f64> = tree.bodies.iter().map(|b| b.mass).collect();
+    let mut first: Vec<[Id; 3]> = Vec::with_capacity(n);
+    let mut inertia: Vec<[[Id; 3]; 3]> = Vec::with_capacity(n);
+    for b in &tree.bodies {
+        let mc: [f64; 3] = b.com.map(|c| b.mass * c);
+        first.push(num3(&mut g, &mc));
+        let jo = origin_inertia(b.mass, &b.com, &b.inertia);
+        inertia.push(jo.map(|r| num3(&mut g, &r)));
+    }
+    let mut h = vec![zero; n];
+    for i in (0..n).rev() {
+        let b = &tree.bodies[i];
+        let along = match b.kind {
+            JointKind::Revolute => moment[i][b.axis],
+            JointKind::Prismatic => force[i][b.axis],
+        };
+        h[i] = g.scale(b.sign, along);
+        if let Some(p) = b.parent {
+            let (nm, f) = links[i].force_up(&mut g, &fr, &moment[i], &force[i]);
+            moment[p] = add3(&mut g, &moment[p], &nm);
+            force[p] = add3(&mut g, &force[p], &f);
+            let (hh, jj) = links[i].inertia_up(&mut g, &fr, mass[i], &first[i], &inertia[i]);
+            first[p] = add3(&mut g, &first[p], &hh);
+            for a in 0..3 {
+                for c in 0..3 {
+                    inertia[p][a][c] = g.add(inertia[p][a][c], jj[a][c]);
+                }
+            }
+            mass[p] += mass[i];
+        }
+    }
+    // the mass matrix: the force (and moment) a unit rate of joint i's
+    // acceleration asks of the composite body below it, carried up the
+    // joints above, each taking its component along its axis
+    let mut mm = vec![vec![zero; n]; n];
+    for i in 0..n {
+        let b = &tree.bodies[i];
+        let e = {
+            let mut e = [zero; 3];
+            e[b.axis] = g.num(1.0);
+            e
+        };
+        let (mut nm, mut f) = match b.kind {
+            JointKind::Revolute => {
+                let jcol = [0, 1, 2].map(|r| inertia[i][r][b.axis]);
+                (jcol, cross3(&mut g, &e, &first[i]))
+            }
+            JointKind::Prismatic => {
+                let m = g.num(mass[i]);
+                (cross3(&mut g, &first[i], &e), scale3(&mut g, m, &e))
+            }
+        };
+        let component = |nm: &[Id; 3], f: &[Id; 3], j: usize| match tree.bodies[j].kind {
+            JointKind::Revolute => nm[tree.bodies[j].axis],
+            JointKind::Prismatic => f[tree.bodies[j].axis],
+        };
+        mm[i][i] = component(&nm, &f, i);
+        let mut at = i;
+        while let Some(p) = tree.bodies[at].parent {
+            (nm, f) = links[at].force_up(&mut g, &fr, &nm, &f);
+            let x = component(&nm, &f, p);
+            let x = g.scale(b.sign * tree.bodies[p].sign, x);
+            mm[i][p] = x;
+            mm[p][i] = x;
+            at = p;
+        }
+    }
+    // M u̇ = τ − d u − h
+    let forcing: Vec<Id> = (0..n)
+        .map(|i| {
+            let ui = g.sym(u[i]);
+            let du = g.mul(damping[i], ui);
+            g.add_terms(0.0, &[(tau[i], 1.0), (du, -1.0), (h[i], -1.0)])
+        })
+        .collect();
+    let bias: Vec<Id> = (0..n)
+        .map(|i| {
+            let ui = g.sym(u[i]);
+            let du = g.mul(damping[i], ui);
+            g.add(h[i], du)
+        })
+        .collect();
+    let mut e = kinetic;
     e.extend(potential);
     let energy = g.sum(&e);
-    // h = τ − f (f is linear in τ with unit coefficients)
-    let zero_tau: Vec<(SymId, Id)> = jid
-        .iter()
-        .map(|j| (g.find_symbol(&format!("tau_{j}")).expect("declared"), zero))
-        .collect();
-    let f0 = g.substitute(&eq.forcing, &zero_tau);
-    let bias: Vec<Id> = f0.iter().map(|&f| g.neg(f)).collect();
     let mut leaf_pos = Vec::new();
     for l in &tree.leaves {
         let p = match l.body {
@@ -282,7 +503,10 @@ pub fn model(tree: &Tree, name: &str) -> Result<Model, UrdfError> {
         .iter()
         .map(|l| leaf_rotation(&mut g, &fr, l.body.map(|b| frames[b]), &l.rotation))
         .collect();
-    let mut mb = Model::builder(name, g, &sys, &eq).doc(&format!(
+    let mut state = q.clone();
+    state.extend(&u);
+    let kinematics: Vec<Id> = u.iter().map(|&s| g.sym(s)).collect();
+    let mut mb = crate::model::ModelBuilder::from_parts(name, g, state, n, kinematics, mm, forcing).doc(&format!(
         "the robot `{}` from URDF ({} joints; SI units)",
         tree.name,
         tree.bodies.len()
