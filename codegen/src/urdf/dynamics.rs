@@ -49,6 +49,38 @@ fn constant_frame(
     f
 }
 
+/// The frame of a revolute joint's body: `parent` turned by the constant
+/// rotation `r` (columns the joint frame's basis on the parent's, entries
+/// [`snap`]ped) and then by the joint angle (cosine `c`, sine `s`) about
+/// the joint frame's basis vector `axis`, held as the one matrix `r ·
+/// rot(axis)`.
+#[allow(clippy::too_many_arguments)]
+fn joint_frame(
+    g: &mut Graph,
+    fr: &mut Frames,
+    name: &str,
+    parent: FrameId,
+    r: &Mat3,
+    axis: usize,
+    c: Id,
+    s: Id,
+) -> FrameId {
+    let r = r.map(|row| row.map(snap));
+    let (i, j) = ((axis + 1) % 3, (axis + 2) % 3);
+    let zero = g.num(0.0);
+    let mut m = [[zero; 3]; 3];
+    for (row, k) in m.iter_mut().zip(&r) {
+        row[axis] = g.num(k[axis]);
+        // parent_i = c child_i − s child_j, parent_j = s child_i + c child_j
+        row[i] = g.add_terms(0.0, &[(c, k[i]), (s, k[j])]);
+        row[j] = g.add_terms(0.0, &[(s, -k[i]), (c, k[j])]);
+    }
+    let f = fr.orient_matrix(g, name, parent, m, [zero; 3]);
+    let omega = fr.omega(parent).clone();
+    fr.set_omega(f, omega);
+    f
+}
+
 /// A joint or link name as a snake-case identifier.
 pub fn identifier(name: &str) -> String {
     crate::model::snake_identifier(name, "j")
@@ -315,7 +347,14 @@ pub fn model(tree: &Tree, name: &str) -> Result<Model, UrdfError> {
         let (bf, r, v, w, alpha, a, slide) = match b.kind {
             JointKind::Revolute => {
                 let (c, s) = (g.cos(sq), g.sin(sq));
-                let bf = fr.rotate_cos_sin(&mut g, &jid[i], k, b.axis + 1, c, s, su);
+                let bf = if k == pf {
+                    fr.rotate_cos_sin(&mut g, &jid[i], k, b.axis + 1, c, s, su)
+                } else {
+                    // K's constant rotation and the joint's as one matrix
+                    // (its entries numbers or `K c ± K s`), so that
+                    // carrying a vector across the joint is one product
+                    joint_frame(&mut g, &mut fr, &jid[i], pf, &b.rotation, b.axis, c, s)
+                };
                 let v = fr.convert(&mut g, pf, bf, v_k);
                 let w_p = fr.convert(&mut g, pf, bf, p_omega);
                 let mut w = w_p;
