@@ -240,12 +240,24 @@ impl Link {
         // R J Rᵀ: the columns of R J, then R times each row of that
         // (J symmetric)
         let rj: Vec<[Id; 3]> = (0..3)
-            .map(|k| fr.convert(g, self.frame, self.parent_frame, [j[0][k], j[1][k], j[2][k]]))
+            .map(|k| {
+                fr.convert(
+                    g,
+                    self.frame,
+                    self.parent_frame,
+                    [j[0][k], j[1][k], j[2][k]],
+                )
+            })
             .collect();
         let zero = g.num(0.0);
         let mut rjr = [[zero; 3]; 3];
         for a in 0..3 {
-            let col = fr.convert(g, self.frame, self.parent_frame, [rj[0][a], rj[1][a], rj[2][a]]);
+            let col = fr.convert(
+                g,
+                self.frame,
+                self.parent_frame,
+                [rj[0][a], rj[1][a], rj[2][a]],
+            );
             for b in a..3 {
                 rjr[a][b] = col[b];
                 rjr[b][a] = col[b];
@@ -464,9 +476,9 @@ pub fn model(tree: &Tree, name: &str) -> Result<Model, UrdfError> {
             force[p] = add3(&mut g, &force[p], &f);
             let (hh, jj) = links[i].inertia_up(&mut g, &fr, mass[i], &first[i], &inertia[i]);
             first[p] = add3(&mut g, &first[p], &hh);
-            for a in 0..3 {
-                for c in 0..3 {
-                    inertia[p][a][c] = g.add(inertia[p][a][c], jj[a][c]);
+            for (row, add) in inertia[p].iter_mut().zip(&jj) {
+                for (x, &y) in row.iter_mut().zip(add) {
+                    *x = g.add(*x, y);
                 }
             }
             mass[p] += mass[i];
@@ -476,8 +488,7 @@ pub fn model(tree: &Tree, name: &str) -> Result<Model, UrdfError> {
     // acceleration asks of the composite body below it, carried up the
     // joints above, each taking its component along its axis
     let mut mm = vec![vec![zero; n]; n];
-    for i in 0..n {
-        let b = &tree.bodies[i];
+    for (i, b) in tree.bodies.iter().enumerate() {
         let e = {
             let mut e = [zero; 3];
             e[b.axis] = g.num(1.0);
@@ -545,11 +556,12 @@ pub fn model(tree: &Tree, name: &str) -> Result<Model, UrdfError> {
     let mut state = q.clone();
     state.extend(&u);
     let kinematics: Vec<Id> = u.iter().map(|&s| g.sym(s)).collect();
-    let mut mb = crate::model::ModelBuilder::from_parts(name, g, state, n, kinematics, mm, forcing).doc(&format!(
-        "the robot `{}` from URDF ({} joints; SI units)",
-        tree.name,
-        tree.bodies.len()
-    ));
+    let mut mb = crate::model::ModelBuilder::from_parts(name, g, state, n, kinematics, mm, forcing)
+        .doc(&format!(
+            "the robot `{}` from URDF ({} joints; SI units)",
+            tree.name,
+            tree.bodies.len()
+        ));
     mb = mb.param(
         "g",
         9.81,

@@ -1,6 +1,8 @@
 //! Robots from URDF: a file read by the `urdf-rs` crate into a kinematic
-//! tree ([`tree`]), and Kane's method on the tree by the same engine as
-//! every other system ([`dynamics`]), into an ordinary [`Model`].
+//! tree ([`tree`]), and its equations of motion on the same symbolic
+//! engine as every other system ([`dynamics`]: Kane's generalized forces
+//! summed from the leaves up, a composite-rigid-body mass matrix and a
+//! recursive Newton–Euler bias), into an ordinary [`Model`].
 //!
 //! What is used from the file: links' `<inertial>` (mass, origin xyz/rpy,
 //! inertia), joints of type revolute, continuous and prismatic (origin
