@@ -702,7 +702,21 @@ fn merge_like_terms(acc: &mut [(Id, f64)], merged: &mut Vec<(Id, Num)>) {
     // Stable by id, so that like terms are summed in their given order (the
     // bits of the sum depend on it); many inputs are sorted already (the
     // parts of one canonical node).
-    if !acc.is_sorted_by_key(|(t, _)| *t) {
+    // The longest sorted prefix: a sum of canonical sums is mostly one
+    // sorted run with a few terms after it (`E*0.5 + SIN(Q)*COS(Q) - ...`),
+    // which are inserted after the last term of an id not above their own
+    // (a stable insertion: the order the stable sort gives, without it).
+    let p = acc
+        .windows(2)
+        .position(|w| w[0].0 > w[1].0)
+        .map_or(acc.len(), |i| i + 1);
+    if acc.len() - p <= 8 {
+        for j in p..acc.len() {
+            let t = acc[j].0;
+            let at = acc[..j].partition_point(|(u, _)| *u <= t);
+            acc[at..=j].rotate_right(1);
+        }
+    } else {
         acc.sort_by_key(|(t, _)| *t);
     }
     let mut i = 0;

@@ -13,6 +13,7 @@
 
 use rustc_hash::FxHashMap;
 use std::collections::BTreeMap;
+use std::rc::Rc;
 
 use super::error::{AutolevError, ErrorKind, Span, nearest};
 use super::parser::{BinOp, DeclItem, Expr, ExprKind, Name, Stmt, StmtKind, Target, Unit};
@@ -52,6 +53,72 @@ pub enum Value {
     Dyadic(Dyadic),
     /// `FR() + FRSTAR()`: the equations of motion, derived at the end.
     Kane,
+}
+
+/// A table by upper-case name, keyed by shared strings (so that a key is
+/// stored in several tables without a copy) and looked up by `&str`;
+/// hashed, so never iterated to order an output (only sorted).
+#[derive(Debug)]
+struct Keyed<V>(FxHashMap<Rc<str>, V>);
+
+impl<V> Default for Keyed<V> {
+    fn default() -> Self {
+        Keyed(FxHashMap::default())
+    }
+}
+
+impl<V> Keyed<V> {
+    fn get(&self, k: &str) -> Option<&V> {
+        self.0.get(k)
+    }
+    fn get_mut(&mut self, k: &str) -> Option<&mut V> {
+        self.0.get_mut(k)
+    }
+    fn contains_key(&self, k: &str) -> bool {
+        self.0.contains_key(k)
+    }
+    fn insert(&mut self, k: impl Into<Rc<str>>, v: V) -> Option<V> {
+        self.0.insert(k.into(), v)
+    }
+    fn len(&self) -> usize {
+        self.0.len()
+    }
+}
+
+impl Keyed<Rc<str>> {
+    /// The name `k` as first written (`k` itself if not declared).
+    fn show<'a>(&'a self, k: &'a str) -> &'a str {
+        self.get(k).map_or(k, |d| d)
+    }
+}
+
+/// An operand of a sum ([`Session::sum_operand`]).
+enum Operand {
+    /// A value.
+    Value(Value),
+    /// The scalar product `a * b` (as written) of `x` and the number `c`,
+    /// its node not made yet.
+    Scaled { a: Id, b: Id, x: Id, c: f64 },
+}
+
+impl Operand {
+    /// The operand as a term `(expression, coefficient)` of a sum, if it
+    /// is a scalar.
+    fn term(&self) -> Option<(Id, f64)> {
+        match self {
+            Operand::Value(Value::Scalar(x)) => Some((*x, 1.0)),
+            Operand::Scaled { x, c, .. } => Some((*x, *c)),
+            Operand::Value(_) => None,
+        }
+    }
+
+    /// The operand's value (the product's node made as `binop` makes it).
+    fn value(self, g: &mut Graph) -> Value {
+        match self {
+            Operand::Value(v) => v,
+            Operand::Scaled { a, b, .. } => Value::Scalar(g.mul(a, b)),
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -125,9 +192,11 @@ pub struct Session<'s> {
     /// Every declared or assigned name (upper-cased) and what it is: looked
     /// up for every name in every expression, so hashed; iterated only in
     /// sorted order or through `order`.
-    names: FxHashMap<String, Binding>,
-    order: Vec<String>,
-    display: FxHashMap<String, String>,
+    names: Keyed<Binding>,
+    /// The declared names in order, and each one's spelling as first
+    /// written (keys shared with `names`: a declaration allocates nothing).
+    order: Vec<Rc<str>>,
+    display: Keyed<Rc<str>>,
     pub(super) frame_ids: BTreeMap<String, FrameId>,
     pub(super) simprot_parent: BTreeMap<String, String>,
     w_explicit: Vec<(String, String, Vector)>,
@@ -148,6 +217,10 @@ pub struct Session<'s> {
     /// looked up, never iterated), and the buffer the key is built in.
     dots: FxHashMap<Vec<u32>, Id>,
     dot_key: Vec<u32>,
+    /// A reused buffer for the keys of vector names (`K>`).
+    key_buf: String,
+    /// A reused buffer for the terms of a sum.
+    terms_buf: Vec<(Id, f64)>,
     velocities: Vec<(String, String, Vector)>,
     accelerations: Vec<(String, String, Vector)>,
     alf: Vec<(String, String, Vector)>,
@@ -287,9 +360,9 @@ impl<'s> Session<'s> {
             graph: Graph::new(),
             frames,
             root_name: root,
-            names: FxHashMap::default(),
+            names: Keyed::default(),
             order: Vec::new(),
-            display: FxHashMap::default(),
+            display: Keyed::default(),
             frame_ids,
             simprot_parent: BTreeMap::new(),
             w_explicit: Vec::new(),
@@ -300,6 +373,8 @@ impl<'s> Session<'s> {
             position_cache: BTreeMap::new(),
             dots: FxHashMap::default(),
             dot_key: Vec::new(),
+            key_buf: String::new(),
+            terms_buf: Vec::new(),
             velocities: Vec::new(),
             accelerations: Vec::new(),
             alf: Vec::new(),
@@ -356,12 +431,12 @@ impl<'s> Session<'s> {
     }
 
     fn unknown(&self, name: &Name) -> AutolevError {
-        let sug = nearest(&name.key(), self.order.iter().map(String::as_str));
+        let sug = nearest(name.upper(), self.order.iter().map(|k| &**k));
         let msg = match &sug {
             Some(s) => format!(
                 "unknown name `{}`; did you mean `{}`?",
                 name.text,
-                self.display.get(s).map_or(s.as_str(), String::as_str)
+                self.display.show(s)
             ),
             None => format!("unknown name `{}`", name.text),
         };
@@ -385,7 +460,7 @@ impl<'s> Session<'s> {
     }
 
     fn declare(&mut self, name: &Name, b: Binding) -> R<()> {
-        let k = name.key();
+        let k = name.upper_rc();
         if self.names.contains_key(&k) {
             return Err(self.err(
                 ErrorKind::Semantic,
@@ -394,7 +469,7 @@ impl<'s> Session<'s> {
             ));
         }
         self.names.insert(k.clone(), b);
-        self.display.insert(k.clone(), name.text.to_string());
+        self.display.insert(k.clone(), name.text.clone());
         self.order.push(k);
         Ok(())
     }
@@ -555,10 +630,7 @@ impl<'s> Session<'s> {
                     return Err(self.err(ErrorKind::Semantic, "empty or huge index range", n.span));
                 }
                 Ok((*a..=*b)
-                    .map(|i| Name {
-                        text: format!("{}{i}", n.text).into(),
-                        span: n.span,
-                    })
+                    .map(|i| Name::new(format!("{}{i}", n.text), n.span))
                     .collect())
             }
             [(a, b), (c, d)] => {
@@ -568,10 +640,7 @@ impl<'s> Session<'s> {
                 let mut v = Vec::new();
                 for i in *a..=*b {
                     for j in *c..=*d {
-                        v.push(Name {
-                            text: format!("{}{i}{j}", n.text).into(),
-                            span: n.span,
-                        });
+                        v.push(Name::new(format!("{}{i}{j}", n.text), n.span));
                     }
                 }
                 Ok(v)
@@ -598,10 +667,7 @@ impl<'s> Session<'s> {
                     }
                     "BODIES" | "BODY" => {
                         self.declare(&n, Binding::Body)?;
-                        let o = Name {
-                            text: format!("{}O", n.text).into(),
-                            span: n.span,
-                        };
+                        let o = Name::new(format!("{}O", n.text), n.span);
                         self.declare(&o, Binding::Point)?;
                     }
                     "PARTICLES" | "PARTICLE" => self.declare(&n, Binding::Particle)?,
@@ -696,8 +762,8 @@ impl<'s> Session<'s> {
             return Ok(self
                 .order
                 .iter()
-                .filter(|k| matches!(self.names.get(*k), Some(Binding::Body | Binding::Particle)))
-                .cloned()
+                .filter(|k| matches!(self.names.get(k), Some(Binding::Body | Binding::Particle)))
+                .map(|k| k.to_string())
                 .collect());
         }
         names
@@ -742,13 +808,7 @@ impl<'s> Session<'s> {
 
     /// A declared name (upper-case key `k`) as written, placed at `at`.
     fn name_at(&self, k: &str, at: Span) -> Name {
-        Name {
-            text: self
-                .display
-                .get(k)
-                .map_or_else(|| k.into(), |d| d.as_str().into()),
-            span: at,
-        }
+        Name::new(self.display.show(k), at)
     }
 
     pub(super) fn frame_key(&self, n: &Name) -> R<String> {
@@ -770,10 +830,10 @@ impl<'s> Session<'s> {
                 ErrorKind::Semantic,
                 format!(
                     "frame `{}` is not oriented relative to the Newtonian frame{} (no SIMPROT defines it yet)",
-                    self.display.get(k).map_or(k, String::as_str),
+                    self.display.show(k),
                     self.root_name
                         .as_ref()
-                        .map_or(String::new(), |r| format!(" `{}`", self.display.get(r).map_or(r.as_str(), String::as_str)))
+                        .map_or(String::new(), |r| format!(" `{}`", self.display.show(r)))
                 ),
                 at,
             )
@@ -893,10 +953,10 @@ impl<'s> Session<'s> {
                 ErrorKind::Semantic,
                 format!(
                     "no position of `{}` from `{}` is defined (P_{}_{}>)",
-                    self.display.get(to).map_or(to, String::as_str),
-                    self.display.get(from).map_or(from, String::as_str),
-                    self.display.get(from).map_or(from, String::as_str),
-                    self.display.get(to).map_or(to, String::as_str),
+                    self.display.show(to),
+                    self.display.show(from),
+                    self.display.show(from),
+                    self.display.show(to),
                 ),
                 at,
             ));
@@ -934,8 +994,8 @@ impl<'s> Session<'s> {
             .map(|(_, _, v)| v.clone())
             .ok_or_else(|| {
                 let (pd, fd) = (
-                    self.display.get(p).map_or(p, String::as_str),
-                    self.display.get(f).map_or(f, String::as_str),
+                    self.display.show(p),
+                    self.display.show(f),
                 );
                 self.err(
                     ErrorKind::Semantic,
@@ -975,15 +1035,36 @@ impl<'s> Session<'s> {
         f1: impl Fn(&Self, &str) -> bool,
         f2: impl Fn(&Self, &str) -> bool,
     ) -> Option<(String, String)> {
+        self.split2_at(rest, f1, f2)
+            .map(|i| (rest[..i].to_string(), rest[i + 1..].to_string()))
+    }
+
+    /// [`Session::split2`] without allocating: the underscore's offset.
+    fn split2_at(
+        &self,
+        rest: &str,
+        f1: impl Fn(&Self, &str) -> bool,
+        f2: impl Fn(&Self, &str) -> bool,
+    ) -> Option<usize> {
         for (i, c) in rest.char_indices() {
             if c == '_' {
                 let (a, b) = (&rest[..i], &rest[i + 1..]);
                 if f1(self, a) && f2(self, b) {
-                    return Some((a.to_string(), b.to_string()));
+                    return Some(i);
                 }
             }
         }
         None
+    }
+
+    /// The point a point, particle or body name stands for (a body's mass
+    /// centre `BO`), borrowed unless it is a body; `k` itself otherwise
+    /// (what `point_or_body(k).unwrap_or(k)` gives, without allocating).
+    fn point_of<'k>(&self, k: &'k str) -> std::borrow::Cow<'k, str> {
+        match self.names.get(k) {
+            Some(Binding::Body) => std::borrow::Cow::Owned(format!("{k}O")),
+            _ => std::borrow::Cow::Borrowed(k),
+        }
     }
 
     /// Whether `k` names a point, a particle or a body (no allocation).
@@ -1005,9 +1086,19 @@ impl<'s> Session<'s> {
     /// A vector name: unit vectors, positions, velocities, angular
     /// velocities and accelerations, loads, or a user vector.
     fn vector_name(&mut self, n: &Name) -> R<Vector> {
-        let k = n.key();
-        if let Some(Binding::Value(Value::Vector(v))) = self.names.get(&format!("{k}>")) {
-            return Ok(v.clone());
+        let k = n.upper();
+        // `K>` looked up in a reused buffer (no allocation per use)
+        let mut vk = std::mem::take(&mut self.key_buf);
+        vk.clear();
+        vk.push_str(k);
+        vk.push('>');
+        let user = match self.names.get(vk.as_str()) {
+            Some(Binding::Value(Value::Vector(v))) => Some(v.clone()),
+            _ => None,
+        };
+        self.key_buf = vk;
+        if let Some(v) = user {
+            return Ok(v);
         }
         // a unit vector: frame name then 1, 2 or 3
         if let Some(d) = k.chars().last().and_then(|c| c.to_digit(10)) {
@@ -1022,27 +1113,24 @@ impl<'s> Session<'s> {
             let any = |s: &Self, x: &str| s.names.contains_key(x);
             match prefix {
                 "P" => {
-                    if let Some((a, b)) = self.split2(
+                    if let Some(i) = self.split2_at(
                         rest,
                         |s, x| s.is_point_or_body(x),
                         |s, x| s.is_point_or_body(x),
                     ) {
-                        let (a, b) = (
-                            self.point_or_body(&a).unwrap_or(a),
-                            self.point_or_body(&b).unwrap_or(b),
-                        );
+                        let (a, b) = (self.point_of(&rest[..i]), self.point_of(&rest[i + 1..]));
                         return self.position(&a, &b, n.span);
                     }
                 }
                 "V" | "A" => {
-                    if let Some((a, b)) =
-                        self.split2(rest, |s, x| s.is_point_or_body(x), |s, x| s.is_frame(x))
+                    if let Some(i) =
+                        self.split2_at(rest, |s, x| s.is_point_or_body(x), |s, x| s.is_frame(x))
                     {
-                        let a = self.point_or_body(&a).unwrap_or(a);
+                        let (a, b) = (self.point_of(&rest[..i]), &rest[i + 1..]);
                         return if prefix == "V" {
-                            self.velocity(&a, &b, n.span)
+                            self.velocity(&a, b, n.span)
                         } else {
-                            self.acceleration(&a, &b, n.span)
+                            self.acceleration(&a, b, n.span)
                         };
                     }
                 }
@@ -1081,15 +1169,15 @@ impl<'s> Session<'s> {
                 {
                     let bad = if any(self, a) { b } else { a };
                     let off = n.text.to_ascii_uppercase().rfind(bad).unwrap_or(0);
-                    let part = Name {
-                        text: n.text[off..off + bad.len()].into(),
-                        span: Span {
+                    let part = Name::new(
+                        &n.text[off..off + bad.len()],
+                        Span {
                             col: n.span.col + off,
                             start: n.span.start + off,
                             end: n.span.start + off + bad.len(),
                             ..n.span
                         },
-                    };
+                    );
                     return Err(self.unknown(&part));
                 }
             }
@@ -1174,8 +1262,8 @@ impl<'s> Session<'s> {
                     data = nd;
                 }
                 data[(i - 1) * cols + (j - 1)] = val;
-                if let std::collections::hash_map::Entry::Occupied(mut e) = self.names.entry(k) {
-                    e.insert(Binding::Value(Value::Matrix { rows, cols, data }));
+                if let Some(e) = self.names.get_mut(&k) {
+                    *e = Binding::Value(Value::Matrix { rows, cols, data });
                 } else {
                     self.declare(n, Binding::Value(Value::Matrix { rows, cols, data }))?;
                 }
@@ -1199,10 +1287,7 @@ impl<'s> Session<'s> {
                         Ok(())
                     }
                     _ => {
-                        let dn = Name {
-                            text: format!("{}>>", n.text).into(),
-                            span: n.span,
-                        };
+                        let dn = Name::new(format!("{}>>", n.text), n.span);
                         self.record(&dk, &v);
                         self.declare(&dn, Binding::Value(v))
                     }
@@ -1237,17 +1322,18 @@ impl<'s> Session<'s> {
     }
 
     fn assign_name(&mut self, n: &Name, primes: usize, op: &str, e: &Expr) -> R<()> {
-        let k = n.key();
+        let k = n.upper();
         // the equations of motion
-        if let ExprKind::Chain(a, rest) = &e.kind
-            && let [(BinOp::Add, b)] = rest.as_slice()
+        if let ExprKind::Chain(v) = &e.kind
+            && let [(_, a), (BinOp::Add, b)] = v.as_slice()
         {
             let is = |x: &Expr, f: &str| matches!(&x.kind, ExprKind::Call(c, args) if c.key() == f && args.is_empty());
             if (is(a, "FR") && is(b, "FRSTAR")) || (is(a, "FRSTAR") && is(b, "FR")) {
                 self.take_snapshot()?;
-                self.names.insert(k.clone(), Binding::Value(Value::Kane));
+                self.names.insert(n.upper_rc(), Binding::Value(Value::Kane));
                 if !self.display.contains_key(&k) {
-                    self.display.insert(k.clone(), n.text.to_string());
+                    let k = n.upper_rc();
+                    self.display.insert(k.clone(), n.text.clone());
                     self.order.push(k);
                 }
                 return Ok(());
@@ -1343,14 +1429,14 @@ impl<'s> Session<'s> {
             {
                 let v = self.value(e)?;
                 self.record(&k, &v);
-                self.names.insert(k, Binding::Value(v));
+                self.names.insert(n.upper_rc(), Binding::Value(v));
                 Ok(())
             }
             Some(Binding::Value(old)) if primes == 0 => {
                 let v = self.value(e)?;
                 let v = self.combine(op, old, v, e.span)?;
                 self.record(&k, &v);
-                self.names.insert(k, Binding::Value(v));
+                self.names.insert(n.upper_rc(), Binding::Value(v));
                 Ok(())
             }
             None if primes == 0 => {
@@ -1505,15 +1591,15 @@ impl<'s> Session<'s> {
                     && rest.split('_').any(|x| self.names.contains_key(x))
                 {
                     let off = k.rfind(bad).unwrap_or(0);
-                    let part = Name {
-                        text: n.text[off..off + bad.len()].into(),
-                        span: Span {
+                    let part = Name::new(
+                        &n.text[off..off + bad.len()],
+                        Span {
                             col: n.span.col + off,
                             start: n.span.start + off,
                             end: n.span.start + off + bad.len(),
                             ..n.span
                         },
-                    };
+                    );
                     return Err(self.unknown(&part));
                 }
             }
@@ -1529,10 +1615,7 @@ impl<'s> Session<'s> {
                 Ok(())
             }
             None => {
-                let vn = Name {
-                    text: format!("{}>", n.text).into(),
-                    span: n.span,
-                };
+                let vn = Name::new(format!("{}>", n.text), n.span);
                 let v = Value::Vector(v);
                 self.record(&vk, &v);
                 self.declare(&vn, Binding::Value(v))
@@ -1708,18 +1791,15 @@ impl<'s> Session<'s> {
                 };
                 let places = match &args[0].kind {
                     ExprKind::Name(n, 0) => vec![n.text.clone()],
-                    ExprKind::Chain(a, rest) if rest.len() == 1 && rest[0].0 == BinOp::Div => {
-                        match (name(a), name(&rest[0].1)) {
+                    ExprKind::Chain(v) if v.len() == 2 && v[1].0 == BinOp::Div => {
+                        match (name(&v[0].1), name(&v[1].1)) {
                             (Some(a), Some(b)) => vec![a, b],
                             _ => return Err(bad(self)),
                         }
                     }
                     _ => return Err(bad(self)),
                 };
-                let target = Name {
-                    text: format!("{}_{}", f.text, places.join("_")).into(),
-                    span: args[0].span,
-                };
+                let target = Name::new(format!("{}_{}", f.text, places.join("_")), args[0].span);
                 self.assign_vector(&target, "+=", &args[1])
             }
             "GRAVITY" => {
@@ -2028,7 +2108,7 @@ impl<'s> Session<'s> {
         let keys: Vec<(String, Binding)> = self
             .order
             .iter()
-            .filter_map(|k| self.names.get(k).map(|b| (k.clone(), b.clone())))
+            .filter_map(|k| self.names.get(k).map(|b| (k.to_string(), b.clone())))
             .collect();
         for (k, b) in keys {
             let (point, body) = match b {
@@ -2036,7 +2116,7 @@ impl<'s> Session<'s> {
                 Binding::Particle => (k.clone(), false),
                 _ => continue,
             };
-            let disp = self.display.get(&k).cloned().unwrap_or(k.clone());
+            let disp = self.display.show(&k).to_string();
             let mass = *self.masses.get(&k).ok_or_else(|| {
                 self.err(
                     ErrorKind::Semantic,
@@ -2168,15 +2248,15 @@ impl<'s> Session<'s> {
     }
 
     fn name_value(&mut self, n: &Name, primes: usize) -> R<Value> {
-        let k = n.key();
+        let k = n.upper();
         // a variable's level without cloning its binding (the common case)
-        if let Some(Binding::Var { levels, .. }) = self.names.get(&k)
+        if let Some(Binding::Var { levels, .. }) = self.names.get(k)
             && primes + 1 < levels.len()
         {
             let s = levels[primes];
             return Ok(Value::Scalar(self.graph.sym(s)));
         }
-        if let Some(b) = self.names.get(&k).cloned() {
+        if let Some(b) = self.names.get(k).cloned() {
             return match b {
                 Binding::Constant { sym, .. } => {
                     if primes > 0 {
@@ -2244,7 +2324,7 @@ impl<'s> Session<'s> {
             };
         }
         if primes == 0
-            && let Some((a, b)) = self.split2(&k, |s, x| s.is_frame(x), |s, x| s.is_frame(x))
+            && let Some((a, b)) = self.split2(k, |s, x| s.is_frame(x), |s, x| s.is_frame(x))
         {
             // a direction cosine matrix: entry (i, j) = a_i . b_j
             let (fa, fb) = (self.frame_id(&a, n.span)?, self.frame_id(&b, n.span)?);
@@ -2263,7 +2343,7 @@ impl<'s> Session<'s> {
                 data,
             });
         }
-        match k.as_str() {
+        match k {
             "T" if primes == 0 => {
                 let s = match self.time {
                     Some(s) => s,
@@ -2305,32 +2385,51 @@ impl<'s> Session<'s> {
                 let m1 = Value::Scalar(self.graph.num(-1.0));
                 self.binop(BinOp::Mul, m1, v, e.span)
             }
-            ExprKind::Chain(first, rest) => {
-                let mut acc = self.value(first)?;
+            ExprKind::Chain(v) if matches!(v.get(1), Some((BinOp::Add | BinOp::Sub, _))) => {
+                let (first, rest) = (&v[0].1, &v[1..]);
                 // a sum of scalars is gathered and made once (`add_terms`
                 // sums like terms left to right, as the pairwise sums would,
-                // without storing each partial sum as a node of the graph)
-                let mut terms: Vec<(Id, f64)> = Vec::new();
+                // without storing each partial sum as a node of the graph);
+                // a term `x*c` with a number `c` is the term (x, c), without
+                // the node c·x (the sum flattens c·x to the same terms)
+                let mut acc = self.sum_operand(first)?;
+                // (a reused buffer: a sum inside an operand takes its own)
+                let mut terms = std::mem::take(&mut self.terms_buf);
+                terms.clear();
                 for (op, x) in rest {
-                    let y = self.value(x)?;
-                    match (&acc, &y, op) {
-                        (Value::Scalar(a), Value::Scalar(b), BinOp::Add | BinOp::Sub) => {
+                    let y = self.sum_operand(x)?;
+                    match (acc.term(), y.term(), op) {
+                        (Some(a), Some((b, c)), BinOp::Add | BinOp::Sub) => {
                             if terms.is_empty() {
-                                terms.push((*a, 1.0));
+                                terms.push(a);
                             }
-                            terms.push((*b, if *op == BinOp::Add { 1.0 } else { -1.0 }));
+                            terms.push((b, if *op == BinOp::Add { c } else { -c }));
                         }
                         _ => {
-                            if !terms.is_empty() {
-                                acc = Value::Scalar(self.graph.add_terms(0.0, &terms));
-                                terms.clear();
-                            }
-                            acc = self.binop(*op, acc, y, e.span)?;
+                            let mut a = if terms.is_empty() {
+                                acc.value(&mut self.graph)
+                            } else {
+                                Value::Scalar(self.graph.add_terms(0.0, &terms))
+                            };
+                            terms.clear();
+                            let b = y.value(&mut self.graph);
+                            a = self.binop(*op, a, b, e.span)?;
+                            acc = Operand::Value(a);
                         }
                     }
                 }
                 if !terms.is_empty() {
-                    acc = Value::Scalar(self.graph.add_terms(0.0, &terms));
+                    acc = Operand::Value(Value::Scalar(self.graph.add_terms(0.0, &terms)));
+                }
+                self.terms_buf = terms;
+                Ok(acc.value(&mut self.graph))
+            }
+            ExprKind::Chain(v) => {
+                let (first, rest) = (&v[0].1, &v[1..]);
+                let mut acc = self.value(first)?;
+                for (op, x) in rest {
+                    let y = self.value(x)?;
+                    acc = self.binop(*op, acc, y, e.span)?;
                 }
                 Ok(acc)
             }
@@ -2418,6 +2517,36 @@ impl<'s> Session<'s> {
             }
             ExprKind::Call(f, args) => self.call(f, args, e.span),
         }
+    }
+
+    /// An operand of a sum: `x*c` or `c*x` with `c` written as a number
+    /// and `x` a scalar that is not one is kept as the term (x, c) (the
+    /// product's node, c·x, is made only if something else needs it);
+    /// anything else is its value.
+    fn sum_operand(&mut self, e: &Expr) -> R<Operand> {
+        if let ExprKind::Chain(v) = &e.kind
+            && let [(_, a), (BinOp::Mul, b)] = v.as_slice()
+            && (matches!(a.kind, ExprKind::Num(_)) || matches!(b.kind, ExprKind::Num(_)))
+        {
+            let (va, vb) = (self.value(a)?, self.value(b)?);
+            if let (Value::Scalar(ia), Value::Scalar(ib)) = (&va, &vb) {
+                let (x, k) = if matches!(b.kind, ExprKind::Num(_)) {
+                    (*ia, *ib)
+                } else {
+                    (*ib, *ia)
+                };
+                if let (None, Some(c)) = (self.graph.as_num(x), self.graph.as_num(k)) {
+                    return Ok(Operand::Scaled {
+                        a: *ia,
+                        b: *ib,
+                        x,
+                        c,
+                    });
+                }
+            }
+            return Ok(Operand::Value(self.binop(BinOp::Mul, va, vb, e.span)?));
+        }
+        Ok(Operand::Value(self.value(e)?))
     }
 
     #[allow(clippy::needless_range_loop)]
@@ -2576,7 +2705,7 @@ impl<'s> Session<'s> {
     }
 
     fn call(&mut self, f: &Name, args: &[Expr], at: Span) -> R<Value> {
-        let k = f.key();
+        let k = f.upper();
         let arity = |s: &Self, lo: usize, hi: usize| -> R<()> {
             if args.len() < lo || args.len() > hi {
                 let want = if lo == hi {
@@ -2598,7 +2727,7 @@ impl<'s> Session<'s> {
                 Ok(())
             }
         };
-        let func = match k.as_str() {
+        let func = match k {
             "SIN" => Some(crate::expr::Func::Sin),
             "COS" => Some(crate::expr::Func::Cos),
             "TAN" => Some(crate::expr::Func::Tan),
@@ -2612,7 +2741,7 @@ impl<'s> Session<'s> {
             let a = self.scalar(&args[0])?;
             return Ok(Value::Scalar(self.graph.call(func, a)));
         }
-        match k.as_str() {
+        match k {
             "SQRT" => {
                 arity(self, 1, 1)?;
                 let a = self.scalar(&args[0])?;
@@ -2959,10 +3088,7 @@ impl<'s> Session<'s> {
                     let m = *self.masses.get(k).ok_or_else(|| {
                         self.err(
                             ErrorKind::Semantic,
-                            format!(
-                                "`{}` has no mass",
-                                self.display.get(k).map_or(k.as_str(), String::as_str)
-                            ),
+                            format!("`{}` has no mass", self.display.show(k)),
                             at,
                         )
                     })?;
@@ -3118,7 +3244,7 @@ impl<'s> Session<'s> {
                     kind: VarKind::Motion,
                     levels,
                     declared,
-                }) => Some((k.clone(), levels.clone(), *declared)),
+                }) => Some((k.to_string(), levels.clone(), *declared)),
                 _ => None,
             })
             .collect();
@@ -3144,7 +3270,7 @@ impl<'s> Session<'s> {
             } else if rate_syms.contains(&levels[0]) {
                 speeds.push(levels[0]);
             } else {
-                let d = self.display.get(k).cloned().unwrap_or(k.clone());
+                let d = self.display.show(&k).to_string();
                 return Err(self.err(ErrorKind::Semantic, format!("motion variable `{d}` is neither a coordinate (no kinematic equation {d}' = ...) nor a speed in one (declare it {d}'' to make its derivative the speed)"), at));
             }
         }
@@ -3273,7 +3399,7 @@ impl<'s> Session<'s> {
                     levels,
                     ..
                 }) if levels.iter().any(|s| free.contains(s)) => {
-                    Some(self.display.get(k).cloned().unwrap_or(k.clone()))
+                    Some(self.display.show(&k).to_string())
                 }
                 _ => None,
             });
@@ -3524,19 +3650,17 @@ fn kind_name(v: &Value) -> &'static str {
 impl Session<'_> {
     /// The named values and frames, for [`super::Workspace`].
     pub(crate) fn into_parts(self) -> super::WorkspaceParts {
-        let mut values = Vec::new();
-        // in the names' sorted order (the map is hashed)
-        let mut named: Vec<(&String, &Binding)> = self.names.iter().collect();
-        named.sort_unstable_by(|a, b| a.0.cmp(b.0));
+        // in the names' sorted order (the map is hashed); the session is
+        // consumed, so the values are moved, not copied
+        let mut named: Vec<(Rc<str>, Binding)> = self.names.0.into_iter().collect();
+        named.sort_unstable_by(|a, b| a.0.cmp(&b.0));
+        let mut values = Vec::with_capacity(named.len());
         for (k, b) in named {
             let v = match b {
-                Binding::Value(Value::Scalar(x)) | Binding::Known(x) => super::Item::Scalar(*x),
-                Binding::Value(Value::Vector(v)) => super::Item::Vector(v.clone()),
-                Binding::Value(Value::Dyadic(d)) => super::Item::Dyadic(d.clone()),
-                Binding::Value(Value::Matrix { rows, cols, data }) => super::Item::Matrix {
-                    rows: *rows,
-                    cols: *cols,
-                    data: data.clone(),
+                Binding::Known(x) => super::Item::Scalar(x),
+                Binding::Value(v) => match item(v) {
+                    Some(v) => v,
+                    None => continue,
                 },
                 _ => continue,
             };
@@ -3547,7 +3671,11 @@ impl Session<'_> {
             .iter()
             .map(|(k, f)| (k.to_ascii_lowercase(), *f))
             .collect();
-        let history = self.history_items();
+        let history = self
+            .history
+            .into_iter()
+            .filter_map(|(l, n, v)| Some((l, n, item(v)?)))
+            .collect();
         super::WorkspaceParts {
             history,
             graph: self.graph,
@@ -3557,6 +3685,17 @@ impl Session<'_> {
             ignored: self.ignored,
         }
     }
+}
+
+/// A value as a [`super::Item`] (None for the equations of motion).
+fn item(v: Value) -> Option<super::Item> {
+    Some(match v {
+        Value::Scalar(x) => super::Item::Scalar(x),
+        Value::Vector(v) => super::Item::Vector(v),
+        Value::Matrix { rows, cols, data } => super::Item::Matrix { rows, cols, data },
+        Value::Dyadic(d) => super::Item::Dyadic(d),
+        Value::Kane => return None,
+    })
 }
 
 /// `d` on the basis of `f`: `C M Cᵀ`, with `C` the components on `f` of
@@ -3642,7 +3781,7 @@ impl Session<'_> {
 
     /// The inertia dyadic of body or particle `k` about point `about`.
     fn inertia_about(&mut self, k: &str, about: &str, at: Span) -> R<Dyadic> {
-        let disp = self.display.get(k).cloned().unwrap_or(k.to_string());
+        let disp = self.display.show(&k).to_string();
         let mass = *self
             .masses
             .get(k)
@@ -3690,26 +3829,5 @@ impl Session<'_> {
             return Ok(Value::Dyadic(self.inertia_about(&b, &p, n.span)?));
         }
         Err(self.unknown(n))
-    }
-
-    /// Every value assigned, in order, for [`super::Workspace::history`].
-    pub(crate) fn history_items(&self) -> Vec<(usize, String, super::Item)> {
-        self.history
-            .iter()
-            .filter_map(|(l, n, v)| {
-                let item = match v {
-                    Value::Scalar(x) => super::Item::Scalar(*x),
-                    Value::Vector(v) => super::Item::Vector(v.clone()),
-                    Value::Matrix { rows, cols, data } => super::Item::Matrix {
-                        rows: *rows,
-                        cols: *cols,
-                        data: data.clone(),
-                    },
-                    Value::Dyadic(d) => super::Item::Dyadic(d.clone()),
-                    Value::Kane => return None,
-                };
-                Some((*l, n.clone(), item))
-            })
-            .collect()
     }
 }

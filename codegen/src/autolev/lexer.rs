@@ -36,9 +36,11 @@ pub struct Token<'s> {
 /// Splits `src` into tokens; the last is always [`Tok::End`].
 pub fn lex(src: &str) -> Result<Vec<Token<'_>>, AutolevError> {
     let b = src.as_bytes();
-    // about one token in four bytes of a model file: one allocation, not
-    // a dozen doublings of a vector of a megabyte
-    let mut out: Vec<Token> = Vec::with_capacity(src.len() / 4 + 1);
+    // about one token in two bytes of a model file (`E5 = E4*0.5 +
+    // SIN(Q5)...` is 2.2 bytes a token): one allocation, not a dozen
+    // doublings of a vector of a megabyte (reserved up to the 1 M tokens
+    // of a 4 MiB file at four bytes a token, as before)
+    let mut out: Vec<Token> = Vec::with_capacity((src.len() / 2 + 1).min(1 << 20));
     let (mut i, mut line, mut line_start) = (0usize, 1usize, 0usize);
     // every byte before a token on its line is ASCII (anything else is an
     // error at once, and comments run to the end of the line), so the
@@ -168,9 +170,19 @@ pub fn lex(src: &str) -> Result<Vec<Token<'_>>, AutolevError> {
                 i = j;
             }
             _ => {
-                let two = src.get(i..i + 2).unwrap_or("");
-                let compound = ["+=", "-=", ":=", "*=", "/=", "^="];
-                if let Some(p) = compound.iter().find(|p| **p == two) {
+                // punctuation, matched on bytes (a compound assignment
+                // first): no string comparisons
+                let next = b.get(i + 1).copied();
+                let compound = match (c, next) {
+                    (b'+', Some(b'=')) => Some("+="),
+                    (b'-', Some(b'=')) => Some("-="),
+                    (b':', Some(b'=')) => Some(":="),
+                    (b'*', Some(b'=')) => Some("*="),
+                    (b'/', Some(b'=')) => Some("/="),
+                    (b'^', Some(b'=')) => Some("^="),
+                    _ => None,
+                };
+                if let Some(p) = compound {
                     out.push(Token {
                         tok: Tok::Punct(p),
                         span: span(i + 2),
@@ -178,13 +190,27 @@ pub fn lex(src: &str) -> Result<Vec<Token<'_>>, AutolevError> {
                     i += 2;
                     continue;
                 }
-                let single = [
-                    "(", ")", "[", "]", "{", "}", ",", ";", ":", "=", "+", "-", "*", "/", "^", "'",
-                    ">",
-                ];
-                let ch = src[i..].chars().next().unwrap_or('\0');
-                // one ASCII byte, compared without allocating
-                match single.iter().find(|p| p.as_bytes() == [c]) {
+                let single = match c {
+                    b'(' => Some("("),
+                    b')' => Some(")"),
+                    b'[' => Some("["),
+                    b']' => Some("]"),
+                    b'{' => Some("{"),
+                    b'}' => Some("}"),
+                    b',' => Some(","),
+                    b';' => Some(";"),
+                    b':' => Some(":"),
+                    b'=' => Some("="),
+                    b'+' => Some("+"),
+                    b'-' => Some("-"),
+                    b'*' => Some("*"),
+                    b'/' => Some("/"),
+                    b'^' => Some("^"),
+                    b'\'' => Some("'"),
+                    b'>' => Some(">"),
+                    _ => None,
+                };
+                match single {
                     Some(p) => {
                         out.push(Token {
                             tok: Tok::Punct(p),
@@ -193,6 +219,7 @@ pub fn lex(src: &str) -> Result<Vec<Token<'_>>, AutolevError> {
                         i += 1;
                     }
                     None => {
+                        let ch = src[i..].chars().next().unwrap_or('\0');
                         return Err(AutolevError::new(
                             ErrorKind::Lex,
                             format!("unexpected character `{}`", ch.escape_debug()),

@@ -24,12 +24,36 @@ pub struct Name {
     pub text: Rc<str>,
     /// Where.
     pub span: Span,
+    /// `text` upper-cased (how Autolev compares names), made once per
+    /// spelling.
+    upper: Rc<str>,
 }
 
 impl Name {
+    /// The name `text` at `at`.
+    pub fn new(text: impl Into<Rc<str>>, span: Span) -> Name {
+        let text: Rc<str> = text.into();
+        let upper = if text.bytes().any(|c| c.is_ascii_lowercase()) {
+            text.to_ascii_uppercase().into()
+        } else {
+            text.clone()
+        };
+        Name { text, span, upper }
+    }
+
     /// The name upper-cased (how Autolev compares names).
     pub fn key(&self) -> String {
-        self.text.to_ascii_uppercase()
+        self.upper.to_string()
+    }
+
+    /// The name upper-cased, borrowed (no allocation).
+    pub fn upper(&self) -> &str {
+        &self.upper
+    }
+
+    /// The name upper-cased, shared (no allocation).
+    pub fn upper_rc(&self) -> Rc<str> {
+        self.upper.clone()
     }
 }
 
@@ -84,8 +108,10 @@ pub enum ExprKind {
     Bin(BinOp, Box<Expr>, Box<Expr>),
     /// `a op b op c ...`, left to right, all `+`/`-` or all `*`/`/`: kept
     /// flat, so that a long sum is not a deep tree (the tree's height is
-    /// bounded by [`MAX_DEPTH`], and so is every recursion over it).
-    Chain(Box<Expr>, Vec<(BinOp, Expr)>),
+    /// bounded by [`MAX_DEPTH`], and so is every recursion over it). The
+    /// operands in order (at least two) with the operator before each; the
+    /// first's is `+` in a sum, `*` in a product (one allocation a chain).
+    Chain(Vec<(BinOp, Expr)>),
 }
 
 /// A declared name: `Q{3}'`, `L{1:3}`, `S2+`, `F = 3`.
@@ -189,9 +215,9 @@ struct Parser<'a> {
     pos: usize,
     depth: usize,
     stmt_start: Span,
-    /// One shared copy of each spelling of a name (looked up, never
-    /// iterated).
-    spellings: FxHashMap<&'a str, Rc<str>>,
+    /// One shared copy of each spelling of a name, and of its upper-case
+    /// form (looked up, never iterated).
+    spellings: FxHashMap<&'a str, (Rc<str>, Rc<str>)>,
 }
 
 /// Parses the tokens of `src` into statements.
@@ -204,7 +230,8 @@ pub fn parse<'a>(src: &'a str, toks: &'a [Token<'a>]) -> Result<Vec<Stmt>, Autol
         stmt_start: Span::default(),
         spellings: FxHashMap::default(),
     };
-    let mut out = Vec::new();
+    // one statement per end token at most: one allocation
+    let mut out = Vec::with_capacity(toks.iter().filter(|t| t.tok == Tok::End).count());
     while p.pos < toks.len() {
         if p.peek() == &Tok::End {
             p.pos += 1;
@@ -274,7 +301,12 @@ impl<'a> Parser<'a> {
         self.err_at(kind, msg, self.span())
     }
     fn eat(&mut self, p: &str) -> bool {
-        if matches!(self.peek(), Tok::Punct(q) if *q == p) {
+        // punctuation is one or two bytes: compared without `memcmp`
+        let same = |q: &str| {
+            let (q, p) = (q.as_bytes(), p.as_bytes());
+            q.len() == p.len() && q[0] == p[0] && (q.len() == 1 || q[1] == p[1])
+        };
+        if matches!(self.peek(), Tok::Punct(q) if same(q)) {
             self.pos += 1;
             true
         } else {
@@ -295,10 +327,24 @@ impl<'a> Parser<'a> {
         match *self.peek() {
             Tok::Ident(s) => {
                 self.pos += 1;
-                let text = self.spellings.entry(s).or_insert_with(|| s.into()).clone();
+                let (text, upper) = self
+                    .spellings
+                    .entry(s)
+                    .or_insert_with(|| {
+                        let text: Rc<str> = s.into();
+                        // a name written in upper case is its own key
+                        let upper = if s.bytes().any(|c| c.is_ascii_lowercase()) {
+                            s.to_ascii_uppercase().into()
+                        } else {
+                            text.clone()
+                        };
+                        (text, upper)
+                    })
+                    .clone();
                 Ok(Name {
                     text,
                     span: self.prev_span(),
+                    upper,
                 })
             }
             _ => Err(self.err_here(
@@ -598,19 +644,20 @@ impl<'a> Parser<'a> {
         ops: &[(&str, BinOp)],
         operand: fn(&mut Self) -> Result<Expr, AutolevError>,
     ) -> Result<Expr, AutolevError> {
-        let mut a = operand(self)?;
-        let mut rest = Vec::new();
+        let a = operand(self)?;
+        let Some(&(_, op)) = ops.iter().find(|(t, _)| self.eat(t)) else {
+            return Ok(a);
+        };
+        let start = a.span;
+        let mut v = vec![(ops[0].1, a), (op, operand(self)?)];
         while let Some(&(_, op)) = ops.iter().find(|(t, _)| self.eat(t)) {
-            rest.push((op, operand(self)?));
+            v.push((op, operand(self)?));
         }
-        if let Some((_, last)) = rest.last() {
-            let span = a.span.to(last.span);
-            a = Expr {
-                kind: ExprKind::Chain(Box::new(a), rest),
-                span,
-            };
-        }
-        Ok(a)
+        let span = start.to(v[v.len() - 1].1.span);
+        Ok(Expr {
+            kind: ExprKind::Chain(v),
+            span,
+        })
     }
 
     fn unary(&mut self) -> Result<Expr, AutolevError> {
