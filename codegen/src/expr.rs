@@ -705,12 +705,14 @@ fn merge_like_terms(acc: &mut [(Id, f64)], merged: &mut Vec<(Id, Num)>) {
     // The longest sorted prefix: a sum of canonical sums is mostly one
     // sorted run with a few terms after it (`E*0.5 + SIN(Q)*COS(Q) - ...`),
     // which are inserted after the last term of an id not above their own
-    // (a stable insertion: the order the stable sort gives, without it).
+    // (a stable insertion: the order the stable sort gives, without its
+    // scratch buffer), while the moves stay few.
     let p = acc
         .windows(2)
         .position(|w| w[0].0 > w[1].0)
         .map_or(acc.len(), |i| i + 1);
-    if acc.len() - p <= 8 {
+    let tail = acc.len() - p;
+    if tail <= 32 && tail * acc.len() <= 1 << 16 {
         for j in p..acc.len() {
             let t = acc[j].0;
             let at = acc[..j].partition_point(|(u, _)| *u <= t);
@@ -736,6 +738,51 @@ fn merge_like_terms(acc: &mut [(Id, f64)], merged: &mut Vec<(Id, Num)>) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The insertion of a short unsorted tail gives what the stable sort
+    /// gives (like terms summed in their given order), for random inputs:
+    /// sorted prefixes with tails of every length to past the insertion's
+    /// limit, with repeated ids and values whose sum depends on the order.
+    #[test]
+    fn merge_like_terms_equals_the_stable_sort() {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        for case in 0..2000 {
+            let n = (next() % 80) as usize;
+            let ids = 1 + next() % 60;
+            let mut acc: Vec<(Id, f64)> = (0..n)
+                .map(|_| {
+                    let v = [0.1, 0.2, 0.3, 1e16, -1e16, 1.0, -0.3][(next() % 7) as usize];
+                    (Id((next() % ids) as u32), v)
+                })
+                .collect();
+            let p = if n == 0 { 0 } else { (next() as usize) % (n + 1) };
+            acc[..p].sort_by_key(|(t, _)| *t);
+            let mut want_acc = acc.clone();
+            want_acc.sort_by_key(|(t, _)| *t);
+            let mut want = Vec::new();
+            let mut i = 0;
+            while i < want_acc.len() {
+                let t = want_acc[i].0;
+                let mut c = 0.0;
+                while i < want_acc.len() && want_acc[i].0 == t {
+                    c += want_acc[i].1;
+                    i += 1;
+                }
+                if c != 0.0 {
+                    want.push((t, Num::new(c)));
+                }
+            }
+            let mut got = Vec::new();
+            merge_like_terms(&mut acc, &mut got);
+            assert_eq!(got, want, "case {case}: {n} terms, sorted prefix {p}");
+        }
+    }
 
     #[test]
     fn like_terms_cancel() {

@@ -211,8 +211,9 @@ pub struct Session<'s> {
     /// Positions summed along their chains since the last `P_A_B> =`
     /// (cleared by it), so a position used again is not summed again.
     /// Positions found, by the point they are from, then the point they are
-    /// to (nested so that a lookup borrows both names).
-    position_cache: BTreeMap<String, BTreeMap<String, Vector>>,
+    /// to (nested so that a lookup borrows both names; hashed: looked up
+    /// and cleared, never iterated).
+    position_cache: FxHashMap<String, FxHashMap<String, Vector>>,
     /// DOT's results by its two vectors' terms (frame and component ids;
     /// looked up, never iterated), and the buffer the key is built in.
     dots: FxHashMap<Vec<u32>, Id>,
@@ -360,9 +361,9 @@ impl<'s> Session<'s> {
             graph: Graph::new(),
             frames,
             root_name: root,
-            names: Keyed::default(),
+            names: Keyed(FxHashMap::with_capacity_and_hasher(stmts.len(), Default::default())),
             order: Vec::new(),
-            display: Keyed::default(),
+            display: Keyed(FxHashMap::with_capacity_and_hasher(stmts.len(), Default::default())),
             frame_ids,
             simprot_parent: BTreeMap::new(),
             w_explicit: Vec::new(),
@@ -370,7 +371,7 @@ impl<'s> Session<'s> {
             symbol_spans: BTreeMap::new(),
             history: Vec::new(),
             positions: Vec::new(),
-            position_cache: BTreeMap::new(),
+            position_cache: FxHashMap::default(),
             dots: FxHashMap::default(),
             dot_key: Vec::new(),
             key_buf: String::new(),

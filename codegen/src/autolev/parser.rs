@@ -596,10 +596,11 @@ impl<'a> Parser<'a> {
     }
 
     fn args(&mut self, close: &str) -> Result<Vec<Expr>, AutolevError> {
-        let mut v = Vec::new();
         if self.eat(close) {
-            return Ok(v);
+            return Ok(Vec::new());
         }
+        // allocated once for the usual one to four arguments
+        let mut v = Vec::with_capacity(4);
         loop {
             v.push(self.expr()?);
             if self.eat(close) {
@@ -649,7 +650,10 @@ impl<'a> Parser<'a> {
             return Ok(a);
         };
         let start = a.span;
-        let mut v = vec![(ops[0].1, a), (op, operand(self)?)];
+        // most chains have two to four operands: one allocation
+        let mut v = Vec::with_capacity(4);
+        v.push((ops[0].1, a));
+        v.push((op, operand(self)?));
         while let Some(&(_, op)) = ops.iter().find(|(t, _)| self.eat(t)) {
             v.push((op, operand(self)?));
         }
