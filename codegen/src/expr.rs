@@ -761,7 +761,11 @@ mod tests {
                     (Id((next() % ids) as u32), v)
                 })
                 .collect();
-            let p = if n == 0 { 0 } else { (next() as usize) % (n + 1) };
+            let p = if n == 0 {
+                0
+            } else {
+                (next() as usize) % (n + 1)
+            };
             acc[..p].sort_by_key(|(t, _)| *t);
             let mut want_acc = acc.clone();
             want_acc.sort_by_key(|(t, _)| *t);

@@ -19,5 +19,11 @@ fn a_surface_with_lets_and_methods_compiles_and_runs() {
     let xd = Custom.xdot(&x, &TopParams::paper(), 0.0);
     assert!(xd.iter().all(|v| v.is_finite()));
     let s = Custom.surface(0.7, -0.4);
-    assert!((s.h - (0.01 * 0.65 - 0.001 * 0.65f64.powf(1.5) + 0.002 * 0.7f64.cos() * (-0.4f64).sin() + 0.0001 * 1.7f64.ln())).abs() < 1e-15);
+    assert!(
+        (s.h - (0.01 * 0.65 - 0.001 * 0.65f64.powf(1.5)
+            + 0.002 * 0.7f64.cos() * (-0.4f64).sin()
+            + 0.0001 * 1.7f64.ln()))
+        .abs()
+            < 1e-15
+    );
 }

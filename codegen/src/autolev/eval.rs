@@ -361,9 +361,15 @@ impl<'s> Session<'s> {
             graph: Graph::new(),
             frames,
             root_name: root,
-            names: Keyed(FxHashMap::with_capacity_and_hasher(stmts.len(), Default::default())),
+            names: Keyed(FxHashMap::with_capacity_and_hasher(
+                stmts.len(),
+                Default::default(),
+            )),
             order: Vec::new(),
-            display: Keyed(FxHashMap::with_capacity_and_hasher(stmts.len(), Default::default())),
+            display: Keyed(FxHashMap::with_capacity_and_hasher(
+                stmts.len(),
+                Default::default(),
+            )),
             frame_ids,
             simprot_parent: BTreeMap::new(),
             w_explicit: Vec::new(),
