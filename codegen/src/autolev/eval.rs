@@ -1338,7 +1338,7 @@ impl<'s> Session<'s> {
             if (is(a, "FR") && is(b, "FRSTAR")) || (is(a, "FRSTAR") && is(b, "FR")) {
                 self.take_snapshot()?;
                 self.names.insert(n.upper_rc(), Binding::Value(Value::Kane));
-                if !self.display.contains_key(&k) {
+                if !self.display.contains_key(k) {
                     let k = n.upper_rc();
                     self.display.insert(k.clone(), n.text.clone());
                     self.order.push(k);
@@ -1346,13 +1346,13 @@ impl<'s> Session<'s> {
                 return Ok(());
             }
         }
-        if !self.names.contains_key(&k)
+        if !self.names.contains_key(k)
             && self
-                .split2(&k, |s, x| s.is_frame(x), |s, x| s.is_frame(x))
+                .split2(k, |s, x| s.is_frame(x), |s, x| s.is_frame(x))
                 .is_some()
         {
             let (a, b) = self
-                .split2(&k, |s, x| s.is_frame(x), |s, x| s.is_frame(x))
+                .split2(k, |s, x| s.is_frame(x), |s, x| s.is_frame(x))
                 .expect("checked");
             if op != "=" || primes != 0 {
                 return Err(self.err(
@@ -1364,7 +1364,7 @@ impl<'s> Session<'s> {
             let (pn, cn) = (self.name_at(&a, n.span), self.name_at(&b, n.span));
             return self.orient_by_dcm(&pn, &cn, e, n.span);
         }
-        match self.names.get(&k).cloned() {
+        match self.names.get(k).cloned() {
             Some(Binding::Var {
                 kind: VarKind::Motion,
                 levels,
@@ -1379,7 +1379,7 @@ impl<'s> Session<'s> {
                 }
                 if primes == 1 {
                     let rate = self.scalar(e)?;
-                    return self.add_kinematics(&k, rate, n.span);
+                    return self.add_kinematics(k, rate, n.span);
                 }
                 if primes == 0 {
                     // U = expression in one coordinate's derivative: solve for it
@@ -1435,14 +1435,14 @@ impl<'s> Session<'s> {
                 if primes == 0 =>
             {
                 let v = self.value(e)?;
-                self.record(&k, &v);
+                self.record(k, &v);
                 self.names.insert(n.upper_rc(), Binding::Value(v));
                 Ok(())
             }
             Some(Binding::Value(old)) if primes == 0 => {
                 let v = self.value(e)?;
                 let v = self.combine(op, old, v, e.span)?;
-                self.record(&k, &v);
+                self.record(k, &v);
                 self.names.insert(n.upper_rc(), Binding::Value(v));
                 Ok(())
             }
@@ -1451,7 +1451,7 @@ impl<'s> Session<'s> {
                     return Err(self.unknown(n));
                 }
                 let v = self.value(e)?;
-                self.record(&k, &v);
+                self.record(k, &v);
                 self.declare(n, Binding::Value(v))
             }
             None => Err(self.unknown(n)),
@@ -1593,7 +1593,7 @@ impl<'s> Session<'s> {
                 && (prefix != "A" && prefix != "P" || rest.contains('_'))
             {
                 // the parts are not the declared points and frames
-                let bad = rest.split('_').find(|x| !self.names.contains_key(*x));
+                let bad = rest.split('_').find(|x| !self.names.contains_key(x));
                 if let Some(bad) = bad
                     && rest.split('_').any(|x| self.names.contains_key(x))
                 {
@@ -3196,7 +3196,7 @@ impl<'s> Session<'s> {
                 f.span,
             )),
             _ => {
-                let sug = nearest(&k, FUNCTIONS.iter().copied());
+                let sug = nearest(k, FUNCTIONS.iter().copied());
                 Err(self.err(
                     ErrorKind::Unsupported,
                     match sug {
@@ -3277,7 +3277,7 @@ impl<'s> Session<'s> {
             } else if rate_syms.contains(&levels[0]) {
                 speeds.push(levels[0]);
             } else {
-                let d = self.display.show(&k).to_string();
+                let d = self.display.show(k).to_string();
                 return Err(self.err(ErrorKind::Semantic, format!("motion variable `{d}` is neither a coordinate (no kinematic equation {d}' = ...) nor a speed in one (declare it {d}'' to make its derivative the speed)"), at));
             }
         }
@@ -3406,7 +3406,7 @@ impl<'s> Session<'s> {
                     levels,
                     ..
                 }) if levels.iter().any(|s| free.contains(s)) => {
-                    Some(self.display.show(&k).to_string())
+                    Some(self.display.show(k).to_string())
                 }
                 _ => None,
             });
@@ -3788,7 +3788,7 @@ impl Session<'_> {
 
     /// The inertia dyadic of body or particle `k` about point `about`.
     fn inertia_about(&mut self, k: &str, about: &str, at: Span) -> R<Dyadic> {
-        let disp = self.display.show(&k).to_string();
+        let disp = self.display.show(k).to_string();
         let mass = *self
             .masses
             .get(k)
