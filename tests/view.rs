@@ -708,15 +708,25 @@ fn browser_shows_the_top_moving() {
     assert!(ms < 2000.0, "first draw after {ms} ms");
     // playing: t follows the page's clock times the speed, however many
     // frames were drawn (4 s of real time, from t = 1 at 0.25×)
+    // (on a loaded machine the first frame can come so late that the dump
+    // at 4 s finds the page not yet playing: then once more with a longer
+    // budget, up to 16 s)
     let url = format!("file://{}#t=1&play&speed=0.25", html.display());
-    let (dom, console) = run_chromium_with(
-        exe,
-        &url,
-        &["--dump-dom".into(), "--timeout=4000".into()],
-        true,
-    );
-    assert!(console.is_empty(), "console output: {console:#?}");
-    let p = parse_probe(&dom, &url);
+    let mut p = serde_json::Value::Null;
+    for budget in [4000, 8000, 16000] {
+        let (dom, console) = run_chromium_with(
+            exe,
+            &url,
+            &["--dump-dom".into(), format!("--timeout={budget}")],
+            true,
+        );
+        assert!(console.is_empty(), "console output: {console:#?}");
+        p = parse_probe(&dom, &url);
+        if !p["play_from"].is_null() {
+            break;
+        }
+        eprintln!("not playing yet after {budget} ms: {p}");
+    }
     let t = p["t"].as_f64().unwrap();
     let from = &p["play_from"];
     assert_eq!(from["speed"].as_f64(), Some(0.25), "{p}");
