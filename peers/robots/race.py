@@ -226,7 +226,7 @@ def main():
                 pya = np.array([pin.aba(p["model"], data, q[i], v[i], tau[i]) for i in range(64)])
                 row = rows[name]
                 for key, val in [
-                    ("emitted_ns", k["emitted_ns"]), ("tape_ns", k["tape_ns"]),
+                    ("emitted_ns", k["emitted_ns"]), ("latency_ns", k.get("latency_ns")), ("tape_ns", k["tape_ns"]),
                     ("jacobian_ns", k["jacobian_ns"]), ("fd_jacobian_ns", k["fd_jacobian_ns"]),
                     ("aba_ns", pc["aba_ns"]), ("aba_derivatives_ns", pc["aba_derivatives_ns"]),
                     ("fd_aba_jacobian_ns", pc["fd_aba_jacobian_ns"]),

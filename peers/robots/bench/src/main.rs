@@ -1,7 +1,9 @@
 //! One robot's timings for the race (peers/robots/race.py): ns per call of
-//! kanegen's emitted `xdot` (compiled in release), of the same model on the
-//! tape (`TapeSystem`), of the emitted exact Jacobian ∂ẋ/∂x and of its
-//! forward-difference estimate from `xdot`; best of `ROUNDS` rounds over
+//! kanegen's emitted `xdot` (compiled in release; also with each call's
+//! state depending on the previous call's result, `latency_ns`), of the
+//! same model on the tape (`TapeSystem`), of the emitted exact Jacobian
+//! ∂ẋ/∂x and of its forward-difference estimate from `xdot`; best of
+//! `ROUNDS` rounds over
 //! 64 states cycled. Prints one JSON object, with ẋ at the states given on
 //! standard input (one `q.. v.. tau..` line each), so that the script checks
 //! the accelerations against Pinocchio's and MuJoCo's in the same run.
@@ -74,6 +76,19 @@ fn main() {
         let (x, tau) = &states[k & 63];
         black_box(robot::xdot(black_box(x), black_box(&p), black_box(tau)));
     });
+    // the same calls made dependent: each state is the cycled one nudged by
+    // 1e-12 times the previous call's ẋ, so no call can start before the
+    // one before it ends (latency; `emitted_ns` lets calls overlap)
+    let mut prev = [0.0; robot::N];
+    let latency = best_ns(calls, |k| {
+        let (x, tau) = &states[k & 63];
+        let mut y = *x;
+        for i in 0..n {
+            y[i] += 1e-12 * prev[i];
+        }
+        prev = robot::xdot(black_box(&y), black_box(&p), black_box(tau));
+    });
+    black_box(prev);
     let text = std::fs::read_to_string(env!("RACE_URDF")).unwrap();
     let t0 = Instant::now();
     let model = kanegen_codegen::urdf::read_named("robot", &text).unwrap();
@@ -157,7 +172,7 @@ fn main() {
     let opt = |v: Option<f64>| v.map_or("null".to_string(), |v| format!("{v:.1}"));
     let opt_e = |v: Option<f64>| v.map_or("null".to_string(), |v| format!("{v:.2e}"));
     println!(
-        "{{\"dof\": {nu}, \"state\": {:?}, \"emitted_ns\": {emitted:.1}, \"tape_ns\": {tape_ns:.1}, \"jacobian_ns\": {}, \"fd_jacobian_ns\": {fd_ns:.1}, \"jacobian_vs_central_differences\": {}, \"tape_vs_emitted\": {tape_diff:.2e}, \"derive_ms\": {}, \"emit_ms\": {}, \"rs_bytes\": {}, \"ops\": {}, \"cse_ms\": {}, \"jacobian_ms\": {}, \"tape_derive_ms\": {tape_derive_ms:.1}, \"tape_build_ms\": {tape_build_ms:.1}, \"accelerations\": {checks:?}}}",
+        "{{\"dof\": {nu}, \"state\": {:?}, \"emitted_ns\": {emitted:.1}, \"latency_ns\": {latency:.1}, \"tape_ns\": {tape_ns:.1}, \"jacobian_ns\": {}, \"fd_jacobian_ns\": {fd_ns:.1}, \"jacobian_vs_central_differences\": {}, \"tape_vs_emitted\": {tape_diff:.2e}, \"derive_ms\": {}, \"emit_ms\": {}, \"rs_bytes\": {}, \"ops\": {}, \"cse_ms\": {}, \"jacobian_ms\": {}, \"tape_derive_ms\": {tape_derive_ms:.1}, \"tape_build_ms\": {tape_build_ms:.1}, \"accelerations\": {checks:?}}}",
         robot::STATE,
         opt(jac_ns),
         opt_e(jac_check),
