@@ -462,10 +462,8 @@ fn both_orientations_give_the_same_coulomb_motion() {
 /// in quaternion coordinates, and the energy never rises: on the flat
 /// surface, (1) the paper's top from Table 2's Case 1 with μs = μk = 0.15
 /// slides, sticks and slips again from rest, over and over, for 0.29 s
-/// (a little later, at 0.3017 s in an exploratory run, its switches came
-/// closer than the chatter limit of 50 in 1e-9 s and the run ended there
-/// with that error: μk = μs is the friction limit itself, where rounding
-/// decides); (2) the tippe top (I1/I3 = 0.9, α = 0.2, μs = μk = 0.05)
+/// (to 0.35 s, through the livelock the slip floor's hysteresis resolves:
+/// `the_stick_slip_livelock_at_mu_k_equal_mu_s_finishes`); (2) the tippe top (I1/I3 = 0.9, α = 0.2, μs = μk = 0.05)
 /// spun at 150 rad/s at a tilt of 0.5 rad with R at rest slides for 0.98
 /// s, then sticks and rolls, 3 s. rtol = atol = 1e-10, every step:
 /// |ΔJ/J0| below 1e-8, no row's energy above the one before by more than
@@ -569,6 +567,158 @@ fn jellett_is_conserved_across_stick_slip_in_quaternion_coordinates() {
         assert!(tr.work_friction() > 0.0);
         assert!(res < 1e-9, "{res}");
     }
+}
+
+/// The stick-slip livelock at μk = μs (docs/tops.md, "The chatter at μk =
+/// μs"), resolved: `kanegen simulate --case 1 --surface flat --contact
+/// coulomb --mu-s 0.15 --mu-k 0.15 --duration 0.35 --orientation
+/// quaternion` (here its library equivalent: the default tolerances
+/// 1e-10, every step) cycled Resolve/Settle at the slip floor from t =
+/// 0.30170 s and never finished. With the hysteresis (a slide from rest
+/// begun at a stop at the floor is resolved at twice the floor) it
+/// finishes: the top slides from rest seven times (at the start and six
+/// times more, each where rolling needs just over μs Fn), a stop at the
+/// floor after the seventh slides on from rest, and every slide ends in a
+/// stop that rolls; Jellett's quantity holds to 1e-8, no row's energy is
+/// above the one before by more than 1e-9 E0, E = E0 − W_friction to 1e-9
+/// E0, e·e − 1 at 1e-9. The run in the paper's angles (which got through
+/// without the hysteresis, and does not use it: none of its slides starts
+/// at a stop) has the same first twelve events at the same times to 1e-8
+/// s (measured 1.8e-9 s: event times at 1e-10, where a slip that settles
+/// slowly crosses its level at a shallow angle), and its seventh slide
+/// ends in the stop that rolls at the same time to 1e-7 s, the friction
+/// work the same to 1e-5 relative: the stop that slides on is the
+/// quaternion run's only difference.
+#[test]
+fn the_stick_slip_livelock_at_mu_k_equal_mu_s_finishes() {
+    let m = flat();
+    let p = TopParams::paper();
+    let cfg = SimConfig::default();
+    let fr = Friction {
+        mu_s: 0.15,
+        mu_k: 0.15,
+    };
+    let case1 = kanegen_runtime::cases::case(1).unwrap().x0;
+    let x0q = coulomb::rolling_to_sliding_state_quaternion(
+        &m.roll_q,
+        &orientation::rolling_to_quaternion(&case1),
+        &p,
+    );
+    let tq = coulomb::simulate_coulomb_quaternion_rows(&m.roll_q, &m.slide_q, x0q, 0.35, &cfg, fr)
+        .unwrap();
+    let x0e = coulomb::rolling_to_sliding_state(&m.roll_e, &case1, &p);
+    let te = coulomb::simulate_coulomb_rows(&m.roll_e, &m.slide_e, x0e, 0.35, &cfg, fr).unwrap();
+    for e in &tq.events {
+        println!("  {:.9} {} {}", e.t, e.kind.name(), e.detail);
+    }
+    let count = |ev: &[kanegen_runtime::simulate::Event], k: EventKind, on: bool| {
+        ev.iter()
+            .filter(|e| e.kind == k && e.detail.contains("slides on") == on)
+            .count()
+    };
+    let jel = |x: &[f64; 11]| output(&m.slide_q, so::JELLETT, x, &p);
+    let j0 = jel(&tq.rows[0].x);
+    let dj = tq
+        .rows
+        .iter()
+        .map(|r| (jel(&r.x) - j0).abs())
+        .fold(0.0, f64::max)
+        / j0.abs();
+    let rise = tq
+        .rows
+        .windows(2)
+        .map(|w| w[1].energy - w[0].energy)
+        .fold(f64::MIN, f64::max);
+    let balance = tq
+        .rows
+        .iter()
+        .map(|r| (r.energy - (tq.energy0 - r.work_friction)).abs())
+        .fold(0.0, f64::max);
+    let res = norm_residual(&tq);
+    // the events before the seventh slide's stop, in both orientations
+    let early = |ev: &[kanegen_runtime::simulate::Event]| {
+        ev.iter()
+            .take(12)
+            .map(|e| (e.kind, e.t))
+            .collect::<Vec<_>>()
+    };
+    let (ee, eq) = (early(&te.events), early(&tq.events));
+    let dt = ee
+        .iter()
+        .zip(&eq)
+        .map(|(a, b)| {
+            assert_eq!(a.0, b.0, "{ee:?} vs {eq:?}");
+            (a.1 - b.1).abs()
+        })
+        .fold(0.0, f64::max);
+    println!(
+        "quaternion: {:?} at {} s, {} events ({} slides, {} stops that roll, {} that slide on), \
+         {} sliding intervals ({:.6} s sliding), {} segments, {} steps, {} onset searches; \
+         J0 = {j0:.6}, |dJ/J0| = {dj:.2e}; friction work {:.6e} erg of E0 = {:.3} erg; \
+         largest rise between rows {rise:.2e} erg; |E - (E0 - W_f)| <= {balance:.2e} erg; \
+         max |e·e - 1| {res:.1e}; paper's angles: {} events, {} sliding intervals ({:.6} s), \
+         friction work {:.6e} erg; the first 12 events' times agree to {dt:.1e} s",
+        tq.end,
+        tq.t_end,
+        tq.events.len(),
+        count(&tq.events, EventKind::SlideStart, false),
+        count(&tq.events, EventKind::Stick, false),
+        count(&tq.events, EventKind::Stick, true),
+        tq.sliding_intervals.len(),
+        tq.time_sliding,
+        tq.segments,
+        tq.stats.accepted,
+        tq.onset_searches,
+        tq.work_friction(),
+        tq.energy0,
+        te.events.len(),
+        te.sliding_intervals.len(),
+        te.time_sliding,
+        te.work_friction(),
+    );
+    assert_eq!(tq.end, End::Finished);
+    assert_eq!(tq.t_end, 0.35);
+    // six slides from rolling (the start slides from rest without an event)
+    assert_eq!(count(&tq.events, EventKind::SlideStart, false), 6);
+    assert_eq!(count(&tq.events, EventKind::Stick, false), 7);
+    assert_eq!(count(&tq.events, EventKind::Stick, true), 1);
+    assert_eq!(tq.sliding_intervals.len(), 7);
+    // the restart at the floor, and a stop that rolls after it
+    let on = tq
+        .events
+        .iter()
+        .position(|e| e.detail.contains("slides on"))
+        .unwrap();
+    assert!((0.3017..0.3018).contains(&tq.events[on].t));
+    assert!(
+        tq.events[on + 1..]
+            .iter()
+            .any(|e| e.kind == EventKind::Stick
+                && e.detail.ends_with("rolls")
+                && e.t > tq.events[on].t + 1e-3)
+    );
+    assert!(tq.segments < 100, "{}", tq.segments);
+    assert!(!tq.rows.last().unwrap().sliding);
+    assert!(dj < 1e-8, "{dj}");
+    assert!(rise < 1e-9 * tq.energy0, "{rise}");
+    assert!(balance < 1e-9 * tq.energy0, "{balance}");
+    assert!(res < 1e-9, "{res}");
+    assert_eq!(te.end, End::Finished);
+    assert_eq!(ee.len(), 12);
+    assert!(dt < 1e-8, "{dt}");
+    // and the seventh slide ends in the stop that rolls at the same time in
+    // both, with the same friction work
+    let (le, lq) = (te.events.last().unwrap(), tq.events.last().unwrap());
+    println!(
+        "the last stop: {:.9} s (angles), {:.9} s (quaternion); friction work relative difference {:.1e}",
+        le.t,
+        lq.t,
+        (te.work_friction() - tq.work_friction()).abs() / te.work_friction()
+    );
+    assert!(le.detail.ends_with("rolls") && lq.detail.ends_with("rolls"));
+    assert!((le.t - lq.t).abs() < 1e-7, "{} vs {}", le.t, lq.t);
+    assert!((te.work_friction() - tq.work_friction()).abs() < 1e-5 * te.work_friction());
+    assert!((te.time_sliding - tq.time_sliding).abs() < 1e-6);
 }
 
 /// A system that is `inner` with its first state renamed: not the top.

@@ -73,12 +73,26 @@
 //!   level (the `Settle` event, treated as a stop); a slip that stops at a
 //!   finite rate crosses that level 2e-9 s or so before zero, and either
 //!   way the rolling demand decides what follows.
+//! - A slip that stops at that level (a `Settle`, or a stop with at least
+//!   half that speed left) where rolling still needs more than μs Fn
+//!   slides on from rest *at* the level. Its `Resolve` then waits for
+//!   twice the level ([`RESOLVE_FROM_FLOOR`], kept in that segment's mode
+//!   only: `Contact::Sliding`'s `from_floor`): with the same level for
+//!   both, at μk = μs, the slip from rest grew past it at once in a
+//!   direction across the onset's, friction along v_P's direction stopped
+//!   it 5e-13 s later, and the run cycled Resolve/Settle with no progress
+//!   (docs/tops.md, "The chatter at μk = μs"). Every other slide (from
+//!   rolling, or after a stop at zero slip) resolves at the level, as
+//!   before.
 //! - Loss of contact (Fn < 0) and falling end the run in either mode;
 //!   the torque band switches as in [`crate::simulate`].
 //!
-//! A run that re-sticks and slips repeatedly records every switch; 50
-//! contact switches within 1e-9 s of each other end the run with an error
-//! (a chatter the model cannot resolve) instead of stalling.
+//! A run that re-sticks and slips repeatedly records every switch (a stop
+//! that slides on included); [`SWITCH_GUARD_COUNT`] = 50 switches within
+//! 1e-9 s end the run with an error (a chatter the model cannot resolve),
+//! and so do 50 within [`LIVELOCK_FRACTION`] = 1e-6 of the run's duration
+//! (a livelock: at that pace the run would need more than 5e7 switches),
+//! instead of stalling.
 //!
 //! # Orientation
 //! The same problem runs in the paper's 1-2-3 angles ([`simulate_coulomb`]:
@@ -116,7 +130,7 @@ pub use law::{
     solve_sliding_xdot,
 };
 pub use onset::{slip_onset, slip_onset_near, slip_rate};
-pub use problem::TURN_DEG;
+pub use problem::{LIVELOCK_FRACTION, RESOLVE_FROM_FLOOR, SWITCH_GUARD_COUNT, TURN_DEG};
 pub use rolling::{ROLLING_QUATERNION_STATE, SLIDING_QUATERNION_STATE, check_quaternion_models};
 pub use run::{
     rolling_to_sliding_state, rolling_to_sliding_state_quaternion, simulate_coulomb,
@@ -147,6 +161,12 @@ pub enum Contact {
         /// integration's error level: friction keeps `slip_dir` (see the
         /// module documentation) until the `Resolve` event.
         from_rest: bool,
+        /// A slide from rest begun at a stop of the slip whose speed was
+        /// already at the integration's error level (at least half of it:
+        /// a `Settle`): its `Resolve` waits for twice that level, a
+        /// hysteresis against restarting at the same level it stopped at
+        /// (see the module documentation). False for every other slide.
+        from_floor: bool,
     },
 }
 

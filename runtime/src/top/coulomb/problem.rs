@@ -22,6 +22,12 @@ use crate::system::System;
 /// direction, degrees.
 pub const TURN_DEG: f64 = 30.0;
 
+/// The level a slide from rest begun at a stop at the slip floor (see
+/// [`Contact::Sliding`]'s `from_floor`) is resolved at, in units of the
+/// floor: a hysteresis, so that it does not restart at the level it
+/// stopped at.
+pub const RESOLVE_FROM_FLOOR: f64 = 2.0;
+
 /// The events of a Coulomb run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(super) enum Ev {
@@ -109,6 +115,49 @@ pub(super) struct CoulombProblem<
     pub(super) stick_residual: Cell<f64>,
     /// Onset searches made.
     pub(super) onset_searches: Cell<usize>,
+    /// The run's duration, s (the livelock guard's scale, [`switch_fault`]).
+    pub(super) duration: f64,
+    /// The level a slide from rest begun at the slip floor is resolved at,
+    /// in units of the floor: [`RESOLVE_FROM_FLOOR`] (1 in a test: the
+    /// livelock that level prevents, and the guard that catches it).
+    pub(super) resolve_from_floor: f64,
+}
+
+/// Switches of the contact (starts and stops of sliding, a stop that
+/// slides on included) counted by the guards of [`switch_fault`].
+pub const SWITCH_GUARD_COUNT: usize = 50;
+
+/// The fraction of the run's duration within which
+/// [`SWITCH_GUARD_COUNT`] switches are a livelock ([`switch_fault`]).
+pub const LIVELOCK_FRACTION: f64 = 1e-6;
+
+/// Why a run whose switch log (time, sliding) is `s` must stop, if it
+/// must: more than [`SWITCH_GUARD_COUNT`] switches within 1e-9 s (a
+/// chatter the model cannot resolve), or within [`LIVELOCK_FRACTION`] of
+/// the run's `duration` (a livelock: at that pace the run would need more
+/// than 5e7 switches to reach its end, each one costing an onset search,
+/// so it would not finish; the stick-slip cycle at μk = μs of
+/// docs/tops.md made one switch every 5e-10 to 2e-11 s, too slow for the
+/// chatter guard, and ran for minutes).
+pub(super) fn switch_fault(s: &[(f64, bool)], duration: f64) -> Option<String> {
+    let n = s.len();
+    if n <= SWITCH_GUARD_COUNT {
+        return None;
+    }
+    let (t0, t) = (s[n - 1 - SWITCH_GUARD_COUNT].0, s[n - 1].0);
+    let span = t - t0;
+    if span < 1e-9 {
+        Some(format!(
+            "the contact switches between rolling and sliding more than {SWITCH_GUARD_COUNT} times within 1e-9 s at t = {t}"
+        ))
+    } else if span < LIVELOCK_FRACTION * duration {
+        Some(format!(
+            "the contact switched {SWITCH_GUARD_COUNT} times in {span:.3e} s up to t = {t}, less than {LIVELOCK_FRACTION:e} of the run's {duration} s: no progress (a stick-slip livelock; at this pace the run would need more than {:e} switches)",
+            SWITCH_GUARD_COUNT as f64 / LIVELOCK_FRACTION
+        ))
+    } else {
+        None
+    }
 }
 
 /// The rolling model's state of the carrier (or of the sliding model's
@@ -291,6 +340,7 @@ impl<const NR: usize, const NS: usize, const NC: usize, R: RollingTop<NR>, S: Sy
             Some((slip_dir, _)) => Ok(Contact::Sliding {
                 slip_dir,
                 from_rest: true,
+                from_floor: false,
             }),
             None => Err(format!(
                 "no slip direction is consistent with kinetic friction at q = ({})",
@@ -303,14 +353,12 @@ impl<const NR: usize, const NS: usize, const NC: usize, R: RollingTop<NR>, S: Sy
         }
     }
 
-    /// Logs a switch at `t`; true when the contact chatters (more than 50
-    /// switches within 1e-9 s).
-    fn record_switch(&self, t: f64, sliding: bool) -> bool {
+    /// Logs a switch at `t`; the error when the contact chatters or
+    /// livelocks ([`switch_fault`]).
+    fn record_switch(&self, t: f64, sliding: bool) -> Option<String> {
         let mut s = self.switches.borrow_mut();
         s.push((t, sliding));
-        const CHATTER: usize = 50;
-        let n = s.len();
-        n > CHATTER && s[n - 1].0 - s[n - 1 - CHATTER].0 < 1e-9
+        switch_fault(&s, self.duration)
     }
 }
 
@@ -334,6 +382,7 @@ impl<const NR: usize, const NS: usize, const NC: usize, R: RollingTop<NR>, S: Sy
         let slipping = (speed > 1e-12 * scale).then(|| Contact::Sliding {
             slip_dir: vp.map(|v| v / speed),
             from_rest: false,
+            from_floor: false,
         });
         // the band first (dr/dt from the rates of the contact as it starts,
         // rolling unless already slipping), then, at rest, the contact with
@@ -391,6 +440,7 @@ impl<const NR: usize, const NS: usize, const NC: usize, R: RollingTop<NR>, S: Sy
             Contact::Sliding {
                 slip_dir,
                 from_rest,
+                ..
             } => {
                 let s = self.slide(x, slip_dir, from_rest);
                 d[..NS].copy_from_slice(&s.xd);
@@ -454,6 +504,7 @@ impl<const NR: usize, const NS: usize, const NC: usize, R: RollingTop<NR>, S: Sy
                 Contact::Sliding {
                     slip_dir,
                     from_rest,
+                    ..
                 },
             ) => self.slide(x, slip_dir, from_rest).fn_,
             (Ev::Slip, _) => self
@@ -464,6 +515,7 @@ impl<const NR: usize, const NS: usize, const NC: usize, R: RollingTop<NR>, S: Sy
                 Contact::Sliding {
                     slip_dir,
                     from_rest,
+                    ..
                 },
             ) => {
                 // a slip that starts from rest is stopped only by a reversal
@@ -484,6 +536,7 @@ impl<const NR: usize, const NS: usize, const NC: usize, R: RollingTop<NR>, S: Sy
                 Contact::Sliding {
                     slip_dir,
                     from_rest,
+                    ..
                 },
             ) => {
                 let vp = self.slide(x, slip_dir, from_rest).vp;
@@ -501,13 +554,22 @@ impl<const NR: usize, const NS: usize, const NC: usize, R: RollingTop<NR>, S: Sy
                 Contact::Sliding {
                     slip_dir,
                     from_rest,
+                    from_floor,
                 },
-            ) => self.slide(x, slip_dir, from_rest).vp.norm() - self.slip_floor(x),
+            ) => {
+                let level = if from_floor {
+                    self.resolve_from_floor * self.slip_floor(x)
+                } else {
+                    self.slip_floor(x)
+                };
+                self.slide(x, slip_dir, from_rest).vp.norm() - level
+            }
             (
                 Ev::Settle,
                 Contact::Sliding {
                     slip_dir,
                     from_rest,
+                    ..
                 },
             ) => self.slide(x, slip_dir, from_rest).vp.norm() - self.slip_floor(x),
             (Ev::Stick | Ev::Turn | Ev::Resolve | Ev::Settle, Contact::Rolling) => f64::NAN,
@@ -525,6 +587,7 @@ impl<const NR: usize, const NS: usize, const NC: usize, R: RollingTop<NR>, S: Sy
                 Contact::Sliding {
                     slip_dir,
                     from_rest,
+                    ..
                 },
             ) => self.stopped(x, slip_dir, from_rest),
             _ => false,
@@ -543,6 +606,7 @@ impl<const NR: usize, const NS: usize, const NC: usize, R: RollingTop<NR>, S: Sy
                 Contact::Sliding {
                     slip_dir,
                     from_rest,
+                    ..
                 },
             ) if !self.stopped(x, slip_dir, from_rest) => {
                 let vp = self.slide(x, slip_dir, from_rest).vp;
@@ -550,6 +614,7 @@ impl<const NR: usize, const NS: usize, const NC: usize, R: RollingTop<NR>, S: Sy
                 Ok(Contact::Sliding {
                     slip_dir: vp.map(|v| v / speed).into(),
                     from_rest: false,
+                    from_floor: false,
                 })
             }
             (
@@ -557,18 +622,34 @@ impl<const NR: usize, const NS: usize, const NC: usize, R: RollingTop<NR>, S: Sy
                 Contact::Sliding {
                     slip_dir,
                     from_rest,
+                    ..
                 },
             ) => {
-                let vp = self.slide(x, slip_dir, from_rest).vp;
+                let speed = self.slide(x, slip_dir, from_rest).vp.norm();
                 self.stick_residual
-                    .set(self.stick_residual.get().max(vp.norm()));
-                self.contact_at_rest(x)
+                    .set(self.stick_residual.get().max(speed));
+                // a slip that stopped at the error level and slides on from
+                // rest starts there: its `Resolve` waits for twice the level
+                let from_floor = speed >= 0.5 * self.slip_floor(x);
+                self.contact_at_rest(x).map(|c| match c {
+                    Contact::Sliding {
+                        slip_dir,
+                        from_rest: true,
+                        ..
+                    } => Contact::Sliding {
+                        slip_dir,
+                        from_rest: true,
+                        from_floor,
+                    },
+                    c => c,
+                })
             }
             (
                 Ev::Turn | Ev::Resolve,
                 Contact::Sliding {
                     slip_dir,
                     from_rest,
+                    ..
                 },
             ) => {
                 let vp = self.slide(x, slip_dir, from_rest).vp;
@@ -576,6 +657,7 @@ impl<const NR: usize, const NS: usize, const NC: usize, R: RollingTop<NR>, S: Sy
                 Ok(Contact::Sliding {
                     slip_dir: vp.map(|v| v / speed).into(),
                     from_rest: false,
+                    from_floor: false,
                 })
             }
             (Ev::Stick | Ev::Turn | Ev::Resolve | Ev::Settle, Contact::Rolling) => {
@@ -586,14 +668,10 @@ impl<const NR: usize, const NS: usize, const NC: usize, R: RollingTop<NR>, S: Sy
             Ok(contact) => {
                 let was = matches!(mode.contact, Contact::Sliding { .. });
                 let now = matches!(contact, Contact::Sliding { .. });
-                if (was != now || stop) && self.record_switch(t, now) {
-                    *self.fault.borrow_mut() = Some((
-                        t,
-                        sliding_of(x),
-                        format!(
-                            "the contact switches between rolling and sliding more than 50 times within 1e-9 s at t = {t}"
-                        ),
-                    ));
+                if (was != now || stop)
+                    && let Some(e) = self.record_switch(t, now)
+                {
+                    *self.fault.borrow_mut() = Some((t, sliding_of(x), e));
                     return Transition::Stop;
                 }
                 Transition::Switch(Mode {
@@ -619,4 +697,41 @@ impl<const NR: usize, const NS: usize, const NC: usize, R: RollingTop<NR>, S: Sy
 /// |u1| + |u2| + r1 (|u3| + |u4| + |u5|), the speeds' share of v_P.
 fn speed_scale(x: &[f64], nq: usize, r1: f64) -> f64 {
     x[nq].abs() + x[nq + 1].abs() + r1 * (x[nq + 2].abs() + x[nq + 3].abs() + x[nq + 4].abs())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{LIVELOCK_FRACTION, SWITCH_GUARD_COUNT, switch_fault};
+
+    /// A log of `n` switches `dt` apart from `t0`, alternating.
+    fn log(t0: f64, dt: f64, n: usize) -> Vec<(f64, bool)> {
+        (0..n).map(|i| (t0 + i as f64 * dt, i % 2 == 0)).collect()
+    }
+
+    #[test]
+    fn the_switch_guards_catch_chatter_and_livelock_and_nothing_else() {
+        let n = SWITCH_GUARD_COUNT + 1;
+        // too few switches: never a fault, however close
+        assert_eq!(switch_fault(&log(0.3, 1e-15, n - 1), 0.35), None);
+        // chatter: 50 switches within 1e-9 s
+        let e = switch_fault(&log(0.3, 1e-12, n), 0.35).unwrap();
+        assert!(e.contains("within 1e-9 s"), "{e}");
+        // livelock: 50 switches within a millionth of the run (the cycle
+        // of docs/tops.md, one switch every 5e-10 s), too slow for the
+        // chatter guard
+        let e = switch_fault(&log(0.3017, 5e-10, n), 0.35).unwrap();
+        assert!(e.contains("no progress") && e.contains("livelock"), "{e}");
+        assert!(!e.contains('\n'));
+        // the same pace in a run a thousandth as long is progress
+        assert_eq!(switch_fault(&log(0.0, 5e-10, n), 0.35e-3), None);
+        // just outside the livelock's window: not a fault
+        let dt = 1.01 * LIVELOCK_FRACTION * 0.35 / SWITCH_GUARD_COUNT as f64;
+        assert_eq!(switch_fault(&log(0.1, dt, n), 0.35), None);
+        let dt = 0.99 * LIVELOCK_FRACTION * 0.35 / SWITCH_GUARD_COUNT as f64;
+        assert!(switch_fault(&log(0.1, dt, n), 0.35).is_some());
+        // only the last 50 count: a burst long past is not a fault now
+        let mut s = log(0.0, 1e-12, n);
+        s.push((0.2, true));
+        assert_eq!(switch_fault(&s, 0.35), None);
+    }
 }

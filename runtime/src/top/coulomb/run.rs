@@ -8,7 +8,7 @@ use std::cell::{Cell, RefCell};
 use kanegen_codegen::sliding::outputs as out;
 
 use super::law::Friction;
-use super::problem::{CoulombProblem, Ev, radius, rolling_of, sliding_of};
+use super::problem::{CoulombProblem, Ev, RESOLVE_FROM_FLOOR, radius, rolling_of, sliding_of};
 use super::rolling::{Angles, Quaternion, RollingTop, check_quaternion_models};
 use super::{CARRIER, CARRIER_QUATERNION, Contact, CoulombRow, CoulombTrajectory};
 use crate::driver::{DriveEnd, DriveError, Emit, drive};
@@ -32,7 +32,16 @@ pub fn simulate_coulomb<M: TopModel + ?Sized, S: System<10> + ?Sized>(
     friction: Friction,
     sink: &mut dyn FnMut(CoulombRow),
 ) -> Result<CoulombTrajectory, SimError> {
-    run::<8, 10, CARRIER, _, _>(Angles(rolling), sliding, x0, duration, cfg, friction, sink)
+    run::<8, 10, CARRIER, _, _>(
+        Angles(rolling),
+        sliding,
+        x0,
+        duration,
+        cfg,
+        friction,
+        RESOLVE_FROM_FLOOR,
+        sink,
+    )
 }
 
 /// [`simulate_coulomb`] in quaternion coordinates: `rolling` the rolling
@@ -72,12 +81,15 @@ pub fn simulate_coulomb_quaternion<R: System<9> + ?Sized, S: System<11> + ?Sized
         duration,
         cfg,
         friction,
+        RESOLVE_FROM_FLOOR,
         sink,
     )
 }
 
 /// The Coulomb run in either orientation (see [`CoulombProblem`] for the
-/// state sizes).
+/// state sizes), a slide from rest begun at the slip floor resolved at
+/// `resolve_from_floor` times the floor ([`RESOLVE_FROM_FLOOR`]).
+#[allow(clippy::too_many_arguments)]
 fn run<
     const NR: usize,
     const NS: usize,
@@ -91,6 +103,7 @@ fn run<
     duration: f64,
     cfg: &SimConfig,
     friction: Friction,
+    resolve_from_floor: f64,
     sink: &mut dyn FnMut(CoulombRow<NS>),
 ) -> Result<CoulombTrajectory<NS, NC>, SimError> {
     const { assert!(NR + 2 == NS && NS + 2 == NC && NS >= 10) };
@@ -121,6 +134,8 @@ fn run<
         switches: RefCell::new(Vec::new()),
         stick_residual: Cell::new(0.0),
         onset_searches: Cell::new(0),
+        duration,
+        resolve_from_floor,
     };
     let mut xc = [0.0; NC];
     xc[..NS].copy_from_slice(&x0);
@@ -149,6 +164,7 @@ fn run<
                 Contact::Sliding {
                     slip_dir,
                     from_rest,
+                    ..
                 } => {
                     let s = problem.slide(x, slip_dir, from_rest);
                     (*x, true, s.vp.norm(), s.fn_, s.fn_ * s.k.norm())
@@ -201,6 +217,7 @@ fn run<
                         Contact::Sliding {
                             slip_dir,
                             from_rest,
+                            ..
                         } => (slip_dir, from_rest),
                         Contact::Rolling => return,
                     };
@@ -353,4 +370,65 @@ pub fn rolling_to_sliding_state_quaternion<R: System<9> + ?Sized>(
     [
         x9[0], x9[1], x9[2], x9[3], x9[4], x9[5], d[0], d[1], x9[6], x9[7], x9[8],
     ]
+}
+
+#[cfg(test)]
+mod tests {
+    use kanegen_codegen::top::Orientation;
+
+    use super::{Quaternion, run};
+    use crate::TapeSystem;
+    use crate::coulomb::{CARRIER_QUATERNION, Friction, RESOLVE_FROM_FLOOR};
+    use crate::ode::IntegrateError;
+    use crate::simulate::{End, SimConfig, SimError};
+
+    /// The stick-slip livelock of docs/tops.md ("The chatter at μk = μs"):
+    /// Table 2's Case 1 on the flat surface, μs = μk = 0.15, quaternion
+    /// coordinates, at the default tolerances. Without the hysteresis
+    /// (`resolve_from_floor` = 1) a slip that stops at the slip floor
+    /// starts again from rest at the same level and the run cycles
+    /// Resolve/Settle near t = 0.30170 s; the livelock guard ends it with
+    /// its error (instead of the run creeping on for minutes, or hours).
+    /// With the hysteresis ([`RESOLVE_FROM_FLOOR`]) the same run finishes.
+    #[test]
+    fn the_livelock_without_the_hysteresis_is_an_error_not_a_hang() {
+        let roll = TapeSystem::<9>::new(
+            &kanegen_codegen::top::model_on_with("flat", Orientation::Quaternion).unwrap(),
+        )
+        .unwrap();
+        let slide = TapeSystem::<11>::new(
+            &kanegen_codegen::sliding::model_on_with("flat", Orientation::Quaternion).unwrap(),
+        )
+        .unwrap();
+        let cfg = SimConfig::default();
+        let x8 = crate::cases::case(1).unwrap().x0;
+        let x9 = crate::orientation::rolling_to_quaternion(&x8);
+        let x0 = super::rolling_to_sliding_state_quaternion(&roll, &x9, &cfg.params);
+        let fr = Friction {
+            mu_s: 0.15,
+            mu_k: 0.15,
+        };
+        let go = |level: f64| {
+            run::<9, 11, CARRIER_QUATERNION, _, _>(
+                Quaternion(&roll),
+                &slide,
+                x0,
+                0.35,
+                &cfg,
+                fr,
+                level,
+                &mut |_| {},
+            )
+        };
+        match go(1.0) {
+            Err(SimError::Integrate(IntegrateError::Model { t, cause, .. })) => {
+                println!("without the hysteresis: {cause}");
+                assert!(cause.contains("no progress"), "{cause}");
+                assert!((0.3017..0.3018).contains(&t), "{t}");
+            }
+            other => panic!("expected the livelock's error, got {other:?}"),
+        }
+        let tr = go(RESOLVE_FROM_FLOOR).unwrap();
+        assert_eq!(tr.end, End::Finished);
+    }
 }
