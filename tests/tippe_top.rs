@@ -312,9 +312,11 @@ fn bad_values_exit_2_with_one_line() {
                 "quaternion",
                 "--contact",
                 "coulomb",
+                "--friction",
+                "smooth",
                 "--powered",
             ],
-            "--powered: not with --orientation quaternion",
+            "--powered: not with --friction smooth",
         ),
         (
             &[
@@ -383,11 +385,13 @@ fn bad_values_exit_2_with_one_line() {
                 "simulate",
                 "--case",
                 "1",
-                "--orientation",
-                "quaternion",
+                "--contact",
+                "coulomb",
+                "--friction",
+                "smooth",
                 "--powered",
             ],
-            "--powered: not with --orientation quaternion",
+            "--powered: not with --friction smooth",
         ),
         (
             &[

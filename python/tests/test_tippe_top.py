@@ -125,12 +125,12 @@ def test_the_exact_law_in_quaternion_coordinates_is_the_command_lines():
     "kw, want",
     [
         (dict(orientation="euler"), r"^orientation: unknown orientation `euler` \(euler123, quaternion\)"),
-        (dict(orientation="quaternion", contact="coulomb", powered=True), r"^powered=True: not with orientation quaternion"),
+        (dict(orientation="quaternion", contact="coulomb", friction="smooth", powered=True), r"^powered=True: not with friction smooth"),
         (dict(orientation="quaternion", contact="coulomb", mu_k=0.5), r"^mu_k: mu_k = 0.5 is outside its domain \(within \[0, 0.3\]\)"),
         (dict(friction="smooth"), r"^friction: only with contact coulomb"),
         (dict(contact="coulomb", friction="smooth", v_eps=-1.0), r"^v_eps: expected a positive slip speed"),
         (dict(contact="coulomb"), r"^contact: coulomb with the exact stick-slip law in the paper.s angles runs on the command line"),
-        (dict(orientation="quaternion", powered=True), r"^powered=True: not with orientation quaternion"),
+        (dict(contact="coulomb", friction="smooth", powered=True), r"^powered=True: not with friction smooth"),
     ],
 )
 def test_bad_options_are_value_errors(kw, want):

@@ -237,10 +237,10 @@ impl TopOptions {
         if !smooth && self.v_eps != DEFAULT_V_EPS {
             return Err(Error::arg("--v-eps", "only with --friction smooth"));
         }
-        if (quaternion || smooth) && self.powered {
+        if smooth && self.powered {
             return Err(Error::arg(
                 "--powered",
-                "not with --orientation quaternion or --friction smooth (the torque band runs the paper's angles, rolling or with the exact law)",
+                "not with --friction smooth (the torque band runs rolling or with the exact law, in either orientation)",
             ));
         }
         let mut smooth_law = None;
@@ -748,12 +748,32 @@ mod tests {
                 mu_k: DEFAULT_MU_K
             })
         );
+        // the torque band in quaternion coordinates, rolling or with the
+        // exact law; not under the smooth law
+        let s = TopOptions {
+            powered: true,
+            ..q.clone()
+        }
+        .check()
+        .unwrap();
+        assert!(s.general() && s.powered == Some(Powered::paper()));
+        assert!(
+            TopOptions {
+                powered: true,
+                contact: "coulomb".into(),
+                ..q.clone()
+            }
+            .check()
+            .unwrap()
+            .friction
+            .is_some()
+        );
         assert!(
             err(TopOptions {
                 powered: true,
-                ..q.clone()
+                ..smooth.clone()
             })
-            .starts_with("--powered: not with --orientation quaternion")
+            .starts_with("--powered: not with --friction smooth")
         );
         assert_eq!(
             err(TopOptions {

@@ -30,13 +30,20 @@
 use nalgebra::Vector3;
 
 use crate::coulomb::{CoulombRow, Friction};
+use std::sync::atomic::{AtomicU64, Ordering};
+
 use crate::driver::Inputs;
-use crate::driver::{DriveEnd, SystemRun, UserEvent, simulate_system};
+use crate::driver::{
+    DriveEnd, Emit, EventDef, Problem, SystemRun, Transition, UserEvent, drive, simulate_system,
+};
 use crate::events::Direction;
 use crate::friction::SmoothFriction;
 use crate::ode::Stats;
 use crate::orientation::{angles_from_axes, tilt_deg};
-use crate::simulate::{End, Event, EventKind, SimConfig, SimError, check_run, cos_fall_limit};
+use crate::simulate::{
+    End, Event, EventKind, SimConfig, SimError, band_edges, check_run, cos_fall_limit,
+    starts_inside,
+};
 use crate::system::System;
 use crate::top::model::TopParams;
 
@@ -172,6 +179,7 @@ fn probe<const N: usize, S: System<N> + ?Sized>(
     contact: GeneralContact,
     p: &TopParams,
     x: &[f64; N],
+    tau: f64,
 ) -> Probe {
     let pa = p.as_array();
     let inp = [0.0; 4];
@@ -182,7 +190,7 @@ fn probe<const N: usize, S: System<N> + ?Sized>(
         o[0]
     };
     let axes = axes_at(system, lay, p, x);
-    let (fn_, ff, slip_speed) = forces_at(system, lay, contact, p, x);
+    let (fn_, ff, slip_speed) = forces_at(system, lay, contact, p, x, tau);
     Probe {
         axes,
         energy: one(lay.energy),
@@ -212,16 +220,18 @@ fn axes_at<const N: usize, S: System<N> + ?Sized>(
     axes
 }
 
-/// (Fn, Ff, |v_P|) at `x` (see [`probe`]).
+/// (Fn, Ff, |v_P|) at `x` with the torque `tau` about the symmetry axis
+/// (the first input; 0 unpowered; see [`probe`]).
 fn forces_at<const N: usize, S: System<N> + ?Sized>(
     system: &S,
     lay: &Layout,
     contact: GeneralContact,
     p: &TopParams,
     x: &[f64; N],
+    tau: f64,
 ) -> (f64, f64, f64) {
     let pa = p.as_array();
-    let inp = [0.0; 4];
+    let inp = [tau, 0.0, 0.0, 0.0];
     let inp = &inp[..lay.inputs.min(4)];
     match (contact, lay.contact, lay.slip) {
         (GeneralContact::Rolling, Some(c), _) => {
@@ -272,9 +282,15 @@ pub fn simulate_general<const N: usize, S: System<N> + Sync + ?Sized>(
             "the exact stick-slip law runs in simulate_general_exact".into(),
         ));
     }
-    if cfg.powered.is_some() || cfg.model != crate::simulate::ModelKind::Full {
+    if cfg.model != crate::simulate::ModelKind::Full {
         return Err(SimError::Invalid(
-            "the general top runs the full model, unpowered".into(),
+            "the general top runs the full model".into(),
+        ));
+    }
+    let powered = cfg.powered;
+    if powered.is_some() && contact != GeneralContact::Rolling {
+        return Err(SimError::Invalid(
+            "the smooth law runs unpowered (the torque band: rolling, or the exact law in crate::coulomb)".into(),
         ));
     }
     let p = cfg.params;
@@ -285,9 +301,37 @@ pub fn simulate_general<const N: usize, S: System<N> + Sync + ?Sized>(
             "a quaternion top has e0..e3 as states 2..6".into(),
         ));
     }
+    if powered.is_some() && info.inputs.is_empty() {
+        return Err(SimError::Invalid(format!(
+            "`{}` has no input for the torque band's torque",
+            info.name
+        )));
+    }
+    // the torque of the band in the current segment (f64 bits: the input
+    // and event functions are Sync)
+    let band = AtomicU64::new(0f64.to_bits());
+    let nu = powered.map_or(0.0, |w| w.nu);
+    // the torque about the symmetry axis at x: the band's less the drag on
+    // the last speed (w3 = ω·d3 in quaternion coordinates, as in
+    // crate::coulomb; u5 in the paper's angles, eq. (48)); 0 unpowered
+    let tau_at = |x: &[f64; N]| {
+        if powered.is_some() {
+            f64::from_bits(band.load(Ordering::Relaxed)) - nu * p.i3 * x[N - 1]
+        } else {
+            0.0
+        }
+    };
+    let tau_ref = &tau_at;
     let mut base = SystemRun::new(system);
     base.params = p.as_array().to_vec();
-    base.inputs = Inputs::Constant(vec![0.0; info.inputs.len()]);
+    base.inputs = if powered.is_some() {
+        Inputs::Function(Box::new(move |_t: f64, x: &[f64; N], inp: &mut [f64]| {
+            inp.fill(0.0);
+            inp[0] = tau_ref(x);
+        }))
+    } else {
+        Inputs::Constant(vec![0.0; info.inputs.len()])
+    };
     let cos_fall = cos_fall_limit(cfg.fall_limit_deg);
     let lay_ref = &lay;
     base.events.push(UserEvent {
@@ -300,7 +344,9 @@ pub fn simulate_general<const N: usize, S: System<N> + Sync + ?Sized>(
         name: "lost_contact".into(),
         direction: Direction::Falling,
         terminal: true,
-        f: Box::new(move |_t: f64, x: &[f64; N]| forces_at(system, lay_ref, contact, &p, x).0),
+        f: Box::new(move |_t: f64, x: &[f64; N]| {
+            forces_at(system, lay_ref, contact, &p, x, tau_ref(x)).0
+        }),
     });
     let mu_s = cfg.mu_s;
     if contact == GeneralContact::Rolling {
@@ -309,7 +355,7 @@ pub fn simulate_general<const N: usize, S: System<N> + Sync + ?Sized>(
             direction: Direction::Rising,
             terminal: cfg.slip_terminal,
             f: Box::new(move |_t: f64, x: &[f64; N]| {
-                let (fnorm, ff, _) = forces_at(system, lay_ref, contact, &p, x);
+                let (fnorm, ff, _) = forces_at(system, lay_ref, contact, &p, x, tau_ref(x));
                 ff - mu_s * fnorm
             }),
         });
@@ -317,10 +363,10 @@ pub fn simulate_general<const N: usize, S: System<N> + Sync + ?Sized>(
     let dcfg = cfg.drive_config();
     let mut row: Vec<f64> = Vec::with_capacity(N + 12);
     let sliding = matches!(contact, GeneralContact::Smooth(_));
-    let tr = simulate_system(&base, x0, duration, &dcfg, &mut |r| {
-        let pr = probe(system, &lay, contact, &p, &r.x);
+    let mut emit_row = |t: f64, x: &[f64; N]| {
+        let pr = probe(system, &lay, contact, &p, x, tau_ref(x));
         row.clear();
-        row.extend_from_slice(&r.x);
+        row.extend_from_slice(x);
         if quaternion {
             row.extend(angles_from_axes(&pr.axes).unwrap_or([f64::NAN; 3]));
         }
@@ -331,17 +377,57 @@ pub fn simulate_general<const N: usize, S: System<N> + Sync + ?Sized>(
         }
         row.extend([pr.fn_, pr.ff, pr.energy, pr.jellett]);
         if quaternion {
-            row.push(r.x[2..6].iter().map(|e| e * e).sum::<f64>() - 1.0);
+            row.push(x[2..6].iter().map(|e| e * e).sum::<f64>() - 1.0);
         }
-        sink(r.t, &row);
-    })?;
+        sink(t, &row);
+    };
     let kinds = [EventKind::Fell, EventKind::LostContact, EventKind::Slip];
-    let events = tr
-        .events
+    let n_top = base.events.len();
+    // (event index, kind, t, x): the band's events after the top's
+    let mut located: Vec<(usize, EventKind, f64, [f64; N])> = Vec::new();
+    let outcome = match powered {
+        None => {
+            let tr = simulate_system(&base, x0, duration, &dcfg, &mut |r| emit_row(r.t, &r.x))?;
+            located.extend(
+                tr.events
+                    .iter()
+                    .map(|e| (e.index, kinds[e.index], e.t, e.x)),
+            );
+            let end = match tr.outcome.end {
+                DriveEnd::Finished => End::Finished,
+                DriveEnd::Stopped(k) => End::Stopped(kinds[k]),
+            };
+            (end, tr.outcome.t, tr.outcome.stats)
+        }
+        Some(_) => {
+            let banded = Banded {
+                run: &base,
+                powered,
+                band: &band,
+                n_top,
+            };
+            let out = drive(&banded, x0, duration, &dcfg, &mut |inside, e| match e {
+                Emit::Row { t, x } => emit_row(t, x),
+                Emit::Event { id, t, x } => {
+                    let kind = match id {
+                        k if k < n_top => kinds[k],
+                        _ if inside => EventKind::BandExit,
+                        _ => EventKind::BandEnter,
+                    };
+                    located.push((id, kind, t, *x));
+                }
+            })?;
+            let end = match out.end {
+                DriveEnd::Finished => End::Finished,
+                DriveEnd::Stopped(k) => End::Stopped(kinds[k.min(n_top - 1)]),
+            };
+            (end, out.t, out.stats)
+        }
+    };
+    let events = located
         .iter()
-        .map(|e| {
-            let kind = kinds[e.index];
-            let pr = probe(system, &lay, contact, &p, &e.x);
+        .map(|&(_, kind, t, x)| {
+            let pr = probe(system, &lay, contact, &p, &x, tau_ref(&x));
             let detail = match kind {
                 EventKind::Fell => format!(
                     "tilt {:.2} deg > {:.2} deg",
@@ -349,6 +435,9 @@ pub fn simulate_general<const N: usize, S: System<N> + Sync + ?Sized>(
                     cfg.fall_limit_deg
                 ),
                 EventKind::LostContact => "normal force fell below zero".to_string(),
+                EventKind::BandEnter | EventKind::BandExit => {
+                    format!("r = {:.6} cm", x[0].hypot(x[1]))
+                }
                 _ => format!(
                     "Ff/Fn = {:.4} > mu_s = {}",
                     if pr.fn_ > 0.0 {
@@ -359,24 +448,86 @@ pub fn simulate_general<const N: usize, S: System<N> + Sync + ?Sized>(
                     mu_s
                 ),
             };
-            Event {
-                t: e.t,
-                kind,
-                detail,
-            }
+            Event { t, kind, detail }
         })
         .collect();
-    let end = match tr.outcome.end {
-        DriveEnd::Finished => End::Finished,
-        DriveEnd::Stopped(k) => End::Stopped(kinds[k]),
-    };
+    let (end, t_end, stats) = outcome;
     Ok(GeneralTrajectory {
         events,
         end,
-        t_end: tr.outcome.t,
-        stats: tr.outcome.stats,
+        t_end,
+        stats,
         exact: None,
     })
+}
+
+/// A [`SystemRun`] of the top (its events: fall, loss of contact, slip)
+/// with the torque band as modes: inside or not, the band's torque in
+/// `band` for the input function to read, and the band's two edge events
+/// (indices `n_top` and `n_top + 1`) with the edges' hysteresis of the
+/// paper's run ([`band_edges`], [`starts_inside`]).
+struct Banded<'r, 'a, const N: usize, S: System<N> + ?Sized> {
+    run: &'r SystemRun<'a, N, S>,
+    powered: Option<crate::simulate::Powered>,
+    band: &'r AtomicU64,
+    n_top: usize,
+}
+
+impl<const N: usize, S: System<N> + ?Sized> Problem<N> for Banded<'_, '_, N, S> {
+    type Mode = bool;
+    type Event = usize;
+
+    fn initial_mode(&self, t: f64, x: &[f64; N]) -> bool {
+        // dr/dt outside the band (as the paper's run takes it)
+        self.band.store(0f64.to_bits(), Ordering::Relaxed);
+        let xd = self.run.xdot(t, x);
+        starts_inside(self.powered, x[0].hypot(x[1]), x[0] * xd[0] + x[1] * xd[1])
+    }
+
+    fn begin_segment(&self, inside: bool) {
+        let torque = match self.powered {
+            Some(pw) if inside => pw.torque,
+            _ => 0.0,
+        };
+        self.band.store(torque.to_bits(), Ordering::Relaxed);
+    }
+
+    fn rhs(&self, _inside: bool, t: f64, x: &[f64; N]) -> Result<[f64; N], String> {
+        self.run.rhs((), t, x)
+    }
+
+    fn events(&self, inside: bool) -> Vec<EventDef<usize>> {
+        let mut v = self.run.events(());
+        let (_, d3, _, d4) = band_edges(self.powered, inside);
+        v.push(EventDef {
+            id: self.n_top,
+            direction: d3,
+            terminal: true,
+        });
+        v.push(EventDef {
+            id: self.n_top + 1,
+            direction: d4,
+            terminal: true,
+        });
+        v
+    }
+
+    fn event_value(&self, inside: bool, id: usize, t: f64, x: &[f64; N]) -> f64 {
+        let (r3, _, r4, _) = band_edges(self.powered, inside);
+        match id {
+            k if k < self.n_top => self.run.event_value((), k, t, x),
+            k if k == self.n_top => x[0].hypot(x[1]) - r3,
+            _ => x[0].hypot(x[1]) - r4,
+        }
+    }
+
+    fn transition(&self, inside: bool, id: usize, _t: f64, _x: &[f64; N]) -> Transition<bool> {
+        if id < self.n_top {
+            Transition::Stop
+        } else {
+            Transition::Switch(!inside)
+        }
+    }
 }
 
 /// The exact stick-slip law in quaternion coordinates
