@@ -629,3 +629,102 @@ fn the_exact_law_turns_a_tippe_top_over() {
         assert_eq!(*s, if t[k] < t_stick { 1.0 } else { 0.0 }, "t = {}", t[k]);
     }
 }
+
+/// The powered top (`--powered`: the paper's torque band and drag) in
+/// quaternion coordinates from the command line, rolling and under the
+/// exact law, against the paper's angles: powered Case 3 on the bowl, 30
+/// s at the default tolerances, every 0.1 s. The drag acts on u5 = q̇5 in
+/// the paper's angles and on w3 = ω·d3 (= q̇5 + sin q4 q̇3) in quaternion
+/// coordinates, so the runs differ by that term: the same events (kinds,
+/// in order; the rolling run's grazing `slip` reports only counted, to
+/// one) at times within 1e-3 s (1.1e-4 s measured, rolling, at 1e-12:
+/// `cargo test -p kanegen-runtime --test powered_quaternion`, where the
+/// paper's angles with the drag moved onto ω·d3 agree with the quaternion
+/// run to 2.4e-9 s), q1, q2 within 1e-2 cm, the energy within 1e-4 of its
+/// largest. With the exact law the quaternion CSV's energy balance E = E0
+/// + W_drive − W_friction closes, with the drive's work positive.
+#[test]
+fn the_powered_top_runs_in_quaternion_coordinates() {
+    for contact in ["rolling", "coulomb"] {
+        let a = [
+            "--case",
+            "3",
+            "--powered",
+            "--contact",
+            contact,
+            "--grid",
+            "0.1",
+        ];
+        let e = simulate(&a);
+        let mut b = a.to_vec();
+        b.extend(["--orientation", "quaternion"]);
+        let q = simulate(&b);
+        assert_eq!(e.col("t"), q.col("t"));
+        assert_eq!(q.rows.len(), 301);
+        let kinds = |c: &Csv| -> Vec<(f64, String)> {
+            c.events
+                .iter()
+                .map(|l| {
+                    let mut f = l.splitn(3, ',');
+                    (
+                        f.next().unwrap().parse().unwrap(),
+                        f.next().unwrap().to_string(),
+                    )
+                })
+                .collect()
+        };
+        // the rolling run's `slip` events are reports (not terminal) where
+        // Ff/Fn touches mu_s = 0.3 at its peak (0.3000 in the details): a
+        // grazing crossing, which the drag's term adds or removes (the
+        // quaternion run has one more, at 27.399 s); the rest are compared
+        let (all_e, all_q) = (kinds(&e), kinds(&q));
+        let no_slip = |k: &[(f64, String)]| -> Vec<(f64, String)> {
+            k.iter().filter(|k| k.1 != "slip").cloned().collect()
+        };
+        let slips = |k: &[(f64, String)]| k.iter().filter(|k| k.1 == "slip").count();
+        assert!(slips(&all_e).abs_diff(slips(&all_q)) <= 1);
+        let (ke, kq) = (no_slip(&all_e), no_slip(&all_q));
+        assert_eq!(ke.len(), kq.len(), "{:?} vs {:?}", e.events, q.events);
+        let mut dt = 0.0f64;
+        for (x, y) in ke.iter().zip(&kq) {
+            assert_eq!(x.1, y.1, "{:?} vs {:?}", e.events, q.events);
+            dt = dt.max((x.0 - y.0).abs());
+        }
+        let bands = kq.iter().filter(|k| k.1.starts_with("band_")).count();
+        let dq = worst(&e.col("q1"), &q.col("q1"), 1.0).max(worst(&e.col("q2"), &q.col("q2"), 1.0));
+        let en = e.col("energy");
+        let emax = en.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let de = worst(&en, &q.col("energy"), emax);
+        let res = q
+            .col("norm_residual")
+            .iter()
+            .fold(0.0f64, |m, v| m.max(v.abs()));
+        println!(
+            "powered Case 3, {contact}, 30 s: {} / {} events (angles / quaternion; {bands} band, {} / {} slip), other events' times {dt:.1e} s, q1/q2 {dq:.1e} cm, energy {de:.1e} of its largest, max |e.e - 1| {res:.1e}",
+            all_e.len(),
+            all_q.len(),
+            slips(&all_e),
+            slips(&all_q)
+        );
+        assert!(bands >= 10, "{:?}", q.events);
+        assert!(dt < 1e-3, "{dt}");
+        assert!(dq < 1e-2, "{dq}");
+        assert!(de < 1e-4, "{de}");
+        // the drift of e·e over 30 s at rtol = atol = 1e-10 (4.4e-9 rolling)
+        assert!(res < 1e-8, "{res}");
+        if contact == "coulomb" {
+            let (w_d, w_f) = (q.col("work_drive"), q.col("work_friction"));
+            let en = q.col("energy");
+            let bal = (0..en.len())
+                .map(|i| (en[i] - (en[0] + w_d[i] - w_f[i])).abs())
+                .fold(0.0f64, f64::max);
+            println!(
+                "  energy balance {bal:.1e} erg; drive work {:.6e} erg",
+                w_d[w_d.len() - 1]
+            );
+            assert!(w_d[w_d.len() - 1] > 1e5);
+            assert!(bal < 1e-6 * emax, "{bal}");
+            assert!(kq.iter().any(|k| k.1 == "slide") && kq.iter().any(|k| k.1 == "stick"));
+        }
+    }
+}
