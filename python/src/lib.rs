@@ -540,7 +540,9 @@ impl PySystem {
     /// allocated. Ctrl-C (any exception of a signal handler) stops the run
     /// within about 20 ms and is raised with the rows so far, as this dict
     /// with status -2, in its attribute `partial`.
-    /// The top only: `powered` (the paper's torque band and drag),
+    /// The top only: `powered` (the paper's torque band and drag; in
+    /// quaternion coordinates too, rolling or with the exact law, the drag
+    /// there on w3 = omega.d3),
     /// `model` (full, eq40, eq40-corrected), `fall_limit` (degrees),
     /// `mu_s`, `stop_on_slip`, and `orientation` (euler123, quaternion),
     /// `contact` (rolling, coulomb), `friction` (with coulomb: `exact`, the

@@ -121,6 +121,48 @@ def test_the_exact_law_in_quaternion_coordinates_is_the_command_lines():
     assert np.max(np.abs(run["jellett"] - run["jellett"][0])) < 1e-9 * abs(run["jellett"][0])
 
 
+def powered_command_line_run(extra):
+    """`kanegen simulate --case 3 --powered --orientation quaternion` with
+    `extra`, 30 s every 0.5 s: (header, rows, event lines)."""
+    args = [kanegen_bin(), "simulate", "--case", "3", "--powered", "--orientation", "quaternion",
+            "--grid", "0.5"] + extra
+    r = subprocess.run(args, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    lines = [l for l in r.stdout.splitlines() if not l.startswith("#")]
+    events = [l[len("# event "):] for l in r.stdout.splitlines() if l.startswith("# event ")]
+    rows = [[float(v) if v else math.nan for v in l.split(",")] for l in lines[1:]]
+    return lines[0].split(","), rows, events
+
+
+@pytest.mark.parametrize("contact", ["rolling", "coulomb"])
+def test_the_powered_top_in_quaternion_coordinates_is_the_command_lines(contact):
+    """powered=True with orientation="quaternion" (rolling, and the exact
+    law): powered Case 3 on the bowl, 30 s, the torque band's events, and
+    the command line's rows and events, bit for bit; close to the paper's
+    angles (the drag acts on w3 = omega.d3 here, on u5 there: the band's
+    events within 1e-3 s)."""
+    extra = ["--contact", "coulomb"] if contact == "coulomb" else []
+    header, rows, events = powered_command_line_run(extra)
+    top = kanegen.System("top")
+    run = top.simulate(CASE3, 30.0, grid=0.5, powered=True, orientation="quaternion", contact=contact)
+    assert run.status == 0, run.message
+    same_rows(header, rows, run)
+    assert [(t, "%s,%s" % (k, d)) for t, k, d in run.events] == [
+        (float(e.split(",", 1)[0]), e.split(",", 1)[1]) for e in events
+    ]
+    band = [(t, k) for t, k, _ in run.events if k.startswith("band_")]
+    assert len(band) >= 10
+    if contact == "rolling":
+        paper = top.simulate(CASE3, 30.0, grid=0.5, powered=True)
+        band_e = [(t, k) for t, k, _ in paper.events if k.startswith("band_")]
+        assert [k for _, k in band_e] == [k for _, k in band]
+        assert max(abs(a[0] - b[0]) for a, b in zip(band_e, band)) < 1e-3
+        assert np.max(np.abs(paper["q1"] - run["q1"])) < 1e-2
+    else:
+        assert run["work_drive"][-1] > 1e5
+        assert [k for _, k, _ in run.events if not k.startswith("band_")] == ["slide", "stick"]
+
+
 @pytest.mark.parametrize(
     "kw, want",
     [

@@ -6,9 +6,13 @@
 //! 11 in quaternion coordinates), with the top's own events: falling (the
 //! tilt past the fall limit), loss of contact (Fn < 0) and, rolling, the
 //! slip check (Ff > μs Fn). What `kanegen simulate --orientation
-//! quaternion` and `--friction smooth` run; the paper's runs (the torque
-//! band, eq. (40), the exact stick-slip law) stay in [`crate::simulate`]
-//! and [`crate::coulomb`]. The exact stick-slip law in quaternion
+//! quaternion` and `--friction smooth` run; the paper's runs (in its
+//! angles: the torque band, eq. (40), the exact stick-slip law) stay in
+//! [`crate::simulate`] and [`crate::coulomb`]. The rolling top takes the
+//! paper's torque band here too (`cfg.powered`: the band's modes around
+//! the run, the drag on the last speed, w3 = ω·d3 in quaternion
+//! coordinates), so that `kanegen simulate --powered --orientation
+//! quaternion` runs. The exact stick-slip law in quaternion
 //! coordinates ([`crate::coulomb::simulate_coulomb_quaternion`]) writes
 //! the same rows through [`simulate_general_exact`], so that every run in
 //! quaternion coordinates has one set of columns.
@@ -262,10 +266,13 @@ fn forces_at<const N: usize, S: System<N> + ?Sized>(
 /// Runs `system` (the rolling top, or a sliding top under the smooth law,
 /// as `contact` says; in quaternion coordinates if `quaternion`, with
 /// e0..e3 the states 2..6) from `x0` over `[0, duration]` with `cfg`'s
-/// parameters, integrator, fall limit, μs and slip setting (`cfg.powered`
-/// must be None and `cfg.model` the full one: the torque band and eq.
-/// (40) run in [`crate::simulate`]). Each row goes to `sink` as (t, the
-/// state followed by [`extra_columns`]).
+/// parameters, integrator, fall limit, μs and slip setting (`cfg.model`
+/// the full one: eq. (40) runs in [`crate::simulate`]), and with
+/// `cfg.powered` the torque band (rolling only: the system's first input
+/// is the torque about the symmetry axis, τ = T − ν I3 x_last inside the
+/// band, −ν I3 x_last outside, the band's edges as in the paper's run,
+/// events `band_enter`/`band_exit`). Each row goes to `sink` as (t, the
+/// state followed by [`extra_columns`]; Fn and Ff with τ in force).
 #[allow(clippy::too_many_arguments)]
 pub fn simulate_general<const N: usize, S: System<N> + Sync + ?Sized>(
     system: &S,
