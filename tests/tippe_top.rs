@@ -70,6 +70,42 @@ fn simulate(args: &[&str]) -> Csv {
     }
 }
 
+/// What both tippe-top runs check: the tilt at the end and when it first
+/// passes 170°, Jellett's integral's largest relative drift, the energy's
+/// largest rise between rows, the largest |e·e − 1| and the smallest Fn.
+struct Turnover {
+    last: f64,
+    first_170: Option<f64>,
+    dj: f64,
+    rise: f64,
+    max_norm: f64,
+    min_fn: f64,
+}
+
+impl Turnover {
+    fn of(c: &Csv) -> Turnover {
+        let (t, tilt, j, e) = (c.col("t"), c.col("tilt"), c.col("jellett"), c.col("energy"));
+        Turnover {
+            last: *tilt.last().unwrap(),
+            first_170: t
+                .iter()
+                .zip(&tilt)
+                .find(|(_, a)| **a > 170.0)
+                .map(|(t, _)| *t),
+            dj: j
+                .iter()
+                .map(|v| (v - j[0]).abs() / j[0].abs())
+                .fold(0.0, f64::max),
+            rise: e.windows(2).map(|w| w[1] - w[0]).fold(f64::MIN, f64::max),
+            max_norm: c
+                .col("norm_residual")
+                .iter()
+                .fold(0.0f64, |m, v| m.max(v.abs())),
+            min_fn: c.col("fn").iter().fold(f64::INFINITY, |m, v| m.min(*v)),
+        }
+    }
+}
+
 /// The largest |a − b| / scale over two columns.
 fn worst(a: &[f64], b: &[f64], scale: f64) -> f64 {
     assert_eq!(a.len(), b.len());
@@ -248,34 +284,23 @@ fn simulate_turns_a_tippe_top_over() {
         "--grid",
         "0.01",
     ]);
-    let (t, tilt, j, e, f, n) = (
-        c.col("t"),
-        c.col("tilt"),
-        c.col("jellett"),
-        c.col("energy"),
-        c.col("fn"),
-        c.col("norm_residual"),
-    );
+    let (tilt, j, e) = (c.col("tilt"), c.col("jellett"), c.col("energy"));
     assert!((tilt[0] - 0.1f64.to_degrees()).abs() < 1e-9, "{}", tilt[0]);
-    let last = *tilt.last().unwrap();
-    let first_170 = t
-        .iter()
-        .zip(&tilt)
-        .find(|(_, a)| **a > 170.0)
-        .map(|(t, _)| *t);
-    let dj = j
-        .iter()
-        .map(|v| (v - j[0]).abs() / j[0].abs())
-        .fold(0.0, f64::max);
-    let rise = e.windows(2).map(|w| w[1] - w[0]).fold(f64::MIN, f64::max);
-    let max_norm = n.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let Turnover {
+        last,
+        first_170,
+        dj,
+        rise,
+        max_norm,
+        min_fn,
+    } = Turnover::of(&c);
     println!(
         "tippe top, 6 s: tilt {:.2} -> {last:.2} deg (first above 170 deg at {first_170:?} s), energy {:.1} -> {:.1} erg, largest rise between rows {rise:.3e} erg, J0 = {:.6}, |dJ/J0| <= {dj:.2e}, |e.e - 1| <= {max_norm:.2e}, smallest Fn {:.1} dyne",
         tilt[0],
         e[0],
         e.last().unwrap(),
         j[0],
-        f.iter().fold(f64::INFINITY, |m, v| m.min(*v))
+        min_fn
     );
     assert!(last > 170.0, "{last}");
     assert!(dj < 1e-8, "{dj}");
@@ -283,7 +308,7 @@ fn simulate_turns_a_tippe_top_over() {
     // integration's error on a 1.5e5 erg run
     assert!(rise < 1e-4, "{rise}");
     assert!(e.last().unwrap() < &(0.6 * e[0]));
-    assert!(f.iter().all(|v| *v > 0.0));
+    assert!(c.col("fn").iter().all(|v| *v > 0.0), "{min_fn}");
     assert!(max_norm < 1e-9, "{max_norm}");
     // the paper's angles are recovered where defined, absent through
     // q4 = ±90° they are not (the CSV's fields are then empty)
@@ -571,34 +596,28 @@ fn the_exact_law_turns_a_tippe_top_over() {
         "--grid",
         "0.01",
     ]);
-    let (t, tilt, j, e, wf, f, n, sl) = (
+    let (t, tilt, j, e, wf, sl) = (
         c.col("t"),
         c.col("tilt"),
         c.col("jellett"),
         c.col("energy"),
         c.col("work_friction"),
-        c.col("fn"),
-        c.col("norm_residual"),
         c.col("sliding"),
     );
     assert!((tilt[0] - 0.1f64.to_degrees()).abs() < 1e-9, "{}", tilt[0]);
-    let last = *tilt.last().unwrap();
-    let first_170 = t
-        .iter()
-        .zip(&tilt)
-        .find(|(_, a)| **a > 170.0)
-        .map(|(t, _)| *t);
-    let dj = j
-        .iter()
-        .map(|v| (v - j[0]).abs() / j[0].abs())
-        .fold(0.0, f64::max);
-    let rise = e.windows(2).map(|w| w[1] - w[0]).fold(f64::MIN, f64::max);
+    let Turnover {
+        last,
+        first_170,
+        dj,
+        rise,
+        max_norm,
+        min_fn,
+    } = Turnover::of(&c);
     let balance = e
         .iter()
         .zip(&wf)
         .map(|(e1, w)| (e1 + w - e[0]).abs())
         .fold(0.0, f64::max);
-    let max_norm = n.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let stick = c.events.first().cloned().unwrap_or_default();
     println!(
         "tippe top, exact law, 8.5 s: tilt {:.2} -> {last:.2} deg (first above 170 deg at {first_170:?} s), energy {:.1} -> {:.1} erg, largest rise between rows {rise:.3e} erg, |E + W_friction - E0| <= {balance:.2e} erg, J0 = {:.6}, |dJ/J0| <= {dj:.2e}, |e.e - 1| <= {max_norm:.2e}, smallest Fn {:.1} dyne, events {:?}",
@@ -606,7 +625,7 @@ fn the_exact_law_turns_a_tippe_top_over() {
         e[0],
         e.last().unwrap(),
         j[0],
-        f.iter().fold(f64::INFINITY, |m, v| m.min(*v)),
+        min_fn,
         c.events
     );
     assert!(last > 170.0, "{last}");
@@ -615,7 +634,7 @@ fn the_exact_law_turns_a_tippe_top_over() {
     assert!(rise < 1e-6, "{rise}");
     assert!(balance < 1e-5 * e[0], "{balance}");
     assert!(e.last().unwrap() < &(0.5 * e[0]));
-    assert!(f.iter().all(|v| *v > 0.0));
+    assert!(c.col("fn").iter().all(|v| *v > 0.0), "{min_fn}");
     assert!(max_norm < 1e-8, "{max_norm}");
     // it slides until it has turned over, then sticks and rolls
     assert_eq!(c.events.len(), 1, "{:?}", c.events);
