@@ -44,7 +44,7 @@
 //! ([`crate::emit`]) prints a tape as Rust; [`Tape::eval`] interprets it, so
 //! equations derived at run time are evaluated without compiling anything.
 
-use std::collections::{BTreeMap, BTreeSet, BinaryHeap};
+use std::collections::{BTreeMap, BinaryHeap};
 
 use crate::expr::{Func, Graph, Id, Node, Num, SymId};
 
@@ -841,7 +841,6 @@ impl Lower<'_> {
             .filter(|&j| self.plan_len(j) <= LONG_PLAN)
             .collect();
         let mut counts: FxMap<PairKey, usize> = FxMap::default();
-        let mut ranked: BTreeSet<(usize, PairKey)> = BTreeSet::new();
         let mut occurs: FxMap<PairKey, Vec<usize>> = FxMap::default();
         for (ji, &j) in jobs.iter().enumerate() {
             for k in job_keys(self.plan[j as usize].as_deref().unwrap_or(&[])) {
@@ -849,30 +848,42 @@ impl Lower<'_> {
                 occurs.entry(k).or_default().push(ji);
             }
         }
-        for (&k, &n) in &counts {
-            ranked.insert((n, k));
-        }
+        // The pairs by (count, key), greatest first: a heap with lazy
+        // deletion (an entry is current while `counts` holds its count;
+        // every change of a count pushes the new one), so the pair taken is
+        // the greatest current (count, key), as an ordered set would give,
+        // without its removals (a fifth of the lowering's instructions on
+        // the bicycle when it was a `BTreeSet`).
+        let mut ranked: BinaryHeap<(usize, PairKey)> =
+            counts.iter().map(|(&k, &n)| (n, k)).collect();
         let bump = |counts: &mut FxMap<PairKey, usize>,
-                    ranked: &mut BTreeSet<(usize, PairKey)>,
+                    ranked: &mut BinaryHeap<(usize, PairKey)>,
                     k: PairKey,
                     up: bool| {
             let n = counts.entry(k).or_default();
-            if *n > 0 {
-                ranked.remove(&(*n, k));
-            }
             if up {
                 *n += 1;
             } else {
                 *n -= 1;
             }
             if *n > 0 {
-                ranked.insert((*n, k));
+                ranked.push((*n, k));
             } else {
                 counts.remove(&k);
             }
         };
         loop {
-            let best = ranked.last().filter(|(n, _)| *n >= 2).map(|(_, k)| *k);
+            let mut best = None;
+            while let Some(&(n, k)) = ranked.peek() {
+                if counts.get(&k) != Some(&n) {
+                    ranked.pop(); // stale
+                    continue;
+                }
+                if n >= 2 {
+                    best = Some(k);
+                }
+                break;
+            }
             let Some(key) = best else { break };
             let (a, b) = key;
             let pv = if sums {
@@ -910,9 +921,7 @@ impl Lower<'_> {
                 }
                 self.plan[j as usize] = Some(new);
             }
-            if let Some(n) = counts.remove(&key) {
-                ranked.remove(&(n, key));
-            }
+            counts.remove(&key);
         }
     }
 
