@@ -534,11 +534,21 @@ fn job_keys(plan: &[Entry]) -> Vec<PairKey> {
 
 /// Removes one `a` and one `b` from `plan`, if both are there.
 fn remove_pair(plan: &[Entry], a: Entry, b: Entry) -> Option<Vec<Entry>> {
-    let mut p = plan.to_vec();
-    let i = p.iter().position(|&e| e == a)?;
-    p.remove(i);
-    let j = p.iter().position(|&e| e == b)?;
-    p.remove(j);
+    // the first a, then the first b but that a (the first b after a's
+    // removal); a new plan only when both are there, with room for the
+    // pair's own entry, which the caller adds
+    let i = plan.iter().position(|&e| e == a)?;
+    let j = plan
+        .iter()
+        .enumerate()
+        .position(|(k, &e)| k != i && e == b)?;
+    let mut p = Vec::with_capacity(plan.len() - 1);
+    p.extend(
+        plan.iter()
+            .enumerate()
+            .filter(|&(k, _)| k != i && k != j)
+            .map(|(_, &e)| e),
+    );
     Some(p)
 }
 
@@ -899,14 +909,20 @@ impl Lower<'_> {
                 if j == pv {
                     continue;
                 }
-                let old = self.plan[j as usize].clone().unwrap_or_default();
-                let (mut new, flipped) = match remove_pair(&old, a, b) {
-                    Some(p) => (p, false),
-                    None if !a.1 && !b.1 => match remove_pair(&old, (a.0, true), (b.0, true)) {
-                        Some(p) => (p, true),
-                        None => continue,
-                    },
-                    None => continue,
+                // taken, not copied: put back where the pair is not in it
+                let Some(old) = self.plan[j as usize].take() else {
+                    continue;
+                };
+                let found = match remove_pair(&old, a, b) {
+                    Some(p) => Some((p, false)),
+                    None if !a.1 && !b.1 => {
+                        remove_pair(&old, (a.0, true), (b.0, true)).map(|p| (p, true))
+                    }
+                    None => None,
+                };
+                let Some((mut new, flipped)) = found else {
+                    self.plan[j as usize] = Some(old);
+                    continue;
                 };
                 for k in job_keys(&old) {
                     if counts.contains_key(&k) {
