@@ -285,3 +285,198 @@ fn spatial_ten_link_chain_against_pinocchio() {
         compare("chain10", 50);
     }
 }
+
+/// A Pinocchio free-flyer configuration (x, y, z, quaternion x, y, z, w,
+/// joints) from ours (x, y, z, e0, e1, e2, e3, joints).
+fn pin_q(q: &[f64]) -> Vec<f64> {
+    let mut out = q[..3].to_vec();
+    out.extend([q[4], q[5], q[6], q[3]]);
+    out.extend(&q[7..]);
+    out
+}
+
+/// `robot` on a floating base (`<joint type="floating">` from a world
+/// link to its root link) against Pinocchio's
+/// `buildModel(urdf, JointModelFreeFlyer())` of the plain file, at
+/// `states` random states: aba, crba, rnea(q, v, 0), rnea(q, v, a) to
+/// 1e-10 relative, the leaves' poses in the world to 1e-12 absolute.
+fn compare_floating(robot: &str, states: usize) {
+    let plain = run(&["urdf", robot], "");
+    let text = run(&["urdf", robot, "floating"], "");
+    let model = urdf::read_named(robot, &text).unwrap();
+    let tapes = model.tapes().unwrap();
+    let nv = model.n_speeds();
+    let nq = model.n_state() - nv;
+    let n = nv - 6;
+    assert_eq!(nq, n + 7);
+    let p: Vec<f64> = model
+        .params
+        .iter()
+        .map(|q| {
+            if q.name.starts_with("damping_") {
+                0.0
+            } else {
+                q.default
+            }
+        })
+        .collect();
+    let names = run(
+        &["reference"],
+        &json!({"urdf": plain, "states": [], "floating": true}).to_string(),
+    );
+    let names: Value = serde_json::from_str(&names).unwrap();
+    let names = names["names"].as_array().unwrap();
+    assert_eq!(names[0].as_str(), Some("root_joint"));
+    // our joints after the base's 7 coordinates
+    let ours: Vec<String> = model.state_names()[7..nq]
+        .iter()
+        .map(|s| s.strip_prefix("q_").unwrap().to_string())
+        .collect();
+    let perm: Vec<usize> = names[1..]
+        .iter()
+        .map(|s| {
+            let id = identifier(s.as_str().unwrap());
+            ours.iter().position(|o| *o == id).expect("same joints")
+        })
+        .collect();
+    assert_eq!(
+        perm.len(),
+        n,
+        "{robot}: Pinocchio has {} joints",
+        perm.len()
+    );
+    // speeds (and accelerations, forces) in Pinocchio's order: the base's 6
+    // then the joints
+    let vperm: Vec<usize> = (0..6).chain(perm.iter().map(|&i| 6 + i)).collect();
+    let mut rng = kanegen_codegen::sample::Rng(0xf1ee ^ n as u64);
+    let mut xs = Vec::new();
+    let mut request = Vec::new();
+    for _ in 0..states {
+        let mut q: Vec<f64> = (0..3).map(|_| rng.uniform(-1.0, 1.0)).collect();
+        let e: Vec<f64> = (0..4).map(|_| rng.uniform(-1.0, 1.0)).collect();
+        let norm = e.iter().map(|x| x * x).sum::<f64>().sqrt();
+        q.extend(e.iter().map(|x| x / norm));
+        q.extend((0..n).map(|_| rng.uniform(-3.1, 3.1)));
+        let v: Vec<f64> = (0..nv).map(|_| rng.uniform(-2.0, 2.0)).collect();
+        let tau: Vec<f64> = (0..n).map(|_| rng.uniform(-10.0, 10.0)).collect();
+        let a: Vec<f64> = (0..nv).map(|_| rng.uniform(-5.0, 5.0)).collect();
+        let pq = pin_q(&q);
+        let pq: Vec<f64> = pq[..7]
+            .iter()
+            .copied()
+            .chain(perm.iter().map(|&i| pq[7 + i]))
+            .collect();
+        let pv: Vec<f64> = vperm.iter().map(|&i| v[i]).collect();
+        let ptau: Vec<f64> = [0.0; 6]
+            .into_iter()
+            .chain(perm.iter().map(|&i| tau[i]))
+            .collect();
+        let pa: Vec<f64> = vperm.iter().map(|&i| a[i]).collect();
+        request.push(json!({"q": pq, "v": pv, "tau": ptau, "a": pa}));
+        xs.push((q, v, tau, a));
+    }
+    let leaves: Vec<String> = urdf::read_tree(&text)
+        .unwrap()
+        .leaves
+        .iter()
+        .map(|l| l.link.clone())
+        .collect();
+    let reply = run(
+        &["reference"],
+        &json!({"urdf": plain, "states": request, "frames": leaves, "floating": true}).to_string(),
+    );
+    let reply: Value = serde_json::from_str(&reply).unwrap();
+    let bias_at = model.outputs.iter().position(|o| o.name == "bias").unwrap();
+    let output_at = |name: String| model.outputs.iter().position(|o| o.name == name).unwrap();
+    let poses: Vec<(usize, usize)> = leaves
+        .iter()
+        .map(|l| {
+            let id = identifier(l);
+            (
+                output_at(format!("{id}_position")),
+                output_at(format!("{id}_rotation")),
+            )
+        })
+        .collect();
+    let zero_tau = vec![0.0; n];
+    let (mut worst_a, mut worst_m, mut worst_h) = (0.0f64, 0.0f64, 0.0f64);
+    let (mut worst_id, mut worst_p, mut worst_r) = (0.0f64, 0.0f64, 0.0f64);
+    for (k, (q, v, tau, a)) in xs.iter().enumerate() {
+        let x: Vec<f64> = q.iter().chain(v).copied().collect();
+        let packed = tapes.pack(&x, &p, tau).unwrap();
+        let xd = tapes.xdot(&x, &p, tau).unwrap();
+        let d = tapes.dynamics.eval(&packed);
+        let h = tapes.outputs[bias_at].eval(&packed);
+        let acc: Vec<f64> = vperm.iter().map(|&i| xd[nq + i]).collect();
+        let bias: Vec<f64> = vperm.iter().map(|&i| h[i]).collect();
+        let mut mm = vec![vec![0.0; nv]; nv];
+        let upper = (0..nv).flat_map(|r| (r..nv).map(move |c| (r, c)));
+        for ((r, c), &v) in upper.zip(&d[nq..]) {
+            mm[r][c] = v;
+            mm[c][r] = v;
+        }
+        let mass: Vec<f64> = vperm
+            .iter()
+            .flat_map(|&i| vperm.iter().map(|&j| mm[i][j]).collect::<Vec<_>>())
+            .collect();
+        let crba: Vec<f64> = reply["crba"][k]
+            .as_array()
+            .unwrap()
+            .iter()
+            .flat_map(floats)
+            .collect();
+        let (ea, em, eh) = (
+            relative(&acc, &floats(&reply["aba"][k])),
+            relative(&mass, &crba),
+            relative(&bias, &floats(&reply["rnea"][k])),
+        );
+        assert!(
+            ea < 1e-10 && em < 1e-10 && eh < 1e-10,
+            "{robot} floating, state {k}: aba {ea:e}, crba {em:e}, rnea {eh:e}"
+        );
+        (worst_a, worst_m, worst_h) = (worst_a.max(ea), worst_m.max(em), worst_h.max(eh));
+        let tau_id = tapes.inverse_dynamics(&x, &p, &zero_tau, a).unwrap();
+        let tau_id: Vec<f64> = vperm.iter().map(|&i| tau_id[i]).collect();
+        let eid = relative(&tau_id, &floats(&reply["rnea_a"][k]));
+        assert!(
+            eid < 1e-10,
+            "{robot} floating, state {k}: rnea(q, v, a) {eid:e}"
+        );
+        worst_id = worst_id.max(eid);
+        for (f, &(pos, rot)) in poses.iter().enumerate() {
+            let ours_p = tapes.outputs[pos].eval(&packed);
+            let ours_r = tapes.outputs[rot].eval(&packed);
+            let abs = |a: &[f64], b: &[f64]| {
+                a.iter()
+                    .zip(b)
+                    .map(|(x, y)| (x - y).abs())
+                    .fold(0.0, f64::max)
+            };
+            let ep = abs(&ours_p, &floats(&reply["positions"][k][f]));
+            let er = abs(&ours_r, &floats(&reply["rotations"][k][f]));
+            assert!(
+                ep < 1e-12 && er < 1e-12,
+                "{robot} floating, state {k} leaf `{}`: position {ep:e} m, rotation {er:e}",
+                leaves[f]
+            );
+            (worst_p, worst_r) = (worst_p.max(ep), worst_r.max(er));
+        }
+    }
+    eprintln!(
+        "{robot} on a floating base ({nv} DoF, {states} states): largest relative difference aba {worst_a:.1e}, crba {worst_m:.1e}, rnea {worst_h:.1e}, rnea(q, v, a) {worst_id:.1e}; leaves {leaves:?}: largest absolute difference position {worst_p:.1e} m, rotation {worst_r:.1e}"
+    );
+}
+
+#[test]
+fn floating_panda_against_pinocchio() {
+    if !skip() {
+        compare_floating("panda", 50);
+    }
+}
+
+#[test]
+fn floating_ur5_against_pinocchio() {
+    if !skip() {
+        compare_floating("ur5", 50);
+    }
+}

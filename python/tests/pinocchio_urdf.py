@@ -1,6 +1,11 @@
 """Pinocchio's side of the URDF check (codegen/tests/urdf_pinocchio.rs).
 
     python3 pinocchio_urdf.py urdf ROBOT     print a robot's URDF text
+    python3 pinocchio_urdf.py urdf ROBOT floating
+                                             the same on a floating base: a
+                                             ``world`` link and a ``<joint
+                                             type="floating">`` named
+                                             ``root_joint`` to the root link
     python3 pinocchio_urdf.py reference      JSON in, Pinocchio's numbers out
 
 ROBOT is ``panda`` (example-robot-data's Franka Panda with its two finger
@@ -12,7 +17,10 @@ and full inertias; seed fixed, so the same text every time).
 ``reference`` reads ``{"urdf": TEXT, "states": [{"q": [...], "v": [...],
 "tau": [...], "a": [...]}, ...], "frames": [LINK, ...]}`` (joint values in
 Pinocchio's joint order, given as ``names``; ``a`` and ``frames``
-optional) and prints ``{"names": [...], "aba": [...], "crba": [...],
+optional; ``"floating": true`` builds the model on Pinocchio's free-flyer
+root, ``pin.buildModelFromXML(urdf, pin.JointModelFreeFlyer())``, whose
+``q`` starts with the base's position and quaternion x, y, z, w and ``v``
+with its linear and angular velocity in the base frame) and prints ``{"names": [...], "aba": [...], "crba": [...],
 "rnea": [...], "rnea_a": [...], "positions": [...], "rotations": [...]}``:
 ``pin.aba(q, v, tau)``, the full mass matrix ``pin.crba(q)`` (its upper
 triangle mirrored), ``pin.rnea(q, v, 0)``, ``pin.rnea(q, v, a)`` when
@@ -108,10 +116,32 @@ def urdf(name):
     raise SystemExit(f"unknown robot {name!r} (panda, panda9, ur5, chainN)")
 
 
+def floating(text):
+    """``text`` with a ``world`` link joined to its root link by a floating
+    joint ``root_joint`` (kanegen's floating base)."""
+    import xml.etree.ElementTree as ET
+
+    robot = ET.fromstring(text)
+    children = {j.find("child").get("link") for j in robot.findall("joint")}
+    (root,) = [lk.get("name") for lk in robot.findall("link") if lk.get("name") not in children]
+    extra = (
+        '  <link name="fb_world"/>\n'
+        '  <joint name="root_joint" type="floating">\n'
+        '    <parent link="fb_world"/>\n'
+        f'    <child link="{root}"/>\n'
+        "  </joint>\n"
+    )
+    at = text.rindex("</robot>")
+    return text[:at] + extra + text[at:]
+
+
 def reference(request):
     import pinocchio as pin
 
-    model = pin.buildModelFromXML(request["urdf"])
+    if request.get("floating"):
+        model = pin.buildModelFromXML(request["urdf"], pin.JointModelFreeFlyer())
+    else:
+        model = pin.buildModelFromXML(request["urdf"])
     data = model.createData()
     frames = [model.getFrameId(f) for f in request.get("frames", [])]
     out = {"names": list(model.names)[1:], "aba": [], "crba": [], "rnea": []}
@@ -135,6 +165,8 @@ def reference(request):
 if __name__ == "__main__":
     if sys.argv[1:2] == ["urdf"] and len(sys.argv) == 3:
         sys.stdout.write(urdf(sys.argv[2]))
+    elif sys.argv[1:2] == ["urdf"] and sys.argv[3:] == ["floating"]:
+        sys.stdout.write(floating(urdf(sys.argv[2])))
     elif sys.argv[1:] == ["reference"]:
         json.dump(reference(json.load(sys.stdin)), sys.stdout)
     else:

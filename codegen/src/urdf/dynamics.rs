@@ -200,6 +200,124 @@ fn shift_inertia(
     (add3(g, h, &md), out)
 }
 
+/// A body's motion, for its inertia forces: its frame and origin, and on
+/// its basis its angular velocity and acceleration, its origin's
+/// acceleration (gravity included as an upward acceleration) and
+/// velocity.
+struct Motion<'a> {
+    frame: FrameId,
+    position: &'a Vector,
+    w: &'a [Id; 3],
+    alpha: &'a [Id; 3],
+    a: &'a [Id; 3],
+    v: &'a [Id; 3],
+}
+
+/// The inertia force and its moment about the origin (on the body's
+/// basis) of a body of mass `m`, mass centre `c` and central inertia
+/// `central` (on its basis) in the motion `mo`; its kinetic and potential
+/// energy pushed onto `energy`. Nothing for a body with no mass.
+fn inertia_forces(
+    g: &mut Graph,
+    fr: &Frames,
+    (mass, c, inertia): (f64, &[f64; 3], &Mat3),
+    mo: &Motion,
+    grav: Id,
+    (kinetic, potential): (&mut Vec<Id>, &mut Vec<Id>),
+) -> ([Id; 3], [Id; 3]) {
+    let zero = g.num(0.0);
+    let (w, alpha, a, v) = (mo.w, mo.alpha, mo.a, mo.v);
+    let (mut f, mut nm) = ([zero; 3], [zero; 3]);
+    if mass != 0.0 || inertia.iter().flatten().any(|&x| x != 0.0) {
+        let com = num3(g, c);
+        let m = g.num(mass);
+        let central = inertia.map(|r| num3(g, &r));
+        // F = m (a + α × c + ω × (ω × c)); N = J α + ω × (J ω) + c × m a,
+        // J the inertia about the origin
+        let w_x_c = cross3(g, w, &com);
+        let a_x_c = cross3(g, alpha, &com);
+        let w_x_w_x_c = cross3(g, w, &w_x_c);
+        let a_c = add3(g, a, &a_x_c);
+        let a_c = add3(g, &a_c, &w_x_w_x_c);
+        f = scale3(g, m, &a_c);
+        let jo = origin_inertia(mass, c, inertia).map(|r| num3(g, &r));
+        let j_a = matvec(g, &jo, alpha);
+        let j_w = matvec(g, &jo, w);
+        let w_x_jw = cross3(g, w, &j_w);
+        let ma = scale3(g, m, a);
+        let c_x_ma = cross3(g, &com, &ma);
+        nm = add3(g, &j_a, &w_x_jw);
+        nm = add3(g, &nm, &c_x_ma);
+        // ½ m |v_c|² + ½ ω · I ω
+        let v_com = add3(g, v, &w_x_c);
+        let vv = dot3(g, &v_com, &v_com);
+        let i_w = matvec(g, &central, w);
+        let wiw = dot3(g, w, &i_w);
+        let mvv = g.mul(m, vv);
+        let t = g.add(mvv, wiw);
+        let half = g.num(0.5);
+        kinetic.push(g.mul(half, t));
+        let p_com = fr.add(g, mo.position, &Vector::new(mo.frame, com));
+        let z = fr.express(g, &p_com, fr.root())[2];
+        potential.push(g.product(&[m, grav, z]));
+    }
+    (f, nm)
+}
+
+/// The floating base's symbols, frame and motion.
+struct Base {
+    /// Coordinates: the origin's position in the world (x, y, z), then
+    /// the unit quaternion e0..e3 of the base's orientation.
+    q: Vec<SymId>,
+    /// Speeds: the origin's velocity, then the angular velocity, both on
+    /// the base's basis (Pinocchio's free-flyer velocity).
+    u: Vec<SymId>,
+    frame: FrameId,
+    pos: Vector,
+    v: [Id; 3],
+    w: [Id; 3],
+    /// The origin's acceleration at zero speed rates, gravity included as
+    /// an upward acceleration: `ω × v + g z_world`, on the base's basis.
+    a: [Id; 3],
+}
+
+fn floating_base(
+    g: &mut Graph,
+    fr: &mut Frames,
+    _f: &super::tree::FloatingBase,
+    j: &str,
+    grav: Id,
+) -> Base {
+    let q: Vec<SymId> = ["x", "y", "z", "e0", "e1", "e2", "e3"]
+        .iter()
+        .map(|c| g.symbol(&format!("q_{j}_{c}")))
+        .collect();
+    let u: Vec<SymId> = ["vx", "vy", "vz", "wx", "wy", "wz"]
+        .iter()
+        .map(|c| g.symbol(&format!("u_{j}_{c}")))
+        .collect();
+    let qe: Vec<Id> = q.iter().map(|&s| g.sym(s)).collect();
+    let ue: Vec<Id> = u.iter().map(|&s| g.sym(s)).collect();
+    let world = fr.root();
+    let w = [ue[3], ue[4], ue[5]];
+    let v = [ue[0], ue[1], ue[2]];
+    let frame = fr.orient_quaternion(g, j, world, [qe[3], qe[4], qe[5], qe[6]], w);
+    let pos = Vector::new(world, [qe[0], qe[1], qe[2]]);
+    let zero = g.num(0.0);
+    let up = fr.convert(g, world, frame, [zero, zero, grav]);
+    let w_x_v = cross3(g, &w, &v);
+    let a = add3(g, &w_x_v, &up);
+    Base {
+        q,
+        u,
+        frame,
+        pos,
+        v,
+        w,
+        a,
+    }
+}
+
 /// How a body hangs from its parent, for carrying vectors and inertias up:
 /// its frame, its parent's, `K`'s origin from the parent's origin (on the
 /// parent's basis), and the body's origin from `K`'s (the slide of a
@@ -286,8 +404,12 @@ impl Link {
 /// basis; so the size is linear in the number of bodies but for the mass
 /// matrix's entries, one per pair of a joint and a joint above it.
 pub fn model(tree: &Tree, name: &str) -> Result<Model, UrdfError> {
-    let joints: Vec<&str> = tree.bodies.iter().map(|b| b.joint.as_str()).collect();
-    let jid = unique("joint", &joints)?;
+    let mut joints: Vec<&str> = tree.bodies.iter().map(|b| b.joint.as_str()).collect();
+    if let Some(f) = &tree.floating {
+        joints.push(&f.joint);
+    }
+    let mut jid = unique("joint", &joints)?;
+    let fid = tree.floating.as_ref().map(|_| jid.pop().expect("pushed"));
     let leaves: Vec<&str> = tree.leaves.iter().map(|l| l.link.as_str()).collect();
     let lid = unique("link", &leaves)?;
     let mut g = Graph::new();
@@ -300,6 +422,10 @@ pub fn model(tree: &Tree, name: &str) -> Result<Model, UrdfError> {
     let mut fr = Frames::new("world");
     let world = fr.root();
     let n = tree.bodies.len();
+    let fb = match (&tree.floating, &fid) {
+        (Some(f), Some(j)) => Some(floating_base(&mut g, &mut fr, f, j, grav)),
+        _ => None,
+    };
     // per body: its frame and origin position, and on its own basis the
     // velocity and acceleration (at zero joint accelerations, gravity
     // included as the base's upward acceleration) of its origin, its
@@ -319,17 +445,21 @@ pub fn model(tree: &Tree, name: &str) -> Result<Model, UrdfError> {
     let mut moment: Vec<[Id; 3]> = Vec::new();
     let mut kinetic = Vec::new();
     let mut potential = Vec::new();
-    let half = g.num(0.5);
+    // interned here, as before the floating base, so that no node moves
+    let _half = g.num(0.5);
     for (i, b) in tree.bodies.iter().enumerate() {
         let (pf, p_pos, p_vel, p_omega, p_alpha, p_acc) = match b.parent {
-            None => (
-                world,
-                Vector::zero(),
-                [zero; 3],
-                [zero; 3],
-                [zero; 3],
-                [zero, zero, grav],
-            ),
+            None => match &fb {
+                None => (
+                    world,
+                    Vector::zero(),
+                    [zero; 3],
+                    [zero; 3],
+                    [zero; 3],
+                    [zero, zero, grav],
+                ),
+                Some(fb) => (fb.frame, fb.pos.clone(), fb.v, fb.w, [zero; 3], fb.a),
+            },
             Some(p) => (frames[p], pos[p].clone(), vel[p], omg[p], alp[p], acc[p]),
         };
         let k = constant_frame(&mut g, &mut fr, &format!("{}_k", jid[i]), pf, &b.rotation);
@@ -402,39 +532,21 @@ pub fn model(tree: &Tree, name: &str) -> Result<Model, UrdfError> {
         let omega = fr.simplify(&mut g, &Vector::new(bf, w));
         fr.set_omega(bf, omega);
         let position = fr.add(&mut g, &p_pos, &r);
-        let (mut f, mut nm) = ([zero; 3], [zero; 3]);
-        if b.mass != 0.0 || b.inertia.iter().flatten().any(|&x| x != 0.0) {
-            let com = num3(&mut g, &b.com);
-            let m = g.num(b.mass);
-            let central = b.inertia.map(|r| num3(&mut g, &r));
-            // F = m (a + α × c + ω × (ω × c)); N = J α + ω × (J ω) + c × m a,
-            // J the inertia about the origin
-            let w_x_c = cross3(&mut g, &w, &com);
-            let a_x_c = cross3(&mut g, &alpha, &com);
-            let w_x_w_x_c = cross3(&mut g, &w, &w_x_c);
-            let a_c = add3(&mut g, &a, &a_x_c);
-            let a_c = add3(&mut g, &a_c, &w_x_w_x_c);
-            f = scale3(&mut g, m, &a_c);
-            let jo = origin_inertia(b.mass, &b.com, &b.inertia).map(|r| num3(&mut g, &r));
-            let j_a = matvec(&mut g, &jo, &alpha);
-            let j_w = matvec(&mut g, &jo, &w);
-            let w_x_jw = cross3(&mut g, &w, &j_w);
-            let ma = scale3(&mut g, m, &a);
-            let c_x_ma = cross3(&mut g, &com, &ma);
-            nm = add3(&mut g, &j_a, &w_x_jw);
-            nm = add3(&mut g, &nm, &c_x_ma);
-            // ½ m |v_c|² + ½ ω · I ω
-            let v_com = add3(&mut g, &v, &w_x_c);
-            let vv = dot3(&mut g, &v_com, &v_com);
-            let i_w = matvec(&mut g, &central, &w);
-            let wiw = dot3(&mut g, &w, &i_w);
-            let mvv = g.mul(m, vv);
-            let t = g.add(mvv, wiw);
-            kinetic.push(g.mul(half, t));
-            let p_com = fr.add(&mut g, &position, &Vector::new(bf, com));
-            let z = fr.express(&mut g, &p_com, world)[2];
-            potential.push(g.product(&[m, grav, z]));
-        }
+        let (f, nm) = inertia_forces(
+            &mut g,
+            &fr,
+            (b.mass, &b.com, &b.inertia),
+            &Motion {
+                frame: bf,
+                position: &position,
+                w: &w,
+                alpha: &alpha,
+                a: &a,
+                v: &v,
+            },
+            grav,
+            (&mut kinetic, &mut potential),
+        );
         frames.push(bf);
         links.push(Link {
             frame: bf,
@@ -450,6 +562,26 @@ pub fn model(tree: &Tree, name: &str) -> Result<Model, UrdfError> {
         force.push(f);
         moment.push(nm);
     }
+    // the floating base's own inertia forces, in slot n
+    if let (Some(fb), Some(fl)) = (&fb, &tree.floating) {
+        let (f, nm) = inertia_forces(
+            &mut g,
+            &fr,
+            (fl.mass, &fl.com, &fl.inertia),
+            &Motion {
+                frame: fb.frame,
+                position: &fb.pos,
+                w: &fb.w,
+                alpha: &[zero; 3],
+                a: &fb.a,
+                v: &fb.v,
+            },
+            grav,
+            (&mut kinetic, &mut potential),
+        );
+        force.push(f);
+        moment.push(nm);
+    }
     // from the leaves up: each body's force and moment become those of its
     // subtree, and its mass, first moment and inertia (about its origin,
     // on its basis) those of the composite body below its joint
@@ -462,6 +594,15 @@ pub fn model(tree: &Tree, name: &str) -> Result<Model, UrdfError> {
         let jo = origin_inertia(b.mass, &b.com, &b.inertia);
         inertia.push(jo.map(|r| num3(&mut g, &r)));
     }
+    if let Some(fl) = &tree.floating {
+        mass.push(fl.mass);
+        let mc: [f64; 3] = fl.com.map(|c| fl.mass * c);
+        first.push(num3(&mut g, &mc));
+        let jo = origin_inertia(fl.mass, &fl.com, &fl.inertia);
+        inertia.push(jo.map(|r| num3(&mut g, &r)));
+    }
+    // a body's parent slot: the floating base (slot n) for the bodies on it
+    let parent_of = |i: usize| tree.bodies[i].parent.or(fb.as_ref().map(|_| n));
     let mut h = vec![zero; n];
     for i in (0..n).rev() {
         let b = &tree.bodies[i];
@@ -470,7 +611,7 @@ pub fn model(tree: &Tree, name: &str) -> Result<Model, UrdfError> {
             JointKind::Prismatic => force[i][b.axis],
         };
         h[i] = g.scale(b.sign, along);
-        if let Some(p) = b.parent {
+        if let Some(p) = parent_of(i) {
             let (nm, f) = links[i].force_up(&mut g, &fr, &moment[i], &force[i]);
             moment[p] = add3(&mut g, &moment[p], &nm);
             force[p] = add3(&mut g, &force[p], &f);
@@ -488,6 +629,8 @@ pub fn model(tree: &Tree, name: &str) -> Result<Model, UrdfError> {
     // acceleration asks of the composite body below it, carried up the
     // joints above, each taking its component along its axis
     let mut mm = vec![vec![zero; n]; n];
+    // the floating base's rows of each joint's column: force, then moment
+    let mut base_col: Vec<[Id; 6]> = Vec::new();
     for (i, b) in tree.bodies.iter().enumerate() {
         let e = {
             let mut e = [zero; 3];
@@ -518,29 +661,71 @@ pub fn model(tree: &Tree, name: &str) -> Result<Model, UrdfError> {
             mm[p][i] = x;
             at = p;
         }
+        if fb.is_some() {
+            let (nm, f) = links[at].force_up(&mut g, &fr, &nm, &f);
+            let col = [f[0], f[1], f[2], nm[0], nm[1], nm[2]];
+            base_col.push(col.map(|x| g.scale(b.sign, x)));
+        }
+    }
+    // with a floating base: its 6 × 6 block, the composite inertia of the
+    // whole robot about the base's origin on its basis (linear, then
+    // angular), and its bias, the robot's inertia forces carried to it
+    let mut h_base = Vec::new();
+    if fb.is_some() {
+        let m = g.num(mass[n]);
+        let mut big = vec![vec![zero; n + 6]; n + 6];
+        for k in 0..3 {
+            let mut e = [zero; 3];
+            e[k] = g.num(1.0);
+            // a unit linear acceleration along e: F = m e, N = h × e
+            let n_lin = cross3(&mut g, &first[n], &e);
+            // a unit angular one: F = e × h, N = J e
+            let f_ang = cross3(&mut g, &e, &first[n]);
+            for r in 0..3 {
+                big[r][k] = if r == k { m } else { zero };
+                big[3 + r][k] = n_lin[r];
+                big[r][3 + k] = f_ang[r];
+                big[3 + r][3 + k] = inertia[n][r][k];
+            }
+        }
+        for (i, col) in base_col.iter().enumerate() {
+            for (r, &x) in col.iter().enumerate() {
+                big[r][6 + i] = x;
+                big[6 + i][r] = x;
+            }
+            for j in 0..n {
+                big[6 + i][6 + j] = mm[i][j];
+            }
+        }
+        mm = big;
+        h_base = [force[n], moment[n]].concat();
     }
     // M u̇ = τ − d u − h
-    let forcing: Vec<Id> = (0..n)
-        .map(|i| {
-            let ui = g.sym(u[i]);
-            let du = g.mul(damping[i], ui);
-            g.add_terms(0.0, &[(tau[i], 1.0), (du, -1.0), (h[i], -1.0)])
-        })
-        .collect();
-    let bias: Vec<Id> = (0..n)
-        .map(|i| {
-            let ui = g.sym(u[i]);
-            let du = g.mul(damping[i], ui);
-            g.add(h[i], du)
-        })
-        .collect();
+    let mut forcing: Vec<Id> = h_base.iter().map(|&x| g.neg(x)).collect();
+    forcing.extend((0..n).map(|i| {
+        let ui = g.sym(u[i]);
+        let du = g.mul(damping[i], ui);
+        g.add_terms(0.0, &[(tau[i], 1.0), (du, -1.0), (h[i], -1.0)])
+    }));
+    let mut bias: Vec<Id> = h_base.clone();
+    bias.extend((0..n).map(|i| {
+        let ui = g.sym(u[i]);
+        let du = g.mul(damping[i], ui);
+        g.add(h[i], du)
+    }));
     let mut e = kinetic;
     e.extend(potential);
     let energy = g.sum(&e);
     let mut leaf_pos = Vec::new();
     for l in &tree.leaves {
         let p = match l.body {
-            None => Vector::new(world, num3(&mut g, &l.offset)),
+            None => match &fb {
+                None => Vector::new(world, num3(&mut g, &l.offset)),
+                Some(fb) => {
+                    let off = Vector::new(fb.frame, num3(&mut g, &l.offset));
+                    fr.add(&mut g, &fb.pos, &off)
+                }
+            },
             Some(b) => {
                 let off = Vector::new(frames[b], num3(&mut g, &l.offset));
                 fr.add(&mut g, &pos[b], &off)
@@ -551,17 +736,45 @@ pub fn model(tree: &Tree, name: &str) -> Result<Model, UrdfError> {
     let leaf_rot: Vec<Vec<Id>> = tree
         .leaves
         .iter()
-        .map(|l| leaf_rotation(&mut g, &fr, l.body.map(|b| frames[b]), &l.rotation))
+        .map(|l| {
+            let body = l.body.map(|b| frames[b]).or(fb.as_ref().map(|fb| fb.frame));
+            leaf_rotation(&mut g, &fr, body, &l.rotation)
+        })
         .collect();
-    let mut state = q.clone();
+    let mut state = Vec::new();
+    let mut kinematics: Vec<Id> = Vec::new();
+    let mut residual = None;
+    if let Some(fb) = &fb {
+        // ṗ = R v (world components), ė = ½ E(e)ᵀ ω
+        state.extend(&fb.q);
+        let e = [3, 4, 5, 6].map(|k| g.sym(fb.q[k]));
+        let pdot = fr.convert(&mut g, fb.frame, world, fb.v);
+        kinematics.extend(pdot);
+        kinematics.extend(crate::frame::quaternion_kinematics(&mut g, e, fb.w));
+        let sq: Vec<(Id, f64)> = e.iter().map(|&x| (g.mul(x, x), 1.0)).collect();
+        residual = Some(g.add_terms(-1.0, &sq));
+    }
+    state.extend(&q);
+    let n_coordinates = state.len();
+    if let Some(fb) = &fb {
+        state.extend(&fb.u);
+    }
     state.extend(&u);
-    let kinematics: Vec<Id> = u.iter().map(|&s| g.sym(s)).collect();
-    let mut mb = crate::model::ModelBuilder::from_parts(name, g, state, n, kinematics, mm, forcing)
-        .doc(&format!(
-            "the robot `{}` from URDF ({} joints; SI units)",
-            tree.name,
-            tree.bodies.len()
-        ));
+    kinematics.extend(u.iter().map(|&s| g.sym(s)));
+    let mut mb = crate::model::ModelBuilder::from_parts(
+        name,
+        g,
+        state,
+        n_coordinates,
+        kinematics,
+        mm,
+        forcing,
+    )
+    .doc(&format!(
+        "the robot `{}` from URDF ({} joints; SI units)",
+        tree.name,
+        tree.bodies.len()
+    ));
     mb = mb.param(
         "g",
         9.81,
@@ -624,5 +837,18 @@ pub fn model(tree: &Tree, name: &str) -> Result<Model, UrdfError> {
             r,
         );
     }
-    Ok(mb.build()?)
+    if let Some(r) = residual {
+        mb = mb.output(
+            crate::model::CONFIGURATION_RESIDUAL,
+            "e·e − 1 of the floating base's unit quaternion: zero on a consistent state",
+            &[r],
+        );
+    }
+    let mut model = mb.build()?;
+    if let Some(r) = residual {
+        // e0 the dependent coordinate, as for the top's quaternion
+        model.configuration = vec![r];
+        model.dependent_coordinates = vec![3];
+    }
+    Ok(model)
 }

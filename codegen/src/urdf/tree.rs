@@ -81,6 +81,27 @@ pub struct Tree {
     pub bodies: Vec<TreeBody>,
     /// Leaf links, in depth-first order.
     pub leaves: Vec<Leaf>,
+    /// The floating base, when the file joins its root link (the world)
+    /// to the robot by a `<joint type="floating">`; `None`: the root link
+    /// is fixed to the world.
+    pub floating: Option<FloatingBase>,
+}
+
+/// A free-flying base (Pinocchio's `JointModelFreeFlyer`): the base body
+/// (the floating joint's child link with everything fixed to it) moves
+/// with six degrees of freedom in the world.
+#[derive(Clone, Debug)]
+pub struct FloatingBase {
+    /// The floating joint's name.
+    pub joint: String,
+    /// The base link (the floating joint's child).
+    pub link: String,
+    /// Mass of the base body.
+    pub mass: f64,
+    /// Its mass centre, on its basis.
+    pub com: Vec3,
+    /// Its central inertia, on its basis.
+    pub inertia: Mat3,
 }
 
 pub(crate) fn mat_mul(a: &Mat3, b: &Mat3) -> Mat3 {
@@ -338,6 +359,55 @@ pub fn build(robot: &urdf_rs::Robot, text: &str) -> Result<Tree, UrdfError> {
             ));
         }
     };
+    // a floating joint: the root link is the world, and the joint's child
+    // the base, moving freely
+    let mut root = root;
+    let mut floating = None;
+    {
+        let out: Vec<usize> = (0..robot.joints.len())
+            .filter(|&ji| ends[ji].0 == root)
+            .collect();
+        if let Some(&ji) = out
+            .iter()
+            .find(|&&ji| robot.joints[ji].joint_type == urdf_rs::JointType::Floating)
+        {
+            let j = &robot.joints[ji];
+            let at = |why: &str| {
+                UrdfError::at(
+                    joint_line(&j.name),
+                    UrdfErrorKind::Unsupported {
+                        joint: j.name.clone(),
+                        why: why.into(),
+                    },
+                )
+            };
+            if out.len() != 1 {
+                return Err(at(
+                    "a floating joint must be the only joint of the root link (the world link that holds the floating base)",
+                ));
+            }
+            if j.origin
+                .xyz
+                .0
+                .iter()
+                .chain(&j.origin.rpy.0)
+                .any(|&x| x != 0.0)
+            {
+                return Err(at(
+                    "a floating joint's <origin> must be zero (the base's pose in the world is its coordinates)",
+                ));
+            }
+            root = ends[ji].1;
+            floating = Some(FloatingBase {
+                joint: j.name.clone(),
+                link: robot.links[root].name.clone(),
+                mass: 0.0,
+                com: [0.0; 3],
+                inertia: [[0.0; 3]; 3],
+            });
+        }
+    }
+    let mut base_acc = Accumulated::default();
     // depth first from the root, joints in file order
     let mut place: Vec<Option<Placement>> = vec![None; robot.links.len()];
     place[root] = Some(Placement {
@@ -355,7 +425,7 @@ pub fn build(robot: &urdf_rs::Robot, text: &str) -> Result<Tree, UrdfError> {
         let link = &robot.links[l];
         let (m, central) =
             check_inertia(link).map_err(|k| UrdfError::at(link_line(&link.name), k))?;
-        if let Some(b) = here.body {
+        if here.body.is_some() || floating.is_some() {
             let io = &link.inertial.origin;
             finite(
                 || format!("the inertial origin of link `{}`", link.name),
@@ -365,7 +435,10 @@ pub fn build(robot: &urdf_rs::Robot, text: &str) -> Result<Tree, UrdfError> {
             let r = mat_mul(&here.rotation, &rpy(&io.rpy.0));
             let com = add(&here.origin, &mat_vec(&here.rotation, &io.xyz.0));
             let c = mat_mul(&mat_mul(&r, &central), &transpose(&r));
-            acc[b].add(m, &com, &c);
+            match here.body {
+                Some(b) => acc[b].add(m, &com, &c),
+                None => base_acc.add(m, &com, &c),
+            }
         }
         let children: Vec<usize> = (0..robot.joints.len())
             .filter(|&ji| ends[ji].0 == l)
@@ -409,7 +482,7 @@ pub fn build(robot: &urdf_rs::Robot, text: &str) -> Result<Tree, UrdfError> {
                 T::Floating => {
                     return Err(at(UrdfErrorKind::Unsupported {
                         joint: j.name.clone(),
-                        why: "floating joints are not supported (a fixed base only: a floating base needs a quaternion orientation, not there yet)".into(),
+                        why: "a floating joint must join the root link (the world) to the robot's base: it is a floating base, not a joint within the robot".into(),
                     }));
                 }
                 T::Planar => {
@@ -485,13 +558,20 @@ pub fn build(robot: &urdf_rs::Robot, text: &str) -> Result<Tree, UrdfError> {
         b.com = c;
         b.inertia = i;
     }
-    if bodies.is_empty() {
+    if let Some(f) = floating.as_mut() {
+        let (m, c, i) = base_acc.finish();
+        f.mass = m;
+        f.com = c;
+        f.inertia = i;
+    }
+    if bodies.is_empty() && floating.is_none() {
         return Err(UrdfError::new(UrdfErrorKind::NoJoints));
     }
     Ok(Tree {
         name: robot.name.clone(),
         bodies,
         leaves,
+        floating,
     })
 }
 
