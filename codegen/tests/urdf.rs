@@ -271,14 +271,43 @@ fn bad_files_are_typed_errors_with_their_lines() {
         .replacen("iyy=\"0\"", "iyy=\"1\"", 1);
     let (_, kind, s) = error_of(&t);
     assert!(matches!(kind, UrdfErrorKind::Inertia { .. }), "{s}");
-    // floating and planar joints: said so
-    for ty in ["floating", "planar"] {
-        let t = good.replace("type=\"continuous\"", &format!("type=\"{ty}\""));
-        let (line, kind, s) = error_of(&t);
-        assert!(matches!(kind, UrdfErrorKind::Unsupported { .. }), "{s}");
-        assert_eq!(line, line_with(&t, "name=\"shoulder\""), "{s}");
-        assert!(s.contains(ty) && s.contains("not supported"), "{s}");
-    }
+    // planar joints: said so
+    let t = good.replace("type=\"continuous\"", "type=\"planar\"");
+    let (line, kind, s) = error_of(&t);
+    assert!(matches!(kind, UrdfErrorKind::Unsupported { .. }), "{s}");
+    assert_eq!(line, line_with(&t, "name=\"shoulder\""), "{s}");
+    assert!(s.contains("planar") && s.contains("not supported"), "{s}");
+    // a floating joint anywhere but between the root link and the base
+    let t = good.replace("type=\"revolute\"", "type=\"floating\"");
+    let (line, kind, s) = error_of(&t);
+    assert!(matches!(kind, UrdfErrorKind::Unsupported { .. }), "{s}");
+    assert_eq!(line, line_with(&t, "name=\"elbow\""), "{s}");
+    assert!(s.contains("floating") && s.contains("root link"), "{s}");
+    // the root link's only joint, with a zero origin
+    let t = on_a_floating_base(&good, "base").replace(
+        "<parent link=\"world\"/>",
+        "<origin xyz=\"0 0 1\"/>\n    <parent link=\"world\"/>",
+    );
+    let (line, kind, s) = error_of(&t);
+    assert!(matches!(kind, UrdfErrorKind::Unsupported { .. }), "{s}");
+    assert_eq!(
+        line,
+        line_with(&t, "name=\"base\" type=\"floating\""),
+        "{s}"
+    );
+    assert!(s.contains("<origin> must be zero"), "{s}");
+    let t = on_a_floating_base(&good, "base").replace(
+        "</robot>",
+        "  <link name=\"other\"/>\n  <joint name=\"other\" type=\"fixed\">\n    <parent link=\"world\"/>\n    <child link=\"other\"/>\n  </joint>\n</robot>",
+    );
+    let (line, kind, s) = error_of(&t);
+    assert!(matches!(kind, UrdfErrorKind::Unsupported { .. }), "{s}");
+    assert_eq!(
+        line,
+        line_with(&t, "name=\"base\" type=\"floating\""),
+        "{s}"
+    );
+    assert!(s.contains("only joint of the root link"), "{s}");
     // not XML
     let (_, kind, s) = error_of("<robot name=\"x\"><link name=\"a\">");
     assert!(matches!(kind, UrdfErrorKind::Parse(_)), "{s}");
@@ -288,4 +317,153 @@ fn bad_files_are_typed_errors_with_their_lines() {
         .replace("type=\"revolute\"", "type=\"fixed\"");
     let (_, kind, _) = error_of(&t);
     assert_eq!(kind, UrdfErrorKind::NoJoints);
+}
+
+/// `text` with a `world` link joined to the link `root` by a floating
+/// joint `base`.
+fn on_a_floating_base(text: &str, root: &str) -> String {
+    text.replace(
+        "</robot>",
+        &format!(
+            "  <link name=\"world\"/>\n  <joint name=\"base\" type=\"floating\">\n    <parent link=\"world\"/>\n    <child link=\"{root}\"/>\n  </joint>\n</robot>"
+        ),
+    )
+}
+
+/// The rotation matrix (parent components = R child components) of the
+/// unit quaternion `e` (e0 scalar).
+fn dcm(e: &[f64]) -> [[f64; 3]; 3] {
+    let n = e.iter().map(|x| x * x).sum::<f64>();
+    let [e0, e1, e2, e3] = [e[0], e[1], e[2], e[3]];
+    [
+        [
+            e0 * e0 + e1 * e1 - e2 * e2 - e3 * e3,
+            2.0 * (e1 * e2 - e0 * e3),
+            2.0 * (e1 * e3 + e0 * e2),
+        ],
+        [
+            2.0 * (e1 * e2 + e0 * e3),
+            e0 * e0 - e1 * e1 + e2 * e2 - e3 * e3,
+            2.0 * (e2 * e3 - e0 * e1),
+        ],
+        [
+            2.0 * (e1 * e3 - e0 * e2),
+            2.0 * (e2 * e3 + e0 * e1),
+            e0 * e0 - e1 * e1 - e2 * e2 + e3 * e3,
+        ],
+    ]
+    .map(|r| r.map(|x| x / n))
+}
+
+#[test]
+fn a_free_floating_arm_conserves_energy_momentum_and_its_unit_quaternion() {
+    let m = urdf::read_named("arm", &on_a_floating_base(&data("arm.urdf"), "base")).unwrap();
+    let names = m.state_names();
+    assert_eq!(
+        names[..8],
+        [
+            "q_base_x",
+            "q_base_y",
+            "q_base_z",
+            "q_base_e0",
+            "q_base_e1",
+            "q_base_e2",
+            "q_base_e3",
+            "q_j1"
+        ]
+    );
+    assert_eq!(
+        names[11..18],
+        [
+            "u_base_vx",
+            "u_base_vy",
+            "u_base_vz",
+            "u_base_wx",
+            "u_base_wy",
+            "u_base_wz",
+            "u_j1"
+        ]
+    );
+    let (nq, nv) = (m.n_coordinates, m.n_speeds());
+    assert_eq!((nq, nv), (11, 10));
+    let t = m.tapes().unwrap();
+    // no gravity, no damping, no efforts
+    let p = [0.0; 5];
+    let inp = [0.0; 4];
+    let e = [0.9f64, 0.2, -0.3, 0.25];
+    let norm = e.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let mut x0 = vec![0.1, -0.2, 0.3];
+    x0.extend(e.iter().map(|x| x / norm));
+    x0.extend([0.3, -0.8, 1.2, 0.05]);
+    x0.extend([0.2, -0.1, 0.3, 0.5, -1.0, 0.7, 1.0, -0.5, 2.0, 0.3]);
+    let energy = |x: &[f64]| output(&m, &t, "energy", x, &p, &inp)[0];
+    // linear momentum and angular momentum about the world's origin, in
+    // the world: the base's rows of M u are the momentum and the angular
+    // momentum about the base's origin, on the base's basis
+    let momentum = |x: &[f64]| -> [f64; 6] {
+        let (mm, _) = evaluate(&m, &t, x, &p, &inp);
+        let u = &x[nq..];
+        let b: Vec<f64> = (0..6)
+            .map(|r| (0..nv).map(|c| mm[r][c] * u[c]).sum())
+            .collect();
+        let r = dcm(&x[3..7]);
+        let rot =
+            |v: &[f64]| -> [f64; 3] { [0, 1, 2].map(|i| (0..3).map(|k| r[i][k] * v[k]).sum()) };
+        let l = rot(&b[..3]);
+        let h = rot(&b[3..]);
+        let pos = &x[..3];
+        let pxl = [
+            pos[1] * l[2] - pos[2] * l[1],
+            pos[2] * l[0] - pos[0] * l[2],
+            pos[0] * l[1] - pos[1] * l[0],
+        ];
+        [
+            l[0],
+            l[1],
+            l[2],
+            h[0] + pxl[0],
+            h[1] + pxl[1],
+            h[2] + pxl[2],
+        ]
+    };
+    let residual = |x: &[f64]| output(&m, &t, "configuration_residual", x, &p, &inp)[0];
+    let (e0, m0) = (energy(&x0), momentum(&x0));
+    let scale = m0.iter().map(|v| v.abs()).fold(0.0, f64::max);
+    let mut x = x0.clone();
+    let (mut de, mut dm, mut dq) = (0.0f64, 0.0f64, 0.0f64);
+    let h = 1e-3;
+    for _ in 0..1000 {
+        x = rk4(&t, &x, &p, &inp, h);
+        de = de.max((energy(&x) - e0).abs() / e0.abs());
+        let mk = momentum(&x);
+        dm = dm.max((0..6).map(|i| (mk[i] - m0[i]).abs()).fold(0.0, f64::max) / scale);
+        dq = dq.max(residual(&x).abs());
+    }
+    eprintln!(
+        "floating arm, 1 s at h = {h}: energy {de:.1e}, momentum {dm:.1e} (relative), |e|² − 1 {dq:.1e}; E0 {e0}, momentum {m0:?}"
+    );
+    // the same at a coarse step: RK4's error shows, so the model is not
+    // conserving by accident (a wrong model's would not vanish as h⁴)
+    let coarse = |h: f64| {
+        let mut x = x0.clone();
+        let mut de = 0.0f64;
+        for _ in 0..(1.0 / h).round() as usize {
+            x = rk4(&t, &x, &p, &inp, h);
+            de = de.max((energy(&x) - e0).abs() / e0.abs());
+        }
+        de
+    };
+    let (c1, c2) = (coarse(2e-2), coarse(4e-2));
+    eprintln!("floating arm, 1 s: energy drift {c1:.1e} at h = 2e-2, {c2:.1e} at h = 4e-2");
+    assert!(
+        c1 > 1e-9 && (8.0..40.0).contains(&(c2 / c1)),
+        "{c1:e} {c2:e}"
+    );
+    // the base moved and turned, the joints too
+    assert!(
+        (x[0] - x0[0]).abs() > 5e-3 && (x[3] - x0[3]).abs() > 0.05,
+        "{x:?}"
+    );
+    assert!(de < 1e-10 && dm < 1e-10, "energy {de:e}, momentum {dm:e}");
+    assert!(dq < 1e-10, "quaternion norm {dq:e}");
 }
