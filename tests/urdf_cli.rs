@@ -196,3 +196,81 @@ fn bad_urdf_files_exit_2_with_one_line_naming_the_line() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The spatial arm on a floating base (a `world` link joined to `base` by
+/// a floating joint), written to `dir`.
+fn floating_arm(dir: &std::path::Path) -> String {
+    let text = std::fs::read_to_string(data("arm.urdf")).unwrap().replace(
+        "</robot>",
+        "  <link name=\"world\"/>\n  <joint name=\"float\" type=\"floating\">\n    <parent link=\"world\"/>\n    <child link=\"base\"/>\n  </joint>\n</robot>",
+    );
+    let path = dir.join("floating_arm.urdf");
+    std::fs::write(&path, text).unwrap();
+    path.to_str().unwrap().to_string()
+}
+
+#[test]
+fn a_floating_arm_falls_freely_and_a_misplaced_floating_joint_exits_2() {
+    let dir = std::env::temp_dir().join(format!("kanegen-floating-urdf-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = floating_arm(&dir);
+    // at rest from the default state (e0 = 1): the whole robot falls, its
+    // joints unmoved: z = −g t²/2
+    let out = dir.join("fall.csv");
+    ok(
+        &[
+            "simulate",
+            "--system",
+            &path,
+            "--param",
+            "damping_j1=0",
+            "--duration",
+            "0.5",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        "",
+    );
+    let text = std::fs::read_to_string(&out).unwrap();
+    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(
+        header[1..8],
+        [
+            "q_float_x",
+            "q_float_y",
+            "q_float_z",
+            "q_float_e0",
+            "q_float_e1",
+            "q_float_e2",
+            "q_float_e3"
+        ]
+    );
+    let last: Vec<f64> = lines
+        .last()
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    assert!((last[0] - 0.5).abs() < 1e-12);
+    assert!((last[3] + 9.81 * 0.125).abs() < 1e-9, "z {}", last[3]);
+    assert!((last[4] - 1.0).abs() < 1e-12 && last[8].abs() < 1e-12);
+    // a floating joint below the root: exit 2, one line with its line
+    let bad = dir.join("bad.urdf");
+    let text = std::fs::read_to_string(data("two_link.urdf"))
+        .unwrap()
+        .replace("type=\"revolute\"", "type=\"floating\"");
+    std::fs::write(&bad, text).unwrap();
+    let bad = bad.to_str().unwrap();
+    let o = kanegen(&["check", bad], "");
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.starts_with(&format!(
+            "kanegen: error: {bad}: line 27: joint `elbow`: a floating joint must join the root link"
+        )),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

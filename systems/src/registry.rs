@@ -102,10 +102,12 @@ pub fn sliding_top(
 /// size [`DynSystem`] has).
 pub const PENDULUM_CLI_MAX: usize = 20;
 
-/// State sizes a system chosen at run time may have: 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30, 32, 34, 36, 38, 40, 42.
-pub const SIZES: [usize; 27] = [
-    1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30, 32, 34, 36, 38, 40,
-    42,
+/// State sizes a system chosen at run time may have: 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 30, 32, 34, 36, 38, 40, 42 (the odd
+/// sizes 13 to 27: robots from URDF on a floating base, 7 + n coordinates
+/// and 6 + n speeds).
+pub const SIZES: [usize; 35] = [
+    1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26,
+    27, 28, 30, 32, 34, 36, 38, 40, 42,
 ];
 
 /// A system of any supported state size.
@@ -134,20 +136,36 @@ pub enum DynSystem {
     S11(Box<dyn System<11> + Send + Sync>),
     /// 12 states.
     S12(Box<dyn System<12> + Send + Sync>),
+    /// 13 states.
+    S13(Box<dyn System<13> + Send + Sync>),
     /// 14 states.
     S14(Box<dyn System<14> + Send + Sync>),
+    /// 15 states.
+    S15(Box<dyn System<15> + Send + Sync>),
     /// 16 states.
     S16(Box<dyn System<16> + Send + Sync>),
+    /// 17 states.
+    S17(Box<dyn System<17> + Send + Sync>),
     /// 18 states.
     S18(Box<dyn System<18> + Send + Sync>),
+    /// 19 states.
+    S19(Box<dyn System<19> + Send + Sync>),
     /// 20 states.
     S20(Box<dyn System<20> + Send + Sync>),
+    /// 21 states.
+    S21(Box<dyn System<21> + Send + Sync>),
     /// 22 states.
     S22(Box<dyn System<22> + Send + Sync>),
+    /// 23 states.
+    S23(Box<dyn System<23> + Send + Sync>),
     /// 24 states.
     S24(Box<dyn System<24> + Send + Sync>),
+    /// 25 states.
+    S25(Box<dyn System<25> + Send + Sync>),
     /// 26 states.
     S26(Box<dyn System<26> + Send + Sync>),
+    /// 27 states.
+    S27(Box<dyn System<27> + Send + Sync>),
     /// 28 states.
     S28(Box<dyn System<28> + Send + Sync>),
     /// 30 states.
@@ -232,9 +250,19 @@ macro_rules! with_system {
                 const $N: usize = 12;
                 $body
             }
+            $crate::DynSystem::S13($s) => {
+                #[allow(dead_code)]
+                const $N: usize = 13;
+                $body
+            }
             $crate::DynSystem::S14($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 14;
+                $body
+            }
+            $crate::DynSystem::S15($s) => {
+                #[allow(dead_code)]
+                const $N: usize = 15;
                 $body
             }
             $crate::DynSystem::S16($s) => {
@@ -242,9 +270,19 @@ macro_rules! with_system {
                 const $N: usize = 16;
                 $body
             }
+            $crate::DynSystem::S17($s) => {
+                #[allow(dead_code)]
+                const $N: usize = 17;
+                $body
+            }
             $crate::DynSystem::S18($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 18;
+                $body
+            }
+            $crate::DynSystem::S19($s) => {
+                #[allow(dead_code)]
+                const $N: usize = 19;
                 $body
             }
             $crate::DynSystem::S20($s) => {
@@ -252,9 +290,19 @@ macro_rules! with_system {
                 const $N: usize = 20;
                 $body
             }
+            $crate::DynSystem::S21($s) => {
+                #[allow(dead_code)]
+                const $N: usize = 21;
+                $body
+            }
             $crate::DynSystem::S22($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 22;
+                $body
+            }
+            $crate::DynSystem::S23($s) => {
+                #[allow(dead_code)]
+                const $N: usize = 23;
                 $body
             }
             $crate::DynSystem::S24($s) => {
@@ -262,9 +310,19 @@ macro_rules! with_system {
                 const $N: usize = 24;
                 $body
             }
+            $crate::DynSystem::S25($s) => {
+                #[allow(dead_code)]
+                const $N: usize = 25;
+                $body
+            }
             $crate::DynSystem::S26($s) => {
                 #[allow(dead_code)]
                 const $N: usize = 26;
+                $body
+            }
+            $crate::DynSystem::S27($s) => {
+                #[allow(dead_code)]
+                const $N: usize = 27;
                 $body
             }
             $crate::DynSystem::S28($s) => {
@@ -518,13 +576,21 @@ pub fn on_tape(model: &Model) -> Result<DynSystem, Error> {
         10 => DynSystem::S10(Box::new(TapeSystem::<10>::new(model).map_err(err)?)),
         11 => DynSystem::S11(Box::new(TapeSystem::<11>::new(model).map_err(err)?)),
         12 => DynSystem::S12(Box::new(TapeSystem::<12>::new(model).map_err(err)?)),
+        13 => DynSystem::S13(Box::new(TapeSystem::<13>::new(model).map_err(err)?)),
         14 => DynSystem::S14(Box::new(TapeSystem::<14>::new(model).map_err(err)?)),
+        15 => DynSystem::S15(Box::new(TapeSystem::<15>::new(model).map_err(err)?)),
         16 => DynSystem::S16(Box::new(TapeSystem::<16>::new(model).map_err(err)?)),
+        17 => DynSystem::S17(Box::new(TapeSystem::<17>::new(model).map_err(err)?)),
         18 => DynSystem::S18(Box::new(TapeSystem::<18>::new(model).map_err(err)?)),
+        19 => DynSystem::S19(Box::new(TapeSystem::<19>::new(model).map_err(err)?)),
         20 => DynSystem::S20(Box::new(TapeSystem::<20>::new(model).map_err(err)?)),
+        21 => DynSystem::S21(Box::new(TapeSystem::<21>::new(model).map_err(err)?)),
         22 => DynSystem::S22(Box::new(TapeSystem::<22>::new(model).map_err(err)?)),
+        23 => DynSystem::S23(Box::new(TapeSystem::<23>::new(model).map_err(err)?)),
         24 => DynSystem::S24(Box::new(TapeSystem::<24>::new(model).map_err(err)?)),
+        25 => DynSystem::S25(Box::new(TapeSystem::<25>::new(model).map_err(err)?)),
         26 => DynSystem::S26(Box::new(TapeSystem::<26>::new(model).map_err(err)?)),
+        27 => DynSystem::S27(Box::new(TapeSystem::<27>::new(model).map_err(err)?)),
         28 => DynSystem::S28(Box::new(TapeSystem::<28>::new(model).map_err(err)?)),
         30 => DynSystem::S30(Box::new(TapeSystem::<30>::new(model).map_err(err)?)),
         32 => DynSystem::S32(Box::new(TapeSystem::<32>::new(model).map_err(err)?)),

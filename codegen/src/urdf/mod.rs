@@ -61,7 +61,8 @@ pub fn is_urdf_file(path: &str) -> bool {
 pub fn read_model_file(name: &str, text: &str) -> Result<crate::autolev::AutolevModel, UrdfError> {
     let robot = urdf_rs::read_from_string(text)
         .map_err(|e| UrdfError::new(UrdfErrorKind::Parse(e.to_string())))?;
-    let model = dynamics::model(&tree::build(&robot, text)?, name)?;
+    let tree = tree::build(&robot, text)?;
+    let model = dynamics::model(&tree, name)?;
     let mut ignored = Vec::new();
     for j in &robot.joints {
         if j.joint_type == urdf_rs::JointType::Fixed {
@@ -84,8 +85,13 @@ pub fn read_model_file(name: &str, text: &str) -> Result<crate::autolev::Autolev
             });
         }
     }
+    // at rest at the origin; a floating base unturned (e0 = 1)
+    let mut initial_state = vec![0.0; model.n_state()];
+    if tree.floating.is_some() {
+        initial_state[3] = 1.0;
+    }
     Ok(crate::autolev::AutolevModel {
-        initial_state: vec![0.0; model.n_state()],
+        initial_state,
         model,
         tfinal: None,
         integstp: None,
