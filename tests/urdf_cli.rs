@@ -247,7 +247,7 @@ fn a_floating_arm_falls_freely_and_a_misplaced_floating_joint_exits_2() {
         ]
     );
     let last: Vec<f64> = lines
-        .last()
+        .next_back()
         .unwrap()
         .split(',')
         .map(|v| v.parse().unwrap())
