@@ -281,13 +281,9 @@ struct Base {
     a: [Id; 3],
 }
 
-fn floating_base(
-    g: &mut Graph,
-    fr: &mut Frames,
-    _f: &super::tree::FloatingBase,
-    j: &str,
-    grav: Id,
-) -> Base {
+/// The floating base's symbols (its joint named `j`), its frame turned
+/// from the world by the quaternion, and its motion.
+fn floating_base(g: &mut Graph, fr: &mut Frames, j: &str, grav: Id) -> Base {
     let q: Vec<SymId> = ["x", "y", "z", "e0", "e1", "e2", "e3"]
         .iter()
         .map(|c| g.symbol(&format!("q_{j}_{c}")))
@@ -403,6 +399,13 @@ impl Link {
 /// an upward acceleration of the base), every vector on its own body's
 /// basis; so the size is linear in the number of bodies but for the mass
 /// matrix's entries, one per pair of a joint and a joint above it.
+///
+/// With a floating base ([`Tree::floating`]) the state starts with the
+/// base's position and unit quaternion `q_<j>_x … q_<j>_e3` and its
+/// velocity and angular velocity on its own basis `u_<j>_vx … u_<j>_wz`
+/// (Pinocchio's free-flyer); the base is one more body of the recursion
+/// (slot `n`), its 6 × 6 block of the mass matrix the composite inertia of
+/// the whole robot about its origin.
 pub fn model(tree: &Tree, name: &str) -> Result<Model, UrdfError> {
     let mut joints: Vec<&str> = tree.bodies.iter().map(|b| b.joint.as_str()).collect();
     if let Some(f) = &tree.floating {
@@ -422,10 +425,9 @@ pub fn model(tree: &Tree, name: &str) -> Result<Model, UrdfError> {
     let mut fr = Frames::new("world");
     let world = fr.root();
     let n = tree.bodies.len();
-    let fb = match (&tree.floating, &fid) {
-        (Some(f), Some(j)) => Some(floating_base(&mut g, &mut fr, f, j, grav)),
-        _ => None,
-    };
+    let fb = fid
+        .as_ref()
+        .map(|j| floating_base(&mut g, &mut fr, j, grav));
     // per body: its frame and origin position, and on its own basis the
     // velocity and acceleration (at zero joint accelerations, gravity
     // included as the base's upward acceleration) of its origin, its
@@ -775,12 +777,12 @@ pub fn model(tree: &Tree, name: &str) -> Result<Model, UrdfError> {
         tree.name,
         tree.bodies.len()
     ));
-    mb = mb.param(
-        "g",
-        9.81,
-        "m/s^2",
-        "gravitational acceleration, along -z of the base",
-    );
+    let down = if fb.is_some() {
+        "gravitational acceleration, along -z of the world"
+    } else {
+        "gravitational acceleration, along -z of the base"
+    };
+    mb = mb.param("g", 9.81, "m/s^2", down);
     for (b, j) in tree.bodies.iter().zip(&jid) {
         let unit = match b.kind {
             JointKind::Revolute => ("N m s/rad", "N m"),
@@ -817,13 +819,22 @@ pub fn model(tree: &Tree, name: &str) -> Result<Model, UrdfError> {
         )
         .output(
             "energy",
-            "kinetic plus gravitational potential energy (datum z = 0 of the base)",
+            if fb.is_some() {
+                "kinetic plus gravitational potential energy (datum z = 0 of the world)"
+            } else {
+                "kinetic plus gravitational potential energy (datum z = 0 of the base)"
+            },
             &[energy],
         );
+    let in_frame = if fb.is_some() {
+        "world frame"
+    } else {
+        "base frame"
+    };
     for (l, (id, p)) in tree.leaves.iter().zip(lid.iter().zip(&leaf_pos)) {
         mb = mb.output(
             &format!("{id}_position"),
-            &format!("origin of leaf link `{}` in the base frame", l.link),
+            &format!("origin of leaf link `{}` in the {in_frame}", l.link),
             p,
         );
     }
@@ -831,7 +842,7 @@ pub fn model(tree: &Tree, name: &str) -> Result<Model, UrdfError> {
         mb = mb.output(
             &format!("{id}_rotation"),
             &format!(
-                "orientation of leaf link `{}`: the rotation matrix, row-major, whose columns are its axes in the base frame (Pinocchio's oMf rotation)",
+                "orientation of leaf link `{}`: the rotation matrix, row-major, whose columns are its axes in the {in_frame} (Pinocchio's oMf rotation)",
                 l.link
             ),
             r,

@@ -9,13 +9,18 @@
 //! xyz/rpy, axis, and `<dynamics damping>` as the default of a viscous
 //! damping parameter `damping_<joint>`), fixed joints (their child links
 //! merged into the parent body, inertia included). Gravity is the parameter
-//! `g` (9.81) along −z of the root link, which is fixed (no floating base).
+//! `g` (9.81) along −z of the root link, which is fixed, unless a
+//! `<joint type="floating">` joins it (a world link) to the robot's base:
+//! then the base flies free (Pinocchio's free-flyer: position and unit
+//! quaternion e0..e3 first in the coordinates, the base frame's linear and
+//! angular velocity first in the speeds; docs/urdf.md).
 //!
 //! What is ignored: joint `<limit>`s (position, velocity and effort limits
 //! are not enforced), `<dynamics friction>` (Coulomb friction), `<safety_controller>`,
 //! `<calibration>`, visual and collision geometry, materials, transmissions
-//! and Gazebo tags. Refused with an error naming the joint: floating, planar
-//! and spherical joints, and `<mimic>` on a moving joint.
+//! and Gazebo tags. Refused with an error naming the joint: planar and
+//! spherical joints, a floating joint other than the root link's only one,
+//! and `<mimic>` on a moving joint.
 //!
 //! The model: state `q_<joint>` (angles or displacements along the axes),
 //! then `u_<joint>` = q̇; inputs `tau_<joint>` (joint efforts); outputs
