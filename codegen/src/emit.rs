@@ -464,7 +464,13 @@ fn unrolled_ldlt(upper: &[Vec<Entry>], f: &[Entry]) -> (Vec<TokenStream>, Vec<To
     let dl = &d[n - 1];
     let mut min_chain = {
         let d0 = &d[0];
-        quote!((#d0))
+        // a constant first pivot (a floating base's total mass) is a bare
+        // literal, whose float type a method call cannot infer
+        if d0.to_string().trim().parse::<f64>().is_ok() {
+            quote!((#d0 as f64))
+        } else {
+            quote!((#d0))
+        }
     };
     for dk in &d[1..] {
         min_chain = quote!(#min_chain.min(#dk));
@@ -1571,6 +1577,16 @@ mod tests {
         assert!(text.starts_with(HEADER));
         assert!(text.contains("pub fn xdot("));
         assert!(a.stats.ops > 50);
+    }
+
+    #[test]
+    fn a_constant_first_pivot_is_typed() {
+        // a floating rigid body: M's first entry is its mass, a number
+        let text = "<robot name=\"b\"><link name=\"world\"/><link name=\"body\"><inertial><mass value=\"2.5\"/><inertia ixx=\"1\" ixy=\"0\" ixz=\"0\" iyy=\"2\" iyz=\"0\" izz=\"3\"/></inertial></link><joint name=\"free\" type=\"floating\"><parent link=\"world\"/><child link=\"body\"/></joint></robot>";
+        let model = crate::urdf::read_named("body", text).unwrap();
+        let (tokens, _) = model_module(&model, &EmitOptions::runtime()).unwrap();
+        let code = tokens.to_string();
+        assert!(code.contains("(2.5 as f64) . min"), "{code}");
     }
 
     #[test]
