@@ -105,3 +105,60 @@ def test_bad_input_is_a_value_error(robot, tmp_path):
                    '<parent link="a"/><child link="b"/></joint></robot>')
     with pytest.raises(ValueError, match="link"):
         kanegen.System(str(bad))
+
+
+@pytest.mark.parametrize("name", ["panda", "ur5"])
+def test_a_floating_base_agrees_with_pinocchios_free_flyer(name, tmp_path):
+    """A robot on a floating base (``<joint type="floating">`` from a world
+    link to its root) from Python: its state is the base's position and
+    unit quaternion e0..e3, the joints, then the base's linear and angular
+    velocity in its own frame and the joints' speeds, as Pinocchio's
+    free-flyer root has them (quaternion x, y, z, w there); accelerations
+    against ``pin.aba`` and the mass matrix against ``pin.crba`` to 1e-10
+    relative at random states with unit quaternions."""
+    text = pinocchio_urdf.urdf(name)
+    path = tmp_path / f"{name}_floating.urdf"
+    path.write_text(pinocchio_urdf.floating(text))
+    probe = kanegen.System(str(path))
+    zero = {k: 0.0 for k in probe.params if k.startswith("damping_")}
+    sys = kanegen.System(str(path), params=zero)
+    model = pin.buildModelFromXML(text, pin.JointModelFreeFlyer())
+    data = model.createData()
+    nj = model.nv - 6
+    names = sys.state_names
+    assert names[:7] == [f"q_root_joint_{c}" for c in ("x", "y", "z", "e0", "e1", "e2", "e3")]
+    assert names[7 + nj : 13 + nj] == [
+        f"u_root_joint_{c}" for c in ("vx", "vy", "vz", "wx", "wy", "wz")
+    ]
+    assert len(names) == 7 + nj + model.nv
+    ours = [s[2:] for s in names[7 : 7 + nj]]
+    perm = [ours.index(ident(j)) for j in list(model.names)[2:]]
+    assert sys.input_names == [f"tau_{j}" for j in ours]
+    rng = np.random.default_rng(29)
+    worst = [0.0, 0.0]
+    for _ in range(10):
+        e = rng.normal(size=4)
+        e /= np.linalg.norm(e)
+        p, qj = rng.uniform(-1, 1, 3), rng.uniform(-3.1, 3.1, nj)
+        vb, vj = rng.uniform(-2, 2, 6), rng.uniform(-2, 2, nj)
+        tau = rng.uniform(-10, 10, nj)
+        x = np.concatenate([p, e, qj, vb, vj])
+        xd = sys.xdot(x, inputs=list(tau))
+        q_pin = np.concatenate([p, e[1:], e[:1], qj[perm]])
+        v_pin = np.concatenate([vb, vj[perm]])
+        a_pin = pin.aba(model, data, q_pin, v_pin, np.concatenate([np.zeros(6), tau[perm]]))
+        acc = xd[7 + nj :]
+        m = sys.mass_matrix(x)
+        order = list(range(6)) + [6 + k for k in perm]
+        err = [
+            relative(acc[order], a_pin),
+            relative(
+                m[np.ix_(order, order)],
+                (lambda mm: np.triu(mm) + np.triu(mm, 1).T)(pin.crba(model, data, q_pin)),
+            ),
+        ]
+        assert max(err) < 1e-10, err
+        worst = [max(w, v) for w, v in zip(worst, err)]
+        # the joints' coordinates move with their speeds
+        assert np.array_equal(xd[7 : 7 + nj], vj)
+    print(f"{name} on a free-flyer: aba {worst[0]:.1e}, crba {worst[1]:.1e}")
