@@ -546,7 +546,7 @@ impl PySystem {
     /// `model` (full, eq40, eq40-corrected), `fall_limit` (degrees),
     /// `mu_s`, `stop_on_slip`, and `orientation` (euler123, quaternion),
     /// `contact` (rolling, coulomb), `friction` (with coulomb: `exact`, the
-    /// stick-slip law, here in quaternion coordinates only, or `smooth`,
+    /// stick-slip law, in either orientation, or `smooth`,
     /// the law `-mu_k Fn v_P / sqrt(|v_P|^2 + v_eps^2)`), `mu_k`, `v_eps`:
     /// a run in quaternion coordinates or under the smooth law has its own
     /// columns (`state_names`, `output_names` in the dict; docs/tops.md).
@@ -634,12 +634,14 @@ impl PySystem {
                 .check()
                 .map_err(cli)?;
                 let cfg = scenario.config(*params, &drive).map_err(cli)?;
+                let friction = scenario.friction;
                 if scenario.general() {
                     Setup::General(Box::new(general_run(&x0, duration, scenario, cfg)?))
-                } else if scenario.friction.is_some() {
-                    return Err(value_error(
-                        "contact: coulomb with the exact stick-slip law in the paper's angles runs on the command line (kanegen simulate --contact coulomb); here add orientation=\"quaternion\" or friction=\"smooth\"",
-                    ));
+                } else if let Some(friction) = friction {
+                    Setup::Coulomb(
+                        Box::new(general_run(&x0, duration, scenario, cfg)?),
+                        friction,
+                    )
                 } else {
                     Setup::Top(cfg)
                 }
@@ -752,6 +754,12 @@ enum Setup {
     /// The top set up by `GeneralTop` (quaternion coordinates, the smooth
     /// law).
     General(Box<kanegen_systems::scenario::TopRun>),
+    /// The paper's top under Coulomb's exact stick-slip law, in the
+    /// paper's angles (`kanegen simulate --contact coulomb`'s run).
+    Coulomb(
+        Box<kanegen_systems::scenario::TopRun>,
+        kanegen_runtime::coulomb::Friction,
+    ),
     /// Any other system's: the integrator.
     Other(DriveConfig),
 }
@@ -783,6 +791,9 @@ impl PySystem {
                 })
             }
             (Kind::Top { .. }, Setup::General(run)) => Ok(run_general(run)),
+            (Kind::Top { model: m, .. }, Setup::Coulomb(run, friction)) => {
+                Ok(run_coulomb(m, run, *friction))
+            }
             (Kind::Other { r, params, inputs }, Setup::Other(drive)) => {
                 Ok(kanegen_systems::with_system!(&r.system, sys, N => {
                     run_other::<N>(sys.as_ref(), x0, duration, params, inputs, drive)
@@ -844,6 +855,32 @@ struct Run {
 }
 
 impl Run {
+    /// A run that ended: its events, steps and how it ended.
+    fn ended(&mut self, events: &[kanegen_runtime::simulate::Event], steps: usize, end: End) {
+        self.events = events
+            .iter()
+            .map(|e| (e.t, e.kind.name().to_string(), e.detail.clone()))
+            .collect();
+        self.steps = steps;
+        match end {
+            End::Finished => self.message = "finished".into(),
+            End::Stopped(k) => {
+                self.status = 1;
+                self.message = format!("stopped: {}", k.name());
+            }
+        }
+    }
+
+    /// A run that failed: interrupted (-2) or an error (-1).
+    fn failed(&mut self, e: &SimError) {
+        self.status = if matches!(e, SimError::Integrate(IntegrateError::Interrupted { .. })) {
+            -2
+        } else {
+            -1
+        };
+        self.message = e.to_string();
+    }
+
     fn into_dict<'py>(
         self,
         py: Python<'py>,
@@ -891,29 +928,70 @@ fn run_top<M: TopModel + ?Sized>(model: &M, x0: [f64; 8], duration: f64, cfg: &S
         run.outputs.extend([r.fn_, r.ff, r.energy]);
     });
     match res {
-        Ok(tr) => {
-            run.events = tr
-                .events
-                .iter()
-                .map(|e| (e.t, e.kind.name().to_string(), e.detail.clone()))
-                .collect();
-            run.steps = tr.stats.accepted;
-            match tr.end {
-                End::Finished => run.message = "finished".into(),
-                End::Stopped(k) => {
-                    run.status = 1;
-                    run.message = format!("stopped: {}", k.name());
-                }
-            }
-        }
+        Ok(tr) => run.ended(&tr.events, tr.stats.accepted, tr.end),
+        Err(e) => run.failed(&e),
+    }
+    run
+}
+
+/// A run of the paper's top under Coulomb's exact stick-slip law in the
+/// paper's angles: the library's run, as `kanegen simulate --contact
+/// coulomb`'s, with its CSV's columns (the 10-number state q1..q5,
+/// u1..u5, then sliding, slip_speed, fn, ff, energy, work_drive,
+/// work_friction).
+fn run_coulomb(
+    model: &Model,
+    tr: &kanegen_systems::scenario::TopRun,
+    friction: kanegen_runtime::coulomb::Friction,
+) -> Run {
+    let mut run = Run::default();
+    let sliding = match tr.scenario.sliding(matches!(model, Model::Tape(_))) {
+        Ok(s) => s,
         Err(e) => {
-            run.status = if matches!(e, SimError::Integrate(IntegrateError::Interrupted { .. })) {
-                -2
-            } else {
-                -1
-            };
-            run.message = e.to_string();
+            run.status = -1;
+            run.message = python_terms(&e.to_string());
+            return run;
         }
+    };
+    let states = ["q1", "q2", "q3", "q4", "q5", "u1", "u2", "u3", "u4", "u5"];
+    let outputs = [
+        "sliding",
+        "slip_speed",
+        "fn",
+        "ff",
+        "energy",
+        "work_drive",
+        "work_friction",
+    ];
+    run.names = Some((
+        states.map(String::from).to_vec(),
+        outputs.map(String::from).to_vec(),
+    ));
+    let x0 = tr.sliding_x0(model.get());
+    let res = kanegen_runtime::coulomb::simulate_coulomb(
+        model.get(),
+        sliding.as_ref(),
+        x0,
+        tr.duration,
+        &tr.cfg,
+        friction,
+        &mut |r| {
+            run.t.push(r.t);
+            run.x.extend(r.x);
+            run.outputs.extend([
+                if r.sliding { 1.0 } else { 0.0 },
+                r.slip_speed,
+                r.fn_,
+                r.ff,
+                r.energy,
+                r.work_drive,
+                r.work_friction,
+            ]);
+        },
+    );
+    match res {
+        Ok(tr) => run.ended(&tr.events, tr.stats.accepted, tr.end),
+        Err(e) => run.failed(&e),
     }
     run
 }
@@ -942,29 +1020,8 @@ fn run_general(tr: &kanegen_systems::scenario::TopRun) -> Run {
         run.outputs.extend_from_slice(&v[ns..]);
     });
     match res {
-        Ok(out) => {
-            run.events = out
-                .events
-                .iter()
-                .map(|e| (e.t, e.kind.name().to_string(), e.detail.clone()))
-                .collect();
-            run.steps = out.stats.accepted;
-            match out.end {
-                End::Finished => run.message = "finished".into(),
-                End::Stopped(k) => {
-                    run.status = 1;
-                    run.message = format!("stopped: {}", k.name());
-                }
-            }
-        }
-        Err(e) => {
-            run.status = if matches!(e, SimError::Integrate(IntegrateError::Interrupted { .. })) {
-                -2
-            } else {
-                -1
-            };
-            run.message = e.to_string();
-        }
+        Ok(out) => run.ended(&out.events, out.stats.accepted, out.end),
+        Err(e) => run.failed(&e),
     }
     run
 }

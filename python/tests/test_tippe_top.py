@@ -171,7 +171,6 @@ def test_the_powered_top_in_quaternion_coordinates_is_the_command_lines(contact)
         (dict(orientation="quaternion", contact="coulomb", mu_k=0.5), r"^mu_k: mu_k = 0.5 is outside its domain \(within \[0, 0.3\]\)"),
         (dict(friction="smooth"), r"^friction: only with contact coulomb"),
         (dict(contact="coulomb", friction="smooth", v_eps=-1.0), r"^v_eps: expected a positive slip speed"),
-        (dict(contact="coulomb"), r"^contact: coulomb with the exact stick-slip law in the paper.s angles runs on the command line"),
         (dict(contact="coulomb", friction="smooth", powered=True), r"^powered=True: not with friction smooth"),
     ],
 )
@@ -183,3 +182,29 @@ def test_bad_options_are_value_errors(kw, want):
 def test_other_systems_refuse_the_tops_orientation():
     with pytest.raises(ValueError, match="options of the top"):
         kanegen.System("pendulum:1").simulate([0.0, 0.0, 0.0, 0.0], 1.0, orientation="quaternion")
+
+
+def test_the_exact_law_in_the_papers_angles_is_the_command_lines():
+    """Coulomb's exact stick-slip law in the paper's angles (the default
+    orientation): Table 2's Case 1 on the bowl with mu_s = 0.15, mu_k =
+    0.1, which slides from the start and sticks; Python's rows, columns and events are
+    the command line's (`kanegen simulate --contact coulomb`), bit for bit."""
+    case1 = [3.0, 0.0, 0.1, 0.2, 0.0, 0.0, 0.0, 314.0]  # Table 2's Case 1
+    args = [kanegen_bin(), "simulate", "--x0", ",".join(repr(v) for v in case1), "--contact", "coulomb",
+            "--mu-s", "0.15", "--mu-k", "0.1", "--duration", "0.4", "--grid", "0.02"]
+    r = subprocess.run(args, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    lines = [l for l in r.stdout.splitlines() if not l.startswith("#")]
+    events = [l[len("# event "):] for l in r.stdout.splitlines() if l.startswith("# event ")]
+    rows = [[float(v) if v else math.nan for v in l.split(",")] for l in lines[1:]]
+    run = kanegen.System("top").simulate(case1, 0.4, grid=0.02, contact="coulomb", mu_s=0.15, mu_k=0.1)
+    assert run.status == 0, run.message
+    assert run.state_names == ["q1", "q2", "q3", "q4", "q5", "u1", "u2", "u3", "u4", "u5"]
+    assert run.output_names == ["sliding", "slip_speed", "fn", "ff", "energy", "work_drive", "work_friction"]
+    same_rows(lines[0].split(","), rows, run)
+    assert [(t, "%s,%s" % (k, d)) for t, k, d in run.events] == [
+        (float(e.split(",", 1)[0]), e.split(",", 1)[1]) for e in events
+    ]
+    # it starts sliding (u1 = u2 = 0 is not rolling) and sticks at 0.0148 s
+    assert [k for _, k, _ in run.events] == ["stick"]
+    assert run["sliding"][0] == 1.0 and run["sliding"][-1] == 0.0
