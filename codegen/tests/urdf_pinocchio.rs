@@ -111,6 +111,112 @@ fn relative(a: &[f64], b: &[f64]) -> f64 {
     d / s.max(f64::MIN_POSITIVE)
 }
 
+/// Accelerations (in Pinocchio's order), the mass matrix (`upper`: its
+/// upper triangle row by row, in ours) and the bias (`h`, ours) at state
+/// `k` against Pinocchio's `aba`, `crba` and `rnea(q, v, 0)`, relative,
+/// asserted below 1e-10; `perm[i]` is our index of Pinocchio's speed i.
+fn dynamics_errors(
+    acc: &[f64],
+    upper: &[f64],
+    h: &[f64],
+    perm: &[usize],
+    reply: &Value,
+    k: usize,
+    label: &str,
+) -> (f64, f64, f64) {
+    let n = perm.len();
+    let mut mm = vec![vec![0.0; n]; n];
+    let cells = (0..n).flat_map(|r| (r..n).map(move |c| (r, c)));
+    for ((r, c), &v) in cells.zip(upper) {
+        mm[r][c] = v;
+        mm[c][r] = v;
+    }
+    let mass: Vec<f64> = perm
+        .iter()
+        .flat_map(|&i| perm.iter().map(|&j| mm[i][j]).collect::<Vec<_>>())
+        .collect();
+    let crba: Vec<f64> = reply["crba"][k]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(floats)
+        .collect();
+    let bias: Vec<f64> = perm.iter().map(|&i| h[i]).collect();
+    let (ea, em, eh) = (
+        relative(acc, &floats(&reply["aba"][k])),
+        relative(&mass, &crba),
+        relative(&bias, &floats(&reply["rnea"][k])),
+    );
+    assert!(
+        ea < 1e-10 && em < 1e-10 && eh < 1e-10,
+        "{label}, state {k}: aba {ea:e}, crba {em:e}, rnea {eh:e}"
+    );
+    (ea, em, eh)
+}
+
+/// The robot's leaf links and, for each, the indices of its position and
+/// rotation outputs in `model`.
+fn leaf_outputs(
+    text: &str,
+    model: &kanegen_codegen::model::Model,
+) -> (Vec<String>, Vec<(usize, usize)>) {
+    let leaves: Vec<String> = urdf::read_tree(text)
+        .unwrap()
+        .leaves
+        .iter()
+        .map(|l| l.link.clone())
+        .collect();
+    let output_at = |name: String| model.outputs.iter().position(|o| o.name == name).unwrap();
+    let poses = leaves
+        .iter()
+        .map(|l| {
+            let id = identifier(l);
+            (
+                output_at(format!("{id}_position")),
+                output_at(format!("{id}_rotation")),
+            )
+        })
+        .collect();
+    (leaves, poses)
+}
+
+/// Each leaf's placement at state `k` against Pinocchio's `oMf`
+/// (absolute, in metres and in entries of the rotation matrix), asserted
+/// below 1e-12: the largest position and rotation differences.
+fn leaf_errors(
+    tapes: &kanegen_codegen::model::ModelTapes,
+    packed: &[f64],
+    (leaves, poses): (&[String], &[(usize, usize)]),
+    reply: &Value,
+    k: usize,
+    label: &str,
+) -> (f64, f64) {
+    let abs = |a: &[f64], b: &[f64]| {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max)
+    };
+    let (mut worst_p, mut worst_r) = (0.0f64, 0.0f64);
+    for (f, &(pos, rot)) in poses.iter().enumerate() {
+        let ep = abs(
+            &tapes.outputs[pos].eval(packed),
+            &floats(&reply["positions"][k][f]),
+        );
+        let er = abs(
+            &tapes.outputs[rot].eval(packed),
+            &floats(&reply["rotations"][k][f]),
+        );
+        assert!(
+            ep < 1e-12 && er < 1e-12,
+            "{label} state {k} leaf `{}`: position {ep:e} m, rotation {er:e}",
+            leaves[f]
+        );
+        (worst_p, worst_r) = (worst_p.max(ep), worst_r.max(er));
+    }
+    (worst_p, worst_r)
+}
+
 fn compare(robot: &str, states: usize) {
     let text = run(&["urdf", robot], "");
     let model = urdf::read_named(robot, &text).unwrap();
@@ -165,29 +271,13 @@ fn compare(robot: &str, states: usize) {
         request.push(json!({"q": pin(&q), "v": pin(&v), "tau": pin(&tau), "a": pin(&a)}));
         xs.push((q, v, tau, a));
     }
-    let leaves: Vec<String> = urdf::read_tree(&text)
-        .unwrap()
-        .leaves
-        .iter()
-        .map(|l| l.link.clone())
-        .collect();
+    let (leaves, poses) = leaf_outputs(&text, &model);
     let reply = run(
         &["reference"],
         &json!({"urdf": text, "states": request, "frames": leaves}).to_string(),
     );
     let reply: Value = serde_json::from_str(&reply).unwrap();
     let bias_at = model.outputs.iter().position(|o| o.name == "bias").unwrap();
-    let output_at = |name: String| model.outputs.iter().position(|o| o.name == name).unwrap();
-    let poses: Vec<(usize, usize)> = leaves
-        .iter()
-        .map(|l| {
-            let id = identifier(l);
-            (
-                output_at(format!("{id}_position")),
-                output_at(format!("{id}_rotation")),
-            )
-        })
-        .collect();
     let zero_tau = vec![0.0; n];
     let (mut worst_a, mut worst_m, mut worst_h) = (0.0f64, 0.0f64, 0.0f64);
     let (mut worst_id, mut worst_p, mut worst_r) = (0.0f64, 0.0f64, 0.0f64);
@@ -198,32 +288,7 @@ fn compare(robot: &str, states: usize) {
         let h = tapes.outputs[bias_at].eval(&tapes.pack(&x, &p, tau).unwrap());
         // ours in Pinocchio's order
         let acc: Vec<f64> = perm.iter().map(|&i| xd[n + i]).collect();
-        let bias: Vec<f64> = perm.iter().map(|&i| h[i]).collect();
-        let mut mm = vec![vec![0.0; n]; n];
-        let upper = (0..n).flat_map(|r| (r..n).map(move |c| (r, c)));
-        for ((r, c), &v) in upper.zip(&d[n..]) {
-            mm[r][c] = v;
-            mm[c][r] = v;
-        }
-        let mass: Vec<f64> = perm
-            .iter()
-            .flat_map(|&i| perm.iter().map(|&j| mm[i][j]).collect::<Vec<_>>())
-            .collect();
-        let crba: Vec<f64> = reply["crba"][k]
-            .as_array()
-            .unwrap()
-            .iter()
-            .flat_map(floats)
-            .collect();
-        let (ea, em, eh) = (
-            relative(&acc, &floats(&reply["aba"][k])),
-            relative(&mass, &crba),
-            relative(&bias, &floats(&reply["rnea"][k])),
-        );
-        assert!(
-            ea < 1e-10 && em < 1e-10 && eh < 1e-10,
-            "{robot} state {k}: aba {ea:e}, crba {em:e}, rnea {eh:e}"
-        );
+        let (ea, em, eh) = dynamics_errors(&acc, &d[n..], &h, &perm, &reply, k, robot);
         (worst_a, worst_m, worst_h) = (worst_a.max(ea), worst_m.max(em), worst_h.max(eh));
         // inverse dynamics: tau = M a + h against rnea(q, v, a)
         let tau_id = tapes.inverse_dynamics(&x, &p, &zero_tau, a).unwrap();
@@ -234,24 +299,8 @@ fn compare(robot: &str, states: usize) {
         // each leaf's placement against oMf: absolute, in metres and in
         // entries of the rotation matrix
         let packed = tapes.pack(&x, &p, tau).unwrap();
-        for (f, &(pos, rot)) in poses.iter().enumerate() {
-            let ours_p = tapes.outputs[pos].eval(&packed);
-            let ours_r = tapes.outputs[rot].eval(&packed);
-            let abs = |a: &[f64], b: &[f64]| {
-                a.iter()
-                    .zip(b)
-                    .map(|(x, y)| (x - y).abs())
-                    .fold(0.0, f64::max)
-            };
-            let ep = abs(&ours_p, &floats(&reply["positions"][k][f]));
-            let er = abs(&ours_r, &floats(&reply["rotations"][k][f]));
-            assert!(
-                ep < 1e-12 && er < 1e-12,
-                "{robot} state {k} leaf `{}`: position {ep:e} m, rotation {er:e}",
-                leaves[f]
-            );
-            (worst_p, worst_r) = (worst_p.max(ep), worst_r.max(er));
-        }
+        let (ep, er) = leaf_errors(&tapes, &packed, (&leaves, &poses), &reply, k, robot);
+        (worst_p, worst_r) = (worst_p.max(ep), worst_r.max(er));
     }
     eprintln!(
         "{robot} ({n} DoF, {states} states): largest relative difference aba {worst_a:.1e}, crba {worst_m:.1e}, rnea {worst_h:.1e}, rnea(q, v, a) {worst_id:.1e}; leaves {leaves:?}: largest absolute difference position {worst_p:.1e} m, rotation {worst_r:.1e}"
@@ -375,29 +424,13 @@ fn compare_floating(robot: &str, states: usize) {
         request.push(json!({"q": pq, "v": pv, "tau": ptau, "a": pa}));
         xs.push((q, v, tau, a));
     }
-    let leaves: Vec<String> = urdf::read_tree(&text)
-        .unwrap()
-        .leaves
-        .iter()
-        .map(|l| l.link.clone())
-        .collect();
+    let (leaves, poses) = leaf_outputs(&text, &model);
     let reply = run(
         &["reference"],
         &json!({"urdf": plain, "states": request, "frames": leaves, "floating": true}).to_string(),
     );
     let reply: Value = serde_json::from_str(&reply).unwrap();
     let bias_at = model.outputs.iter().position(|o| o.name == "bias").unwrap();
-    let output_at = |name: String| model.outputs.iter().position(|o| o.name == name).unwrap();
-    let poses: Vec<(usize, usize)> = leaves
-        .iter()
-        .map(|l| {
-            let id = identifier(l);
-            (
-                output_at(format!("{id}_position")),
-                output_at(format!("{id}_rotation")),
-            )
-        })
-        .collect();
     let zero_tau = vec![0.0; n];
     let (mut worst_a, mut worst_m, mut worst_h) = (0.0f64, 0.0f64, 0.0f64);
     let (mut worst_id, mut worst_p, mut worst_r) = (0.0f64, 0.0f64, 0.0f64);
@@ -408,32 +441,8 @@ fn compare_floating(robot: &str, states: usize) {
         let d = tapes.dynamics.eval(&packed);
         let h = tapes.outputs[bias_at].eval(&packed);
         let acc: Vec<f64> = vperm.iter().map(|&i| xd[nq + i]).collect();
-        let bias: Vec<f64> = vperm.iter().map(|&i| h[i]).collect();
-        let mut mm = vec![vec![0.0; nv]; nv];
-        let upper = (0..nv).flat_map(|r| (r..nv).map(move |c| (r, c)));
-        for ((r, c), &v) in upper.zip(&d[nq..]) {
-            mm[r][c] = v;
-            mm[c][r] = v;
-        }
-        let mass: Vec<f64> = vperm
-            .iter()
-            .flat_map(|&i| vperm.iter().map(|&j| mm[i][j]).collect::<Vec<_>>())
-            .collect();
-        let crba: Vec<f64> = reply["crba"][k]
-            .as_array()
-            .unwrap()
-            .iter()
-            .flat_map(floats)
-            .collect();
-        let (ea, em, eh) = (
-            relative(&acc, &floats(&reply["aba"][k])),
-            relative(&mass, &crba),
-            relative(&bias, &floats(&reply["rnea"][k])),
-        );
-        assert!(
-            ea < 1e-10 && em < 1e-10 && eh < 1e-10,
-            "{robot} floating, state {k}: aba {ea:e}, crba {em:e}, rnea {eh:e}"
-        );
+        let label = format!("{robot} floating");
+        let (ea, em, eh) = dynamics_errors(&acc, &d[nq..], &h, &vperm, &reply, k, &label);
         (worst_a, worst_m, worst_h) = (worst_a.max(ea), worst_m.max(em), worst_h.max(eh));
         let tau_id = tapes.inverse_dynamics(&x, &p, &zero_tau, a).unwrap();
         let tau_id: Vec<f64> = vperm.iter().map(|&i| tau_id[i]).collect();
@@ -443,24 +452,8 @@ fn compare_floating(robot: &str, states: usize) {
             "{robot} floating, state {k}: rnea(q, v, a) {eid:e}"
         );
         worst_id = worst_id.max(eid);
-        for (f, &(pos, rot)) in poses.iter().enumerate() {
-            let ours_p = tapes.outputs[pos].eval(&packed);
-            let ours_r = tapes.outputs[rot].eval(&packed);
-            let abs = |a: &[f64], b: &[f64]| {
-                a.iter()
-                    .zip(b)
-                    .map(|(x, y)| (x - y).abs())
-                    .fold(0.0, f64::max)
-            };
-            let ep = abs(&ours_p, &floats(&reply["positions"][k][f]));
-            let er = abs(&ours_r, &floats(&reply["rotations"][k][f]));
-            assert!(
-                ep < 1e-12 && er < 1e-12,
-                "{robot} floating, state {k} leaf `{}`: position {ep:e} m, rotation {er:e}",
-                leaves[f]
-            );
-            (worst_p, worst_r) = (worst_p.max(ep), worst_r.max(er));
-        }
+        let (ep, er) = leaf_errors(&tapes, &packed, (&leaves, &poses), &reply, k, &label);
+        (worst_p, worst_r) = (worst_p.max(ep), worst_r.max(er));
     }
     eprintln!(
         "{robot} on a floating base ({nv} DoF, {states} states): largest relative difference aba {worst_a:.1e}, crba {worst_m:.1e}, rnea {worst_h:.1e}, rnea(q, v, a) {worst_id:.1e}; leaves {leaves:?}: largest absolute difference position {worst_p:.1e} m, rotation {worst_r:.1e}"
