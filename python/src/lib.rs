@@ -954,18 +954,11 @@ fn run_coulomb(
         }
     };
     let states = ["q1", "q2", "q3", "q4", "q5", "u1", "u2", "u3", "u4", "u5"];
-    let outputs = [
-        "sliding",
-        "slip_speed",
-        "fn",
-        "ff",
-        "energy",
-        "work_drive",
-        "work_friction",
-    ];
     run.names = Some((
         states.map(String::from).to_vec(),
-        outputs.map(String::from).to_vec(),
+        kanegen_runtime::coulomb::CoulombRow::<10>::OUTPUT_NAMES
+            .map(String::from)
+            .to_vec(),
     ));
     let x0 = tr.sliding_x0(model.get());
     let res = kanegen_runtime::coulomb::simulate_coulomb(
@@ -978,15 +971,7 @@ fn run_coulomb(
         &mut |r| {
             run.t.push(r.t);
             run.x.extend(r.x);
-            run.outputs.extend([
-                if r.sliding { 1.0 } else { 0.0 },
-                r.slip_speed,
-                r.fn_,
-                r.ff,
-                r.energy,
-                r.work_drive,
-                r.work_friction,
-            ]);
+            run.outputs.extend(r.outputs());
         },
     );
     match res {

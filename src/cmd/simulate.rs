@@ -788,15 +788,9 @@ pub fn push_coulomb_row(buf: &mut Vec<u8>, r: &kanegen_runtime::coulomb::Coulomb
 fn coulomb_values(
     r: &kanegen_runtime::coulomb::CoulombRow,
 ) -> impl Iterator<Item = f64> + Clone + '_ {
-    std::iter::once(r.t).chain(r.x.iter().copied()).chain([
-        if r.sliding { 1.0 } else { 0.0 },
-        r.slip_speed,
-        r.fn_,
-        r.ff,
-        r.energy,
-        r.work_drive,
-        r.work_friction,
-    ])
+    std::iter::once(r.t)
+        .chain(r.x.iter().copied())
+        .chain(r.outputs())
 }
 
 /// `simulate --contact coulomb`.

@@ -205,6 +205,35 @@ pub struct CoulombRow<const N: usize = 10> {
     pub work_friction: f64,
 }
 
+impl<const N: usize> CoulombRow<N> {
+    /// The names of [`CoulombRow::outputs`], in order (the columns after
+    /// the state in `kanegen simulate --contact coulomb`'s CSV and in
+    /// Python's run).
+    pub const OUTPUT_NAMES: [&'static str; 7] = [
+        "sliding",
+        "slip_speed",
+        "fn",
+        "ff",
+        "energy",
+        "work_drive",
+        "work_friction",
+    ];
+
+    /// The row's values after the state: sliding (1 or 0), slip speed,
+    /// normal and friction forces, energy, the drive's and friction's work.
+    pub fn outputs(&self) -> [f64; 7] {
+        [
+            if self.sliding { 1.0 } else { 0.0 },
+            self.slip_speed,
+            self.fn_,
+            self.ff,
+            self.energy,
+            self.work_drive,
+            self.work_friction,
+        ]
+    }
+}
+
 /// The result of a Coulomb run: `N` = 10 and `C` = [`CARRIER`] in the
 /// paper's angles, 11 and [`CARRIER_QUATERNION`] in quaternion
 /// coordinates.
