@@ -16,16 +16,16 @@ fn kanegen(args: &[&str]) -> (i32, String, String) {
     )
 }
 
-#[test]
-fn simulate_runs_the_rattleback_and_its_spin_reverses() {
-    let dir = std::env::temp_dir().join(format!("kanegen-rattleback-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let csv = dir.join("r.csv");
+/// Runs `system` for Kane and Levinson's 50 s from its own initial state
+/// and checks the CSV: energy conserved, the unit norm kept, the spin
+/// reversed and back; returns the CSV's path (in `dir`).
+fn spin_reverses(system: &str, dir: &std::path::Path, name: &str) -> std::path::PathBuf {
+    let csv = dir.join(name);
     let csv_s = csv.to_str().unwrap();
     let (code, _, err) = kanegen(&[
         "simulate",
         "--system",
-        "rattleback",
+        system,
         "--duration",
         "50",
         "--rtol",
@@ -76,6 +76,15 @@ fn simulate_runs_the_rattleback_and_its_spin_reverses() {
         .skip_while(|r| r[cs] > -1.0)
         .any(|r| r[cs] > 1.0);
     assert!(back, "the spin reverses again");
+    csv
+}
+
+#[test]
+fn simulate_runs_the_rattleback_and_its_spin_reverses() {
+    let dir = std::env::temp_dir().join(format!("kanegen-rattleback-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = spin_reverses("rattleback", &dir, "r.csv");
+    let csv_s = csv.to_str().unwrap();
     // a bad parameter: one line, exit status 2
     let (code, _, err) = kanegen(&[
         "simulate",
@@ -95,4 +104,30 @@ fn simulate_runs_the_rattleback_and_its_spin_reverses() {
     let (code, out, err) = kanegen(&["systems"]);
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("rattleback"), "{out}");
+}
+
+/// The same rattleback from its model file, `models/rattleback.al`, with
+/// the file's own INPUT state: the same checks, and the same motion as the
+/// built-in's (the runs differ in round-off only: at rtol = atol = 1e-12
+/// both took 26,396 steps and their spins at 50 s differed by 1.3e-6
+/// rad/s; checked to 1e-5).
+#[test]
+fn the_rattleback_model_file_reverses_its_spin_too() {
+    let dir = std::env::temp_dir().join(format!("kanegen-rattleback-file-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/models/rattleback.al");
+    let last = |csv: &std::path::Path| -> (Vec<String>, Vec<f64>) {
+        let text = std::fs::read_to_string(csv).unwrap();
+        let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+        let header = lines.next().unwrap().split(',').map(String::from).collect();
+        let row = lines.last().unwrap().split(',').map(|v| v.parse().unwrap()).collect();
+        (header, row)
+    };
+    let (hf, rf) = last(&spin_reverses(file, &dir, "file.csv"));
+    let (hb, rb) = last(&spin_reverses("rattleback", &dir, "builtin.csv"));
+    let at = |h: &[String], r: &[f64], name: &str| r[h.iter().position(|c| c == name).unwrap()];
+    assert_eq!(at(&hf, &rf, "t"), 50.0);
+    let (sf, sb) = (at(&hf, &rf, "spin"), at(&hb, &rb, "spin"));
+    assert!((sf - sb).abs() < 1e-5, "spin at 50 s: file {sf}, built-in {sb}");
+    std::fs::remove_dir_all(&dir).ok();
 }

@@ -22,6 +22,8 @@ const TOP_BOWL: &str = include_str!("../../models/top_bowl.al");
 
 const BICYCLE: &str = include_str!("../../models/bicycle.al");
 
+const RATTLEBACK: &str = include_str!("../../models/rattleback.al");
+
 fn compare(ours: &Model, theirs: &Model, seed: u64) -> f64 {
     assert_eq!(ours.state_names(), theirs.state_names());
     let (t1, t2) = (ours.tapes().expect("tapes"), theirs.tapes().expect("tapes"));
@@ -311,4 +313,71 @@ INPUT TINITIAL = 0, TFINAL = 2, INTEGSTP = 0.01, PRINTINT = 5, ABSERR = 1E-8, RE
         close(shown[0], 30.0) && close(shown[1], 90.0) && close(shown[2], 50.0),
         "{shown:?}"
     );
+}
+
+/// Kane and Levinson's rattleback as a model file (`models/rattleback.al`:
+/// EULERPARAMETERS, the contact point in closed form from DOT of the
+/// vertical, the mass centre's velocity set as CROSS of the angular
+/// velocity, kinematic equations of X, Y in the speeds) against
+/// `rattleback::model()`: the same state, the parameters in the same order
+/// (Autolev's names are case-insensitive, so the file's semi-axes are `A,
+/// B, C` and its inertia `I1, I2, I3, I12` where the Rust model has `a, b,
+/// c` and `A, B, C, D`), Kane and Levinson's defaults and initial state,
+/// and xdot, energy, spin and contact point at seeded random states (the
+/// Euler parameters off the unit sphere too) and parameters, to 1e-12.
+#[test]
+fn rattleback_matches_the_rust_model() {
+    use kanegen_codegen::rattleback;
+    let read = autolev::read_named("rattleback", RATTLEBACK).unwrap_or_else(|e| panic!("{e}"));
+    let ours = &read.model;
+    let theirs = rattleback::model().expect("rattleback");
+    assert_eq!(ours.state_names(), theirs.state_names());
+    assert_eq!(ours.dependent_coordinates, theirs.dependent_coordinates);
+    let names: Vec<&str> = ours.params.iter().map(|p| p.name.as_str()).collect();
+    assert_eq!(names, ["a", "b", "c", "h", "m", "i1", "i2", "i3", "i12", "g"]);
+    assert_eq!(ours.defaults(), theirs.defaults());
+    assert_eq!(read.initial_state, rattleback::initial_state());
+    let (t1, t2) = (ours.tapes().expect("tapes"), theirs.tapes().expect("tapes"));
+    let output = |m: &Model, name: &str| m.outputs.iter().position(|o| o.name == name).unwrap();
+    let pairs: Vec<(usize, usize)> = [
+        ("energy", "energy"),
+        ("spin", "spin"),
+        ("configuration_residual", "configuration_residual"),
+    ]
+    .iter()
+    .map(|(a, b)| (output(ours, a), output(&theirs, b)))
+    .collect();
+    let contact = output(&theirs, "contact");
+    let contact_file = ["contact1", "contact2", "contact3"].map(|n| output(ours, n));
+    let mut rng = Rng(0x5eed_0028);
+    let mut worst = 0.0f64;
+    for _ in 0..20 {
+        let p: Vec<f64> = theirs
+            .defaults()
+            .iter()
+            .map(|v| v * rng.uniform(0.8, 1.2))
+            .collect();
+        let x: Vec<f64> = (0..ours.n_state())
+            .map(|_| rng.uniform(-1.0, 1.0))
+            .collect();
+        let a = t1.xdot(&x, &p, &[]).expect("xdot");
+        let b = t2.xdot(&x, &p, &[]).expect("xdot");
+        let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for (u, v) in a.iter().zip(&b) {
+            let err = (u - v).abs() / v.abs().max(1e-3 * scale);
+            worst = worst.max(err);
+            assert!(err < 1e-12, "{a:?} vs {b:?} at {x:?}");
+        }
+        let (pa, pb) = (t1.pack(&x, &p, &[]).unwrap(), t2.pack(&x, &p, &[]).unwrap());
+        for &(i, j) in &pairs {
+            let (u, v) = (t1.outputs[i].eval(&pa)[0], t2.outputs[j].eval(&pb)[0]);
+            assert!((u - v).abs() < 1e-12 * v.abs().max(1.0), "{u} vs {v}");
+        }
+        let cb = t2.outputs[contact].eval(&pb);
+        for (k, &i) in contact_file.iter().enumerate() {
+            let u = t1.outputs[i].eval(&pa)[0];
+            assert!((u - cb[k]).abs() < 1e-14, "contact {k}: {u} vs {}", cb[k]);
+        }
+    }
+    eprintln!("rattleback: max relative difference {worst:e}");
 }
