@@ -120,7 +120,12 @@ fn the_rattleback_model_file_reverses_its_spin_too() {
         let text = std::fs::read_to_string(csv).unwrap();
         let mut lines = text.lines().filter(|l| !l.starts_with('#'));
         let header = lines.next().unwrap().split(',').map(String::from).collect();
-        let row = lines.last().unwrap().split(',').map(|v| v.parse().unwrap()).collect();
+        let row = lines
+            .last()
+            .unwrap()
+            .split(',')
+            .map(|v| v.parse().unwrap())
+            .collect();
         (header, row)
     };
     let (hf, rf) = last(&spin_reverses(file, &dir, "file.csv"));
@@ -128,6 +133,9 @@ fn the_rattleback_model_file_reverses_its_spin_too() {
     let at = |h: &[String], r: &[f64], name: &str| r[h.iter().position(|c| c == name).unwrap()];
     assert_eq!(at(&hf, &rf, "t"), 50.0);
     let (sf, sb) = (at(&hf, &rf, "spin"), at(&hb, &rb, "spin"));
-    assert!((sf - sb).abs() < 1e-5, "spin at 50 s: file {sf}, built-in {sb}");
+    assert!(
+        (sf - sb).abs() < 1e-5,
+        "spin at 50 s: file {sf}, built-in {sb}"
+    );
     std::fs::remove_dir_all(&dir).ok();
 }

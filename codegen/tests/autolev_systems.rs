@@ -334,7 +334,10 @@ fn rattleback_matches_the_rust_model() {
     assert_eq!(ours.state_names(), theirs.state_names());
     assert_eq!(ours.dependent_coordinates, theirs.dependent_coordinates);
     let names: Vec<&str> = ours.params.iter().map(|p| p.name.as_str()).collect();
-    assert_eq!(names, ["a", "b", "c", "h", "m", "i1", "i2", "i3", "i12", "g"]);
+    assert_eq!(
+        names,
+        ["a", "b", "c", "h", "m", "i1", "i2", "i3", "i12", "g"]
+    );
     assert_eq!(ours.defaults(), theirs.defaults());
     assert_eq!(read.initial_state, rattleback::initial_state());
     let (t1, t2) = (ours.tapes().expect("tapes"), theirs.tapes().expect("tapes"));
