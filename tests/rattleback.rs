@@ -139,3 +139,15 @@ fn the_rattleback_model_file_reverses_its_spin_too() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `--system rattleback:paraboloid`: the body with the paraboloid of the
+/// ellipsoid's vertex and curvatures, from the command line with the same
+/// default start; the same checks (energy, norm, the spin reversed and
+/// back).
+#[test]
+fn the_paraboloid_rattleback_reverses_from_the_command_line() {
+    let dir = std::env::temp_dir().join(format!("kanegen-rattleback-par-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    spin_reverses("rattleback:paraboloid", &dir, "p.csv");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -5,15 +5,19 @@
 //! way, reverses (Kane and Levinson's Fig. 2: from +5 rad/s anticlockwise
 //! to clockwise within a few seconds, then back, again and again).
 
-use kanegen_codegen::rattleback;
+use kanegen_codegen::rattleback::{self, BodySurface};
 use kanegen_runtime::driver::{DriveConfig, SystemRun, simulate_system};
 use kanegen_runtime::integrate::{Method, Output};
 use kanegen_runtime::{System, TapeSystem};
 
 /// (time, energy, spin, |e·e − 1|) rows of a `duration` run at `rtol`.
 fn run(duration: f64, rtol: f64) -> Vec<[f64; 4]> {
-    let model = rattleback::model().expect("builds");
-    let sys = TapeSystem::<9>::new(&model).expect("tape");
+    run_of(&rattleback::model().expect("builds"), duration, rtol)
+}
+
+/// [`run`] of the rattleback `model` (either body surface).
+fn run_of(model: &kanegen_codegen::model::Model, duration: f64, rtol: f64) -> Vec<[f64; 4]> {
+    let sys = TapeSystem::<9>::new(model).expect("tape");
     let info = sys.info();
     let col = |name: &str| info.output_offset(name).expect(name);
     let (ie, is, ir) = (col("energy"), col("spin"), col("configuration_residual"));
@@ -252,12 +256,19 @@ fn kanegens_rattleback_equals_kane_and_levinsons_equations() {
 /// unit norm) with `D = 0`: rocking about b1 and b2 at the closed-form
 /// frequencies of a rolling body, `ω² = M g (ρ − l)/(I + M l²)` with ρ the
 /// radius of curvature at the lowest point (b²/c across b1, a²/c across b2)
-/// and l = c − h the mass centre's height.
+/// and l = c − h the mass centre's height. The paraboloid body has the same
+/// curvatures at its vertex, so the same frequencies: a check of its
+/// contact point's second-order geometry.
 #[test]
 fn the_rattleback_at_rest_rocks_at_the_closed_form_frequencies() {
+    for surface in [BodySurface::Ellipsoid, BodySurface::Paraboloid] {
+        rocks_at_the_closed_form_frequencies(&rattleback::model_of(surface).expect("builds"));
+    }
+}
+
+fn rocks_at_the_closed_form_frequencies(model: &kanegen_codegen::model::Model) {
     use kanegen_codegen::linear::Linearizer;
-    let model = rattleback::model().expect("builds");
-    let lin = Linearizer::new(&model).expect("lowers");
+    let lin = Linearizer::new(model).expect("lowers");
     let mut p = model.defaults();
     let k = model.params.iter().position(|q| q.name == "D").unwrap();
     p[k] = 0.0;
@@ -270,7 +281,8 @@ fn the_rattleback_at_rest_rocks_at_the_closed_form_frequencies() {
     let roll = (m * g * (b * b / c - lg) / (ia + m * lg * lg)).sqrt();
     let pitch = (m * g * (a * a / c - lg) / (ib + m * lg * lg)).sqrt();
     eprintln!(
-        "rattleback at rest, D = 0: eigenvalues {ev:?}; closed form roll {roll}, pitch {pitch} rad/s"
+        "{} at rest, D = 0: eigenvalues {ev:?}; closed form roll {roll}, pitch {pitch} rad/s",
+        model.name
     );
     assert!(ev.iter().all(|z| z.re.abs() < 1e-8 * pitch), "{ev:?}");
     for f in [roll, pitch] {
@@ -279,4 +291,97 @@ fn the_rattleback_at_rest_rocks_at_the_closed_form_frequencies() {
             "{f} among {ev:?}"
         );
     }
+}
+
+/// The paraboloid body (`rattleback::model_of(BodySurface::Paraboloid)`):
+/// its `contact` output is on the paraboloid `z = c − x²/(2ρ1) −
+/// y²/(2ρ2)` (ρ1 = a²/c, ρ2 = b²/c) with the downward vertical as its
+/// outward normal, at seeded random orientations up to about 60 degrees
+/// from upright; from Kane and Levinson's start it conserves energy and its
+/// norm over 50 s and reverses its spin like the ellipsoid.
+#[test]
+fn the_paraboloid_rattleback_touches_at_its_normal_and_reverses() {
+    let model = rattleback::model_of(BodySurface::Paraboloid).expect("builds");
+    assert_eq!(model.name, "rattleback_paraboloid");
+    let tapes = model.tapes().expect("lowers");
+    let p = model.defaults();
+    let (a, b, c) = (p[0], p[1], p[2]);
+    let (r1, r2) = (a * a / c, b * b / c);
+    let k = model
+        .outputs
+        .iter()
+        .position(|o| o.name == "contact")
+        .unwrap();
+    let mut rng = kanegen_codegen::sample::Rng(0x5eed_0029);
+    let mut worst = 0.0f64;
+    for _ in 0..50 {
+        // a random unit quaternion near upright: an axis in the plane and
+        // a tilt up to 60 degrees, then any yaw
+        let (phi, tilt, yaw) = (
+            rng.uniform(0.0, std::f64::consts::TAU),
+            rng.uniform(0.0, 60f64.to_radians()),
+            rng.uniform(0.0, std::f64::consts::TAU),
+        );
+        let (ct, st) = ((tilt / 2.0).cos(), (tilt / 2.0).sin());
+        let (cy, sy) = ((yaw / 2.0).cos(), (yaw / 2.0).sin());
+        // q = q_tilt * q_yaw (yaw about b3)
+        let qt = [ct, st * phi.cos(), st * phi.sin(), 0.0];
+        let e = [
+            qt[0] * cy - qt[3] * sy,
+            qt[1] * cy + qt[2] * sy,
+            qt[2] * cy - qt[1] * sy,
+            qt[3] * cy + qt[0] * sy,
+        ];
+        let x = [e[0], e[1], e[2], e[3], 0.0, 0.0, 0.0, 0.0, 0.0];
+        let packed = tapes.pack(&x, &p, &[]).unwrap();
+        let cp = tapes.outputs[k].eval(&packed);
+        // the downward vertical n3 on B: the third row of C (N = C B)
+        let (e0, e1, e2, e3) = (e[0], e[1], e[2], e[3]);
+        let mu = [
+            2.0 * (e1 * e3 - e0 * e2),
+            2.0 * (e2 * e3 + e0 * e1),
+            e0 * e0 - e1 * e1 - e2 * e2 + e3 * e3,
+        ];
+        let on = cp[2] - (c - cp[0] * cp[0] / (2.0 * r1) - cp[1] * cp[1] / (2.0 * r2));
+        // the outward normal (x/ρ1, y/ρ2, 1), normalised, against mu
+        let nrm = [cp[0] / r1, cp[1] / r2, 1.0];
+        let len = (nrm[0] * nrm[0] + nrm[1] * nrm[1] + 1.0).sqrt();
+        let off = (0..3)
+            .map(|i| (nrm[i] / len - mu[i]).abs())
+            .fold(0.0, f64::max);
+        worst = worst.max(on.abs()).max(off);
+        assert!(
+            on.abs() < 1e-14 && off < 1e-12,
+            "on {on:e}, normal off {off:e} at {e:?}"
+        );
+    }
+    eprintln!("paraboloid contact: on the surface and along its normal to {worst:e}");
+    let rows = run_of(&model, 50.0, 1e-12);
+    let e0 = rows[0][1];
+    let drift = rows
+        .iter()
+        .map(|r| ((r[1] - e0) / e0).abs())
+        .fold(0.0, f64::max);
+    let residual = rows.iter().map(|r| r[3]).fold(0.0, f64::max);
+    let rev = reversals(&rows);
+    let (lo, hi) = rows
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), r| {
+            (l.min(r[2]), h.max(r[2]))
+        });
+    let mut distinct: Vec<f64> = Vec::new();
+    for &t in &rev {
+        if distinct.last().is_none_or(|&l| t - l > 1.0) {
+            distinct.push(t);
+        }
+    }
+    eprintln!(
+        "paraboloid rattleback 50 s, 1e-12: E0 = {e0:.9} J, relative energy drift {drift:e}, largest |e.e - 1| {residual:e}, spin in [{lo:.4}, {hi:.4}] rad/s, distinct reversals at t = {distinct:.2?} s"
+    );
+    assert!(drift < 1e-9, "energy drift {drift:e}");
+    assert!(residual < 1e-9, "norm residual {residual:e}");
+    assert!(
+        distinct.len() >= 2 && lo < -1.0,
+        "reverses: {distinct:?}, least spin {lo}"
+    );
 }

@@ -34,7 +34,7 @@ pub fn catalogue() -> Result<Vec<(String, SystemInfo, String)>, Error> {
     v.push((
         "rattleback".into(),
         rattleback,
-        "tape; Kane and Levinson's ellipsoid rolling on a plane, oriented by Euler parameters (e0 dependent on the unit norm); their start is the default --x0 (docs/tops.md)".into(),
+        "tape; Kane and Levinson's ellipsoid rolling on a plane, oriented by Euler parameters (e0 dependent on the unit norm); their start is the default --x0 (docs/tops.md); `rattleback:paraboloid` is the same body with the paraboloid of the ellipsoid's vertex and curvatures there".into(),
     ));
     let p = crate::registry::resolve("pendulum:1", false)?.info();
     v.push((

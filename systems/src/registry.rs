@@ -438,7 +438,7 @@ impl Resolved {
 }
 
 /// The built-in systems' names, for messages.
-pub const NAMES: &str = "top, top_sliding, rolling_disk, bicycle, rattleback, pendulum:N (N = 1..20), an Autolev model file (FILE.al) or a robot (FILE.urdf)";
+pub const NAMES: &str = "top, top_sliding, rolling_disk, bicycle, rattleback, rattleback:paraboloid, pendulum:N (N = 1..20), an Autolev model file (FILE.al) or a robot (FILE.urdf)";
 
 /// Whether `--system` names a model file (an Autolev `.al` file or a
 /// robot's `.urdf`) rather than a built-in.
@@ -518,6 +518,8 @@ pub fn model(name: &str) -> Result<Model, Error> {
         systems::bicycle()
     } else if name == "rattleback" {
         kanegen_codegen::rattleback::model()
+    } else if name == "rattleback:paraboloid" {
+        kanegen_codegen::rattleback::model_of(kanegen_codegen::rattleback::BodySurface::Paraboloid)
     } else if name == "top_sliding" {
         return kanegen_codegen::sliding::model_on("bowl").map_err(|e| bad(e.to_string()));
     } else if let Some(n) = name.strip_prefix("pendulum:") {
@@ -662,7 +664,9 @@ pub fn resolve(name: &str, force_tape: bool) -> Result<Resolved, Error> {
 }
 
 /// A built-in's own initial state, where the zero state is no state at all
-/// (the rattleback's Euler parameters): Kane and Levinson's start.
+/// (the rattleback's Euler parameters, with either body surface): Kane
+/// and Levinson's start.
 fn builtin_x0(name: &str) -> Option<Vec<f64>> {
-    (name == "rattleback").then(|| kanegen_codegen::rattleback::initial_state().to_vec())
+    matches!(name, "rattleback" | "rattleback:paraboloid")
+        .then(|| kanegen_codegen::rattleback::initial_state().to_vec())
 }

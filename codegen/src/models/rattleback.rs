@@ -60,6 +60,63 @@ pub fn ellipsoid_lowest_point(g: &mut Graph, semi_axes: [Id; 3], mu: [Id; 3]) ->
     [g.mul(lm[0], inv), g.mul(lm[1], inv), g.mul(lm[2], inv)]
 }
 
+/// The lowest point of the paraboloid `z = c − x²/(2ρ1) − y²/(2ρ2)` (body
+/// axes; b3 points down, so the vertex `(0, 0, c)` is the lowest point at
+/// rest) with the ellipsoid's radii of curvature at that point, `ρ1 =
+/// a²/c`, `ρ2 = b²/c`: the paraboloid that osculates the ellipsoid of the
+/// same `a, b, c` at its lowest point. Its outward normal `(x/ρ1, y/ρ2, 1)`
+/// is along the downward vertical `mu` where `x = ρ1 μ1/μ3`, `y = ρ2
+/// μ2/μ3`, `z = c − (ρ1 μ1² + ρ2 μ2²)/(2 μ3²)`: closed form while `μ3 > 0`
+/// (b3 less than 90 degrees from the vertical; a paraboloid has no point
+/// whose normal is horizontal).
+pub fn paraboloid_lowest_point(g: &mut Graph, semi_axes: [Id; 3], mu: [Id; 3]) -> [Id; 3] {
+    let [a, b, c] = semi_axes;
+    let inv_c = g.pow(c, -1.0);
+    let rho = [a, b].map(|s| {
+        let s2 = g.mul(s, s);
+        g.mul(s2, inv_c)
+    });
+    let inv_mu3 = g.pow(mu[2], -1.0);
+    let x = {
+        let t = g.mul(rho[0], mu[0]);
+        g.mul(t, inv_mu3)
+    };
+    let y = {
+        let t = g.mul(rho[1], mu[1]);
+        g.mul(t, inv_mu3)
+    };
+    // z = c − (x μ1 + y μ2) / (2 μ3)
+    let xm = g.mul(x, mu[0]);
+    let ym = g.mul(y, mu[1]);
+    let s = g.add(xm, ym);
+    let half = g.num(0.5);
+    let d = g.mul(s, inv_mu3);
+    let d = g.mul(half, d);
+    [x, y, g.sub(c, d)]
+}
+
+/// The closed-form surface of the body near its contact, in body axes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BodySurface {
+    /// The ellipsoid of semi-axes `a, b, c` ([`ellipsoid_lowest_point`];
+    /// a sphere when `a = b = c`): Kane and Levinson's rattleback.
+    Ellipsoid,
+    /// The paraboloid with the ellipsoid's vertex and curvatures there
+    /// ([`paraboloid_lowest_point`]).
+    Paraboloid,
+}
+
+impl BodySurface {
+    /// The point of this surface whose outward normal is the downward
+    /// vertical `mu` (components on the body's axes), from the centre O.
+    pub fn lowest_point(self, g: &mut Graph, semi_axes: [Id; 3], mu: [Id; 3]) -> [Id; 3] {
+        match self {
+            BodySurface::Ellipsoid => ellipsoid_lowest_point(g, semi_axes, mu),
+            BodySurface::Paraboloid => paraboloid_lowest_point(g, semi_axes, mu),
+        }
+    }
+}
+
 /// Kane and Levinson's initial state: body-fixed tilts α about n1 then β
 /// about the new 2-axis (so the downward vertical on B is
 /// `(−cos α sin β, sin α, cos α cos β)`, their eq. 37), yaw zero, G at the
@@ -78,6 +135,15 @@ pub fn initial_state() -> [f64; 9] {
 /// `D = −2e-5` kg m² (the kinetic energy is `½(A w1² + B w2² + C w3²) +
 /// D w1 w2` plus the mass centre's), `g = 9.81` m/s².
 pub fn model() -> Result<Model, SystemError> {
+    model_of(BodySurface::Ellipsoid)
+}
+
+/// The rattleback with the body surface `surface` near the contact: the
+/// ellipsoid is [`model`] (named `rattleback`); the paraboloid
+/// (`rattleback_paraboloid`) has the same parameters, `a, b, c` giving its
+/// vertex `c` below O and its curvatures `c/a²`, `c/b²` there, so at rest
+/// and to second order in the tilt the two bodies are the same.
+pub fn model_of(surface: BodySurface) -> Result<Model, SystemError> {
     let mut g = Graph::new();
     let e: Vec<SymId> = (0..4).map(|i| g.symbol(&format!("e{i}"))).collect();
     let pos: Vec<SymId> = ["x", "y"].iter().map(|n| g.symbol(n)).collect();
@@ -94,7 +160,7 @@ pub fn model() -> Result<Model, SystemError> {
     // the contact point from O, on B's basis
     let n3 = fr.unit(&mut g, n, 3);
     let mu = fr.express(&mut g, &n3, body);
-    let p = ellipsoid_lowest_point(&mut g, [a, b, c], mu);
+    let p = surface.lowest_point(&mut g, [a, b, c], mu);
     let r_pg = {
         let (mx, my) = (g.neg(p[0]), g.neg(p[1]));
         Vector::new(body, [mx, my, g.sub(h, p[2])])
@@ -144,11 +210,31 @@ pub fn model() -> Result<Model, SystemError> {
     let w_n = fr.express(&mut g, &omega, n);
     let spin = g.neg(w_n[2]);
     let positive = Domain::Positive;
-    Ok(Model::builder("rattleback", g, &sys, &eq)
-        .doc("Kane and Levinson's rattleback: an ellipsoid rolling without slip on a plane, Euler parameters (SI units)")
-        .param_in("a", 0.2, "m", "semi-axis of the ellipsoid along b1", positive)
-        .param_in("b", 0.03, "m", "semi-axis of the ellipsoid along b2", positive)
-        .param_in("c", 0.02, "m", "semi-axis of the ellipsoid along b3", positive)
+    let (name, doc, [doc_a, doc_b, doc_c]) = match surface {
+        BodySurface::Ellipsoid => (
+            "rattleback",
+            "Kane and Levinson's rattleback: an ellipsoid rolling without slip on a plane, Euler parameters (SI units)",
+            [
+                "semi-axis of the ellipsoid along b1",
+                "semi-axis of the ellipsoid along b2",
+                "semi-axis of the ellipsoid along b3",
+            ],
+        ),
+        BodySurface::Paraboloid => (
+            "rattleback_paraboloid",
+            "Kane and Levinson's rattleback with a paraboloid for its ellipsoid (the same vertex and curvatures there), rolling without slip on a plane, Euler parameters (SI units)",
+            [
+                "a^2/c is the paraboloid's radius of curvature at its vertex in the b1-b3 plane",
+                "b^2/c is the paraboloid's radius of curvature at its vertex in the b2-b3 plane",
+                "the paraboloid's vertex from the centre O along b3",
+            ],
+        ),
+    };
+    Ok(Model::builder(name, g, &sys, &eq)
+        .doc(doc)
+        .param_in("a", 0.2, "m", doc_a, positive)
+        .param_in("b", 0.03, "m", doc_b, positive)
+        .param_in("c", 0.02, "m", doc_c, positive)
         .param(
             "h",
             0.01,
