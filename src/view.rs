@@ -23,6 +23,11 @@
 //! - `rolling_disk`: the disk (a rim, a face and a spoke so the spin
 //!   shows) posed by its rotations q1 (n3), q2 (a1), q3 (b2), its contact
 //!   at (q4, q5, 0) on the ground and its centre r b3 above it.
+//! - `rattleback`, `rattleback:paraboloid`: the hull (the lower half of the
+//!   ellipsoid, or the paraboloid up to the deck through its centre O),
+//!   posed by O and its Euler parameters, on the plane it rolls on, and the
+//!   contact point from the model's `contact` output (the model's n3
+//!   points down; the page's z is up, a half turn about n1).
 //! - any other system: each state as a marker, its height the value over
 //!   the largest magnitude that state reaches in the run.
 //!
@@ -571,6 +576,17 @@ fn system_scene(
             &mut readouts,
         )?;
         "disk"
+    } else if let Some(surface) = rattleback_surface(&r.name) {
+        rattleback_scene(
+            (table, keep, &ks),
+            r,
+            values,
+            surface,
+            (&mut channels, &mut frames),
+            &mut extra,
+            &mut readouts,
+        )?;
+        "rattleback"
     } else {
         let names = info.state.clone();
         let scales: Vec<f64> = (0..names.len())
@@ -612,6 +628,123 @@ fn system_scene(
         phase: None,
         extra,
     })
+}
+
+/// The body surface of a built-in rattleback's name, `None` for any other
+/// system.
+fn rattleback_surface(name: &str) -> Option<&'static str> {
+    match name {
+        "rattleback" => Some("ellipsoid"),
+        "rattleback:paraboloid" => Some("paraboloid"),
+        _ => None,
+    }
+}
+
+/// The rattleback (`kanegen_codegen::rattleback`, either body surface) on
+/// its plane. The model's N has n3 **down**; the page's z is up, so the
+/// scene is N turned a half turn about n1: view = D N with D = diag(1, −1,
+/// −1), a rotation, and the body's orientation in the view is D C (C from
+/// the Euler parameters, [`orientation::direction_cosines`]), whose
+/// quaternion is (0, 1, 0, 0) ⊗ e = (−e1, e0, −e3, e2), kept on one
+/// hemisphere from frame to frame so that the page's interpolation between
+/// frames (normalised) takes the short way. From the model's own `contact`
+/// output p (the contact point from the ellipsoid's centre O on the body's
+/// axes) and G = (x, y) horizontally: r_PG = (−p1, −p2, h − p3) on the
+/// body, P on the plane, G's depth (C r_PG)·n3, O = G − h b3. Adds the body
+/// centre (ox, oy, oz), its quaternion (qw, qx, qy, qz), the contact point
+/// (cx, cy, cz), the spin and the tilt (the angle between b3 and the
+/// downward vertical, degrees) to the frames.
+fn rattleback_scene(
+    (table, keep, ks): (&Table, &[usize], &[usize]),
+    r: &Resolved,
+    values: &Values,
+    surface: &'static str,
+    (channels, frames): (&mut Vec<String>, &mut [Vec<f32>]),
+    extra: &mut serde_json::Map<String, serde_json::Value>,
+    readouts: &mut Vec<serde_json::Value>,
+) -> Result<(), String> {
+    use kanegen_runtime::orientation;
+    let info = r.info();
+    let par = |n: &str| {
+        info.param_index(n)
+            .map(|k| values.params[k])
+            .ok_or(format!("the rattleback has no parameter {n}"))
+    };
+    let (a, b, c, h) = (par("a")?, par("b")?, par("c")?, par("h")?);
+    let off = |n: &str| {
+        info.output_offset(n)
+            .ok_or(format!("the rattleback has no output {n}"))
+    };
+    let (kp, ksp) = (off("contact")?, off("spin")?);
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    let mut last = [1.0, 0.0, 0.0, 0.0];
+    for (f, &i) in frames.iter_mut().zip(keep) {
+        let row = &table.rows[i];
+        let x: Vec<f64> = ks.iter().map(|&k| row[k]).collect();
+        let e = [x[0], x[1], x[2], x[3]];
+        let cm = orientation::direction_cosines(&e)
+            .ok_or(format!("CSV row {}: the Euler parameters are zero", i + 1))?;
+        let y = outputs(r, &x, values);
+        let p = [y[kp], y[kp + 1], y[kp + 2]];
+        let rpg = [-p[0], -p[1], h - p[2]];
+        let rn: [f64; 3] = std::array::from_fn(|k| (0..3).map(|j| cm[k][j] * rpg[j]).sum());
+        // G on N: (x, y, depth); P = G − r_PG on the plane n3 = 0
+        let g = [x[4], x[5], rn[2]];
+        let pn = [g[0] - rn[0], g[1] - rn[1], 0.0];
+        let on: [f64; 3] = std::array::from_fn(|k| g[k] - h * cm[k][2]);
+        // the view: y and z turned over
+        let flip = |v: [f64; 3]| [v[0], -v[1], -v[2]];
+        let (ov, pv) = (flip(on), flip(pn));
+        let n = e.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let mut q = [-e[1] / n, e[0] / n, -e[3] / n, e[2] / n];
+        if q.iter().zip(&last).map(|(u, v)| u * v).sum::<f64>() < 0.0 {
+            q = q.map(|v| -v);
+        }
+        last = q;
+        let tilt = cm[2][2].clamp(-1.0, 1.0).acos().to_degrees();
+        x0 = x0.min(pv[0]);
+        x1 = x1.max(pv[0]);
+        y0 = y0.min(pv[1]);
+        y1 = y1.max(pv[1]);
+        f.extend(
+            ov.into_iter()
+                .chain(q)
+                .chain(pv)
+                .chain([y[ksp], tilt])
+                .map(|v| v as f32),
+        );
+    }
+    channels.extend(
+        [
+            "ox", "oy", "oz", "qw", "qx", "qy", "qz", "cx", "cy", "cz", "spin", "tilt",
+        ]
+        .map(String::from),
+    );
+    let half = (0.6 * (x1 - x0).max(y1 - y0)).max(1.6 * a.max(b));
+    extra.insert("up".into(), serde_json::json!([0, 0, 1]));
+    extra.insert(
+        "focus".into(),
+        serde_json::json!([num((x0 + x1) / 2.0), num((y0 + y1) / 2.0), num(c)]),
+    );
+    extra.insert("view_dir".into(), serde_json::json!([0.5, -1.0, 0.6]));
+    extra.insert("extent".into(), num(half));
+    extra.insert(
+        "rattleback".into(),
+        serde_json::json!({"a": num(a), "b": num(b), "c": num(c), "h": num(h), "surface": surface}),
+    );
+    extra.insert(
+        "trail".into(),
+        serde_json::json!({"channels": ["cx", "cy", "cz"], "phase": null}),
+    );
+    extra.insert(
+        "legend".into(),
+        serde_json::json!([{"color": "#f2f2f2", "label": "path of the contact point"}]),
+    );
+    readouts.push(readout("spin (up)", "spin", "rad/s", 1.0, 3));
+    readouts.push(readout("tilt", "tilt", "deg", 1.0, 3));
+    readouts.push(readout("x", "x", "m", 1.0, 5));
+    readouts.push(readout("y", "y", "m", 1.0, 5));
+    Ok(())
 }
 
 /// The rolling disk: frames A, B, C by rotations q1 about n3, q2 about

@@ -121,7 +121,7 @@ fn the_rattleback_model_file_reverses_its_spin_too() {
         let mut lines = text.lines().filter(|l| !l.starts_with('#'));
         let header = lines.next().unwrap().split(',').map(String::from).collect();
         let row = lines
-            .last()
+            .next_back()
             .unwrap()
             .split(',')
             .map(|v| v.parse().unwrap())

@@ -919,3 +919,151 @@ fn view_refuses_a_csv_without_energy_values() {
     assert!(!html.exists());
     let _ = std::fs::remove_dir_all(d);
 }
+
+/// A rattleback run (`--system rattleback` or `rattleback:paraboloid`)
+/// with its scene.
+fn rattleback_scene(system: &str, d: &Path, duration: &str) -> (view::Scene, PathBuf) {
+    let csv = d.join(format!("{}.csv", system.replace(':', "_")));
+    let o = kanegen(&[
+        "simulate",
+        "--system",
+        system,
+        "--duration",
+        duration,
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let r = kanegen_systems::resolve(system, false).unwrap();
+    let values = kanegen::cmd::system::values(&r.info(), &[]).unwrap();
+    let s = view::scene(
+        &text,
+        &Source::System {
+            system: &r,
+            values: &values,
+        },
+    )
+    .unwrap();
+    (s, csv)
+}
+
+/// The body's lowest point in the view, from its centre O, its quaternion
+/// in the view and the closed form of its surface (Kane and Levinson's
+/// defaults): the point whose outward normal is the view's −z.
+fn lowest_point(surface: &str, o: [f64; 3], q: [f64; 4]) -> [f64; 3] {
+    let (a, b, c) = (0.2, 0.03, 0.02);
+    let n = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let [w, x, y, z] = q.map(|v| v / n);
+    // the body's axes in the view: the columns of the rotation
+    let r = [
+        [
+            1.0 - 2.0 * (y * y + z * z),
+            2.0 * (x * y - w * z),
+            2.0 * (x * z + w * y),
+        ],
+        [
+            2.0 * (x * y + w * z),
+            1.0 - 2.0 * (x * x + z * z),
+            2.0 * (y * z - w * x),
+        ],
+        [
+            2.0 * (x * z - w * y),
+            2.0 * (y * z + w * x),
+            1.0 - 2.0 * (x * x + y * y),
+        ],
+    ];
+    // the view's down on the body's axes: minus the third row
+    let mu = [-r[2][0], -r[2][1], -r[2][2]];
+    let p = if surface == "paraboloid" {
+        let (r1, r2) = (a * a / c, b * b / c);
+        let (px, py) = (r1 * mu[0] / mu[2], r2 * mu[1] / mu[2]);
+        [px, py, c - (px * mu[0] + py * mu[1]) / (2.0 * mu[2])]
+    } else {
+        let l = [a * a * mu[0], b * b * mu[1], c * c * mu[2]];
+        let s = (l[0] * mu[0] + l[1] * mu[1] + l[2] * mu[2]).sqrt();
+        l.map(|v| v / s)
+    };
+    std::array::from_fn(|i| o[i] + (0..3).map(|j| r[i][j] * p[j]).sum::<f64>())
+}
+
+/// The rattleback's scene (either body surface): at every frame the drawn
+/// body, posed by its centre and quaternion in the view, touches the plane
+/// z = 0 at the contact point the scene draws, and the scene's tilt and
+/// spin are the run's.
+#[test]
+fn rattleback_scene_touches_the_plane_at_its_contact() {
+    let d = dir("rattleback-scene");
+    for (system, surface) in [
+        ("rattleback", "ellipsoid"),
+        ("rattleback:paraboloid", "paraboloid"),
+    ] {
+        let (s, _) = rattleback_scene(system, &d, "20");
+        assert_eq!(s.kind, "rattleback");
+        assert_eq!(s.extra["rattleback"]["surface"], surface);
+        let c = |n: &str| s.channel(n).unwrap();
+        let (o, q, p) = (
+            ["ox", "oy", "oz"].map(c),
+            ["qw", "qx", "qy", "qz"].map(c),
+            ["cx", "cy", "cz"].map(c),
+        );
+        let (spin, tilt) = (c("spin"), c("tilt"));
+        let mut worst = 0.0f64;
+        let mut max_tilt = 0.0f32;
+        for k in 0..s.frames.len() {
+            let low = lowest_point(
+                surface,
+                o.each_ref().map(|v| f64::from(v[k])),
+                q.each_ref().map(|v| f64::from(v[k])),
+            );
+            for i in 0..3 {
+                worst = worst.max((low[i] - f64::from(p[i][k])).abs());
+            }
+            assert!(p[2][k] == 0.0, "the contact is on the plane");
+            max_tilt = max_tilt.max(tilt[k]);
+        }
+        eprintln!(
+            "{system}: {} frames, the drawn body's lowest point within {worst:e} m of the contact; tilt up to {max_tilt} deg",
+            s.frames.len()
+        );
+        // float32 channels: about 1e-7 of the body's size
+        assert!(worst < 1e-6, "{system}: {worst:e}");
+        assert!(max_tilt > 0.4 && max_tilt < 60.0, "{max_tilt}");
+        // the spin reverses in the scene as in the run
+        assert!(spin[0] > 4.9 && spin.iter().any(|&v| v < -1.0));
+    }
+    let _ = std::fs::remove_dir_all(d);
+}
+
+#[test]
+fn browser_shows_the_rattleback_rocking_on_its_contact() {
+    let Some(exe) = chromium() else { return };
+    let d = dir("browser-rattleback");
+    let html = d.join("rattleback.html");
+    let (s, _) = rattleback_scene("rattleback", &d, "20");
+    std::fs::write(&html, s.html()).unwrap();
+    // open it at two frames' own times: between frames the page
+    // interpolates, and the contact point moves over the hull about a²/c =
+    // 2 m per radian of tilt, so only a frame's pose is exact
+    let times = s.channel("t").unwrap();
+    let at = |t: f64| f64::from(times[times.iter().position(|&v| f64::from(v) >= t).unwrap()]);
+    let (pa, pb) = check_moves(exe, &html, "rattleback", at(1.0), at(4.0));
+    // the body the page drew (its centre and axes from three's matrix)
+    // touches the plane at the contact it drew
+    for p in [pa, pb] {
+        let v =
+            |k: &str| -> [f64; 3] { std::array::from_fn(|i| p["pose"][k][i].as_f64().unwrap()) };
+        let (o, b) = (v("O"), [v("b1"), v("b2"), v("b3")]);
+        let mu: [f64; 3] = std::array::from_fn(|j| -b[j][2]);
+        let (a, bb, c) = (0.2, 0.03, 0.02);
+        let l = [a * a * mu[0], bb * bb * mu[1], c * c * mu[2]];
+        let s = (l[0] * mu[0] + l[1] * mu[1] + l[2] * mu[2]).sqrt();
+        let low: [f64; 3] =
+            std::array::from_fn(|i| o[i] + (0..3).map(|j| b[j][i] * l[j] / s).sum::<f64>());
+        let contact = v("contact");
+        for i in 0..3 {
+            assert!((low[i] - contact[i]).abs() < 2e-6, "{low:?} vs {p}");
+        }
+    }
+    let _ = std::fs::remove_dir_all(d);
+}

@@ -292,7 +292,89 @@ function buildDisk() {
   };
 }
 
-({ top: buildTop, pendulum: buildPendulum, disk: buildDisk, generic: buildGeneric })[S.kind]();
+// The rattleback's hull: the lower half of its body surface in body axes
+// (b3 down), rings from the lowest point up to the deck z = 0 through O.
+function hullGeometry(R) {
+  const rings = 24, around = 64;
+  const rho1 = R.a * R.a / R.c, rho2 = R.b * R.b / R.c;
+  // ring i of `rings`, angle th: the ellipsoid by its polar angle from the
+  // lowest point, the paraboloid z = c - x^2/(2 rho1) - y^2/(2 rho2) by its
+  // fraction of the way to the deck
+  const at = (i, th) => {
+    const s = i / rings;
+    if (R.surface === 'paraboloid') {
+      const r = Math.sqrt(s);
+      return [r * Math.cos(th) * Math.sqrt(2 * rho1 * R.c), r * Math.sin(th) * Math.sqrt(2 * rho2 * R.c), R.c * (1 - s)];
+    }
+    const phi = s * Math.PI / 2;
+    return [R.a * Math.sin(phi) * Math.cos(th), R.b * Math.sin(phi) * Math.sin(th), R.c * Math.cos(phi)];
+  };
+  const pos = [], idx = [];
+  for (let i = 0; i <= rings; i++) {
+    for (let j = 0; j <= around; j++) pos.push(...at(i, (j / around) * 2 * Math.PI));
+  }
+  for (let i = 0; i < rings; i++) {
+    for (let j = 0; j < around; j++) {
+      const a = i * (around + 1) + j, b = a + 1, c = a + around + 1, d = c + 1;
+      idx.push(a, c, b, b, c, d);
+    }
+  }
+  const g = new THREE.BufferGeometry();
+  g.setAttribute('position', new THREE.Float32BufferAttribute(pos, 3));
+  g.setIndex(idx);
+  g.computeVertexNormals();
+  // the deck's half-axes: where the last ring is
+  const e = at(rings, 0), f = at(rings, Math.PI / 2);
+  return [g, Math.abs(e[0]), Math.abs(f[1])];
+}
+
+function buildRattleback() {
+  const R = S.rattleback;
+  const size = 2 * S.extent;
+  const ground = new THREE.Mesh(new THREE.PlaneGeometry(size * 1.4, size * 1.4), mat(0x52606e, { roughness: 0.95 }));
+  ground.position.set(S.focus[0], S.focus[1], 0);
+  scene.add(ground);
+  const grid = new THREE.GridHelper(size * 1.4, 28, 0x8a96a8, 0x6a7686);
+  grid.rotateX(Math.PI / 2); // three's grid lies in x-z; the ground is x-y
+  grid.position.set(S.focus[0], S.focus[1], 0.0005 * size);
+  scene.add(grid);
+  // the body in its own axes, origin at the surface's centre O
+  const body = new THREE.Group();
+  body.matrixAutoUpdate = false;
+  const [hull, da, db] = hullGeometry(R);
+  body.add(new THREE.Mesh(hull, mat(0xc9873a, { side: THREE.DoubleSide })));
+  // the deck (z = 0, facing -b3: up at rest) and a stripe along b1 on it, so the yaw shows
+  const deck = new THREE.Mesh(new THREE.CircleGeometry(1, 64), mat(0xe8c07a, { side: THREE.DoubleSide }));
+  deck.scale.set(da, db, 1);
+  body.add(deck);
+  const stripe = new THREE.Mesh(new THREE.BoxGeometry(da * 0.9, db * 0.25, R.c * 0.08), mat(0x8a1020));
+  stripe.position.set(da * 0.45, 0, -R.c * 0.04);
+  body.add(stripe);
+  // the mass centre G, h along b3 from O
+  const g = new THREE.Mesh(new THREE.SphereGeometry(R.c * 0.2, 12, 8), mat(0x3f7fd0));
+  g.position.set(0, 0, R.h);
+  body.add(g);
+  scene.add(body);
+  const contact = new THREE.Mesh(new THREE.SphereGeometry(S.extent * 0.012, 12, 8), mat(0xff3df2, { emissive: 0x660060 }));
+  scene.add(contact);
+  const k = ['ox', 'oy', 'oz', 'qw', 'qx', 'qy', 'qz', 'cx', 'cy', 'cz'].map(ch);
+  const q = new THREE.Quaternion(), o = new THREE.Vector3(), one = new THREE.Vector3(1, 1, 1);
+  pose = () => {
+    const [ox, oy, oz, qw, qx, qy, qz, cx, cy, cz] = k.map((i) => cur[i]);
+    // the frames' quaternions interpolated component-wise, normalised
+    q.set(qx, qy, qz, qw).normalize();
+    o.set(ox, oy, oz);
+    body.matrix.compose(o, q, one);
+    body.matrixWorldNeedsUpdate = true;
+    contact.position.set(cx, cy, cz);
+    const e = body.matrix.elements; // column-major: the body's axes in the view
+    // the anchor (what the test follows on the screen): the bow, a along b1
+    const bow = [ox + R.a * e[0], oy + R.a * e[1], oz + R.a * e[2]];
+    return { O: [ox, oy, oz], b1: [e[0], e[1], e[2]], b2: [e[4], e[5], e[6]], b3: [e[8], e[9], e[10]], contact: [cx, cy, cz], anchor: bow };
+  };
+}
+
+({ top: buildTop, pendulum: buildPendulum, disk: buildDisk, rattleback: buildRattleback, generic: buildGeneric })[S.kind]();
 
 // --- playback ------------------------------------------------------------
 const readout = document.getElementById('readout');

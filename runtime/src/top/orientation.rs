@@ -72,6 +72,37 @@ pub fn tilt_deg(axes: &[f64; 9]) -> f64 {
     axes[8].clamp(-1.0, 1.0).acos().to_degrees()
 }
 
+/// The direction cosines of the rotation the Euler parameters `e = (e0,
+/// e1, e2, e3)` (e0 the scalar part, Hamilton's order) describe, at any
+/// norm (divided by `e·e`, as the models' `quaternion_dcm`): the columns
+/// are the body's axes on the parent's basis, so parent components = C ·
+/// body components. `None` for `e = 0` or a non-finite `e`.
+pub fn direction_cosines(e: &[f64; 4]) -> Option<[[f64; 3]; 3]> {
+    let [e0, e1, e2, e3] = *e;
+    let n = e0 * e0 + e1 * e1 + e2 * e2 + e3 * e3;
+    if !(n.is_finite() && n > 0.0) {
+        return None;
+    }
+    let k = 1.0 / n;
+    Some([
+        [
+            k * (e0 * e0 + e1 * e1 - e2 * e2 - e3 * e3),
+            k * 2.0 * (e1 * e2 - e0 * e3),
+            k * 2.0 * (e1 * e3 + e0 * e2),
+        ],
+        [
+            k * 2.0 * (e1 * e2 + e0 * e3),
+            k * (e0 * e0 - e1 * e1 + e2 * e2 - e3 * e3),
+            k * 2.0 * (e2 * e3 - e0 * e1),
+        ],
+        [
+            k * 2.0 * (e1 * e3 - e0 * e2),
+            k * 2.0 * (e2 * e3 + e0 * e1),
+            k * (e0 * e0 - e1 * e1 - e2 * e2 + e3 * e3),
+        ],
+    ])
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -84,30 +115,29 @@ mod tests {
             let e = quaternion_from_angles(q3, q4, q5);
             let n: f64 = e.iter().map(|v| v * v).sum();
             assert!((n - 1.0).abs() < 1e-15);
-            let [e0, e1, e2, e3] = e;
             // the columns of the direction cosine matrix: d1, d2, d3 on C
-            let d1 = [
-                e0 * e0 + e1 * e1 - e2 * e2 - e3 * e3,
-                2.0 * (e1 * e2 + e0 * e3),
-                2.0 * (e1 * e3 - e0 * e2),
-            ];
-            let d2 = [
-                2.0 * (e1 * e2 - e0 * e3),
-                e0 * e0 - e1 * e1 + e2 * e2 - e3 * e3,
-                2.0 * (e2 * e3 + e0 * e1),
-            ];
-            let d3 = [
-                2.0 * (e1 * e3 + e0 * e2),
-                2.0 * (e2 * e3 - e0 * e1),
-                e0 * e0 - e1 * e1 - e2 * e2 + e3 * e3,
-            ];
-            let axes = [
-                d1[0], d1[1], d1[2], d2[0], d2[1], d2[2], d3[0], d3[1], d3[2],
-            ];
+            let c = direction_cosines(&e).unwrap();
+            let axes: [f64; 9] = std::array::from_fn(|k| c[k % 3][k / 3]);
             let a = angles_from_axes(&axes).unwrap();
             for (got, want) in a.iter().zip([q3, q4, q5]) {
                 assert!((got - want).abs() < 1e-14, "{a:?} vs {q3} {q4} {q5}");
             }
+            // C = R1(q3) R2(q4) R3(q5), the paper's rotations, at any norm
+            let (s3, c3, s4, c4, s5, c5) =
+                (q3.sin(), q3.cos(), q4.sin(), q4.cos(), q5.sin(), q5.cos());
+            let want = [
+                [c4 * c5, -c4 * s5, s4],
+                [c3 * s5 + s3 * s4 * c5, c3 * c5 - s3 * s4 * s5, -s3 * c4],
+                [s3 * s5 - c3 * s4 * c5, s3 * c5 + c3 * s4 * s5, c3 * c4],
+            ];
+            let scaled = direction_cosines(&e.map(|v| 2.5 * v)).unwrap();
+            for i in 0..3 {
+                for j in 0..3 {
+                    assert!((c[i][j] - want[i][j]).abs() < 1e-15, "{c:?} vs {want:?}");
+                    assert!((scaled[i][j] - want[i][j]).abs() < 1e-15);
+                }
+            }
+            assert!(direction_cosines(&[0.0; 4]).is_none());
             assert!((tilt_deg(&axes) - (q3.cos() * q4.cos()).acos().to_degrees()).abs() < 1e-12);
         }
     }
