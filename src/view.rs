@@ -6,7 +6,9 @@
 //! so `simulate --view` and `view run.csv` give the same file byte for byte)
 //! and the model the run used:
 //!
-//! - the top: the surface the tip rolls on, the top's pose and the contact
+//! - the top (in the paper's angles or, `--orientation quaternion`, in
+//!   Euler parameters; a tippe top, r2 < 0, drawn as a ball with a stem):
+//!   the surface the tip rolls on, the top's pose and the contact
 //!   point. The model's h(x, y) is the height of the tip centre R (eq. 4:
 //!   R = (q1, q2, h(q1, q2))); the tip of radius r1 touches the surface at
 //!   P = R − r1 n (eqs. 2-3, 8), so the mesh drawn is that surface, the
@@ -77,6 +79,10 @@ pub enum Source<'a> {
         /// Static friction coefficient: rows with Ff/Fn above it (or Fn ≤ 0)
         /// are drawn as slip.
         mu_s: f64,
+        /// A run in quaternion coordinates (`--orientation quaternion`):
+        /// its models, whose energy the rows are checked against; `None`
+        /// for the paper's angles.
+        quaternion: Option<QuaternionTop<'a>>,
     },
     /// Any other built-in system.
     System {
@@ -85,6 +91,45 @@ pub enum Source<'a> {
         /// Parameters and constant inputs.
         values: &'a Values,
     },
+}
+
+/// The top in quaternion coordinates, as `kanegen simulate --orientation
+/// quaternion` runs it on the surface: the rolling model (state
+/// [`ROLLING_QUATERNION_STATE`](kanegen_runtime::coulomb::ROLLING_QUATERNION_STATE))
+/// and the sliding one (with u1, u2: the smooth law's and the exact law's
+/// rows, which while rolling carry the rolling constraint's u1, u2, so its
+/// energy is the top's at every row).
+#[derive(Clone, Copy)]
+pub struct QuaternionTop<'a> {
+    /// The rolling top, q1, q2, e0..e3, w1..w3.
+    pub rolling: &'a dyn kanegen_runtime::System<9>,
+    /// The sliding top, q1, q2, e0..e3, u1, u2, w1..w3.
+    pub sliding: &'a dyn kanegen_runtime::System<11>,
+}
+
+impl QuaternionTop<'_> {
+    /// The model's `energy` output at the state `x` (9 or 11 numbers).
+    fn energy(&self, x: &[f64], p: &TopParams) -> Result<f64, String> {
+        fn of<const N: usize>(
+            s: &dyn kanegen_runtime::System<N>,
+            x: &[f64],
+            p: &TopParams,
+        ) -> Result<f64, String> {
+            let info = s.info();
+            let k = info
+                .output_index("energy")
+                .ok_or("the quaternion top has no energy output")?;
+            let xs: [f64; N] = x.try_into().map_err(|_| "a state of the wrong size")?;
+            let inputs = vec![0.0; info.inputs.len()];
+            let mut o = [f64::NAN];
+            s.output(k, &xs, &p.as_array(), &inputs, &mut o);
+            Ok(o[0])
+        }
+        match x.len() {
+            9 => of(self.rolling, x, p),
+            _ => of(self.sliding, x, p),
+        }
+    }
 }
 
 /// A run's CSV: the header's names and the rows (an empty field is NaN);
@@ -251,7 +296,16 @@ pub fn scene(csv_text: &str, src: &Source) -> Result<Scene, String> {
             params,
             band,
             mu_s,
-        } => top_scene(&table, &keep, *model, surface, params, *band, *mu_s),
+            quaternion,
+        } => top_scene(
+            &table,
+            &keep,
+            (*model, surface),
+            params,
+            *band,
+            *mu_s,
+            quaternion.as_ref(),
+        ),
         Source::System { system, values } => system_scene(&table, &keep, system, values),
     }
 }
@@ -264,20 +318,33 @@ fn readout(label: &str, channel: &str, unit: &str, scale: f64, digits: u32) -> s
     serde_json::json!({"label": label, "channel": channel, "unit": unit, "scale": num(scale), "digits": digits})
 }
 
-#[allow(clippy::too_many_arguments)]
+/// The top's scene: the surface, the top posed at each row and its
+/// contact. In the paper's angles the state is q1..q5, u3..u5 (the
+/// orientation drawn from q3, q4, q5); in quaternion coordinates (`quaternion`)
+/// q1, q2, e0..e3, [u1, u2,] w1..w3, the orientation drawn from the Euler
+/// parameters (channels qw, qx, qy, qz, kept on one hemisphere from frame
+/// to frame so that the page's normalised interpolation takes the short
+/// way) and every row's energy checked against the model's.
 fn top_scene(
     table: &Table,
     keep: &[usize],
-    model: &dyn TopModel,
-    surface: &str,
+    (model, surface): (&dyn TopModel, &str),
     p: &TopParams,
     band: Option<(f64, f64)>,
     mu_s: f64,
+    quaternion: Option<&QuaternionTop>,
 ) -> Result<Scene, String> {
-    let state: Vec<String> = ["q1", "q2", "q3", "q4", "q5", "u3", "u4", "u5"]
-        .map(String::from)
-        .to_vec();
+    use kanegen_runtime::coulomb::{ROLLING_QUATERNION_STATE, SLIDING_QUATERNION_STATE};
+    let state: Vec<String> = match quaternion {
+        None => ["q1", "q2", "q3", "q4", "q5", "u3", "u4", "u5"].to_vec(),
+        Some(_) if table.col("u1").is_some() => SLIDING_QUATERNION_STATE.to_vec(),
+        Some(_) => ROLLING_QUATERNION_STATE.to_vec(),
+    }
+    .into_iter()
+    .map(String::from)
+    .collect();
     let ks = need(table, &state)?;
+    let mut last_q = [1.0, 0.0, 0.0, 0.0];
     let (kfn, kff, ke) = (table.col("fn"), table.col("ff"), table.col("energy"));
     // a run with `--contact coulomb` says where it slides
     let ksl = table.col("sliding");
@@ -287,19 +354,23 @@ fn top_scene(
     let (mut checked, mut rolling) = (0usize, 0usize);
     for &i in keep {
         let row = &table.rows[i];
-        let x: [f64; 8] = std::array::from_fn(|k| row[ks[k]]);
-        if x.iter().any(|v| !v.is_finite()) {
+        let xs: Vec<f64> = ks.iter().map(|&k| row[k]).collect();
+        if xs.iter().any(|v| !v.is_finite()) {
             return Err(format!("CSV row {}: the state is not finite", i + 1));
         }
         let sliding = ksl.is_some_and(|k| row[k] == 1.0);
-        rolling += usize::from(!sliding);
-        // while sliding, u1 and u2 are free: the rolling energy is not it
+        rolling += usize::from(!sliding || quaternion.is_some());
+        // in the paper's angles, while sliding, u1 and u2 are free: the
+        // rolling energy is not it (the quaternion rows carry them)
         if let Some(ke) = ke
             && row[ke].is_finite()
-            && !sliding
+            && (!sliding || quaternion.is_some())
         {
             checked += 1;
-            let e = model.energy(&x, p);
+            let e = match quaternion {
+                None => model.energy(&std::array::from_fn(|k| xs[k]), p),
+                Some(qt) => qt.energy(&xs, p)?,
+            };
             if !agrees(e, row[ke]) {
                 return Err(format!(
                     "the CSV's energy at t = {} is {}, but the top on --surface {} with these parameters has {e}: give the run's --surface and --param",
@@ -309,8 +380,41 @@ fn top_scene(
                 ));
             }
         }
-        let pose = kanegen_runtime::pose::pose(model, p, &x);
-        let (pc, tilt) = (pose.contact, pose.tilt);
+        // the tip centre's height, the orientation's channels (q3, q4, q5
+        // or the quaternion), the speeds, the contact point and the tilt
+        let (z, orient, speeds, pc, tilt) = match quaternion {
+            None => {
+                let x: [f64; 8] = std::array::from_fn(|k| xs[k]);
+                let pose = kanegen_runtime::pose::pose(model, p, &x);
+                (
+                    pose.tip[2],
+                    vec![x[2], x[3], x[4]],
+                    [x[5], x[6], x[7]],
+                    pose.contact,
+                    pose.tilt,
+                )
+            }
+            Some(_) => {
+                let e = [xs[2], xs[3], xs[4], xs[5]];
+                let c = kanegen_runtime::orientation::direction_cosines(&e)
+                    .ok_or(format!("CSV row {}: the Euler parameters are zero", i + 1))?;
+                let n = e.iter().map(|v| v * v).sum::<f64>().sqrt();
+                let mut q = e.map(|v| v / n);
+                if q.iter().zip(&last_q).map(|(u, v)| u * v).sum::<f64>() < 0.0 {
+                    q = q.map(|v| -v);
+                }
+                last_q = q;
+                let w = xs.len() - 3;
+                (
+                    model.surface(xs[0], xs[1]).h,
+                    q.to_vec(),
+                    [xs[w], xs[w + 1], xs[w + 2]],
+                    contact_point(model, p.r1, xs[0], xs[1]),
+                    c[2][2].clamp(-1.0, 1.0).acos(),
+                )
+            }
+        };
+        let x = [xs[0], xs[1]];
         let (fnv, ffv) = (
             kfn.map_or(f64::NAN, |k| row[k]),
             kff.map_or(f64::NAN, |k| row[k]),
@@ -330,25 +434,14 @@ fn top_scene(
             0
         });
         frames.push(
-            [
-                row[0],
-                x[0],
-                x[1],
-                pose.tip[2],
-                x[2],
-                x[3],
-                x[4],
-                x[5],
-                x[6],
-                x[7],
-                pc[0],
-                pc[1],
-                pc[2],
-                tilt,
-                ratio,
-            ]
-            .map(|v| v as f32)
-            .to_vec(),
+            [row[0], x[0], x[1], z]
+                .into_iter()
+                .chain(orient)
+                .chain(speeds)
+                .chain(pc)
+                .chain([tilt, ratio])
+                .map(|v| v as f32)
+                .collect(),
         );
     }
     // without a single energy to compare, any --surface would be drawn
@@ -357,11 +450,21 @@ fn top_scene(
             "the CSV has no energy values (its `energy` column is missing or empty): the run's --surface and --param cannot be checked against it".into(),
         );
     }
-    let channels = [
-        "t", "q1", "q2", "z", "q3", "q4", "q5", "u3", "u4", "u5", "px", "py", "pz", "tilt", "ffn",
-    ]
+    let channels: Vec<String> = match quaternion {
+        None => [
+            "t", "q1", "q2", "z", "q3", "q4", "q5", "u3", "u4", "u5", "px", "py", "pz", "tilt",
+            "ffn",
+        ]
+        .to_vec(),
+        Some(_) => [
+            "t", "q1", "q2", "z", "qw", "qx", "qy", "qz", "w1", "w2", "w3", "px", "py", "pz",
+            "tilt", "ffn",
+        ]
+        .to_vec(),
+    }
+    .into_iter()
     .map(String::from)
-    .to_vec();
+    .collect();
     // the mesh: a square over the path of R with a margin
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     for row in &table.rows {
@@ -416,11 +519,11 @@ fn top_scene(
         serde_json::json!({
             "r1": num(p.r1), "r2": num(p.r2), "radius": num(radius),
             "thickness": num(0.35 * radius), "handle": num(0.6 * radius),
+            "quaternion": quaternion.is_some(),
         }),
     );
-    extra.insert(
-        "readout".into(),
-        serde_json::json!([
+    let readouts = match quaternion {
+        None => serde_json::json!([
             readout("q1", "q1", "cm", 1.0, 4),
             readout("q2", "q2", "cm", 1.0, 4),
             readout("q3", "q3", "deg", deg, 3),
@@ -429,7 +532,15 @@ fn top_scene(
             readout("u5", "u5", "rad/s", 1.0, 2),
             readout("Ff/Fn", "ffn", "", 1.0, 4),
         ]),
-    );
+        Some(_) => serde_json::json!([
+            readout("q1", "q1", "cm", 1.0, 4),
+            readout("q2", "q2", "cm", 1.0, 4),
+            readout("tilt", "tilt", "deg", deg, 3),
+            readout("w3", "w3", "rad/s", 1.0, 2),
+            readout("Ff/Fn", "ffn", "", 1.0, 4),
+        ]),
+    };
+    extra.insert("readout".into(), readouts);
     extra.insert(
         "trail".into(),
         serde_json::json!({"channels": ["px", "py", "pz"], "phase": base64(&phase)}),
@@ -445,9 +556,14 @@ fn top_scene(
     Ok(Scene {
         kind: "top",
         title: format!(
-            "kanegen view: top on {}{}, {last:.1} s",
+            "kanegen view: top on {}{}{}, {last:.1} s",
             surface.chars().take(60).collect::<String>(),
-            if band.is_some() { ", powered" } else { "" }
+            if band.is_some() { ", powered" } else { "" },
+            if quaternion.is_some() {
+                ", quaternion coordinates"
+            } else {
+                ""
+            }
         ),
         channels,
         frames,

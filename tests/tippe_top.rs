@@ -362,14 +362,14 @@ fn bad_values_exit_2_with_one_line() {
                 "simulate",
                 "--case",
                 "1",
-                "--orientation",
-                "quaternion",
                 "--contact",
                 "coulomb",
+                "--friction",
+                "smooth",
                 "--view",
                 "v.html",
             ],
-            "--view: not with --orientation quaternion",
+            "--view: not with --friction smooth in the paper's angles",
         ),
         (
             &["simulate", "--case", "1", "--friction", "smooth"],
@@ -429,18 +429,6 @@ fn bad_values_exit_2_with_one_line() {
                 "eq40",
             ],
             "--model: eq40 and eq40-corrected are in the paper's angles",
-        ),
-        (
-            &[
-                "simulate",
-                "--case",
-                "1",
-                "--orientation",
-                "quaternion",
-                "--view",
-                "v.html",
-            ],
-            "--view: not with --orientation quaternion",
         ),
         (
             &[

@@ -53,6 +53,7 @@ fn top_source(model: &dyn TopModel) -> Source<'_> {
         params: kanegen_runtime::TopParams::paper(),
         band: Some((0.6, 2.5)),
         mu_s: 0.3,
+        quaternion: None,
     }
 }
 
@@ -1065,5 +1066,198 @@ fn browser_shows_the_rattleback_rocking_on_its_contact() {
             assert!((low[i] - contact[i]).abs() < 2e-6, "{low:?} vs {p}");
         }
     }
+    let _ = std::fs::remove_dir_all(d);
+}
+
+/// The tippe top of docs/tops.md (`--orientation quaternion`, the smooth
+/// law, r2 < 0, no fall limit) written with `--view`, and its scene: every
+/// row's energy was checked against the quaternion model's (or the page
+/// would not have been written), the drawn orientation is the run's
+/// (the scene's quaternion gives the CSV's tilt and symmetry axis), and it
+/// turns over.
+fn tippe_top(d: &Path) -> (PathBuf, PathBuf) {
+    let (csv, html) = (d.join("tippe.csv"), d.join("tippe.html"));
+    let o = kanegen(&[
+        "simulate",
+        "--surface",
+        "flat",
+        "--orientation",
+        "quaternion",
+        "--contact",
+        "coulomb",
+        "--friction",
+        "smooth",
+        "--mu-k",
+        "0.2",
+        "--v-eps",
+        "1",
+        "--fall-limit",
+        "none",
+        "--param",
+        "m=15",
+        "--param",
+        "r1=1.5",
+        "--param",
+        "r2=-0.3",
+        "--param",
+        "I1=12.15",
+        "--param",
+        "I3=13.5",
+        "--x0",
+        "0,0,0.1,0,0,0,0,0,0,150",
+        "--duration",
+        "6",
+        "--grid",
+        "0.01",
+        "--out",
+        csv.to_str().unwrap(),
+        "--view",
+        html.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    (csv, html)
+}
+
+#[test]
+fn the_tippe_top_view_draws_the_runs_orientation_and_turns_over() {
+    let d = dir("tippe-scene");
+    let (csv, html) = tippe_top(&d);
+    // `kanegen view` of the CSV gives the same page byte for byte
+    let again = d.join("again.html");
+    let o = kanegen(&[
+        "view",
+        csv.to_str().unwrap(),
+        "--surface",
+        "flat",
+        "--orientation",
+        "quaternion",
+        "--contact",
+        "coulomb",
+        "--friction",
+        "smooth",
+        "--param",
+        "m=15",
+        "--param",
+        "r1=1.5",
+        "--param",
+        "r2=-0.3",
+        "--param",
+        "I1=12.15",
+        "--param",
+        "I3=13.5",
+        "--out",
+        again.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        std::fs::read(&html).unwrap(),
+        std::fs::read(&again).unwrap()
+    );
+    // another r2 does not match the run's energy: refused, one line
+    let o = kanegen(&[
+        "view",
+        csv.to_str().unwrap(),
+        "--surface",
+        "flat",
+        "--orientation",
+        "quaternion",
+        "--param",
+        "m=15",
+        "--param",
+        "r1=1.5",
+        "--param",
+        "r2=-0.2",
+        "--param",
+        "I1=12.15",
+        "--param",
+        "I3=13.5",
+        "--out",
+        again.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(String::from_utf8_lossy(&o.stderr).contains("energy"));
+    // the scene against the CSV's own tilt and axis columns
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let table = view::parse_csv(&text).unwrap();
+    let models = kanegen::cmd::view::QuaternionModels::on("flat").unwrap();
+    let mut params = kanegen_runtime::TopParams::paper();
+    (params.m, params.r1, params.r2, params.i1, params.i3) = (15.0, 1.5, -0.3, 12.15, 13.5);
+    let s = view::scene(
+        &text,
+        &Source::Top {
+            model: &kanegen_systems::top::Flat,
+            surface: "flat",
+            params,
+            band: None,
+            mu_s: 0.3,
+            quaternion: Some(models.top()),
+        },
+    )
+    .unwrap();
+    assert_eq!(s.extra["top"]["quaternion"], true);
+    let c = |n: &str| s.channel(n).unwrap();
+    let (t, q, tilt) = (c("t"), ["qw", "qx", "qy", "qz"].map(c), c("tilt"));
+    let (kt, ka) = (
+        table.col("tilt").unwrap(),
+        ["axis_x", "axis_y", "axis_z"].map(|n| table.col(n).unwrap()),
+    );
+    let mut worst = 0.0f64;
+    for (k, &tk) in t.iter().enumerate() {
+        let row = table
+            .rows
+            .iter()
+            .find(|r| (r[0] as f32) == tk)
+            .expect("a frame is a row");
+        let [w, x, y, z] = q.each_ref().map(|v| f64::from(v[k]));
+        // e3 on the ground's basis: the rotation's third column
+        let e3 = [
+            2.0 * (x * z + w * y),
+            2.0 * (y * z - w * x),
+            1.0 - 2.0 * (x * x + y * y),
+        ];
+        for i in 0..3 {
+            worst = worst.max((e3[i] - row[ka[i]]).abs());
+        }
+        let tilt_deg = f64::from(tilt[k]).to_degrees();
+        assert!(
+            (tilt_deg - row[kt]).abs() < 1e-3,
+            "{tilt_deg} vs {}",
+            row[kt]
+        );
+    }
+    eprintln!(
+        "tippe top: {} frames; the scene's symmetry axis within {worst:e} of the CSV's; tilt from {:.2} to {:.2} deg",
+        t.len(),
+        f64::from(tilt[0]).to_degrees(),
+        f64::from(*tilt.last().unwrap()).to_degrees()
+    );
+    assert!(worst < 1e-6, "{worst:e}");
+    assert!(f64::from(tilt[0]).to_degrees() < 10.0);
+    assert!(
+        f64::from(*tilt.last().unwrap()).to_degrees() > 170.0,
+        "it turns over"
+    );
+    let _ = std::fs::remove_dir_all(d);
+}
+
+#[test]
+fn browser_shows_the_tippe_top_turning_over() {
+    let Some(exe) = chromium() else { return };
+    let d = dir("browser-tippe");
+    let (_, html) = tippe_top(&d);
+    let (pa, pb) = check_moves(exe, &html, "tippe", 0.5, 5.0);
+    // stem up at 0.5 s, down at 5 s: the drawn e3's vertical component
+    let e3z = |p: &serde_json::Value| p["pose"]["e3"][2].as_f64().unwrap();
+    eprintln!(
+        "tippe top drawn: e3 z {} at 0.5 s, {} at 5 s",
+        e3z(&pa),
+        e3z(&pb)
+    );
+    assert!(e3z(&pa) > 0.9 && e3z(&pb) < -0.9, "{pa} {pb}");
     let _ = std::fs::remove_dir_all(d);
 }

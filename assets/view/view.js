@@ -159,40 +159,79 @@ function buildTop() {
   const body = new THREE.Group();
   body.matrixAutoUpdate = false;
   const z = (geo) => geo.rotateX(Math.PI / 2); // three's primitives stand on y; the top's axis is z
-  const tip = new THREE.Mesh(z(new THREE.SphereGeometry(T.r1, 24, 12, 0, 2 * Math.PI, Math.PI / 2, Math.PI / 2)), mat(0xd8d8d8, { metalness: 0.6 }));
-  body.add(tip);
-  const coneH = T.r2 - T.thickness / 2;
-  const cone = new THREE.Mesh(z(new THREE.CylinderGeometry(T.radius, T.r1, coneH, 48, 1, true)), mat(0xd9a53c, { side: THREE.DoubleSide }));
-  cone.position.z = coneH / 2;
-  body.add(cone);
-  const disc = new THREE.Mesh(z(new THREE.CylinderGeometry(T.radius, T.radius, T.thickness, 48)), mat(0xe8b84a));
-  disc.position.z = T.r2;
-  body.add(disc);
-  const handle = new THREE.Mesh(z(new THREE.CylinderGeometry(T.radius * 0.14, T.radius * 0.14, T.handle, 16)), mat(0xd8d8d8, { metalness: 0.5 }));
-  handle.position.z = T.r2 + T.thickness / 2 + T.handle / 2;
-  body.add(handle);
-  // the stripe along e1 on the top face and down the rim, so the spin q5 shows
-  const stripe = new THREE.Mesh(new THREE.BoxGeometry(T.radius * 0.98, T.radius * 0.22, T.thickness * 0.12), mat(0x8a1020));
-  stripe.position.set(T.radius * 0.49, 0, T.r2 + T.thickness * 0.5);
-  body.add(stripe);
-  const rim = new THREE.Mesh(new THREE.BoxGeometry(T.radius * 0.08, T.radius * 0.22, T.thickness * 1.02), mat(0x8a1020));
-  rim.position.set(T.radius * 0.98, 0, T.r2);
-  body.add(rim);
+  if (T.r2 < 0) {
+    // a tippe top (mass centre below the tip centre R): a ball of radius r1
+    // cut flat near its top, and a stem along e3 from the cut
+    const cut = 0.55 * T.r1;
+    const ball = new THREE.Mesh(z(new THREE.SphereGeometry(T.r1, 40, 24, 0, 2 * Math.PI, Math.acos(cut / T.r1), Math.PI - Math.acos(cut / T.r1))), mat(0xd9a53c, { side: THREE.DoubleSide }));
+    body.add(ball);
+    const rc = Math.sqrt(T.r1 * T.r1 - cut * cut);
+    const face = new THREE.Mesh(new THREE.CircleGeometry(rc, 40), mat(0xe8b84a, { side: THREE.DoubleSide }));
+    face.position.z = cut;
+    body.add(face);
+    const stemL = 0.4 * T.r1; // within r1 of R: the model touches on the ball only, even upside down
+    const stem = new THREE.Mesh(z(new THREE.CylinderGeometry(T.r1 * 0.16, T.r1 * 0.16, stemL, 16)), mat(0xd8d8d8, { metalness: 0.5 }));
+    stem.position.z = cut + stemL / 2;
+    body.add(stem);
+    // a stripe along e1 over the face and down the ball, so the spin shows
+    const stripe = new THREE.Mesh(new THREE.BoxGeometry(rc * 0.95, rc * 0.2, T.r1 * 0.04), mat(0x8a1020));
+    stripe.position.set(rc * 0.5, 0, cut + T.r1 * 0.02);
+    body.add(stripe);
+    const band = new THREE.Mesh(new THREE.TorusGeometry(T.r1 * 1.002, T.r1 * 0.03, 8, 64, Math.PI / 2).rotateX(Math.PI / 2).rotateY(Math.PI / 2), mat(0x8a1020));
+    body.add(band);
+  } else {
+    const tip = new THREE.Mesh(z(new THREE.SphereGeometry(T.r1, 24, 12, 0, 2 * Math.PI, Math.PI / 2, Math.PI / 2)), mat(0xd8d8d8, { metalness: 0.6 }));
+    body.add(tip);
+    const coneH = T.r2 - T.thickness / 2;
+    const cone = new THREE.Mesh(z(new THREE.CylinderGeometry(T.radius, T.r1, coneH, 48, 1, true)), mat(0xd9a53c, { side: THREE.DoubleSide }));
+    cone.position.z = coneH / 2;
+    body.add(cone);
+    const disc = new THREE.Mesh(z(new THREE.CylinderGeometry(T.radius, T.radius, T.thickness, 48)), mat(0xe8b84a));
+    disc.position.z = T.r2;
+    body.add(disc);
+    const handle = new THREE.Mesh(z(new THREE.CylinderGeometry(T.radius * 0.14, T.radius * 0.14, T.handle, 16)), mat(0xd8d8d8, { metalness: 0.5 }));
+    handle.position.z = T.r2 + T.thickness / 2 + T.handle / 2;
+    body.add(handle);
+    // the stripe along e1 on the top face and down the rim, so the spin q5 shows
+    const stripe = new THREE.Mesh(new THREE.BoxGeometry(T.radius * 0.98, T.radius * 0.22, T.thickness * 0.12), mat(0x8a1020));
+    stripe.position.set(T.radius * 0.49, 0, T.r2 + T.thickness * 0.5);
+    body.add(stripe);
+    const rim = new THREE.Mesh(new THREE.BoxGeometry(T.radius * 0.08, T.radius * 0.22, T.thickness * 1.02), mat(0x8a1020));
+    rim.position.set(T.radius * 0.98, 0, T.r2);
+    body.add(rim);
+  }
   scene.add(body);
   // the contact point P = R - r1 n, from the scene's px, py, pz
   const contact = new THREE.Mesh(new THREE.SphereGeometry(S.extent * 0.012, 12, 8), mat(0xff3df2, { emissive: 0x660060 }));
   scene.add(contact);
-  const k = ['q1', 'q2', 'z', 'q3', 'q4', 'q5', 'px', 'py', 'pz'].map(ch);
   const m = new THREE.Matrix4();
+  // the orientation C_E: from the paper's angles, or from the Euler
+  // parameters of a quaternion run (interpolated component-wise, normalised)
+  const orient = T.quaternion ? (() => {
+    const k = ['q1', 'q2', 'z', 'qw', 'qx', 'qy', 'qz', 'px', 'py', 'pz'].map(ch);
+    const q = new THREE.Quaternion(), o = new THREE.Vector3(), one = new THREE.Vector3(1, 1, 1);
+    return () => {
+      const [x, y, zr, qw, qx, qy, qz, px, py, pz] = k.map((i) => cur[i]);
+      q.set(qx, qy, qz, qw).normalize();
+      m.compose(o.set(x, y, zr), q, one);
+      return [x, y, zr, px, py, pz];
+    };
+  })() : (() => {
+    const k = ['q1', 'q2', 'z', 'q3', 'q4', 'q5', 'px', 'py', 'pz'].map(ch);
+    return () => {
+      const [x, y, zr, q3, q4, q5, px, py, pz] = k.map((i) => cur[i]);
+      const c3 = Math.cos(q3), s3 = Math.sin(q3), c4 = Math.cos(q4), s4 = Math.sin(q4), c5 = Math.cos(q5), s5 = Math.sin(q5);
+      // C_E = R1(q3) R2(q4) R3(q5): the paper's successive 1-2-3 rotations
+      m.set(
+        c4 * c5, -c4 * s5, s4, x,
+        c3 * s5 + s3 * s4 * c5, c3 * c5 - s3 * s4 * s5, -s3 * c4, y,
+        s3 * s5 - c3 * s4 * c5, s3 * c5 + c3 * s4 * s5, c3 * c4, zr,
+        0, 0, 0, 1);
+      return [x, y, zr, px, py, pz];
+    };
+  })();
   pose = () => {
-    const [x, y, zr, q3, q4, q5, px, py, pz] = k.map((i) => cur[i]);
-    const c3 = Math.cos(q3), s3 = Math.sin(q3), c4 = Math.cos(q4), s4 = Math.sin(q4), c5 = Math.cos(q5), s5 = Math.sin(q5);
-    // C_E = R1(q3) R2(q4) R3(q5): the paper's successive 1-2-3 rotations
-    m.set(
-      c4 * c5, -c4 * s5, s4, x,
-      c3 * s5 + s3 * s4 * c5, c3 * c5 - s3 * s4 * s5, -s3 * c4, y,
-      s3 * s5 - c3 * s4 * c5, s3 * c5 + c3 * s4 * s5, c3 * c4, zr,
-      0, 0, 0, 1);
+    const [x, y, zr, px, py, pz] = orient();
     body.matrix.copy(m);
     body.matrixWorldNeedsUpdate = true;
     contact.position.set(px, py, pz);

@@ -674,6 +674,7 @@ fn view_and_plot(
             params: r.cfg.params,
             band,
             mu_s: r.scenario.mu_s,
+            quaternion: None,
         };
         super::view::write(v, "--view", &String::from_utf8_lossy(&c), &src)?;
     }
@@ -706,23 +707,44 @@ fn plot_path(
 /// [`kanegen_runtime::general::extra_columns`] (docs/tops.md), then the
 /// `# event` lines.
 fn run_general(a: &Args, r: &Run, view: Option<std::path::PathBuf>) -> Result<(), CliError> {
-    if view.is_some() {
+    let quaternion = r.scenario.orientation == kanegen_codegen::top::Orientation::Quaternion;
+    if view.is_some() && !quaternion {
         return Err(CliError::arg(
             "--view",
-            "not with --orientation quaternion or --friction smooth (the 3D view reads the paper's angles and the exact contact)",
+            "not with --friction smooth in the paper's angles (the 3D view draws the paper's angles under the exact contact, or --orientation quaternion under any)",
         ));
     }
+    // the view's models (and the surface's compiled top, for its mesh)
+    // before the run, so that a bad surface fails first
+    let view_models = match &view {
+        Some(_) => Some((
+            super::view::QuaternionModels::on(&r.scenario.surface)?,
+            r.scenario.top(a.tape)?,
+        )),
+        None => None,
+    };
     let g = kanegen_systems::general::GeneralTop::new(r, a.tape)?;
     let header = format!("{}\n", g.columns().join(","));
     let out = open_stream(csv_destination(a), &a.system)?;
-    let mut w = RowWriter::new(&out, &header, a.plot.is_some(), false);
+    let mut w = RowWriter::new(&out, &header, a.plot.is_some(), view.is_some());
     let t0 = std::time::Instant::now();
     let res = g.simulate(r, &mut |t, v| {
         w.row((v[0], v[1]), std::iter::once(t).chain(v.iter().copied()))
     });
     let tr = res.map_err(|e| w.stopped(a.out.as_deref(), &e.to_string()))?;
     let wall = t0.elapsed();
-    let (path, _) = w.finish(&tr.events)?;
+    let (path, copy) = w.finish(&tr.events)?;
+    if let (Some(v), Some(c), Some((q, model))) = (&view, copy, &view_models) {
+        let src = crate::view::Source::Top {
+            model: model.get(),
+            surface: &r.scenario.surface,
+            params: r.cfg.params,
+            band: r.scenario.band(),
+            mu_s: r.scenario.mu_s,
+            quaternion: Some(q.top()),
+        };
+        super::view::write(v, "--view", &String::from_utf8_lossy(&c), &src)?;
+    }
     let what = format!(
         "{} top, {}",
         if g.quaternion() {

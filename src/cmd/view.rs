@@ -9,7 +9,9 @@ use std::path::{Path, PathBuf};
 use super::CliError;
 use super::simulate::{output_path, write_atomic};
 use super::top_args::TopArgs;
-use crate::view::Source;
+use crate::view::{QuaternionTop, Source};
+use kanegen_codegen::top::Orientation;
+use kanegen_runtime::TapeSystem;
 
 /// Arguments of `kanegen view`.
 #[derive(clap::Args, Debug)]
@@ -42,6 +44,36 @@ pub struct Args {
     /// it coloured as slip); the others are checked and not used.
     #[command(flatten)]
     pub top: TopArgs,
+}
+
+/// The top's models in quaternion coordinates on a surface, for the view
+/// of a `--orientation quaternion` run (derived now, on the tape).
+pub struct QuaternionModels {
+    rolling: TapeSystem<9>,
+    sliding: TapeSystem<11>,
+}
+
+impl QuaternionModels {
+    /// Derives both on `surface` (expression text or built-in name).
+    pub fn on(surface: &str) -> Result<QuaternionModels, CliError> {
+        let bad = |e: &dyn std::fmt::Display| CliError::arg("--surface", e.to_string());
+        let rolling = kanegen_codegen::top::model_on_with(surface, Orientation::Quaternion)
+            .map_err(|e| bad(&e))?;
+        let sliding = kanegen_codegen::sliding::model_on_with(surface, Orientation::Quaternion)
+            .map_err(|e| bad(&e))?;
+        Ok(QuaternionModels {
+            rolling: TapeSystem::<9>::new(&rolling).map_err(|e| bad(&e))?,
+            sliding: TapeSystem::<11>::new(&sliding).map_err(|e| bad(&e))?,
+        })
+    }
+
+    /// The view's handle on them.
+    pub fn top(&self) -> QuaternionTop<'_> {
+        QuaternionTop {
+            rolling: &self.rolling,
+            sliding: &self.sliding,
+        }
+    }
 }
 
 /// Checks a view's path before any work: through [`output_path`], an
@@ -88,7 +120,9 @@ pub fn run(a: &Args) -> Result<(), CliError> {
     let is_top = kanegen_systems::scenario(&a.system) == kanegen_systems::Scenario::RollingTop;
     let scenario = if is_top {
         let s = options.check()?;
-        s.paper_path_only("kanegen view")?;
+        if s.orientation != Orientation::Quaternion {
+            s.paper_path_only("kanegen view")?;
+        }
         Some(s)
     } else {
         options.only_for_the_top(&[])?;
@@ -98,12 +132,18 @@ pub fn run(a: &Args) -> Result<(), CliError> {
         .map_err(|e| CliError(format!("cannot read `{}`: {e}", a.csv.display())))?;
     let summary = if let Some(scenario) = scenario {
         let model = scenario.top(a.tape)?;
+        let q = if scenario.orientation == Orientation::Quaternion {
+            Some(QuaternionModels::on(&scenario.surface)?)
+        } else {
+            None
+        };
         let src = Source::Top {
             model: model.get(),
             surface: &scenario.surface,
             params: super::top_params(&a.params)?,
             band: scenario.band(),
             mu_s: scenario.mu_s,
+            quaternion: q.as_ref().map(QuaternionModels::top),
         };
         write(&out, "--out", &text, &src)?
     } else {
@@ -155,6 +195,7 @@ pub fn paper_views(
             params: kanegen_runtime::TopParams::paper(),
             band: powered.then_some((pw.r3, pw.r4)),
             mu_s,
+            quaternion: None,
         };
         let text = super::simulate::csv(tr);
         write(&dir.join(&name), "--out", &text, &src)?;
