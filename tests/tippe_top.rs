@@ -337,21 +337,6 @@ fn bad_values_exit_2_with_one_line() {
                 "quaternion",
                 "--contact",
                 "coulomb",
-                "--friction",
-                "smooth",
-                "--powered",
-            ],
-            "--powered: not with --friction smooth",
-        ),
-        (
-            &[
-                "simulate",
-                "--case",
-                "1",
-                "--orientation",
-                "quaternion",
-                "--contact",
-                "coulomb",
                 "--mu-k",
                 "0.5",
             ],
@@ -404,19 +389,6 @@ fn bad_values_exit_2_with_one_line() {
         (
             &["simulate", "--case", "1", "--v-eps", "2"],
             "--v-eps: only with --friction smooth",
-        ),
-        (
-            &[
-                "simulate",
-                "--case",
-                "1",
-                "--contact",
-                "coulomb",
-                "--friction",
-                "smooth",
-                "--powered",
-            ],
-            "--powered: not with --friction smooth",
         ),
         (
             &[
@@ -734,4 +706,123 @@ fn the_powered_top_runs_in_quaternion_coordinates() {
             assert!(kq.iter().any(|k| k.1 == "slide") && kq.iter().any(|k| k.1 == "stick"));
         }
     }
+}
+
+/// The torque band under the smooth law (`--powered --friction smooth`),
+/// powered Case 3 on the bowl. Without the drag (`--nu 0`: the drag acts
+/// on u5 = q5' in the paper's angles and on w3 = ω·d3 in quaternion
+/// coordinates) both orientations give the same motion: the band's events
+/// and the rows every 0.1 s over 10 s, at rtol = atol = 1e-12. With the
+/// drag, in quaternion coordinates, the energy's change over 3 s (all in
+/// the band) is the integral of the power (τ − ν I3 w3) w3 − Ff |v_P| over
+/// rows every 0.001 s (Simpson's rule).
+#[test]
+fn the_powered_top_runs_under_the_smooth_law() {
+    let a = [
+        "--case",
+        "3",
+        "--powered",
+        "--nu",
+        "0",
+        "--contact",
+        "coulomb",
+        "--friction",
+        "smooth",
+        "--duration",
+        "10",
+        "--rtol",
+        "1e-12",
+        "--atol",
+        "1e-12",
+        "--grid",
+        "0.1",
+    ];
+    let e = simulate(&a);
+    let mut b = a.to_vec();
+    b.extend(["--orientation", "quaternion"]);
+    let q = simulate(&b);
+    assert_eq!(e.col("t"), q.col("t"));
+    let ev = |c: &Csv| -> Vec<(f64, String)> {
+        c.events
+            .iter()
+            .map(|l| {
+                let mut f = l.splitn(3, ',');
+                (
+                    f.next().unwrap().parse().unwrap(),
+                    f.next().unwrap().to_string(),
+                )
+            })
+            .collect()
+    };
+    let (ee, eq) = (ev(&e), ev(&q));
+    assert_eq!(
+        ee.iter().map(|k| &k.1).collect::<Vec<_>>(),
+        eq.iter().map(|k| &k.1).collect::<Vec<_>>()
+    );
+    assert!(ee.len() >= 4, "{:?}", e.events);
+    let dt = ee
+        .iter()
+        .zip(&eq)
+        .map(|(x, y)| (x.0 - y.0).abs())
+        .fold(0.0f64, f64::max);
+    let en = e.col("energy");
+    let emax = en.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let dq = worst(&e.col("q1"), &q.col("q1"), 1.0).max(worst(&e.col("q2"), &q.col("q2"), 1.0));
+    let de = worst(&en, &q.col("energy"), emax);
+    let ds = worst(&e.col("slip_speed"), &q.col("slip_speed"), 1.0);
+    // the motor spins it up: the energy grows
+    assert!(*en.last().unwrap() > 2.0 * en[0], "{en:?}");
+    // the drag on w3: the energy balance
+    let g = simulate(&[
+        "--case",
+        "3",
+        "--powered",
+        "--contact",
+        "coulomb",
+        "--friction",
+        "smooth",
+        "--orientation",
+        "quaternion",
+        "--duration",
+        "3",
+        "--rtol",
+        "1e-12",
+        "--atol",
+        "1e-12",
+        "--grid",
+        "0.001",
+    ]);
+    assert!(
+        g.events.is_empty(),
+        "in the band throughout: {:?}",
+        g.events
+    );
+    let (t, w3, ff, vp, eg) = (
+        g.col("t"),
+        g.col("w3"),
+        g.col("ff"),
+        g.col("slip_speed"),
+        g.col("energy"),
+    );
+    let (torque, nu, i3) = (85.0, 0.09, kanegen_runtime::TopParams::paper().i3);
+    let power: Vec<f64> = (0..t.len())
+        .map(|i| (torque - nu * i3 * w3[i]) * w3[i] - ff[i] * vp[i])
+        .collect();
+    let n = (t.len() - 1) & !1;
+    let h = t[1] - t[0];
+    let simpson = h / 3.0
+        * (power[0]
+            + power[n]
+            + (1..n)
+                .map(|i| if i % 2 == 1 { 4.0 } else { 2.0 } * power[i])
+                .sum::<f64>());
+    let change = eg[n] - eg[0];
+    let bal = (change - simpson).abs() / change.abs();
+    println!(
+        "powered Case 3, smooth law, nu = 0, 10 s: {} events, times {dt:.1e} s apart (angles / quaternion), q1/q2 {dq:.1e} cm, energy {de:.1e} of its largest, slip speed {ds:.1e} cm/s; with the drag, 3 s: energy change {change:.6e} erg, the power's integral {simpson:.6e} (relative difference {bal:.1e})",
+        ee.len()
+    );
+    assert!(dt < 1e-9, "{dt}");
+    assert!(dq < 1e-7 && de < 1e-8 && ds < 1e-6, "{dq} {de} {ds}");
+    assert!(bal < 1e-7, "{bal}");
 }

@@ -163,15 +163,35 @@ def test_the_powered_top_in_quaternion_coordinates_is_the_command_lines(contact)
         assert [k for _, k, _ in run.events if not k.startswith("band_")] == ["slide", "stick"]
 
 
+@pytest.mark.parametrize("orientation", ["euler123", "quaternion"])
+def test_the_powered_top_under_the_smooth_law_is_the_command_lines(orientation):
+    """powered=True with friction="smooth": powered Case 3 on the bowl, 8 s
+    every 0.5 s (out of the band at 7.14 s), Python's rows and the torque
+    band's events equal to the command line's, bit for bit."""
+    args = [kanegen_bin(), "simulate", "--case", "3", "--powered", "--contact", "coulomb", "--friction",
+            "smooth", "--orientation", orientation, "--duration", "8", "--grid", "0.5"]
+    r = subprocess.run(args, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    lines = [l for l in r.stdout.splitlines() if not l.startswith("#")]
+    events = [l[len("# event "):] for l in r.stdout.splitlines() if l.startswith("# event ")]
+    rows = [[float(v) if v else math.nan for v in l.split(",")] for l in lines[1:]]
+    run = kanegen.System("top").simulate(CASE3, 8.0, grid=0.5, powered=True, contact="coulomb",
+                                         friction="smooth", orientation=orientation)
+    assert run.status == 0, run.message
+    same_rows(lines[0].split(","), rows, run)
+    assert [(t, "%s,%s" % (k, d)) for t, k, d in run.events] == [
+        (float(e.split(",", 1)[0]), e.split(",", 1)[1]) for e in events
+    ]
+    assert [k for _, k, _ in run.events] == ["band_exit", "band_enter"]
+
+
 @pytest.mark.parametrize(
     "kw, want",
     [
         (dict(orientation="euler"), r"^orientation: unknown orientation `euler` \(euler123, quaternion\)"),
-        (dict(orientation="quaternion", contact="coulomb", friction="smooth", powered=True), r"^powered=True: not with friction smooth"),
         (dict(orientation="quaternion", contact="coulomb", mu_k=0.5), r"^mu_k: mu_k = 0.5 is outside its domain \(within \[0, 0.3\]\)"),
         (dict(friction="smooth"), r"^friction: only with contact coulomb"),
         (dict(contact="coulomb", friction="smooth", v_eps=-1.0), r"^v_eps: expected a positive slip speed"),
-        (dict(contact="coulomb", friction="smooth", powered=True), r"^powered=True: not with friction smooth"),
     ],
 )
 def test_bad_options_are_value_errors(kw, want):

@@ -237,12 +237,6 @@ impl TopOptions {
         if !smooth && self.v_eps != DEFAULT_V_EPS {
             return Err(Error::arg("--v-eps", "only with --friction smooth"));
         }
-        if smooth && self.powered {
-            return Err(Error::arg(
-                "--powered",
-                "not with --friction smooth (the torque band runs rolling or with the exact law, in either orientation)",
-            ));
-        }
         let mut smooth_law = None;
         let friction = match contact {
             Contact::Coulomb if smooth => {
@@ -768,12 +762,16 @@ mod tests {
             .friction
             .is_some()
         );
+        // the torque band under the smooth law, in either orientation
         assert!(
-            err(TopOptions {
+            TopOptions {
                 powered: true,
                 ..smooth.clone()
-            })
-            .starts_with("--powered: not with --friction smooth")
+            }
+            .check()
+            .unwrap()
+            .powered
+            .is_some()
         );
         assert_eq!(
             err(TopOptions {

@@ -295,11 +295,6 @@ pub fn simulate_general<const N: usize, S: System<N> + Sync + ?Sized>(
         ));
     }
     let powered = cfg.powered;
-    if powered.is_some() && contact != GeneralContact::Rolling {
-        return Err(SimError::Invalid(
-            "the smooth law runs unpowered (the torque band: rolling, or the exact law in crate::coulomb)".into(),
-        ));
-    }
     let p = cfg.params;
     let info = system.info();
     let lay = Layout::of(&info, contact)?;
