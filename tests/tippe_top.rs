@@ -215,16 +215,6 @@ fn both_orientations_give_the_same_motion() {
         "smooth",
         "--mu-k",
         "0.3",
-        "--param",
-        "m=15",
-        "--param",
-        "r1=1.5",
-        "--param",
-        "r2=-0.3",
-        "--param",
-        "I1=12.15",
-        "--param",
-        "I3=13.5",
         "--x0",
         "0,0,0.2,-0.1,0,5,-3,1,2,150",
         "--duration",
@@ -232,6 +222,7 @@ fn both_orientations_give_the_same_motion() {
         "--grid",
         "0.01",
     ];
+    s.extend(common::TIPPE_PARAMS);
     s.extend(TIGHT);
     let e = simulate(&s);
     s.extend(["--orientation", "quaternion"]);
@@ -252,38 +243,7 @@ fn both_orientations_give_the_same_motion() {
 /// accuracy, the energy never rises and the top stays on the surface.
 #[test]
 fn simulate_turns_a_tippe_top_over() {
-    let c = simulate(&[
-        "--surface",
-        "flat",
-        "--contact",
-        "coulomb",
-        "--friction",
-        "smooth",
-        "--mu-k",
-        "0.2",
-        "--v-eps",
-        "1",
-        "--orientation",
-        "quaternion",
-        "--fall-limit",
-        "none",
-        "--param",
-        "m=15",
-        "--param",
-        "r1=1.5",
-        "--param",
-        "r2=-0.3",
-        "--param",
-        "I1=12.15",
-        "--param",
-        "I3=13.5",
-        "--x0",
-        "0,0,0.1,0,0,0,0,0,0,150",
-        "--duration",
-        "6",
-        "--grid",
-        "0.01",
-    ]);
+    let c = simulate(&[common::TIPPE_TOP, common::TIPPE_PARAMS, common::TIPPE_RUN].concat());
     let (tilt, j, e) = (c.col("tilt"), c.col("jellett"), c.col("energy"));
     assert!((tilt[0] - 0.1f64.to_degrees()).abs() < 1e-9, "{}", tilt[0]);
     let Turnover {

@@ -16,6 +16,8 @@ use kanegen::view::{self, Source};
 use kanegen_runtime::TopModel;
 use kanegen_runtime::simulate::{Powered, SimConfig, simulate};
 
+mod common;
+
 const BIN: &str = env!("CARGO_BIN_EXE_kanegen");
 const CHROMIUM: &str = "/usr/bin/chromium";
 
@@ -1077,43 +1079,16 @@ fn browser_shows_the_rattleback_rocking_on_its_contact() {
 /// turns over.
 fn tippe_top(d: &Path) -> (PathBuf, PathBuf) {
     let (csv, html) = (d.join("tippe.csv"), d.join("tippe.html"));
-    let o = kanegen(&[
-        "simulate",
-        "--surface",
-        "flat",
-        "--orientation",
-        "quaternion",
-        "--contact",
-        "coulomb",
-        "--friction",
-        "smooth",
-        "--mu-k",
-        "0.2",
-        "--v-eps",
-        "1",
-        "--fall-limit",
-        "none",
-        "--param",
-        "m=15",
-        "--param",
-        "r1=1.5",
-        "--param",
-        "r2=-0.3",
-        "--param",
-        "I1=12.15",
-        "--param",
-        "I3=13.5",
-        "--x0",
-        "0,0,0.1,0,0,0,0,0,0,150",
-        "--duration",
-        "6",
-        "--grid",
-        "0.01",
-        "--out",
-        csv.to_str().unwrap(),
-        "--view",
-        html.to_str().unwrap(),
-    ]);
+    let (c, h) = (csv.to_str().unwrap(), html.to_str().unwrap());
+    let args = [
+        &["simulate"],
+        common::TIPPE_TOP,
+        common::TIPPE_PARAMS,
+        common::TIPPE_RUN,
+        &["--out", c, "--view", h],
+    ]
+    .concat();
+    let o = kanegen(&args);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     (csv, html)
 }
@@ -1124,56 +1099,27 @@ fn the_tippe_top_view_draws_the_runs_orientation_and_turns_over() {
     let (csv, html) = tippe_top(&d);
     // `kanegen view` of the CSV gives the same page byte for byte
     let again = d.join("again.html");
-    let o = kanegen(&[
-        "view",
-        csv.to_str().unwrap(),
-        "--surface",
-        "flat",
-        "--orientation",
-        "quaternion",
-        "--contact",
-        "coulomb",
-        "--friction",
-        "smooth",
-        "--param",
-        "m=15",
-        "--param",
-        "r1=1.5",
-        "--param",
-        "r2=-0.3",
-        "--param",
-        "I1=12.15",
-        "--param",
-        "I3=13.5",
-        "--out",
-        again.to_str().unwrap(),
-    ]);
+    let (c, a) = (csv.to_str().unwrap(), again.to_str().unwrap());
+    let o = kanegen(
+        &[
+            &["view", c],
+            common::TIPPE_TOP,
+            common::TIPPE_PARAMS,
+            &["--out", a],
+        ]
+        .concat(),
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(
         std::fs::read(&html).unwrap(),
         std::fs::read(&again).unwrap()
     );
     // another r2 does not match the run's energy: refused, one line
-    let o = kanegen(&[
-        "view",
-        csv.to_str().unwrap(),
-        "--surface",
-        "flat",
-        "--orientation",
-        "quaternion",
-        "--param",
-        "m=15",
-        "--param",
-        "r1=1.5",
-        "--param",
-        "r2=-0.2",
-        "--param",
-        "I1=12.15",
-        "--param",
-        "I3=13.5",
-        "--out",
-        again.to_str().unwrap(),
-    ]);
+    let other: Vec<&str> = common::TIPPE_PARAMS
+        .iter()
+        .map(|a| if *a == "r2=-0.3" { "r2=-0.2" } else { a })
+        .collect();
+    let o = kanegen(&[&["view", c], common::TIPPE_TOP, &other[..], &["--out", a]].concat());
     assert_eq!(
         o.status.code(),
         Some(2),

@@ -296,8 +296,8 @@ function buildGeneric() {
   };
 }
 
-function buildDisk() {
-  const r = S.disk.r;
+// The ground z = 0 under the scene's focus, with a grid.
+function buildGround() {
   const size = 2 * S.extent;
   const ground = new THREE.Mesh(new THREE.PlaneGeometry(size * 1.4, size * 1.4), mat(0x52606e, { roughness: 0.95 }));
   ground.position.set(S.focus[0], S.focus[1], 0);
@@ -306,6 +306,11 @@ function buildDisk() {
   grid.rotateX(Math.PI / 2); // three's grid lies in x-z; the ground is x-y
   grid.position.set(S.focus[0], S.focus[1], 0.0005 * size);
   scene.add(grid);
+}
+
+function buildDisk() {
+  const r = S.disk.r;
+  buildGround();
   // the disk in frame C: its axis c2 along local y, its plane x-z
   const body = new THREE.Group();
   body.matrixAutoUpdate = false;
@@ -369,14 +374,7 @@ function hullGeometry(R) {
 
 function buildRattleback() {
   const R = S.rattleback;
-  const size = 2 * S.extent;
-  const ground = new THREE.Mesh(new THREE.PlaneGeometry(size * 1.4, size * 1.4), mat(0x52606e, { roughness: 0.95 }));
-  ground.position.set(S.focus[0], S.focus[1], 0);
-  scene.add(ground);
-  const grid = new THREE.GridHelper(size * 1.4, 28, 0x8a96a8, 0x6a7686);
-  grid.rotateX(Math.PI / 2); // three's grid lies in x-z; the ground is x-y
-  grid.position.set(S.focus[0], S.focus[1], 0.0005 * size);
-  scene.add(grid);
+  buildGround();
   // the body in its own axes, origin at the surface's centre O
   const body = new THREE.Group();
   body.matrixAutoUpdate = false;

@@ -50,21 +50,64 @@ fn reversals(rows: &[[f64; 4]]) -> Vec<f64> {
         .collect()
 }
 
+/// What a run's rows say: E0, the energy's largest relative drift, the
+/// largest |e·e − 1|, the spin's least and greatest values, the times the
+/// spin changes sign and the distinct reversals among them (sign changes
+/// closer than a second apart are the rocking about one reversal).
+struct Summary {
+    e0: f64,
+    drift: f64,
+    residual: f64,
+    lo: f64,
+    hi: f64,
+    rev: Vec<f64>,
+    distinct: Vec<f64>,
+}
+
+impl Summary {
+    fn of(rows: &[[f64; 4]]) -> Summary {
+        let e0 = rows[0][1];
+        let drift = rows
+            .iter()
+            .map(|r| ((r[1] - e0) / e0).abs())
+            .fold(0.0, f64::max);
+        let residual = rows.iter().map(|r| r[3]).fold(0.0, f64::max);
+        let rev = reversals(rows);
+        let (lo, hi) = rows
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), r| {
+                (l.min(r[2]), h.max(r[2]))
+            });
+        let mut distinct: Vec<f64> = Vec::new();
+        for &t in &rev {
+            if distinct.last().is_none_or(|&l| t - l > 1.0) {
+                distinct.push(t);
+            }
+        }
+        Summary {
+            e0,
+            drift,
+            residual,
+            lo,
+            hi,
+            rev,
+            distinct,
+        }
+    }
+}
+
 #[test]
 fn the_rattleback_conserves_energy_and_reverses_its_spin() {
     let rows = run(50.0, 1e-12);
-    let e0 = rows[0][1];
-    let drift = rows
-        .iter()
-        .map(|r| ((r[1] - e0) / e0).abs())
-        .fold(0.0, f64::max);
-    let residual = rows.iter().map(|r| r[3]).fold(0.0, f64::max);
-    let rev = reversals(&rows);
-    let (lo, hi) = rows
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), r| {
-            (l.min(r[2]), h.max(r[2]))
-        });
+    let Summary {
+        e0,
+        drift,
+        residual,
+        lo,
+        hi,
+        rev,
+        distinct,
+    } = Summary::of(&rows);
     eprintln!(
         "rattleback 50 s, DOP853 rtol = atol = 1e-12: {} rows, E0 = {e0:.9} J, relative energy drift {drift:e}, largest |e.e - 1| {residual:e}, spin in [{lo:.4}, {hi:.4}] rad/s, sign changes at t = {rev:.3?}",
         rows.len()
@@ -72,14 +115,7 @@ fn the_rattleback_conserves_energy_and_reverses_its_spin() {
     assert!(drift < 1e-9, "energy drift {drift:e}");
     assert!(residual < 1e-9, "norm residual {residual:e}");
     assert!(rows[0][2] > 4.9, "starts anticlockwise at about 5 rad/s");
-    // sign changes closer than a second apart are the rocking about a
-    // reversal; the reversals themselves are seconds apart
-    let mut distinct: Vec<f64> = Vec::new();
-    for &t in &rev {
-        if distinct.last().is_none_or(|&l| t - l > 1.0) {
-            distinct.push(t);
-        }
-    }
+    // the reversals are seconds apart
     eprintln!("distinct reversals at t = {distinct:.2?} s");
     assert!(
         distinct.len() >= 3,
@@ -357,24 +393,15 @@ fn the_paraboloid_rattleback_touches_at_its_normal_and_reverses() {
     }
     eprintln!("paraboloid contact: on the surface and along its normal to {worst:e}");
     let rows = run_of(&model, 50.0, 1e-12);
-    let e0 = rows[0][1];
-    let drift = rows
-        .iter()
-        .map(|r| ((r[1] - e0) / e0).abs())
-        .fold(0.0, f64::max);
-    let residual = rows.iter().map(|r| r[3]).fold(0.0, f64::max);
-    let rev = reversals(&rows);
-    let (lo, hi) = rows
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), r| {
-            (l.min(r[2]), h.max(r[2]))
-        });
-    let mut distinct: Vec<f64> = Vec::new();
-    for &t in &rev {
-        if distinct.last().is_none_or(|&l| t - l > 1.0) {
-            distinct.push(t);
-        }
-    }
+    let Summary {
+        e0,
+        drift,
+        residual,
+        lo,
+        hi,
+        distinct,
+        ..
+    } = Summary::of(&rows);
     eprintln!(
         "paraboloid rattleback 50 s, 1e-12: E0 = {e0:.9} J, relative energy drift {drift:e}, largest |e.e - 1| {residual:e}, spin in [{lo:.4}, {hi:.4}] rad/s, distinct reversals at t = {distinct:.2?} s"
     );
