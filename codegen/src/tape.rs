@@ -520,8 +520,9 @@ fn pair_key(a: Entry, b: Entry) -> PairKey {
     }
 }
 
-fn job_keys(plan: &[Entry]) -> Vec<PairKey> {
-    let mut k = Vec::with_capacity(plan.len() * (plan.len().saturating_sub(1)) / 2);
+/// The distinct pairs of `plan`, sorted, into `k`.
+fn job_keys(plan: &[Entry], k: &mut Vec<PairKey>) {
+    k.clear();
     for i in 0..plan.len() {
         for j in i + 1..plan.len() {
             k.push(pair_key(plan[i], plan[j]));
@@ -529,27 +530,43 @@ fn job_keys(plan: &[Entry]) -> Vec<PairKey> {
     }
     k.sort_unstable();
     k.dedup();
-    k
 }
 
-/// Removes one `a` and one `b` from `plan`, if both are there.
-fn remove_pair(plan: &[Entry], a: Entry, b: Entry) -> Option<Vec<Entry>> {
-    // the first a, then the first b but that a (the first b after a's
-    // removal); a new plan only when both are there, with room for the
-    // pair's own entry, which the caller adds
+/// A pair's count in [`Lower::share_pairs`] (0: not counted) and the head
+/// of its list of jobs in the arena of [`push_occ`].
+#[derive(Clone, Copy)]
+struct Tally {
+    count: u32,
+    occurs: u32,
+}
+
+impl Default for Tally {
+    fn default() -> Tally {
+        Tally {
+            count: 0,
+            occurs: NO_OCC,
+        }
+    }
+}
+
+/// The end of a list of jobs.
+const NO_OCC: u32 = u32::MAX;
+
+/// Prepends job `ji` to the list starting at `head`; returns the new head.
+fn push_occ(occ: &mut Vec<(u32, u32)>, head: u32, ji: usize) -> u32 {
+    occ.push((ji as u32, head));
+    (occ.len() - 1) as u32
+}
+
+/// The positions of one `a` and one `b` in `plan`, if both are there: the
+/// first `a`, then the first `b` but that `a`.
+fn pair_at(plan: &[Entry], a: Entry, b: Entry) -> Option<(usize, usize)> {
     let i = plan.iter().position(|&e| e == a)?;
     let j = plan
         .iter()
         .enumerate()
         .position(|(k, &e)| k != i && e == b)?;
-    let mut p = Vec::with_capacity(plan.len() - 1);
-    p.extend(
-        plan.iter()
-            .enumerate()
-            .filter(|&(k, _)| k != i && k != j)
-            .map(|(_, &e)| e),
-    );
-    Some(p)
+    Some((i, j))
 }
 
 impl Lower<'_> {
@@ -850,42 +867,36 @@ impl Lower<'_> {
             .copied()
             .filter(|&j| self.plan_len(j) <= LONG_PLAN)
             .collect();
-        let mut counts: FxMap<PairKey, usize> = FxMap::default();
-        let mut occurs: FxMap<PairKey, Vec<usize>> = FxMap::default();
+        // Per pair: how many plans hold it (0: none counted) and the head of
+        // its list of jobs that may hold it (a chain in `occ`, newest first;
+        // validated when used). One map and one flat arena rather than a map
+        // of counts and a map of small vectors: their allocations were a
+        // large part of this function's cost.
+        let mut pairs: FxMap<PairKey, Tally> = FxMap::default();
+        let mut occ: Vec<(u32, u32)> = Vec::new();
+        let mut keys = Vec::new();
         for (ji, &j) in jobs.iter().enumerate() {
-            for k in job_keys(self.plan[j as usize].as_deref().unwrap_or(&[])) {
-                *counts.entry(k).or_default() += 1;
-                occurs.entry(k).or_default().push(ji);
+            job_keys(self.plan[j as usize].as_deref().unwrap_or(&[]), &mut keys);
+            for &k in &keys {
+                let t = pairs.entry(k).or_default();
+                t.count += 1;
+                t.occurs = push_occ(&mut occ, t.occurs, ji);
             }
         }
         // The pairs by (count, key), greatest first: a heap with lazy
-        // deletion (an entry is current while `counts` holds its count;
+        // deletion (an entry is current while `pairs` holds its count;
         // every change of a count pushes the new one), so the pair taken is
         // the greatest current (count, key), as an ordered set would give,
         // without its removals (a fifth of the lowering's instructions on
         // the bicycle when it was a `BTreeSet`).
-        let mut ranked: BinaryHeap<(usize, PairKey)> =
-            counts.iter().map(|(&k, &n)| (n, k)).collect();
-        let bump = |counts: &mut FxMap<PairKey, usize>,
-                    ranked: &mut BinaryHeap<(usize, PairKey)>,
-                    k: PairKey,
-                    up: bool| {
-            let n = counts.entry(k).or_default();
-            if up {
-                *n += 1;
-            } else {
-                *n -= 1;
-            }
-            if *n > 0 {
-                ranked.push((*n, k));
-            } else {
-                counts.remove(&k);
-            }
-        };
+        let mut ranked: BinaryHeap<(u32, PairKey)> =
+            pairs.iter().map(|(&k, t)| (t.count, k)).collect();
+        let mut old_keys = Vec::new();
+        let mut list = Vec::new();
         loop {
             let mut best = None;
             while let Some(&(n, k)) = ranked.peek() {
-                if counts.get(&k) != Some(&n) {
+                if pairs.get(&k).map(|t| t.count) != Some(n) {
                     ranked.pop(); // stale
                     continue;
                 }
@@ -901,43 +912,95 @@ impl Lower<'_> {
             } else {
                 self.intern(V::Prod(vec![a, b].into_boxed_slice()))
             };
-            let mut list = occurs.remove(&key).unwrap_or_default();
+            list.clear();
+            let t = pairs.get_mut(&key).expect("a current pair");
+            let mut p = std::mem::replace(&mut t.occurs, NO_OCC);
+            while p != NO_OCC {
+                let (ji, next) = occ[p as usize];
+                list.push(ji);
+                p = next;
+            }
             list.sort_unstable();
             list.dedup();
-            for ji in list {
-                let j = jobs[ji];
+            for &ji in &list {
+                let j = jobs[ji as usize];
                 if j == pv {
                     continue;
                 }
-                // taken, not copied: put back where the pair is not in it
-                let Some(old) = self.plan[j as usize].take() else {
+                // rewritten in place; left as it is where the pair is not in it
+                let Some(plan) = self.plan[j as usize].as_mut() else {
                     continue;
                 };
-                let found = match remove_pair(&old, a, b) {
-                    Some(p) => Some((p, false)),
+                let found = match pair_at(plan, a, b) {
+                    Some(ij) => Some((ij, false)),
                     None if !a.1 && !b.1 => {
-                        remove_pair(&old, (a.0, true), (b.0, true)).map(|p| (p, true))
+                        pair_at(plan, (a.0, true), (b.0, true)).map(|ij| (ij, true))
                     }
                     None => None,
                 };
-                let Some((mut new, flipped)) = found else {
-                    self.plan[j as usize] = Some(old);
+                let Some(((i, k), flipped)) = found else {
                     continue;
                 };
-                for k in job_keys(&old) {
-                    if counts.contains_key(&k) {
-                        bump(&mut counts, &mut ranked, k, false);
+                job_keys(plan, &mut old_keys);
+                plan.remove(i.max(k));
+                plan.remove(i.min(k));
+                plan.push((pv, flipped));
+                plan.sort_unstable();
+                job_keys(plan, &mut keys);
+                // The counts change by the difference of the two key sets:
+                // a pair only in the old plan loses one (if counted), a pair
+                // only in the new one gains one, a pair in both keeps its
+                // count (or is counted once if it was not: as taking one
+                // off and adding one back would). Every job that holds a
+                // pair is on its list; the pair taken lost its list above.
+                let (mut x, mut y) = (0, 0);
+                while x < old_keys.len() || y < keys.len() {
+                    let (ko, kn) = (old_keys.get(x), keys.get(y));
+                    let ord = match (ko, kn) {
+                        (Some(o), Some(n)) => o.cmp(n),
+                        (Some(_), None) => std::cmp::Ordering::Less,
+                        _ => std::cmp::Ordering::Greater,
+                    };
+                    match ord {
+                        std::cmp::Ordering::Less => {
+                            let k = old_keys[x];
+                            x += 1;
+                            if let Some(t) = pairs.get_mut(&k)
+                                && t.count > 0
+                            {
+                                t.count -= 1;
+                                if t.count > 0 {
+                                    ranked.push((t.count, k));
+                                }
+                            }
+                        }
+                        std::cmp::Ordering::Greater => {
+                            let k = keys[y];
+                            y += 1;
+                            let t = pairs.entry(k).or_default();
+                            t.count += 1;
+                            ranked.push((t.count, k));
+                            t.occurs = push_occ(&mut occ, t.occurs, ji as usize);
+                        }
+                        std::cmp::Ordering::Equal => {
+                            let k = keys[y];
+                            x += 1;
+                            y += 1;
+                            let t = pairs.entry(k).or_default();
+                            if t.count == 0 {
+                                t.count = 1;
+                                ranked.push((1, k));
+                            }
+                            if k == key {
+                                t.occurs = push_occ(&mut occ, t.occurs, ji as usize);
+                            }
+                        }
                     }
                 }
-                new.push((pv, flipped));
-                new.sort_unstable();
-                for k in job_keys(&new) {
-                    bump(&mut counts, &mut ranked, k, true);
-                    occurs.entry(k).or_default().push(ji);
-                }
-                self.plan[j as usize] = Some(new);
             }
-            counts.remove(&key);
+            if let Some(t) = pairs.get_mut(&key) {
+                t.count = 0;
+            }
         }
     }
 
