@@ -124,6 +124,11 @@ pub enum TapeError {
 /// size (some hundred bytes per unit at the peak).
 pub const MAX_DAG_SIZE: usize = 1 << 25;
 
+/// Inputs ([`dag_size`]) from which [`Tape::build`] runs its factored and
+/// unfactored lowerings on two threads: starting a thread costs some tens
+/// of microseconds, a lowering of this size some hundreds.
+const PARALLEL_MIN_SIZE: usize = 2000;
+
 /// Nodes plus operands of sums and products reachable from `roots`.
 pub fn dag_size(g: &Graph, roots: &[Id]) -> usize {
     g.reachable(roots)
@@ -292,33 +297,56 @@ fn horner(w: &mut Graph, c0: f64, terms: &[(Id, f64)]) -> Id {
     if let Some(fewer) = pythagoras(w, &terms) {
         return horner(w, c0, &fewer);
     }
-    let lists: Vec<Vec<(Id, f64)>> = terms.iter().map(|(t, _)| factors_of(w, *t)).collect();
-    let mut count: BTreeMap<(Id, bool), (usize, f64)> = BTreeMap::new();
-    for list in &lists {
-        for &(b, e) in list {
-            let ent = count.entry((b, e < 0.0)).or_insert((0, f64::INFINITY));
-            ent.0 += 1;
-            ent.1 = ent.1.min(e.abs());
+    // The terms' factors in one list (`starts[i]..starts[i + 1]` for term
+    // i), and per (base, sign) the number of terms with it and its smallest
+    // power, from the list sorted by (base, sign): a base occurs once in a
+    // product, so a run of equal (base, sign) counts terms. (A `BTreeMap`
+    // per sum, and a vector per term, were a third of the factoring's
+    // instructions.)
+    let mut flat: Vec<(Id, f64)> = Vec::new();
+    let mut starts: Vec<usize> = Vec::with_capacity(terms.len() + 1);
+    for &(t, _) in &terms {
+        starts.push(flat.len());
+        match w.node(t) {
+            Node::Mul(f) => flat.extend(f.iter().map(|(b, e)| (*b, e.get()))),
+            _ => flat.push((t, 1.0)),
         }
     }
+    starts.push(flat.len());
+    let mut keyed: Vec<((Id, bool), f64)> =
+        flat.iter().map(|&(b, e)| ((b, e < 0.0), e.abs())).collect();
+    keyed.sort_unstable_by_key(|x| x.0);
     // most terms first; among equals, the smallest (base, sign)
-    let best = count
-        .iter()
-        .filter(|(_, (n, _))| *n >= 2)
-        .max_by(|a, b| a.1.0.cmp(&b.1.0).then(b.0.cmp(a.0)));
-    let Some((&(base, neg), &(_, mag))) = best else {
+    let mut best: Option<((Id, bool), usize, f64)> = None;
+    let mut i = 0;
+    while i < keyed.len() {
+        let k = keyed[i].0;
+        let (mut n, mut mag) = (0, f64::INFINITY);
+        while i < keyed.len() && keyed[i].0 == k {
+            n += 1;
+            mag = mag.min(keyed[i].1);
+            i += 1;
+        }
+        if n >= 2 && best.is_none_or(|b| n > b.1) {
+            best = Some((k, n, mag));
+        }
+    }
+    let Some(((base, neg), _, mag)) = best else {
         return s;
     };
     let e = if neg { -mag } else { mag };
     let mut quot = Vec::new();
     let mut rest = Vec::new();
-    for (&(t, k), list) in terms.iter().zip(lists) {
+    let mut f = Vec::new();
+    for (x, &(t, k)) in terms.iter().enumerate() {
+        let list = &flat[starts[x]..starts[x + 1]];
         match list
             .iter()
             .position(|&(b, x)| b == base && (x < 0.0) == neg)
         {
             Some(p) => {
-                let mut f = list;
+                f.clear();
+                f.extend_from_slice(list);
                 f[p].1 -= e;
                 quot.push((w.mul_factors(&f), k));
             }
@@ -1263,15 +1291,34 @@ impl Tape {
             });
         }
         // factored (within its budget), and as it is: the shorter tape
-        let (mut w, roots) = workspace(g, outputs);
         let plain = || {
             let (w, roots) = workspace(g, outputs);
             Tape::lower(g, inputs, w, &roots, size)
         };
-        match factor_sums(&mut w, &roots, FACTOR_GROWTH * size) {
-            Some(roots) => {
-                let factored = Tape::lower(g, inputs, w, &roots, size)?;
-                let unfactored = plain()?;
+        let factored = || {
+            let (mut w, roots) = workspace(g, outputs);
+            factor_sums(&mut w, &roots, FACTOR_GROWTH * size)
+                .map(|roots| Tape::lower(g, inputs, w, &roots, size))
+        };
+        // The two lowerings are independent (each on its own copy of the
+        // outputs): above a size where a thread's start is small against
+        // them they run side by side, the unfactored one on a second thread.
+        let (factored, unfactored) = if size >= PARALLEL_MIN_SIZE {
+            std::thread::scope(|s| {
+                let other = s.spawn(plain);
+                let f = factored();
+                (f, other.join().expect("the unfactored lowering panicked"))
+            })
+        } else {
+            match factored() {
+                Some(f) => (Some(f), plain()),
+                None => (None, plain()),
+            }
+        };
+        match factored {
+            Some(factored) => {
+                let factored = factored?;
+                let unfactored = unfactored?;
                 // the factored form unless the other is clearly shorter
                 // (by a tenth), so that a near tie keeps today's tapes
                 Ok(
@@ -1282,7 +1329,7 @@ impl Tape {
                     },
                 )
             }
-            None => plain(),
+            None => unfactored,
         }
     }
 
