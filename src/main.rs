@@ -3,6 +3,13 @@
 use clap::{Parser, Subcommand};
 use kanegen::cmd;
 
+// mimalloc rather than the system allocator: generation makes and drops
+// about a million small vectors and boxed slices for the bicycle (the
+// lowering's plans and nodes), where glibc's malloc and free were a fifth
+// of the instructions.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 /// Kane's-method equations of motion for systems of rigid bodies, generated as
 /// Rust or a tape and integrated: the powered top on a curved surface, the
 /// rolling disk, the Whipple bicycle, n-link pendulums (`kanegen systems`).
