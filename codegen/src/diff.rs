@@ -132,9 +132,34 @@ impl Graph {
     /// parents use, instead of one partial derivative per symbol summed at
     /// the top. The result is the same function.
     pub fn time_derivative(&mut self, e: Id, rates: &[(SymId, Id)]) -> Id {
-        let order = self.reachable(&[e]);
-        let mut d: rustc_hash::FxHashMap<Id, Id> =
-            rustc_hash::FxHashMap::with_capacity_and_hasher(order.len(), Default::default());
+        // Memoised across calls for the same rates (the components of a
+        // frame's vectors share most of their nodes): recomputing a node's
+        // derivative would find every node it builds already there and
+        // return the same id, so the memo changes no node and no id.
+        if self.time_rates != rates {
+            self.time_memo.clear();
+            self.time_rates = rates.to_vec();
+        }
+        if let Some(&r) = self.time_memo.get(&e) {
+            return r;
+        }
+        // the nodes below `e` not yet differentiated (a memoised node's
+        // descendants are all memoised), children first
+        let mut order = Vec::new();
+        let mut seen = rustc_hash::FxHashSet::default();
+        let mut stack = vec![e];
+        while let Some(id) = stack.pop() {
+            if self.time_memo.contains_key(&id) || !seen.insert(id) {
+                continue;
+            }
+            order.push(id);
+            match self.node(id) {
+                Node::Add(_, t) | Node::Mul(t) => stack.extend(t.iter().map(|(c, _)| *c)),
+                Node::Call(_, a) => stack.push(*a),
+                _ => {}
+            }
+        }
+        order.sort_unstable();
         let zero = self.num(0.0);
         for id in order {
             let r = match self.node(id).clone() {
@@ -150,13 +175,16 @@ impl Graph {
                     self.add_terms(0.0, &terms)
                 }
                 Node::Add(_, terms) => {
-                    let t: Vec<(Id, f64)> = terms.iter().map(|(t, c)| (d[t], c.get())).collect();
+                    let t: Vec<(Id, f64)> = terms
+                        .iter()
+                        .map(|(t, c)| (self.time_memo[t], c.get()))
+                        .collect();
                     self.add_terms(0.0, &t)
                 }
                 Node::Mul(factors) => {
                     let mut terms = Vec::with_capacity(factors.len());
                     for (i, (b, e)) in factors.iter().enumerate() {
-                        let db = d[b];
+                        let db = self.time_memo[b];
                         if self.is_num(db, 0.0) {
                             continue;
                         }
@@ -174,7 +202,7 @@ impl Graph {
                     self.add_terms(0.0, &terms)
                 }
                 Node::Call(f, a) => {
-                    let da = d[&a];
+                    let da = self.time_memo[&a];
                     if self.is_num(da, 0.0) {
                         zero
                     } else {
@@ -183,9 +211,9 @@ impl Graph {
                     }
                 }
             };
-            d.insert(id, r);
+            self.time_memo.insert(id, r);
         }
-        d[&e]
+        self.time_memo[&e]
     }
 }
 

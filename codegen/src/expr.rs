@@ -158,6 +158,11 @@ pub struct Graph {
     symbols: Vec<Symbol>,
     symbol_lookup: HashMap<String, SymId>,
     pub(crate) diff_memo: HashMap<(Id, SymId), Id>,
+    /// Time derivatives ([`Graph::time_derivative`]) for the rates in
+    /// `time_rates`: the derivative of a node is a function of the graph
+    /// (hash-consed), so it is computed once per node, not once per call.
+    pub(crate) time_memo: HashMap<Id, Id>,
+    pub(crate) time_rates: Vec<(SymId, Id)>,
     /// Nodes the differentiation has looked at (memo hits included): a
     /// deterministic measure of its work, for tests ([`Graph::diff_work`]).
     pub(crate) diff_visits: u64,
@@ -241,6 +246,7 @@ impl Graph {
         p.push((wrt, d));
         p.sort_by_key(|(w, _)| *w);
         self.diff_memo.clear();
+        self.time_memo.clear();
     }
 
     /// Interns a node that is already canonical (children remapped in an
@@ -599,7 +605,20 @@ impl Graph {
                 _ => {}
             }
         }
-        out.sort();
+        // in id order: read off the marks where they are dense enough (a
+        // scan of the arena), else sorted (ids are distinct, so an
+        // unstable sort gives the same)
+        if out.len() * 16 >= seen.len() {
+            out.clear();
+            out.extend(
+                seen.iter()
+                    .enumerate()
+                    .filter(|&(_, &s)| s)
+                    .map(|(i, _)| Id(i as u32)),
+            );
+        } else {
+            out.sort_unstable();
+        }
         out
     }
 
