@@ -900,8 +900,16 @@ impl Lower<'_> {
         // validated when used). One map and one flat arena rather than a map
         // of counts and a map of small vectors: their allocations were a
         // large part of this function's cost.
-        let mut pairs: FxMap<PairKey, Tally> = FxMap::default();
-        let mut occ: Vec<(u32, u32)> = Vec::new();
+        let all: usize = jobs
+            .iter()
+            .map(|&j| {
+                let l = self.plan_len(j);
+                l * l.saturating_sub(1) / 2
+            })
+            .sum();
+        let mut pairs: FxMap<PairKey, Tally> =
+            FxMap::with_capacity_and_hasher(all, Default::default());
+        let mut occ: Vec<(u32, u32)> = Vec::with_capacity(all);
         let mut keys = Vec::new();
         for (ji, &j) in jobs.iter().enumerate() {
             job_keys(self.plan[j as usize].as_deref().unwrap_or(&[]), &mut keys);
@@ -916,9 +924,14 @@ impl Lower<'_> {
         // every change of a count pushes the new one), so the pair taken is
         // the greatest current (count, key), as an ordered set would give,
         // without its removals (a fifth of the lowering's instructions on
-        // the bicycle when it was a `BTreeSet`).
-        let mut ranked: BinaryHeap<(u32, PairKey)> =
-            pairs.iter().map(|(&k, t)| (t.count, k)).collect();
+        // the bicycle when it was a `BTreeSet`). Only counts of two or more
+        // are pushed: a pair held once is never taken, and one that comes
+        // to be held twice is pushed then.
+        let mut ranked: BinaryHeap<(u32, PairKey)> = pairs
+            .iter()
+            .filter(|(_, t)| t.count >= 2)
+            .map(|(&k, t)| (t.count, k))
+            .collect();
         let mut old_keys = Vec::new();
         let mut list = Vec::new();
         loop {
@@ -997,7 +1010,7 @@ impl Lower<'_> {
                                 && t.count > 0
                             {
                                 t.count -= 1;
-                                if t.count > 0 {
+                                if t.count >= 2 {
                                     ranked.push((t.count, k));
                                 }
                             }
@@ -1007,7 +1020,9 @@ impl Lower<'_> {
                             y += 1;
                             let t = pairs.entry(k).or_default();
                             t.count += 1;
-                            ranked.push((t.count, k));
+                            if t.count >= 2 {
+                                ranked.push((t.count, k));
+                            }
                             t.occurs = push_occ(&mut occ, t.occurs, ji as usize);
                         }
                         std::cmp::Ordering::Equal => {
@@ -1017,7 +1032,6 @@ impl Lower<'_> {
                             let t = pairs.entry(k).or_default();
                             if t.count == 0 {
                                 t.count = 1;
-                                ranked.push((1, k));
                             }
                             if k == key {
                                 t.occurs = push_occ(&mut occ, t.occurs, ji as usize);
