@@ -389,6 +389,14 @@ fn horner_affordable(w: &Graph, s: Id) -> bool {
 /// `c·P·sin²a + c·P·cos²a → c·P` for one such pair of terms, if any.
 fn pythagoras(w: &mut Graph, terms: &[(Id, f64)]) -> Option<Vec<(Id, f64)>> {
     for (i, &(t, c)) in terms.iter().enumerate() {
+        // most terms have no sin² factor: looked for before the copy
+        let sin2 = |f: &[(Id, Num)]| {
+            f.iter()
+                .any(|(b, e)| e.get() == 2.0 && matches!(w.node(*b), Node::Call(Func::Sin, _)))
+        };
+        if !matches!(w.node(t), Node::Mul(f) if sin2(f)) {
+            continue;
+        }
         let f = factors_of(w, t);
         for (k, &(b, e)) in f.iter().enumerate() {
             let Node::Call(Func::Sin, a) = *w.node(b) else {
