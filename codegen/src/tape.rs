@@ -124,6 +124,11 @@ pub enum TapeError {
 /// size (some hundred bytes per unit at the peak).
 pub const MAX_DAG_SIZE: usize = 1 << 25;
 
+/// Inputs ([`dag_size`]) from which [`Tape::build`] runs its factored and
+/// unfactored lowerings on two threads: starting a thread costs some tens
+/// of microseconds, a lowering of this size some hundreds.
+const PARALLEL_MIN_SIZE: usize = 2000;
+
 /// Nodes plus operands of sums and products reachable from `roots`.
 pub fn dag_size(g: &Graph, roots: &[Id]) -> usize {
     g.reachable(roots)
@@ -292,33 +297,56 @@ fn horner(w: &mut Graph, c0: f64, terms: &[(Id, f64)]) -> Id {
     if let Some(fewer) = pythagoras(w, &terms) {
         return horner(w, c0, &fewer);
     }
-    let lists: Vec<Vec<(Id, f64)>> = terms.iter().map(|(t, _)| factors_of(w, *t)).collect();
-    let mut count: BTreeMap<(Id, bool), (usize, f64)> = BTreeMap::new();
-    for list in &lists {
-        for &(b, e) in list {
-            let ent = count.entry((b, e < 0.0)).or_insert((0, f64::INFINITY));
-            ent.0 += 1;
-            ent.1 = ent.1.min(e.abs());
+    // The terms' factors in one list (`starts[i]..starts[i + 1]` for term
+    // i), and per (base, sign) the number of terms with it and its smallest
+    // power, from the list sorted by (base, sign): a base occurs once in a
+    // product, so a run of equal (base, sign) counts terms. (A `BTreeMap`
+    // per sum, and a vector per term, were a third of the factoring's
+    // instructions.)
+    let mut flat: Vec<(Id, f64)> = Vec::new();
+    let mut starts: Vec<usize> = Vec::with_capacity(terms.len() + 1);
+    for &(t, _) in &terms {
+        starts.push(flat.len());
+        match w.node(t) {
+            Node::Mul(f) => flat.extend(f.iter().map(|(b, e)| (*b, e.get()))),
+            _ => flat.push((t, 1.0)),
         }
     }
+    starts.push(flat.len());
+    let mut keyed: Vec<((Id, bool), f64)> =
+        flat.iter().map(|&(b, e)| ((b, e < 0.0), e.abs())).collect();
+    keyed.sort_unstable_by_key(|x| x.0);
     // most terms first; among equals, the smallest (base, sign)
-    let best = count
-        .iter()
-        .filter(|(_, (n, _))| *n >= 2)
-        .max_by(|a, b| a.1.0.cmp(&b.1.0).then(b.0.cmp(a.0)));
-    let Some((&(base, neg), &(_, mag))) = best else {
+    let mut best: Option<((Id, bool), usize, f64)> = None;
+    let mut i = 0;
+    while i < keyed.len() {
+        let k = keyed[i].0;
+        let (mut n, mut mag) = (0, f64::INFINITY);
+        while i < keyed.len() && keyed[i].0 == k {
+            n += 1;
+            mag = mag.min(keyed[i].1);
+            i += 1;
+        }
+        if n >= 2 && best.is_none_or(|b| n > b.1) {
+            best = Some((k, n, mag));
+        }
+    }
+    let Some(((base, neg), _, mag)) = best else {
         return s;
     };
     let e = if neg { -mag } else { mag };
     let mut quot = Vec::new();
     let mut rest = Vec::new();
-    for (&(t, k), list) in terms.iter().zip(lists) {
+    let mut f = Vec::new();
+    for (x, &(t, k)) in terms.iter().enumerate() {
+        let list = &flat[starts[x]..starts[x + 1]];
         match list
             .iter()
             .position(|&(b, x)| b == base && (x < 0.0) == neg)
         {
             Some(p) => {
-                let mut f = list;
+                f.clear();
+                f.extend_from_slice(list);
                 f[p].1 -= e;
                 quot.push((w.mul_factors(&f), k));
             }
@@ -361,6 +389,14 @@ fn horner_affordable(w: &Graph, s: Id) -> bool {
 /// `c·P·sin²a + c·P·cos²a → c·P` for one such pair of terms, if any.
 fn pythagoras(w: &mut Graph, terms: &[(Id, f64)]) -> Option<Vec<(Id, f64)>> {
     for (i, &(t, c)) in terms.iter().enumerate() {
+        // most terms have no sin² factor: looked for before the copy
+        let sin2 = |f: &[(Id, Num)]| {
+            f.iter()
+                .any(|(b, e)| e.get() == 2.0 && matches!(w.node(*b), Node::Call(Func::Sin, _)))
+        };
+        if !matches!(w.node(t), Node::Mul(f) if sin2(f)) {
+            continue;
+        }
         let f = factors_of(w, t);
         for (k, &(b, e)) in f.iter().enumerate() {
             let Node::Call(Func::Sin, a) = *w.node(b) else {
@@ -520,8 +556,9 @@ fn pair_key(a: Entry, b: Entry) -> PairKey {
     }
 }
 
-fn job_keys(plan: &[Entry]) -> Vec<PairKey> {
-    let mut k = Vec::with_capacity(plan.len() * (plan.len().saturating_sub(1)) / 2);
+/// The distinct pairs of `plan`, sorted, into `k`.
+fn job_keys(plan: &[Entry], k: &mut Vec<PairKey>) {
+    k.clear();
     for i in 0..plan.len() {
         for j in i + 1..plan.len() {
             k.push(pair_key(plan[i], plan[j]));
@@ -529,27 +566,43 @@ fn job_keys(plan: &[Entry]) -> Vec<PairKey> {
     }
     k.sort_unstable();
     k.dedup();
-    k
 }
 
-/// Removes one `a` and one `b` from `plan`, if both are there.
-fn remove_pair(plan: &[Entry], a: Entry, b: Entry) -> Option<Vec<Entry>> {
-    // the first a, then the first b but that a (the first b after a's
-    // removal); a new plan only when both are there, with room for the
-    // pair's own entry, which the caller adds
+/// A pair's count in [`Lower::share_pairs`] (0: not counted) and the head
+/// of its list of jobs in the arena of [`push_occ`].
+#[derive(Clone, Copy)]
+struct Tally {
+    count: u32,
+    occurs: u32,
+}
+
+impl Default for Tally {
+    fn default() -> Tally {
+        Tally {
+            count: 0,
+            occurs: NO_OCC,
+        }
+    }
+}
+
+/// The end of a list of jobs.
+const NO_OCC: u32 = u32::MAX;
+
+/// Prepends job `ji` to the list starting at `head`; returns the new head.
+fn push_occ(occ: &mut Vec<(u32, u32)>, head: u32, ji: usize) -> u32 {
+    occ.push((ji as u32, head));
+    (occ.len() - 1) as u32
+}
+
+/// The positions of one `a` and one `b` in `plan`, if both are there: the
+/// first `a`, then the first `b` but that `a`.
+fn pair_at(plan: &[Entry], a: Entry, b: Entry) -> Option<(usize, usize)> {
     let i = plan.iter().position(|&e| e == a)?;
     let j = plan
         .iter()
         .enumerate()
         .position(|(k, &e)| k != i && e == b)?;
-    let mut p = Vec::with_capacity(plan.len() - 1);
-    p.extend(
-        plan.iter()
-            .enumerate()
-            .filter(|&(k, _)| k != i && k != j)
-            .map(|(_, &e)| e),
-    );
-    Some(p)
+    Some((i, j))
 }
 
 impl Lower<'_> {
@@ -850,42 +903,49 @@ impl Lower<'_> {
             .copied()
             .filter(|&j| self.plan_len(j) <= LONG_PLAN)
             .collect();
-        let mut counts: FxMap<PairKey, usize> = FxMap::default();
-        let mut occurs: FxMap<PairKey, Vec<usize>> = FxMap::default();
+        // Per pair: how many plans hold it (0: none counted) and the head of
+        // its list of jobs that may hold it (a chain in `occ`, newest first;
+        // validated when used). One map and one flat arena rather than a map
+        // of counts and a map of small vectors: their allocations were a
+        // large part of this function's cost.
+        let all: usize = jobs
+            .iter()
+            .map(|&j| {
+                let l = self.plan_len(j);
+                l * l.saturating_sub(1) / 2
+            })
+            .sum();
+        let mut pairs: FxMap<PairKey, Tally> =
+            FxMap::with_capacity_and_hasher(all, Default::default());
+        let mut occ: Vec<(u32, u32)> = Vec::with_capacity(all);
+        let mut keys = Vec::new();
         for (ji, &j) in jobs.iter().enumerate() {
-            for k in job_keys(self.plan[j as usize].as_deref().unwrap_or(&[])) {
-                *counts.entry(k).or_default() += 1;
-                occurs.entry(k).or_default().push(ji);
+            job_keys(self.plan[j as usize].as_deref().unwrap_or(&[]), &mut keys);
+            for &k in &keys {
+                let t = pairs.entry(k).or_default();
+                t.count += 1;
+                t.occurs = push_occ(&mut occ, t.occurs, ji);
             }
         }
         // The pairs by (count, key), greatest first: a heap with lazy
-        // deletion (an entry is current while `counts` holds its count;
+        // deletion (an entry is current while `pairs` holds its count;
         // every change of a count pushes the new one), so the pair taken is
         // the greatest current (count, key), as an ordered set would give,
         // without its removals (a fifth of the lowering's instructions on
-        // the bicycle when it was a `BTreeSet`).
-        let mut ranked: BinaryHeap<(usize, PairKey)> =
-            counts.iter().map(|(&k, &n)| (n, k)).collect();
-        let bump = |counts: &mut FxMap<PairKey, usize>,
-                    ranked: &mut BinaryHeap<(usize, PairKey)>,
-                    k: PairKey,
-                    up: bool| {
-            let n = counts.entry(k).or_default();
-            if up {
-                *n += 1;
-            } else {
-                *n -= 1;
-            }
-            if *n > 0 {
-                ranked.push((*n, k));
-            } else {
-                counts.remove(&k);
-            }
-        };
+        // the bicycle when it was a `BTreeSet`). Only counts of two or more
+        // are pushed: a pair held once is never taken, and one that comes
+        // to be held twice is pushed then.
+        let mut ranked: BinaryHeap<(u32, PairKey)> = pairs
+            .iter()
+            .filter(|(_, t)| t.count >= 2)
+            .map(|(&k, t)| (t.count, k))
+            .collect();
+        let mut old_keys = Vec::new();
+        let mut list = Vec::new();
         loop {
             let mut best = None;
             while let Some(&(n, k)) = ranked.peek() {
-                if counts.get(&k) != Some(&n) {
+                if pairs.get(&k).map(|t| t.count) != Some(n) {
                     ranked.pop(); // stale
                     continue;
                 }
@@ -901,43 +961,96 @@ impl Lower<'_> {
             } else {
                 self.intern(V::Prod(vec![a, b].into_boxed_slice()))
             };
-            let mut list = occurs.remove(&key).unwrap_or_default();
+            list.clear();
+            let t = pairs.get_mut(&key).expect("a current pair");
+            let mut p = std::mem::replace(&mut t.occurs, NO_OCC);
+            while p != NO_OCC {
+                let (ji, next) = occ[p as usize];
+                list.push(ji);
+                p = next;
+            }
             list.sort_unstable();
             list.dedup();
-            for ji in list {
-                let j = jobs[ji];
+            for &ji in &list {
+                let j = jobs[ji as usize];
                 if j == pv {
                     continue;
                 }
-                // taken, not copied: put back where the pair is not in it
-                let Some(old) = self.plan[j as usize].take() else {
+                // rewritten in place; left as it is where the pair is not in it
+                let Some(plan) = self.plan[j as usize].as_mut() else {
                     continue;
                 };
-                let found = match remove_pair(&old, a, b) {
-                    Some(p) => Some((p, false)),
+                let found = match pair_at(plan, a, b) {
+                    Some(ij) => Some((ij, false)),
                     None if !a.1 && !b.1 => {
-                        remove_pair(&old, (a.0, true), (b.0, true)).map(|p| (p, true))
+                        pair_at(plan, (a.0, true), (b.0, true)).map(|ij| (ij, true))
                     }
                     None => None,
                 };
-                let Some((mut new, flipped)) = found else {
-                    self.plan[j as usize] = Some(old);
+                let Some(((i, k), flipped)) = found else {
                     continue;
                 };
-                for k in job_keys(&old) {
-                    if counts.contains_key(&k) {
-                        bump(&mut counts, &mut ranked, k, false);
+                job_keys(plan, &mut old_keys);
+                plan.remove(i.max(k));
+                plan.remove(i.min(k));
+                plan.push((pv, flipped));
+                plan.sort_unstable();
+                job_keys(plan, &mut keys);
+                // The counts change by the difference of the two key sets:
+                // a pair only in the old plan loses one (if counted), a pair
+                // only in the new one gains one, a pair in both keeps its
+                // count (or is counted once if it was not: as taking one
+                // off and adding one back would). Every job that holds a
+                // pair is on its list; the pair taken lost its list above.
+                let (mut x, mut y) = (0, 0);
+                while x < old_keys.len() || y < keys.len() {
+                    let (ko, kn) = (old_keys.get(x), keys.get(y));
+                    let ord = match (ko, kn) {
+                        (Some(o), Some(n)) => o.cmp(n),
+                        (Some(_), None) => std::cmp::Ordering::Less,
+                        _ => std::cmp::Ordering::Greater,
+                    };
+                    match ord {
+                        std::cmp::Ordering::Less => {
+                            let k = old_keys[x];
+                            x += 1;
+                            if let Some(t) = pairs.get_mut(&k)
+                                && t.count > 0
+                            {
+                                t.count -= 1;
+                                if t.count >= 2 {
+                                    ranked.push((t.count, k));
+                                }
+                            }
+                        }
+                        std::cmp::Ordering::Greater => {
+                            let k = keys[y];
+                            y += 1;
+                            let t = pairs.entry(k).or_default();
+                            t.count += 1;
+                            if t.count >= 2 {
+                                ranked.push((t.count, k));
+                            }
+                            t.occurs = push_occ(&mut occ, t.occurs, ji as usize);
+                        }
+                        std::cmp::Ordering::Equal => {
+                            let k = keys[y];
+                            x += 1;
+                            y += 1;
+                            let t = pairs.entry(k).or_default();
+                            if t.count == 0 {
+                                t.count = 1;
+                            }
+                            if k == key {
+                                t.occurs = push_occ(&mut occ, t.occurs, ji as usize);
+                            }
+                        }
                     }
                 }
-                new.push((pv, flipped));
-                new.sort_unstable();
-                for k in job_keys(&new) {
-                    bump(&mut counts, &mut ranked, k, true);
-                    occurs.entry(k).or_default().push(ji);
-                }
-                self.plan[j as usize] = Some(new);
             }
-            counts.remove(&key);
+            if let Some(t) = pairs.get_mut(&key) {
+                t.count = 0;
+            }
         }
     }
 
@@ -1200,15 +1313,34 @@ impl Tape {
             });
         }
         // factored (within its budget), and as it is: the shorter tape
-        let (mut w, roots) = workspace(g, outputs);
         let plain = || {
             let (w, roots) = workspace(g, outputs);
             Tape::lower(g, inputs, w, &roots, size)
         };
-        match factor_sums(&mut w, &roots, FACTOR_GROWTH * size) {
-            Some(roots) => {
-                let factored = Tape::lower(g, inputs, w, &roots, size)?;
-                let unfactored = plain()?;
+        let factored = || {
+            let (mut w, roots) = workspace(g, outputs);
+            factor_sums(&mut w, &roots, FACTOR_GROWTH * size)
+                .map(|roots| Tape::lower(g, inputs, w, &roots, size))
+        };
+        // The two lowerings are independent (each on its own copy of the
+        // outputs): above a size where a thread's start is small against
+        // them they run side by side, the unfactored one on a second thread.
+        let (factored, unfactored) = if size >= PARALLEL_MIN_SIZE {
+            std::thread::scope(|s| {
+                let other = s.spawn(plain);
+                let f = factored();
+                (f, other.join().expect("the unfactored lowering panicked"))
+            })
+        } else {
+            match factored() {
+                Some(f) => (Some(f), plain()),
+                None => (None, plain()),
+            }
+        };
+        match factored {
+            Some(factored) => {
+                let factored = factored?;
+                let unfactored = unfactored?;
                 // the factored form unless the other is clearly shorter
                 // (by a tenth), so that a near tie keeps today's tapes
                 Ok(
@@ -1219,7 +1351,7 @@ impl Tape {
                     },
                 )
             }
-            None => plain(),
+            None => unfactored,
         }
     }
 
