@@ -96,8 +96,9 @@ pub(super) struct CoulombProblem<
     pub(super) cfg: &'a SimConfig,
     /// The friction coefficients.
     pub(super) friction: Friction,
-    /// The parameters as the sliding model takes them.
-    pub(super) p: [f64; 6],
+    /// The parameters as the sliding model takes them
+    /// ([`RollingTop::sliding_params`]).
+    pub(super) p: Vec<f64>,
     /// cos of the fall limit.
     pub(super) cos_fall: f64,
     /// The torque of the band in the current segment.
@@ -282,7 +283,7 @@ impl<const NR: usize, const NS: usize, const NC: usize, R: RollingTop<NR>, S: Sy
     /// on u3..u5). A slip that starts from rest keeps its onset direction
     /// until its speed passes this (the `Resolve` event).
     fn slip_floor(&self, x: &[f64; NC]) -> f64 {
-        let r1 = self.cfg.params.r1;
+        let r1 = self.rolling.lever(&self.cfg.params);
         let scale = speed_scale(x, Self::NQ, r1);
         100.0 * (self.cfg.atol * (2.0 + 3.0 * r1) + self.cfg.rtol * scale)
     }
@@ -322,10 +323,7 @@ impl<const NR: usize, const NS: usize, const NC: usize, R: RollingTop<NR>, S: Sy
             // the rolling model cannot be evaluated (the bowl's centre, where
             // the surface is not differentiable; a state outside its range):
             // its own cause, not a missing slip direction
-            None => Err(self
-                .rolling
-                .diagnose(&rolling_of(&xr), &self.cfg.params)
-                .to_string()),
+            None => Err(self.rolling.diagnose(&rolling_of(&xr), &self.cfg.params)),
             Some(c) if c.friction < self.mu_s_limit() * c.normal => Ok(Contact::Rolling),
             Some(_) => self.onset(x),
         }
@@ -378,7 +376,7 @@ impl<const NR: usize, const NS: usize, const NC: usize, R: RollingTop<NR>, S: Sy
             &mut vp,
         );
         let speed = Vector3::from(vp).norm();
-        let scale = speed_scale(x, Self::NQ, self.cfg.params.r1);
+        let scale = speed_scale(x, Self::NQ, self.rolling.lever(&self.cfg.params));
         let slipping = (speed > 1e-12 * scale).then(|| Contact::Sliding {
             slip_dir: vp.map(|v| v / speed),
             from_rest: false,
@@ -451,10 +449,7 @@ impl<const NR: usize, const NS: usize, const NC: usize, R: RollingTop<NR>, S: Sy
         if d.iter().all(|v| v.is_finite()) {
             Ok(d)
         } else {
-            Err(self
-                .rolling
-                .diagnose(&rolling_of(x), &self.cfg.params)
-                .to_string())
+            Err(self.rolling.diagnose(&rolling_of(x), &self.cfg.params))
         }
     }
 

@@ -7,7 +7,7 @@
 
 use crate::contact::{ContactForce, contact_force, contact_force_from};
 use crate::models::{
-    ContactKinematics, EvalError, SurfacePoint, TopModel, TopParams, diagnose, diagnose_with,
+    ContactKinematics, SurfacePoint, TopModel, TopParams, diagnose, diagnose_with,
 };
 use crate::simulate::{SimError, tilt};
 use crate::system::System;
@@ -25,11 +25,25 @@ pub(crate) trait RollingTop<const N: usize> {
     /// evaluated in.
     fn surface_in_range(&self, x: f64, y: f64) -> bool;
     /// Why ẋ is not finite at `x`.
-    fn diagnose(&self, x: &[f64; N], p: &TopParams) -> EvalError;
+    fn diagnose(&self, x: &[f64; N], p: &TopParams) -> String;
     /// cos of the tilt (d3·c3), as the fall event compares it.
     fn cos_tilt(&self, x: &[f64; N]) -> f64;
     /// The tilt, rad, as the fall event reports it.
     fn tilt(&self, x: &[f64; N]) -> f64;
+    /// The length that turns the three rates of turn into their share of
+    /// the slip speed (the tip's radius r1 for the top): the scale of
+    /// the integration's error level in v_P (`CoulombProblem::slip_floor`).
+    fn lever(&self, p: &TopParams) -> f64 {
+        p.r1
+    }
+    /// The parameters as the sliding model takes them (the top's six).
+    fn sliding_params(&self, p: &TopParams) -> Vec<f64> {
+        p.as_array().to_vec()
+    }
+    /// The unit of the slip speed, as the events report it.
+    fn speed_unit(&self) -> &'static str {
+        "cm/s"
+    }
 }
 
 /// A [`TopModel`] (the paper's angles) as a [`RollingTop`].
@@ -48,8 +62,8 @@ impl<M: TopModel + ?Sized> RollingTop<8> for Angles<'_, M> {
     fn surface_in_range(&self, x: f64, y: f64) -> bool {
         self.0.surface(x, y).in_range()
     }
-    fn diagnose(&self, x: &[f64; 8], p: &TopParams) -> EvalError {
-        diagnose(self.0, x, p)
+    fn diagnose(&self, x: &[f64; 8], p: &TopParams) -> String {
+        diagnose(self.0, x, p).to_string()
     }
     fn cos_tilt(&self, x: &[f64; 8]) -> f64 {
         crate::math::cos(x[2]) * crate::math::cos(x[3])
@@ -98,7 +112,7 @@ impl<R: System<9> + ?Sized> RollingTop<9> for Quaternion<'_, R> {
     fn surface_in_range(&self, x: f64, y: f64) -> bool {
         self.surface(x, y).in_range()
     }
-    fn diagnose(&self, x: &[f64; 9], p: &TopParams) -> EvalError {
+    fn diagnose(&self, x: &[f64; 9], p: &TopParams) -> String {
         diagnose_with(
             x,
             || self.surface(x[0], x[1]),
@@ -108,6 +122,7 @@ impl<R: System<9> + ?Sized> RollingTop<9> for Quaternion<'_, R> {
                 [[m[0], m[1], m[2]], [m[3], m[4], m[5]], [m[6], m[7], m[8]]]
             },
         )
+        .to_string()
     }
     fn cos_tilt(&self, x: &[f64; 9]) -> f64 {
         cos_tilt_of(&[x[2], x[3], x[4], x[5]])

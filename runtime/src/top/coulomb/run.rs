@@ -90,7 +90,7 @@ pub fn simulate_coulomb_quaternion<R: System<9> + ?Sized, S: System<11> + ?Sized
 /// state sizes), a slide from rest begun at the slip floor resolved at
 /// `resolve_from_floor` times the floor ([`RESOLVE_FROM_FLOOR`]).
 #[allow(clippy::too_many_arguments)]
-fn run<
+pub(super) fn run<
     const NR: usize,
     const NS: usize,
     const NC: usize,
@@ -120,12 +120,13 @@ fn run<
     friction
         .check()
         .map_err(|e| SimError::Invalid(e.to_string()))?;
+    let unit = rolling.speed_unit();
     let problem = CoulombProblem {
+        p: rolling.sliding_params(&cfg.params),
         rolling,
         sliding,
         cfg,
         friction,
-        p: cfg.params.as_array(),
         cos_fall: crate::simulate::cos_fall_limit(cfg.fall_limit_deg),
         band_torque: Cell::new(0.0),
         roll_cache: Cell::new(None),
@@ -231,10 +232,10 @@ fn run<
                     // the speed left, as the event's row shows it
                     let how = if id == Ev::Settle {
                         format!(
-                            "slip speed {speed:.3e} cm/s, down to the integration's error level"
+                            "slip speed {speed:.3e} {unit}, down to the integration's error level"
                         )
                     } else {
-                        format!("slip speed {speed:.3e} cm/s (stopped)")
+                        format!("slip speed {speed:.3e} {unit} (stopped)")
                     };
                     let detail = if r < friction.mu_s {
                         format!("{how}; rolling needs Ff/Fn = {r:.4} <= mu_s: rolls")
