@@ -134,9 +134,8 @@ pub use onset::{slip_onset, slip_onset_near, slip_rate};
 pub use problem::{LIVELOCK_FRACTION, RESOLVE_FROM_FLOOR, SWITCH_GUARD_COUNT, TURN_DEG};
 pub use rattleback::{
     ROLLING_RATTLEBACK_STATE, SLIDING_RATTLEBACK_STATE, SlidingRattleback,
-    rattleback_spin_and_residual, rolling_to_sliding_state_rattleback,
-    simulate_coulomb_rattleback, simulate_coulomb_rattleback_rows,
-    sliding_to_rolling_state_rattleback,
+    rattleback_spin_and_residual, rolling_to_sliding_state_rattleback, simulate_coulomb_rattleback,
+    simulate_coulomb_rattleback_rows, sliding_to_rolling_state_rattleback,
 };
 pub use rolling::{ROLLING_QUATERNION_STATE, SLIDING_QUATERNION_STATE, check_quaternion_models};
 pub use run::{

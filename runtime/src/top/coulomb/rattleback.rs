@@ -81,14 +81,26 @@ impl<'a, S: System<11> + ?Sized> SlidingRattleback<'a, S> {
         let info = sliding.info();
         let state: Vec<&str> = info.state.iter().map(String::as_str).collect();
         if state != SLIDING_STATE_NAMES {
-            return Err(not_the(&info, "sliding", format!("its states are {state:?}")));
+            return Err(not_the(
+                &info,
+                "sliding",
+                format!("its states are {state:?}"),
+            ));
         }
         let inputs: Vec<&str> = info.inputs.iter().map(|q| q.name.as_str()).collect();
         if inputs != SLIDING_INPUT_NAMES {
-            return Err(not_the(&info, "sliding", format!("its inputs are {inputs:?}")));
+            return Err(not_the(
+                &info,
+                "sliding",
+                format!("its inputs are {inputs:?}"),
+            ));
         }
         let mut map = [0; 7];
-        for (k, name) in TOP_OUTPUTS.iter().chain(["configuration_residual"].iter()).enumerate() {
+        for (k, name) in TOP_OUTPUTS
+            .iter()
+            .chain(["configuration_residual"].iter())
+            .enumerate()
+        {
             let want = SLIDING_OUTPUTS
                 .iter()
                 .find(|(n, _)| n == name)
@@ -192,11 +204,15 @@ impl<R: System<9> + ?Sized, S: System<11> + ?Sized> RollingTop<9> for Rattleback
         let xs = self.sliding_state(x);
         let zero = [0.0; 4];
         let mut sr = [f64::NAN; 18];
-        self.sliding.output(out::SLIP_RATE, &xs, &self.p, &zero, &mut sr);
+        self.sliding
+            .output(out::SLIP_RATE, &xs, &self.p, &zero, &mut sr);
         // v̇_P = sr0 + J (v̇x, v̇y, ẇ) = 0 for the two horizontal components:
         // (J_vx J_vy) (v̇x, v̇y) = −(sr0 + J_w ẇ), by Cramer's rule
         let rest: [f64; 2] = std::array::from_fn(|c| {
-            -(sr[c] + (0..3).map(|r| sr[3 + 3 * (r + 2) + c] * udot[r]).sum::<f64>())
+            -(sr[c]
+                + (0..3)
+                    .map(|r| sr[3 + 3 * (r + 2) + c] * udot[r])
+                    .sum::<f64>())
         });
         let (m11, m12, m21, m22) = (sr[3], sr[6], sr[4], sr[7]);
         let det = m11 * m22 - m12 * m21;
@@ -259,12 +275,17 @@ fn check_rolling<R: System<9> + ?Sized>(
     let info = rolling.info();
     let state: Vec<&str> = info.state.iter().map(String::as_str).collect();
     if state != ROLLING_RATTLEBACK_STATE {
-        return Err(not_the(&info, "rolling", format!("its states are {state:?}")));
+        return Err(not_the(
+            &info,
+            "rolling",
+            format!("its states are {state:?}"),
+        ));
     }
     if !info.inputs.is_empty() {
         return Err(not_the(&info, "rolling", "it has inputs".into()));
     }
-    let names = |i: &SystemInfo| -> Vec<String> { i.params.iter().map(|q| q.name.clone()).collect() };
+    let names =
+        |i: &SystemInfo| -> Vec<String> { i.params.iter().map(|q| q.name.clone()).collect() };
     if names(&info) != names(sliding) {
         return Err(SimError::Invalid(format!(
             "the rolling and the sliding rattleback's parameters differ: {:?} and {:?}",
@@ -321,7 +342,11 @@ pub fn simulate_coulomb_rattleback<R: System<9> + ?Sized, S: System<11> + ?Sized
     let (Some(mass), Some(ia), Some(ib), Some(ic)) =
         (index("M"), index("a"), index("b"), index("c"))
     else {
-        return Err(not_the(&info, "sliding", "its parameters lack M, a, b or c".into()));
+        return Err(not_the(
+            &info,
+            "sliding",
+            "its parameters lack M, a, b or c".into(),
+        ));
     };
     let client = Rattleback {
         rolling,
@@ -412,4 +437,84 @@ pub fn rattleback_spin_and_residual<S: System<11> + ?Sized>(
     sliding.output(out::SPIN, x, p, &[0.0; 4], &mut s);
     sliding.output(RESIDUAL, x, p, &[0.0; 4], &mut r);
     [s[0], r[0]]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Rattleback, RollingTop, SlidingRattleback};
+    use crate::TapeSystem;
+    use crate::models::TopParams;
+    use crate::system::System;
+    use kanegen_codegen::rattleback;
+
+    /// The contact force the rolling rattleback needs, put into the sliding
+    /// one as its friction input at the same state (v_P = 0), gives the
+    /// rolling model's ẇ (to 1e-10 relative) and no slip acceleration, along
+    /// a rolling run's states; its normal force is the sliding model's
+    /// (the row at those accelerations).
+    #[test]
+    fn the_rolling_contact_force_makes_the_sliding_model_roll() {
+        let rm = rattleback::model().unwrap();
+        let p = rm.defaults();
+        let rolling = TapeSystem::<9>::new(&rm).unwrap();
+        let sliding = TapeSystem::<11>::new(&rattleback::sliding_model().unwrap()).unwrap();
+        let view = SlidingRattleback::new(&sliding).unwrap();
+        let client = Rattleback {
+            rolling: &rolling,
+            sliding: &view,
+            p: p.clone(),
+            mass: 4,
+            lever: 0.2,
+        };
+        let tp = TopParams::paper();
+        // a crude rolling trajectory (RK4, 1e-3 s): states to test at
+        let mut x = rattleback::initial_state();
+        let mut checked = 0;
+        for step in 0..1500 {
+            if step % 100 == 0 {
+                let xd = client.xdot(&x, &tp, 0.0);
+                let c = client.contact_force(&x, &tp, [xd[6], xd[7], xd[8]]);
+                assert!(c.normal > 0.0 && c.friction > 0.0, "{c:?}");
+                let xs = client.sliding_state(&x);
+                let sd = view.xdot(&xs, &p, &[0.0, c.z[0], c.z[1], 0.0]);
+                for k in 0..3 {
+                    let (a, b) = (sd[8 + k], xd[6 + k]);
+                    assert!(
+                        (a - b).abs() < 1e-10 * b.abs().max(1.0),
+                        "step {step} w{}': {a} vs {b}",
+                        k + 1
+                    );
+                }
+                let a =
+                    super::super::slip_rate(&view, &xs, &p, &[sd[6], sd[7], sd[8], sd[9], sd[10]]);
+                assert!(a.iter().all(|v| v.abs() < 1e-10), "{a:?}");
+                let (_, fnorm, _) = super::super::solve_sliding(
+                    &view,
+                    &xs,
+                    &p,
+                    0.0,
+                    [c.z[0] / c.normal, c.z[1] / c.normal, 0.0],
+                );
+                assert!(
+                    (fnorm - c.normal).abs() < 1e-10 * c.normal,
+                    "{fnorm} vs {}",
+                    c.normal
+                );
+                checked += 1;
+            }
+            let h = 1e-3;
+            let f = |y: &[f64; 9]| client.xdot(y, &tp, 0.0);
+            let add = |y: &[f64; 9], k: &[f64; 9], c: f64| -> [f64; 9] {
+                std::array::from_fn(|i| y[i] + c * h * k[i])
+            };
+            let k1 = f(&x);
+            let k2 = f(&add(&x, &k1, 0.5));
+            let k3 = f(&add(&x, &k2, 0.5));
+            let k4 = f(&add(&x, &k3, 1.0));
+            x = std::array::from_fn(|i| {
+                x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+            });
+        }
+        assert_eq!(checked, 15);
+    }
 }
