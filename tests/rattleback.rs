@@ -96,3 +96,133 @@ fn simulate_runs_the_rattleback_and_its_spin_reverses() {
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("rattleback"), "{out}");
 }
+
+/// The CSV's rows as numbers and its header, and its `# event` lines.
+fn read_csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>, Vec<String>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let events = text
+        .lines()
+        .filter(|l| l.starts_with("# event"))
+        .map(String::from)
+        .collect();
+    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+    let header = lines.next().unwrap().split(',').map(String::from).collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    (header, rows, events)
+}
+
+/// `simulate --system rattleback --contact coulomb`: with μs above what
+/// rolling needs it is the rolling run (same rows to 1e-9, no event); a
+/// start with G pushed sideways (11 numbers, vx, vy given) slides, stops
+/// and rolls, with E + W_friction = E0 on every row; bad coefficients and
+/// the top's other options are one-line errors with status 2.
+#[test]
+fn simulate_runs_the_rattleback_under_coulomb_friction() {
+    let dir = std::env::temp_dir().join(format!("kanegen-rattleback-c-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (roll, coul, push) = (dir.join("r.csv"), dir.join("c.csv"), dir.join("p.csv"));
+    let common = [
+        "simulate",
+        "--system",
+        "rattleback",
+        "--duration",
+        "3",
+        "--grid",
+        "0.1",
+        "--rtol",
+        "1e-12",
+        "--atol",
+        "1e-12",
+    ];
+    let with = |extra: &[&str]| -> Vec<String> {
+        common.iter().chain(extra).map(|s| s.to_string()).collect()
+    };
+    let run = |args: Vec<String>| {
+        let a: Vec<&str> = args.iter().map(String::as_str).collect();
+        kanegen(&a)
+    };
+    let (code, _, err) = run(with(&["--out", roll.to_str().unwrap()]));
+    assert_eq!(code, 0, "{err}");
+    let (code, _, err) = run(with(&[
+        "--contact",
+        "coulomb",
+        "--mu-s",
+        "5",
+        "--mu-k",
+        "5",
+        "--out",
+        coul.to_str().unwrap(),
+    ]));
+    assert_eq!(code, 0, "{err}");
+    let (hr, rr, er) = read_csv(&roll);
+    let (hc, rc, ec) = read_csv(&coul);
+    assert!(er.is_empty() && ec.is_empty(), "{ec:?}");
+    assert_eq!(rr.len(), rc.len());
+    assert_eq!(rr.len(), 31);
+    let col = |h: &[String], name: &str| h.iter().position(|c| c == name).unwrap();
+    for name in [
+        "t", "e0", "e1", "e2", "e3", "x", "y", "w1", "w2", "w3", "energy", "spin",
+    ] {
+        let (i, j) = (col(&hr, name), col(&hc, name));
+        for (a, b) in rr.iter().zip(&rc) {
+            assert!(
+                (a[i] - b[j]).abs() < 1e-9 * a[i].abs().max(1.0),
+                "{name}: {} vs {}",
+                a[i],
+                b[j]
+            );
+        }
+    }
+    let sl = col(&hc, "sliding");
+    assert!(rc.iter().all(|r| r[sl] == 0.0));
+    // pushed sideways: 0.05 m/s on n2 added to rolling's vy
+    let x0 = "0.9999809615320856,0.004363267749186967,0.004363267749186967,0.000019038467914355635,0,0,-0.0019559443652495075,-0.03692769957252447,0,0,-5";
+    let (code, _, err) = run(with(&[
+        "--contact",
+        "coulomb",
+        "--mu-s",
+        "0.3",
+        "--mu-k",
+        "0.3",
+        "--x0",
+        x0,
+        "--out",
+        push.to_str().unwrap(),
+    ]));
+    assert_eq!(code, 0, "{err}");
+    let (hp, rp, ep) = read_csv(&push);
+    assert_eq!(rp[0][col(&hp, "sliding")], 1.0);
+    assert!(
+        ep[0].contains(",stick,") && ep[0].ends_with("rolls"),
+        "{ep:?}"
+    );
+    let (ie, iw) = (col(&hp, "energy"), col(&hp, "work_friction"));
+    let e0 = rp[0][ie];
+    for r in &rp {
+        assert!(
+            (r[ie] + r[iw] - e0).abs() < 1e-9,
+            "{} + {} vs {e0}",
+            r[ie],
+            r[iw]
+        );
+    }
+    assert!(rp.last().unwrap()[iw] > 1e-3);
+    let res = col(&hp, "configuration_residual");
+    assert!(rp.iter().all(|r| r[res].abs() < 1e-10));
+    // bad input: one line, status 2
+    for bad in [
+        &["--contact", "coulomb", "--mu-s", "0.2", "--mu-k", "0.3"][..],
+        &["--contact", "coulomb", "--mu-s", "-1"],
+        &["--contact", "coulomb", "--mu-k", "-0.1"],
+        &["--contact", "coulomb", "--surface", "flat"],
+        &["--contact", "coulomb", "--x0", "1,0,0"],
+        &["--contact", "sliding"],
+    ] {
+        let (code, _, err) = run(with(&[bad, &["--out", push.to_str().unwrap()]].concat()));
+        assert_eq!(code, 2, "{bad:?}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{bad:?}: {err}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

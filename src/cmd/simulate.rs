@@ -293,6 +293,9 @@ pub fn write_atomic(path: &std::path::Path, text: &[u8], arg: &str) -> Result<()
 
 /// `simulate --system NAME` for a system other than the top.
 fn run_system(a: &Args) -> Result<(), CliError> {
+    if a.system == "rattleback" && a.top.contact != "rolling" {
+        return run_rattleback_coulomb(a);
+    }
     a.top
         .options()
         .only_for_the_top(&[(a.case.is_some(), "--case"), (a.plot.is_some(), "--plot")])?;
@@ -378,6 +381,121 @@ fn run_system(a: &Args) -> Result<(), CliError> {
         sum.t_end,
         sum.steps,
         sum.evaluations,
+        wall.as_secs_f64()
+    );
+    Ok(())
+}
+
+/// `simulate --system rattleback --contact coulomb`: Kane and Levinson's
+/// rattleback rolling while the friction it needs is within mu_s Fn and
+/// sliding under mu_k Fn otherwise, the top's Coulomb run
+/// (`kanegen_runtime::coulomb::simulate_coulomb_rattleback`). The CSV: t,
+/// the sliding rattleback's state, the Coulomb run's columns, spin and
+/// configuration_residual ([`kanegen_systems::rattleback::columns`]), then
+/// the `# event` lines.
+fn run_rattleback_coulomb(a: &Args) -> Result<(), CliError> {
+    kanegen_systems::scenario::Contact::parse(&a.top.contact)?;
+    let also = [
+        (a.case.is_some(), "--case"),
+        (a.plot.is_some(), "--plot"),
+        (a.view.is_some(), "--view"),
+    ];
+    let given = a.top.options().given();
+    let stray = also
+        .iter()
+        .filter(|(set, _)| *set)
+        .map(|(_, n)| *n)
+        .chain(
+            given
+                .into_iter()
+                .filter(|n| !matches!(*n, "--contact" | "--mu-s" | "--mu-k")),
+        )
+        .next();
+    if let Some(opt) = stray {
+        return Err(CliError::arg(
+            opt,
+            "not with --system rattleback (its Coulomb run takes --mu-s and --mu-k)",
+        ));
+    }
+    let friction = kanegen_systems::rattleback::friction(a.top.mu_s, a.top.mu_k)?;
+    let r = kanegen_systems::resolve(&a.system, a.tape)?;
+    let d = &r.defaults;
+    let c = kanegen_systems::rattleback::Coulomb::new()?;
+    let info = c.info();
+    let values = super::system::values(&info, &a.params)?;
+    let duration = positive(
+        "--duration",
+        a.duration
+            .or(d.duration)
+            .ok_or_else(|| CliError::arg("--duration", "required with --system"))?,
+    )?;
+    let x0 = match (&a.x0, &d.x0) {
+        (None, Some(x0)) => x0.clone(),
+        (None, None) => return Err(CliError::arg("--x0", "required")),
+        (Some(s), _) => {
+            kanegen_systems::values::parse_numbers(s).map_err(|e| CliError::arg("--x0", e))?
+        }
+    };
+    if !x0.iter().all(|v| v.is_finite()) {
+        return Err(CliError::arg("--x0", "expected finite numbers"));
+    }
+    // the unit norm as the rolling run makes it (e0 from e1..e3), on the
+    // coordinates and rates of either start
+    let x0 = match x0.len() {
+        9 => super::system::consistent(&a.system, &info, x0, &values)?,
+        11 => {
+            let x9: Vec<f64> = x0[..6].iter().chain(&x0[8..]).copied().collect();
+            let x9 = super::system::consistent(&a.system, &info, x9, &values)?;
+            let mut x = x0.clone();
+            x[..6].copy_from_slice(&x9[..6]);
+            x
+        }
+        _ => x0,
+    };
+    let start = c.start(&x0, &values.params)?;
+    let output = kanegen_systems::settings::output(a.at.as_deref(), a.grid, duration)?;
+    let integ = a.integ.with_defaults(d);
+    check_outputs(a.out.as_deref(), None)?;
+    let drive = kanegen_runtime::driver::DriveConfig {
+        method: integ.method()?,
+        rtol: integ.rtol(),
+        atol: integ.atol(),
+        max_steps: integ.max_steps()?,
+        output,
+    };
+    let header = format!("t,{}\n", kanegen_systems::rattleback::columns().join(","));
+    let out = open_stream(csv_destination(a), &a.system)?;
+    let mut w = RowWriter::new(&out, &header, false, false);
+    let t0 = std::time::Instant::now();
+    let res = c.simulate(
+        &values.params,
+        start,
+        duration,
+        &drive,
+        friction,
+        &mut |t, v| w.row((v[4], v[5]), std::iter::once(t).chain(v.iter().copied())),
+    );
+    let tr = res.map_err(|e| w.stopped(a.out.as_deref(), &e.to_string()))?;
+    let wall = t0.elapsed();
+    w.finish(&tr.events)?;
+    let end = match tr.end {
+        End::Finished => "finished".to_string(),
+        End::Stopped(k) => format!("stopped: {}", k.name()),
+    };
+    eprintln!(
+        "kanegen simulate: rattleback, coulomb contact (mu_s {}, mu_k {}), {} at t = {:.6} s; sliding {:.6} s in {} intervals; friction work {:.6e} J of E0 = {:.6e} J; {} events; {} steps ({} rejected), {} segments; wall {:.3} s",
+        friction.mu_s,
+        friction.mu_k,
+        end,
+        tr.t_end,
+        tr.time_sliding,
+        tr.sliding_intervals.len(),
+        tr.work_friction(),
+        tr.energy0,
+        tr.events.len(),
+        tr.stats.accepted,
+        tr.stats.rejected,
+        tr.segments,
         wall.as_secs_f64()
     );
     Ok(())

@@ -26,6 +26,7 @@ pub mod values;
 pub mod settings;
 pub mod catalogue;
 pub mod csv;
+pub mod rattleback;
 
 pub use error::Error;
 pub use registry::*;
