@@ -666,12 +666,11 @@ mod sliding_tests {
             (s.out(name, &at(h), &inp)[k] - s.out(name, &at(-h), &inp)[k]) / (2.0 * h)
         };
         let a = slip_accel(&s, &xs, &xd);
-        for k in 0..2 {
+        for (k, ak) in a.iter().enumerate().take(2) {
             let fd = d("slip_velocity", k);
             assert!(
-                (fd - a[k]).abs() < 1e-6 * a[k].abs().max(1.0),
-                "{k}: {fd} vs {}",
-                a[k]
+                (fd - ak).abs() < 1e-6 * ak.abs().max(1.0),
+                "{k}: {fd} vs {ak}"
             );
         }
         let vp = s.out("slip_velocity", &xs, &inp);
