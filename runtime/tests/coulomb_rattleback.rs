@@ -245,11 +245,18 @@ fn the_default_start_slides_above_its_largest_demand_and_still_reverses() {
             (a.min(r.fn_), b.max(r.fn_))
         });
     eprintln!(
-        "default start rolling {duration} s: largest Ff/Fn {need:.6} at t = {at:.4} s; Fn in [{fmin:.3}, {fmax:.3}] N"
+        "default start rolling {duration} s: largest Ff/Fn {need:.6} at t = {at:.4} s; Fn in [{fmin:.3}, {fmax:.3}] N; Ff/Fn at t = 0 {:.6}",
+        rolled.rows[0].ff / rolled.rows[0].fn_
     );
     assert!(need > 0.3 && need < 1.0, "{need}");
     let above = run(&m, x0, duration, &cfg, need * 1.001, need * 1.001);
     assert!(above.events.is_empty(), "{:?}", above.events);
+    // rolling throughout, it reverses as the rolling rattleback does
+    let above_lo = spin_and_residual(&m, &above)
+        .iter()
+        .map(|v| v[0])
+        .fold(f64::INFINITY, f64::min);
+    assert!(above_lo < -5.0, "{above_lo}");
     let below = run(&m, x0, duration, &cfg, need * 0.999, need * 0.999);
     let slide = &below.events[0];
     assert_eq!(slide.kind, EventKind::SlideStart, "{slide:?}");
