@@ -34,7 +34,7 @@ pub fn catalogue() -> Result<Vec<(String, SystemInfo, String)>, Error> {
     v.push((
         "rattleback".into(),
         rattleback,
-        "tape; Kane and Levinson's ellipsoid rolling on a plane, oriented by Euler parameters (e0 dependent on the unit norm); their start is the default --x0 (docs/tops.md)".into(),
+        "tape; Kane and Levinson's ellipsoid rolling on a plane, oriented by Euler parameters (e0 dependent on the unit norm); their start is the default --x0; `simulate --contact coulomb --mu-s A --mu-k B` rolls and slides it under Coulomb friction (docs/tops.md)".into(),
     ));
     let p = crate::registry::resolve("pendulum:1", false)?.info();
     v.push((
