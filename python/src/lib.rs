@@ -550,6 +550,10 @@ impl PySystem {
     /// the law `-mu_k Fn v_P / sqrt(|v_P|^2 + v_eps^2)`), `mu_k`, `v_eps`:
     /// a run in quaternion coordinates or under the smooth law has its own
     /// columns (`state_names`, `output_names` in the dict; docs/tops.md).
+    /// The rattleback takes `contact="coulomb"` with `mu_s`, `mu_k` too
+    /// (`x0` its 9 numbers, rolling, or the sliding rattleback's 11, e0..e3,
+    /// x, y, vx, vy, w1..w3): `kanegen simulate --system rattleback
+    /// --contact coulomb`'s run and columns.
     #[pyo3(signature = (x0, duration, rtol = 1e-10, atol = 1e-10, method = "dop853", step = None,
         t_eval = None, grid = None, max_steps = 2_000_000, powered = false, model = "full",
         fall_limit = 60.0, mu_s = 0.3, stop_on_slip = false, orientation = "euler123",
@@ -581,8 +585,10 @@ impl PySystem {
     ) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
         let n = self.state.len();
         // a sliding top may start from its 10 numbers q1..q5, u1..u5
-        let sliding_start =
-            matches!(self.kind, Kind::Top { .. }) && contact == "coulomb" && x0.len() == 10;
+        let sliding_start = matches!(self.kind, Kind::Top { .. })
+            && contact == "coulomb"
+            && x0.len() == 10
+            || self.name == "rattleback" && contact == "coulomb" && x0.len() == 11;
         if x0.len() != n && !sliding_start {
             return Err(value_error(format!(
                 "x0: expected {n} numbers ({}), found {}",
@@ -645,6 +651,22 @@ impl PySystem {
                 } else {
                     Setup::Top(cfg)
                 }
+            }
+            // the rattleback under Coulomb friction: the command line's
+            // `--system rattleback --contact coulomb`
+            Kind::Other { .. } if self.name == "rattleback" && contact != "rolling" => {
+                kanegen_systems::scenario::Contact::parse(contact).map_err(cli)?;
+                if options
+                    .given()
+                    .iter()
+                    .any(|n| !matches!(*n, "--contact" | "--mu-s" | "--mu-k"))
+                {
+                    return Err(value_error(
+                        "the rattleback's Coulomb run takes contact, mu_s and mu_k of the top's options",
+                    ));
+                }
+                let friction = kanegen_systems::rattleback::friction(mu_s, mu_k).map_err(cli)?;
+                Setup::Rattleback(drive, friction)
             }
             Kind::Other { .. } => {
                 if !options.given().is_empty() {
@@ -762,6 +784,10 @@ enum Setup {
     ),
     /// Any other system's: the integrator.
     Other(DriveConfig),
+    /// The rattleback under Coulomb friction (`kanegen simulate --system
+    /// rattleback --contact coulomb`'s run): the integrator and the
+    /// coefficients.
+    Rattleback(DriveConfig, kanegen_runtime::coulomb::Friction),
 }
 
 impl PySystem {
@@ -794,6 +820,9 @@ impl PySystem {
             (Kind::Top { model: m, .. }, Setup::Coulomb(run, friction)) => {
                 Ok(run_coulomb(m, run, *friction))
             }
+            (Kind::Other { params, .. }, Setup::Rattleback(drive, friction)) => Ok(
+                run_rattleback(x0, duration, params, drive, *friction),
+            ),
             (Kind::Other { r, params, inputs }, Setup::Other(drive)) => {
                 Ok(kanegen_systems::with_system!(&r.system, sys, N => {
                     run_other::<N>(sys.as_ref(), x0, duration, params, inputs, drive)
@@ -974,6 +1003,55 @@ fn run_coulomb(
             run.outputs.extend(r.outputs());
         },
     );
+    match res {
+        Ok(tr) => run.ended(&tr.events, tr.stats.accepted, tr.end),
+        Err(e) => run.failed(&e),
+    }
+    run
+}
+
+/// A run of the rattleback under Coulomb friction, as `kanegen simulate
+/// --system rattleback --contact coulomb`'s (`kanegen_systems::rattleback`):
+/// from its 9 numbers (rolling) or 11 (e0..e3, x, y, vx, vy, w1..w3), its
+/// CSV's columns (the 11-number state, then sliding, slip_speed, fn, ff,
+/// energy, work_drive, work_friction, spin, configuration_residual).
+fn run_rattleback(
+    x0: &[f64],
+    duration: f64,
+    params: &[f64],
+    drive: &DriveConfig,
+    friction: kanegen_runtime::coulomb::Friction,
+) -> Run {
+    let mut run = Run::default();
+    let c = match kanegen_systems::rattleback::Coulomb::new() {
+        Ok(c) => c,
+        Err(e) => {
+            run.status = -1;
+            run.message = python_terms(&e.0);
+            return run;
+        }
+    };
+    let start = match c.start(x0, params) {
+        Ok(x) => x,
+        Err(e) => {
+            run.status = -1;
+            run.message = python_terms(&e.0);
+            return run;
+        }
+    };
+    let cols = kanegen_systems::rattleback::columns();
+    let ns = kanegen_runtime::coulomb::SLIDING_RATTLEBACK_STATE.len();
+    run.names = Some((
+        cols[..ns].iter().map(|s| s.to_string()).collect(),
+        cols[ns..].iter().map(|s| s.to_string()).collect(),
+    ));
+    let (mut t, mut x, mut o) = (Vec::new(), Vec::new(), Vec::new());
+    let res = c.simulate(params, start, duration, drive, friction, &mut |ti, v| {
+        t.push(ti);
+        x.extend_from_slice(&v[..ns]);
+        o.extend_from_slice(&v[ns..]);
+    });
+    (run.t, run.x, run.outputs) = (t, x, o);
     match res {
         Ok(tr) => run.ended(&tr.events, tr.stats.accepted, tr.end),
         Err(e) => run.failed(&e),
