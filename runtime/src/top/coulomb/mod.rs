@@ -111,10 +111,23 @@
 //! last speed: u5 in the paper's angles (eq. (48)), w3 = ω·d3 in
 //! quaternion coordinates.
 //!
+//! # The rattleback
+//! Kane and Levinson's rattleback is a third client
+//! ([`simulate_coulomb_rattleback`]): its rolling model (9 states e0..e3,
+//! x, y, w1, w2, w3) and its sliding model (11: e0..e3, x, y, vx, vy, w1,
+//! w2, w3, G's horizontal velocity in the slots of u1, u2) have the
+//! quaternion top's layout, and what the problem reads of the top goes
+//! through [`RollingTop`](rolling::RollingTop): the sliding model's
+//! parameters, the lever of the rates of turn in the slip speed (r1; the
+//! rattleback's longest semi-axis), the unit of the events' slip speed,
+//! the tilt, the contact force rolling needs (for the rattleback, from the
+//! sliding model at zero slip). No torque, no fall limit, SI units.
+//!
 //! The parts: `law` (the coefficients and the sliding model under
 //! kinetic friction), `onset` (the direction a slip starts in),
 //! `problem` (the driver's modes, events and transitions), `rolling` (the
-//! rolling top as the problem reads it, in either orientation), `run` (the
+//! rolling top as the problem reads it, in either orientation),
+//! `rattleback` (the rattleback as the problem reads it), `run` (the
 //! run into rows). Dot and cross products and norms of 3-vectors are
 //! nalgebra's `Vector3`, which forms them exactly as the hand-written
 //! versions it replaced (the test below checks the bits).
