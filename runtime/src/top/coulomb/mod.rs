@@ -117,7 +117,7 @@
 //! x, y, w1, w2, w3) and its sliding model (11: e0..e3, x, y, vx, vy, w1,
 //! w2, w3, G's horizontal velocity in the slots of u1, u2) have the
 //! quaternion top's layout, and what the problem reads of the top goes
-//! through [`RollingTop`](rolling::RollingTop): the sliding model's
+//! through the `RollingTop` trait: the sliding model's
 //! parameters, the lever of the rates of turn in the slip speed (r1; the
 //! rattleback's longest semi-axis), the unit of the events' slip speed,
 //! the tilt, the contact force rolling needs (for the rattleback, from the
