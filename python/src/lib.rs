@@ -585,10 +585,9 @@ impl PySystem {
     ) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
         let n = self.state.len();
         // a sliding top may start from its 10 numbers q1..q5, u1..u5
-        let sliding_start = matches!(self.kind, Kind::Top { .. })
-            && contact == "coulomb"
-            && x0.len() == 10
-            || self.name == "rattleback" && contact == "coulomb" && x0.len() == 11;
+        let sliding_start =
+            matches!(self.kind, Kind::Top { .. }) && contact == "coulomb" && x0.len() == 10
+                || self.name == "rattleback" && contact == "coulomb" && x0.len() == 11;
         if x0.len() != n && !sliding_start {
             return Err(value_error(format!(
                 "x0: expected {n} numbers ({}), found {}",
@@ -820,9 +819,9 @@ impl PySystem {
             (Kind::Top { model: m, .. }, Setup::Coulomb(run, friction)) => {
                 Ok(run_coulomb(m, run, *friction))
             }
-            (Kind::Other { params, .. }, Setup::Rattleback(drive, friction)) => Ok(
-                run_rattleback(x0, duration, params, drive, *friction),
-            ),
+            (Kind::Other { params, .. }, Setup::Rattleback(drive, friction)) => {
+                Ok(run_rattleback(x0, duration, params, drive, *friction))
+            }
             (Kind::Other { r, params, inputs }, Setup::Other(drive)) => {
                 Ok(kanegen_systems::with_system!(&r.system, sys, N => {
                     run_other::<N>(sys.as_ref(), x0, duration, params, inputs, drive)
