@@ -30,7 +30,8 @@ def kanegen_bin():
 
 def test_the_rattlebacks_coulomb_run_is_the_command_lines():
     """The pushed start slides, stops and rolls; Python's rows, columns and
-    events are the command line's, bit for bit, and E + W_friction = E0."""
+    events are the command line's, bit for bit, and E + W_friction = E0 to
+    the integration's accuracy."""
     args = [kanegen_bin(), "simulate", "--system", "rattleback", "--contact", "coulomb", "--mu-s", "0.3",
             "--mu-k", "0.3", "--x0", ",".join(repr(v) for v in PUSHED), "--duration", "0.5", "--grid", "0.02"]
     r = subprocess.run(args, capture_output=True, text=True)
@@ -51,8 +52,11 @@ def test_the_rattlebacks_coulomb_run_is_the_command_lines():
         (float(e.split(",", 1)[0]), e.split(",", 1)[1]) for e in events
     ]
     assert run["sliding"][0] == 1.0 and run.events[0][1] == "stick"
+    # E + W_friction = E0 to the integration's accuracy at the default
+    # tolerances (1e-10): each stop drops the slip left at the event, about
+    # 2e-9 J here (3e-11 J at 1e-12, runtime/tests/coulomb_rattleback.rs)
     e = run["energy"] + run["work_friction"]
-    assert np.all(np.abs(e - e[0]) < 1e-9)
+    assert np.all(np.abs(e - e[0]) < 2e-8)
 
 
 @pytest.mark.parametrize(
