@@ -219,10 +219,13 @@ fn simulate_runs_the_rattleback_under_coulomb_friction() {
         &["--contact", "coulomb", "--surface", "flat"],
         &["--contact", "coulomb", "--x0", "1,0,0"],
         &["--contact", "sliding"],
+        &["--mu-s", "0.5"],
     ] {
         let (code, _, err) = run(with(&[bad, &["--out", push.to_str().unwrap()]].concat()));
         assert_eq!(code, 2, "{bad:?}: {err}");
         assert_eq!(err.trim().lines().count(), 1, "{bad:?}: {err}");
     }
+    let (_, _, err) = run(with(&["--mu-k", "0.2", "--out", push.to_str().unwrap()]));
+    assert!(err.contains("--mu-k: only with --contact coulomb"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -293,8 +293,22 @@ pub fn write_atomic(path: &std::path::Path, text: &[u8], arg: &str) -> Result<()
 
 /// `simulate --system NAME` for a system other than the top.
 fn run_system(a: &Args) -> Result<(), CliError> {
-    if a.system == "rattleback" && a.top.contact != "rolling" {
-        return run_rattleback_coulomb(a);
+    if a.system == "rattleback" {
+        if a.top.contact != "rolling" {
+            return run_rattleback_coulomb(a);
+        }
+        if let Some(opt) = a
+            .top
+            .options()
+            .given()
+            .into_iter()
+            .find(|n| matches!(*n, "--mu-s" | "--mu-k"))
+        {
+            return Err(CliError::arg(
+                opt,
+                "only with --contact coulomb (the rattleback rolls without slip otherwise)",
+            ));
+        }
     }
     a.top
         .options()
