@@ -168,20 +168,13 @@ fn read_csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>, Vec<String>)
     (header, rows, events)
 }
 
-/// `simulate --system rattleback --contact coulomb`: with μs above what
-/// rolling needs it is the rolling run (same rows to 1e-9, no event); a
-/// start with G pushed sideways (11 numbers, vx, vy given) slides, stops
-/// and rolls, with E + W_friction = E0 on every row; bad coefficients and
-/// the top's other options are one-line errors with status 2.
-#[test]
-fn simulate_runs_the_rattleback_under_coulomb_friction() {
-    let dir = std::env::temp_dir().join(format!("kanegen-rattleback-c-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let (roll, coul, push) = (dir.join("r.csv"), dir.join("c.csv"), dir.join("p.csv"));
+/// `kanegen simulate --system SYSTEM` for 3 s every 0.1 s at rtol = atol
+/// = 1e-12, with `extra`.
+fn simulate_3s(system: &str, extra: &[&str]) -> (i32, String, String) {
     let common = [
         "simulate",
         "--system",
-        "rattleback",
+        system,
         "--duration",
         "3",
         "--grid",
@@ -191,16 +184,19 @@ fn simulate_runs_the_rattleback_under_coulomb_friction() {
         "--atol",
         "1e-12",
     ];
-    let with = |extra: &[&str]| -> Vec<String> {
-        common.iter().chain(extra).map(|s| s.to_string()).collect()
-    };
-    let run = |args: Vec<String>| {
-        let a: Vec<&str> = args.iter().map(String::as_str).collect();
-        kanegen(&a)
-    };
-    let (code, _, err) = run(with(&["--out", roll.to_str().unwrap()]));
+    kanegen(&[&common[..], extra].concat())
+}
+
+/// The Coulomb run of `system` (`rattleback` or `rattleback:paraboloid`)
+/// against its rolling run (μs = μk = 5: no slide, the same rows to 1e-9),
+/// and from a start pushed sideways (slides, stops, rolls, E + W_friction =
+/// E0 on every row); returns the CSV the pushed run wrote.
+fn coulomb_runs(system: &str, dir: &std::path::Path) -> std::path::PathBuf {
+    let (roll, coul, push) = (dir.join("r.csv"), dir.join("c.csv"), dir.join("p.csv"));
+    let run = |extra: &[&str]| simulate_3s(system, extra);
+    let (code, _, err) = run(&["--out", roll.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
-    let (code, _, err) = run(with(&[
+    let (code, _, err) = run(&[
         "--contact",
         "coulomb",
         "--mu-s",
@@ -209,7 +205,7 @@ fn simulate_runs_the_rattleback_under_coulomb_friction() {
         "5",
         "--out",
         coul.to_str().unwrap(),
-    ]));
+    ]);
     assert_eq!(code, 0, "{err}");
     let (hr, rr, er) = read_csv(&roll);
     let (hc, rc, ec) = read_csv(&coul);
@@ -234,7 +230,7 @@ fn simulate_runs_the_rattleback_under_coulomb_friction() {
     assert!(rc.iter().all(|r| r[sl] == 0.0));
     // pushed sideways: 0.05 m/s on n2 added to rolling's vy
     let x0 = "0.9999809615320856,0.004363267749186967,0.004363267749186967,0.000019038467914355635,0,0,-0.0019559443652495075,-0.03692769957252447,0,0,-5";
-    let (code, _, err) = run(with(&[
+    let (code, _, err) = run(&[
         "--contact",
         "coulomb",
         "--mu-s",
@@ -245,7 +241,7 @@ fn simulate_runs_the_rattleback_under_coulomb_friction() {
         x0,
         "--out",
         push.to_str().unwrap(),
-    ]));
+    ]);
     assert_eq!(code, 0, "{err}");
     let (hp, rp, ep) = read_csv(&push);
     assert_eq!(rp[0][col(&hp, "sliding")], 1.0);
@@ -266,6 +262,20 @@ fn simulate_runs_the_rattleback_under_coulomb_friction() {
     assert!(rp.last().unwrap()[iw] > 1e-3);
     let res = col(&hp, "configuration_residual");
     assert!(rp.iter().all(|r| r[res].abs() < 1e-10));
+    push
+}
+
+/// `simulate --system rattleback --contact coulomb`: with μs above what
+/// rolling needs it is the rolling run (same rows to 1e-9, no event); a
+/// start with G pushed sideways (11 numbers, vx, vy given) slides, stops
+/// and rolls, with E + W_friction = E0 on every row; bad coefficients and
+/// the top's other options are one-line errors with status 2.
+#[test]
+fn simulate_runs_the_rattleback_under_coulomb_friction() {
+    let dir = std::env::temp_dir().join(format!("kanegen-rattleback-c-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let push = coulomb_runs("rattleback", &dir);
+    let run = |extra: &[&str]| simulate_3s("rattleback", extra);
     // bad input: one line, status 2
     for bad in [
         &["--contact", "coulomb", "--mu-s", "0.2", "--mu-k", "0.3"][..],
@@ -276,11 +286,22 @@ fn simulate_runs_the_rattleback_under_coulomb_friction() {
         &["--contact", "sliding"],
         &["--mu-s", "0.5"],
     ] {
-        let (code, _, err) = run(with(&[bad, &["--out", push.to_str().unwrap()]].concat()));
+        let (code, _, err) = run(&[bad, &["--out", push.to_str().unwrap()]].concat());
         assert_eq!(code, 2, "{bad:?}: {err}");
         assert_eq!(err.trim().lines().count(), 1, "{bad:?}: {err}");
     }
-    let (_, _, err) = run(with(&["--mu-k", "0.2", "--out", push.to_str().unwrap()]));
+    let (_, _, err) = run(&["--mu-k", "0.2", "--out", push.to_str().unwrap()]);
     assert!(err.contains("--mu-k: only with --contact coulomb"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// The paraboloid rattleback under Coulomb friction
+/// (`rattleback::sliding_model_of(BodySurface::Paraboloid)`): the same
+/// checks as the ellipsoid's.
+#[test]
+fn the_paraboloid_rattleback_rolls_and_slides_under_coulomb_friction() {
+    let dir = std::env::temp_dir().join(format!("kanegen-rattleback-pc-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    coulomb_runs("rattleback:paraboloid", &dir);
     std::fs::remove_dir_all(&dir).ok();
 }

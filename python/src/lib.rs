@@ -587,7 +587,9 @@ impl PySystem {
         // a sliding top may start from its 10 numbers q1..q5, u1..u5
         let sliding_start =
             matches!(self.kind, Kind::Top { .. }) && contact == "coulomb" && x0.len() == 10
-                || self.name == "rattleback" && contact == "coulomb" && x0.len() == 11;
+                || kanegen_systems::rattleback::surface_of(&self.name).is_some()
+                    && contact == "coulomb"
+                    && x0.len() == 11;
         if x0.len() != n && !sliding_start {
             return Err(value_error(format!(
                 "x0: expected {n} numbers ({}), found {}",
@@ -653,7 +655,10 @@ impl PySystem {
             }
             // the rattleback under Coulomb friction: the command line's
             // `--system rattleback --contact coulomb`
-            Kind::Other { .. } if self.name == "rattleback" && contact != "rolling" => {
+            Kind::Other { .. }
+                if kanegen_systems::rattleback::surface_of(&self.name).is_some()
+                    && contact != "rolling" =>
+            {
                 kanegen_systems::scenario::Contact::parse(contact).map_err(cli)?;
                 if options
                     .given()
@@ -820,7 +825,7 @@ impl PySystem {
                 Ok(run_coulomb(m, run, *friction))
             }
             (Kind::Other { params, .. }, Setup::Rattleback(drive, friction)) => {
-                Ok(run_rattleback(x0, duration, params, drive, *friction))
+                Ok(run_rattleback(&self.name, x0, duration, params, drive, *friction))
             }
             (Kind::Other { r, params, inputs }, Setup::Other(drive)) => {
                 Ok(kanegen_systems::with_system!(&r.system, sys, N => {
@@ -1015,6 +1020,7 @@ fn run_coulomb(
 /// CSV's columns (the 11-number state, then sliding, slip_speed, fn, ff,
 /// energy, work_drive, work_friction, spin, configuration_residual).
 fn run_rattleback(
+    name: &str,
     x0: &[f64],
     duration: f64,
     params: &[f64],
@@ -1022,7 +1028,7 @@ fn run_rattleback(
     friction: kanegen_runtime::coulomb::Friction,
 ) -> Run {
     let mut run = Run::default();
-    let c = match kanegen_systems::rattleback::Coulomb::new() {
+    let c = match kanegen_systems::rattleback::Coulomb::of(name) {
         Ok(c) => c,
         Err(e) => {
             run.status = -1;

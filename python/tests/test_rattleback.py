@@ -58,18 +58,19 @@ def kanegen_bin():
     pytest.skip("the kanegen binary is not built")
 
 
-def test_the_rattlebacks_coulomb_run_is_the_command_lines():
-    """The pushed start slides, stops and rolls; Python's rows, columns and
-    events are the command line's, bit for bit, and E + W_friction = E0 to
-    the integration's accuracy."""
-    args = [kanegen_bin(), "simulate", "--system", "rattleback", "--contact", "coulomb", "--mu-s", "0.3",
+@pytest.mark.parametrize("name", ["rattleback", "rattleback:paraboloid"])
+def test_the_rattlebacks_coulomb_run_is_the_command_lines(name):
+    """The pushed start slides, stops and rolls (either body surface);
+    Python's rows, columns and events are the command line's, bit for bit,
+    and E + W_friction = E0 to the integration's accuracy."""
+    args = [kanegen_bin(), "simulate", "--system", name, "--contact", "coulomb", "--mu-s", "0.3",
             "--mu-k", "0.3", "--x0", ",".join(repr(v) for v in PUSHED), "--duration", "0.5", "--grid", "0.02"]
     r = subprocess.run(args, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     lines = [l for l in r.stdout.splitlines() if not l.startswith("#")]
     events = [l[len("# event "):] for l in r.stdout.splitlines() if l.startswith("# event ")]
     rows = [[float(v) if v else math.nan for v in l.split(",")] for l in lines[1:]]
-    run = kanegen.System("rattleback").simulate(PUSHED, 0.5, grid=0.02, contact="coulomb", mu_s=0.3, mu_k=0.3)
+    run = kanegen.System(name).simulate(PUSHED, 0.5, grid=0.02, contact="coulomb", mu_s=0.3, mu_k=0.3)
     assert run.status == 0, run.message
     assert run.state_names == ["e0", "e1", "e2", "e3", "x", "y", "vx", "vy", "w1", "w2", "w3"]
     assert run.output_names == ["sliding", "slip_speed", "fn", "ff", "energy", "work_drive", "work_friction",

@@ -293,7 +293,7 @@ pub fn write_atomic(path: &std::path::Path, text: &[u8], arg: &str) -> Result<()
 
 /// `simulate --system NAME` for a system other than the top.
 fn run_system(a: &Args) -> Result<(), CliError> {
-    if a.system == "rattleback" {
+    if kanegen_systems::rattleback::surface_of(&a.system).is_some() {
         if a.top.contact != "rolling" {
             return run_rattleback_coulomb(a);
         }
@@ -434,7 +434,7 @@ fn run_rattleback_coulomb(a: &Args) -> Result<(), CliError> {
     let friction = kanegen_systems::rattleback::friction(a.top.mu_s, a.top.mu_k)?;
     let r = kanegen_systems::resolve(&a.system, a.tape)?;
     let d = &r.defaults;
-    let c = kanegen_systems::rattleback::Coulomb::new()?;
+    let c = kanegen_systems::rattleback::Coulomb::of(&a.system)?;
     let info = c.info();
     let values = super::system::values(&info, &a.params)?;
     let duration = positive(
@@ -497,7 +497,8 @@ fn run_rattleback_coulomb(a: &Args) -> Result<(), CliError> {
         End::Stopped(k) => format!("stopped: {}", k.name()),
     };
     eprintln!(
-        "kanegen simulate: rattleback, coulomb contact (mu_s {}, mu_k {}), {} at t = {:.6} s; sliding {:.6} s in {} intervals; friction work {:.6e} J of E0 = {:.6e} J; {} events; {} steps ({} rejected), {} segments; wall {:.3} s",
+        "kanegen simulate: {}, coulomb contact (mu_s {}, mu_k {}), {} at t = {:.6} s; sliding {:.6} s in {} intervals; friction work {:.6e} J of E0 = {:.6e} J; {} events; {} steps ({} rejected), {} segments; wall {:.3} s",
+        a.system,
         friction.mu_s,
         friction.mu_k,
         end,

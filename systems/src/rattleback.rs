@@ -13,6 +13,7 @@ use kanegen_runtime::{System, TapeSystem};
 
 use crate::Error;
 use crate::values::friction_error;
+use kanegen_codegen::rattleback::BodySurface;
 
 /// The two models of the rattleback's Coulomb run.
 pub struct Coulomb {
@@ -44,12 +45,41 @@ pub fn friction(mu_s: f64, mu_k: f64) -> Result<Friction, Error> {
     Ok(f)
 }
 
+/// The body surface of a rattleback's name (`rattleback`,
+/// `rattleback:paraboloid`), `None` for any other system.
+pub fn surface_of(name: &str) -> Option<BodySurface> {
+    match name {
+        "rattleback" => Some(BodySurface::Ellipsoid),
+        "rattleback:paraboloid" => Some(BodySurface::Paraboloid),
+        _ => None,
+    }
+}
+
 impl Coulomb {
-    /// Derives both models and puts them on the tape.
+    /// Derives both models of the ellipsoid and puts them on the tape.
     pub fn new() -> Result<Coulomb, Error> {
+        Coulomb::on(BodySurface::Ellipsoid)
+    }
+
+    /// The Coulomb run's models of the rattleback `name` (`rattleback`,
+    /// `rattleback:paraboloid`).
+    pub fn of(name: &str) -> Result<Coulomb, Error> {
+        let surface = surface_of(name).ok_or_else(|| {
+            Error::arg(
+                "--system",
+                format!("`{name}` has no Coulomb run (rattleback, rattleback:paraboloid)"),
+            )
+        })?;
+        Coulomb::on(surface)
+    }
+
+    /// Derives both models with the body surface `surface` and puts them
+    /// on the tape.
+    pub fn on(surface: BodySurface) -> Result<Coulomb, Error> {
         let bad = |e: String| Error::arg("--system", format!("rattleback: {e}"));
-        let r = kanegen_codegen::rattleback::model().map_err(|e| bad(e.to_string()))?;
-        let s = kanegen_codegen::rattleback::sliding_model().map_err(|e| bad(e.to_string()))?;
+        let r = kanegen_codegen::rattleback::model_of(surface).map_err(|e| bad(e.to_string()))?;
+        let s = kanegen_codegen::rattleback::sliding_model_of(surface)
+            .map_err(|e| bad(e.to_string()))?;
         Ok(Coulomb {
             rolling: TapeSystem::new(&r).map_err(|e| bad(e.to_string()))?,
             sliding: TapeSystem::new(&s).map_err(|e| bad(e.to_string()))?,

@@ -218,11 +218,7 @@ pub fn model_of(surface: BodySurface) -> Result<Model, SystemError> {
         BodySurface::Paraboloid => (
             "rattleback_paraboloid",
             "Kane and Levinson's rattleback with a paraboloid for its ellipsoid (the same vertex and curvatures there), rolling without slip on a plane, Euler parameters (SI units)",
-            [
-                "a^2/c is the paraboloid's radius of curvature at its vertex in the b1-b3 plane",
-                "b^2/c is the paraboloid's radius of curvature at its vertex in the b2-b3 plane",
-                "the paraboloid's vertex from the centre O along b3",
-            ],
+            PARABOLOID_DOCS,
         ),
     };
     let b = Model::builder(name, g, &sys, &eq).doc(doc);
@@ -244,6 +240,13 @@ pub fn model_of(surface: BodySurface) -> Result<Model, SystemError> {
         )
         .build()?)
 }
+
+/// What `a, b, c` are on the paraboloid.
+const PARABOLOID_DOCS: [&str; 3] = [
+    "a^2/c is the paraboloid's radius of curvature at its vertex in the b1-b3 plane",
+    "b^2/c is the paraboloid's radius of curvature at its vertex in the b2-b3 plane",
+    "the paraboloid's vertex from the centre O along b3",
+];
 
 /// What `a, b, c` are on the ellipsoid.
 const ELLIPSOID_DOCS: [&str; 3] = [
@@ -349,6 +352,13 @@ pub const SLIDING_OUTPUTS: [(&str, usize); 8] = [
 /// upward normal −n3 on N's basis), `spin`, `energy` and `contact` as in
 /// [`model`].
 pub fn sliding_model() -> Result<Model, SystemError> {
+    sliding_model_of(BodySurface::Ellipsoid)
+}
+
+/// [`sliding_model`] with the body surface `surface` near the contact (the
+/// paraboloid's is `rattleback_paraboloid_sliding`, the rolling
+/// [`model_of`]'s sliding form).
+pub fn sliding_model_of(surface: BodySurface) -> Result<Model, SystemError> {
     let mut g = Graph::new();
     let e: Vec<SymId> = (0..4).map(|i| g.symbol(&format!("e{i}"))).collect();
     let pos: Vec<SymId> = ["x", "y"].iter().map(|n| g.symbol(n)).collect();
@@ -371,7 +381,7 @@ pub fn sliding_model() -> Result<Model, SystemError> {
     let omega = fr.omega(body).clone();
     let n3 = fr.unit(&mut g, n, 3);
     let mu = fr.express(&mut g, &n3, body);
-    let p = ellipsoid_lowest_point(&mut g, [a, b, c], mu);
+    let p = surface.lowest_point(&mut g, [a, b, c], mu);
     let r_pg = {
         let (mx, my) = (g.neg(p[0]), g.neg(p[1]));
         Vector::new(body, [mx, my, g.sub(h, p[2])])
@@ -456,10 +466,14 @@ pub fn sliding_model() -> Result<Model, SystemError> {
     let w_n = fr.express(&mut g, &omega, n);
     let spin = g.neg(w_n[2]);
     let normal = [zero, zero, minus_one];
-    let b = Model::builder("rattleback_sliding", g, &sys, &eq).doc(
+    let (name, docs) = match surface {
+        BodySurface::Ellipsoid => ("rattleback_sliding", ELLIPSOID_DOCS),
+        BodySurface::Paraboloid => ("rattleback_paraboloid_sliding", PARABOLOID_DOCS),
+    };
+    let b = Model::builder(name, g, &sys, &eq).doc(
         "Kane and Levinson's rattleback sliding on a plane: G's horizontal velocity two speeds, friction at the contact an input, Euler parameters (SI units)",
     );
-    Ok(declare_params(b, ELLIPSOID_DOCS)
+    Ok(declare_params(b, docs)
         .input("tau", 0.0, "N m", "applied torque about the upward vertical")
         .input("fx", 0.0, "N", "friction force at the contact point, n1 component")
         .input("fy", 0.0, "N", "friction force at the contact point, n2 component")
