@@ -824,9 +824,9 @@ impl PySystem {
             (Kind::Top { model: m, .. }, Setup::Coulomb(run, friction)) => {
                 Ok(run_coulomb(m, run, *friction))
             }
-            (Kind::Other { params, .. }, Setup::Rattleback(drive, friction)) => {
-                Ok(run_rattleback(&self.name, x0, duration, params, drive, *friction))
-            }
+            (Kind::Other { params, .. }, Setup::Rattleback(drive, friction)) => Ok(run_rattleback(
+                &self.name, x0, duration, params, drive, *friction,
+            )),
             (Kind::Other { r, params, inputs }, Setup::Other(drive)) => {
                 Ok(kanegen_systems::with_system!(&r.system, sys, N => {
                     run_other::<N>(sys.as_ref(), x0, duration, params, inputs, drive)
