@@ -586,8 +586,18 @@ fn system_scene(
     let info = r.info();
     let ks = need(table, &info.state)?;
     let outs = info.output_columns();
-    let ko = need(table, &outs)?;
+    // a rattleback's Coulomb run (`simulate --system rattleback --contact
+    // coulomb`): its rows carry the sliding model's state, whose e, x, y, w
+    // are the rolling model's, and of the rolling model's outputs what the
+    // run writes; while sliding (its `sliding` column) vx, vy are free, so
+    // the rolling energy is not the row's
+    let coulomb = rattleback_surface(&r.name).and(table.col("sliding"));
+    let ko: Vec<Option<usize>> = match coulomb {
+        Some(_) => outs.iter().map(|n| table.col(n)).collect(),
+        None => need(table, &outs)?.into_iter().map(Some).collect(),
+    };
     let mut frames = Vec::with_capacity(keep.len());
+    let mut energies = 0usize;
     for &i in keep {
         let row = &table.rows[i];
         let x: Vec<f64> = ks.iter().map(|&k| row[k]).collect();
@@ -595,7 +605,15 @@ fn system_scene(
             return Err(format!("CSV row {}: the state is not finite", i + 1));
         }
         let y = outputs(r, &x, values);
-        for (k, (&c, v)) in ko.iter().zip(&y).enumerate() {
+        let sliding = coulomb.is_some_and(|k| row[k] == 1.0);
+        for (k, (c, v)) in ko.iter().zip(&y).enumerate() {
+            let Some(c) = *c else { continue };
+            if outs[k] == "energy" {
+                if sliding {
+                    continue;
+                }
+                energies += usize::from(row[c].is_finite());
+            }
             if row[c].is_finite() && !agrees(*v, row[c]) {
                 return Err(format!(
                     "the CSV's {} at t = {} is {}, but {} with these parameters gives {v}: give the run's --system and --param",
@@ -606,6 +624,12 @@ fn system_scene(
         let mut f = vec![row[0] as f32];
         f.extend(x.iter().map(|v| *v as f32));
         frames.push(f);
+    }
+    // a Coulomb run's parameters are checked by the energy of its rolling rows
+    if coulomb.is_some() && energies == 0 {
+        return Err(
+            "the CSV has no rolling row with an energy value: the run's --param cannot be checked against it".into(),
+        );
     }
     let mut channels = vec!["t".to_string()];
     channels.extend(info.state.iter().cloned());
@@ -848,14 +872,22 @@ fn rattleback_scene(
         "rattleback".into(),
         serde_json::json!({"a": num(a), "b": num(b), "c": num(c), "h": num(h), "surface": surface}),
     );
+    // a Coulomb run's sliding rows, coloured on the path as the top's slip
+    let phase: Option<Vec<u8>> = table.col("sliding").map(|k| {
+        keep.iter()
+            .map(|&i| if table.rows[i][k] == 1.0 { 2 } else { 0 })
+            .collect()
+    });
+    let mut legend =
+        vec![serde_json::json!({"color": "#f2f2f2", "label": "path of the contact point"})];
+    if phase.as_ref().is_some_and(|p| p.contains(&2)) {
+        legend.push(serde_json::json!({"color": "#ff3b3b", "label": "sliding (Coulomb friction)"}));
+    }
     extra.insert(
         "trail".into(),
-        serde_json::json!({"channels": ["cx", "cy", "cz"], "phase": null}),
+        serde_json::json!({"channels": ["cx", "cy", "cz"], "phase": phase.as_deref().map(base64)}),
     );
-    extra.insert(
-        "legend".into(),
-        serde_json::json!([{"color": "#f2f2f2", "label": "path of the contact point"}]),
-    );
+    extra.insert("legend".into(), serde_json::Value::Array(legend));
     readouts.push(readout("spin (up)", "spin", "rad/s", 1.0, 3));
     readouts.push(readout("tilt", "tilt", "deg", 1.0, 3));
     readouts.push(readout("x", "x", "m", 1.0, 5));

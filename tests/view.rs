@@ -1207,3 +1207,118 @@ fn browser_shows_the_tippe_top_turning_over() {
     assert!(e3z(&pa) > 0.9 && e3z(&pb) < -0.9, "{pa} {pb}");
     let _ = std::fs::remove_dir_all(d);
 }
+
+/// The rattleback's Coulomb run with `--view`, from Kane and Levinson's
+/// start with G pushed sideways (it slides, sticks and rolls): the page
+/// equals `kanegen view` of its CSV; the drawn body touches the plane at
+/// the contact at every frame, sliding or rolling; the sliding rows are
+/// the path's red phase; another parameter is refused by the rolling rows'
+/// energy.
+#[test]
+fn the_rattlebacks_coulomb_run_is_drawn_with_its_sliding() {
+    let d = dir("rattleback-coulomb");
+    let (csv, html, again) = (d.join("c.csv"), d.join("c.html"), d.join("again.html"));
+    let (c, h, a) = (
+        csv.to_str().unwrap(),
+        html.to_str().unwrap(),
+        again.to_str().unwrap(),
+    );
+    let pushed = "0.9999809615320856,0.004363267749186967,0.004363267749186967,0.000019038467914355635,0,0,-0.0019559443652495075,-0.03692769957252447,0,0,-5";
+    let o = kanegen(&[
+        "simulate",
+        "--system",
+        "rattleback",
+        "--contact",
+        "coulomb",
+        "--mu-s",
+        "0.3",
+        "--mu-k",
+        "0.3",
+        "--x0",
+        pushed,
+        "--duration",
+        "2",
+        "--out",
+        c,
+        "--view",
+        h,
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = kanegen(&["view", c, "--system", "rattleback", "--out", a]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        std::fs::read(&html).unwrap(),
+        std::fs::read(&again).unwrap()
+    );
+    let o = kanegen(&[
+        "view",
+        c,
+        "--system",
+        "rattleback",
+        "--param",
+        "h=0.012",
+        "--out",
+        a,
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(String::from_utf8_lossy(&o.stderr).contains("energy"));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let r = kanegen_systems::resolve("rattleback", false).unwrap();
+    let values = kanegen::cmd::system::values(&r.info(), &[]).unwrap();
+    let s = view::scene(
+        &text,
+        &Source::System {
+            system: &r,
+            values: &values,
+        },
+    )
+    .unwrap();
+    assert_eq!(s.kind, "rattleback");
+    // the path's phase: 2 on the frames of sliding rows
+    let table = view::parse_csv(&text).unwrap();
+    let ks = table.col("sliding").unwrap();
+    let phase: Vec<u8> = s
+        .channel("t")
+        .unwrap()
+        .iter()
+        .map(|&t| {
+            let row = table.rows.iter().find(|r| r[0] as f32 == t).unwrap();
+            if row[ks] == 1.0 { 2 } else { 0 }
+        })
+        .collect();
+    assert_eq!(s.extra["trail"]["phase"], view::base64(&phase).as_str());
+    let slides = phase.iter().filter(|&&p| p == 2).count();
+    assert!(
+        slides > 0 && slides < phase.len(),
+        "{slides} of {}",
+        phase.len()
+    );
+    let ch = |n: &str| s.channel(n).unwrap();
+    let (o3, q4, p3) = (
+        ["ox", "oy", "oz"].map(ch),
+        ["qw", "qx", "qy", "qz"].map(ch),
+        ["cx", "cy", "cz"].map(ch),
+    );
+    let mut worst = 0.0f64;
+    for k in 0..s.frames.len() {
+        let low = lowest_point(
+            "ellipsoid",
+            o3.each_ref().map(|v| f64::from(v[k])),
+            q4.each_ref().map(|v| f64::from(v[k])),
+        );
+        for i in 0..3 {
+            worst = worst.max((low[i] - f64::from(p3[i][k])).abs());
+        }
+    }
+    eprintln!(
+        "rattleback Coulomb run: {} frames, {slides} sliding; the drawn body's lowest point within {worst:e} m of the contact",
+        s.frames.len()
+    );
+    assert!(worst < 1e-6, "{worst:e}");
+    let _ = std::fs::remove_dir_all(d);
+}

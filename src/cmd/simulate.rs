@@ -409,11 +409,7 @@ fn run_system(a: &Args) -> Result<(), CliError> {
 /// the `# event` lines.
 fn run_rattleback_coulomb(a: &Args) -> Result<(), CliError> {
     kanegen_systems::scenario::Contact::parse(&a.top.contact)?;
-    let also = [
-        (a.case.is_some(), "--case"),
-        (a.plot.is_some(), "--plot"),
-        (a.view.is_some(), "--view"),
-    ];
+    let also = [(a.case.is_some(), "--case"), (a.plot.is_some(), "--plot")];
     let given = a.top.options().given();
     let stray = also
         .iter()
@@ -431,6 +427,7 @@ fn run_rattleback_coulomb(a: &Args) -> Result<(), CliError> {
             "not with --system rattleback (its Coulomb run takes --mu-s and --mu-k)",
         ));
     }
+    let view = check_view(a)?;
     let friction = kanegen_systems::rattleback::friction(a.top.mu_s, a.top.mu_k)?;
     let r = kanegen_systems::resolve(&a.system, a.tape)?;
     let d = &r.defaults;
@@ -479,7 +476,7 @@ fn run_rattleback_coulomb(a: &Args) -> Result<(), CliError> {
     };
     let header = format!("t,{}\n", kanegen_systems::rattleback::columns().join(","));
     let out = open_stream(csv_destination(a), &a.system)?;
-    let mut w = RowWriter::new(&out, &header, false, false);
+    let mut w = RowWriter::new(&out, &header, false, view.is_some());
     let t0 = std::time::Instant::now();
     let res = c.simulate(
         &values.params,
@@ -491,7 +488,16 @@ fn run_rattleback_coulomb(a: &Args) -> Result<(), CliError> {
     );
     let tr = res.map_err(|e| w.stopped(a.out.as_deref(), &e.to_string()))?;
     let wall = t0.elapsed();
-    w.finish(&tr.events)?;
+    let (_, copy) = w.finish(&tr.events)?;
+    // the view of the rolling rattleback's scene (sliding rows are marked
+    // by the CSV's `sliding` column)
+    if let (Some(v), Some(c)) = (&view, copy) {
+        let src = crate::view::Source::System {
+            system: &r,
+            values: &values,
+        };
+        super::view::write(v, "--view", &String::from_utf8_lossy(&c), &src)?;
+    }
     let end = match tr.end {
         End::Finished => "finished".to_string(),
         End::Stopped(k) => format!("stopped: {}", k.name()),
