@@ -83,6 +83,10 @@ pub enum Source<'a> {
         /// its models, whose energy the rows are checked against; `None`
         /// for the paper's angles.
         quaternion: Option<QuaternionTop<'a>>,
+        /// The sliding top in the paper's angles, for a run under the
+        /// smooth law (`--friction smooth`): its rows' energy is the
+        /// sliding model's (q1..q5, u1..u5), not the rolling one's.
+        sliding: Option<&'a dyn kanegen_runtime::System<10>>,
     },
     /// Any other built-in system.
     System {
@@ -130,6 +134,22 @@ impl QuaternionTop<'_> {
             _ => of(self.sliding, x, p),
         }
     }
+}
+
+/// The `energy` output of the sliding top in the paper's angles at `x`.
+fn sliding_energy(
+    s: &dyn kanegen_runtime::System<10>,
+    x: &[f64; 10],
+    p: &TopParams,
+) -> Result<f64, String> {
+    let info = s.info();
+    let k = info
+        .output_index("energy")
+        .ok_or("the sliding top has no energy output")?;
+    let inputs = vec![0.0; info.inputs.len()];
+    let mut o = [f64::NAN];
+    s.output(k, x, &p.as_array(), &inputs, &mut o);
+    Ok(o[0])
 }
 
 /// A run's CSV: the header's names and the rows (an empty field is NaN);
@@ -297,6 +317,7 @@ pub fn scene(csv_text: &str, src: &Source) -> Result<Scene, String> {
             band,
             mu_s,
             quaternion,
+            sliding,
         } => top_scene(
             &table,
             &keep,
@@ -304,7 +325,7 @@ pub fn scene(csv_text: &str, src: &Source) -> Result<Scene, String> {
             params,
             *band,
             *mu_s,
-            quaternion.as_ref(),
+            (quaternion.as_ref(), *sliding),
         ),
         Source::System { system, values } => system_scene(&table, &keep, system, values),
     }
@@ -332,8 +353,20 @@ fn top_scene(
     p: &TopParams,
     band: Option<(f64, f64)>,
     mu_s: f64,
-    quaternion: Option<&QuaternionTop>,
+    (quaternion, smooth): (
+        Option<&QuaternionTop>,
+        Option<&dyn kanegen_runtime::System<10>>,
+    ),
 ) -> Result<Scene, String> {
+    // the smooth law in the paper's angles: q1..q5, u1..u5 and no
+    // `sliding` column (every row slides a little)
+    let smooth = smooth.filter(|_| {
+        quaternion.is_none() && table.col("u1").is_some() && table.col("sliding").is_none()
+    });
+    let ku = match smooth {
+        Some(_) => need(table, &["u1".to_string(), "u2".to_string()])?,
+        None => Vec::new(),
+    };
     use kanegen_runtime::coulomb::{ROLLING_QUATERNION_STATE, SLIDING_QUATERNION_STATE};
     let state: Vec<String> = match quaternion {
         None => ["q1", "q2", "q3", "q4", "q5", "u3", "u4", "u5"].to_vec(),
@@ -367,16 +400,34 @@ fn top_scene(
             && (!sliding || quaternion.is_some())
         {
             checked += 1;
-            let e = match quaternion {
-                None => model.energy(&std::array::from_fn(|k| xs[k]), p),
-                Some(qt) => qt.energy(&xs, p)?,
+            let e = match (quaternion, smooth) {
+                (Some(qt), _) => qt.energy(&xs, p)?,
+                (None, Some(sl)) => {
+                    // q1..q5, u1, u2, u3..u5
+                    let x10: [f64; 10] = std::array::from_fn(|k| match k {
+                        0..5 => xs[k],
+                        5 | 6 => row[ku[k - 5]],
+                        _ => xs[k - 2],
+                    });
+                    sliding_energy(sl, &x10, p)?
+                }
+                (None, None) => model.energy(&std::array::from_fn(|k| xs[k]), p),
             };
             if !agrees(e, row[ke]) {
                 return Err(format!(
-                    "the CSV's energy at t = {} is {}, but the top on --surface {} with these parameters has {e}: give the run's --surface and --param",
+                    "the CSV's energy at t = {} is {}, but the top on --surface {} with these parameters has {e}: give the run's --surface and --param{}",
                     row[0],
                     row[ke],
                     surface.chars().take(40).collect::<String>(),
+                    if quaternion.is_none()
+                        && smooth.is_none()
+                        && table.col("u1").is_some()
+                        && table.col("sliding").is_none()
+                    {
+                        " (a run of the smooth law: and --contact coulomb --friction smooth)"
+                    } else {
+                        ""
+                    }
                 ));
             }
         }

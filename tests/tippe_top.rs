@@ -303,20 +303,6 @@ fn bad_values_exit_2_with_one_line() {
             "--mu-k: mu_k = 0.5 is outside its domain (within [0, 0.3])",
         ),
         (
-            &[
-                "simulate",
-                "--case",
-                "1",
-                "--contact",
-                "coulomb",
-                "--friction",
-                "smooth",
-                "--view",
-                "v.html",
-            ],
-            "--view: not with --friction smooth in the paper's angles",
-        ),
-        (
             &["simulate", "--case", "1", "--friction", "smooth"],
             "--friction: only with --contact coulomb",
         ),

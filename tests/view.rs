@@ -56,6 +56,7 @@ fn top_source(model: &dyn TopModel) -> Source<'_> {
         band: Some((0.6, 2.5)),
         mu_s: 0.3,
         quaternion: None,
+        sliding: None,
     }
 }
 
@@ -1142,6 +1143,7 @@ fn the_tippe_top_view_draws_the_runs_orientation_and_turns_over() {
             band: None,
             mu_s: 0.3,
             quaternion: Some(models.top()),
+            sliding: None,
         },
     )
     .unwrap();
@@ -1320,5 +1322,57 @@ fn the_rattlebacks_coulomb_run_is_drawn_with_its_sliding() {
         s.frames.len()
     );
     assert!(worst < 1e-6, "{worst:e}");
+    let _ = std::fs::remove_dir_all(d);
+}
+
+/// The smooth law in the paper's angles (`--contact coulomb --friction
+/// smooth`): `simulate --view` and `kanegen view` of its CSV give the same
+/// page, whose rows' energy was checked against the sliding top's (q1..q5,
+/// u1..u5); another mass, or the view without the friction law (the
+/// rolling model's energy), is refused in one line naming the energy.
+#[test]
+fn the_smooth_law_in_the_papers_angles_is_drawn() {
+    let d = dir("smooth-angles");
+    let (csv, html, again) = (d.join("s.csv"), d.join("s.html"), d.join("again.html"));
+    let (c, h, a) = (
+        csv.to_str().unwrap(),
+        html.to_str().unwrap(),
+        again.to_str().unwrap(),
+    );
+    let law = ["--contact", "coulomb", "--friction", "smooth"];
+    let o = kanegen(
+        &[
+            &["simulate", "--case", "3", "--duration", "2"][..],
+            &law,
+            &["--out", c, "--view", h],
+        ]
+        .concat(),
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = kanegen(&[&["view", c][..], &law, &["--out", a]].concat());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        std::fs::read(&html).unwrap(),
+        std::fs::read(&again).unwrap()
+    );
+    for extra in [
+        &[
+            "--contact",
+            "coulomb",
+            "--friction",
+            "smooth",
+            "--param",
+            "m=21",
+        ][..],
+        &[],
+    ] {
+        let o = kanegen(&[&["view", c][..], extra, &["--out", a]].concat());
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(
+            err.contains("energy") && err.trim().lines().count() == 1,
+            "{err}"
+        );
+    }
     let _ = std::fs::remove_dir_all(d);
 }

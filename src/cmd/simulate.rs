@@ -814,6 +814,7 @@ fn view_and_plot(
             band,
             mu_s: r.scenario.mu_s,
             quaternion: None,
+            sliding: None,
         };
         super::view::write(v, "--view", &String::from_utf8_lossy(&c), &src)?;
     }
@@ -847,17 +848,21 @@ fn plot_path(
 /// `# event` lines.
 fn run_general(a: &Args, r: &Run, view: Option<std::path::PathBuf>) -> Result<(), CliError> {
     let quaternion = r.scenario.orientation == kanegen_codegen::top::Orientation::Quaternion;
-    if view.is_some() && !quaternion {
-        return Err(CliError::arg(
-            "--view",
-            "not with --friction smooth in the paper's angles (the 3D view draws the paper's angles under the exact contact, or --orientation quaternion under any)",
-        ));
-    }
-    // the view's models (and the surface's compiled top, for its mesh)
-    // before the run, so that a bad surface fails first
+    // the view's models (the quaternion top's, or the sliding top in the
+    // paper's angles, and the surface's compiled top for its mesh) before
+    // the run, so that a bad surface fails first
     let view_models = match &view {
         Some(_) => Some((
-            super::view::QuaternionModels::on(&r.scenario.surface)?,
+            if quaternion {
+                Some(super::view::QuaternionModels::on(&r.scenario.surface)?)
+            } else {
+                None
+            },
+            if quaternion {
+                None
+            } else {
+                Some(r.scenario.sliding(a.tape)?)
+            },
             r.scenario.top(a.tape)?,
         )),
         None => None,
@@ -873,14 +878,17 @@ fn run_general(a: &Args, r: &Run, view: Option<std::path::PathBuf>) -> Result<()
     let tr = res.map_err(|e| w.stopped(a.out.as_deref(), &e.to_string()))?;
     let wall = t0.elapsed();
     let (path, copy) = w.finish(&tr.events)?;
-    if let (Some(v), Some(c), Some((q, model))) = (&view, copy, &view_models) {
+    if let (Some(v), Some(c), Some((q, sliding, model))) = (&view, copy, &view_models) {
         let src = crate::view::Source::Top {
             model: model.get(),
             surface: &r.scenario.surface,
             params: r.cfg.params,
             band: r.scenario.band(),
             mu_s: r.scenario.mu_s,
-            quaternion: Some(q.top()),
+            quaternion: q.as_ref().map(|q| q.top()),
+            sliding: sliding
+                .as_deref()
+                .map(|s| s as &dyn kanegen_runtime::System<10>),
         };
         super::view::write(v, "--view", &String::from_utf8_lossy(&c), &src)?;
     }

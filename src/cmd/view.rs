@@ -119,11 +119,8 @@ pub fn run(a: &Args) -> Result<(), CliError> {
     let options = a.top.options();
     let is_top = kanegen_systems::scenario(&a.system) == kanegen_systems::Scenario::RollingTop;
     let scenario = if is_top {
-        let s = options.check()?;
-        if s.orientation != Orientation::Quaternion {
-            s.paper_path_only("kanegen view")?;
-        }
-        Some(s)
+        // any orientation and friction law: the run's models check its rows
+        Some(options.check()?)
     } else {
         options.only_for_the_top(&[])?;
         None
@@ -137,6 +134,12 @@ pub fn run(a: &Args) -> Result<(), CliError> {
         } else {
             None
         };
+        // the smooth law in the paper's angles: the sliding top's energy
+        let sliding = if q.is_none() && scenario.smooth.is_some() {
+            Some(scenario.sliding(a.tape)?)
+        } else {
+            None
+        };
         let src = Source::Top {
             model: model.get(),
             surface: &scenario.surface,
@@ -144,6 +147,9 @@ pub fn run(a: &Args) -> Result<(), CliError> {
             band: scenario.band(),
             mu_s: scenario.mu_s,
             quaternion: q.as_ref().map(QuaternionModels::top),
+            sliding: sliding
+                .as_deref()
+                .map(|s| s as &dyn kanegen_runtime::System<10>),
         };
         write(&out, "--out", &text, &src)?
     } else {
@@ -196,6 +202,7 @@ pub fn paper_views(
             band: powered.then_some((pw.r3, pw.r4)),
             mu_s,
             quaternion: None,
+            sliding: None,
         };
         let text = super::simulate::csv(tr);
         write(&dir.join(&name), "--out", &text, &src)?;
