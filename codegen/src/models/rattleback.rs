@@ -117,6 +117,48 @@ impl BodySurface {
     }
 }
 
+/// What the rolling and the sliding rattleback share: N (n3 down), the
+/// body B oriented from it by the Euler parameters `ee` with ω = `we` on
+/// B, the downward vertical n3, the contact point P (from the centre O, on
+/// B's basis: the lowest point of `surface`) and r_PG (G at `h b3` from O).
+struct Geometry {
+    fr: Frames,
+    n: crate::frame::FrameId,
+    body: crate::frame::FrameId,
+    omega: Vector,
+    n3: Vector,
+    p: [Id; 3],
+    r_pg: Vector,
+}
+
+fn geometry(
+    g: &mut Graph,
+    surface: BodySurface,
+    (ee, we): ([Id; 4], [Id; 3]),
+    [a, b, c, h]: [Id; 4],
+) -> Geometry {
+    let mut fr = Frames::new("N");
+    let n = fr.root();
+    let body = fr.orient_quaternion(g, "B", n, ee, we);
+    let omega = fr.omega(body).clone();
+    let n3 = fr.unit(g, n, 3);
+    let mu = fr.express(g, &n3, body);
+    let p = surface.lowest_point(g, [a, b, c], mu);
+    let r_pg = {
+        let (mx, my) = (g.neg(p[0]), g.neg(p[1]));
+        Vector::new(body, [mx, my, g.sub(h, p[2])])
+    };
+    Geometry {
+        fr,
+        n,
+        body,
+        omega,
+        n3,
+        p,
+        r_pg,
+    }
+}
+
 /// Kane and Levinson's initial state: body-fixed tilts α about n1 then β
 /// about the new 2-axis (so the downward vertical on B is
 /// `(−cos α sin β, sin α, cos α cos β)`, their eq. 37), yaw zero, G at the
@@ -153,18 +195,15 @@ pub fn model_of(surface: BodySurface) -> Result<Model, SystemError> {
     let ee = [g.sym(e[0]), g.sym(e[1]), g.sym(e[2]), g.sym(e[3])];
     let we = [g.sym(w[0]), g.sym(w[1]), g.sym(w[2])];
     let zero = g.num(0.0);
-    let mut fr = Frames::new("N");
-    let n = fr.root();
-    let body = fr.orient_quaternion(&mut g, "B", n, ee, we);
-    let omega = fr.omega(body).clone();
-    // the contact point from O, on B's basis
-    let n3 = fr.unit(&mut g, n, 3);
-    let mu = fr.express(&mut g, &n3, body);
-    let p = surface.lowest_point(&mut g, [a, b, c], mu);
-    let r_pg = {
-        let (mx, my) = (g.neg(p[0]), g.neg(p[1]));
-        Vector::new(body, [mx, my, g.sub(h, p[2])])
-    };
+    let Geometry {
+        fr,
+        n,
+        body,
+        omega,
+        n3,
+        p,
+        r_pg,
+    } = geometry(&mut g, surface, (ee, we), [a, b, c, h]);
     // rolling: the body's point at P is still
     let v_g = fr.cross_in(&mut g, &omega, &r_pg, body);
     let v_n = fr.express(&mut g, &v_g, n);
@@ -375,17 +414,15 @@ pub fn sliding_model_of(surface: BodySurface) -> Result<Model, SystemError> {
     let we = [g.sym(w[0]), g.sym(w[1]), g.sym(w[2])];
     let ve = [g.sym(vel[0]), g.sym(vel[1])];
     let zero = g.num(0.0);
-    let mut fr = Frames::new("N");
-    let n = fr.root();
-    let body = fr.orient_quaternion(&mut g, "B", n, ee, we);
-    let omega = fr.omega(body).clone();
-    let n3 = fr.unit(&mut g, n, 3);
-    let mu = fr.express(&mut g, &n3, body);
-    let p = surface.lowest_point(&mut g, [a, b, c], mu);
-    let r_pg = {
-        let (mx, my) = (g.neg(p[0]), g.neg(p[1]));
-        Vector::new(body, [mx, my, g.sub(h, p[2])])
-    };
+    let Geometry {
+        fr,
+        n,
+        body,
+        omega,
+        n3,
+        p,
+        r_pg,
+    } = geometry(&mut g, surface, (ee, we), [a, b, c, h]);
     // G's velocity: the two speeds in the plane, the vertical rate that
     // keeps P on it, and the auxiliary speed along the upward normal
     let w_x_rpg = fr.cross_in(&mut g, &omega, &r_pg, body);
