@@ -18,6 +18,20 @@ struct Csv {
 }
 
 impl Csv {
+    /// The `# event` lines' (time, kind).
+    fn kinds(&self) -> Vec<(f64, String)> {
+        self.events
+            .iter()
+            .map(|l| {
+                let mut f = l.splitn(3, ',');
+                (
+                    f.next().unwrap().parse().unwrap(),
+                    f.next().unwrap().to_string(),
+                )
+            })
+            .collect()
+    }
+
     fn col(&self, name: &str) -> Vec<f64> {
         let k = self
             .header
@@ -586,23 +600,11 @@ fn the_powered_top_runs_in_quaternion_coordinates() {
         let q = simulate(&b);
         assert_eq!(e.col("t"), q.col("t"));
         assert_eq!(q.rows.len(), 301);
-        let kinds = |c: &Csv| -> Vec<(f64, String)> {
-            c.events
-                .iter()
-                .map(|l| {
-                    let mut f = l.splitn(3, ',');
-                    (
-                        f.next().unwrap().parse().unwrap(),
-                        f.next().unwrap().to_string(),
-                    )
-                })
-                .collect()
-        };
         // the rolling run's `slip` events are reports (not terminal) where
         // Ff/Fn touches mu_s = 0.3 at its peak (0.3000 in the details): a
         // grazing crossing, which the drag's term adds or removes (the
         // quaternion run has one more, at 27.399 s); the rest are compared
-        let (all_e, all_q) = (kinds(&e), kinds(&q));
+        let (all_e, all_q) = (e.kinds(), q.kinds());
         let no_slip = |k: &[(f64, String)]| -> Vec<(f64, String)> {
             k.iter().filter(|k| k.1 != "slip").cloned().collect()
         };
@@ -688,19 +690,7 @@ fn the_powered_top_runs_under_the_smooth_law() {
     b.extend(["--orientation", "quaternion"]);
     let q = simulate(&b);
     assert_eq!(e.col("t"), q.col("t"));
-    let ev = |c: &Csv| -> Vec<(f64, String)> {
-        c.events
-            .iter()
-            .map(|l| {
-                let mut f = l.splitn(3, ',');
-                (
-                    f.next().unwrap().parse().unwrap(),
-                    f.next().unwrap().to_string(),
-                )
-            })
-            .collect()
-    };
-    let (ee, eq) = (ev(&e), ev(&q));
+    let (ee, eq) = (e.kinds(), q.kinds());
     assert_eq!(
         ee.iter().map(|k| &k.1).collect::<Vec<_>>(),
         eq.iter().map(|k| &k.1).collect::<Vec<_>>()

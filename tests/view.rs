@@ -1005,27 +1005,9 @@ fn rattleback_scene_touches_the_plane_at_its_contact() {
         let (s, _) = rattleback_scene(system, &d, "20");
         assert_eq!(s.kind, "rattleback");
         assert_eq!(s.extra["rattleback"]["surface"], surface);
-        let c = |n: &str| s.channel(n).unwrap();
-        let (o, q, p) = (
-            ["ox", "oy", "oz"].map(c),
-            ["qw", "qx", "qy", "qz"].map(c),
-            ["cx", "cy", "cz"].map(c),
-        );
-        let (spin, tilt) = (c("spin"), c("tilt"));
-        let mut worst = 0.0f64;
-        let mut max_tilt = 0.0f32;
-        for k in 0..s.frames.len() {
-            let low = lowest_point(
-                surface,
-                o.each_ref().map(|v| f64::from(v[k])),
-                q.each_ref().map(|v| f64::from(v[k])),
-            );
-            for i in 0..3 {
-                worst = worst.max((low[i] - f64::from(p[i][k])).abs());
-            }
-            assert!(p[2][k] == 0.0, "the contact is on the plane");
-            max_tilt = max_tilt.max(tilt[k]);
-        }
+        let (spin, tilt) = (s.channel("spin").unwrap(), s.channel("tilt").unwrap());
+        let worst = contact_gap(&s, surface);
+        let max_tilt = tilt.iter().fold(0.0f32, |m, &v| m.max(v));
         eprintln!(
             "{system}: {} frames, the drawn body's lowest point within {worst:e} m of the contact; tilt up to {max_tilt} deg",
             s.frames.len()
@@ -1079,55 +1061,93 @@ fn browser_shows_the_rattleback_rocking_on_its_contact() {
 /// (the scene's quaternion gives the CSV's tilt and symmetry axis), and it
 /// turns over.
 fn tippe_top(d: &Path) -> (PathBuf, PathBuf) {
-    let (csv, html) = (d.join("tippe.csv"), d.join("tippe.html"));
-    let (c, h) = (csv.to_str().unwrap(), html.to_str().unwrap());
-    let args = [
-        &["simulate"],
-        common::TIPPE_TOP,
-        common::TIPPE_PARAMS,
-        common::TIPPE_RUN,
-        &["--out", c, "--view", h],
-    ]
-    .concat();
-    let o = kanegen(&args);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    (csv, html)
+    let sim = [common::TIPPE_TOP, common::TIPPE_PARAMS, common::TIPPE_RUN].concat();
+    let view = [common::TIPPE_TOP, common::TIPPE_PARAMS].concat();
+    (page_twice(d, "tippe", &sim, &view), d.join("tippe.html"))
 }
 
-#[test]
-fn the_tippe_top_view_draws_the_runs_orientation_and_turns_over() {
-    let d = dir("tippe-scene");
-    let (csv, html) = tippe_top(&d);
-    // `kanegen view` of the CSV gives the same page byte for byte
-    let again = d.join("again.html");
-    let (c, a) = (csv.to_str().unwrap(), again.to_str().unwrap());
-    let o = kanegen(
-        &[
-            &["view", c],
-            common::TIPPE_TOP,
-            common::TIPPE_PARAMS,
-            &["--out", a],
-        ]
-        .concat(),
+/// `kanegen simulate SIM --out D/NAME.csv --view D/NAME.html`, then
+/// `kanegen view` of that CSV with `view_args`: the same page, byte for
+/// byte. Returns the CSV's path.
+fn page_twice(d: &Path, name: &str, sim: &[&str], view_args: &[&str]) -> PathBuf {
+    let (csv, html, again) = (
+        d.join(format!("{name}.csv")),
+        d.join(format!("{name}.html")),
+        d.join(format!("{name}-again.html")),
     );
+    let (c, h, a) = (
+        csv.to_str().unwrap(),
+        html.to_str().unwrap(),
+        again.to_str().unwrap(),
+    );
+    let o = kanegen(&[&["simulate"][..], sim, &["--out", c, "--view", h]].concat());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = kanegen(&[&["view", c][..], view_args, &["--out", a]].concat());
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(
         std::fs::read(&html).unwrap(),
         std::fs::read(&again).unwrap()
     );
+    csv
+}
+
+/// `kanegen view CSV ARGS` is refused: exit status 2 and one line naming
+/// the energy the rows did not match.
+fn refused_by_energy(csv: &Path, args: &[&str]) {
+    let out = csv.with_extension("refused.html");
+    let o = kanegen(
+        &[
+            &["view", csv.to_str().unwrap()][..],
+            args,
+            &["--out", out.to_str().unwrap()],
+        ]
+        .concat(),
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+    assert!(
+        err.contains("energy") && err.trim().lines().count() == 1,
+        "{args:?}: {err}"
+    );
+    assert!(!out.exists(), "nothing written");
+}
+
+/// The largest distance, over the frames, between the drawn rattleback's
+/// lowest point (from its centre and quaternion in the view) and the
+/// contact point the scene draws, each of which is on the plane.
+fn contact_gap(s: &view::Scene, surface: &str) -> f64 {
+    let c = |n: &str| s.channel(n).unwrap();
+    let (o, q, p) = (
+        ["ox", "oy", "oz"].map(c),
+        ["qw", "qx", "qy", "qz"].map(c),
+        ["cx", "cy", "cz"].map(c),
+    );
+    let mut worst = 0.0f64;
+    for k in 0..s.frames.len() {
+        let low = lowest_point(
+            surface,
+            o.each_ref().map(|v| f64::from(v[k])),
+            q.each_ref().map(|v| f64::from(v[k])),
+        );
+        for i in 0..3 {
+            worst = worst.max((low[i] - f64::from(p[i][k])).abs());
+        }
+        assert!(p[2][k] == 0.0, "the contact is on the plane");
+    }
+    worst
+}
+
+#[test]
+fn the_tippe_top_view_draws_the_runs_orientation_and_turns_over() {
+    let d = dir("tippe-scene");
+    // `kanegen view` of the CSV gives the same page byte for byte
+    let (csv, _) = tippe_top(&d);
     // another r2 does not match the run's energy: refused, one line
     let other: Vec<&str> = common::TIPPE_PARAMS
         .iter()
         .map(|a| if *a == "r2=-0.3" { "r2=-0.2" } else { a })
         .collect();
-    let o = kanegen(&[&["view", c], common::TIPPE_TOP, &other[..], &["--out", a]].concat());
-    assert_eq!(
-        o.status.code(),
-        Some(2),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    assert!(String::from_utf8_lossy(&o.stderr).contains("energy"));
+    refused_by_energy(&csv, &[common::TIPPE_TOP, &other[..]].concat());
     // the scene against the CSV's own tilt and axis columns
     let text = std::fs::read_to_string(&csv).unwrap();
     let table = view::parse_csv(&text).unwrap();
@@ -1219,15 +1239,8 @@ fn browser_shows_the_tippe_top_turning_over() {
 #[test]
 fn the_rattlebacks_coulomb_run_is_drawn_with_its_sliding() {
     let d = dir("rattleback-coulomb");
-    let (csv, html, again) = (d.join("c.csv"), d.join("c.html"), d.join("again.html"));
-    let (c, h, a) = (
-        csv.to_str().unwrap(),
-        html.to_str().unwrap(),
-        again.to_str().unwrap(),
-    );
     let pushed = "0.9999809615320856,0.004363267749186967,0.004363267749186967,0.000019038467914355635,0,0,-0.0019559443652495075,-0.03692769957252447,0,0,-5";
-    let o = kanegen(&[
-        "simulate",
+    let sim = [
         "--system",
         "rattleback",
         "--contact",
@@ -1240,35 +1253,9 @@ fn the_rattlebacks_coulomb_run_is_drawn_with_its_sliding() {
         pushed,
         "--duration",
         "2",
-        "--out",
-        c,
-        "--view",
-        h,
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let o = kanegen(&["view", c, "--system", "rattleback", "--out", a]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert_eq!(
-        std::fs::read(&html).unwrap(),
-        std::fs::read(&again).unwrap()
-    );
-    let o = kanegen(&[
-        "view",
-        c,
-        "--system",
-        "rattleback",
-        "--param",
-        "h=0.012",
-        "--out",
-        a,
-    ]);
-    assert_eq!(
-        o.status.code(),
-        Some(2),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    assert!(String::from_utf8_lossy(&o.stderr).contains("energy"));
+    ];
+    let csv = page_twice(&d, "c", &sim, &["--system", "rattleback"]);
+    refused_by_energy(&csv, &["--system", "rattleback", "--param", "h=0.012"]);
     let text = std::fs::read_to_string(&csv).unwrap();
     let r = kanegen_systems::resolve("rattleback", false).unwrap();
     let values = kanegen::cmd::system::values(&r.info(), &[]).unwrap();
@@ -1300,23 +1287,7 @@ fn the_rattlebacks_coulomb_run_is_drawn_with_its_sliding() {
         "{slides} of {}",
         phase.len()
     );
-    let ch = |n: &str| s.channel(n).unwrap();
-    let (o3, q4, p3) = (
-        ["ox", "oy", "oz"].map(ch),
-        ["qw", "qx", "qy", "qz"].map(ch),
-        ["cx", "cy", "cz"].map(ch),
-    );
-    let mut worst = 0.0f64;
-    for k in 0..s.frames.len() {
-        let low = lowest_point(
-            "ellipsoid",
-            o3.each_ref().map(|v| f64::from(v[k])),
-            q4.each_ref().map(|v| f64::from(v[k])),
-        );
-        for i in 0..3 {
-            worst = worst.max((low[i] - f64::from(p3[i][k])).abs());
-        }
-    }
+    let worst = contact_gap(&s, "ellipsoid");
     eprintln!(
         "rattleback Coulomb run: {} frames, {slides} sliding; the drawn body's lowest point within {worst:e} m of the contact",
         s.frames.len()
@@ -1333,46 +1304,10 @@ fn the_rattlebacks_coulomb_run_is_drawn_with_its_sliding() {
 #[test]
 fn the_smooth_law_in_the_papers_angles_is_drawn() {
     let d = dir("smooth-angles");
-    let (csv, html, again) = (d.join("s.csv"), d.join("s.html"), d.join("again.html"));
-    let (c, h, a) = (
-        csv.to_str().unwrap(),
-        html.to_str().unwrap(),
-        again.to_str().unwrap(),
-    );
     let law = ["--contact", "coulomb", "--friction", "smooth"];
-    let o = kanegen(
-        &[
-            &["simulate", "--case", "3", "--duration", "2"][..],
-            &law,
-            &["--out", c, "--view", h],
-        ]
-        .concat(),
-    );
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let o = kanegen(&[&["view", c][..], &law, &["--out", a]].concat());
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert_eq!(
-        std::fs::read(&html).unwrap(),
-        std::fs::read(&again).unwrap()
-    );
-    for extra in [
-        &[
-            "--contact",
-            "coulomb",
-            "--friction",
-            "smooth",
-            "--param",
-            "m=21",
-        ][..],
-        &[],
-    ] {
-        let o = kanegen(&[&["view", c][..], extra, &["--out", a]].concat());
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{err}");
-        assert!(
-            err.contains("energy") && err.trim().lines().count() == 1,
-            "{err}"
-        );
-    }
+    let sim = [&["--case", "3", "--duration", "2"][..], &law].concat();
+    let csv = page_twice(&d, "s", &sim, &law);
+    refused_by_energy(&csv, &[&law[..], &["--param", "m=21"]].concat());
+    refused_by_energy(&csv, &[]);
     let _ = std::fs::remove_dir_all(d);
 }
