@@ -15,7 +15,7 @@ const CROSSOVER_SIZES: [usize; 7] = [2, 4, 6, 8, 12, 16, 21];
 /// (`kanegen_codegen::emit::solve_fn`) for every n of [`CROSSOVER_SIZES`],
 /// and `SIZES`, for finding where the looped solve overtakes the unrolled.
 fn solve_crossover() -> Result<(), Box<dyn std::error::Error>> {
-    use kanegen_codegen::emit::{pretty_items, solve_fn, write_if_changed};
+    use kanegen_codegen::emit::{file_text, solve_fn, write_if_changed};
     let items = CROSSOVER_SIZES
         .iter()
         .flat_map(|&n| {
@@ -24,12 +24,9 @@ fn solve_crossover() -> Result<(), Box<dyn std::error::Error>> {
                 solve_fn(&format!("ldlt_looped_{n}"), n, false),
             ]
         })
-        .reduce(|mut all, f| {
-            all.extend(f);
-            all
-        })
-        .expect("CROSSOVER_SIZES is not empty");
-    let mut text = pretty_items(
+        .collect::<Vec<String>>()
+        .join("\n");
+    let mut text = file_text(
         &items,
         "LDLT solves, unrolled and looped (benches/solve_crossover.rs)",
     );

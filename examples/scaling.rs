@@ -8,9 +8,10 @@
 //!   per N, the best of at least --min-reps repetitions (and at least
 //!   --min-secs of repetitions) of what a build script does
 //!   (`emit::Config::compile`): derivation (`systems::pendulum(n)`), CSE
-//!   (lowering to tapes) and emission (`emit::model_module`, which also
-//!   counts the ops of the loop-free `xdot`, solve included) and
-//!   pretty-printing (`emit::pretty_items`); JSON on stdout.
+//!   (lowering to tapes) and emission (`emit::model_module`, which writes
+//!   the module's final text and counts the ops of the loop-free `xdot`,
+//!   solve included), then the file's text (`emit::file_text`: the header
+//!   lines put before the module); JSON on stdout.
 //!
 //! cargo run --release --example scaling -- --plot docs/img/scaling.png
 //!     [--plot docs/img/scaling.svg] --sympy sympy.json [--kanegen k.json]
@@ -22,8 +23,12 @@
 //!
 //! Times: `derive_ms`, `cse_ms` (the equations' lowering), `jacobian_ms`
 //! (the state Jacobian's derivation, lowering and emission), `emit_ms`
-//! (tokens and op count, without the Jacobian's), `pretty_ms` are each the
-//! minimum over the repetitions; `equations_ms` is the minimum over
+//! (writing the module's text and the op count, without the Jacobian's),
+//! `pretty_ms` are each the minimum over the repetitions; `pretty_ms` is
+//! what remains between emission and the file's final text: it was
+//! pretty-printing the emitted tokens (syn and prettyplease, 0.8-1.2 ms at
+//! N = 1), and since the emitter writes formatted text it is the copy of
+//! the module behind the `@generated` header (microseconds); `equations_ms` is the minimum over
 //! repetitions of derive + CSE + emit (the equations of motion, what SymPy's
 //! `KanesMethod` derives) and `total_ms` of derive + CSE + Jacobian + emit
 //! + pretty (all a build script does).
@@ -119,9 +124,9 @@ fn measure(n: usize, min_reps: usize, min_secs: f64) -> Result<Value, String> {
         let t0 = Instant::now();
         let model = systems::pendulum(n).map_err(|e| e.to_string())?;
         let d = t0.elapsed().as_secs_f64() * 1e3;
-        let (tokens, st) = emit::model_module(&model, &opts).map_err(|e| e.to_string())?;
+        let (code, st) = emit::model_module(&model, &opts).map_err(|e| e.to_string())?;
         let t1 = Instant::now();
-        let text = emit::pretty_items(&tokens, &format!("model: {}", model.name));
+        let text = emit::file_text(&code, &format!("model: {}", model.name));
         let p = t1.elapsed().as_secs_f64() * 1e3;
         black_box(&text);
         derive = derive.min(d);

@@ -35,7 +35,7 @@ pub fn emit_bowl() -> usize {
 
 /// What a build script does for a built-in system (`pendulum:N`,
 /// `bicycle`, `rolling_disk`): derive, lower, emit (the Jacobian too unless
-/// `jacobian` is false) and pretty-print; returns the module's length.
+/// `jacobian` is false) and the file's text; returns its length.
 pub fn generate_system(name: &str, jacobian: bool) -> usize {
     use kanegen_codegen::emit::{self, EmitOptions};
     let model = match kanegen_systems::model(name) {
@@ -46,8 +46,8 @@ pub fn generate_system(name: &str, jacobian: bool) -> usize {
         jacobian_max_ops: if jacobian { None } else { Some(0) },
         ..EmitOptions::runtime()
     };
-    emit::model_module(&model, &opts).map_or(0, |(tokens, _)| {
-        emit::pretty_items(&tokens, &format!("model: {}", model.name)).len()
+    emit::model_module(&model, &opts).map_or(0, |(code, _)| {
+        emit::file_text(&code, &format!("model: {}", model.name)).len()
     })
 }
 

@@ -7,7 +7,7 @@
 //! Regenerate the checked-in modules after a change to emission with
 //! `KANEGEN_BLESS=1 cargo test --test singular_mass`.
 
-use kanegen_codegen::emit::{EmitOptions, model_module, pretty_items};
+use kanegen_codegen::emit::{EmitOptions, file_text, model_module};
 use kanegen_codegen::expr::Graph;
 use kanegen_codegen::model::{Model, ModelBuilder};
 use kanegen_runtime::{System, TapeSystem};
@@ -63,9 +63,9 @@ fn checked_in_massless_modules_are_current() {
         ("tests/generated/massless_unrolled.rs", options(None)),
         ("tests/generated/massless_looped.rs", options(Some(0))),
     ] {
-        let (tokens, _) = model_module(&model, &opts).unwrap();
-        let text = pretty_items(
-            &tokens,
+        let (code, _) = model_module(&model, &opts).unwrap();
+        let text = file_text(
+            &code,
             "model: massless (u2 carries no inertia); regenerate with KANEGEN_BLESS=1 cargo test --test singular_mass",
         );
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(file);

@@ -7,7 +7,7 @@
 //! Regenerate the checked-in looped module after a change to emission with
 //! `KANEGEN_BLESS=1 cargo test --test systems`.
 
-use kanegen_codegen::emit::{EmitOptions, model_module, pretty_items};
+use kanegen_codegen::emit::{EmitOptions, file_text, model_module};
 use kanegen_codegen::model::Model;
 use kanegen_codegen::sample::Rng;
 use kanegen_codegen::systems;
@@ -217,8 +217,8 @@ fn compiled_xdot_is_nan_when_the_mass_matrix_is_not_positive_definite() {
 
 /// The module text as `emit::Config::compile` writes it.
 fn module_text(model: &Model, opts: &EmitOptions, what: &str) -> String {
-    let (tokens, _) = model_module(model, opts).unwrap();
-    pretty_items(&tokens, what)
+    let (code, _) = model_module(model, opts).unwrap();
+    file_text(&code, what)
 }
 
 #[test]
@@ -250,8 +250,8 @@ fn emission_is_deterministic_and_matches_the_build_script() {
 #[test]
 fn pendulum_2_module_snapshot() {
     let model = systems::pendulum(2).unwrap();
-    let (tokens, _) = model_module(&model, &EmitOptions::runtime()).unwrap();
-    let text = pretty_items(&tokens, "model: pendulum_2");
+    let (code, _) = model_module(&model, &EmitOptions::runtime()).unwrap();
+    let text = file_text(&code, "model: pendulum_2");
     insta::assert_snapshot!("pendulum_2_module", text);
 }
 

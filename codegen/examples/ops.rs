@@ -43,7 +43,7 @@ fn main() {
         generated.stats.ops, generated.stats.temporaries
     );
     if std::env::args().any(|a| a == "--print") {
-        let text = kanegen_codegen::emit::pretty_items(&generated.tokens, src);
+        let text = kanegen_codegen::emit::file_text(&generated.text, src);
         let start = text.find("pub fn xdot").unwrap();
         let end = start + text[start..].find("\n}\n").unwrap();
         println!("{}", &text[start..end + 2]);

@@ -67,8 +67,8 @@ fn models_from_autolev_emit_rust() {
     ] {
         let src = std::fs::read_to_string(format!("{DATA}/{name}.al")).expect("file");
         let read = autolev::read_named(name, &src).unwrap_or_else(|e| panic!("{e}"));
-        let (tokens, _) = model_module(&read.model, &EmitOptions::default()).expect("emits");
-        let file: syn::File = syn::parse2(tokens).expect("the emitted module parses as Rust");
+        let (code, _) = model_module(&read.model, &EmitOptions::default()).expect("emits");
+        let file = syn::parse_file(&code).expect("the emitted module parses as Rust");
         assert!(!file.items.is_empty());
     }
 }

@@ -2,7 +2,7 @@
 //! built (a typed error naming the clash), and user names that equal the
 //! module's own items are bound to other locals, never to a pattern.
 
-use kanegen_codegen::emit::{EmitOptions, model_module, pretty_items};
+use kanegen_codegen::emit::{EmitOptions, file_text, model_module};
 use kanegen_codegen::expr::Graph;
 use kanegen_codegen::model::{BuildError, Model, ModelBuilder};
 
@@ -44,9 +44,9 @@ fn parameters_named_like_the_module_items_are_bound_to_other_names() {
         ("self_made", "DOC", "OUTPUTS"),
     ] {
         let m = particle(model, mass, force).unwrap();
-        let (tokens, _) = model_module(&m, &EmitOptions::runtime()).unwrap();
-        let text = pretty_items(&tokens, "test");
-        assert!(!text.contains("emission failed to parse"), "{text}");
+        let (code, _) = model_module(&m, &EmitOptions::runtime()).unwrap();
+        let text = file_text(&code, "test");
+        assert!(syn::parse_file(&text).is_ok(), "{text}");
         for name in [mass, force] {
             assert!(
                 !text.contains(&format!("let {name} =")),

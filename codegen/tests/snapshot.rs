@@ -5,9 +5,9 @@
 #[test]
 fn bowl_module_snapshot() {
     let model = kanegen_codegen::top::model_on("bowl").expect("the bowl derives");
-    let (tokens, _) =
+    let (code, _) =
         kanegen_codegen::emit::model_module(&model, &kanegen_codegen::emit::EmitOptions::default())
             .expect("the bowl emits");
-    let text = kanegen_codegen::emit::pretty_items(&tokens, "model: top on the bowl");
+    let text = kanegen_codegen::emit::file_text(&code, "model: top on the bowl");
     insta::assert_snapshot!("bowl_module", text);
 }

@@ -79,13 +79,18 @@ fn expand(input: &DeriveInput) -> syn::Result<TokenStream2> {
     let module = format_ident!("__kanegen_{}", name.to_string().to_lowercase());
     let src = surface.to_token_stream().to_string();
     let imp = top_system_impl(name, &src);
-    let tokens = &items.tokens;
-    let system = kanegen_codegen::emit::system_impl(
+    // the emitter writes text; the macro's tokens are its parse
+    let parse = |text: &str| {
+        text.parse::<TokenStream2>()
+            .map_err(|e| model_error(&format!("the emitted code does not lex: {e}")))
+    };
+    let tokens = parse(&items.text)?;
+    let system = parse(&kanegen_codegen::emit::system_impl(
         &model,
-        &quote!(#name),
-        &quote!(#module),
+        &name.to_string(),
+        &module.to_string(),
         items.jacobian,
-    );
+    ))?;
     Ok(quote! {
         #[doc(hidden)]
         #[allow(clippy::all, clippy::pedantic, unused_parens, unused_variables, non_snake_case)]

@@ -361,8 +361,8 @@ fn the_emitted_rust_of_a_quaternion_model_parses_and_has_its_jacobian() {
     let tapes = model.tapes_with_jacobian().expect("lowers");
     assert!(tapes.jacobian.is_some(), "the Jacobian is built");
     let code = kanegen_codegen::emit::emit_model(&model, &tapes, &EmitOptions::runtime());
-    let text = kanegen_codegen::emit::pretty_items(&code.items, &model.name);
-    assert!(!text.contains("emission failed to parse"), "{text}");
+    let text = kanegen_codegen::emit::file_text(&code.items, &model.name);
+    assert_eq!(kanegen_codegen::emit::parse_check(&text), Ok(()), "{text}");
     assert!(text.contains("pub fn jacobian("), "{text}");
     assert!(text.contains("pub fn configuration_residual("), "{text}");
 }

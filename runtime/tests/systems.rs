@@ -11,7 +11,7 @@
 //! * the emitted LDLᵀ, looped and unrolled;
 //! * typed errors for bad model declarations.
 
-use kanegen_codegen::emit::{EmitOptions, emit_model, pretty_items};
+use kanegen_codegen::emit::{EmitOptions, emit_model, file_text};
 use kanegen_codegen::expr::Graph;
 use kanegen_codegen::frame::{Frames, Vector};
 use kanegen_codegen::kane::{self, Body, Load};
@@ -526,10 +526,10 @@ fn looped_and_unrolled_ldlt_emit_valid_rust_and_the_tape_solve_agrees_with_linal
         let unrolled = emit(None);
         let small = emit(Some(2));
         let looped = emit(Some(0));
-        let text = |c: &kanegen_codegen::emit::ModelCode| pretty_items(&c.items, &model.name);
+        let text = |c: &kanegen_codegen::emit::ModelCode| file_text(&c.items, &model.name);
         let (tu, ts, tl) = (text(&unrolled), text(&small), text(&looped));
         for t in [&tu, &ts, &tl] {
-            assert!(!t.contains("emission failed to parse"), "{t}");
+            assert_eq!(kanegen_codegen::emit::parse_check(t), Ok(()), "{t}");
             assert!(t.contains("pub fn xdot("));
             assert!(t.contains("pub fn mass_matrix("));
         }

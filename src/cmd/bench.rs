@@ -58,7 +58,7 @@ pub fn run(a: &Args) -> Result<(), CliError> {
         }
     }
     // the build-script path of the scaling table's largest pendulum and of
-    // the bicycle (derive, CSE, emit, pretty-print), without and with the
+    // the bicycle (derive, CSE, emit, the file's text), without and with the
     // Jacobian, best of 5
     let gen_ms = |name: &str, jac: bool| best(5, || workload::generate_system(name, jac)) * 1e3;
     let gen12 = gen_ms("pendulum:12", false);

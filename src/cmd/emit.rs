@@ -29,7 +29,7 @@ pub fn run(a: &Args) -> Result<(), CliError> {
     let t0 = std::time::Instant::now();
     let model = kanegen_systems::model_on(&a.system, &a.surface)?;
     let derive_ms = t0.elapsed().as_secs_f64() * 1e3;
-    let (tokens, s) =
+    let (code, s) =
         kanegen_codegen::emit::model_module(&model, &kanegen_codegen::emit::EmitOptions::runtime())
             .map_err(|e| CliError::arg("--system", e))?;
     if a.stats {
@@ -50,7 +50,8 @@ pub fn run(a: &Args) -> Result<(), CliError> {
         } else {
             format!("model: {}", model.name)
         };
-        print!("{}", kanegen_codegen::emit::pretty_items(&tokens, &what));
+        // the module's text is final: nothing is pretty-printed after
+        print!("{}", kanegen_codegen::emit::file_text(&code, &what));
     }
     Ok(())
 }

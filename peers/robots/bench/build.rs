@@ -2,7 +2,7 @@
 //! `$OUT_DIR/robot.rs` (struct `Robot`), with its exact Jacobian up to
 //! `KANEGEN_RACE_JACOBIAN_MAX` operations (default 1,000,000), and passes
 //! the derivation and emission times (all of `model_module`: CSE, the
-//! Jacobian, tokens, pretty-printing) and the size to the program.
+//! Jacobian, the module's text) and the size to the program.
 
 use std::time::Instant;
 
@@ -26,8 +26,8 @@ fn main() {
         ..EmitOptions::runtime()
     };
     // what `Config::compile` does, keeping the statistics
-    let (tokens, stats) = emit::model_module(&model, &opts).expect("emitted");
-    let text = emit::pretty_items(&tokens, "model: robot");
+    let (code, stats) = emit::model_module(&model, &opts).expect("emitted");
+    let text = emit::file_text(&code, "model: robot");
     let out = std::path::PathBuf::from(std::env::var_os("OUT_DIR").unwrap());
     let written = emit::write_if_changed(&out, "robot", &text).expect("written");
     let emit_ms = t1.elapsed().as_secs_f64() * 1e3;
