@@ -31,7 +31,8 @@ fn split(text: &str) -> (&str, &str) {
 }
 
 fn tokens(code: &str, what: &str) -> Result<TokenStream, String> {
-    code.parse().map_err(|e| format!("{what}: does not lex: {e}"))
+    code.parse()
+        .map_err(|e| format!("{what}: does not lex: {e}"))
 }
 
 /// The first place two token strings differ, with context.
@@ -83,7 +84,8 @@ fn rename(tokens: TokenStream, module: &str, from: &str, to: &str) -> TokenStrea
                 TokenTree::Group(ng)
             }
             TokenTree::Ident(id) if id == "self" => {
-                let path = matches!(toks.get(i + 1), Some(TokenTree::Punct(p)) if p.as_char() == ':');
+                let path =
+                    matches!(toks.get(i + 1), Some(TokenTree::Punct(p)) if p.as_char() == ':');
                 if path {
                     TokenTree::Ident(Ident::new(module, id.span()))
                 } else {
@@ -99,11 +101,9 @@ fn rename(tokens: TokenStream, module: &str, from: &str, to: &str) -> TokenStrea
 
 fn derive_check(old_text: &str) -> Result<(), String> {
     let model = kanegen_codegen::top::model_on("bowl").map_err(|e| e.to_string())?;
-    let items = kanegen_codegen::emit::model_items(
-        &model,
-        &kanegen_codegen::emit::EmitOptions::runtime(),
-    )
-    .map_err(|e| e.to_string())?;
+    let items =
+        kanegen_codegen::emit::model_items(&model, &kanegen_codegen::emit::EmitOptions::runtime())
+            .map_err(|e| e.to_string())?;
     let imp = kanegen_codegen::emit::system_impl(&model, "Bowl", "__kanegen_bowl", items.jacobian);
     // what the macro parses, pretty-printed
     let new = syn::parse_file(&format!("{}\n{imp}", items.text)).map_err(|e| e.to_string())?;

@@ -201,7 +201,13 @@ fn one_line_array(items: &[String]) -> String {
 /// Writes the nested array literal `head[[row], [row], ...]tail` at
 /// `indent`: on one line if it fits, else one row per line, each row
 /// itself broken if it does not fit.
-fn push_nested_array(out: &mut String, indent: usize, head: &str, rows: &[Vec<String>], tail: &str) {
+fn push_nested_array(
+    out: &mut String,
+    indent: usize,
+    head: &str,
+    rows: &[Vec<String>],
+    tail: &str,
+) {
     let lines: Vec<String> = rows.iter().map(|r| one_line_array(r)).collect();
     let sum: usize = lines.iter().map(|s| width(s) + 2).sum();
     let one_line = indent + width(head) + sum + width(tail);
@@ -254,7 +260,9 @@ impl FnPath {
         let p: syn::Path =
             syn::parse_str(path).map_err(|e| format!("`{path}` is not a Rust path: {e}"))?;
         if p.segments.iter().any(|s| !s.arguments.is_none()) {
-            return Err(format!("`{path}`: a function path without generic arguments"));
+            return Err(format!(
+                "`{path}`: a function path without generic arguments"
+            ));
         }
         let mut s = String::new();
         if p.leading_colon.is_some() {
@@ -537,9 +545,8 @@ fn is_local_name(s: &str) -> bool {
 fn binding_name(name: &str, k: usize, taken: &mut std::collections::BTreeSet<String>) -> String {
     // `taken` starts with the module's own items (its consts and struct): a
     // `let N = p[0];` would be a pattern against the const N
-    let usable = syn::parse_str::<syn::Ident>(name).is_ok()
-        && !is_local_name(name)
-        && !taken.contains(name);
+    let usable =
+        syn::parse_str::<syn::Ident>(name).is_ok() && !is_local_name(name) && !taken.contains(name);
     let s = if usable {
         name.to_string()
     } else {
@@ -760,7 +767,13 @@ fn looped_ldlt(upper: &[Vec<Entry>], f: &[Entry], st: &mut String) -> Vec<String
     st.push_str(
         "    // a[i][j] (i > j) becomes e_ij, then l holds e_ij / d_j; dd holds the pivots\n",
     );
-    push_nested_array(st, 4, &format!("let mut a: [[f64; {n}]; {n}] = "), &rows, ";");
+    push_nested_array(
+        st,
+        4,
+        &format!("let mut a: [[f64; {n}]; {n}] = "),
+        &rows,
+        ";",
+    );
     push_array(st, 4, &format!("let mut b: [f64; {n}] = "), &fs, ";", false);
     let _ = write!(
         st,
@@ -987,14 +1000,7 @@ fn jacobian_fn(
 ) {
     let l = jt.layout;
     let b = emit_body(&jt.tape, names, binds, opts);
-    let (n, nq, nu, nm, nd, nout) = (
-        jt.n_state,
-        l.nq,
-        l.nu,
-        l.nm(),
-        l.n_dynamics(),
-        l.len(),
-    );
+    let (n, nq, nu, nm, nd, nout) = (jt.n_state, l.nq, l.nu, l.nm(), l.n_dynamics(), l.len());
     let _ = write!(
         out,
         "/// The Jacobian ∂ẋ/∂x (row i: ẋᵢ; column j: xⱼ), exact: the symbolic
@@ -1006,7 +1012,14 @@ pub fn jacobian({sig}) -> [[f64; {n}]; {n}] {{
 "
     );
     out.push_str(&b.stmts);
-    push_array(out, 4, &format!("let jd: [f64; {nout}] = "), &b.outputs, ";", false);
+    push_array(
+        out,
+        4,
+        &format!("let jd: [f64; {nout}] = "),
+        &b.outputs,
+        ";",
+        false,
+    );
     let _ = write!(
         out,
         "    let dv = |row: usize, j: usize| jd[{nd} + row * {n} + j];
@@ -1084,11 +1097,7 @@ pub fn jacobian({sig}) -> [[f64; {n}]; {n}] {{
 /// defaults, units and docs of its state, parameters, inputs and outputs.
 fn model_consts(model: &Model, out: &mut String) {
     let (n, nq, nu) = (model.n_state(), model.n_coordinates, model.n_speeds());
-    let (np, ni, no) = (
-        model.params.len(),
-        model.inputs.len(),
-        model.outputs.len(),
-    );
+    let (np, ni, no) = (model.params.len(), model.inputs.len(), model.outputs.len());
     let state: Vec<String> = model.state_names().iter().map(|s| str_lit(s)).collect();
     let quantities = |qs: &[crate::model::Quantity]| -> Vec<String> {
         qs.iter()
@@ -1735,9 +1744,7 @@ pub fn file_text(code: &str, what: &str) -> String {
 /// emitted code without a Rust parser of their own (pretty-printing the
 /// tokens used to be that check).
 pub fn parse_check(text: &str) -> Result<(), String> {
-    syn::parse_file(text)
-        .map(|_| ())
-        .map_err(|e| e.to_string())
+    syn::parse_file(text).map(|_| ()).map_err(|e| e.to_string())
 }
 
 /// Why [`Config::compile`] failed.
@@ -2071,16 +2078,36 @@ mod tests {
 
     #[test]
     fn literals_print_as_proc_macro2_prints_them() {
-        for v in [0.0, 1.0, 0.5, 1e-7, 123456789.0, 1e21, 2.5e-300, f64::MIN_POSITIVE] {
+        for v in [
+            0.0,
+            1.0,
+            0.5,
+            1e-7,
+            123456789.0,
+            1e21,
+            2.5e-300,
+            f64::MIN_POSITIVE,
+        ] {
             let mut s = String::new();
             push_float_lit(v, &mut s);
             assert_eq!(s, proc_macro2::Literal::f64_unsuffixed(v).to_string());
         }
         assert_eq!(float(-2.0).s, "-2.0");
         assert_eq!(float(-0.0).prec, 2);
-        for s in ["a\"b", "tab\there", "nl\n", "q'", "nul\0x", "nul\u{0}7", "ü → ∂"] {
-            assert_eq!(str_lit(s), proc_macro2::Literal::string(s).to_string(), "{s:?}");
+        for s in [
+            "a\"b",
+            "tab\there",
+            "nl\n",
+            "q'",
+            "nul\0x",
+            "nul\u{0}7",
+            "ü → ∂",
+        ] {
+            assert_eq!(
+                str_lit(s),
+                proc_macro2::Literal::string(s).to_string(),
+                "{s:?}"
+            );
         }
     }
 }
-

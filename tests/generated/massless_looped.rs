@@ -20,19 +20,18 @@ pub const NO: usize = 0;
 /// State names, in order.
 pub const STATE: [&str; N] = ["q1", "q2", "u1", "u2"];
 /// Parameters: (name, default, unit, doc).
-pub const PARAMS: [(&str, f64, &str, &str); NP] = [
-    ("m", 1.0, "kg", "mass of the first body"),
-];
+pub const PARAMS: [(&str, f64, &str, &str); NP] = [("m", 1.0, "kg", "mass of the first body")];
 /// The values each parameter may take, in the order of `PARAMS`
 /// (what `kanegen` prints when a value is outside).
 pub const PARAM_DOMAINS: [&str; NP] = ["any finite number"];
 /// Inputs: (name, default, unit, doc).
 pub const INPUTS: [(&str, f64, &str, &str); NI] = [
     ("F", 1.0, "N", "force on the first body"),
-    ("G", 1.0, "N", "force on the second, massless one"),
+    ("G", 1.0, "N", "force on the second, massless one")
 ];
 /// Outputs: (name, length, doc).
 pub const OUTPUTS: [(&str, usize, &str); NO] = [];
+
 /// The state derivative ẋ = (q̇, u̇) in one pass, solving M u̇ = f by
 /// LDLᵀ. NaN if M is not positive definite.
 #[inline]
@@ -43,6 +42,7 @@ pub fn xdot(x: &[f64; 4], p: &[f64; 1], inp: &[f64; 2]) -> [f64; 4] {
     let m = p[0];
     let F = inp[0];
     let G = inp[1];
+    // a[i][j] (i > j) becomes e_ij, then l holds e_ij / d_j; dd holds the pivots
     let mut a: [[f64; 2]; 2] = [[m, 0.0], [0.0, 0.0]];
     let mut b: [f64; 2] = [F, G];
     let mut l = [[0.0f64; 2]; 2];
@@ -80,6 +80,7 @@ pub fn xdot(x: &[f64; 4], p: &[f64; 1], inp: &[f64; 2]) -> [f64; 4] {
     }
     [u1, u2, b[0], b[1]]
 }
+
 /// The mass matrix M of M u̇ = f (symmetric; the upper triangle is computed once).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
@@ -92,6 +93,7 @@ pub fn mass_matrix(x: &[f64; 4], p: &[f64; 1], inp: &[f64; 2]) -> [[f64; 2]; 2] 
     let m0_1 = 0.0;
     [[m, m0_1], [m0_1, 0.0]]
 }
+
 /// The forcing vector f of M u̇ = f.
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
@@ -103,6 +105,7 @@ pub fn forcing(x: &[f64; 4], p: &[f64; 1], inp: &[f64; 2]) -> [f64; 2] {
     let G = inp[1];
     [F, G]
 }
+
 /// The Jacobian ∂ẋ/∂x (row i: ẋᵢ; column j: xⱼ), exact: the symbolic
 /// derivatives of q̇, M and f, with ∂u̇/∂xⱼ = M⁻¹ (∂f/∂xⱼ − ∂M/∂xⱼ · u̇).
 /// NaN if M is not positive definite.
@@ -149,7 +152,7 @@ pub fn jacobian(x: &[f64; 4], p: &[f64; 1], inp: &[f64; 2]) -> [[f64; 4]; 4] {
         0.0,
         0.0,
         0.0,
-        0.0,
+        0.0
     ];
     let dv = |row: usize, j: usize| jd[7 + row * 4 + j];
     let pk = |r: usize, c: usize| {
@@ -218,22 +221,24 @@ pub fn jacobian(x: &[f64; 4], p: &[f64; 1], inp: &[f64; 2]) -> [[f64; 4]; 4] {
     }
     jac
 }
+
 /// massless
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Massless;
+
 #[allow(clippy::all)]
 impl ::kanegen_runtime::System<4> for Massless {
     fn info(&self) -> ::kanegen_runtime::SystemInfo {
         ::kanegen_runtime::SystemInfo::from_consts(
-                self::NAME,
-                self::DOC,
-                &self::STATE,
-                self::NQ,
-                &self::PARAMS,
-                &self::INPUTS,
-                &self::OUTPUTS,
-            )
-            .with_param_domains(&[::kanegen_runtime::Domain::Any])
+            self::NAME,
+            self::DOC,
+            &self::STATE,
+            self::NQ,
+            &self::PARAMS,
+            &self::INPUTS,
+            &self::OUTPUTS,
+        )
+        .with_param_domains(&[::kanegen_runtime::Domain::Any])
     }
     #[inline]
     fn xdot(&self, x: &[f64; 4], p: &[f64], inp: &[f64]) -> [f64; 4] {
@@ -243,45 +248,30 @@ impl ::kanegen_runtime::System<4> for Massless {
         }
     }
     fn mass_matrix(&self, x: &[f64; 4], p: &[f64], inp: &[f64], out: &mut [f64]) {
-        if let (Ok(p), Ok(inp)) = (
-            <&[f64; 1]>::try_from(p),
-            <&[f64; 2]>::try_from(inp),
-        ) {
-            ::kanegen_runtime::system::copy_into(
-                out,
-                self::mass_matrix(x, p, inp).as_flattened(),
-            );
+        if let (Ok(p), Ok(inp)) = (<&[f64; 1]>::try_from(p), <&[f64; 2]>::try_from(inp)) {
+            ::kanegen_runtime::system::copy_into(out, self::mass_matrix(x, p, inp).as_flattened());
         }
     }
     fn forcing(&self, x: &[f64; 4], p: &[f64], inp: &[f64], out: &mut [f64]) {
-        if let (Ok(p), Ok(inp)) = (
-            <&[f64; 1]>::try_from(p),
-            <&[f64; 2]>::try_from(inp),
-        ) {
+        if let (Ok(p), Ok(inp)) = (<&[f64; 1]>::try_from(p), <&[f64; 2]>::try_from(inp)) {
             ::kanegen_runtime::system::copy_into(out, &self::forcing(x, p, inp));
         }
     }
     fn jacobian(&self, x: &[f64; 4], p: &[f64], inp: &[f64], out: &mut [f64]) -> bool {
-        if let (Ok(p), Ok(inp)) = (
-            <&[f64; 1]>::try_from(p),
-            <&[f64; 2]>::try_from(inp),
-        ) {
-            ::kanegen_runtime::system::copy_into(
-                out,
-                self::jacobian(x, p, inp).as_flattened(),
-            );
+        if let (Ok(p), Ok(inp)) = (<&[f64; 1]>::try_from(p), <&[f64; 2]>::try_from(inp)) {
+            ::kanegen_runtime::system::copy_into(out, self::jacobian(x, p, inp).as_flattened());
             true
         } else {
             false
         }
     }
+    // inline: a caller asking for one output by a constant index
+    // (the top's surface, contact and energy) gets that function
+    // alone, not a call through the match
     #[inline]
     #[allow(unused_variables)]
     fn output(&self, k: usize, x: &[f64; 4], p: &[f64], inp: &[f64], out: &mut [f64]) {
-        if let (Ok(p), Ok(inp)) = (
-            <&[f64; 1]>::try_from(p),
-            <&[f64; 2]>::try_from(inp),
-        ) {
+        if let (Ok(p), Ok(inp)) = (<&[f64; 1]>::try_from(p), <&[f64; 2]>::try_from(inp)) {
             match k {
                 _ => {}
             }

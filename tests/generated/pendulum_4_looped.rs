@@ -18,18 +18,7 @@ pub const NI: usize = 1;
 /// Number of outputs.
 pub const NO: usize = 1;
 /// State names, in order.
-pub const STATE: [&str; N] = [
-    "q0",
-    "q1",
-    "q2",
-    "q3",
-    "q4",
-    "u0",
-    "u1",
-    "u2",
-    "u3",
-    "u4",
-];
+pub const STATE: [&str; N] = ["q0", "q1", "q2", "q3", "q4", "u0", "u1", "u2", "u3", "u4"];
 /// Parameters: (name, default, unit, doc).
 pub const PARAMS: [(&str, f64, &str, &str); NP] = [
     ("m0", 1.0, "kg", "mass of the cart"),
@@ -41,7 +30,7 @@ pub const PARAMS: [(&str, f64, &str, &str); NP] = [
     ("l2", 1.0, "m", "length of link 2"),
     ("l3", 1.0, "m", "length of link 3"),
     ("l4", 1.0, "m", "length of link 4"),
-    ("g", 9.81, "m/s^2", "gravitational acceleration"),
+    ("g", 9.81, "m/s^2", "gravitational acceleration")
 ];
 /// The values each parameter may take, in the order of `PARAMS`
 /// (what `kanegen` prints when a value is outside).
@@ -55,16 +44,15 @@ pub const PARAM_DOMAINS: [&str; NP] = [
     "positive",
     "positive",
     "positive",
-    "any finite number",
+    "any finite number"
 ];
 /// Inputs: (name, default, unit, doc).
-pub const INPUTS: [(&str, f64, &str, &str); NI] = [
-    ("F", 0.0, "N", "horizontal force on the cart"),
-];
+pub const INPUTS: [(&str, f64, &str, &str); NI] = [("F", 0.0, "N", "horizontal force on the cart")];
 /// Outputs: (name, length, doc).
 pub const OUTPUTS: [(&str, usize, &str); NO] = [
-    ("energy", 1, "kinetic plus gravitational potential energy (datum y = 0)"),
+    ("energy", 1, "kinetic plus gravitational potential energy (datum y = 0)")
 ];
+
 /// The state derivative ẋ = (q̇, u̇) in one pass, solving M u̇ = f by
 /// LDLᵀ. NaN if M is not positive definite.
 #[inline]
@@ -128,23 +116,18 @@ pub fn xdot(x: &[f64; 10], p: &[f64; 10], inp: &[f64; 1]) -> [f64; 10] {
     let t39 = t5 * t30 + t9 * t32;
     let t40 = t39 + t13 * t34;
     let t41 = t40 + t17 * t36;
-    let t42 = -(l1
-        * (t2 * (g * t4)
-            + (m4 * (t4 * t41 - t5 * t37)
-                + (m2 * (t4 * t39 - t5 * t33) + m3 * (t4 * t40 - t5 * t35)))));
-    let t43 = -(l2
-        * (t1 * (g * t8)
-            + (m4 * (t8 * t41 - t9 * t37)
-                + (m2 * (t8 * t39 - t9 * t33) + m3 * (t8 * t40 - t9 * t35)))));
+    let t42 = -(l1 * (t2 * (g * t4) + (m4 * (t4 * t41 - t5 * t37) + (m2 * (t4 * t39 - t5 * t33) + m3 * (t4 * t40 - t5 * t35)))));
+    let t43 = -(l2 * (t1 * (g * t8) + (m4 * (t8 * t41 - t9 * t37) + (m2 * (t8 * t39 - t9 * t33) + m3 * (t8 * t40 - t9 * t35)))));
     let t44 = g + t41;
     let t45 = l3 * (m3 * (t13 * t35 - t12 * (g + t40)) + m4 * (t13 * t37 - t12 * t44));
     let t46 = t18 * (t17 * t37 - t16 * t44);
+    // a[i][j] (i > j) becomes e_ij, then l holds e_ij / d_j; dd holds the pivots
     let mut a: [[f64; 5]; 5] = [
         [t3, t7, t11, t15, t19],
         [t7, t20, t21, t22, t23],
         [t11, t21, t24, t25, t26],
         [t15, t22, t25, t27, t28],
-        [t19, t23, t26, t28, t29],
+        [t19, t23, t26, t28, t29]
     ];
     let mut b: [f64; 5] = [t38, t42, t43, t45, t46];
     let mut l = [[0.0f64; 5]; 5];
@@ -182,6 +165,7 @@ pub fn xdot(x: &[f64; 10], p: &[f64; 10], inp: &[f64; 1]) -> [f64; 10] {
     }
     [u0, u1, u2, u3, u4, b[0], b[1], b[2], b[3], b[4]]
 }
+
 /// The mass matrix M of M u̇ = f (symmetric; the upper triangle is computed once).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
@@ -244,14 +228,8 @@ pub fn mass_matrix(x: &[f64; 10], p: &[f64; 10], inp: &[f64; 1]) -> [[f64; 5]; 5
     let t39 = t5 * t30 + t9 * t32;
     let t40 = t39 + t13 * t34;
     let t41 = t40 + t17 * t36;
-    let t42 = -(l1
-        * (t2 * (g * t4)
-            + (m4 * (t4 * t41 - t5 * t37)
-                + (m2 * (t4 * t39 - t5 * t33) + m3 * (t4 * t40 - t5 * t35)))));
-    let t43 = -(l2
-        * (t1 * (g * t8)
-            + (m4 * (t8 * t41 - t9 * t37)
-                + (m2 * (t8 * t39 - t9 * t33) + m3 * (t8 * t40 - t9 * t35)))));
+    let t42 = -(l1 * (t2 * (g * t4) + (m4 * (t4 * t41 - t5 * t37) + (m2 * (t4 * t39 - t5 * t33) + m3 * (t4 * t40 - t5 * t35)))));
+    let t43 = -(l2 * (t1 * (g * t8) + (m4 * (t8 * t41 - t9 * t37) + (m2 * (t8 * t39 - t9 * t33) + m3 * (t8 * t40 - t9 * t35)))));
     let t44 = g + t41;
     let t45 = l3 * (m3 * (t13 * t35 - t12 * (g + t40)) + m4 * (t13 * t37 - t12 * t44));
     let t46 = t18 * (t17 * t37 - t16 * t44);
@@ -270,9 +248,10 @@ pub fn mass_matrix(x: &[f64; 10], p: &[f64; 10], inp: &[f64; 1]) -> [[f64; 5]; 5
         [m0_1, t20, m1_2, m1_3, m1_4],
         [m0_2, m1_2, t24, m2_3, m2_4],
         [m0_3, m1_3, m2_3, t27, m3_4],
-        [m0_4, m1_4, m2_4, m3_4, t29],
+        [m0_4, m1_4, m2_4, m3_4, t29]
     ]
 }
+
 /// The forcing vector f of M u̇ = f.
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
@@ -335,19 +314,14 @@ pub fn forcing(x: &[f64; 10], p: &[f64; 10], inp: &[f64; 1]) -> [f64; 5] {
     let t39 = t5 * t30 + t9 * t32;
     let t40 = t39 + t13 * t34;
     let t41 = t40 + t17 * t36;
-    let t42 = -(l1
-        * (t2 * (g * t4)
-            + (m4 * (t4 * t41 - t5 * t37)
-                + (m2 * (t4 * t39 - t5 * t33) + m3 * (t4 * t40 - t5 * t35)))));
-    let t43 = -(l2
-        * (t1 * (g * t8)
-            + (m4 * (t8 * t41 - t9 * t37)
-                + (m2 * (t8 * t39 - t9 * t33) + m3 * (t8 * t40 - t9 * t35)))));
+    let t42 = -(l1 * (t2 * (g * t4) + (m4 * (t4 * t41 - t5 * t37) + (m2 * (t4 * t39 - t5 * t33) + m3 * (t4 * t40 - t5 * t35)))));
+    let t43 = -(l2 * (t1 * (g * t8) + (m4 * (t8 * t41 - t9 * t37) + (m2 * (t8 * t39 - t9 * t33) + m3 * (t8 * t40 - t9 * t35)))));
     let t44 = g + t41;
     let t45 = l3 * (m3 * (t13 * t35 - t12 * (g + t40)) + m4 * (t13 * t37 - t12 * t44));
     let t46 = t18 * (t17 * t37 - t16 * t44);
     [t38, t42, t43, t45, t46]
 }
+
 /// The Jacobian ∂ẋ/∂x (row i: ẋᵢ; column j: xⱼ), exact: the symbolic
 /// derivatives of q̇, M and f, with ∂u̇/∂xⱼ = M⁻¹ (∂f/∂xⱼ − ∂M/∂xⱼ · u̇).
 /// NaN if M is not positive definite.
@@ -427,15 +401,9 @@ pub fn jacobian(x: &[f64; 10], p: &[f64; 10], inp: &[f64; 1]) -> [[f64; 10]; 10]
     let t54 = t53 + t13 * t48;
     let t55 = t54 + t17 * t50;
     let t56 = t2 * t4;
-    let t57 = -(l1
-        * (g * t56
-            + (m4 * (t4 * t55 - t5 * t51)
-                + (m2 * (t4 * t53 - t5 * t46) + m3 * (t4 * t54 - t5 * t49)))));
+    let t57 = -(l1 * (g * t56 + (m4 * (t4 * t55 - t5 * t51) + (m2 * (t4 * t53 - t5 * t46) + m3 * (t4 * t54 - t5 * t49)))));
     let t58 = g * t1;
-    let t59 = -(l2
-        * (t8 * t58
-            + (m4 * (t8 * t55 - t9 * t51)
-                + (m2 * (t8 * t53 - t9 * t46) + m3 * (t8 * t54 - t9 * t49)))));
+    let t59 = -(l2 * (t8 * t58 + (m4 * (t8 * t55 - t9 * t51) + (m2 * (t8 * t53 - t9 * t46) + m3 * (t8 * t54 - t9 * t49)))));
     let t60 = g + t54;
     let t61 = g + t55;
     let t62 = l3 * (m3 * (t13 * t49 - t12 * t60) + m4 * (t13 * t51 - t12 * t61));
@@ -490,11 +458,7 @@ pub fn jacobian(x: &[f64; 10], p: &[f64; 10], inp: &[f64; 1]) -> [[f64; 10]; 10]
     let t111 = t67 * t110;
     let t112 = 2.0 * t103;
     let t113 = t16 * t112;
-    let t114 = -(l1
-        * (g * t6
-            + (m4 * (t5 * t55 + t4 * t51 - t42)
-                + (m2 * (t5 * t53 + t4 * t46 - t42)
-                    + m3 * (t5 * t54 + t4 * t49 - t42)))));
+    let t114 = -(l1 * (g * t6 + (m4 * (t5 * t55 + t4 * t51 - t42) + (m2 * (t5 * t53 + t4 * t46 - t42) + m3 * (t5 * t54 + t4 * t49 - t42)))));
     let t115 = t23 * t44;
     let t116 = t26 * t47;
     let t117 = t104 * (l1 * t27);
@@ -502,11 +466,7 @@ pub fn jacobian(x: &[f64; 10], p: &[f64; 10], inp: &[f64; 1]) -> [[f64; 10]; 10]
     let t119 = t77 * t110;
     let t120 = t112 * (l1 * t82);
     let t121 = t42 * (t10 * t21);
-    let t122 = -(l2
-        * (t9 * t58
-            + (m4 * (t9 * t55 + t8 * t51 - t45)
-                + (m2 * (t9 * t53 + t8 * t46 - t45)
-                    + m3 * (t9 * t54 + t8 * t49 - t45)))));
+    let t122 = -(l2 * (t9 * t58 + (m4 * (t9 * t55 + t8 * t51 - t45) + (m2 * (t9 * t53 + t8 * t46 - t45) + m3 * (t9 * t54 + t8 * t49 - t45)))));
     let t123 = t32 * t47;
     let t124 = t104 * (l2 * t33);
     let t125 = t106 * (t10 * t73);
@@ -514,8 +474,7 @@ pub fn jacobian(x: &[f64; 10], p: &[f64; 10], inp: &[f64; 1]) -> [[f64; 10]; 10]
     let t127 = t112 * (l2 * t92);
     let t128 = t42 * (t14 * t24);
     let t129 = t32 * t44;
-    let t130 = l3
-        * (m3 * (t48 - t12 * t49 - t13 * t60) + m4 * (t48 - t12 * t51 - t13 * t61));
+    let t130 = l3 * (m3 * (t48 - t12 * t49 - t13 * t60) + m4 * (t48 - t12 * t51 - t13 * t61));
     let t131 = t104 * (l3 * t37);
     let t132 = t106 * (t14 * t78);
     let t133 = t89 * t108;
@@ -802,7 +761,7 @@ pub fn jacobian(x: &[f64; 10], p: &[f64; 10], inp: &[f64; 1]) -> [[f64; 10]; 10]
         t139,
         t140,
         t141,
-        0.0,
+        0.0
     ];
     let dv = |row: usize, j: usize| jd[25 + row * 10 + j];
     let pk = |r: usize, c: usize| {
@@ -871,6 +830,7 @@ pub fn jacobian(x: &[f64; 10], p: &[f64; 10], inp: &[f64; 1]) -> [[f64; 10]; 10]
     }
     jac
 }
+
 /// kinetic plus gravitational potential energy (datum y = 0)
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
@@ -912,43 +872,38 @@ pub fn energy(x: &[f64; 10], p: &[f64; 10], inp: &[f64; 1]) -> [f64; 1] {
     let t19 = t17 + u3 * l3 * t7;
     let t20 = t18 + u4 * t13;
     let t21 = t19 + u4 * l4 * t11;
-    let t22 = 0.5
-        * (m4 * (t20 * t20 + t21 * t21)
-            + (m3 * (t18 * t18 + t19 * t19)
-                + (m2 * (t16 * t16 + t17 * t17)
-                    + (u0 * (u0 * m0) + m1 * (t14 * t14 + u1 * l1 * t0 * t15)))))
-        - g * (m4 * (t10 + t13) + (m3 * t10 + (m1 * t2 + m2 * t6)));
+    let t22 = 0.5 * (m4 * (t20 * t20 + t21 * t21) + (m3 * (t18 * t18 + t19 * t19) + (m2 * (t16 * t16 + t17 * t17) + (u0 * (u0 * m0) + m1 * (t14 * t14 + u1 * l1 * t0 * t15))))) - g * (m4 * (t10 + t13) + (m3 * t10 + (m1 * t2 + m2 * t6)));
     [t22]
 }
+
 /// 4-link pendulum on a sliding cart (PyDy's example; SI units)
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Pendulum4;
+
 #[allow(clippy::all)]
 impl ::kanegen_runtime::System<10> for Pendulum4 {
     fn info(&self) -> ::kanegen_runtime::SystemInfo {
         ::kanegen_runtime::SystemInfo::from_consts(
-                self::NAME,
-                self::DOC,
-                &self::STATE,
-                self::NQ,
-                &self::PARAMS,
-                &self::INPUTS,
-                &self::OUTPUTS,
-            )
-            .with_param_domains(
-                &[
-                    ::kanegen_runtime::Domain::Positive,
-                    ::kanegen_runtime::Domain::Positive,
-                    ::kanegen_runtime::Domain::Positive,
-                    ::kanegen_runtime::Domain::Positive,
-                    ::kanegen_runtime::Domain::Positive,
-                    ::kanegen_runtime::Domain::Positive,
-                    ::kanegen_runtime::Domain::Positive,
-                    ::kanegen_runtime::Domain::Positive,
-                    ::kanegen_runtime::Domain::Positive,
-                    ::kanegen_runtime::Domain::Any,
-                ],
-            )
+            self::NAME,
+            self::DOC,
+            &self::STATE,
+            self::NQ,
+            &self::PARAMS,
+            &self::INPUTS,
+            &self::OUTPUTS,
+        )
+        .with_param_domains(&[
+            ::kanegen_runtime::Domain::Positive,
+            ::kanegen_runtime::Domain::Positive,
+            ::kanegen_runtime::Domain::Positive,
+            ::kanegen_runtime::Domain::Positive,
+            ::kanegen_runtime::Domain::Positive,
+            ::kanegen_runtime::Domain::Positive,
+            ::kanegen_runtime::Domain::Positive,
+            ::kanegen_runtime::Domain::Positive,
+            ::kanegen_runtime::Domain::Positive,
+            ::kanegen_runtime::Domain::Any
+        ])
     }
     #[inline]
     fn xdot(&self, x: &[f64; 10], p: &[f64], inp: &[f64]) -> [f64; 10] {
@@ -958,45 +913,30 @@ impl ::kanegen_runtime::System<10> for Pendulum4 {
         }
     }
     fn mass_matrix(&self, x: &[f64; 10], p: &[f64], inp: &[f64], out: &mut [f64]) {
-        if let (Ok(p), Ok(inp)) = (
-            <&[f64; 10]>::try_from(p),
-            <&[f64; 1]>::try_from(inp),
-        ) {
-            ::kanegen_runtime::system::copy_into(
-                out,
-                self::mass_matrix(x, p, inp).as_flattened(),
-            );
+        if let (Ok(p), Ok(inp)) = (<&[f64; 10]>::try_from(p), <&[f64; 1]>::try_from(inp)) {
+            ::kanegen_runtime::system::copy_into(out, self::mass_matrix(x, p, inp).as_flattened());
         }
     }
     fn forcing(&self, x: &[f64; 10], p: &[f64], inp: &[f64], out: &mut [f64]) {
-        if let (Ok(p), Ok(inp)) = (
-            <&[f64; 10]>::try_from(p),
-            <&[f64; 1]>::try_from(inp),
-        ) {
+        if let (Ok(p), Ok(inp)) = (<&[f64; 10]>::try_from(p), <&[f64; 1]>::try_from(inp)) {
             ::kanegen_runtime::system::copy_into(out, &self::forcing(x, p, inp));
         }
     }
     fn jacobian(&self, x: &[f64; 10], p: &[f64], inp: &[f64], out: &mut [f64]) -> bool {
-        if let (Ok(p), Ok(inp)) = (
-            <&[f64; 10]>::try_from(p),
-            <&[f64; 1]>::try_from(inp),
-        ) {
-            ::kanegen_runtime::system::copy_into(
-                out,
-                self::jacobian(x, p, inp).as_flattened(),
-            );
+        if let (Ok(p), Ok(inp)) = (<&[f64; 10]>::try_from(p), <&[f64; 1]>::try_from(inp)) {
+            ::kanegen_runtime::system::copy_into(out, self::jacobian(x, p, inp).as_flattened());
             true
         } else {
             false
         }
     }
+    // inline: a caller asking for one output by a constant index
+    // (the top's surface, contact and energy) gets that function
+    // alone, not a call through the match
     #[inline]
     #[allow(unused_variables)]
     fn output(&self, k: usize, x: &[f64; 10], p: &[f64], inp: &[f64], out: &mut [f64]) {
-        if let (Ok(p), Ok(inp)) = (
-            <&[f64; 10]>::try_from(p),
-            <&[f64; 1]>::try_from(inp),
-        ) {
+        if let (Ok(p), Ok(inp)) = (<&[f64; 10]>::try_from(p), <&[f64; 1]>::try_from(inp)) {
             match k {
                 0 => ::kanegen_runtime::system::copy_into(out, &self::energy(x, p, inp)),
                 _ => {}
