@@ -87,6 +87,12 @@ fn float(v: f64) -> Code {
 /// and a NUL before an octal digit is `\x00`).
 fn push_str_lit(s: &str, out: &mut String) {
     out.push('"');
+    // printable ASCII but `"` and `\` is its own escape
+    if s.bytes().all(|b| (0x20..0x7f).contains(&b) && b != b'"' && b != b'\\') {
+        out.push_str(s);
+        out.push('"');
+        return;
+    }
     let mut chars = s.chars();
     while let Some(ch) = chars.next() {
         if ch == '\0' {
