@@ -2101,6 +2101,9 @@ mod tests {
         assert_eq!(float(-2.0).s, "-2.0");
         assert_eq!(float(-0.0).prec, 2);
         for s in [
+            "plain: m/s^2 (x, y)",
+            "",
+            "back\\slash",
             "a\"b",
             "tab\there",
             "nl\n",
