@@ -88,7 +88,9 @@ fn float(v: f64) -> Code {
 fn push_str_lit(s: &str, out: &mut String) {
     out.push('"');
     // printable ASCII but `"` and `\` is its own escape
-    if s.bytes().all(|b| (0x20..0x7f).contains(&b) && b != b'"' && b != b'\\') {
+    if s.bytes()
+        .all(|b| (0x20..0x7f).contains(&b) && b != b'"' && b != b'\\')
+    {
         out.push_str(s);
         out.push('"');
         return;
