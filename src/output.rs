@@ -43,6 +43,11 @@
 //! `ryu`: the same shortest digits, twice as fast here (16 ns against 31 ns a
 //! value over a million values shaped like the top's states;
 //! `docs/output.md`).
+//!
+//! A CSV (file, device or standard output) of many rows is formatted and
+//! written by a second thread ([`worker`]): the first block of rows of
+//! 4,096 values or more hands the buffered writer to it, and the run goes
+//! on while its rows are written, in order, with the same bytes.
 
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -52,6 +57,9 @@ use crate::cmd::CliError;
 use crate::columnar::{self, Columnar};
 
 pub use kanegen_systems::csv::{fmt_f64, push_f64, push_record};
+
+mod worker;
+use worker::Writer;
 
 /// Where an [`OutStream`] writes a file path.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -78,9 +86,9 @@ pub enum Target {
 }
 
 enum Sink {
-    Stdout(BufWriter<std::io::Stdout>),
+    Stdout(Writer<std::io::Stdout>),
     File {
-        w: BufWriter<std::fs::File>,
+        w: Writer<std::fs::File>,
         /// What is being written (temporary or partial file).
         work: PathBuf,
         /// Where it goes at the end.
@@ -93,7 +101,7 @@ enum Sink {
         /// ([`Target::Marked`]).
         marked: bool,
     },
-    Device(BufWriter<std::fs::File>, PathBuf),
+    Device(Writer<std::fs::File>, PathBuf),
     /// Parquet written directly ([`columnar::Stream`]) into `tmp`, renamed
     /// onto `dest` at the end.
     Parquet {
@@ -109,8 +117,6 @@ struct Inner {
     sink: Sink,
     /// The first write error (later writes are skipped).
     error: Option<std::io::Error>,
-    /// Bytes written.
-    bytes: u64,
     arg: String,
     /// The lock on the partial file, released after the rename (or on an
     /// interruption).
@@ -133,7 +139,7 @@ impl OutStream {
     /// are written through, read-only files refused) through `target`.
     pub fn open(path: Option<&Path>, arg: &str, target: Target) -> Result<OutStream, CliError> {
         let sink = match path {
-            None => Sink::Stdout(BufWriter::with_capacity(1 << 16, std::io::stdout())),
+            None => Sink::Stdout(Writer::new(std::io::stdout())),
             Some(p) => {
                 let dest = crate::cmd::simulate::output_path(p, arg)?;
                 let cannot = |e: std::io::Error, what: &Path| {
@@ -145,7 +151,7 @@ impl OutStream {
                             .write(true)
                             .open(&dest)
                             .map_err(|e| cannot(e, &dest))?;
-                        Sink::Device(BufWriter::with_capacity(1 << 16, f), dest)
+                        Sink::Device(Writer::new(f), dest)
                     }
                     meta if columnar::is_parquet(&dest)
                         && !matches!(target, Target::Partial { .. }) =>
@@ -187,7 +193,7 @@ impl OutStream {
                             }
                         };
                         Sink::File {
-                            w: BufWriter::with_capacity(1 << 16, f),
+                            w: Writer::new(f),
                             work,
                             dest,
                             perms,
@@ -201,7 +207,6 @@ impl OutStream {
         Ok(OutStream(Arc::new(Mutex::new(Inner {
             sink,
             error: None,
-            bytes: 0,
             arg: arg.to_string(),
             lock: None,
             companions: Vec::new(),
@@ -246,11 +251,6 @@ impl OutStream {
         self.lock().records(values, width);
     }
 
-    /// Bytes written so far.
-    pub fn bytes(&self) -> u64 {
-        self.lock().bytes
-    }
-
     /// Writes what is buffered to the file (the rows written so far become
     /// visible in a partial file).
     pub fn flush(&self) {
@@ -287,8 +287,8 @@ impl OutStream {
         let mut g = self.lock();
         clear_interrupt();
         match std::mem::replace(&mut g.sink, Sink::Closed) {
-            Sink::Stdout(w) => drop(w.into_parts()),
-            Sink::Device(w, _) => drop(w.into_parts()),
+            Sink::Stdout(w) => drop(w.into_inner().0.into_parts()),
+            Sink::Device(w, _) => drop(w.into_inner().0.into_parts()),
             Sink::Parquet { stream, tmp, .. } => {
                 drop(stream);
                 let _ = std::fs::remove_file(tmp);
@@ -296,7 +296,7 @@ impl OutStream {
             Sink::File {
                 w, work, temporary, ..
             } => {
-                drop(w.into_parts());
+                drop(w.into_inner().0.into_parts());
                 if temporary {
                     let _ = std::fs::remove_file(work);
                 }
@@ -378,9 +378,8 @@ impl Inner {
             Sink::Parquet { stream, .. } => stream.write(bytes),
             Sink::Closed => Ok(()),
         };
-        match r {
-            Ok(()) => self.bytes += bytes.len() as u64,
-            Err(e) => self.error = Some(e),
+        if let Err(e) = r {
+            self.error = Some(e);
         }
     }
 
@@ -389,19 +388,21 @@ impl Inner {
             return;
         }
         if let Sink::Parquet { stream, .. } = &mut self.sink {
-            match stream.records(values, width) {
-                Ok(()) => self.bytes += 8 * values.len() as u64,
-                Err(e) => self.error = Some(e),
+            if let Err(e) = stream.records(values, width) {
+                self.error = Some(e);
             }
             return;
         }
-        let mut b = std::mem::take(&mut self.scratch);
-        b.clear();
-        for row in values.chunks(width.max(1)) {
-            push_record(&mut b, row.iter().copied());
+        let r = match &mut self.sink {
+            Sink::Stdout(w) => w.records(values, width, &mut self.scratch),
+            Sink::File { w, .. } | Sink::Device(w, _) => {
+                w.records(values, width, &mut self.scratch)
+            }
+            Sink::Parquet { .. } | Sink::Closed => Ok(()),
+        };
+        if let Err(e) = r {
+            self.error = Some(e);
         }
-        self.write(&b);
-        self.scratch = b;
     }
 
     fn commit(&mut self) -> Result<(), CliError> {
@@ -416,16 +417,22 @@ impl Inner {
         };
         match sink {
             Sink::Closed => Ok(()),
-            Sink::Stdout(mut w) => match err {
-                Some(e) => Err(CliError(format!("standard output: {e}"))),
-                None => w
-                    .flush()
-                    .map_err(|e| CliError(format!("standard output: {e}"))),
-            },
-            Sink::Device(mut w, p) => match err {
-                Some(e) => Err(fail(&p, e)),
-                None => w.flush().map_err(|e| fail(&p, e)),
-            },
+            Sink::Stdout(w) => {
+                let (mut w, late) = w.into_inner();
+                match err.or(late) {
+                    Some(e) => Err(CliError(format!("standard output: {e}"))),
+                    None => w
+                        .flush()
+                        .map_err(|e| CliError(format!("standard output: {e}"))),
+                }
+            }
+            Sink::Device(w, p) => {
+                let (mut w, late) = w.into_inner();
+                match err.or(late) {
+                    Some(e) => Err(fail(&p, e)),
+                    None => w.flush().map_err(|e| fail(&p, e)),
+                }
+            }
             Sink::Parquet {
                 stream,
                 tmp,
@@ -458,16 +465,18 @@ impl Inner {
                 }
             }
             Sink::File {
-                mut w,
+                w,
                 work,
                 dest,
                 perms,
                 temporary,
                 marked,
             } => {
-                // the write error, or the last flush's (a full disk shows
-                // here first when the rows fit in the buffer)
-                let err = err.or_else(|| w.flush().err());
+                // the write error (ours, or the output thread's), or the
+                // last flush's (a full disk shows here first when the rows
+                // fit in the buffer)
+                let (mut w, late) = w.into_inner();
+                let err = err.or(late).or_else(|| w.flush().err());
                 let res = match err {
                     Some(e) if marked => {
                         return Err(salvage(w, &work, &dest, &arg, &e, &self.columnar));
@@ -685,20 +694,24 @@ impl Drop for OutLock {
 
 impl Drop for Inner {
     /// A stream dropped without [`OutStream::commit`] (an early error)
-    /// leaves no temporary file behind.
+    /// leaves no temporary file behind; an output thread is waited for.
     fn drop(&mut self) {
-        match &self.sink {
+        match std::mem::replace(&mut self.sink, Sink::Closed) {
             Sink::File {
-                work,
-                temporary: true,
-                ..
+                w, work, temporary, ..
             } => {
-                let _ = std::fs::remove_file(work);
+                drop(w.into_inner());
+                if temporary {
+                    let _ = std::fs::remove_file(work);
+                }
             }
-            Sink::Parquet { tmp, .. } => {
+            Sink::Stdout(w) => drop(w.into_inner()),
+            Sink::Device(w, _) => drop(w.into_inner()),
+            Sink::Parquet { stream, tmp, .. } => {
+                drop(stream);
                 let _ = std::fs::remove_file(tmp);
             }
-            _ => {}
+            Sink::Closed => {}
         }
     }
 }
