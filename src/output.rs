@@ -86,9 +86,9 @@ pub enum Target {
 }
 
 enum Sink {
-    Stdout(Writer<std::io::Stdout>),
+    Stdout(Writer<BufWriter<std::io::Stdout>>),
     File {
-        w: Writer<std::fs::File>,
+        w: Writer<BufWriter<std::fs::File>>,
         /// What is being written (temporary or partial file).
         work: PathBuf,
         /// Where it goes at the end.
@@ -101,11 +101,11 @@ enum Sink {
         /// ([`Target::Marked`]).
         marked: bool,
     },
-    Device(Writer<std::fs::File>, PathBuf),
+    Device(Writer<BufWriter<std::fs::File>>, PathBuf),
     /// Parquet written directly ([`columnar::Stream`]) into `tmp`, renamed
     /// onto `dest` at the end.
     Parquet {
-        stream: Box<columnar::Stream>,
+        stream: Writer<Box<columnar::Stream>>,
         tmp: PathBuf,
         dest: PathBuf,
         perms: Option<std::fs::Permissions>,
@@ -139,7 +139,10 @@ impl OutStream {
     /// are written through, read-only files refused) through `target`.
     pub fn open(path: Option<&Path>, arg: &str, target: Target) -> Result<OutStream, CliError> {
         let sink = match path {
-            None => Sink::Stdout(Writer::new(std::io::stdout())),
+            None => Sink::Stdout(Writer::new(BufWriter::with_capacity(
+                1 << 16,
+                std::io::stdout(),
+            ))),
             Some(p) => {
                 let dest = crate::cmd::simulate::output_path(p, arg)?;
                 let cannot = |e: std::io::Error, what: &Path| {
@@ -151,7 +154,7 @@ impl OutStream {
                             .write(true)
                             .open(&dest)
                             .map_err(|e| cannot(e, &dest))?;
-                        Sink::Device(Writer::new(f), dest)
+                        Sink::Device(Writer::new(BufWriter::with_capacity(1 << 16, f)), dest)
                     }
                     meta if columnar::is_parquet(&dest)
                         && !matches!(target, Target::Partial { .. }) =>
@@ -160,7 +163,7 @@ impl OutStream {
                         let tmp = sibling(&dest, "tmp", arg)?;
                         let f = std::fs::File::create_new(&tmp).map_err(|e| cannot(e, &tmp))?;
                         Sink::Parquet {
-                            stream: Box::new(columnar::Stream::new(f)),
+                            stream: Writer::new(Box::new(columnar::Stream::new(f))),
                             tmp,
                             dest,
                             perms,
@@ -193,7 +196,7 @@ impl OutStream {
                             }
                         };
                         Sink::File {
-                            w: Writer::new(f),
+                            w: Writer::new(BufWriter::with_capacity(1 << 16, f)),
                             work,
                             dest,
                             perms,
@@ -227,8 +230,11 @@ impl OutStream {
     /// any other destination).
     pub fn set_columnar(&self, c: Columnar) {
         let mut g = self.lock();
-        if let Sink::Parquet { stream, .. } = &mut g.sink {
-            stream.set_columnar(c.clone());
+        // before any row: the stream is still in place
+        if let Sink::Parquet { stream, .. } = &mut g.sink
+            && let Some(s) = stream.here()
+        {
+            s.set_columnar(c.clone());
         }
         g.columnar = c;
     }
@@ -290,7 +296,7 @@ impl OutStream {
             Sink::Stdout(w) => drop(w.into_inner().0.into_parts()),
             Sink::Device(w, _) => drop(w.into_inner().0.into_parts()),
             Sink::Parquet { stream, tmp, .. } => {
-                drop(stream);
+                drop(stream.into_inner());
                 let _ = std::fs::remove_file(tmp);
             }
             Sink::File {
@@ -375,7 +381,7 @@ impl Inner {
         let r = match &mut self.sink {
             Sink::Stdout(w) => w.write_all(bytes),
             Sink::File { w, .. } | Sink::Device(w, _) => w.write_all(bytes),
-            Sink::Parquet { stream, .. } => stream.write(bytes),
+            Sink::Parquet { stream, .. } => stream.write_all(bytes),
             Sink::Closed => Ok(()),
         };
         if let Err(e) = r {
@@ -387,18 +393,13 @@ impl Inner {
         if self.error.is_some() {
             return;
         }
-        if let Sink::Parquet { stream, .. } = &mut self.sink {
-            if let Err(e) = stream.records(values, width) {
-                self.error = Some(e);
-            }
-            return;
-        }
         let r = match &mut self.sink {
             Sink::Stdout(w) => w.records(values, width, &mut self.scratch),
             Sink::File { w, .. } | Sink::Device(w, _) => {
                 w.records(values, width, &mut self.scratch)
             }
-            Sink::Parquet { .. } | Sink::Closed => Ok(()),
+            Sink::Parquet { stream, .. } => stream.records(values, width, &mut self.scratch),
+            Sink::Closed => Ok(()),
         };
         if let Err(e) = r {
             self.error = Some(e);
@@ -440,7 +441,8 @@ impl Inner {
                 perms,
             } => {
                 // no fsync, as for a CSV (below)
-                let r = match err {
+                let (stream, late) = stream.into_inner();
+                let r = match err.or(late) {
                     Some(e) => Err(e),
                     None => stream
                         .finish()
@@ -708,7 +710,7 @@ impl Drop for Inner {
             Sink::Stdout(w) => drop(w.into_inner()),
             Sink::Device(w, _) => drop(w.into_inner()),
             Sink::Parquet { stream, tmp, .. } => {
-                drop(stream);
+                drop(stream.into_inner());
                 let _ = std::fs::remove_file(tmp);
             }
             Sink::Closed => {}

@@ -1,12 +1,14 @@
-//! The writing end of a text output: a buffered writer used in place, or
-//! handed to a second thread that formats the rows of numbers and writes
-//! them while the run goes on.
+//! The writing end of an output: a sink of text and rows ([`Rows`]: a
+//! buffered writer that formats the rows as CSV, or a Parquet stream)
+//! used in place, or handed to a second thread that formats or encodes the
+//! rows and writes them while the run goes on.
 //!
 //! Formatting a row of floats (shortest round-trip, [`push_record`]) and
 //! the kernel's copy into the page cache cost about a third of a powered
-//! Case 3 run that writes every step (`docs/output.md`). On a machine with
-//! a second core that work need not wait for the integrator, nor the
-//! integrator for it: [`Writer::records`] hands a block of rows to the
+//! Case 3 run that writes every step (`docs/output.md`); Parquet's column
+//! building and encoding about a tenth. On a machine with a second core
+//! that work need not wait for the integrator, nor the integrator for it:
+//! [`Writer::records`] hands a block of rows to the
 //! worker through a bounded channel (at most [`IN_FLIGHT`] blocks queued,
 //! so memory stays bounded and a slow disk slows the run down rather than
 //! filling memory) and returns. The bytes are the same bytes in the same
@@ -31,6 +33,49 @@ use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 use std::thread::JoinHandle;
 
 use super::push_record;
+use crate::columnar;
+
+/// Where text and rows of numbers go, in order.
+pub trait Rows: Send + 'static {
+    /// Text (a header, `#` lines).
+    fn text(&mut self, bytes: &[u8]) -> std::io::Result<()>;
+    /// Rows of numbers, `width` a row; `scratch` is a buffer to reuse.
+    fn rows(&mut self, values: &[f64], width: usize, scratch: &mut Vec<u8>) -> std::io::Result<()>;
+    /// What is buffered, to the file.
+    fn flush(&mut self) -> std::io::Result<()>;
+}
+
+/// CSV: the rows as records ([`push_record`], an empty field for a
+/// non-finite value).
+impl<W: Write + Send + 'static> Rows for BufWriter<W> {
+    fn text(&mut self, bytes: &[u8]) -> std::io::Result<()> {
+        self.write_all(bytes)
+    }
+    fn rows(&mut self, values: &[f64], width: usize, scratch: &mut Vec<u8>) -> std::io::Result<()> {
+        scratch.clear();
+        for row in values.chunks(width.max(1)) {
+            push_record(scratch, row.iter().copied());
+        }
+        self.write_all(scratch)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Write::flush(self)
+    }
+}
+
+/// Parquet: the values appended to the columns as they are.
+impl Rows for Box<columnar::Stream> {
+    fn text(&mut self, bytes: &[u8]) -> std::io::Result<()> {
+        self.write(bytes)
+    }
+    fn rows(&mut self, values: &[f64], width: usize, _: &mut Vec<u8>) -> std::io::Result<()> {
+        self.records(values, width)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        // a Parquet file is readable only whole: nothing to show early
+        Ok(())
+    }
+}
 
 /// Blocks queued for the worker at most.
 pub const IN_FLIGHT: usize = 4;
@@ -46,44 +91,52 @@ enum Msg {
 }
 
 /// What the worker hands back when it ends.
-type Ended<W> = (BufWriter<W>, Option<std::io::Error>);
+type Ended<S> = (S, Option<std::io::Error>);
 
 /// A worker thread that owns the buffered writer.
-pub struct Worker<W: Write + Send + 'static> {
+pub struct Worker<S: Rows> {
     tx: SyncSender<Msg>,
     /// Blocks of values the worker is done with, for reuse.
     spent: Receiver<Vec<f64>>,
-    handle: JoinHandle<Option<Ended<W>>>,
+    handle: JoinHandle<Option<Ended<S>>>,
 }
 
-/// A buffered writer, in place or on its worker thread.
-pub enum Writer<W: Write + Send + 'static> {
+/// A sink, in place or on its worker thread.
+pub enum Writer<S: Rows> {
     /// Written on the caller's thread.
-    Here(BufWriter<W>),
+    Here(S),
     /// Written by a worker thread.
-    Thread(Worker<W>),
+    Thread(Worker<S>),
     /// Between the two (only while a worker is being started).
     Moving,
 }
 
-impl<W: Write + Send + 'static> Writer<W> {
-    /// `inner` buffered with 64 KiB, written in place.
-    pub fn new(inner: W) -> Writer<W> {
-        Writer::Here(BufWriter::with_capacity(1 << 16, inner))
+impl<S: Rows> Writer<S> {
+    /// `sink`, written in place until the first long block of rows.
+    pub fn new(sink: S) -> Writer<S> {
+        Writer::Here(sink)
+    }
+
+    /// The sink, while it is written in place (before any long block).
+    pub fn here(&mut self) -> Option<&mut S> {
+        match self {
+            Writer::Here(s) => Some(s),
+            _ => None,
+        }
     }
 
     /// Writes `bytes` (in place, or queued after what was handed over).
     pub fn write_all(&mut self, bytes: &[u8]) -> std::io::Result<()> {
         match self {
-            Writer::Here(w) => w.write_all(bytes),
+            Writer::Here(w) => w.text(bytes),
             Writer::Thread(t) => t.send(Msg::Bytes(bytes.to_vec())),
             Writer::Moving => Ok(()),
         }
     }
 
-    /// Rows of numbers, `width` a row, as CSV records: formatted here into
-    /// `scratch` and written, or (for a block of [`THREAD_MIN`] values or
-    /// more, and from then on) copied into a block for the worker.
+    /// Rows of numbers, `width` a row: written here (through `scratch`),
+    /// or (for a block of [`THREAD_MIN`] values or more, and from then on)
+    /// copied into a block for the worker.
     pub fn records(
         &mut self,
         values: &[f64],
@@ -94,13 +147,7 @@ impl<W: Write + Send + 'static> Writer<W> {
             self.start();
         }
         match self {
-            Writer::Here(w) => {
-                scratch.clear();
-                for row in values.chunks(width.max(1)) {
-                    push_record(scratch, row.iter().copied());
-                }
-                w.write_all(scratch)
-            }
+            Writer::Here(w) => w.rows(values, width, scratch),
             Writer::Thread(t) => {
                 let mut block = t.spent.try_recv().unwrap_or_default();
                 block.clear();
@@ -129,9 +176,9 @@ impl<W: Write + Send + 'static> Writer<W> {
         }
     }
 
-    /// The buffered writer back (the worker, if any, done with everything
-    /// it was given), and the first write error the worker met.
-    pub fn into_inner(self) -> Ended<W> {
+    /// The sink back (the worker, if any, done with everything it was
+    /// given), and the first write error the worker met.
+    pub fn into_inner(self) -> Ended<S> {
         match self {
             Writer::Here(w) => (w, None),
             Writer::Thread(t) => {
@@ -151,7 +198,7 @@ impl<W: Write + Send + 'static> Writer<W> {
         let (back, spent) = sync_channel(IN_FLIGHT + 1);
         // the writer goes to the thread once it runs, so that a thread that
         // cannot be had leaves it here
-        let (give, take) = sync_channel::<BufWriter<W>>(1);
+        let (give, take) = sync_channel::<S>(1);
         let Ok(handle) = std::thread::Builder::new()
             .name("kanegen-output".into())
             .spawn(move || take.recv().ok().map(|w| work(w, rx, back)))
@@ -167,7 +214,7 @@ impl<W: Write + Send + 'static> Writer<W> {
     }
 }
 
-impl<W: Write + Send + 'static> Worker<W> {
+impl<S: Rows> Worker<S> {
     fn send(&self, m: Msg) -> std::io::Result<()> {
         self.tx.send(m).map_err(|_| gone())
     }
@@ -180,26 +227,20 @@ fn gone() -> std::io::Error {
 
 /// The worker's loop: writes what it is given, in order, until the sender
 /// is dropped; after a write error it only answers flushes.
-fn work<W: Write>(mut w: BufWriter<W>, rx: Receiver<Msg>, back: SyncSender<Vec<f64>>) -> Ended<W> {
+fn work<S: Rows>(mut w: S, rx: Receiver<Msg>, back: SyncSender<Vec<f64>>) -> Ended<S> {
     let mut err: Option<std::io::Error> = None;
     let mut failed = false;
     let mut text = Vec::with_capacity(1 << 17);
     for m in rx {
         match m {
             Msg::Bytes(b) if !failed => {
-                if let Err(e) = w.write_all(&b) {
+                if let Err(e) = w.text(&b) {
                     (err, failed) = (Some(e), true);
                 }
             }
             Msg::Rows(values, width) => {
-                if !failed {
-                    text.clear();
-                    for row in values.chunks(width.max(1)) {
-                        push_record(&mut text, row.iter().copied());
-                    }
-                    if let Err(e) = w.write_all(&text) {
-                        (err, failed) = (Some(e), true);
-                    }
+                if !failed && let Err(e) = w.rows(&values, width, &mut text) {
+                    (err, failed) = (Some(e), true);
                 }
                 let _ = back.try_send(values);
             }
@@ -265,7 +306,7 @@ mod tests {
     fn the_thread_writes_the_same_bytes_in_the_same_order() {
         let (small, big1, big2) = (rows(30, 0.5), rows(3 * 4000, 1.0), rows(3 * 2000, -3.0));
         let sink = Shared(Arc::new(Mutex::new(Vec::new())), usize::MAX);
-        let mut w = Writer::new(sink.clone());
+        let mut w = Writer::new(BufWriter::new(sink.clone()));
         let mut scratch = Vec::new();
         w.write_all(b"a,b,c\n").unwrap();
         w.records(&small, 3, &mut scratch).unwrap();
@@ -283,7 +324,7 @@ mod tests {
         w.write_all(b"# end\n").unwrap();
         let (mut b, err) = w.into_inner();
         assert!(err.is_none());
-        b.flush().unwrap();
+        Write::flush(&mut b).unwrap();
         let want = in_place(&[
             (Some(b"a,b,c\n"), Some(&small)),
             (None, Some(&big1)),
@@ -302,7 +343,7 @@ mod tests {
     #[test]
     fn the_first_error_comes_back_and_later_writes_are_dropped() {
         let sink = Shared(Arc::new(Mutex::new(Vec::new())), 250_000);
-        let mut w = Writer::new(sink.clone());
+        let mut w = Writer::new(BufWriter::new(sink.clone()));
         let mut scratch = Vec::new();
         for k in 0..20 {
             // about 90 KB a block, handed to the thread: the third does not fit
