@@ -20,6 +20,8 @@ fn paper_writes_report_results_and_every_figure() {
             "20",
             "--lyapunov",
             "30",
+            "--data",
+            "csv",
             "--out",
         ])
         .arg(&dir)
@@ -230,5 +232,45 @@ fn paper_writes_report_results_and_every_figure() {
         .find(|l| l.starts_with("| Case | power |"))
         .unwrap();
     assert!(table2.contains("eq. (40) corrected run"), "{table2}");
+    // the runs' rows: a file per trajectory, the same bytes as `simulate`
+    let data = dir.join("data");
+    for powered in [false, true] {
+        for case in 1..=4 {
+            for (name, _) in kanegen::cmd::paper::data_names(case, powered, "csv") {
+                let text = std::fs::read_to_string(data.join(&name))
+                    .unwrap_or_else(|e| panic!("{name}: {e}"));
+                assert!(
+                    text.starts_with("t,q1,q2,q3,q4,q5,u3,u4,u5,fn,ff,energy\n"),
+                    "{name}"
+                );
+            }
+        }
+    }
+    let f = dir.join("simulate_case2.csv");
+    let sim = Command::new(env!("CARGO_BIN_EXE_kanegen"))
+        .args(["simulate", "--case", "2", "--out"])
+        .arg(&f)
+        .output()
+        .expect("kanegen simulate runs");
+    assert!(
+        sim.status.success(),
+        "{}",
+        String::from_utf8_lossy(&sim.stderr)
+    );
+    assert!(
+        std::fs::read(&f).unwrap() == std::fs::read(data.join("unpowered_case2.csv")).unwrap(),
+        "data/unpowered_case2.csv differs from `kanegen simulate --case 2 --out`"
+    );
     std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn paper_refuses_an_unknown_data_format() {
+    let out = Command::new(env!("CARGO_BIN_EXE_kanegen"))
+        .args(["paper", "--data", "xlsx", "--out", "/nonexistent/never"])
+        .output()
+        .expect("kanegen runs");
+    assert_eq!(out.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(e.contains("--data") && e.contains("parquet"), "{e}");
 }

@@ -104,3 +104,29 @@ def test_sweep_parquet_equals_the_csv(tmp_path):
     assert set(pdf["outcome"]) <= {"ran", "fell", "lost_contact", "slipped", "error"}
     # nothing before the first row, no comment in a sweep
     assert comments(p) == []
+
+
+def test_paper_data_parquet_equals_the_csv(tmp_path):
+    """`kanegen paper --data parquet`: each Table 2 run's file holds what
+    `kanegen simulate --out F.csv` of the same case writes, events included."""
+    out = tmp_path / "paper"
+    r = subprocess.run(
+        [kanegen_bin(), "paper", "--quiet", "--extended", "20", "--lyapunov", "30",
+         "--data", "parquet", "--out", str(out)],
+        capture_output=True, text=True,
+    )
+    assert r.returncode == 0, r.stderr
+    names = sorted(p.name for p in (out / "data").iterdir())
+    assert len(names) == 24 and all(n.endswith(".parquet") for n in names), names
+    for case, powered in [(2, False), (4, True)]:
+        stem = ("powered" if powered else "unpowered") + f"_case{case}"
+        c = tmp_path / f"{stem}.csv"
+        args = [kanegen_bin(), "simulate", "--case", str(case), "--out", str(c)]
+        r = subprocess.run(args + (["--powered"] if powered else []), capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr
+        p = out / "data" / f"{stem}.parquet"
+        for got in read_both(p):
+            assert_same(csv_frame(c), got)
+        assert [line for _, line in comments(p)] == [
+            line for line in c.read_text().splitlines() if line.startswith("#")
+        ]

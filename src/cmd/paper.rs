@@ -37,6 +37,44 @@ pub struct Args {
     /// Hide the progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Also write every Table 2 run's rows to `OUT/data/` in this format
+    /// (`csv` or `parquet`): the full model's every step
+    /// (`unpowered_case1.csv`, ...), eq. (40) as printed and corrected on
+    /// their 0.01 s grid (`..._eq40`, `..._eq40_corrected`); the columns and
+    /// events of `kanegen simulate --out`.
+    #[arg(long, value_parser = ["csv", "parquet"])]
+    pub data: Option<String>,
+}
+
+/// The data files `kanegen paper --data EXT` writes for the run of `case`
+/// (powered or not): (file name, which trajectory: 0 full, 1 eq. (40) as
+/// printed, 2 corrected).
+pub fn data_names(case: usize, powered: bool, ext: &str) -> [(String, usize); 3] {
+    let stem = format!(
+        "{}_case{case}",
+        if powered { "powered" } else { "unpowered" }
+    );
+    [
+        (format!("{stem}.{ext}"), 0),
+        (format!("{stem}_eq40.{ext}"), 1),
+        (format!("{stem}_eq40_corrected.{ext}"), 2),
+    ]
+}
+
+/// Writes the runs' data files into `dir` (which exists): see [`Args::data`].
+/// A run that failed has no file. Returns the names written.
+fn write_data(dir: &Path, runs: &[RunData], ext: &str) -> Result<Vec<String>, CliError> {
+    let mut names = Vec::new();
+    for r in runs {
+        let trs = [&r.full, &r.eq40, &r.eq40_corrected];
+        for (name, k) in data_names(r.summary.case, r.summary.powered, ext) {
+            if let Some(tr) = trs[k] {
+                super::simulate::write_trajectory(&dir.join(&name), tr, "top", "--data")?;
+                names.push(name);
+            }
+        }
+    }
+    Ok(names)
 }
 
 pub use kanegen_paper::report::{Results, report};
@@ -279,6 +317,19 @@ pub fn run(a: &Args) -> Result<(), CliError> {
     {
         super::simulate::output_path(&a.out.join(f), "--out")?;
     }
+    if let Some(ext) = &a.data {
+        let dir = a.out.join("data");
+        std::fs::create_dir_all(&dir).map_err(|e| {
+            CliError::arg("--data", format!("cannot create `{}`: {e}", dir.display()))
+        })?;
+        for case in 1..=4 {
+            for powered in [false, true] {
+                for (f, _) in data_names(case, powered, ext) {
+                    super::simulate::output_path(&dir.join(f), "--data")?;
+                }
+            }
+        }
+    }
     let model = Model::new("bowl", false)?;
     let model = model.get();
     let base = SimConfig {
@@ -364,6 +415,10 @@ pub fn run(a: &Args) -> Result<(), CliError> {
         t_start.elapsed().as_secs_f64(),
     );
     write_atomic(&a.out.join("report.md"), report.as_bytes(), "--out")?;
+    let data = match &a.data {
+        Some(ext) => write_data(&a.out.join("data"), runs, ext)?,
+        None => Vec::new(),
+    };
     bar.finish_and_clear();
     if let Some(e) = fig_err {
         return Err(CliError(format!(
@@ -373,10 +428,14 @@ pub fn run(a: &Args) -> Result<(), CliError> {
     }
     let wall = t_start.elapsed().as_secs_f64();
     println!(
-        "kanegen paper: wrote {}/report.md, results.json, {} figures and {} 3D views (.html) in {wall:.1} s",
+        "kanegen paper: wrote {}/report.md, results.json, {} figures and {} 3D views (.html){} in {wall:.1} s",
         a.out.display(),
         results.figures.len(),
-        views.len()
+        views.len(),
+        match (&a.data, data.len()) {
+            (Some(ext), n) => format!(", {n} {ext} files in data/"),
+            (None, _) => String::new(),
+        }
     );
     println!(
         "  critical spin: fixed tip {fixed:.2} rad/s (paper 146.67), finite tip {finite:.2} rad/s (paper 134.25)"

@@ -185,6 +185,37 @@ pub fn csv(tr: &Trajectory) -> String {
     String::from_utf8(b).unwrap_or_default()
 }
 
+/// Writes a top's trajectory to `path` as `simulate --out` writes a run:
+/// CSV, or Parquet for a `.parquet` path, with the header, the rows and the
+/// `# event` lines (Parquet: in its metadata, with `system`); the file
+/// appears whole or not at all.
+pub fn write_trajectory(
+    path: &std::path::Path,
+    tr: &Trajectory,
+    system: &str,
+    arg: &str,
+) -> Result<(), CliError> {
+    let s = OutStream::open(Some(path), arg, Target::Atomic)?;
+    s.set_columnar(crate::columnar::Columnar {
+        meta: crate::columnar::command_meta(system),
+        ..Default::default()
+    });
+    s.write(TOP_HEADER.as_bytes());
+    let mut block = Vec::with_capacity(BLOCK / 8 + 16);
+    for r in &tr.rows {
+        block.extend(top_values(r));
+        if block.len() * 8 >= BLOCK {
+            s.records(&block, 12);
+            block.clear();
+        }
+    }
+    s.records(&block, 12);
+    let mut lines = Vec::new();
+    push_events(&mut lines, &tr.events);
+    s.write(&lines);
+    s.commit()
+}
+
 /// Appends the `# event t,kind,detail` lines.
 fn push_events(b: &mut Vec<u8>, events: &[kanegen_runtime::simulate::Event]) {
     for e in events {
