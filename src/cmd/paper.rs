@@ -62,15 +62,29 @@ pub fn data_names(case: usize, powered: bool, ext: &str) -> [(String, usize); 3]
 }
 
 /// Writes the runs' data files into `dir` (which exists): see [`Args::data`].
-/// A run that failed has no file. Returns the names written.
+/// A run that failed has no file (an earlier run's is removed). Returns
+/// the names written.
 fn write_data(dir: &Path, runs: &[RunData], ext: &str) -> Result<Vec<String>, CliError> {
     let mut names = Vec::new();
     for r in runs {
         let trs = [&r.full, &r.eq40, &r.eq40_corrected];
         for (name, k) in data_names(r.summary.case, r.summary.powered, ext) {
-            if let Some(tr) = trs[k] {
-                super::simulate::write_trajectory(&dir.join(&name), tr, "top", "--data")?;
-                names.push(name);
+            let path = dir.join(&name);
+            match trs[k] {
+                Some(tr) => {
+                    super::simulate::write_trajectory(&path, tr, "top", "--data")?;
+                    names.push(name);
+                }
+                // an earlier run's file of a run that failed now goes
+                None => match std::fs::remove_file(&path) {
+                    Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                        return Err(CliError::arg(
+                            "--data",
+                            format!("cannot remove the stale `{}`: {e}", path.display()),
+                        ));
+                    }
+                    _ => {}
+                },
             }
         }
     }
