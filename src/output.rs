@@ -43,6 +43,11 @@
 //! `ryu`: the same shortest digits, twice as fast here (16 ns against 31 ns a
 //! value over a million values shaped like the top's states;
 //! `docs/output.md`).
+//!
+//! A CSV (file, device or standard output) of many rows is formatted and
+//! written by a second thread ([`worker`]): the first block of rows of
+//! 4,096 values or more hands the buffered writer to it, and the run goes
+//! on while its rows are written, in order, with the same bytes.
 
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -52,6 +57,9 @@ use crate::cmd::CliError;
 use crate::columnar::{self, Columnar};
 
 pub use kanegen_systems::csv::{fmt_f64, push_f64, push_record};
+
+mod worker;
+use worker::Writer;
 
 /// Where an [`OutStream`] writes a file path.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -78,9 +86,9 @@ pub enum Target {
 }
 
 enum Sink {
-    Stdout(BufWriter<std::io::Stdout>),
+    Stdout(Writer<BufWriter<std::io::Stdout>>),
     File {
-        w: BufWriter<std::fs::File>,
+        w: Writer<BufWriter<std::fs::File>>,
         /// What is being written (temporary or partial file).
         work: PathBuf,
         /// Where it goes at the end.
@@ -93,11 +101,11 @@ enum Sink {
         /// ([`Target::Marked`]).
         marked: bool,
     },
-    Device(BufWriter<std::fs::File>, PathBuf),
+    Device(Writer<BufWriter<std::fs::File>>, PathBuf),
     /// Parquet written directly ([`columnar::Stream`]) into `tmp`, renamed
     /// onto `dest` at the end.
     Parquet {
-        stream: Box<columnar::Stream>,
+        stream: Writer<Box<columnar::Stream>>,
         tmp: PathBuf,
         dest: PathBuf,
         perms: Option<std::fs::Permissions>,
@@ -109,8 +117,6 @@ struct Inner {
     sink: Sink,
     /// The first write error (later writes are skipped).
     error: Option<std::io::Error>,
-    /// Bytes written.
-    bytes: u64,
     arg: String,
     /// The lock on the partial file, released after the rename (or on an
     /// interruption).
@@ -133,7 +139,10 @@ impl OutStream {
     /// are written through, read-only files refused) through `target`.
     pub fn open(path: Option<&Path>, arg: &str, target: Target) -> Result<OutStream, CliError> {
         let sink = match path {
-            None => Sink::Stdout(BufWriter::with_capacity(1 << 16, std::io::stdout())),
+            None => Sink::Stdout(Writer::new(BufWriter::with_capacity(
+                1 << 16,
+                std::io::stdout(),
+            ))),
             Some(p) => {
                 let dest = crate::cmd::simulate::output_path(p, arg)?;
                 let cannot = |e: std::io::Error, what: &Path| {
@@ -145,7 +154,7 @@ impl OutStream {
                             .write(true)
                             .open(&dest)
                             .map_err(|e| cannot(e, &dest))?;
-                        Sink::Device(BufWriter::with_capacity(1 << 16, f), dest)
+                        Sink::Device(Writer::new(BufWriter::with_capacity(1 << 16, f)), dest)
                     }
                     meta if columnar::is_parquet(&dest)
                         && !matches!(target, Target::Partial { .. }) =>
@@ -154,7 +163,7 @@ impl OutStream {
                         let tmp = sibling(&dest, "tmp", arg)?;
                         let f = std::fs::File::create_new(&tmp).map_err(|e| cannot(e, &tmp))?;
                         Sink::Parquet {
-                            stream: Box::new(columnar::Stream::new(f)),
+                            stream: Writer::new(Box::new(columnar::Stream::new(f))),
                             tmp,
                             dest,
                             perms,
@@ -187,7 +196,7 @@ impl OutStream {
                             }
                         };
                         Sink::File {
-                            w: BufWriter::with_capacity(1 << 16, f),
+                            w: Writer::new(BufWriter::with_capacity(1 << 16, f)),
                             work,
                             dest,
                             perms,
@@ -201,7 +210,6 @@ impl OutStream {
         Ok(OutStream(Arc::new(Mutex::new(Inner {
             sink,
             error: None,
-            bytes: 0,
             arg: arg.to_string(),
             lock: None,
             companions: Vec::new(),
@@ -222,8 +230,11 @@ impl OutStream {
     /// any other destination).
     pub fn set_columnar(&self, c: Columnar) {
         let mut g = self.lock();
-        if let Sink::Parquet { stream, .. } = &mut g.sink {
-            stream.set_columnar(c.clone());
+        // before any row: the stream is still in place
+        if let Sink::Parquet { stream, .. } = &mut g.sink
+            && let Some(s) = stream.here()
+        {
+            s.set_columnar(c.clone());
         }
         g.columnar = c;
     }
@@ -244,11 +255,6 @@ impl OutStream {
     /// Parquet the values themselves, appended to the columns.
     pub fn records(&self, values: &[f64], width: usize) {
         self.lock().records(values, width);
-    }
-
-    /// Bytes written so far.
-    pub fn bytes(&self) -> u64 {
-        self.lock().bytes
     }
 
     /// Writes what is buffered to the file (the rows written so far become
@@ -287,16 +293,16 @@ impl OutStream {
         let mut g = self.lock();
         clear_interrupt();
         match std::mem::replace(&mut g.sink, Sink::Closed) {
-            Sink::Stdout(w) => drop(w.into_parts()),
-            Sink::Device(w, _) => drop(w.into_parts()),
+            Sink::Stdout(w) => drop(w.into_inner().0.into_parts()),
+            Sink::Device(w, _) => drop(w.into_inner().0.into_parts()),
             Sink::Parquet { stream, tmp, .. } => {
-                drop(stream);
+                drop(stream.into_inner());
                 let _ = std::fs::remove_file(tmp);
             }
             Sink::File {
                 w, work, temporary, ..
             } => {
-                drop(w.into_parts());
+                drop(w.into_inner().0.into_parts());
                 if temporary {
                     let _ = std::fs::remove_file(work);
                 }
@@ -375,12 +381,11 @@ impl Inner {
         let r = match &mut self.sink {
             Sink::Stdout(w) => w.write_all(bytes),
             Sink::File { w, .. } | Sink::Device(w, _) => w.write_all(bytes),
-            Sink::Parquet { stream, .. } => stream.write(bytes),
+            Sink::Parquet { stream, .. } => stream.write_all(bytes),
             Sink::Closed => Ok(()),
         };
-        match r {
-            Ok(()) => self.bytes += bytes.len() as u64,
-            Err(e) => self.error = Some(e),
+        if let Err(e) = r {
+            self.error = Some(e);
         }
     }
 
@@ -388,20 +393,17 @@ impl Inner {
         if self.error.is_some() {
             return;
         }
-        if let Sink::Parquet { stream, .. } = &mut self.sink {
-            match stream.records(values, width) {
-                Ok(()) => self.bytes += 8 * values.len() as u64,
-                Err(e) => self.error = Some(e),
+        let r = match &mut self.sink {
+            Sink::Stdout(w) => w.records(values, width, &mut self.scratch),
+            Sink::File { w, .. } | Sink::Device(w, _) => {
+                w.records(values, width, &mut self.scratch)
             }
-            return;
+            Sink::Parquet { stream, .. } => stream.records(values, width, &mut self.scratch),
+            Sink::Closed => Ok(()),
+        };
+        if let Err(e) = r {
+            self.error = Some(e);
         }
-        let mut b = std::mem::take(&mut self.scratch);
-        b.clear();
-        for row in values.chunks(width.max(1)) {
-            push_record(&mut b, row.iter().copied());
-        }
-        self.write(&b);
-        self.scratch = b;
     }
 
     fn commit(&mut self) -> Result<(), CliError> {
@@ -416,16 +418,22 @@ impl Inner {
         };
         match sink {
             Sink::Closed => Ok(()),
-            Sink::Stdout(mut w) => match err {
-                Some(e) => Err(CliError(format!("standard output: {e}"))),
-                None => w
-                    .flush()
-                    .map_err(|e| CliError(format!("standard output: {e}"))),
-            },
-            Sink::Device(mut w, p) => match err {
-                Some(e) => Err(fail(&p, e)),
-                None => w.flush().map_err(|e| fail(&p, e)),
-            },
+            Sink::Stdout(w) => {
+                let (mut w, late) = w.into_inner();
+                match err.or(late) {
+                    Some(e) => Err(CliError(format!("standard output: {e}"))),
+                    None => w
+                        .flush()
+                        .map_err(|e| CliError(format!("standard output: {e}"))),
+                }
+            }
+            Sink::Device(w, p) => {
+                let (mut w, late) = w.into_inner();
+                match err.or(late) {
+                    Some(e) => Err(fail(&p, e)),
+                    None => w.flush().map_err(|e| fail(&p, e)),
+                }
+            }
             Sink::Parquet {
                 stream,
                 tmp,
@@ -433,7 +441,8 @@ impl Inner {
                 perms,
             } => {
                 // no fsync, as for a CSV (below)
-                let r = match err {
+                let (stream, late) = stream.into_inner();
+                let r = match err.or(late) {
                     Some(e) => Err(e),
                     None => stream
                         .finish()
@@ -458,16 +467,18 @@ impl Inner {
                 }
             }
             Sink::File {
-                mut w,
+                w,
                 work,
                 dest,
                 perms,
                 temporary,
                 marked,
             } => {
-                // the write error, or the last flush's (a full disk shows
-                // here first when the rows fit in the buffer)
-                let err = err.or_else(|| w.flush().err());
+                // the write error (ours, or the output thread's), or the
+                // last flush's (a full disk shows here first when the rows
+                // fit in the buffer)
+                let (mut w, late) = w.into_inner();
+                let err = err.or(late).or_else(|| w.flush().err());
                 let res = match err {
                     Some(e) if marked => {
                         return Err(salvage(w, &work, &dest, &arg, &e, &self.columnar));
@@ -685,20 +696,24 @@ impl Drop for OutLock {
 
 impl Drop for Inner {
     /// A stream dropped without [`OutStream::commit`] (an early error)
-    /// leaves no temporary file behind.
+    /// leaves no temporary file behind; an output thread is waited for.
     fn drop(&mut self) {
-        match &self.sink {
+        match std::mem::replace(&mut self.sink, Sink::Closed) {
             Sink::File {
-                work,
-                temporary: true,
-                ..
+                w, work, temporary, ..
             } => {
-                let _ = std::fs::remove_file(work);
+                drop(w.into_inner());
+                if temporary {
+                    let _ = std::fs::remove_file(work);
+                }
             }
-            Sink::Parquet { tmp, .. } => {
+            Sink::Stdout(w) => drop(w.into_inner()),
+            Sink::Device(w, _) => drop(w.into_inner()),
+            Sink::Parquet { stream, tmp, .. } => {
+                drop(stream.into_inner());
                 let _ = std::fs::remove_file(tmp);
             }
-            _ => {}
+            Sink::Closed => {}
         }
     }
 }
