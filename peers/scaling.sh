@@ -115,7 +115,7 @@ json.dump(merged, open(out, "w"), indent=1)
 def f(v, nd):
     return "n/a" if v is None else ("%%.%df" % nd) % v
 print("| N | speeds | kanegen derive ms | kanegen CSE ms | kanegen emit ms | kanegen equations ms "
-      "(derive + CSE + emit) | kanegen Jacobian ms | kanegen pretty-print ms "
+      "(derive + CSE + emit) | kanegen Jacobian ms | kanegen file-text ms "
       "| kanegen total ms | kanegen xdot ops (solve incl.) | of which solve | SymPy derive s | SymPy CSE s "
       "| SymPy cse ops (M, f; no solve) | SymPy derive / kanegen equations | SymPy derive / kanegen total "
       "| fresh process: equations ms | fresh process: Jacobian ms | SymPy derive / fresh equations |")
@@ -149,10 +149,10 @@ print()
 print("| quantity | exponent |")
 print("|---|---:|")
 for key, name in [("kanegen_derive_ms", "kanegen derive"), ("kanegen_cse_ms", "kanegen CSE"),
-                  ("kanegen_emit_ms", "kanegen emit (tokens + op count)"),
+                  ("kanegen_emit_ms", "kanegen emit (text + op count)"),
                   ("kanegen_equations_ms", "kanegen equations (derive + CSE + emit)"),
                   ("kanegen_jacobian_ms", "kanegen Jacobian"),
-                  ("kanegen_pretty_ms", "kanegen pretty-print"),
+                  ("kanegen_pretty_ms", "kanegen file text"),
                   ("kanegen_total_ms", "kanegen total"), ("kanegen_ops", "kanegen xdot ops"),
                   ("kanegen_ops_without_solve", "kanegen xdot ops minus the solve"),
                   ("sympy_derive_s", "SymPy derive"), ("sympy_cse_s", "SymPy CSE"),
