@@ -42,7 +42,7 @@ pub struct Args {
     /// (`unpowered_case1.csv`, ...), eq. (40) as printed and corrected on
     /// their 0.01 s grid (`..._eq40`, `..._eq40_corrected`); the columns and
     /// events of `kanegen simulate --out`.
-    #[arg(long, value_parser = ["csv", "parquet"])]
+    #[arg(long, value_parser = ["csv", "parquet"], allow_hyphen_values = true)]
     pub data: Option<String>,
 }
 
