@@ -200,20 +200,11 @@ pub fn write_trajectory(
         meta: crate::columnar::command_meta(system),
         ..Default::default()
     });
-    s.write(TOP_HEADER.as_bytes());
-    let mut block = Vec::with_capacity(BLOCK / 8 + 16);
+    let mut w = RowWriter::new(&s, TOP_HEADER, false, false);
     for r in &tr.rows {
-        block.extend(top_values(r));
-        if block.len() * 8 >= BLOCK {
-            s.records(&block, 12);
-            block.clear();
-        }
+        w.row((r.x[0], r.x[1]), top_values(r));
     }
-    s.records(&block, 12);
-    let mut lines = Vec::new();
-    push_events(&mut lines, &tr.events);
-    s.write(&lines);
-    s.commit()
+    w.finish(&tr.events).map(|_| ())
 }
 
 /// Appends the `# event t,kind,detail` lines.
